@@ -1,0 +1,123 @@
+# followme: two commands do all set-up on a fresh machine.
+#   make demo   the main job (installs what it needs first)
+#   make test   every test: pytest on test/unit + rostest (catkin_make run_tests)
+# `make setup` is idempotent and is called by both; a second run with nothing changed takes seconds.
+
+SHELL       := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+.DEFAULT_GOAL := help
+
+REPO        := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
+VENV        := $(REPO)/.venv
+WS          := $(REPO)/.ws
+# The OS python: the one Debian's / ROS Noetic's rospy, tf2_ros and cv_bridge are built for.
+SYS_PYTHON  := /usr/bin/python3
+ROS_DISTRO_SETUP := /opt/ros/noetic/setup.bash
+
+# Debian 12's own ROS 1 packages (used when /opt/ros/noetic is absent).
+DEBIAN_ROS_PACKAGES := \
+  catkin ros-message-generation ros-message-runtime librostest-dev rosbash \
+  python3-rospy python3-rostest python3-roslaunch python3-rosmaster python3-rosbag \
+  python3-rostopic python3-rosnode python3-rosservice \
+  python3-tf2-ros python3-tf2-geometry-msgs python3-actionlib python3-cv-bridge \
+  python3-message-filters python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev \
+  python3-diagnostic-updater \
+  python3-std-msgs python3-std-srvs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs \
+  python3-visualization-msgs python3-diagnostic-msgs python3-actionlib-msgs python3-move-base-msgs \
+  ros-std-msgs ros-std-srvs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs \
+  ros-diagnostic-msgs ros-actionlib-msgs ros-move-base-msgs \
+  libstd-msgs-dev libgeometry-msgs-dev libsensor-msgs-dev \
+  python3-venv python3-dev g++ cmake make
+
+# Sources every recipe line that needs ROS + the venv + the workspace.
+ROS_ENV = { [ -f $(ROS_DISTRO_SETUP) ] && source $(ROS_DISTRO_SETUP) || true; }
+WS_ENV  = $(ROS_ENV) && source $(WS)/devel/setup.bash && source $(VENV)/bin/activate
+
+STAMP_ROS   := $(WS)/.ros-ok
+STAMP_VENV  := $(VENV)/.installed
+STAMP_WS    := $(WS)/.built
+WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
+               $(wildcard test/rostest/*.test)
+
+.PHONY: help setup ros venv workspace test unit-test rostest demo clean
+
+help:
+	@echo "make demo   run the main job (sets everything up first)"
+	@echo "make test   run every test (unit + rostest); ends with 'N passed, M failed'"
+	@echo "make setup  install ROS (Debian 12) / use /opt/ros/noetic, the venv and the catkin workspace"
+	@echo "make clean  remove .venv and .ws"
+
+setup: ros venv workspace
+
+# 1. ROS -----------------------------------------------------------------------------------------
+ros: $(STAMP_ROS)
+$(STAMP_ROS): Makefile
+	@if [ -f $(ROS_DISTRO_SETUP) ]; then \
+	  echo "[setup] ROS: using $(ROS_DISTRO_SETUP)"; \
+	elif grep -qs '^ID=debian' /etc/os-release && grep -qs '^VERSION_ID="12"' /etc/os-release; then \
+	  missing=""; for p in $(DEBIAN_ROS_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' || missing="$$missing $$p"; \
+	  done; \
+	  if [ -n "$$missing" ]; then \
+	    echo "[setup] ROS: installing Debian's ROS 1 packages:" $$missing; \
+	    SUDO=$$([ "$$(id -u)" = 0 ] || echo sudo); \
+	    export DEBIAN_FRONTEND=noninteractive; \
+	    $$SUDO apt-get install -y -qq --no-install-recommends $$missing >/dev/null 2>&1 || \
+	      { $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq --no-install-recommends $$missing; }; \
+	  else echo "[setup] ROS: Debian's ROS 1 packages already installed"; fi; \
+	else \
+	  echo "[setup] unsupported platform: followme needs Ubuntu 20.04 with ROS Noetic in /opt/ros/noetic" >&2; \
+	  echo "        (see http://wiki.ros.org/noetic/Installation/Ubuntu) or Debian 12 (Debian's ROS 1 packages)." >&2; \
+	  exit 1; \
+	fi
+	@mkdir -p $(WS) && touch $@
+
+# 2. Python venv ---------------------------------------------------------------------------------
+venv: $(STAMP_VENV)
+$(STAMP_VENV): requirements.txt requirements-nodeps.txt | $(STAMP_ROS)
+	@echo "[setup] venv: $(VENV) (--system-site-packages, from $(SYS_PYTHON)); pip log: $(VENV)/pip.log"
+	@[ -x $(VENV)/bin/python ] || $(SYS_PYTHON) -m venv --system-site-packages $(VENV)
+	@$(VENV)/bin/python -m pip install --disable-pip-version-check -r requirements.txt > $(VENV)/pip.log 2>&1 \
+	  && $(VENV)/bin/python -m pip install --disable-pip-version-check --no-deps -r requirements-nodeps.txt >> $(VENV)/pip.log 2>&1 \
+	  || { grep -v 'is ignored: it is neither' $(VENV)/pip.log | tail -30; echo "[setup] pip install failed" >&2; exit 1; }
+	@cd $(REPO) && $(VENV)/bin/python -m followme.core.dependencies
+	@touch $@
+
+# 3. catkin workspace ----------------------------------------------------------------------------
+workspace: $(STAMP_WS)
+$(STAMP_WS): $(WS_INPUTS) | $(STAMP_VENV)
+	@mkdir -p $(WS)/src
+	@[ -L $(WS)/src/followme ] || ln -sfn $(REPO) $(WS)/src/followme
+	@echo "[setup] catkin workspace: $(WS) (catkin_make, python $(VENV)/bin/python)"
+	@$(ROS_ENV) && cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(VENV)/bin/python \
+	    -DCATKIN_ENABLE_TESTING=ON -DCMAKE_BUILD_TYPE=Release > $(WS)/catkin_make.log 2>&1 \
+	  || { tail -40 $(WS)/catkin_make.log; echo "[setup] catkin_make failed, full log: $(WS)/catkin_make.log" >&2; exit 1; }
+	@touch $@
+
+# Tests ------------------------------------------------------------------------------------------
+RESULTS := $(REPO)/test_results
+
+test: setup
+	@rm -rf $(RESULTS) $(WS)/build/test_results && mkdir -p $(RESULTS)
+	@$(WS_ENV) && cd $(REPO) && python -m pytest test/unit -q -p no:cacheprovider \
+	    --junitxml=$(RESULTS)/unit.xml || true
+	@$(WS_ENV) && cd $(WS) && catkin_make run_tests -DPYTHON_EXECUTABLE=$(VENV)/bin/python \
+	    > $(RESULTS)/rostest.log 2>&1 || { tail -40 $(RESULTS)/rostest.log; true; }
+	@$(WS_ENV) && grep -E '^\[ROSTEST\]|^\[ROSUNIT\]|SUMMARY|\* RESULT|FAILURE|ERROR:' $(RESULTS)/rostest.log || true
+	@$(WS_ENV) && catkin_test_results $(WS)/build/test_results --verbose > $(RESULTS)/catkin_test_results.txt 2>&1 || true
+	@$(WS_ENV) && python test/summarize_results.py --unit $(RESULTS)/unit.xml \
+	    --rostest-dir $(WS)/build/test_results/followme --rostest-files test/rostest/*.test
+
+unit-test: setup
+	@$(WS_ENV) && cd $(REPO) && python -m pytest test/unit -q -p no:cacheprovider
+
+rostest: setup
+	@$(WS_ENV) && cd $(WS) && catkin_make run_tests -DPYTHON_EXECUTABLE=$(VENV)/bin/python
+	@$(WS_ENV) && catkin_test_results $(WS)/build/test_results --verbose
+
+# The main job -----------------------------------------------------------------------------------
+demo: setup
+	@$(WS_ENV) && cd $(REPO) && roslaunch followme demo.launch
+
+clean:
+	rm -rf $(VENV) $(WS) $(RESULTS) $(STAMP_ROS)

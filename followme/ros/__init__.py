@@ -1,0 +1,1 @@
+"""rospy adapters: one module per node (a class + ``main()``), plus shared helpers."""

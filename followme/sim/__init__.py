@@ -1,0 +1,1 @@
+"""Simulated RGB-D world and a move_base-compatible base, for tests and the demo."""

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Add up pytest's and rostest's JUnit XML results; print 'N passed, M failed'; exit 1 on failure.
+
+Used by ``make test``. A rostest file without a result file (it did not build or launch) counts
+as one failure, so a broken launch cannot pass silently.
+"""
+import argparse
+import glob
+import os
+import sys
+import xml.etree.ElementTree as ET
+
+
+def count_cases(path):
+    """Return (passed, failed, skipped, failed test names) of one JUnit XML file."""
+    root = ET.parse(path).getroot()
+    passed = failed = skipped = 0
+    names = []
+    for case in root.iter("testcase"):
+        outcome = {child.tag for child in case}
+        name = "%s.%s" % (case.get("classname", ""), case.get("name", ""))
+        if outcome & {"failure", "error"}:
+            failed += 1
+            names.append(name)
+        elif "skipped" in outcome:
+            skipped += 1
+        else:
+            passed += 1
+    # rosunit writes <testsuite errors=1> without a testcase when a test node crashed early.
+    suite_errors = sum(int(s.get("errors", 0) or 0) + int(s.get("failures", 0) or 0)
+                       for s in ([root] if root.tag == "testsuite" else root.iter("testsuite")))
+    if suite_errors > failed:
+        names.append("%s (%d errors without a test case)" % (os.path.basename(path),
+                                                            suite_errors - failed))
+        failed = suite_errors
+    return passed, failed, skipped, names
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--unit", help="pytest's --junitxml file")
+    parser.add_argument("--rostest-dir", help="catkin's test_results/<package> directory")
+    parser.add_argument("--rostest-files", nargs="*", default=[],
+                        help="the .test files that must each have produced a result")
+    args = parser.parse_args(argv)
+
+    passed = failed = skipped = 0
+    failures = []
+    files = []
+    if args.unit:
+        if os.path.isfile(args.unit):
+            files.append(args.unit)
+        else:
+            failed += 1
+            failures.append("unit tests: no result file %s" % args.unit)
+    results = sorted(glob.glob(os.path.join(args.rostest_dir or "", "*.xml"))) if args.rostest_dir else []
+    files += results
+    for test_file in args.rostest_files:
+        stem = os.path.splitext(os.path.basename(test_file))[0]
+        if not any(("rostest-test_rostest_%s.xml" % stem) == os.path.basename(r)
+                   or os.path.basename(r).endswith("_%s.xml" % stem) for r in results):
+            failed += 1
+            failures.append("rostest %s: no result (did it build and launch?)" % test_file)
+    for path in files:
+        try:
+            p, f, s, names = count_cases(path)
+        except ET.ParseError as exc:
+            failed += 1
+            failures.append("%s: unreadable result (%s)" % (path, exc))
+            continue
+        passed, failed, skipped = passed + p, failed + f, skipped + s
+        failures += names
+    for name in failures:
+        print("FAILED: %s" % name)
+    line = "%d passed, %d failed" % (passed, failed)
+    if skipped:
+        line += ", %d skipped" % skipped
+    print(line)
+    return 1 if failed or passed == 0 else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
