@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.0.2)
+cmake_minimum_required(VERSION 3.12)
 project(followme)
 
 find_package(catkin REQUIRED COMPONENTS
@@ -16,7 +16,7 @@ generate_messages(DEPENDENCIES std_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 # Every executable in scripts/ (thin wrappers around followme.ros.* and tools).
-file(GLOB FOLLOWME_SCRIPTS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/scripts/*)
+file(GLOB FOLLOWME_SCRIPTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/scripts/*)
 list(FILTER FOLLOWME_SCRIPTS EXCLUDE REGEX "\\.(md|txt)$")
 catkin_install_python(PROGRAMS ${FOLLOWME_SCRIPTS}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -27,7 +27,7 @@ install(DIRECTORY launch config data
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # Every test/rostest/*.test is a rostest; adding a file is enough to register it.
-  file(GLOB FOLLOWME_ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
+  file(GLOB FOLLOWME_ROSTESTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
   foreach(test_file ${FOLLOWME_ROSTESTS})
     add_rostest(${test_file})
   endforeach()

@@ -37,7 +37,7 @@ STAMP_ROS   := $(WS)/.ros-ok
 STAMP_VENV  := $(VENV)/.installed
 STAMP_WS    := $(WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
-               $(wildcard test/rostest/*.test)
+               $(wildcard test/rostest/*.test) scripts test/rostest
 
 .PHONY: help setup ros venv workspace test unit-test rostest demo clean
 
