@@ -1,0 +1,88 @@
+"""Hand landmarks -> feature vectors invariant to position, size and handedness.
+
+MediaPipe Hands gives 21 landmarks per hand (0 wrist, 1-4 thumb, 5-8 index, 9-12 middle,
+13-16 ring, 17-20 pinky). :func:`normalise_landmarks` makes them comparable across frames,
+cameras and hands:
+
+1. translation: the wrist (landmark 0) becomes the origin;
+2. scale: divided by the palm size, the mean wrist -> MCP distance (landmarks 5, 9, 13, 17),
+   which does not change when the fingers bend (unlike the largest coordinate);
+3. handedness: x is negated when the palm triangle wrist -> index MCP -> pinky MCP turns
+   clockwise in the image, so left and right hands (and mirrored images, such as the shipped
+   training data) look the same. In 2D a right palm and a left back of hand are the same
+   picture, so one mirror makes every hand canonical without needing MediaPipe's handedness.
+
+Input points must be in isotropic units (pixels, or normalised x, y multiplied by the image
+width and height). :func:`feature_vector` flattens the result to the paper's 63-d (x, y, z)
+vector or the 42-d (x, y) one.
+"""
+import numpy as np
+
+N_LANDMARKS = 21
+WRIST = 0
+PALM_MCPS = (5, 9, 13, 17)
+INDEX_MCP, PINKY_MCP = 5, 17
+FINGERS = {
+    "thumb": (1, 2, 3, 4),
+    "index": (5, 6, 7, 8),
+    "middle": (9, 10, 11, 12),
+    "ring": (13, 14, 15, 16),
+    "pinky": (17, 18, 19, 20),
+}
+LAYOUTS = {"xy": 2, "xyz": 3}   # feature layout name -> coordinates per landmark (42-d, 63-d)
+
+
+def as_landmarks(points, name="points"):
+    """``points`` as a float (21, 2) or (21, 3) array; a flat 42 / 63 vector is reshaped."""
+    array = np.asarray(points, dtype=np.float64)
+    if array.ndim == 1 and array.size in (2 * N_LANDMARKS, 3 * N_LANDMARKS):
+        array = array.reshape(N_LANDMARKS, -1)
+    if array.shape not in ((N_LANDMARKS, 2), (N_LANDMARKS, 3)):
+        raise ValueError("%s must be 21 x 2 or 21 x 3 landmarks, got shape %s" % (name, array.shape))
+    if not np.all(np.isfinite(array)):
+        raise ValueError("%s contains NaN or infinite values" % name)
+    return array
+
+
+def chirality(points):
+    """+1 when wrist -> index MCP -> pinky MCP turns counter-clockwise in (x, y), else -1."""
+    a = points[INDEX_MCP, :2] - points[WRIST, :2]
+    b = points[PINKY_MCP, :2] - points[WRIST, :2]
+    return 1.0 if a[0] * b[1] - a[1] * b[0] >= 0 else -1.0
+
+
+def palm_size(points):
+    """Mean distance (x, y) from the wrist to the four finger MCP joints."""
+    offsets = points[list(PALM_MCPS), :2] - points[WRIST, :2]
+    return float(np.mean(np.linalg.norm(offsets, axis=1)))
+
+
+def normalise_landmarks(points):
+    """Wrist at the origin, palm size 1, canonical handedness; same shape as the input."""
+    array = as_landmarks(points)
+    size = palm_size(array)
+    if size <= 1e-9:
+        raise ValueError("points: degenerate hand (palm size %.3g)" % size)
+    normalised = (array - array[WRIST]) / size
+    if chirality(normalised) < 0:
+        normalised[:, 0] = -normalised[:, 0]
+    return normalised
+
+
+def feature_vector(points, layout="xy"):
+    """The normalised landmarks flattened: 42 values for ``"xy"``, 63 for ``"xyz"``."""
+    if layout not in LAYOUTS:
+        raise ValueError("layout must be one of %s, got %r" % (sorted(LAYOUTS), layout))
+    array = as_landmarks(points)
+    if LAYOUTS[layout] > array.shape[1]:
+        raise ValueError("layout %r needs z, but points have only (x, y)" % layout)
+    return normalise_landmarks(array[:, :LAYOUTS[layout]]).ravel()
+
+
+def feature_matrix(hands, layout="xy"):
+    """Stack :func:`feature_vector` of every hand into an (n, 42) or (n, 63) array."""
+    if layout not in LAYOUTS:
+        raise ValueError("layout must be one of %s, got %r" % (sorted(LAYOUTS), layout))
+    width = N_LANDMARKS * LAYOUTS[layout]
+    rows = [feature_vector(hand, layout) for hand in hands]
+    return np.array(rows, dtype=np.float64).reshape(len(rows), width)

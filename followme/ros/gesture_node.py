@@ -1,0 +1,209 @@
+"""gesture_node: hand-gesture commands of the target person -> ``gesture`` ("follow" / "wait").
+
+MediaPipe Hands on the colour image; only hands whose wrist lies inside the target's box
+(``target_roi``, grown by ``~margin``) are classified by the SVM; a command is published once
+after ``~xi`` equal consecutive frames (see :mod:`followme.core.gestures`).
+
+ROS interface
+-------------
+Subscribed:
+    camera/color/image_raw (sensor_msgs/Image): rgb8, bgr8, rgba8, bgra8 or mono8; other
+        encodings are logged (throttled) and skipped.
+    target_roi (sensor_msgs/RegionOfInterest): the target's box in image pixels; a box of zero
+        size, or one older than ~roi_timeout, means no target (no command is accepted).
+    hand_landmarks (std_msgs/Float32MultiArray): landmarks instead of images (simulator,
+        tests): layout.dim sizes [hands, 21, 2 or 3] (or no layout and 42 / 63 values for one
+        hand), x, y in pixels or normalised (~landmarks_units); no values = no hand seen.
+Published:
+    gesture (std_msgs/String): "follow" or "wait", once per recognised command.
+    debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
+        drawn while someone subscribes.
+Parameters:
+    ~model (str, <package>/data/gestures/gesture_svm.joblib): the trained classifier.
+    ~xi (int, 5): equal consecutive frames before a command.
+    ~margin (float, 0.1): the target box grows by this fraction of its size on every side.
+    ~min_confidence (float, 0.5): below this SVM margin a frame counts as "other".
+    ~max_hands (int, 2), ~min_detection_confidence (float, 0.5), ~model_complexity (0 or 1, 0):
+        MediaPipe Hands settings.
+    ~max_rate (float, 10.0 Hz): the most images a second given to MediaPipe (0: every image).
+    ~roi_timeout (float, 1.0 s): a target_roi older than this is ignored.
+    ~landmarks_units (str, "pixels"): "pixels" or "normalised" (x * ~image_width,
+        y * ~image_height; int params, 640 x 480) for hand_landmarks.
+Services: none.
+"""
+import os
+import threading
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import Image, RegionOfInterest
+from std_msgs.msg import Float32MultiArray, String
+
+from followme.core.gesture_features import N_LANDMARKS
+from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer, expand_box
+from followme.ros.rosout_logging import route_core_logging
+
+DEFAULT_MODEL = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__)))), "data", "gestures", "gesture_svm.joblib")
+ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
+
+
+def parse_landmarks(values, dims, normalised=False, width=640, height=480):
+    """Float32MultiArray data + its layout sizes -> (n, 21, c) landmarks in pixels."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size == 0:
+        return np.zeros((0, N_LANDMARKS, 2))
+    if dims:
+        shape = tuple(int(d) for d in dims)
+        if len(shape) != 3 or shape[1] != N_LANDMARKS or shape[2] not in (2, 3) \
+                or int(np.prod(shape)) != values.size:
+            raise ValueError("dims must be [hands, 21, 2 or 3] matching %d values, got %s"
+                             % (values.size, list(shape)))
+    elif values.size in (2 * N_LANDMARKS, 3 * N_LANDMARKS):
+        shape = (1, N_LANDMARKS, values.size // N_LANDMARKS)
+    else:
+        raise ValueError("values: %d values without a layout (need 42 or 63)" % values.size)
+    hands = values.reshape(shape).copy()
+    if normalised:
+        hands[:, :, 0] *= width
+        hands[:, :, 1] *= height
+        if shape[2] == 3:
+            hands[:, :, 2] *= width
+    return hands
+
+
+def _param(name, default, check, requirement):
+    value = rospy.get_param("~" + name, default)
+    if not check(value):
+        raise ValueError("~%s %s, got %r" % (name, requirement, value))
+    return value
+
+
+class GestureNode:
+    """Wires images / landmarks and target_roi to a GestureRecognizer; publishes commands."""
+
+    def __init__(self):
+        number = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)  # noqa: E731
+        model_path = os.path.expanduser(_param("model", DEFAULT_MODEL, lambda v: isinstance(v, str)
+                                               and v, "must be a file path"))
+        xi = _param("xi", 5, lambda v: isinstance(v, int) and v >= 1, "must be an integer >= 1")
+        margin = _param("margin", 0.1, lambda v: number(v) and v >= 0, "must be >= 0")
+        min_confidence = _param("min_confidence", 0.5, number, "must be a number")
+        max_hands = _param("max_hands", 2, lambda v: isinstance(v, int) and v >= 1,
+                           "must be an integer >= 1")
+        detection = _param("min_detection_confidence", 0.5, lambda v: number(v) and 0 <= v <= 1,
+                           "must be in [0, 1]")
+        complexity = _param("model_complexity", 0, lambda v: v in (0, 1), "must be 0 or 1")
+        max_rate = _param("max_rate", 10.0, lambda v: number(v) and v >= 0, "must be >= 0")
+        self.roi_timeout = rospy.Duration(_param("roi_timeout", 1.0, lambda v: number(v) and v > 0,
+                                                 "must be > 0"))
+        units = _param("landmarks_units", "pixels", lambda v: v in ("pixels", "normalised"),
+                       "must be 'pixels' or 'normalised'")
+        self.image_size = (_param("image_width", 640, lambda v: isinstance(v, int) and v > 0,
+                                  "must be a positive integer"),
+                           _param("image_height", 480, lambda v: isinstance(v, int) and v > 0,
+                                  "must be a positive integer"))
+        self.normalised = units == "normalised"
+        self.min_period = rospy.Duration(1.0 / max_rate) if max_rate > 0 else rospy.Duration(0)
+
+        classifier = GestureClassifier.load(model_path)   # GestureModelError says what is wrong
+        self.recognizer = GestureRecognizer(classifier, Debouncer(xi), min_confidence, margin)
+        self.margin = margin
+        self.max_hands, self.detection, self.complexity = max_hands, detection, complexity
+        self.landmarker = None   # MediaPipe starts with the first image (the sim needs none)
+        self.lock = threading.Lock()
+        self.roi, self.roi_stamp = None, rospy.Time(0)
+        self.last_image = rospy.Time(0)
+
+        self.gesture_pub = rospy.Publisher("gesture", String, queue_size=10)
+        self.debug_pub = rospy.Publisher("debug_image", Image, queue_size=1)
+        rospy.Subscriber("target_roi", RegionOfInterest, self.on_roi, queue_size=1)
+        rospy.Subscriber("hand_landmarks", Float32MultiArray, self.on_landmarks, queue_size=30)
+        rospy.Subscriber("camera/color/image_raw", Image, self.on_image, queue_size=1,
+                         buff_size=2 ** 24)
+        rospy.loginfo("gesture_node: model %s (%s), xi %d, margin %.2f, min confidence %.2f",
+                      model_path, classifier.metadata.get("training_command", "?"), xi, margin,
+                      min_confidence)
+
+    def on_roi(self, msg):
+        with self.lock:
+            self.roi = (msg.x_offset, msg.y_offset, msg.width, msg.height) \
+                if msg.width > 0 and msg.height > 0 else None
+            self.roi_stamp = rospy.get_rostime()
+
+    def target_box(self):
+        """The current target box (x, y, w, h), or None when absent or stale."""
+        if self.roi is None or rospy.get_rostime() - self.roi_stamp > self.roi_timeout:
+            return None
+        return self.roi
+
+    def process(self, hands):
+        """Run one frame of landmarks (pixels) through the recognizer; publish a command."""
+        with self.lock:
+            box = self.target_box()
+            name, confidence, command = self.recognizer.update(list(hands), box)
+        if command:
+            rospy.loginfo("gesture: %s (confidence %.2f)", command, confidence)
+            self.gesture_pub.publish(String(data=command))
+        return box, name, confidence
+
+    def on_landmarks(self, msg):
+        try:
+            hands = parse_landmarks(msg.data, [d.size for d in msg.layout.dim], self.normalised,
+                                    *self.image_size)
+        except ValueError as exc:
+            rospy.logwarn_throttle(5.0, "hand_landmarks skipped: %s" % exc)
+            return
+        self.process(hands)
+
+    def on_image(self, msg):
+        now = rospy.get_rostime()
+        if now - self.last_image < self.min_period:
+            return
+        self.last_image = now
+        if msg.encoding not in ENCODINGS:
+            rospy.logwarn_throttle(5.0, "image skipped: encoding %r not in %s"
+                                   % (msg.encoding, ", ".join(ENCODINGS)))
+            return
+        from cv_bridge import CvBridge, CvBridgeError
+        try:
+            rgb = CvBridge().imgmsg_to_cv2(msg, desired_encoding="rgb8")
+        except CvBridgeError as exc:
+            rospy.logwarn_throttle(5.0, "image skipped: %s" % exc)
+            return
+        if self.landmarker is None:
+            from followme.core.gesture_landmarks import HandLandmarker
+            self.landmarker = HandLandmarker(self.max_hands, self.detection,
+                                             model_complexity=self.complexity)
+        hands = [hand.landmarks for hand in self.landmarker.detect(rgb)]
+        box, name, confidence = self.process(hands)
+        if self.debug_pub.get_num_connections() > 0:
+            self.publish_debug(msg, rgb, hands, box, name, confidence)
+
+    def publish_debug(self, msg, rgb, hands, box, name, confidence):
+        import cv2
+        from cv_bridge import CvBridge
+
+        image = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+        if box is not None:
+            x0, y0, x1, y1 = (int(round(v)) for v in expand_box(box, self.margin))
+            cv2.rectangle(image, (x0, y0), (x1, y1), (255, 160, 0), 2)
+        for hand in hands:
+            for x, y in hand[:, :2].astype(int):
+                cv2.circle(image, (int(x), int(y)), 3, (0, 255, 0), -1)
+        label = "no target hand" if name is None else "%s %.2f" % (name, confidence)
+        cv2.putText(image, label, (10, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (0, 0, 255), 2)
+        out = CvBridge().cv2_to_imgmsg(image, encoding="bgr8")
+        out.header = msg.header
+        self.debug_pub.publish(out)
+
+
+def main():
+    rospy.init_node("gesture_node")
+    route_core_logging()
+    try:
+        GestureNode()
+    except Exception as exc:   # bad ~params or model: one clear line, then exit
+        rospy.logfatal("gesture_node: %s" % exc)
+        raise SystemExit(1)
+    rospy.spin()

@@ -1,0 +1,190 @@
+"""Gesture core: feature invariances, synthesis, debouncer, target box, model files, classifier."""
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from followme.core import gesture_cli, gesture_train
+from followme.core.gesture_data import (classes_of, load_golden_csv, load_keypoint_csv,
+                                        recording_groups)
+from followme.core.gesture_features import feature_vector, normalise_landmarks
+from followme.core.gesture_synthesis import compose, synthesise
+from followme.core.gestures import (Debouncer, GestureClassifier, GestureModelError,
+                                    GestureRecognizer, hands_in_box)
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DATA = os.path.join(REPO, "data", "gestures")
+MODEL = os.path.join(DATA, "gesture_svm.joblib")
+
+
+@pytest.fixture(scope="module")
+def data():
+    hands, labels = load_keypoint_csv(os.path.join(DATA, "keypoint.csv"))
+    return hands, labels, classes_of(labels)
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return GestureClassifier.load(MODEL)
+
+
+def pixels(row, wrist=(300.0, 200.0), size=90.0):
+    """A keypoint-CSV row as landmarks in pixels."""
+    return np.asarray(wrist) + size * np.asarray(row)
+
+
+def test_features_are_invariant_to_translation_scale_and_handedness(data):
+    hand = pixels(data[0][2000])
+    reference = feature_vector(hand)
+    assert reference.shape == (42,)
+    np.testing.assert_allclose(feature_vector(hand + [123.0, -45.0]), reference, atol=1e-9)
+    np.testing.assert_allclose(feature_vector(hand * 3.7), reference, atol=1e-9)
+    mirrored = hand * [-1.0, 1.0] + [640.0, 0.0]     # the other hand / an unmirrored camera
+    np.testing.assert_allclose(feature_vector(mirrored), reference, atol=1e-9)
+    # but not to the shape itself: a fist is far from an open hand
+    assert np.linalg.norm(feature_vector(pixels(data[0][0])) - reference) > 1.0
+
+
+def test_xyz_layout_is_63_values_and_needs_z(data):
+    hand3 = np.column_stack([pixels(data[0][5]), np.linspace(0, 20, 21)])
+    assert feature_vector(hand3, "xyz").shape == (63,)
+    with pytest.raises(ValueError, match="needs z"):
+        feature_vector(hand3[:, :2], "xyz")
+    with pytest.raises(ValueError, match="points"):
+        normalise_landmarks(np.zeros((20, 2)))
+
+
+def test_composing_every_finger_open_from_a_hand_gives_that_hand(data):
+    hand = normalise_landmarks(data[0][100])
+    fist = normalise_landmarks(data[0][1600])
+    np.testing.assert_allclose(compose(hand, hand, fist, [1, 1, 1, 1, 1]), hand, atol=1e-9)
+    np.testing.assert_allclose(compose(hand, hand, hand, [0, 0, 0, 0, 0]), hand, atol=1e-9)
+    thumbs_up = compose(fist, hand, fist, [1, 0, 0, 0, 0])
+    np.testing.assert_allclose(thumbs_up[5:], fist[5:], atol=1e-9)   # the fingers stay folded
+    assert not np.allclose(thumbs_up[1:5], fist[1:5])
+
+
+def test_synthesis_is_deterministic_for_a_seed(data):
+    hands, _, classes = data
+    opened = np.array([normalise_landmarks(h) for h in hands[classes == "wait"][:50]])
+    fists = np.array([normalise_landmarks(h) for h in hands[classes == "follow"][:50]])
+    a = synthesise(opened, fists, "call", 10, np.random.default_rng(3))
+    b = synthesise(opened, fists, "call", 10, np.random.default_rng(3))
+    assert a.shape == (10, 21, 2)
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="family"):
+        synthesise(opened, fists, "wave", 1, np.random.default_rng(0))
+
+
+def test_debouncer_emits_after_xi_equal_outputs_once_and_resets():
+    debouncer = Debouncer(xi=3)
+    assert [debouncer.update("follow") for _ in range(5)] == [None, None, "follow", None, None]
+    assert [debouncer.update(o) for o in ("wait", "wait", "other", "wait", "wait")] == [None] * 5
+    assert debouncer.update("wait") == "wait"
+    debouncer.update("follow")
+    debouncer.update("follow")
+    debouncer.update(None)                        # lost hand
+    assert debouncer.update("follow") is None
+    assert [Debouncer(1).update("other"), Debouncer(1).update("wait")] == [None, "wait"]
+    with pytest.raises(ValueError, match="xi"):
+        Debouncer(0)
+
+
+def test_only_hands_with_the_wrist_in_the_expanded_box_count():
+    hand = np.zeros((21, 2))
+    inside, edge, outside = hand + [150, 150], hand + [208, 150], hand + [400, 150]
+    box = (100, 100, 100, 100)
+    assert len(hands_in_box([inside, edge, outside], box)) == 1
+    assert len(hands_in_box([inside, edge, outside], box, margin=0.1)) == 2
+    with pytest.raises(ValueError, match="box"):
+        hands_in_box([inside], (0, 0, 0, 10))
+
+
+def test_recognizer_needs_a_target_box_and_a_hand_inside_it(data, shipped):
+    fist = pixels(data[0][1600], wrist=(300, 300))
+    recognizer = GestureRecognizer(shipped, Debouncer(2), min_confidence=0.0)
+    assert recognizer.update([fist], None) == (None, 0.0, None)
+    assert recognizer.update([fist], (0, 0, 100, 100))[0] is None
+    outputs = [recognizer.update([fist], (200, 100, 200, 400)) for _ in range(3)]
+    assert [o[0] for o in outputs] == ["follow"] * 3
+    assert [o[2] for o in outputs] == [None, "follow", None]
+
+
+def test_shipped_model_metadata_names_the_training_command(shipped):
+    assert shipped.layout == "xy" and shipped.classes == ("follow", "other", "wait")
+    assert shipped.metadata["training_command"].startswith("scripts/train_gestures")
+    assert shipped.metadata["feature_size"] == 42
+
+
+def test_missing_incompatible_and_corrupt_models_fail_clearly(tmp_path):
+    with pytest.raises(GestureModelError, match="no file at"):
+        GestureClassifier.load(str(tmp_path / "absent.joblib"))
+    model = str(tmp_path / "m.joblib")
+    meta = str(tmp_path / "m.json")
+    shutil.copy(MODEL, model)
+    info = json.load(open(os.path.join(DATA, "gesture_svm.json")))
+    json.dump(dict(info, sklearn_version="0.24.2"), open(meta, "w"))
+    with pytest.raises(GestureModelError, match="scikit-learn 0.24.2.*train_gestures"):
+        GestureClassifier.load(model)
+    json.dump(info, open(meta, "w"))
+    GestureClassifier.load(model)
+    with open(model, "r+b") as handle:
+        handle.seek(1000)
+        handle.write(b"garbage")
+    with pytest.raises(GestureModelError, match="checksum"):
+        GestureClassifier.load(model)
+    open(model, "wb").write(b"not a pickle")
+    json.dump(dict(info, sha256=__import__("hashlib").sha256(b"not a pickle").hexdigest()),
+              open(meta, "w"))
+    with pytest.raises(GestureModelError, match="cannot be loaded"):
+        GestureClassifier.load(model)
+
+
+def test_classifier_trained_on_some_recordings_classifies_the_others(data):
+    hands, labels, classes = data
+    groups = recording_groups(hands, labels)
+    test = groups % 4 == 0                         # every 4th recording held out
+    model = gesture_train.train(hands[~test], classes[~test], per_family=100)
+    names, confidence = model.predict(hands[test])
+    assert np.mean(names == classes[test]) > 0.85
+    for name in ("wait", "follow"):
+        assert np.mean(names[classes[test] == name] == name) > 0.8
+
+
+def test_shipped_model_on_mediapipe_golden_landmarks(shipped):
+    names, golden, expected = load_golden_csv(os.path.join(DATA, "mediapipe_golden_landmarks.csv"))
+    predicted = [shipped.classify(hand * [640, 480, 640], 0.5)[0] for hand in golden]
+    assert dict(zip(names, predicted))["fist"] == "follow"
+    assert [p for p, e in zip(predicted, expected) if e == "other"] == ["other"] * 5
+
+
+def test_recording_groups_split_on_label_changes_and_jumps():
+    hands = np.zeros((5, 21, 2))
+    hands[3:] += 0.5
+    groups = recording_groups(hands, np.array([0, 0, 1, 1, 1]))
+    assert list(groups) == [0, 0, 1, 2, 2]
+
+
+def test_train_and_evaluate_commands(tmp_path, capsys, data):
+    hands, labels, _ = data
+    rows = np.concatenate([np.flatnonzero(labels == k)[:60] for k in range(4)])
+    csv_path = str(tmp_path / "small.csv")
+    np.savetxt(csv_path, np.column_stack([labels[rows], hands[rows].reshape(len(rows), -1)]),
+               delimiter=",", fmt="%.6g")
+    model = str(tmp_path / "small.joblib")
+    assert gesture_train.main([csv_path, "--output", model, "--per-family", "20"]) == 0
+    info = json.load(open(str(tmp_path / "small.json")))
+    assert info["training_command"] == "scripts/train_gestures %s --output %s --per-family 20" \
+        % (csv_path, model)
+    capsys.readouterr()
+    png = str(tmp_path / "confusion.png")
+    assert gesture_cli.main([csv_path, "--model", model, "--json", "--confusion", png]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report) == {"accuracy", "per_class", "hand_detection_rate", "n"}
+    assert set(report["per_class"]) == {"wait", "follow", "other"}
+    assert set(report["per_class"]["wait"]) == {"precision", "recall", "f1"}
+    assert report["n"] == 240 and report["hand_detection_rate"] == 1.0
+    assert report["accuracy"] > 0.8
+    assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
