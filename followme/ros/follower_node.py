@@ -1,0 +1,329 @@
+"""follower_node: target pose + gestures + robot pose -> state machine -> move_base goals.
+
+Runs :class:`followme.core.fsm.FollowerStateMachine` in a timer and carries out its actions with
+a :class:`followme.ros.move_base_client.MoveBaseClient`. The robot never drives on stale data:
+perception_node publishes ``target_pose`` only while its filter is valid (``t_exp`` after the last
+re-identification), stamped with the frame it comes from; a pose older than ``~target_timeout``
+(perception stopped, or lost the target) counts as no target.
+
+ROS interface
+-------------
+Subscribed:
+    target_pose (geometry_msgs/PoseStamped): the filtered target position, stamped with the
+        camera frame it was estimated for; a pose in another frame than ``~map_frame`` is transformed with tf2, or
+        rejected with a throttled warning. A zero stamp is rejected.
+    gesture (std_msgs/String): "follow" or "wait" (anything else is ignored with a warning).
+    tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
+Published:
+    state (std_msgs/String, latched): Steady, Follow, Search or Wait.
+    safety_circle (visualization_msgs/Marker): a line strip of radius d_safe around the robot in
+        ``~map_frame``, red while the target is inside it.
+    ``~cmd_vel_topic`` (geometry_msgs/Twist): only with ``~stop_with_zero_twist`` (a zero twist
+        on each stop) or ``~search_with_cmd_vel`` (the search rotation).
+    /diagnostics (diagnostic_msgs/DiagnosticArray): "followme: follower" with the state,
+        move_base connection, last goal, result and feedback, failures, tf and target age.
+Actions:
+    ``~move_base_action`` (move_base_msgs/MoveBaseAction, client): goals in ``~map_frame``.
+Parameters (config/follower.yaml; read once at start, a bad value is fatal):
+    ~rate (10 Hz), ~map_frame (map), ~base_frame (base_link), ~tf_timeout (0.05 s),
+    ~t_exp (3 s), ~v_max (0.3 m/s), ~safety_factor (1.4): d_safe = safety_factor * v_max * t_exp,
+    ~target_timeout (1 s): a target_pose older than this counts as no target,
+    ~follow_distance (1.5 m, >= d_safe), ~goal_min_displacement (0.3 m), ~goal_min_period (2 s),
+    ~search_step_angle (pi/4 rad), ~search_step_period (2 s), ~search_with_cmd_vel (false),
+    ~search_angular_speed (0.5 rad/s), ~stop_with_zero_twist (false), ~cmd_vel_topic (cmd_vel),
+    ~move_base_action (move_base), ~server_wait (5 s), ~retry_backoff_initial (0.5 s),
+    ~retry_backoff_max (8 s); ~diagnostic_period (1 s) is read by diagnostic_updater.
+"""
+import math
+import sys
+import threading
+
+import diagnostic_msgs.msg
+import diagnostic_updater
+import rospy
+import tf2_geometry_msgs  # noqa: F401 (registers PoseStamped with tf2's transform)
+import tf2_ros
+from geometry_msgs.msg import Point, PoseStamped, Twist
+from std_msgs.msg import ColorRGBA, String
+from visualization_msgs.msg import Marker
+
+from followme.core import fsm, navigation
+from followme.ros.move_base_client import MoveBaseClient
+from followme.ros.rosout_logging import route_core_logging
+
+WARN_PERIOD = 5.0
+CIRCLE_POINTS = 48
+
+# name: (default, type, must be > 0)
+PARAMETERS = {
+    "rate": (10.0, float, True),
+    "map_frame": ("map", str, False),
+    "base_frame": ("base_link", str, False),
+    "tf_timeout": (0.05, float, True),
+    "t_exp": (3.0, float, True),
+    "target_timeout": (1.0, float, True),
+    "v_max": (0.3, float, True),
+    "safety_factor": (navigation.PAPER_SAFETY_FACTOR, float, True),
+    "follow_distance": (1.5, float, True),
+    "goal_min_displacement": (0.3, float, True),
+    "goal_min_period": (2.0, float, True),
+    "search_step_angle": (math.pi / 4, float, True),
+    "search_step_period": (2.0, float, True),
+    "search_with_cmd_vel": (False, bool, False),
+    "search_angular_speed": (0.5, float, True),
+    "stop_with_zero_twist": (False, bool, False),
+    "cmd_vel_topic": ("cmd_vel", str, False),
+    "move_base_action": ("move_base", str, False),
+    "server_wait": (5.0, float, True),
+    "retry_backoff_initial": (0.5, float, True),
+    "retry_backoff_max": (8.0, float, True),
+}
+
+
+def read_parameters():
+    """Every ``~param`` of :data:`PARAMETERS`, type-checked; ValueError naming a bad one."""
+    params = {}
+    for name, (default, kind, positive) in PARAMETERS.items():
+        value = rospy.get_param("~" + name, default)
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, kind) or (kind is str and not value):
+            raise ValueError("~%s must be a %s%s, got %r" %
+                             (name, "non-empty " if kind is str else "", kind.__name__, value))
+        if positive and not (math.isfinite(value) and value > 0):
+            raise ValueError("~%s must be > 0, got %r" % (name, value))
+        params[name] = value
+    if params["retry_backoff_max"] < params["retry_backoff_initial"]:
+        raise ValueError("~retry_backoff_max (%r) must be >= ~retry_backoff_initial (%r)" %
+                         (params["retry_backoff_max"], params["retry_backoff_initial"]))
+    if params["search_with_cmd_vel"] and params["search_step_period"] < \
+            params["search_step_angle"] / params["search_angular_speed"]:
+        raise ValueError("~search_step_period (%r s) is shorter than one step at "
+                         "~search_angular_speed (%r s)" % (params["search_step_period"],
+                                                          params["search_step_angle"] /
+                                                          params["search_angular_speed"]))
+    return params
+
+
+def machine_config(params):
+    """The :class:`fsm.FollowerConfig` for ``params`` (ValueError names a bad value)."""
+    d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
+    try:
+        return fsm.FollowerConfig(
+            d_safe=d_safe, follow_distance=params["follow_distance"],
+            goal_min_displacement=params["goal_min_displacement"],
+            goal_min_period=params["goal_min_period"],
+            search_step_angle=params["search_step_angle"],
+            search_step_period=params["search_step_period"])
+    except ValueError as exc:
+        raise ValueError("~%s" % exc)
+
+
+def yaw_of(quaternion):
+    """The heading (rotation about z) of a geometry_msgs quaternion."""
+    q = quaternion
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class FollowerNode:
+    """Feeds the state machine from topics and tf and executes its actions."""
+
+    def __init__(self, params):
+        self.params = params
+        self.config = machine_config(params)
+        self.machine = fsm.FollowerStateMachine(self.config)
+        self.map_frame = params["map_frame"]
+        self._lock = threading.Lock()
+        self._target = None          # (x, y, stamp seconds) in the map frame
+        self._gesture = None
+        self._robot = None
+        self._tf_ok = False
+        self._rotation = None        # (angular velocity, timer ticks left) of a cmd_vel rotation
+        self._published_state = None
+
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.state_pub = rospy.Publisher("state", String, queue_size=1, latch=True)
+        self.marker_pub = rospy.Publisher("safety_circle", Marker, queue_size=1)
+        self.twist_pub = None
+        if params["stop_with_zero_twist"] or params["search_with_cmd_vel"]:
+            self.twist_pub = rospy.Publisher(params["cmd_vel_topic"], Twist, queue_size=1)
+        self.updater = diagnostic_updater.Updater()
+        self.updater.setHardwareID("followme")
+        self.updater.add("followme: follower", self.diagnose)
+        self.client = MoveBaseClient(params["move_base_action"], self.map_frame,
+                                     params["retry_backoff_initial"], params["retry_backoff_max"])
+        self._publish_state()
+        rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
+        rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
+        rospy.loginfo("follower: d_safe %.2f m, follow distance %.2f m, waiting up to %.1f s for "
+                      "move_base", self.config.d_safe, self.config.follow_distance,
+                      params["server_wait"])
+        if not self.client.wait_for_server(params["server_wait"]):
+            rospy.logwarn("follower: move_base action server '%s' not available; running without "
+                          "it and retrying", rospy.resolve_name(params["move_base_action"]))
+        self.timer = rospy.Timer(rospy.Duration(1.0 / params["rate"]), self.tick)
+
+    def on_target(self, msg):
+        if msg.header.stamp.is_zero():
+            rospy.logwarn_throttle(WARN_PERIOD, "follower: target_pose without a stamp ignored")
+            return
+        if msg.header.frame_id != self.map_frame:
+            try:
+                msg = self.tf_buffer.transform(msg, self.map_frame,
+                                               rospy.Duration(self.params["tf_timeout"]))
+            except tf2_ros.TransformException as exc:
+                rospy.logwarn_throttle(WARN_PERIOD, "follower: target_pose in '%s' rejected, no "
+                                       "transform to '%s': %s" % (msg.header.frame_id,
+                                                                  self.map_frame, exc))
+                return
+        with self._lock:
+            self._target = (msg.pose.position.x, msg.pose.position.y, msg.header.stamp.to_sec())
+
+    def on_gesture(self, msg):
+        gesture = msg.data.strip().lower()
+        if gesture not in fsm.GESTURES:
+            rospy.logwarn_throttle(WARN_PERIOD, "follower: unknown gesture %r ignored" % msg.data)
+            return
+        with self._lock:
+            self._gesture = gesture
+
+    def lookup_robot_pose(self):
+        """``(x, y, yaw)`` of the base in the map frame from tf, or None (throttled warning)."""
+        try:
+            t = self.tf_buffer.lookup_transform(self.map_frame, self.params["base_frame"],
+                                                rospy.Time(0),
+                                                rospy.Duration(self.params["tf_timeout"]))
+        except tf2_ros.TransformException as exc:
+            rospy.logwarn_throttle(WARN_PERIOD, "follower: no robot pose (%s -> %s), no goal is "
+                                   "sent: %s" % (self.map_frame, self.params["base_frame"], exc))
+            return None
+        translation = t.transform.translation
+        return (translation.x, translation.y, yaw_of(t.transform.rotation))
+
+    def observe(self, now):
+        """The state machine's :class:`fsm.Observation` at ``now`` (takes the pending gesture)."""
+        with self._lock:
+            target, gesture, self._gesture = self._target, self._gesture, None
+        valid = target is not None and now - target[2] <= self.params["target_timeout"]
+        return fsm.Observation(target=None if target is None else target[:2],
+                               target_valid=valid, robot_pose=self._robot, gesture=gesture)
+
+    def tick(self, _event=None):
+        now = rospy.get_time()
+        self._robot = self.lookup_robot_pose()
+        self._tf_ok = self._robot is not None
+        observation = self.observe(now)
+        for action in self.machine.step(observation, now):
+            self.execute(action, now)
+        self.client.poll(now)
+        self._drive_rotation()
+        self._publish_state()
+        self._publish_circle(observation)
+        self.updater.update()
+
+    def execute(self, action, now):
+        """Carry out one action of the state machine."""
+        if isinstance(action, fsm.SendGoal):
+            self._rotation = None
+            self.client.send(action.x, action.y, action.yaw, now)
+        elif isinstance(action, fsm.CancelGoal):
+            self.client.cancel()
+        elif isinstance(action, fsm.Stop):
+            rotating, self._rotation = self._rotation is not None, None
+            if self.twist_pub is not None and (rotating or self.params["stop_with_zero_twist"]):
+                self.twist_pub.publish(Twist())
+        elif isinstance(action, fsm.Rotate):
+            self._rotate(action, now)
+        else:
+            raise TypeError("unknown action %r" % (action,))
+
+    def _rotate(self, action, now):
+        if self.params["search_with_cmd_vel"]:
+            # whole timer periods, at a speed <= ~search_angular_speed that makes the angle exact
+            period = 1.0 / self.params["rate"]
+            ticks = max(1, math.ceil(abs(action.angle) /
+                                     (self.params["search_angular_speed"] * period) - 1e-9))
+            self._rotation = (action.angle / (ticks * period), ticks)
+            return
+        if self._robot is None:
+            rospy.logwarn_throttle(WARN_PERIOD, "follower: search rotation skipped, no robot pose")
+            return
+        x, y, yaw = self._robot
+        target_yaw = action.yaw if action.yaw is not None else yaw + action.angle
+        self.client.send(x, y, navigation.normalize_angle(target_yaw), now)
+
+    def _drive_rotation(self):
+        if self._rotation is None:
+            return
+        speed, ticks = self._rotation
+        twist = Twist()
+        if ticks > 0:
+            twist.angular.z = speed
+            self._rotation = (speed, ticks - 1)
+        else:
+            self._rotation = None
+        self.twist_pub.publish(twist)
+
+    def _publish_state(self):
+        if self.machine.current != self._published_state:
+            self._published_state = self.machine.current
+            self.state_pub.publish(String(data=self.machine.current))
+
+    def _publish_circle(self, observation):
+        if self._robot is None:
+            return
+        x, y, _ = self._robot
+        inside = observation.alpha and navigation.inside_safety_circle(
+            self._robot, observation.target, self.config.d_safe)
+        marker = Marker(type=Marker.LINE_STRIP, action=Marker.ADD, ns="safety_circle", id=0)
+        marker.header.frame_id = self.map_frame
+        marker.header.stamp = rospy.Time.now()
+        marker.pose.orientation.w = 1.0
+        marker.scale.x = 0.03
+        marker.color = ColorRGBA(1.0, 0.1, 0.1, 1.0) if inside else ColorRGBA(0.1, 0.8, 0.2, 1.0)
+        r = self.config.d_safe
+        marker.points = [Point(x + r * math.cos(a), y + r * math.sin(a), 0.02)
+                         for a in (2 * math.pi * i / CIRCLE_POINTS
+                                   for i in range(CIRCLE_POINTS + 1))]
+        self.marker_pub.publish(marker)
+
+    def diagnose(self, stat):
+        """diagnostic_updater task: WARN without move_base or tf, OK otherwise."""
+        problems = []
+        if not self.client.connected:
+            problems.append("move_base not connected")
+        if not self._tf_ok:
+            problems.append("no tf %s -> %s" % (self.map_frame, self.params["base_frame"]))
+        if problems:
+            stat.summary(diagnostic_msgs.msg.DiagnosticStatus.WARN, "; ".join(problems))
+        else:
+            stat.summary(diagnostic_msgs.msg.DiagnosticStatus.OK, self.machine.current)
+        with self._lock:
+            target = self._target
+        stat.add("state", self.machine.current)
+        stat.add("move_base connected", str(self.client.connected))
+        stat.add("last goal", "none" if self.client.last_goal is None else
+                 "(%.2f, %.2f, yaw %.2f)" % self.client.last_goal)
+        stat.add("last result", self.client.last_result)
+        feedback = self.client.last_feedback
+        stat.add("base position (feedback)", "none" if feedback is None else
+                 "(%.2f, %.2f)" % feedback)
+        stat.add("goal failures", str(self.client.failures))
+        stat.add("tf ok", str(self._tf_ok))
+        stat.add("target age", "none" if target is None else
+                 "%.2f s" % (rospy.get_time() - target[2]))
+        stat.add("d_safe", "%.2f m" % self.config.d_safe)
+        return stat
+
+
+def main():
+    rospy.init_node("follower")
+    route_core_logging()
+    try:
+        node = FollowerNode(read_parameters())
+    except ValueError as exc:
+        rospy.logfatal("follower: bad parameter: %s", exc)
+        sys.exit(2)
+    rospy.spin()
+    node.timer.shutdown()

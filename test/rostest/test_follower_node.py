@@ -1,0 +1,217 @@
+#!/usr/bin/env python3
+"""rostest node for follower_node: one scenario, in order, against fake_move_base.py.
+
+The robot stands still at (1, 1, yaw 0.3) in map (a static tf map -> base_link published here);
+map -> odom is a pure (1, 0) shift. follower.yaml's defaults: d_safe 1.26 m, follow distance
+1.5 m, t_exp 3 s; the launch file shortens the search step period to 0.5 s (8 steps of 45 deg).
+"""
+import math
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+import tf2_ros
+from actionlib_msgs.msg import GoalID
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, TransformStamped
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker
+
+ROBOT = (1.0, 1.0, 0.3)
+ODOM_IN_MAP = (1.0, 0.0)
+FOLLOW_DISTANCE = 1.5
+D_SAFE = 1.4 * 0.3 * 3.0
+T_EXP = 3.0
+TARGET_TIMEOUT = 1.0   # follower.yaml: no target_pose for this long = no target
+
+
+def yaw_of(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def standoff(target):
+    dx, dy = target[0] - ROBOT[0], target[1] - ROBOT[1]
+    gap = math.hypot(dx, dy)
+    return (target[0] - FOLLOW_DISTANCE * dx / gap, target[1] - FOLLOW_DISTANCE * dy / gap,
+            math.atan2(dy, dx))
+
+
+def angle_diff(a, b):
+    return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
+
+
+def static_transform(parent, child, x, y, yaw):
+    t = TransformStamped()
+    t.header.stamp = rospy.Time.now()
+    t.header.frame_id, t.child_frame_id = parent, child
+    t.transform.translation.x, t.transform.translation.y = x, y
+    t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return t
+
+
+class World:
+    """The test's side: tf, a target publisher at 10 Hz, and recorders of what the node does."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.goals = []          # (receive time, (x, y, yaw), frame) from fake_move_base
+        self.cancels = []        # receive times of move_base/cancel
+        self.state = None
+        self.follower_status = None
+        self.target = None       # (x, y, frame) published at 10 Hz, or None
+        self.tf = tf2_ros.StaticTransformBroadcaster()
+        self.tf.sendTransform([static_transform("map", "base_link", *ROBOT),
+                               static_transform("map", "odom", ODOM_IN_MAP[0], ODOM_IN_MAP[1], 0)])
+        self.target_pub = rospy.Publisher("target_pose", PoseStamped, queue_size=1)
+        self.gesture_pub = rospy.Publisher("gesture", String, queue_size=1)
+        rospy.Subscriber("fake_move_base/received", PoseStamped, self.on_goal)
+        rospy.Subscriber("move_base/cancel", GoalID, self.on_cancel)
+        rospy.Subscriber("state", String, self.on_state)
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diagnostics)
+        rospy.Timer(rospy.Duration(0.1), self.publish_target)
+
+    def on_goal(self, msg):
+        p = msg.pose
+        with self.lock:
+            self.goals.append((time.monotonic(), (p.position.x, p.position.y,
+                                                  yaw_of(p.orientation)), msg.header.frame_id))
+
+    def on_cancel(self, _msg):
+        with self.lock:
+            self.cancels.append(time.monotonic())
+
+    def on_state(self, msg):
+        self.state = msg.data
+
+    def on_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name.endswith("followme: follower"):
+                self.follower_status = status
+
+    def values(self):
+        status = self.follower_status
+        return {} if status is None else {kv.key: kv.value for kv in status.values}
+
+    def publish_target(self, _event):
+        target = self.target
+        if target is None:
+            return
+        msg = PoseStamped()
+        msg.header.stamp = rospy.Time.now()
+        msg.header.frame_id = target[2]
+        msg.pose.position.x, msg.pose.position.y = target[0], target[1]
+        msg.pose.orientation.w = 1.0
+        self.target_pub.publish(msg)
+
+    def goals_since(self, start):
+        with self.lock:
+            return [g for g in self.goals if g[0] >= start]
+
+
+def wait_until(predicate, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError("timed out after %.1f s waiting for %s" % (timeout, what))
+
+
+class FollowerNodeTest(unittest.TestCase):
+    world = None
+
+    @classmethod
+    def setUpClass(cls):
+        cls.world = World()
+
+    def assertGoal(self, goal, expected, places=3):
+        (_, (x, y, yaw), frame) = goal
+        self.assertEqual(frame, "map")
+        self.assertAlmostEqual(x, expected[0], places=places)
+        self.assertAlmostEqual(y, expected[1], places=places)
+        self.assertLess(angle_diff(yaw, expected[2]), 1e-3)
+
+    def test_1_runs_and_reports_without_move_base(self):
+        w = self.world
+        wait_until(lambda: w.state == "Steady", 20, "state Steady (latched)")
+        wait_until(lambda: w.values().get("tf ok") == "True", 20, "diagnostics with tf ok")
+        self.assertEqual(w.values()["move_base connected"], "False")
+        self.assertEqual(w.follower_status.level, DiagnosticStatus.WARN)
+        self.assertIn("move_base not connected", w.follower_status.message)
+        marker = rospy.wait_for_message("safety_circle", Marker, timeout=10)
+        self.assertEqual(marker.header.frame_id, "map")
+        self.assertEqual(marker.type, Marker.LINE_STRIP)
+        first = marker.points[0]
+        self.assertAlmostEqual(math.hypot(first.x - ROBOT[0], first.y - ROBOT[1]), D_SAFE, 3)
+        self.assertEqual(w.goals, [])
+
+    def test_2_follow_gesture_with_far_target_sends_the_standoff_goal(self):
+        w = self.world
+        rospy.ServiceProxy("fake_move_base/start", Trigger)()
+        wait_until(lambda: w.values().get("move_base connected") == "True", 20,
+                   "the node to connect to move_base once it is there")
+        w.target = (5.0, 4.0, "map")
+        start = time.monotonic()
+        while w.state != "Follow" and time.monotonic() - start < 10:
+            w.gesture_pub.publish(String(data="follow"))
+            time.sleep(0.2)
+        self.assertEqual(w.state, "Follow")
+        wait_until(lambda: w.goals_since(start), 5, "a goal")
+        goal = w.goals_since(start)[0]
+        self.assertGoal(goal, (3.8, 3.1, math.atan2(3.0, 4.0)))
+        rospy.loginfo("stand-off goal %s for target (5, 4), robot %s", goal[1], ROBOT)
+
+    def test_3_aborted_goal_is_retried_with_backoff(self):
+        w = self.world
+        rospy.ServiceProxy("fake_move_base/abort_next", Trigger)()
+        start = time.monotonic()
+        w.target = (4.0, 6.0, "odom")           # (5, 6) in map: moved 2 m, a new goal at once
+        wait_until(lambda: len(w.goals_since(start)) >= 2, 5, "a goal and its retry")
+        first, retry = w.goals_since(start)[:2]
+        expected = standoff((4.0 + ODOM_IN_MAP[0], 6.0 + ODOM_IN_MAP[1]))
+        self.assertGoal(first, expected)
+        self.assertGoal(retry, expected)
+        gap = retry[0] - first[0]
+        rospy.loginfo("aborted goal %s retried after %.2f s", first[1], gap)
+        self.assertGreater(gap, 0.4)
+        self.assertLess(gap, 1.5)
+        wait_until(lambda: w.values().get("goal failures") == "1", 5, "the failure reported")
+
+    def test_4_target_inside_the_safety_circle_cancels_and_keeps_following(self):
+        w = self.world
+        start = time.monotonic()
+        w.target = (1.5, 1.5, "map")            # 0.71 m from the robot, d_safe 1.26 m
+        wait_until(lambda: any(t >= start for t in w.cancels), 5, "a cancel")
+        time.sleep(1.0)
+        self.assertEqual(w.state, "Follow")
+        self.assertEqual(w.goals_since(start), [])
+
+    def test_5_expired_target_cancels_rotates_and_gives_up_after_a_full_turn(self):
+        w = self.world
+        start = time.monotonic()
+        w.target = (5.0, 4.0, "map")            # out of the circle: a goal again
+        wait_until(lambda: w.goals_since(start), 5, "a goal after leaving the circle")
+        self.assertGoal(w.goals_since(start)[0], (3.8, 3.1, math.atan2(3.0, 4.0)))
+        w.target = None
+        lost = time.monotonic()
+        wait_until(lambda: w.state == "Search", TARGET_TIMEOUT + 3, "Search after target_timeout")
+        waited = time.monotonic() - lost
+        self.assertGreater(waited, TARGET_TIMEOUT - 0.3)
+        cancels = [t for t in w.cancels if t >= lost + TARGET_TIMEOUT - 0.3]
+        self.assertTrue(cancels, "no cancel on expiry")
+        wait_until(lambda: w.state == "Steady", 10, "Steady after a full turn")
+        rotations = w.goals_since(cancels[0])
+        # the target was last seen on the left: 8 steps of +45 deg from yaw 0.3, at the robot
+        self.assertEqual(len(rotations), 8)
+        for k, goal in enumerate(rotations, start=1):
+            self.assertGoal(goal, (ROBOT[0], ROBOT[1], ROBOT[2] + k * math.pi / 4))
+        rospy.loginfo("search after %.2f s without target: %d rotation goals over %.2f s",
+                      waited, len(rotations), rotations[-1][0] - rotations[0][0])
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_follower")
+    rostest.rosrun("followme", "test_follower_node", FollowerNodeTest)
