@@ -3,17 +3,29 @@ project(followme)
 
 find_package(catkin REQUIRED COMPONENTS
   message_generation
+  dynamic_reconfigure
   std_msgs
 )
 
 catkin_python_setup()
 
+add_message_files(FILES
+  TargetStatus.msg
+)
 add_service_files(FILES
   Calibrate.srv
+  Profile.srv
 )
 generate_messages(DEPENDENCIES std_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
+# Live parameters (rqt_reconfigure): followme.cfg.<Name>Config
+generate_dynamic_reconfigure_options(
+  cfg/Perception.cfg
+  cfg/Follower.cfg
+  cfg/Gestures.cfg
+)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs dynamic_reconfigure)
 
 # Every executable in scripts/ (thin wrappers around followme.ros.* and tools).
 file(GLOB FOLLOWME_SCRIPTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/scripts/*)

@@ -37,7 +37,7 @@ STAMP_ROS   := $(WS)/.ros-ok
 STAMP_VENV  := $(VENV)/.installed
 STAMP_WS    := $(WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
-               $(wildcard test/rostest/*.test) scripts test/rostest
+               $(wildcard test/rostest/*.test) scripts test/rostest $(REPO)
 
 .PHONY: help setup ros venv workspace test unit-test rostest demo clean
 
@@ -86,8 +86,13 @@ $(STAMP_VENV): requirements.txt requirements-nodeps.txt | $(STAMP_ROS)
 # 3. catkin workspace ----------------------------------------------------------------------------
 workspace: $(STAMP_WS)
 $(STAMP_WS): $(WS_INPUTS) | $(STAMP_VENV)
-	@mkdir -p $(WS)/src
-	@[ -L $(WS)/src/followme ] || ln -sfn $(REPO) $(WS)/src/followme
+	@# .ws/src/followme is a folder of links to the repository's top-level entries, not one link to
+	@# the repository: a link to it would put .ws inside the package, and rosrun's search would
+	@# find each executable twice more through it.
+	@[ ! -L $(WS)/src/followme ] || rm $(WS)/src/followme
+	@mkdir -p $(WS)/src/followme
+	@for entry in $(REPO)/*; do ln -sfn "$$entry" $(WS)/src/followme/; done
+	@find $(WS)/src/followme -maxdepth 1 -xtype l -delete
 	@echo "[setup] catkin workspace: $(WS) (catkin_make, python $(VENV)/bin/python)"
 	@$(ROS_ENV) && cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(VENV)/bin/python \
 	    -DCATKIN_ENABLE_TESTING=ON -DCMAKE_BUILD_TYPE=Release > $(WS)/catkin_make.log 2>&1 \
@@ -95,7 +100,7 @@ $(STAMP_WS): $(WS_INPUTS) | $(STAMP_VENV)
 	@touch $@
 
 # Tests ------------------------------------------------------------------------------------------
-RESULTS := $(REPO)/test_results
+RESULTS := $(WS)/test_results
 
 test: setup
 	@rm -rf $(RESULTS) $(WS)/build/test_results && mkdir -p $(RESULTS)
@@ -120,4 +125,4 @@ demo: setup
 	@$(WS_ENV) && cd $(REPO) && roslaunch followme demo.launch
 
 clean:
-	rm -rf $(VENV) $(WS) $(RESULTS) $(STAMP_ROS)
+	rm -rf $(VENV) $(WS)
