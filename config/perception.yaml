@@ -20,4 +20,3 @@ min_depth: 0.3
 max_depth: 8.0
 erode_px: 3                    # mask erosion before the centroid (background edges)
 centroid_method: median        # median | trimmed_mean
-detection_score: 0.5

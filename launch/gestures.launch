@@ -1,13 +1,16 @@
 <launch>
-  <!-- Hand-gesture commands of the target person: publishes followme/gesture ("follow" / "wait"). -->
-  <arg name="model" default="$(find followme)/data/gestures/gesture_svm.joblib"/>
-  <arg name="image" default="camera/color/image_raw"/>
-  <arg name="target_roi" default="target_roi"/>
-  <arg name="hand_landmarks" default="hand_landmarks"/>
-  <arg name="output" default="screen"/>
-  <group ns="followme">
-    <node pkg="followme" type="gesture_node" name="gesture_node" output="$(arg output)" required="false">
-      <rosparam command="load" file="$(find followme)/config/gestures.yaml"/>
+  <!-- gesture_node: hand-gesture commands of the target person -> followme/gesture ("follow" / "wait").
+       Parameters: config/gestures.yaml, in the node's private namespace. -->
+  <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
+  <arg name="config" default="$(find followme)/config/gestures.yaml" doc="parameter file"/>
+  <arg name="model" default="$(find followme)/data/gestures/gesture_svm.joblib" doc="trained gesture classifier (scripts/train_gestures)"/>
+  <arg name="image" default="camera/color/image_raw" doc="colour image (relative to ns)"/>
+  <arg name="target_roi" default="target_roi" doc="the target's box from perception_node"/>
+  <arg name="hand_landmarks" default="hand_landmarks" doc="landmark input instead of images (simulator, tests)"/>
+  <arg name="output" default="screen" doc="node output: screen or log"/>
+  <group ns="$(arg ns)">
+    <node pkg="followme" type="gesture_node" name="gestures" output="$(arg output)" required="false">
+      <rosparam command="load" file="$(arg config)"/>
       <param name="model" value="$(arg model)"/>
       <remap from="camera/color/image_raw" to="$(arg image)"/>
       <remap from="target_roi" to="$(arg target_roi)"/>

@@ -206,6 +206,9 @@ class Follow(State):
         if robot is None:
             return []
         config = userdata.config
+        # a reconfigured throttle (dynamic_reconfigure) applies from this step on
+        self._throttle.min_displacement = config.goal_min_displacement
+        self._throttle.min_period = config.goal_min_period
         gap = navigation.distance(robot, target)
         if navigation.inside_safety_circle(robot, target, config.d_safe):
             if self._stopped:

@@ -24,12 +24,14 @@ STAGES = ("segmentation", "reid", "identification", "localisation")
 @dataclass(frozen=True)
 class Frame:
     """One time-synchronised RGB-D frame: RGB HxWx3 uint8, depth in metres (NaN invalid, any
-    resolution), the colour camera's intrinsics and the capture stamp in seconds."""
+    resolution), the colour camera's intrinsics and the capture stamp in seconds; with the
+    ``ground_truth`` segmenter also the simulator's instance-id image (HxW, 0 = background)."""
 
     rgb: np.ndarray
     depth_m: np.ndarray
     camera: PinholeCamera
     stamp: float
+    instance_ids: Optional[np.ndarray] = None
 
 
 @dataclass
@@ -95,7 +97,10 @@ class PerceptionPipeline:
             raise ValueError("frame.stamp must be finite, got %r" % (frame.stamp,))
         ms = {}
         t = time.perf_counter()
-        instances = self.segmenter.segment(frame.rgb)
+        if frame.instance_ids is None:
+            instances = self.segmenter.segment(frame.rgb)
+        else:
+            instances = self.segmenter.segment(frame.rgb, instance_ids=frame.instance_ids)
         t = self._lap(ms, "segmentation", t)
 
         features = (self.extractor.extract([masked_crop(frame.rgb, p.mask, p.box) for p in instances])

@@ -88,10 +88,27 @@ class Segmenter(abc.ABC):
     """
 
     name: str = ""
+    #: the attribute holding the minimum detection score, None for backends without one
+    score_attribute: Optional[str] = None
 
     @abc.abstractmethod
     def segment(self, rgb: np.ndarray) -> List[PersonInstance]:
         """The persons in ``rgb`` (HxWx3 uint8, RGB order), sorted by descending score."""
+
+    @property
+    def score_threshold_value(self) -> Optional[float]:
+        """The minimum detection score in use, or None when the backend has none."""
+        return None if self.score_attribute is None else float(getattr(self, self.score_attribute))
+
+    def set_score_threshold(self, value: float) -> bool:
+        """Change the minimum detection score (e.g. live from dynamic_reconfigure).
+
+        Returns False, changing nothing, for a backend without one (ground_truth).
+        """
+        if self.score_attribute is None:
+            return False
+        setattr(self, self.score_attribute, _check_range("score_threshold", value, 0.0, 1.0 - 1e-6))
+        return True
 
     def close(self) -> None:
         """Release the backend's resources (a no-op unless overridden)."""
@@ -134,6 +151,13 @@ class HogSelfieSegmenter(Segmenter):
     _MARGIN_X = 16.0 / 64.0
     _MARGIN_Y = 16.0 / 128.0
 
+    score_attribute = "score_threshold"
+
+    @property
+    def _hit_threshold(self) -> float:
+        """The HOG SVM margin whose logistic score is ``score_threshold``."""
+        return math.log(max(self.score_threshold, 1e-6) / (1.0 - self.score_threshold))
+
     def __init__(self, working_width: int = 320, border: float = 0.25, win_stride: int = 8,
                  scale: float = 1.05, score_threshold: float = 0.6, nms_threshold: float = 0.4,
                  containment_threshold: float = 0.7, box_padding: float = 0.1, mask_threshold: float = 0.5,
@@ -155,7 +179,6 @@ class HogSelfieSegmenter(Segmenter):
         self.box_padding = _check_range("box_padding", box_padding, 0.0, 1.0)
         self.mask_threshold = _check_range("mask_threshold", mask_threshold, 0.0, 1.0)
         self.min_mask_fraction = _check_range("min_mask_fraction", min_mask_fraction, 0.0, 1.0)
-        self._hit_threshold = math.log(max(self.score_threshold, 1e-6) / (1.0 - self.score_threshold))
         self._hog = cv2.HOGDescriptor()
         self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
         from mediapipe.python.solutions import selfie_segmentation
@@ -271,6 +294,8 @@ class YoloOnnxSegmenter(Segmenter):
     """
 
     name = "yolo_onnx"
+
+    score_attribute = "conf_threshold"
 
     def __init__(self, model_path: str, conf_threshold: float = 0.25, nms_threshold: float = 0.45,
                  classes: Iterable[int] = (0,), input_size=None, mask_threshold: float = 0.5,

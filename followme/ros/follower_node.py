@@ -33,6 +33,8 @@ Parameters (config/follower.yaml; read once at start, a bad value is fatal):
     ~search_angular_speed (0.5 rad/s), ~stop_with_zero_twist (false), ~cmd_vel_topic (cmd_vel),
     ~move_base_action (move_base), ~server_wait (5 s), ~retry_backoff_initial (0.5 s),
     ~retry_backoff_max (8 s); ~diagnostic_period (1 s) is read by diagnostic_updater.
+Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
+    goal_min_displacement, goal_min_period, applied live.
 """
 import math
 import sys
@@ -43,10 +45,12 @@ import diagnostic_updater
 import rospy
 import tf2_geometry_msgs  # noqa: F401 (registers PoseStamped with tf2's transform)
 import tf2_ros
+from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import Point, PoseStamped, Twist
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker
 
+from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core import fsm, navigation
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.rosout_logging import route_core_logging
@@ -162,7 +166,36 @@ class FollowerNode:
         if not self.client.wait_for_server(params["server_wait"]):
             rospy.logwarn("follower: move_base action server '%s' not available; running without "
                           "it and retrying", rospy.resolve_name(params["move_base_action"]))
+        self.reconfigure = ReconfigureServer(FollowerConfigCfg, self.on_reconfigure)
         self.timer = rospy.Timer(rospy.Duration(1.0 / params["rate"]), self.tick)
+
+    def on_reconfigure(self, config, _level):
+        """dynamic_reconfigure: v_max / t_exp (d_safe recomputed), follow distance, goal throttle.
+
+        A follow distance below the new d_safe is raised to d_safe (and reported back).
+        """
+        params = dict(self.params, v_max=config.v_max, t_exp=config.t_exp,
+                      goal_min_displacement=config.goal_min_displacement,
+                      goal_min_period=config.goal_min_period,
+                      follow_distance=config.follow_distance)
+        d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
+        if params["follow_distance"] < d_safe:
+            rospy.logwarn("follower: follow_distance %.2f m < d_safe %.2f m: using d_safe",
+                          params["follow_distance"], d_safe)
+            params["follow_distance"] = config.follow_distance = d_safe
+        try:
+            new = machine_config(params)
+        except ValueError as exc:
+            rospy.logerr("follower: reconfigure rejected: %s", exc)
+            for name in ("v_max", "t_exp", "follow_distance", "goal_min_displacement", "goal_min_period"):
+                setattr(config, name, self.params[name])
+            return config
+        with self._lock:
+            self.params, self.config = params, new
+            self.machine.userdata.config = new
+        rospy.loginfo("follower: reconfigured: d_safe %.2f m, follow distance %.2f m",
+                      new.d_safe, new.follow_distance)
+        return config
 
     def on_target(self, msg):
         if msg.header.stamp.is_zero():

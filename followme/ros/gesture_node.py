@@ -16,7 +16,7 @@ Subscribed:
         hand), x, y in pixels or normalised (~landmarks_units); no values = no hand seen.
 Published:
     gesture (std_msgs/String): "follow" or "wait", once per recognised command.
-    debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
+    ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
         drawn while someone subscribes.
 Parameters:
     ~model (str, <package>/data/gestures/gesture_svm.joblib): the trained classifier.
@@ -29,6 +29,7 @@ Parameters:
     ~roi_timeout (float, 1.0 s): a target_roi older than this is ignored.
     ~landmarks_units (str, "pixels"): "pixels" or "normalised" (x * ~image_width,
         y * ~image_height; int params, 640 x 480) for hand_landmarks.
+Dynamic reconfigure (cfg/Gestures.cfg): xi, min_confidence, margin, applied live.
 Services: none.
 """
 import os
@@ -36,9 +37,11 @@ import threading
 
 import numpy as np
 import rospy
+from dynamic_reconfigure.server import Server as ReconfigureServer
 from sensor_msgs.msg import Image, RegionOfInterest
 from std_msgs.msg import Float32MultiArray, String
 
+from followme.cfg import GesturesConfig
 from followme.core.gesture_features import N_LANDMARKS
 from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer, expand_box
 from followme.ros.rosout_logging import route_core_logging
@@ -116,14 +119,24 @@ class GestureNode:
         self.last_image = rospy.Time(0)
 
         self.gesture_pub = rospy.Publisher("gesture", String, queue_size=10)
-        self.debug_pub = rospy.Publisher("debug_image", Image, queue_size=1)
+        self.debug_pub = rospy.Publisher("~debug_image", Image, queue_size=1)
         rospy.Subscriber("target_roi", RegionOfInterest, self.on_roi, queue_size=1)
         rospy.Subscriber("hand_landmarks", Float32MultiArray, self.on_landmarks, queue_size=30)
         rospy.Subscriber("camera/color/image_raw", Image, self.on_image, queue_size=1,
                          buff_size=2 ** 24)
+        self.reconfigure = ReconfigureServer(GesturesConfig, self.on_reconfigure)
         rospy.loginfo("gesture_node: model %s (%s), xi %d, margin %.2f, min confidence %.2f",
                       model_path, classifier.metadata.get("training_command", "?"), xi, margin,
                       min_confidence)
+
+    def on_reconfigure(self, config, _level):
+        """dynamic_reconfigure: xi (restarts the count), min_confidence and margin, applied live."""
+        with self.lock:
+            if config.xi != self.recognizer.debouncer.xi:
+                self.recognizer.debouncer = Debouncer(config.xi)
+            self.recognizer.min_confidence = float(config.min_confidence)
+            self.recognizer.margin = self.margin = float(config.margin)
+        return config
 
     def on_roi(self, msg):
         with self.lock:

@@ -22,7 +22,7 @@ Published:
     target_roi (sensor_msgs/RegionOfInterest): the target's box in the colour image, when seen
     target_status (followme/TargetStatus): seen / tracking, distance d, lambda, margin, persons
     persons (visualization_msgs/MarkerArray): every person's position and d, target in green
-    debug_image (sensor_msgs/Image rgb8): masks, boxes, d per person, lambda (only when subscribed)
+    ~debug_image (sensor_msgs/Image rgb8): masks, boxes, d per person, lambda (only when subscribed)
     /diagnostics (diagnostic_msgs/DiagnosticArray): input, rates, stage times, profile, tf
 Services:
     calibrate (followme/Calibrate): collect frames with the person alone in view, build and save
@@ -42,8 +42,8 @@ Parameters (config/perception.yaml; read once at start):
         against "alone in view" during calibration (bystanders in the background)
     ~t_exp (float s, 3.0), ~process_noise (float, 0.5), ~measurement_noise (float m, 0.1)
     ~min_depth, ~max_depth (float m, 0.3, 8.0), ~erode_px (int, 3), ~centroid_method (median)
-    ~detection_score (float, 0.5): applied to segmenters that have a score threshold
-Dynamic reconfigure (cfg/Perception.cfg): threshold_k, detection_score, t_exp.
+Dynamic reconfigure (cfg/Perception.cfg): threshold_k, t_exp, and detection_score (the
+    segmenter's minimum score; starts at the backend's own value from ~segmenter_params).
 """
 import math
 import os
@@ -102,7 +102,6 @@ def read_params():
         "max_depth": float(rospy.get_param("~max_depth", 8.0)),
         "erode_px": int(rospy.get_param("~erode_px", 3)),
         "centroid_method": rospy.get_param("~centroid_method", "median"),
-        "detection_score": float(rospy.get_param("~detection_score", 0.5)),
     }
     for name in ("segmenter_params", "extractor_params"):
         if not isinstance(p[name], dict):
@@ -185,7 +184,7 @@ class PerceptionNode:
         self.pub_roi = rospy.Publisher("target_roi", RegionOfInterest, queue_size=5)
         self.pub_status = rospy.Publisher("target_status", TargetStatus, queue_size=5)
         self.pub_persons = rospy.Publisher("persons", MarkerArray, queue_size=2)
-        self.pub_debug = rospy.Publisher("debug_image", Image, queue_size=1)
+        self.pub_debug = rospy.Publisher("~debug_image", Image, queue_size=1)
 
         self._load_profile_at_start()
 
@@ -198,6 +197,7 @@ class PerceptionNode:
         rospy.Service("save_profile", Profile, self._handle_save)
         rospy.Service("load_profile", Profile, self._handle_load)
         rospy.Service("reset_target", Trigger, self._handle_reset)
+        self._reconfigured = False
         self.reconfigure = ReconfigureServer(PerceptionConfig, self._reconfigure)
 
         rospy.Subscriber("camera/color/camera_info", CameraInfo, self._on_camera_info, queue_size=1)
@@ -264,8 +264,6 @@ class PerceptionNode:
             if ids.shape != rgb.shape[:2]:
                 raise ValueError("instance mask is %dx%d but colour is %dx%d"
                                  % (ids.shape[1], ids.shape[0], rgb.shape[1], rgb.shape[0]))
-        if ids is None:
-            return Frame(rgb, depth, camera, colour_msg.header.stamp.to_sec())
         return Frame(rgb, depth, camera, colour_msg.header.stamp.to_sec(), instance_ids=ids)
 
     # -- per frame ----------------------------------------------------------------------------------
@@ -453,13 +451,22 @@ class PerceptionNode:
 
     # -- live parameters and diagnostics ----------------------------------------------------------
     def _reconfigure(self, config, _level):
+        """threshold_k, t_exp and the segmenter's detection score, applied live.
+
+        The first call (at start) reports the segmenter's own score threshold (from
+        ~segmenter_params) instead of imposing the .cfg default on it.
+        """
         with self.lock:
             self.params["threshold_k"] = config.threshold_k
             if self.model is not None:
                 self.model = self.model.with_k(config.threshold_k)
-            self.filter.t_exp = config.t_exp
-            if hasattr(self.segmenter, "score_threshold"):
-                self.segmenter.score_threshold = config.detection_score
+            self.filter.t_exp = self.params["t_exp"] = config.t_exp
+            current = self.segmenter.score_threshold_value
+            if not self._reconfigured and current is not None:
+                config.detection_score = current
+            elif current is not None:
+                self.segmenter.set_score_threshold(config.detection_score)
+            self._reconfigured = True
         return config
 
     def _diagnose_input(self, stat):

@@ -108,7 +108,7 @@ class GestureNodeTest(unittest.TestCase):
         frame = rgbd_bags.load_frame(rgbd_bags.bag_paths()[0])
         images = rospy.Publisher("/followme/camera/color/image_raw", Image, queue_size=1)
         debug = []
-        rospy.Subscriber("/followme/debug_image", Image, debug.append)
+        rospy.Subscriber("/followme/gestures/debug_image", Image, debug.append)
         type(self).box_on = True
         rospy.sleep(1.0)
         before = len(self.received)

@@ -82,7 +82,7 @@ class PerceptionBagsTest(unittest.TestCase):
             seen = [m.text for m in markers.markers if m.text]
             self.assertTrue(seen, "persons markers without labels")
         self.assertTrue(any(t.startswith("TARGET") for t in seen), seen)
-        image = wait_for(NS + "debug_image", Image)
+        image = wait_for(NS + "perception/debug_image", Image)
         self.assertEqual((image.width, image.height, image.encoding), (640, 480, "rgb8"))
 
     def test_4_profiles(self):

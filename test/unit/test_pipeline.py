@@ -166,3 +166,19 @@ def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
     for row in rows:
         assert row["hz"] > 0 and row["detected"] == 0 and row["frames"] == 1
         assert {"segmentation", "reid", "localisation"} <= set(row["stages_ms"])
+
+
+def test_ground_truth_instance_ids_reach_the_segmenter(scene):
+    from followme.core.segmentation import GroundTruthSegmenter
+
+    rgb, depth, _ = scene
+    ids = np.zeros((120, 160), np.uint16)
+    ids[20:100, 20:50] = 3
+    ids[20:100, 100:130] = 7
+    pipeline = PerceptionPipeline(GroundTruthSegmenter(), MeanColourExtractor())
+    result = pipeline.process(Frame(rgb, depth, CAM, 1.0, instance_ids=ids))
+    assert len(result.persons) == 2
+    depths = sorted(float(p.centroid_camera[2]) for p in result.persons)
+    assert depths == pytest.approx([2.0, 4.0])
+    with pytest.raises(ValueError, match="instance_ids"):
+        pipeline.process(Frame(rgb, depth, CAM, 1.0))

@@ -239,3 +239,19 @@ def test_hog_selfie_rejects_bad_parameters(params):
 def test_person_instance_fields():
     person = PersonInstance(mask=np.ones((2, 2), bool), box=(0.0, 0.0, 2.0, 2.0), score=0.5)
     assert person.box == (0.0, 0.0, 2.0, 2.0) and person.score == 0.5
+
+
+def test_score_threshold_is_settable_live_where_the_backend_has_one():
+    hog = HogSelfieSegmenter()
+    try:
+        assert hog.score_threshold_value == pytest.approx(0.6)
+        assert hog.set_score_threshold(0.8)
+        assert hog.score_threshold_value == pytest.approx(0.8)
+        assert hog._hit_threshold == pytest.approx(np.log(0.8 / 0.2))
+        with pytest.raises(ValueError, match="score_threshold"):
+            hog.set_score_threshold(1.5)
+    finally:
+        hog.close()
+    truth = GroundTruthSegmenter()
+    assert truth.score_threshold_value is None
+    assert truth.set_score_threshold(0.5) is False

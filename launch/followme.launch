@@ -1,0 +1,62 @@
+<launch>
+  <!-- followme on the robot: perception, gesture and follower nodes in the `followme` namespace.
+       The camera (realsense2_camera), move_base, AMCL and map_server are the robot's own.
+       Example: roslaunch followme followme.launch start_camera:=true rviz:=true -->
+  <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
+  <!-- camera -->
+  <arg name="start_camera" default="false" doc="also start realsense2_camera (rs_camera.launch, aligned depth)"/>
+  <arg name="camera" default="camera" doc="realsense2_camera namespace"/>
+  <arg name="color_topic" default="/$(arg camera)/color/image_raw" doc="colour image"/>
+  <arg name="depth_topic" default="/$(arg camera)/aligned_depth_to_color/image_raw" doc="depth aligned to colour (16UC1 mm / 32FC1 m)"/>
+  <arg name="info_topic" default="/$(arg camera)/color/camera_info" doc="colour camera_info"/>
+  <arg name="instance_topic" default="/$(arg camera)/instance_mask" doc="ground-truth instance ids (simulator only)"/>
+  <!-- frames and navigation -->
+  <arg name="map_frame" default="map" doc="fixed frame of target_pose and goals"/>
+  <arg name="base_frame" default="base_link" doc="robot base frame (tf map -> base_frame)"/>
+  <arg name="move_base" default="/move_base" doc="move_base action namespace"/>
+  <!-- backends and models -->
+  <arg name="segmenter" default="hog_selfie" doc="hog_selfie (CPU) | yolo_onnx (real-time, set segmenter_params) | ground_truth (sim)"/>
+  <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
+  <arg name="profile_path" default="$(env HOME)/.ros/followme/target.npz" doc="target profile (loaded at start, written by calibrate)"/>
+  <arg name="gesture_model" default="$(find followme)/data/gestures/gesture_svm.joblib" doc="gesture classifier"/>
+  <arg name="perception_config" default="$(find followme)/config/perception.yaml" doc="perception parameters"/>
+  <arg name="gestures_config" default="$(find followme)/config/gestures.yaml" doc="gesture parameters"/>
+  <arg name="follower_config" default="$(find followme)/config/follower.yaml" doc="follower parameters"/>
+  <arg name="rviz" default="false" doc="open config/followme.rviz"/>
+
+  <include if="$(arg start_camera)" file="$(find realsense2_camera)/launch/rs_camera.launch">
+    <arg name="camera" value="$(arg camera)"/>
+    <arg name="align_depth" value="true"/>
+  </include>
+
+  <include file="$(find followme)/launch/perception.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="color_topic" value="$(arg color_topic)"/>
+    <arg name="depth_topic" value="$(arg depth_topic)"/>
+    <arg name="info_topic" value="$(arg info_topic)"/>
+    <arg name="instance_topic" value="$(arg instance_topic)"/>
+    <arg name="map_frame" value="$(arg map_frame)"/>
+    <arg name="segmenter" value="$(arg segmenter)"/>
+    <arg name="extractor" value="$(arg extractor)"/>
+    <arg name="profile_path" value="$(arg profile_path)"/>
+    <arg name="config" value="$(arg perception_config)"/>
+  </include>
+
+  <include file="$(find followme)/launch/gestures.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="config" value="$(arg gestures_config)"/>
+    <arg name="model" value="$(arg gesture_model)"/>
+    <arg name="image" value="$(arg color_topic)"/>
+  </include>
+
+  <include file="$(find followme)/launch/follower.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="config" value="$(arg follower_config)"/>
+    <arg name="move_base" value="$(arg move_base)"/>
+    <arg name="map_frame" value="$(arg map_frame)"/>
+    <arg name="base_frame" value="$(arg base_frame)"/>
+  </include>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="followme_rviz"
+        args="-d $(find followme)/config/followme.rviz"/>
+</launch>

@@ -1,0 +1,59 @@
+#!/usr/bin/env python3
+"""rostest: `roslaunch followme followme.launch` brings up perception, gestures and follower."""
+import time
+import unittest
+
+import rosnode
+import rospy
+import rostest
+from dynamic_reconfigure.client import Client as ReconfigureClient
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from followme.srv import Calibrate, Profile
+
+NODES = ("/followme/perception", "/followme/gestures", "/followme/follower")
+
+
+class FollowmeLaunchTest(unittest.TestCase):
+    def test_1_all_nodes_alive(self):
+        deadline = time.time() + 60
+        while time.time() < deadline and not set(NODES) <= set(rosnode.get_node_names()):
+            time.sleep(0.5)
+        self.assertLessEqual(set(NODES), set(rosnode.get_node_names()))
+        for node in NODES:
+            self.assertTrue(rosnode.rosnode_ping(node, max_count=1), "%s does not answer" % node)
+
+    def test_2_services(self):
+        for name, srv in (("calibrate", Calibrate), ("save_profile", Profile),
+                          ("load_profile", Profile), ("reset_target", Trigger)):
+            rospy.wait_for_service("/followme/" + name, timeout=60)
+        # no profile yet: saving says so instead of writing an empty file
+        save = rospy.ServiceProxy("/followme/save_profile", Profile)
+        self.assertFalse(save(path="").success)
+        self.assertTrue(rospy.ServiceProxy("/followme/reset_target", Trigger)().success)
+
+    def test_3_follower_is_steady_and_parameters_are_loaded(self):
+        state = rospy.wait_for_message("/followme/state", String, timeout=60)
+        self.assertEqual(state.data, "Steady")
+        self.assertEqual(rospy.get_param("/followme/perception/segmenter"), "hog_selfie")
+        self.assertEqual(rospy.get_param("/followme/follower/move_base_action"), "/move_base")
+        self.assertEqual(rospy.get_param("/followme/gestures/xi"), 5)
+
+    def test_4_live_parameters(self):
+        follower = ReconfigureClient("/followme/follower", timeout=60)
+        applied = follower.update_configuration({"v_max": 0.5, "follow_distance": 1.0})
+        # d_safe = 1.4 * 0.5 * 3 = 2.1 m: the follow distance is raised to it
+        self.assertAlmostEqual(applied["v_max"], 0.5)
+        self.assertAlmostEqual(applied["follow_distance"], 2.1, places=3)
+        perception = ReconfigureClient("/followme/perception", timeout=60)
+        self.assertAlmostEqual(perception.get_configuration(timeout=30)["detection_score"], 0.6)
+        applied = perception.update_configuration({"threshold_k": 3.0, "detection_score": 0.7})
+        self.assertAlmostEqual(applied["threshold_k"], 3.0)
+        gestures = ReconfigureClient("/followme/gestures", timeout=60)
+        self.assertEqual(gestures.update_configuration({"xi": 7})["xi"], 7)
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_followme_launch")
+    rostest.rosrun("followme", "test_followme_launch", FollowmeLaunchTest)
