@@ -28,6 +28,7 @@
   <depend>diagnostic_msgs</depend>
   <depend>actionlib_msgs</depend>
   <depend>move_base_msgs</depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>tf2_ros</exec_depend>

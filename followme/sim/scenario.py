@@ -1,0 +1,339 @@
+"""Scenario files: the YAML that drives the simulator, loaded into validated dataclasses.
+
+A scenario names the map (size, walls, boxes), the robot (start pose, radius, limits) and the
+people (body, clothing, scripted path, scripted gestures). Every error is a ValueError that names
+the offending field by its path in the file, e.g. ``people[1].path[2]``. Format (metres, radians,
+seconds of simulated time, colours as [r, g, b] 0-255)::
+
+    name: follow_l
+    duration: 60.0                   # how long the scenario lasts (tests and the demo stop there)
+    map:
+      size: [12.0, 9.0]              # x, y extent of the map
+      origin: [-1.0, -4.5]           # map-frame position of the map's lower-left corner
+      resolution: 0.05               # occupancy grid cell size
+      border: true                   # walls all around the map
+      wall_height: 2.5
+      walls: [{from: [4, -1], to: [4, 2], thickness: 0.1, color: [200, 200, 190]}]
+      boxes: [{center: [2, 1], size: [0.6, 0.4], yaw: 0.0, height: 0.8, color: [140, 90, 50]}]
+    robot: {pose: [0, 0, 0], radius: 0.25, v_max: 0.5, w_max: 1.5}
+    people:
+      - name: target
+        target: true                 # exactly one person is the target
+        height: 1.75
+        yaw: 3.14                    # heading while standing before the first move
+        start_time: 5.0              # leaves the first waypoint at t = 5 s
+        speed: 0.5                   # one speed, or one per path segment
+        path: [[2, 0], [6, 0, 1.0], [6, 3]]   # waypoints; a third value waits there (s)
+        clothing:
+          shirt: {color: [200, 30, 30], pattern: hstripes, color2: [240, 240, 240], scale: 0.1}
+          pants: {color: [30, 40, 120]}
+          skin: [224, 172, 135]
+          hair: [50, 30, 20]
+        gestures: [{t: 2.0, gesture: follow, duration: 1.5}]
+
+Patterns: ``solid``, ``hstripes``, ``vstripes``, ``checks`` (period ``scale`` m), ``logo`` (a
+square of ``color2`` on the chest / front). Gestures: ``follow`` (closed hand), ``wait`` (open
+hand), ``other`` (pointer). Person k of the list (1-based) has instance id k in the simulator.
+"""
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Tuple
+
+import yaml
+
+PATTERNS = ("solid", "hstripes", "vstripes", "checks", "logo")
+GESTURES = ("follow", "wait", "other")
+
+
+@dataclass(frozen=True)
+class Material:
+    """A surface colour with an optional second colour drawn in a pattern of period ``scale``."""
+
+    color: Tuple[int, int, int]
+    pattern: str = "solid"
+    color2: Tuple[int, int, int] = (255, 255, 255)
+    scale: float = 0.1
+
+
+@dataclass(frozen=True)
+class Clothing:
+    """What a person wears: shirt and pants materials, skin and hair colours."""
+
+    shirt: Material
+    pants: Material
+    skin: Tuple[int, int, int] = (224, 172, 135)
+    hair: Tuple[int, int, int] = (50, 30, 20)
+
+
+@dataclass(frozen=True)
+class GestureEvent:
+    """The person shows ``gesture`` from time ``t`` for ``duration`` seconds."""
+
+    t: float
+    gesture: str
+    duration: float
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A straight wall from ``start`` to ``end`` (x, y), ``thickness`` thick."""
+
+    start: Tuple[float, float]
+    end: Tuple[float, float]
+    thickness: float
+    height: float
+    material: Material
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box standing on the floor: centre (x, y), size (x, y) before rotation by ``yaw``."""
+
+    center: Tuple[float, float]
+    size: Tuple[float, float]
+    yaw: float
+    height: float
+    material: Material
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """The static world: its extent, grid resolution, walls and boxes."""
+
+    size: Tuple[float, float]
+    origin: Tuple[float, float]
+    resolution: float
+    walls: Tuple[Wall, ...]
+    boxes: Tuple[Box, ...]
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot's start pose (x, y, yaw), footprint radius and unicycle limits."""
+
+    pose: Tuple[float, float, float]
+    radius: float
+    v_max: float
+    w_max: float
+
+
+@dataclass(frozen=True)
+class PersonSpec:
+    """One person: body height, clothing, scripted path and gestures."""
+
+    name: str
+    target: bool
+    height: float
+    yaw: Optional[float]
+    start_time: float
+    speeds: Tuple[float, ...]          # one per path segment
+    path: Tuple[Tuple[float, float], ...]
+    waits: Tuple[float, ...]           # one per waypoint
+    clothing: Clothing
+    gestures: Tuple[GestureEvent, ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario file; ``people[target_index]`` is the target."""
+
+    name: str
+    duration: float
+    map: MapSpec
+    robot: RobotSpec
+    people: Tuple[PersonSpec, ...]
+
+    @property
+    def target_index(self):
+        return next(i for i, p in enumerate(self.people) if p.target)
+
+
+# -- field readers: each names the field it rejects ------------------------------------------------
+
+def _number(value, where, low=-math.inf, high=math.inf, low_open=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError("%s: expected a number, got %r" % (where, value))
+    if value < low or value > high or (low_open and value == low):
+        bound = ("> %g" % low) if low_open else (">= %g" % low)
+        raise ValueError("%s: must be %s%s, got %r"
+                         % (where, bound, "" if high == math.inf else " and <= %g" % high, value))
+    return float(value)
+
+
+def _vector(value, where, n):
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise ValueError("%s: expected a list of %d numbers, got %r" % (where, n, value))
+    return tuple(_number(v, "%s[%d]" % (where, i)) for i, v in enumerate(value))
+
+
+def _color(value, where):
+    rgb = _vector(value, where, 3)
+    if any(c < 0 or c > 255 for c in rgb):
+        raise ValueError("%s: colour values must be 0..255, got %r" % (where, value))
+    return tuple(int(round(c)) for c in rgb)
+
+
+def _mapping(value, where, allowed, required=()):
+    if not isinstance(value, dict):
+        raise ValueError("%s: expected a mapping, got %r" % (where, value))
+    unknown = sorted(set(value) - set(allowed))
+    if unknown:
+        raise ValueError("%s: unknown field(s) %s (allowed: %s)" % (where, unknown, sorted(allowed)))
+    missing = [k for k in required if k not in value]
+    if missing:
+        raise ValueError("%s: missing field(s) %s" % (where, missing))
+    return value
+
+
+def _list(value, where):
+    if not isinstance(value, list):
+        raise ValueError("%s: expected a list, got %r" % (where, value))
+    return value
+
+
+def _material(value, where, default_color=(200, 200, 200)):
+    if value is None:
+        return Material(default_color)
+    spec = _mapping(value, where, ("color", "pattern", "color2", "scale"), ("color",))
+    pattern = spec.get("pattern", "solid")
+    if pattern not in PATTERNS:
+        raise ValueError("%s.pattern: must be one of %s, got %r" % (where, list(PATTERNS), pattern))
+    return Material(_color(spec["color"], where + ".color"), pattern,
+                    _color(spec.get("color2", [255, 255, 255]), where + ".color2"),
+                    _number(spec.get("scale", 0.1), where + ".scale", 0.01))
+
+
+def _clothing(value, where):
+    spec = _mapping(value, where, ("shirt", "pants", "skin", "hair"), ("shirt", "pants"))
+    return Clothing(_material(spec["shirt"], where + ".shirt"), _material(spec["pants"], where + ".pants"),
+                    _color(spec.get("skin", [224, 172, 135]), where + ".skin"),
+                    _color(spec.get("hair", [50, 30, 20]), where + ".hair"))
+
+
+def _wall(value, where, default_height):
+    spec = _mapping(value, where, ("from", "to", "thickness", "height", "color"), ("from", "to"))
+    start, end = _vector(spec["from"], where + ".from", 2), _vector(spec["to"], where + ".to", 2)
+    if start == end:
+        raise ValueError("%s: from and to are the same point %s" % (where, start))
+    color = spec.get("color")
+    return Wall(start, end, _number(spec.get("thickness", 0.1), where + ".thickness", 0.0, low_open=True),
+                _number(spec.get("height", default_height), where + ".height", 0.0, low_open=True),
+                Material(_color(color, where + ".color")) if color is not None else Material((205, 200, 190)))
+
+
+def _box(value, where):
+    spec = _mapping(value, where, ("center", "size", "yaw", "height", "color", "pattern", "color2", "scale"),
+                    ("center", "size"))
+    size = _vector(spec["size"], where + ".size", 2)
+    for i, s in enumerate(size):
+        _number(s, "%s.size[%d]" % (where, i), 0.0, low_open=True)
+    material = _material({k: spec[k] for k in ("color", "pattern", "color2", "scale") if k in spec}
+                         or {"color": [140, 100, 60]}, where)
+    return Box(_vector(spec["center"], where + ".center", 2), size, _number(spec.get("yaw", 0.0), where + ".yaw"),
+               _number(spec.get("height", 0.8), where + ".height", 0.0, low_open=True), material)
+
+
+def _border_walls(size, origin, height):
+    x0, y0 = origin
+    x1, y1 = x0 + size[0], y0 + size[1]
+    corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    material = Material((205, 200, 190))
+    return tuple(Wall(corners[i], corners[(i + 1) % 4], 0.1, height, material) for i in range(4))
+
+
+def _map(value, where):
+    spec = _mapping(value, where, ("size", "origin", "resolution", "border", "wall_height", "walls", "boxes"),
+                    ("size", "origin"))
+    size = _vector(spec["size"], where + ".size", 2)
+    for i, s in enumerate(size):
+        _number(s, "%s.size[%d]" % (where, i), 0.5)
+    origin = _vector(spec["origin"], where + ".origin", 2)
+    resolution = _number(spec.get("resolution", 0.05), where + ".resolution", 0.01, 0.5)
+    height = _number(spec.get("wall_height", 2.5), where + ".wall_height", 0.0, low_open=True)
+    border = spec.get("border", True)
+    if not isinstance(border, bool):
+        raise ValueError("%s.border: expected true or false, got %r" % (where, border))
+    walls = tuple(_wall(w, "%s.walls[%d]" % (where, i), height)
+                  for i, w in enumerate(_list(spec.get("walls", []), where + ".walls")))
+    boxes = tuple(_box(b, "%s.boxes[%d]" % (where, i))
+                  for i, b in enumerate(_list(spec.get("boxes", []), where + ".boxes")))
+    return MapSpec(size, origin, resolution, (_border_walls(size, origin, height) if border else ()) + walls, boxes)
+
+
+def _robot(value, where):
+    spec = _mapping(value, where, ("pose", "radius", "v_max", "w_max"), ("pose",))
+    return RobotSpec(_vector(spec["pose"], where + ".pose", 3),
+                     _number(spec.get("radius", 0.25), where + ".radius", 0.05, 1.0),
+                     _number(spec.get("v_max", 0.5), where + ".v_max", 0.0, low_open=True),
+                     _number(spec.get("w_max", 1.5), where + ".w_max", 0.0, low_open=True))
+
+
+def _gesture(value, where):
+    spec = _mapping(value, where, ("t", "gesture", "duration"), ("t", "gesture"))
+    if spec["gesture"] not in GESTURES:
+        raise ValueError("%s.gesture: must be one of %s, got %r" % (where, list(GESTURES), spec["gesture"]))
+    return GestureEvent(_number(spec["t"], where + ".t", 0.0), spec["gesture"],
+                        _number(spec.get("duration", 1.5), where + ".duration", 0.0, low_open=True))
+
+
+def _person(value, where):
+    spec = _mapping(value, where, ("name", "target", "height", "yaw", "start_time", "speed", "path",
+                                   "clothing", "gestures"), ("name", "path", "clothing"))
+    name = spec["name"]
+    if not isinstance(name, str) or not name:
+        raise ValueError("%s.name: expected a non-empty string, got %r" % (where, name))
+    target = spec.get("target", False)
+    if not isinstance(target, bool):
+        raise ValueError("%s.target: expected true or false, got %r" % (where, target))
+    points, waits = [], []
+    for i, waypoint in enumerate(_list(spec["path"], where + ".path")):
+        w = "%s.path[%d]" % (where, i)
+        if not isinstance(waypoint, list) or len(waypoint) not in (2, 3):
+            raise ValueError("%s: expected [x, y] or [x, y, wait_s], got %r" % (w, waypoint))
+        points.append(_vector(waypoint[:2], w, 2))
+        waits.append(_number(waypoint[2], w + "[2]", 0.0) if len(waypoint) == 3 else 0.0)
+    if not points:
+        raise ValueError("%s.path: needs at least one waypoint" % where)
+    speed = spec.get("speed", 0.5)
+    n_segments = len(points) - 1
+    if isinstance(speed, list):
+        if len(speed) != n_segments:
+            raise ValueError("%s.speed: %d speeds given for %d path segments" % (where, len(speed), n_segments))
+        speeds = tuple(_number(s, "%s.speed[%d]" % (where, i), 0.0, low_open=True) for i, s in enumerate(speed))
+    else:
+        speeds = (_number(speed, where + ".speed", 0.0, low_open=True),) * n_segments
+    yaw = spec.get("yaw")
+    gestures = tuple(_gesture(g, "%s.gestures[%d]" % (where, i))
+                     for i, g in enumerate(_list(spec.get("gestures", []), where + ".gestures")))
+    return PersonSpec(name, target, _number(spec.get("height", 1.75), where + ".height", 1.0, 2.2),
+                      None if yaw is None else _number(yaw, where + ".yaw"),
+                      _number(spec.get("start_time", 0.0), where + ".start_time", 0.0),
+                      speeds, tuple(points), tuple(waits), _clothing(spec["clothing"], where + ".clothing"),
+                      gestures)
+
+
+def parse_scenario(data, source="scenario"):
+    """A :class:`Scenario` from parsed YAML ``data``; ValueError naming the bad field otherwise."""
+    spec = _mapping(data, source, ("name", "duration", "map", "robot", "people"), ("map", "robot", "people"))
+    people = tuple(_person(p, "people[%d]" % i) for i, p in enumerate(_list(spec["people"], "people")))
+    names = [p.name for p in people]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ValueError("people: names must be unique, repeated: %s" % duplicates)
+    targets = [p.name for p in people if p.target]
+    if len(targets) != 1:
+        raise ValueError("people: exactly one person must have target: true, got %d (%s)" % (len(targets), targets))
+    return Scenario(str(spec.get("name", source)), _number(spec.get("duration", 60.0), "duration", 0.0, low_open=True),
+                    _map(spec["map"], "map"), _robot(spec["robot"], "robot"), people)
+
+
+def load_scenario(path):
+    """Read and validate the scenario YAML at ``path``."""
+    try:
+        with open(path) as handle:
+            data = yaml.safe_load(handle)
+    except OSError as exc:
+        raise ValueError("path: cannot read scenario %s (%s)" % (path, exc.strerror)) from exc
+    except yaml.YAMLError as exc:
+        raise ValueError("path: %s is not valid YAML (%s)" % (path, exc)) from exc
+    return parse_scenario(data, source=str(path))

@@ -1,0 +1,23 @@
+<launch>
+  <!-- The simulated RGB-D world of a scenario file with the move_base stand-in (test double for
+       move_base + AMCL). With sim_time:=true the simulator owns /clock and every node started
+       after this file follows it (the global /use_sim_time is set here). -->
+  <arg name="scenario" default="$(find followme)/test/scenarios/follow_l.yaml"/>
+  <arg name="sim_time" default="true"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="width" default="320"/>
+  <arg name="height" default="240"/>
+  <arg name="keypoints" default="$(find followme)/data/gestures/keypoint.csv"/>
+  <arg name="output" default="screen"/>
+  <param name="/use_sim_time" value="$(arg sim_time)"/>
+  <group ns="followme">
+    <node pkg="followme" type="sim_node" name="sim" output="$(arg output)" required="true">
+      <rosparam command="load" file="$(find followme)/config/sim.yaml"/>
+      <param name="scenario" value="$(arg scenario)"/>
+      <param name="real_time_factor" value="$(arg real_time_factor)"/>
+      <param name="width" value="$(arg width)"/>
+      <param name="height" value="$(arg height)"/>
+      <param name="keypoints" value="$(arg keypoints)"/>
+    </node>
+  </group>
+</launch>
