@@ -20,7 +20,7 @@ Published:
     target_pose (geometry_msgs/PoseStamped, ~map_frame): the filtered target position on the
         floor plane, heading = bearing from the camera; only while the filter is valid
     target_roi (sensor_msgs/RegionOfInterest): the target's box in the colour image, when seen
-    target_status (followme/TargetStatus): seen / tracking, distance d, lambda, margin, persons
+    target_status (followme/TargetStatus): seen / tracking, distance d, lambda, gap to the runner-up, persons
     persons (visualization_msgs/MarkerArray): every person's position and d, target in green
     ~debug_image (sensor_msgs/Image rgb8): masks, boxes, d per person, lambda (only when subscribed)
     /diagnostics (diagnostic_msgs/DiagnosticArray): input, rates, stage times, profile, tf
@@ -344,9 +344,9 @@ class PerceptionNode:
         if ident is not None and len(ident.distances):
             ordered = np.sort(ident.distances)
             msg.distance = float(ordered[0])
-            msg.margin = float(ordered[1] - ordered[0]) if len(ordered) > 1 else NAN
+            msg.gap_to_next = float(ordered[1] - ordered[0]) if len(ordered) > 1 else NAN
         else:
-            msg.distance = msg.margin = NAN
+            msg.distance = msg.gap_to_next = NAN
         self.pub_status.publish(msg)
 
     # -- profile and calibration ------------------------------------------------------------------
