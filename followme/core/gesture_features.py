@@ -86,3 +86,29 @@ def feature_matrix(hands, layout="xy"):
     width = N_LANDMARKS * LAYOUTS[layout]
     rows = [feature_vector(hand, layout) for hand in hands]
     return np.array(rows, dtype=np.float64).reshape(len(rows), width)
+
+
+def parse_landmarks(values, dims, normalised=False, width=640, height=480):
+    """Flat landmark values + their layout sizes (a Float32MultiArray's data and dim sizes:
+    [hands, 21, 2 or 3], or none for one hand of 42 / 63 values) -> (n, 21, c) landmarks in pixels;
+    ``normalised`` values are scaled by the image ``width`` / ``height``."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size == 0:
+        return np.zeros((0, N_LANDMARKS, 2))
+    if dims:
+        shape = tuple(int(d) for d in dims)
+        if len(shape) != 3 or shape[1] != N_LANDMARKS or shape[2] not in (2, 3) \
+                or int(np.prod(shape)) != values.size:
+            raise ValueError("dims must be [hands, 21, 2 or 3] matching %d values, got %s"
+                             % (values.size, list(shape)))
+    elif values.size in (2 * N_LANDMARKS, 3 * N_LANDMARKS):
+        shape = (1, N_LANDMARKS, values.size // N_LANDMARKS)
+    else:
+        raise ValueError("values: %d values without a layout (need 42 or 63)" % values.size)
+    hands = values.reshape(shape).copy()
+    if normalised:
+        hands[:, :, 0] *= width
+        hands[:, :, 1] *= height
+        if shape[2] == 3:
+            hands[:, :, 2] *= width
+    return hands

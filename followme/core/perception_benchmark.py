@@ -17,7 +17,6 @@ is calibrated on the person of the bag frames (flipped and shifted crops) before
 """
 import argparse
 import glob
-import importlib.util
 import json
 import logging
 import os
@@ -37,9 +36,9 @@ from followme.core.segmentation import PersonInstance, Segmenter, make_segmenter
 
 log = logging.getLogger(__name__)
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 DEFAULT_DATA = os.path.normpath(os.path.join(REPO, "..", "shared", "data", "mot17-mini"))
-BAG_HELPER = os.path.join(REPO, "test", "rgbd_bags.py")
+DEFAULT_BAGS = os.path.join(REPO, "test", "data", "rgbd")
 SIZE = (640, 480)
 # a RealSense D435 colour camera at 640x480, roughly
 SYNTHETIC_CAMERA = PinholeCamera(fx=615.0, fy=615.0, cx=319.5, cy=239.5, width=SIZE[0], height=SIZE[1])
@@ -191,19 +190,10 @@ def _near_blob(depth: np.ndarray, x0: int = 200, x1: int = 440, near: float = 1.
     return None if n < 2 else labels == 1 + np.argmax(stats[1:, cv2.CC_STAT_AREA])
 
 
-def bag_scenes() -> List[Scene]:
-    """The real RGB-D bag frames (one person, real depth), or [] when they cannot be read."""
-    if not os.path.isfile(BAG_HELPER):
-        log.warning("no %s: the real bag frames are left out", BAG_HELPER)
-        return []
-    spec = importlib.util.spec_from_file_location("rgbd_bags", BAG_HELPER)
-    helper = importlib.util.module_from_spec(spec)
-    try:
-        spec.loader.exec_module(helper)
-        frames = helper.load_frames()
-    except ImportError as exc:
-        log.warning("cannot read the bag frames (%s): they are left out", exc)
-        return []
+def bag_scenes(frames) -> List[Scene]:
+    """Scenes of real RGB-D frames with one person (objects with .rgb, .depth metres, .K, .width,
+    .height, .name, as :func:`followme.ros.rgbd_bag.read_rgbd_bag` gives), the person's mask
+    taken from the near depth blob."""
     scenes = []
     for f in frames:
         mask = _near_blob(f.depth)
@@ -215,6 +205,22 @@ def bag_scenes() -> List[Scene]:
         camera = PinholeCamera.from_intrinsics(f.K, f.width, f.height)
         scenes.append(Scene("bag " + f.name, Frame(f.rgb, f.depth, camera, 0.0), [truth]))
     return scenes
+
+
+def read_bags(bag_reader, folder) -> list:
+    """Every frame of the bags in ``folder``; [] (with a warning) when there are none or they fail."""
+    paths = sorted(glob.glob(os.path.join(folder, "*.bag")))
+    if not paths:
+        log.warning("no bags in %s: the real bag frames are left out", folder)
+        return []
+    frames = []
+    for path in paths:
+        try:
+            # recorded depth may be stamped a few hundred ms from its colour image
+            frames += bag_reader(path, slop=0.5)
+        except (OSError, ValueError) as exc:
+            log.warning("cannot read %s (%s): left out", path, exc)
+    return frames
 
 
 def calibrate_target(extractor: FeatureExtractor, scenes: Sequence[Scene]):
@@ -296,6 +302,9 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
                         help="Re-ID backend (default %(default)s)")
     parser.add_argument("--extractor-weights", help="weights file for the Re-ID backend")
     parser.add_argument("--device", default="cpu", help="Re-ID device: cpu, cuda or auto (default cpu)")
+    parser.add_argument("--bags", default=DEFAULT_BAGS,
+                        help="folder of RGB-D bags with one person in view, for the 1-person row "
+                             "(default: the real bags in test/data/rgbd)")
     parser.add_argument("--no-bags", action="store_true", help="leave out the real bag frames")
     parser.add_argument("--json", action="store_true", help="print one JSON list instead of the table")
     args = parser.parse_args(argv)
@@ -308,8 +317,13 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
 
 
 def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = None,
-         extractor: Optional[FeatureExtractor] = None) -> int:
-    """Run the benchmark; ``segmenter`` / ``extractor`` replace the named backends (tests)."""
+         extractor: Optional[FeatureExtractor] = None, bag_reader=None) -> int:
+    """Run the benchmark; ``segmenter`` / ``extractor`` replace the named backends (tests).
+
+    ``bag_reader(path) -> frames`` reads the ``--bags`` (the script passes
+    :func:`followme.ros.rgbd_bag.read_rgbd_bag`; this module stays ROS-free); without one the
+    bag frames are left out.
+    """
     args = parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="[%(levelname)s] %(name)s: %(message)s")
     import torch
@@ -328,7 +342,7 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
     if extractor is None:
         params = {"weights": args.extractor_weights} if args.extractor_weights else {}
         extractor = make_extractor(args.extractor, device=args.device, num_threads=args.threads, **params)
-    bags = [] if args.no_bags else bag_scenes()
+    bags = [] if args.no_bags or bag_reader is None else bag_scenes(read_bags(bag_reader, args.bags))
     scenes_by_count = {}
     for count in args.counts:
         scenes = mot_scenes(args.data, count, args.scenes) + (bags if count == 1 else [])

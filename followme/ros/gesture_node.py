@@ -35,44 +35,19 @@ Services: none.
 import os
 import threading
 
-import numpy as np
 import rospy
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from sensor_msgs.msg import Image, RegionOfInterest
 from std_msgs.msg import Float32MultiArray, String
 
 from followme.cfg import GesturesConfig
-from followme.core.gesture_features import N_LANDMARKS
+from followme.core.gesture_features import parse_landmarks
 from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer, expand_box
 from followme.ros.rosout_logging import route_core_logging
 
 DEFAULT_MODEL = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "data", "gestures", "gesture_svm.joblib")
 ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
-
-
-def parse_landmarks(values, dims, normalised=False, width=640, height=480):
-    """Float32MultiArray data + its layout sizes -> (n, 21, c) landmarks in pixels."""
-    values = np.asarray(values, dtype=np.float64)
-    if values.size == 0:
-        return np.zeros((0, N_LANDMARKS, 2))
-    if dims:
-        shape = tuple(int(d) for d in dims)
-        if len(shape) != 3 or shape[1] != N_LANDMARKS or shape[2] not in (2, 3) \
-                or int(np.prod(shape)) != values.size:
-            raise ValueError("dims must be [hands, 21, 2 or 3] matching %d values, got %s"
-                             % (values.size, list(shape)))
-    elif values.size in (2 * N_LANDMARKS, 3 * N_LANDMARKS):
-        shape = (1, N_LANDMARKS, values.size // N_LANDMARKS)
-    else:
-        raise ValueError("values: %d values without a layout (need 42 or 63)" % values.size)
-    hands = values.reshape(shape).copy()
-    if normalised:
-        hands[:, :, 0] *= width
-        hands[:, :, 1] *= height
-        if shape[2] == 3:
-            hands[:, :, 2] *= width
-    return hands
 
 
 def _param(name, default, check, requirement):

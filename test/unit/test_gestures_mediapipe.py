@@ -29,7 +29,7 @@ def test_no_command_from_real_frames_of_a_standing_person(rgbd_frames):
 
 
 def test_node_parses_landmark_arrays():
-    from followme.ros.gesture_node import parse_landmarks
+    from followme.core.gesture_features import parse_landmarks
 
     one = parse_landmarks(np.arange(42), [])
     assert one.shape == (1, 21, 2) and one[0, 1, 1] == 3

@@ -8,7 +8,7 @@ import torch
 from followme.core import reid, target_model
 from followme.core.reid import (MobileNetV2ImageNetExtractor, OnnxExtractor, ResNet50IbnExtractor,
                                 make_extractor, masked_crop, preprocess)
-from followme.core.reid_models import MobileNetV2Features, ResNet50IbnA
+from followme.core.reid_models import ResNet50IbnA
 
 torch.set_num_threads(1)
 

@@ -69,6 +69,7 @@ def test_d_world_collisions_odometry_and_camera_pose():
     (mx, my, myaw), (ox, oy, oyaw) = drifting.map_to_odom(), drifting.odometry.pose
     composed = (mx + math.cos(myaw) * ox - math.sin(myaw) * oy, my + math.sin(myaw) * ox + math.cos(myaw) * oy)
     assert composed == pytest.approx(drifting.base.pose[:2])                 # map -> odom -> base = truth
+    assert math.remainder(myaw + oyaw - drifting.base.pose[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
     assert math.hypot(ox - (drifting.base.pose[0] + 1.0), oy - drifting.base.pose[1]) > 1e-3   # odom drifted
     noisy = Odometry(noise_v=0.1, noise_w=0.1, seed=1)
     for _ in range(100):
