@@ -16,7 +16,6 @@ MOT17 is CC BY-NC-SA 3.0 (non-commercial): it is read from the path given, never
 Run ``scripts/evaluate_detection --data ../shared/data/mot17-mini --backend hog_selfie``.
 """
 import argparse
-import ast
 import configparser
 import glob
 import json
@@ -29,6 +28,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+
+from followme.core.cli_args import key_value
 
 log = logging.getLogger(__name__)
 
@@ -161,16 +162,6 @@ def evaluate_sequence(segmenter, frames: Sequence[Frame], iou_threshold: float =
                 f1=total.f1, ms_per_frame=float(np.median(times)) if times else None)
 
 
-def _param(text: str) -> Tuple[str, object]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"--param wants key=value, got {text!r}")
-    try:
-        return key, ast.literal_eval(value)
-    except (ValueError, SyntaxError):
-        return key, value
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: print P/R/F1 per sequence of ``--data`` for ``--backend``."""
     from followme.core.segmentation import make_segmenter
@@ -179,7 +170,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--data", required=True, help="a MOTChallenge sequence or a folder of them")
     parser.add_argument("--backend", default="hog_selfie", help="segmenter name (default hog_selfie)")
-    parser.add_argument("--param", action="append", type=_param, default=[], metavar="KEY=VALUE",
+    parser.add_argument("--param", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                         help="segmenter parameter, repeatable (e.g. working_width=1920)")
     parser.add_argument("--iou", type=float, default=0.5, help="IoU for a match (default 0.5)")
     parser.add_argument("--min-visibility", type=float, default=0.5,

@@ -42,6 +42,9 @@ Parameters (config/perception.yaml; read once at start):
         against "alone in view" during calibration (bystanders in the background)
     ~t_exp (float s, 3.0), ~process_noise (float, 0.5), ~measurement_noise (float m, 0.1)
     ~min_depth, ~max_depth (float m, 0.3, 8.0), ~erode_px (int, 3), ~centroid_method (median)
+    ~adapt (bool, false), ~adapt_params (dict): online adaptation of the target model
+        (followme.core.adaptation.AdaptiveIdentifier: damped mu/sigma updates from clear frames,
+        distractor guard, a discriminator trained on the other people in view); opt-in
 Dynamic reconfigure (cfg/Perception.cfg): threshold_k, t_exp, and detection_score (the
     segmenter's minimum score; starts at the backend's own value from ~segmenter_params).
 """
@@ -64,6 +67,7 @@ from visualization_msgs.msg import MarkerArray
 import diagnostic_updater
 
 from followme.cfg import PerceptionConfig
+from followme.core.adaptation import AdaptiveIdentifier
 from followme.core.pipeline import Frame, PerceptionPipeline
 from followme.core.reid import CalibrationCollector, CalibrationError, ProfileError, TargetModel, make_extractor
 from followme.core.segmentation import make_segmenter
@@ -102,8 +106,10 @@ def read_params():
         "max_depth": float(rospy.get_param("~max_depth", 8.0)),
         "erode_px": int(rospy.get_param("~erode_px", 3)),
         "centroid_method": rospy.get_param("~centroid_method", "median"),
+        "adapt": bool(rospy.get_param("~adapt", False)),
+        "adapt_params": rospy.get_param("~adapt_params", {}),
     }
-    for name in ("segmenter_params", "extractor_params"):
+    for name in ("segmenter_params", "extractor_params", "adapt_params"):
         if not isinstance(p[name], dict):
             raise ValueError("~%s must be a dict, got %r" % (name, p[name]))
     for name in ("tf_timeout", "sync_slop", "t_exp", "calibration_timeout", "calibration_max_distance"):
@@ -172,7 +178,8 @@ class PerceptionNode:
         self.latest = None                    # the newest synchronised message tuple
         self.camera_info = None
         self.calibration = None               # a CalibrationCollector while calibrating
-        self.model = None                     # the TargetModel (None until calibrated / loaded)
+        self._model = None                    # the calibrated / loaded TargetModel, or None
+        self.adapter = None                   # its AdaptiveIdentifier with ~adapt
         self.profile_message = "no profile"
         self.tf_ok = None
         self.last_result = None
@@ -287,6 +294,9 @@ class PerceptionNode:
         positions = [None if (to_map is None or person.centroid_camera is None)
                      else conversions.apply_transform(to_map, person.centroid_camera)
                      for person in result.persons]
+        with self.lock:
+            if self.adapter is not None and result.persons and not calibrating:
+                self._identify_adaptively(result, positions, frame.stamp)
         target = result.target
         with self.lock:
             if target is not None and positions[result.target_index] is not None:
@@ -310,6 +320,30 @@ class PerceptionNode:
             msg = self.bridge.cv2_to_imgmsg(image, encoding="rgb8")
             msg.header = colour_msg.header
             self.pub_debug.publish(msg)
+
+    @property
+    def model(self):
+        """The TargetModel in use: the adapted one with ~adapt, else the calibrated one."""
+        return self.adapter.model if self.adapter is not None else self._model
+
+    def _set_model(self, model, calibration_features=None):
+        """Use ``model`` (None: none); with ~adapt, start a new AdaptiveIdentifier from it."""
+        self._model = model
+        self.adapter = None
+        if model is not None and self.params["adapt"]:
+            self.adapter = AdaptiveIdentifier(model, calibration_features=calibration_features,
+                                              **self.params["adapt_params"])
+        self.filter.reset()
+
+    def _identify_adaptively(self, result, positions, stamp):
+        """Replace the paper's identification of ``result`` by the adapter's (which also learns)."""
+        features = np.stack([p.feature for p in result.persons])
+        ident = self.adapter.identify(features, predicted_position=self.filter.predict(stamp),
+                                      positions=positions, stamp=stamp)
+        result.identification = ident
+        result.target_index = ident.index
+        for person, distance in zip(result.persons, ident.distances):
+            person.distance = float(distance)
 
     def _counts_for_calibration(self, person):
         """A person counts for "alone in view" unless localised beyond ~calibration_max_distance."""
@@ -366,8 +400,7 @@ class PerceptionNode:
         model = TargetModel.load(path, expected_extractor=self.extractor.name, expected_dim=self.extractor.dim)
         model = model.with_k(self.params["threshold_k"])
         with self.lock:
-            self.model = model
-            self.filter.reset()
+            self._set_model(model)
         self.profile_message = "profile %s (lambda %.3f, %d samples)" % (
             path, model.threshold, model.n_calibration + model.n_threshold)
         rospy.loginfo("perception_node: loaded %s", self.profile_message)
@@ -396,7 +429,10 @@ class PerceptionNode:
     def _handle_reset(self, _req):
         with self.lock:
             self.filter.reset()
-        return TriggerResponse(success=True, message="target position forgotten; profile kept")
+            if self.adapter is not None:
+                self.adapter.reset()
+        return TriggerResponse(success=True, message="target position forgotten; profile kept"
+                               + ("; adaptation restarted from the calibration" if self.adapter else ""))
 
     def _handle_calibrate(self, req):
         samples = int(req.samples) or (0 if req.duration > 0 else self.params["calibration_samples"])
@@ -442,8 +478,7 @@ class PerceptionNode:
         except (OSError, ValueError) as exc:
             message += "; NOT saved: %s" % exc
         with self.lock:
-            self.model = model
-            self.filter.reset()
+            self._set_model(model, calibration_features=collector.features)
         self.profile_message = "calibrated profile (lambda %.3f, %d samples)" % (model.threshold, collector.used)
         rospy.loginfo("perception_node: %s", message)
         return CalibrateResponse(success=True, message=message, threshold=model.threshold,
@@ -458,8 +493,8 @@ class PerceptionNode:
         """
         with self.lock:
             self.params["threshold_k"] = config.threshold_k
-            if self.model is not None:
-                self.model = self.model.with_k(config.threshold_k)
+            if self._model is not None and self._model.k != config.threshold_k:
+                self._set_model(self._model.with_k(config.threshold_k))
             self.filter.t_exp = self.params["t_exp"] = config.t_exp
             current = self.segmenter.score_threshold_value
             if not self._reconfigured and current is not None:

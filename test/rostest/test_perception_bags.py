@@ -62,6 +62,7 @@ class PerceptionBagsTest(unittest.TestCase):
         self.assertTrue(os.path.isfile("/tmp/followme_rostest/perception/target_calibration.png"))
 
     def test_2_target_pose_in_map_at_the_expected_range(self):
+        self.assertEqual(rospy.get_param(NS + "perception/adapt"), rospy.get_param("~adapt", False))
         pose = wait_for(NS + "target_pose", PoseStamped)
         self.assertEqual(pose.header.frame_id, "map")
         distance = math.hypot(pose.pose.position.x, pose.pose.position.y)
@@ -123,6 +124,8 @@ class PerceptionBagsTest(unittest.TestCase):
         self.check_bad_input("nan_depth", "no valid pixel")
 
     def test_8_missing_camera_info(self):
+        if not rospy.get_param("~noinfo_node", True):
+            self.skipTest("this launch has no perception node without camera_info")
         status = diagnostic("followme_noinfo/perception: input", contains="no camera_info")
         self.assertIsNotNone(status)
         self.assertIn("no camera_info", status.message)
