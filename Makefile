@@ -122,7 +122,7 @@ rostest: setup
 
 # The main job -----------------------------------------------------------------------------------
 demo: setup
-	@$(WS_ENV) && cd $(REPO) && roslaunch followme demo.launch
+	@$(WS_ENV) && cd $(REPO) && python scripts/run_demo
 
 clean:
 	rm -rf $(VENV) $(WS)

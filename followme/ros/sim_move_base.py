@@ -13,6 +13,8 @@ pursuit.
 * No path (goal in a wall or a person, or enclosed), at once or for ``blocked_timeout`` while
   driving: ABORTED with the planner's reason.
 * Feedback: the base pose in the map frame, once per ``feedback_every`` steps.
+* Fault injection (scenario tests): for each time of ``abort_at``, the first goal active at or
+  after it is ABORTED ("injected fault").
 
 There is no execute thread: :meth:`step` is called by the simulator once per world step, so
 goal handling is deterministic in simulated time.
@@ -34,12 +36,13 @@ def _yaw(q):
 class MoveBaseStandIn:
     """The ``move_base`` action server of the simulator (see the module docstring)."""
 
-    def __init__(self, navigator, map_frame, name="move_base", feedback_every=5):
+    def __init__(self, navigator, map_frame, name="move_base", feedback_every=5, abort_at=()):
         self.navigator = navigator
         self.map_frame = map_frame
         self.feedback_every = int(feedback_every)
         self.goal = None                  # (x, y, yaw) of the active goal
         self.steps = 0
+        self.abort_at = sorted(abort_at)  # injected faults still to come
         self.server = actionlib.SimpleActionServer(name, MoveBaseAction, auto_start=False)
         self.server.start()
 
@@ -55,6 +58,12 @@ class MoveBaseStandIn:
             return 0.0, 0.0
         if self.goal is None or not self.server.is_active():
             return None
+        if self.abort_at and t >= self.abort_at[0]:
+            self.abort_at.pop(0)
+            self.navigator.cancel()
+            self.goal = None
+            self.server.set_aborted(MoveBaseResult(), "injected fault (abort_goals_at)")
+            return 0.0, 0.0
         v, w, state, message = self.navigator.step(t, pose, people)
         if state == SUCCEEDED:
             self.goal = None

@@ -43,6 +43,13 @@ Parameters:
         ~cmd_vel_timeout (0.5 s), ~keypoints (data/gestures/keypoint.csv of this package),
         ~map_frame ~odom_frame ~base_frame ~camera_frame ~optical_frame (map, odom, base_link,
         camera_link, camera_color_optical_frame).
+    Scenario tests (fault injection and a deterministic start):
+    ~wait_for_services (list of str, []): the world does not start (no /clock, no camera) until
+        these services exist, e.g. perception's calibrate: scenario time 0 = the pipeline is up.
+    ~camera_outages (list of [start, end] s, []): no camera topics (colour, depth, info, mask,
+        target_roi, hand_landmarks) while start <= t < end: a camera that stops publishing.
+    ~abort_goals_at (list of s, []): for each time, the move_base stand-in aborts the first goal
+        active at or after it (an injected navigation failure).
 """
 import math
 import os
@@ -90,6 +97,23 @@ def _steps(name, period, dt):
     if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
         raise ValueError("~%s = %r must be a whole multiple of ~dt = %r" % (name, period, dt))
     return int(round(steps))
+
+
+def _times(name):
+    values = rospy.get_param("~" + name, [])
+    if not isinstance(values, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                               for v in values):
+        raise ValueError("~%s must be a list of times (s), got %r" % (name, values))
+    return sorted(float(v) for v in values)
+
+
+def _intervals(name):
+    values = rospy.get_param("~" + name, [])
+    if not isinstance(values, list) or not all(
+            isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v) and v[0] < v[1]
+            for v in values):
+        raise ValueError("~%s must be a list of [start, end] times (s) with start < end, got %r" % (name, values))
+    return [(float(a), float(b)) for a, b in values]
 
 
 class SimNode:
@@ -142,6 +166,9 @@ class SimNode:
         self.twist, self.twist_time = (0.0, 0.0), -math.inf
         self.last_visible = set()
         self.wall_start = time.time()       # reset when spin() starts
+        self.wait_for_services = [str(name) for name in rospy.get_param("~wait_for_services", [])]
+        self.camera_outages = _intervals("camera_outages")
+        self.abort_goals_at = _times("abort_goals_at")
 
     # -- time ------------------------------------------------------------------------------------
     def stamp(self):
@@ -171,7 +198,7 @@ class SimNode:
             msgs.transform(f["camera_frame"], f["optical_frame"], stamp, 0.0, 0.0, 0.0, msgs.OPTICAL_ROTATION)])
         self.map_pub.publish(msgs.occupancy_grid(self.world.occupied, self.world.origin, self.world.resolution,
                                                  stamp, f["map_frame"]))
-        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"])
+        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"], abort_at=self.abort_goals_at)
 
     def on_twist(self, msg):
         with self.lock:
@@ -194,7 +221,7 @@ class SimNode:
             self.clock_pub.publish(Clock(clock=stamp))
         self.publish_tf(stamp)
         visible = None
-        if index % self.camera_every == 0:
+        if index % self.camera_every == 0 and not any(a <= world.t < b for a, b in self.camera_outages):
             visible = self.publish_camera(people, stamp)
         if index % self.truth_every == 0:
             if visible is None:
@@ -282,6 +309,9 @@ def main():
         rospy.logfatal("sim_node: %s", exc)
         sys.exit(2)
     node.advertise()
+    for name in node.wait_for_services:
+        rospy.loginfo("sim_node: waiting for service %s before starting the world", name)
+        rospy.wait_for_service(name)
     rospy.loginfo("sim_node: scenario %r, %d people, camera %dx%d every %.3f s, dt %.3f s, %s",
                   node.scenario.name, len(node.scenario.people), node.intrinsics.width, node.intrinsics.height,
                   node.camera_every * node.dt, node.dt,

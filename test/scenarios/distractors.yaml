@@ -1,9 +1,11 @@
 # Scenario 2 (issue 7): while the robot follows the target along x, two people cross between them:
 # first a look-alike (same red-and-white striped shirt but narrower stripes, grey trousers, fair
 # hair; it then walks away to the left), then a person in green checks crossing the other way.
-# The robot must keep following the target.
+# The robot must keep following the target. As in follow_l the target is calibrated alone first
+# (stands 1 s, walks a small loop, faces the robot at t = 6.75 s), shows "follow" at t = 8 s and
+# leaves at t = 10.75 s.
 name: distractors
-duration: 60.0
+duration: 50.0
 map:
   size: [14.0, 9.0]
   origin: [-2.0, -4.5]
@@ -16,20 +18,18 @@ people:
   - name: target
     target: true
     height: 1.75
-    yaw: 3.14159
-    start_time: 9.0
-    speed: 0.35
-    path: [[2.5, 0.0], [9.0, 0.0], [10.0, 1.5]]
+    speed: [0.4, 0.4, 0.4, 0.4, 0.4, 0.35, 0.35]
+    path: [[2.8, 0.0, 1.0], [2.5, 0.4], [2.2, 0.0], [2.5, -0.4], [2.8, 0.0], [2.5, 0.0, 4.0], [9.0, 0.0], [10.0, 1.5]]
     clothing:
       shirt: {color: [200, 35, 35], pattern: hstripes, color2: [235, 235, 235], scale: 0.1}
       pants: {color: [40, 55, 120]}
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 6.0, gesture: follow, duration: 2.0}
+      - {t: 8.0, gesture: follow, duration: 2.0}
   - name: lookalike
     height: 1.72
-    start_time: 14.0
+    start_time: 16.0
     speed: 0.7
     path: [[5.3, -4.0], [5.3, 2.5], [2.0, 3.8]]
     clothing:
@@ -39,7 +39,7 @@ people:
       hair: [190, 150, 90]
   - name: crosser
     height: 1.82
-    start_time: 22.0
+    start_time: 24.0
     speed: 0.8
     path: [[8.1, 4.0], [8.1, -4.0]]
     clothing:

@@ -1,8 +1,10 @@
 # Scenario 1 (issue 7): the target walks an L-shaped path of 10 m (6 m along x, 4 m along y)
-# around a block of shelves; a bystander stands by the far wall. The target faces the robot while
-# it is calibrated, shows "follow" at t = 6 s and leaves at t = 9 s.
+# around a block of shelves; a bystander stands near the desk side. While the scenario director
+# calibrates the target (60 frames, t = 0..6.5 s) it stands 1 s, then walks a small loop in front
+# of the robot (front, sides and back in view), alone; it faces the robot at t = 6.75 s, shows
+# "follow" at t = 8 s and leaves at t = 10.75 s.
 name: follow_l
-duration: 60.0
+duration: 45.0
 map:
   size: [13.0, 10.0]
   origin: [-2.0, -3.5]
@@ -17,21 +19,20 @@ people:
   - name: target
     target: true
     height: 1.75
-    yaw: 3.14159
-    start_time: 9.0
+    start_time: 0.0
     speed: 0.4
-    path: [[2.0, 0.0], [8.0, 0.0], [8.0, 4.0]]
+    path: [[2.3, 0.0, 1.0], [2.0, 0.4], [1.7, 0.0], [2.0, -0.4], [2.3, 0.0], [2.0, 0.0, 4.0], [8.0, 0.0], [8.0, 4.0]]
     clothing:
       shirt: {color: [200, 35, 35], pattern: hstripes, color2: [235, 235, 235], scale: 0.1}
       pants: {color: [40, 55, 120]}
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 6.0, gesture: follow, duration: 2.0}
+      - {t: 8.0, gesture: follow, duration: 2.0}
   - name: bystander
     height: 1.68
     yaw: 1.5708
-    path: [[10.0, -3.0]]
+    path: [[6.0, -3.0]]
     clothing:
       shirt: {color: [40, 140, 70], pattern: logo, color2: [250, 250, 250], scale: 0.06}
       pants: {color: [170, 150, 110]}

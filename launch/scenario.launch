@@ -1,0 +1,81 @@
+<launch>
+  <!-- One closed-loop scenario: the simulated world (sim.launch) + the real followme pipeline
+       (perception with the ground_truth segmenter and the Re-ID network, gestures fed by the
+       simulator's hand landmarks, follower driving the move_base stand-in), a director that
+       calibrates the target through perception's calibrate service and injects scripted faults,
+       and a monitor that writes metrics.json + timeline.json to output_dir when the scenario ends.
+       Example: roslaunch followme scenario.launch name:=follow_l rviz:=true
+       Used by test/rostest/scenario_*.test and scripts/run_demo. -->
+  <arg name="name" default="follow_l" doc="scenario name: test/scenarios/NAME.yaml"/>
+  <arg name="scenario" default="$(find followme)/test/scenarios/$(arg name).yaml" doc="scenario YAML"/>
+  <arg name="real_time_factor" default="1.0" doc="simulated seconds per wall second"/>
+  <arg name="rviz" default="false" doc="open config/followme.rviz"/>
+  <arg name="profile_dir" default="/tmp/followme_$(arg name)" doc="where calibrate writes target.npz"/>
+  <arg name="output_dir" default="/tmp/followme_$(arg name)" doc="where the monitor writes metrics.json"/>
+  <arg name="exit_when_done" default="false" doc="the monitor ends the launch when the scenario ends (demo)"/>
+  <arg name="calibration_samples" default="60" doc="frames of the target alone for the calibrate call"/>
+  <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d: noise-free renders make consecutive
+       calibration frames near duplicates, so sigma_d underestimates new views (paper k = 2 on a camera)"/>
+  <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
+  <arg name="camera_outages" default="[]" doc="sim: [[start, end], ...] s without camera topics"/>
+  <arg name="abort_goals_at" default="[]" doc="sim: [t, ...] s at which the active goal is aborted"/>
+  <arg name="false_follow_tolerance" default="0.75" doc="m, see followme.sim.metrics"/>
+  <arg name="output" default="log" doc="node output: screen or log"/>
+
+  <include file="$(find followme)/launch/sim.launch">
+    <arg name="scenario" value="$(arg scenario)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
+  <!-- sim_node: start the world once perception serves calibrate (scenario t = 0: pipeline up) -->
+  <rosparam param="/followme/sim/wait_for_services">[/followme/calibrate]</rosparam>
+  <rosparam param="/followme/sim/camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
+  <rosparam param="/followme/sim/abort_goals_at" subst_value="true">$(arg abort_goals_at)</rosparam>
+
+  <group ns="followme">
+    <node pkg="followme" type="perception_node" name="perception" output="$(arg output)"
+          respawn="true" respawn_delay="1">
+      <rosparam command="load" file="$(find followme)/config/perception.yaml"/>
+      <param name="segmenter" value="ground_truth"/>
+      <param name="extractor" value="mobilenetv2_imagenet"/>
+      <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
+      <param name="calibration_plot" value="false"/>
+      <param name="threshold_k" value="$(arg threshold_k)"/>
+    </node>
+
+    <node pkg="followme" type="gesture_node" name="gestures" output="$(arg output)">
+      <rosparam command="load" file="$(find followme)/config/gestures.yaml"/>
+      <param name="model" value="$(find followme)/data/gestures/gesture_svm.joblib"/>
+      <!-- only the simulator's landmark rows feed it: no MediaPipe on rendered frames -->
+      <remap from="camera/color/image_raw" to="sim/no_image"/>
+    </node>
+
+    <node pkg="followme" type="follower_node" name="follower" output="$(arg output)">
+      <rosparam command="load" file="$(find followme)/config/follower.yaml"/>
+      <param name="move_base_action" value="/followme/move_base"/>
+      <param name="map_frame" value="map"/>
+      <param name="base_frame" value="base_link"/>
+    </node>
+
+    <node pkg="followme" type="scenario_director" name="director" output="screen">
+      <param name="calibration_samples" value="$(arg calibration_samples)"/>
+      <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
+      <rosparam param="events" subst_value="true">$(arg events)</rosparam>
+    </node>
+
+    <node pkg="followme" type="scenario_monitor" name="monitor" output="screen"
+          required="$(arg exit_when_done)">
+      <param name="scenario" value="$(arg scenario)"/>
+      <param name="output_dir" value="$(arg output_dir)"/>
+      <param name="exit_when_done" value="$(arg exit_when_done)"/>
+      <param name="false_follow_tolerance" value="$(arg false_follow_tolerance)"/>
+      <rosparam command="load" file="$(find followme)/config/follower.yaml" ns="follower"/>
+    </node>
+  </group>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="followme_rviz"
+        args="-d $(find followme)/config/followme.rviz">
+    <remap from="/map" to="/followme/map"/>
+    <remap from="/move_base/current_goal" to="/followme/move_base/current_goal"/>
+  </node>
+</launch>

@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""rostest node for the closed-loop scenarios: waits for scenario_monitor's metrics, then checks.
+
+``~checks`` (a dict, from the .test file) says what to check; each key present is one test:
+    final_distance_max (m), min_distance_min (m), collisions_max, false_follow_max_s,
+    false_goals_max, goals_inside_safety_max, states_in_order [names]: the follower visits them in
+    this order, search_toward_bearing (true): every Search turns first toward the last bearing,
+    wait_stop {t, within, until}: Wait and |v| < 0.05 m/s from t + within to until,
+    resume {t, within}: Follow and moving within ``within`` s after t,
+    outage {start, end, stop_within, recover_within}: stopped, only in-place goals, then Follow,
+    abort {after, retry_within}: a goal aborted after ``after`` and a goal sent within retry_within,
+    restart {after, within}: perception back (calibrated, target_pose) within ``within`` s of the
+        kill after ``after``, and only the director's first calibration.
+``~timeout`` (wall s): how long to wait for the metrics.
+"""
+import json
+import math
+import os
+import unittest
+
+import rospy
+import rostest
+from std_msgs.msg import String
+
+from followme.sim.metrics import ScenarioRecord
+
+STOPPED = 0.05        # m/s
+MOVING = 0.1          # m/s
+IN_PLACE = 0.3        # m: a goal this close to the robot is a rotation, not a drive
+
+
+class ScenarioTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_scenario")
+        cls.checks = rospy.get_param("~checks", {})
+        msg = rospy.wait_for_message("/followme/sim/metrics", String, timeout=float(rospy.get_param("~timeout", 240)))
+        data = json.loads(msg.data)
+        cls.metrics = data["metrics"]
+        with open(os.path.join(data["output_dir"], "timeline.json")) as handle:
+            cls.record = ScenarioRecord.from_timeline(json.load(handle))
+        rospy.loginfo("test_scenario: metrics %s", json.dumps(cls.metrics, sort_keys=True))
+
+    def check(self, name):
+        if name not in self.checks:
+            self.skipTest("%s not asked for in ~checks" % name)
+        return self.checks[name]
+
+    def test_calibrated_at_start(self):
+        events = [e for e in self.record.events if e[1].startswith("calibrat")]
+        self.assertTrue(events and events[0][1].startswith("calibrated"), events)
+
+    def test_final_distance(self):
+        self.assertLessEqual(self.metrics["final_distance_m"], self.check("final_distance_max"), self.metrics)
+
+    def test_min_distance(self):
+        self.assertGreaterEqual(self.metrics["min_distance_m"], self.check("min_distance_min"), self.metrics)
+
+    def test_collisions(self):
+        self.assertLessEqual(self.metrics["collisions"], self.check("collisions_max"), self.metrics)
+
+    def test_false_follow(self):
+        self.assertLessEqual(self.metrics["false_follow_s"], self.check("false_follow_max_s"), self.metrics)
+
+    def test_false_goals(self):
+        self.assertLessEqual(self.metrics["false_goals"], self.check("false_goals_max"), self.metrics)
+
+    def test_goals_inside_safety(self):
+        self.assertLessEqual(self.metrics["goals_inside_safety"], self.check("goals_inside_safety_max"), self.metrics)
+
+    def test_states_in_order(self):
+        wanted = list(self.check("states_in_order"))
+        visited = [s for _t, s in self.record.states]
+        it = iter(visited)
+        self.assertTrue(all(state in it for state in wanted), "wanted %s in order, visited %s" % (wanted, visited))
+
+    def test_search_toward_bearing(self):
+        self.check("search_toward_bearing")
+        turns = self.record.search_turns()
+        self.assertTrue(turns, "no Search episode")
+        for start, _end, bearing, turned in turns:
+            self.assertIsNotNone(bearing, "no estimate before the search at %.1f s" % start)
+            self.assertGreater(bearing * turned, 0.0, "search at %.1f s: last bearing %.2f rad, turned %.2f rad"
+                               % (start, bearing, turned))
+
+    def test_wait_stop(self):
+        c = self.check("wait_stop")
+        since = c["t"] + c["within"]
+        self.assertEqual(self.record.state_at(since), "Wait")
+        self.assertLess(self.record.speed_max(since, c["until"]), STOPPED)
+
+    def test_resume(self):
+        c = self.check("resume")
+        self.assertEqual(self.record.state_at(c["t"] + c["within"]), "Follow")
+        self.assertGreater(self.record.speed_max(c["t"], c["t"] + c["within"]), MOVING)
+
+    def test_outage(self):
+        c = self.check("outage")
+        record = self.record
+        self.assertLess(record.speed_max(c["start"] + c["stop_within"], c["end"]), STOPPED)
+        for t, x, y in record.goals:
+            if c["start"] + c["stop_within"] <= t <= c["end"]:
+                robot = record.truth_at(t)["robot"]
+                self.assertLess(math.hypot(x - robot["x"], y - robot["y"]), IN_PLACE,
+                                "a drive goal at %.1f s on stale data" % t)
+        self.assertFalse([p for p in record.poses if c["start"] + 0.2 < p[0] < c["end"]], "target_pose during the outage")
+        back = [t for t, s in record.states if c["end"] < t <= c["end"] + c["recover_within"] and s == "Follow"]
+        self.assertTrue(back or record.state_at(c["end"] + c["recover_within"]) == "Follow",
+                        "not back in Follow within %.1f s: %s" % (c["recover_within"], record.states))
+
+    def test_abort(self):
+        c = self.check("abort")
+        aborted = [r for r in self.record.results if r[0] >= c["after"] and r[1] == 4]
+        self.assertTrue(aborted, "no aborted goal after %.1f s: %s" % (c["after"], self.record.results))
+        t = aborted[0][0]
+        retries = [g for g in self.record.goals if t < g[0] <= t + c["retry_within"]]
+        self.assertTrue(retries, "no goal within %.1f s of the abort at %.1f s" % (c["retry_within"], t))
+
+    def test_restart(self):
+        c = self.check("restart")
+        kills = [t for t, e in self.record.events if e == "kill_perception" and t >= c["after"]]
+        self.assertTrue(kills, "perception was not killed: %s" % self.record.events)
+        kill = kills[0]
+        status = [s for s in self.record.status if s[0] > kill + 0.5]
+        self.assertTrue(status and status[0][0] <= kill + c["within"], "no target_status within %.1f s of the kill"
+                        % c["within"])
+        self.assertTrue(status[0][3], "the restarted perception has no profile")
+        self.assertTrue([p for p in self.record.poses if kill + 0.5 < p[0] <= kill + c["within"]],
+                        "no target_pose within %.1f s of the kill" % c["within"])
+        self.assertEqual(len([e for e in self.record.events if e[1].startswith("calibrat")]), 1)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("followme", "test_scenario", ScenarioTest)

@@ -1,0 +1,97 @@
+"""followme.sim.metrics on hand-made tracks: distances, false follow, goals, states, search turns."""
+import math
+
+import pytest
+
+from followme.sim.metrics import ABORTED, ScenarioRecord
+
+
+def truth(t, robot, target, other, collisions=0, yaw=0.0, v=0.0):
+    return {"t": t, "robot": {"x": robot[0], "y": robot[1], "yaw": yaw, "v": v, "w": 0.0}, "target_id": 1,
+            "people": [{"id": 1, "x": target[0], "y": target[1]}, {"id": 2, "x": other[0], "y": other[1]}],
+            "collisions": collisions}
+
+
+@pytest.fixture
+def record():
+    """Target walks along x from 3 m; the robot 2 m behind it; a distractor stands at (5, 2)."""
+    r = ScenarioRecord()
+    for i in range(11):                                   # t = 0..10 s at 1 Hz
+        r.add_truth(truth(float(i), (1.0 + 0.2 * i, 0.0), (3.0 + 0.2 * i, 0.0), (5.0, 2.0), v=0.2))
+    return r
+
+
+def test_distances_and_collisions(record):
+    record.truth[-1]["collisions"] = 2
+    record.truth[4]["robot"]["x"] = 3.0                   # 0.8 m from the target at t = 4
+    m = record.metrics(d_safe=1.26)
+    assert m["final_distance_m"] == pytest.approx(2.0)
+    assert m["min_distance_m"] == pytest.approx(0.8)
+    assert m["collisions"] == 2 and m["duration_s"] == pytest.approx(10.0)
+
+
+def test_false_follow_counts_estimates_nearer_a_distractor_beyond_the_tolerance(record):
+    for k in range(21):                                   # target_pose at 2 Hz, t = 0..10
+        t = 0.5 * k
+        on_distractor = 4.0 <= t < 6.0                    # 4 samples at (5, 1.9)
+        record.add_pose(t, *((5.0, 1.9) if on_distractor else (3.0 + 0.2 * t + 0.3, 0.0)))
+    record.add_goal(4.6, 4.0, 1.0)                        # sent while the estimate sat on it
+    record.add_goal(7.0, 3.5, 0.0)
+    m = record.metrics(d_safe=1.26, tolerance=0.75, max_gap=0.5)
+    assert m["false_follow_s"] == pytest.approx(2.0)
+    assert m["false_follow_max_s"] == pytest.approx(2.0)
+    assert m["false_goals"] == 1
+
+
+def test_near_the_target_is_never_false_and_gaps_are_capped(record):
+    record.add_pose(0.0, 3.5, 0.5)                        # nearer (5, 2)? no: within 0.75 m of the target
+    record.add_pose(5.0, 5.0, 2.0)                        # on the distractor, next sample 4 s later
+    record.add_pose(9.0, 4.8, 0.0)
+    m = record.metrics(d_safe=1.26, tolerance=0.75, max_gap=0.5)
+    assert m["false_follow_s"] == pytest.approx(0.5)
+
+
+def test_goals_inside_safety_and_aborts(record):
+    record.add_goal(2.0, 3.0, 0.0)                        # target at (3.4, 0): 0.4 m, inside d_safe
+    record.add_goal(2.0, 1.4, 0.0)                        # 2.0 m: outside
+    record.add_result(3.0, ABORTED, "no path")
+    record.add_result(4.0, 3, "reached")
+    m = record.metrics(d_safe=1.26)
+    assert m["goals_inside_safety"] == 1 and m["goals"] == 2 and m["aborted_goals"] == 1
+
+
+def test_time_in_state_and_perception_rate(record):
+    record.add_state(0.0, "Steady")
+    record.add_state(2.0, "Follow")
+    record.add_state(7.0, "Search")
+    record.add_state(8.0, "Follow")
+    for k in range(51):
+        record.add_status(0.2 * k, True, True, True, 1.0, 1.5)
+    m = record.metrics(d_safe=1.26)
+    assert m["time_in_state_s"] == {"Steady": 2.0, "Follow": 7.0, "Search": 1.0}
+    assert m["perception_hz"] == pytest.approx(5.1)
+    assert record.state_at(7.5) == "Search" and record.episodes("Follow", 10.0) == [(2.0, 7.0), (8.0, 10.0)]
+
+
+def test_search_turns_report_the_last_bearing_and_the_rotation():
+    r = ScenarioRecord()
+    for i, yaw in enumerate([0.0, 0.0, 0.5, 1.0, 1.5, 1.5]):
+        r.add_truth(truth(float(i), (0.0, 0.0), (2.0, 2.0), (9.0, 9.0), yaw=yaw))
+    r.add_pose(0.5, 1.0, 1.0)                            # last estimate at 45 deg to the left
+    r.add_state(0.0, "Follow")
+    r.add_state(1.0, "Search")
+    r.add_state(4.0, "Follow")
+    ((start, end, bearing, turned),) = r.search_turns()
+    assert (start, end) == (1.0, 4.0)
+    assert bearing == pytest.approx(math.pi / 4) and turned == pytest.approx(1.5)
+
+
+def test_timeline_round_trip_and_bad_input(record):
+    record.add_pose(1.0, 3.0, 0.0)
+    record.add_event(0.5, "calibrated")
+    again = ScenarioRecord.from_timeline(record.timeline())
+    assert again.metrics(1.26) == record.metrics(1.26)
+    with pytest.raises(ValueError, match="no ground truth"):
+        ScenarioRecord().metrics(1.26)
+    with pytest.raises(ValueError, match="without 'robot'"):
+        ScenarioRecord().add_truth({"t": 0.0})
