@@ -45,12 +45,15 @@ def run_scenario(name, output_dir, real_time_factor, rviz):
     """roslaunch one scenario to its end; returns its output folder."""
     folder = os.path.join(output_dir, name)
     os.makedirs(folder, exist_ok=True)
-    for stale in ("metrics.json", "timeline.json"):
+    # a fresh run: no metrics and no calibration profile of an earlier one (the profile and its
+    # calibration plot of this run are written to <folder>/profile)
+    for stale in ("metrics.json", "timeline.json", os.path.join("profile", "target.npz")):
         if os.path.exists(os.path.join(folder, stale)):
             os.remove(os.path.join(folder, stale))
     scenario = load_scenario(os.path.join(PACKAGE_DIR, "test", "scenarios", name + ".yaml"))
     command = ["roslaunch", "followme", "scenario.launch", "name:=" + name, "exit_when_done:=true",
                "real_time_factor:=%g" % real_time_factor, "output_dir:=" + folder,
+               "profile_dir:=" + os.path.join(folder, "profile"),
                "rviz:=" + ("true" if rviz else "false")]
     print("== %s: %.0f s of simulated time at %gx real time (log: %s/roslaunch.log)"
           % (name, scenario.duration, real_time_factor, folder), flush=True)
