@@ -74,7 +74,8 @@ from followme.sim.gestures import KeypointBank, place_landmarks
 from followme.sim.navigator import Navigator
 from followme.sim.people import BODY_RADIUS, hand_wrist
 from followme.sim.planner import GridPlanner
-from followme.sim.render import Intrinsics, Renderer
+from followme.core.camera import PinholeCamera
+from followme.sim.render import Renderer, d415
 from followme.sim.scenario import load_scenario
 from followme.sim.world import CameraMount, World
 
@@ -136,10 +137,11 @@ class SimNode:
         self.camera_every = _steps("camera_period", _param("camera_period", 0.1, positive=True), self.dt)
         self.truth_every = _steps("ground_truth_period", _param("ground_truth_period", 0.1, positive=True), self.dt)
         width, height = int(_param("width", 640, 8, 4096)), int(_param("height", 480, 8, 4096))
-        default = Intrinsics.d415(width, height)
-        self.intrinsics = Intrinsics(width, height, _param("fx", default.fx, positive=True),
-                                     _param("fy", default.fy, positive=True),
-                                     _param("cx", default.cx, 0, width), _param("cy", default.cy, 0, height))
+        default = d415(width, height)
+        self.intrinsics = PinholeCamera(fx=_param("fx", default.fx, positive=True),
+                                        fy=_param("fy", default.fy, positive=True),
+                                        cx=_param("cx", default.cx, 0, width), cy=_param("cy", default.cy, 0, height),
+                                        width=width, height=height)
         self.renderer = Renderer(self.intrinsics, max_range=_param("max_range", 10.0, positive=True))
         self.mount = CameraMount(_param("camera_x", 0.1), _param("camera_y", 0.0),
                                  _param("camera_z", 1.2, positive=True), _param("camera_yaw", 0.0))

@@ -155,7 +155,7 @@ class ScenarioRecord:
         out = []
         t_end = self.truth[-1]["t"] if self.truth else 0.0
         for start, end in self.episodes("Search", t_end):
-            first, last = self.truth_at(start)["robot"], self.truth_at(end)["robot"]
+            first = self.truth_at(start)["robot"]
             before = [p for p in self.poses if p[0] <= start]
             bearing = None
             if before:

@@ -22,46 +22,17 @@ from typing import Tuple
 
 import numpy as np
 
+from followme.core.camera import PinholeCamera
 from followme.sim.scenario import Material
 
 _HAIR = "hair"       # internal pattern of a head: color2 (hair) above the forehead and at the back
 
 
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics in pixels of a ``width`` x ``height`` image (no distortion)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    def __post_init__(self):
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or not 8 <= value <= 4096:
-                raise ValueError("%s must be an integer number of pixels in 8..4096, got %r" % (name, value))
-        for name in ("fx", "fy"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0:
-                raise ValueError("%s must be a positive focal length in pixels, got %r" % (name, value))
-        for name, limit in (("cx", self.width), ("cy", self.height)):
-            value = getattr(self, name)
-            if not math.isfinite(value) or not 0 <= value <= limit:
-                raise ValueError("%s must lie in the image (0..%d), got %r" % (name, limit, value))
-
-    @classmethod
-    def d415(cls, width=640, height=480):
-        """RealSense D415 colour stream (69 x 42 deg field of view) scaled to ``width`` x ``height``."""
-        scale_x, scale_y = width / 640.0, height / 480.0
-        return cls(int(width), int(height), 615.0 * scale_x, 615.0 * scale_y,
-                   (width - 1) / 2.0, (height - 1) / 2.0)
-
-    def matrix(self):
-        """The 3 x 3 camera matrix K."""
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+def d415(width=640, height=480) -> PinholeCamera:
+    """RealSense D415 colour stream (69 x 42 deg field of view) scaled to ``width`` x ``height``."""
+    scale_x, scale_y = width / 640.0, height / 480.0
+    return PinholeCamera(fx=615.0 * scale_x, fy=615.0 * scale_y, cx=(width - 1) / 2.0,
+                         cy=(height - 1) / 2.0, width=int(width), height=int(height))
 
 
 @dataclass(frozen=True)
@@ -142,8 +113,8 @@ class Renderer:
 
     def __init__(self, intrinsics, max_range=10.0, near=0.05,
                  background=(188, 196, 206), floor_colors=((150, 150, 145), (120, 118, 112)), floor_tile=0.5):
-        if not isinstance(intrinsics, Intrinsics):
-            raise ValueError("intrinsics must be an Intrinsics, got %r" % (intrinsics,))
+        if not isinstance(intrinsics, PinholeCamera):
+            raise ValueError("intrinsics must be a PinholeCamera, got %r" % (intrinsics,))
         if not math.isfinite(max_range) or max_range <= near:
             raise ValueError("max_range must be a finite distance > near (%s), got %r" % (near, max_range))
         if not near > 0:

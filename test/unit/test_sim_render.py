@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 from followme.sim.people import PersonState, body
-from followme.sim.render import Cylinder, Intrinsics, Prism, Renderer, Sphere, pattern_mask
+from followme.core.camera import PinholeCamera
+from followme.sim.render import Cylinder, Prism, Renderer, Sphere, d415, pattern_mask
 from followme.sim.scenario import Clothing, Material, PersonSpec
 from followme.sim.world import rectangle
 
-K = Intrinsics.d415(320, 240)
+K = d415(320, 240)
 CAMERA = (0.0, 0.0, 1.2, 0.0)          # x, y, z, yaw: level, looking along +x
 GREY = Material((128, 128, 128))
 
@@ -104,9 +105,9 @@ def test_f_patterns_and_distinct_clothing():
 
 def test_g_intrinsics_and_renderer_validate():
     with pytest.raises(ValueError, match="fx"):
-        Intrinsics(320, 240, -1.0, 300.0, 160.0, 120.0)
+        PinholeCamera(fx=-1.0, fy=300.0, cx=160.0, cy=120.0, width=320, height=240)
     with pytest.raises(ValueError, match="width"):
-        Intrinsics(0, 240, 300.0, 300.0, 160.0, 120.0)
+        PinholeCamera(fx=300.0, fy=300.0, cx=160.0, cy=120.0, width=0, height=240)
     with pytest.raises(ValueError, match="max_range"):
         Renderer(K, max_range=0.0)
     with pytest.raises(ValueError, match="camera_pose"):

@@ -10,7 +10,7 @@ import yaml
 
 from followme.sim.navigator import ACTIVE, Navigator
 from followme.sim.planner import GridPlanner
-from followme.sim.render import Intrinsics, Renderer
+from followme.sim.render import Renderer, d415
 from followme.sim.scenario import load_scenario, parse_scenario
 from followme.sim.world import CameraMount, World
 
@@ -28,7 +28,7 @@ GOOD = {
 def test_a_shipped_scenarios_load_and_show_the_target_at_the_start(path):
     scenario = load_scenario(path)
     world = World(scenario)
-    frame = Renderer(Intrinsics.d415(320, 240)).render(world.camera_pose(CameraMount()), world.primitives()[0])
+    frame = Renderer(d415(320, 240)).render(world.camera_pose(CameraMount()), world.primitives()[0])
     assert np.count_nonzero(frame.instance == scenario.target_index + 1) > 500
 
 
