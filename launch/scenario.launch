@@ -14,6 +14,7 @@
   <arg name="output_dir" default="/tmp/followme_$(arg name)" doc="where the monitor writes metrics.json"/>
   <arg name="exit_when_done" default="false" doc="the monitor ends the launch when the scenario ends (demo)"/>
   <arg name="calibration_samples" default="60" doc="frames of the target alone for the calibrate call"/>
+  <arg name="calibration_plot" default="false" doc="write the calibration plot PNG next to the profile"/>
   <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d: noise-free renders make consecutive
        calibration frames near duplicates, so sigma_d underestimates new views (paper k = 2 on a camera)"/>
   <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
@@ -39,7 +40,7 @@
       <param name="segmenter" value="ground_truth"/>
       <param name="extractor" value="mobilenetv2_imagenet"/>
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
-      <param name="calibration_plot" value="false"/>
+      <param name="calibration_plot" value="$(arg calibration_plot)"/>
       <param name="threshold_k" value="$(arg threshold_k)"/>
     </node>
 

@@ -53,7 +53,7 @@ def run_scenario(name, output_dir, real_time_factor, rviz):
     scenario = load_scenario(os.path.join(PACKAGE_DIR, "test", "scenarios", name + ".yaml"))
     command = ["roslaunch", "followme", "scenario.launch", "name:=" + name, "exit_when_done:=true",
                "real_time_factor:=%g" % real_time_factor, "output_dir:=" + folder,
-               "profile_dir:=" + os.path.join(folder, "profile"),
+               "profile_dir:=" + os.path.join(folder, "profile"), "calibration_plot:=true",
                "rviz:=" + ("true" if rviz else "false")]
     print("== %s: %.0f s of simulated time at %gx real time (log: %s/roslaunch.log)"
           % (name, scenario.duration, real_time_factor, folder), flush=True)
