@@ -88,7 +88,10 @@ def search_rotation_plan(bearing, step_angle, total=FULL_TURN):
     """Signed in-place rotation steps (radians) that turn toward ``bearing``, ``total`` in all.
 
     ``bearing`` is the last seen target bearing relative to the robot heading (None when unknown:
-    turn left). Every step is ``step_angle`` except a shorter last one, so the steps add up to
+    turn left). The first step turns to face that bearing (beyond the paper, which only says
+    "toward that side": a target lost straight ahead, e.g. behind a passer-by or during a camera
+    outage, is looked for where it was before the camera sweeps on, instead of a whole step past
+    it); then steps of ``step_angle`` the same way, the last one shorter, so the steps add up to
     ``total`` (at most one full turn; a remainder under :data:`ANGLE_TOLERANCE` is dropped).
     """
     _require_positive("step_angle", step_angle)
@@ -100,9 +103,13 @@ def search_rotation_plan(bearing, step_angle, total=FULL_TURN):
     if bearing is not None and not math.isfinite(bearing):
         raise ValueError("bearing must be finite or None, got %r" % (bearing,))
     direction = -1.0 if bearing is not None and bearing < 0 else 1.0
-    full_steps = int(math.floor(total / step_angle + ANGLE_TOLERANCE))
-    steps = [step_angle] * full_steps
-    rest = total - full_steps * step_angle
+    steps = []
+    if bearing is not None and abs(bearing) > ANGLE_TOLERANCE:
+        steps.append(min(abs(bearing), total))
+    left = total - sum(steps)
+    full_steps = int(math.floor(left / step_angle + ANGLE_TOLERANCE))
+    steps += [step_angle] * full_steps
+    rest = left - full_steps * step_angle
     if rest > ANGLE_TOLERANCE:
         steps.append(rest)
     return [direction * s for s in steps]

@@ -4,7 +4,8 @@ Runs :class:`followme.sim.world.World` with a fixed step ``~dt`` (the world neve
 clock), renders the robot's level RGB-D camera every ``~camera_period`` of simulated time, and
 serves ``move_base`` through :class:`followme.ros.sim_move_base.MoveBaseStandIn`, a test double
 for move_base + AMCL (perfect localisation, the scenario map inflated by the robot radius, people
-as obstacles). The scenario YAML (:mod:`followme.sim.scenario`) drives everything.
+as obstacles). The scenario YAML (:mod:`followme.sim.scenario`) drives everything, its
+appearance and lighting changes (:mod:`followme.sim.appearance`) included.
 
 Time: with ``/use_sim_time`` true (set it globally, ``<param name="/use_sim_time" value="true"/>``
 before any node starts, so every node follows the simulator) this node publishes ``/clock`` =
@@ -70,6 +71,7 @@ from visualization_msgs.msg import MarkerArray
 from followme.ros import sim_messages as msgs
 from followme.ros.rosout_logging import route_core_logging
 from followme.ros.sim_move_base import MoveBaseStandIn
+from followme.sim.appearance import apply_lighting
 from followme.sim.gestures import KeypointBank, place_landmarks
 from followme.sim.navigator import Navigator
 from followme.sim.people import BODY_RADIUS, hand_wrist
@@ -250,7 +252,8 @@ class SimNode:
         camera_pose = self.world.camera_pose(self.mount)
         primitives, hands = self.world.primitives(people)
         frame = self.renderer.render(camera_pose, primitives)
-        self.color_pub.publish(msgs.image(frame.rgb, "rgb8", stamp, frame_id))
+        rgb = apply_lighting(frame.rgb, self.world.light())
+        self.color_pub.publish(msgs.image(rgb, "rgb8", stamp, frame_id))
         self.depth_pub.publish(msgs.image(msgs.depth_mm(frame.depth), "16UC1", stamp, frame_id))
         self.mask_pub.publish(msgs.image(frame.instance, "16UC1", stamp, frame_id))
         self.info_pub.publish(msgs.camera_info(self.intrinsics, stamp, frame_id))

@@ -30,11 +30,23 @@ seconds of simulated time, colours as [r, g, b] 0-255)::
           skin: [224, 172, 135]
           hair: [50, 30, 20]
         gestures: [{t: 2.0, gesture: follow, duration: 1.5}]
+        appearance_changes:          # optional: the clothing changes over [t, t + duration]
+          - {t: 20.0, duration: 10.0, clothing: {shirt: {color: [120, 20, 20]}}}
+    lighting:                        # optional: the light changes over [t, t + duration]
+      - {t: 20.0, duration: 15.0, gain: 0.6, tint: [255, 220, 170]}
+
+Appearance changes (:mod:`followme.sim.appearance`): ``clothing`` names only what changes (any of
+shirt, pants, skin, hair; the rest stays as it was); during ``duration`` (s, 0 = at once) colours
+blend linearly from the previous clothing, a new pattern or scale shows from halfway. Lighting:
+every rendered colour is scaled per channel by ``gain * tint / 255`` (1 before the first change),
+ramped linearly from the previous value over ``duration``; ``gain`` in (0, 4], ``tint`` the light's
+colour (default white). Changes of one list are in time order and must not overlap.
 
 Patterns: ``solid``, ``hstripes``, ``vstripes``, ``checks`` (period ``scale`` m), ``logo`` (a
 square of ``color2`` on the chest / front). Gestures: ``follow`` (closed hand), ``wait`` (open
 hand), ``other`` (pointer). Person k of the list (1-based) has instance id k in the simulator.
 """
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Optional, Tuple
@@ -63,6 +75,15 @@ class Clothing:
     pants: Material
     skin: Tuple[int, int, int] = (224, 172, 135)
     hair: Tuple[int, int, int] = (50, 30, 20)
+
+
+@dataclass(frozen=True)
+class AppearanceChange:
+    """From ``t`` the person's clothing blends into ``clothing`` (complete) over ``duration`` s."""
+
+    t: float
+    duration: float
+    clothing: Clothing
 
 
 @dataclass(frozen=True)
@@ -131,6 +152,17 @@ class PersonSpec:
     waits: Tuple[float, ...]           # one per waypoint
     clothing: Clothing
     gestures: Tuple[GestureEvent, ...] = field(default_factory=tuple)
+    appearance_changes: Tuple[AppearanceChange, ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True)
+class LightingChange:
+    """From ``t`` the light blends into per-channel factor ``gain * tint / 255`` over ``duration`` s."""
+
+    t: float
+    duration: float
+    gain: float
+    tint: Tuple[int, int, int] = (255, 255, 255)
 
 
 @dataclass(frozen=True)
@@ -142,6 +174,7 @@ class Scenario:
     map: MapSpec
     robot: RobotSpec
     people: Tuple[PersonSpec, ...]
+    lighting: Tuple[LightingChange, ...] = field(default_factory=tuple)
 
     @property
     def target_index(self):
@@ -203,7 +236,15 @@ def _material(value, where, default_color=(200, 200, 200)):
                     _number(spec.get("scale", 0.1), where + ".scale", 0.01))
 
 
-def _clothing(value, where):
+def _clothing(value, where, base=None):
+    """Full clothing, or with ``base`` the changes to it (at least one of its fields)."""
+    if base is not None:
+        spec = _mapping(value, where, ("shirt", "pants", "skin", "hair"))
+        if not spec:
+            raise ValueError("%s: names nothing to change (give shirt, pants, skin or hair)" % where)
+        changed = {k: _material(spec[k], "%s.%s" % (where, k)) for k in ("shirt", "pants") if k in spec}
+        changed.update({k: _color(spec[k], "%s.%s" % (where, k)) for k in ("skin", "hair") if k in spec})
+        return dataclasses.replace(base, **changed)
     spec = _mapping(value, where, ("shirt", "pants", "skin", "hair"), ("shirt", "pants"))
     return Clothing(_material(spec["shirt"], where + ".shirt"), _material(spec["pants"], where + ".pants"),
                     _color(spec.get("skin", [224, 172, 135]), where + ".skin"),
@@ -276,9 +317,40 @@ def _gesture(value, where):
                         _number(spec.get("duration", 1.5), where + ".duration", 0.0, low_open=True))
 
 
+def _timed(items, where, make):
+    """``make(item, where[i], previous)`` of every item; each starts after the previous ended."""
+    out, end = [], -math.inf
+    for i, item in enumerate(_list(items, where)):
+        w = "%s[%d]" % (where, i)
+        change = make(item, w, out[-1] if out else None)
+        if change.t < end:
+            raise ValueError("%s.t: %.3g s starts before the previous change ends (%.3g s)" % (w, change.t, end))
+        end = change.t + change.duration
+        out.append(change)
+    return tuple(out)
+
+
+def _appearance_change(clothing):
+    def make(value, where, previous):
+        spec = _mapping(value, where, ("t", "duration", "clothing"), ("t", "clothing"))
+        base = previous.clothing if previous else clothing
+        return AppearanceChange(_number(spec["t"], where + ".t", 0.0),
+                                _number(spec.get("duration", 0.0), where + ".duration", 0.0),
+                                _clothing(spec["clothing"], where + ".clothing", base))
+    return make
+
+
+def _lighting_change(value, where, _previous):
+    spec = _mapping(value, where, ("t", "duration", "gain", "tint"), ("t",))
+    return LightingChange(_number(spec["t"], where + ".t", 0.0),
+                          _number(spec.get("duration", 0.0), where + ".duration", 0.0),
+                          _number(spec.get("gain", 1.0), where + ".gain", 0.0, 4.0, low_open=True),
+                          _color(spec.get("tint", [255, 255, 255]), where + ".tint"))
+
+
 def _person(value, where):
     spec = _mapping(value, where, ("name", "target", "height", "yaw", "start_time", "speed", "path",
-                                   "clothing", "gestures"), ("name", "path", "clothing"))
+                                   "clothing", "gestures", "appearance_changes"), ("name", "path", "clothing"))
     name = spec["name"]
     if not isinstance(name, str) or not name:
         raise ValueError("%s.name: expected a non-empty string, got %r" % (where, name))
@@ -305,16 +377,18 @@ def _person(value, where):
     yaw = spec.get("yaw")
     gestures = tuple(_gesture(g, "%s.gestures[%d]" % (where, i))
                      for i, g in enumerate(_list(spec.get("gestures", []), where + ".gestures")))
+    clothing = _clothing(spec["clothing"], where + ".clothing")
+    changes = _timed(spec.get("appearance_changes", []), where + ".appearance_changes", _appearance_change(clothing))
     return PersonSpec(name, target, _number(spec.get("height", 1.75), where + ".height", 1.0, 2.2),
                       None if yaw is None else _number(yaw, where + ".yaw"),
                       _number(spec.get("start_time", 0.0), where + ".start_time", 0.0),
-                      speeds, tuple(points), tuple(waits), _clothing(spec["clothing"], where + ".clothing"),
-                      gestures)
+                      speeds, tuple(points), tuple(waits), clothing, gestures, changes)
 
 
 def parse_scenario(data, source="scenario"):
     """A :class:`Scenario` from parsed YAML ``data``; ValueError naming the bad field otherwise."""
-    spec = _mapping(data, source, ("name", "duration", "map", "robot", "people"), ("map", "robot", "people"))
+    spec = _mapping(data, source, ("name", "duration", "map", "robot", "people", "lighting"),
+                    ("map", "robot", "people"))
     people = tuple(_person(p, "people[%d]" % i) for i, p in enumerate(_list(spec["people"], "people")))
     names = [p.name for p in people]
     duplicates = sorted({n for n in names if names.count(n) > 1})
@@ -324,7 +398,8 @@ def parse_scenario(data, source="scenario"):
     if len(targets) != 1:
         raise ValueError("people: exactly one person must have target: true, got %d (%s)" % (len(targets), targets))
     return Scenario(str(spec.get("name", source)), _number(spec.get("duration", 60.0), "duration", 0.0, low_open=True),
-                    _map(spec["map"], "map"), _robot(spec["robot"], "robot"), people)
+                    _map(spec["map"], "map"), _robot(spec["robot"], "robot"), people,
+                    _timed(spec.get("lighting", []), "lighting", _lighting_change))
 
 
 def load_scenario(path):

@@ -3,7 +3,8 @@
 :class:`World` turns a :class:`~followme.sim.scenario.Scenario` into
 * static geometry: walls and boxes as :class:`~followme.sim.render.Prism` (for the camera) and a
   boolean occupancy grid (for ``map``, the planner and collisions);
-* :class:`~followme.sim.people.Walker` people, person k (1-based, scenario order) with instance id k;
+* :class:`~followme.sim.people.Walker` people, person k (1-based, scenario order) with instance id k,
+  dressed as :mod:`followme.sim.appearance` says at the current time, and the scene's light factor;
 * a :class:`~followme.sim.base.UnicycleBase` robot with :class:`~followme.sim.base.Odometry`.
 
 :meth:`World.step` advances the clock by a fixed ``dt`` and drives the base; it never looks at a
@@ -17,6 +18,7 @@ from typing import Tuple
 import numpy as np
 from scipy import ndimage
 
+from followme.sim.appearance import dressed, light_at
 from followme.sim.base import Odometry, UnicycleBase
 from followme.sim.people import BODY_RADIUS, Walker, body
 from followme.sim.render import Prism
@@ -153,10 +155,14 @@ class World:
         people = self.people() if people is None else people
         parts, hands = list(self.static), []
         for k, (spec, state) in enumerate(zip(self.scenario.people, people), start=1):
-            prims, hand = body(spec, state, k)
+            prims, hand = body(dressed(spec, self.t), state, k)
             parts += prims
             hands.append(hand)
         return parts, hands
+
+    def light(self):
+        """The per-channel colour factor of the scene's lighting now (see followme.sim.appearance)."""
+        return light_at(self.scenario.lighting, self.t)
 
     def map_to_odom(self) -> Tuple[float, float, float]:
         """The map -> odom transform (x, y, yaw) that makes odom -> base_link land on the true pose."""

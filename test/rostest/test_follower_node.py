@@ -20,6 +20,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
+from followme.core import navigation
+
 ROBOT = (1.0, 1.0, 0.3)
 ODOM_IN_MAP = (1.0, 0.0)
 FOLLOW_DISTANCE = 1.5
@@ -204,10 +206,13 @@ class FollowerNodeTest(unittest.TestCase):
         self.assertTrue(cancels, "no cancel on expiry")
         wait_until(lambda: w.state == "Steady", 10, "Steady after a full turn")
         rotations = w.goals_since(cancels[0])
-        # the target was last seen on the left: 8 steps of +45 deg from yaw 0.3, at the robot
-        self.assertEqual(len(rotations), 8)
+        # the target was last seen on the left (bearing 0.34 rad): face it, then +45 deg steps,
+        # one full turn in all, every goal at the robot's position
+        plan = navigation.search_rotation_plan(math.atan2(3.0, 4.0) - ROBOT[2], math.pi / 4)
+        self.assertEqual(len(rotations), len(plan))
+        self.assertAlmostEqual(plan[0], math.atan2(3.0, 4.0) - ROBOT[2])
         for k, goal in enumerate(rotations, start=1):
-            self.assertGoal(goal, (ROBOT[0], ROBOT[1], ROBOT[2] + k * math.pi / 4))
+            self.assertGoal(goal, (ROBOT[0], ROBOT[1], ROBOT[2] + sum(plan[:k])))
         rospy.loginfo("search after %.2f s without target: %d rotation goals over %.2f s",
                       waited, len(rotations), rotations[-1][0] - rotations[0][0])
 

@@ -102,14 +102,16 @@ def test_follow_to_search_on_expiry_cancels_and_rotates_toward_last_side(machine
     machine.step(seen((3.0, 3.0)), clock.tick())                      # last seen on the left
     actions = machine.step(unseen(last=(3.0, 3.0)), clock.tick())
     assert machine.current == "Search"
-    assert actions == [CancelGoal(), Stop(), Rotate(math.pi / 2, math.pi / 2)]
+    # first it faces the last seen bearing (45 deg), then sweeps on in search_step_angle steps
+    assert actions == [CancelGoal(), Stop(), Rotate(math.pi / 4, math.pi / 4)]
 
 
 def test_search_rotates_right_when_last_seen_on_the_right(machine, clock):
     following(machine, clock)
     machine.step(seen((3.0, -1.0)), clock.tick())
     actions = machine.step(unseen(), clock.tick())
-    assert actions[-1] == Rotate(-math.pi / 2, -math.pi / 2)
+    bearing = math.atan2(-1.0, 3.0)
+    assert actions[-1] == Rotate(pytest.approx(bearing), pytest.approx(bearing))
 
 
 def test_search_to_steady_after_one_full_turn_at_most(machine, clock, caplog):

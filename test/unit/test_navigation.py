@@ -83,13 +83,19 @@ def test_goal_throttle_rejects_bad_args():
 
 
 def test_search_plan_turns_toward_the_last_bearing_and_caps_at_one_turn():
+    # first face the last bearing, then 45 deg steps the same way, one full turn in all
     left = navigation.search_rotation_plan(0.4, math.pi / 4)
-    assert left == pytest.approx([math.pi / 4] * 8)
+    assert left == pytest.approx([0.4] + [math.pi / 4] * 7 + [math.pi / 4 - 0.4])
     assert sum(left) == pytest.approx(2 * math.pi)
     right = navigation.search_rotation_plan(-0.1, math.radians(50))
     assert all(step < 0 for step in right)
-    assert sum(right) == pytest.approx(-2 * math.pi)          # 7 x 50 deg + a 10 deg last step
-    assert len(right) == 8 and right[-1] == pytest.approx(-math.radians(10))
+    assert sum(right) == pytest.approx(-2 * math.pi)          # 0.1 rad + 7 x 50 deg + the rest
+    assert len(right) == 9 and right[0] == pytest.approx(-0.1)
+    assert right[-1] == pytest.approx(-(math.radians(10) - 0.1))
+    ahead = navigation.search_rotation_plan(0.0, math.pi / 4)  # straight ahead: no facing step
+    assert ahead == pytest.approx([math.pi / 4] * 8)
+    behind = navigation.search_rotation_plan(-3.0, math.pi / 2)
+    assert behind[0] == pytest.approx(-3.0) and sum(behind) == pytest.approx(-2 * math.pi)
     assert navigation.search_rotation_plan(None, math.pi) == pytest.approx([math.pi, math.pi])
     rounded = navigation.search_rotation_plan(0.0, 1.5707963)     # pi/2 as written in a yaml
     assert len(rounded) == 4 and sum(rounded) <= 2 * math.pi
