@@ -28,7 +28,7 @@ LOG = logging.getLogger(__name__)
 FORMAT_VERSION = 1
 
 
-class GestureModelError(RuntimeError):
+class GestureModelError(ValueError):
     """A gesture model file is missing, corrupt, or made by an incompatible scikit-learn."""
 
 

@@ -37,7 +37,6 @@ Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow
     goal_min_displacement, goal_min_period, applied live.
 """
 import math
-import sys
 import threading
 
 import diagnostic_msgs.msg
@@ -53,7 +52,7 @@ from visualization_msgs.msg import Marker
 from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core import fsm, navigation
 from followme.ros.move_base_client import MoveBaseClient
-from followme.ros.rosout_logging import route_core_logging
+from followme.ros.node_start import start_node
 
 WARN_PERIOD = 5.0
 CIRCLE_POINTS = 48
@@ -351,12 +350,6 @@ class FollowerNode:
 
 
 def main():
-    rospy.init_node("follower")
-    route_core_logging()
-    try:
-        node = FollowerNode(read_parameters())
-    except ValueError as exc:
-        rospy.logfatal("follower: bad parameter: %s", exc)
-        sys.exit(2)
+    node = start_node("follower", lambda: FollowerNode(read_parameters()))
     rospy.spin()
     node.timer.shutdown()

@@ -43,7 +43,7 @@ from std_msgs.msg import Float32MultiArray, String
 from followme.cfg import GesturesConfig
 from followme.core.gesture_features import parse_landmarks
 from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer, expand_box
-from followme.ros.rosout_logging import route_core_logging
+from followme.ros.node_start import start_node
 
 DEFAULT_MODEL = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "data", "gestures", "gesture_svm.joblib")
@@ -187,11 +187,5 @@ class GestureNode:
 
 
 def main():
-    rospy.init_node("gesture_node")
-    route_core_logging()
-    try:
-        GestureNode()
-    except Exception as exc:   # bad ~params or model: one clear line, then exit
-        rospy.logfatal("gesture_node: %s" % exc)
-        raise SystemExit(1)
+    start_node("gesture_node", GestureNode)
     rospy.spin()

@@ -29,7 +29,7 @@ from followme.core.gesture_data import CLASS_LABELS, append_keypoint_rows
 from followme.core.gesture_landmarks import HandLandmarker
 from followme.core.gestures import hands_in_box
 from followme.ros.gesture_node import ENCODINGS
-from followme.ros.rosout_logging import route_core_logging
+from followme.ros.node_start import start_node
 
 
 class GestureRecorder:
@@ -84,11 +84,5 @@ class GestureRecorder:
 
 
 def main():
-    rospy.init_node("record_gestures")
-    route_core_logging()
-    try:
-        GestureRecorder()
-    except Exception as exc:
-        rospy.logfatal("record_gestures: %s" % exc)
-        raise SystemExit(1)
+    start_node("record_gestures", GestureRecorder)
     rospy.spin()

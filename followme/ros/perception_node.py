@@ -76,7 +76,7 @@ from followme.msg import TargetStatus
 from followme.ros import conversions
 from followme.core.debug_view import debug_image
 from followme.ros.perception_markers import person_markers
-from followme.ros.rosout_logging import route_core_logging
+from followme.ros.node_start import start_node
 from followme.srv import Calibrate, CalibrateResponse, Profile, ProfileResponse
 
 NAN = float("nan")
@@ -541,11 +541,5 @@ class PerceptionNode:
 
 
 def main():
-    rospy.init_node("perception")
-    route_core_logging()
-    try:
-        PerceptionNode()
-    except (ValueError, FileNotFoundError) as exc:
-        rospy.logfatal("perception_node: %s", exc)
-        raise SystemExit(2)
+    start_node("perception", PerceptionNode)
     rospy.spin()

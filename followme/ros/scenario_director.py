@@ -21,13 +21,13 @@ Parameters:
     ~profile_path (str): checked to exist before a kill, ~events (list, []).
 """
 import os
-import sys
 
 import rosnode
 import rospy
 from std_msgs.msg import String
 
 from followme.srv import Calibrate
+from followme.ros.node_start import start_node
 
 ACTIONS = ("kill_perception",)
 
@@ -88,11 +88,6 @@ class ScenarioDirector:
 
 
 def main():
-    rospy.init_node("director")
-    try:
-        director = ScenarioDirector()
-    except ValueError as exc:
-        rospy.logfatal("scenario_director: %s", exc)
-        sys.exit(2)
+    director = start_node("director", ScenarioDirector)
     director.run()
     rospy.spin()

@@ -23,7 +23,6 @@ Parameters:
 """
 import json
 import os
-import sys
 
 import rospy
 from geometry_msgs.msg import PoseStamped
@@ -34,6 +33,7 @@ from followme.core import navigation
 from followme.msg import TargetStatus
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.scenario import load_scenario
+from followme.ros.node_start import start_node
 
 PROGRESS_PERIOD = 5.0
 
@@ -114,10 +114,5 @@ class ScenarioMonitor:
 
 
 def main():
-    rospy.init_node("monitor")
-    try:
-        ScenarioMonitor()
-    except ValueError as exc:
-        rospy.logfatal("scenario_monitor: %s", exc)
-        sys.exit(2)
+    start_node("monitor", ScenarioMonitor)
     rospy.spin()

@@ -27,7 +27,7 @@ import rospy
 import std_srvs.srv
 
 from followme.core import dependencies
-from followme.ros.rosout_logging import route_core_logging
+from followme.ros.node_start import start_node
 
 
 def check_generated_services():
@@ -114,13 +114,7 @@ class SetupCheckNode:
 
 
 def main():
-    rospy.init_node("setup_check")
-    route_core_logging()
-    try:
-        node = SetupCheckNode()
-    except ValueError as exc:
-        rospy.logfatal("setup_check: %s", exc)
-        sys.exit(2)
+    node = start_node("setup_check", SetupCheckNode)
     if rospy.get_param("~once", False):
         print(node.report())
         sys.exit(0 if not node.problems else 1)

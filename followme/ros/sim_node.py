@@ -54,7 +54,6 @@ Parameters:
 """
 import math
 import os
-import sys
 import threading
 import time
 
@@ -69,7 +68,7 @@ from std_msgs.msg import Float32MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
 from followme.ros import sim_messages as msgs
-from followme.ros.rosout_logging import route_core_logging
+from followme.ros.node_start import start_node
 from followme.ros.sim_move_base import MoveBaseStandIn
 from followme.sim.appearance import apply_lighting
 from followme.sim.gestures import KeypointBank, place_landmarks
@@ -306,13 +305,7 @@ class SimNode:
 
 
 def main():
-    rospy.init_node("sim")
-    route_core_logging()
-    try:
-        node = SimNode()
-    except ValueError as exc:
-        rospy.logfatal("sim_node: %s", exc)
-        sys.exit(2)
+    node = start_node("sim", SimNode)
     node.advertise()
     for name in node.wait_for_services:
         rospy.loginfo("sim_node: waiting for service %s before starting the world", name)

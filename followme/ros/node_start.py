@@ -1,0 +1,27 @@
+"""The common start of every followme node: init, core logging to rosout, a fatal bad start.
+
+Each node's ``main()`` is ``node = start_node("name", NodeClass)`` followed by what that node
+does (usually ``rospy.spin()``). A constructor that raises (a bad ``~param``, a missing model or
+weights file, a corrupt gesture model) ends the process with one FATAL line on rosout naming the
+problem and exit status 2, so roslaunch shows why the node died.
+"""
+import logging
+import sys
+
+import rospy
+
+from followme.ros.rosout_logging import route_core_logging
+
+#: what a node constructor raises for bad configuration (not for bugs: those keep their traceback)
+CONFIGURATION_ERRORS = (ValueError, FileNotFoundError, OSError)
+
+
+def start_node(name, factory, *args, **kwargs):
+    """``rospy.init_node(name)``, core logging routed to rosout, then ``factory(*args, **kwargs)``."""
+    rospy.init_node(name)
+    route_core_logging(logging.INFO)
+    try:
+        return factory(*args, **kwargs)
+    except CONFIGURATION_ERRORS as exc:
+        rospy.logfatal("%s: %s", rospy.get_name(), exc)
+        sys.exit(2)
