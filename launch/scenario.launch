@@ -17,6 +17,8 @@
   <arg name="calibration_plot" default="false" doc="write the calibration plot PNG next to the profile"/>
   <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d: noise-free renders make consecutive
        calibration frames near duplicates, so sigma_d underestimates new views (paper k = 2 on a camera)"/>
+  <arg name="adapt" default="" doc="perception ~adapt (true / false: online adaptation of the target
+       model, issue 8); empty = config/perception.yaml's value"/>
   <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
   <arg name="camera_outages" default="[]" doc="sim: [[start, end], ...] s without camera topics"/>
   <arg name="abort_goals_at" default="[]" doc="sim: [t, ...] s at which the active goal is aborted"/>
@@ -42,6 +44,7 @@
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
       <param name="calibration_plot" value="$(arg calibration_plot)"/>
       <param name="threshold_k" value="$(arg threshold_k)"/>
+      <param unless="$(eval arg('adapt') == '')" name="adapt" value="$(arg adapt)"/>
     </node>
 
     <node pkg="followme" type="gesture_node" name="gestures" output="$(arg output)">

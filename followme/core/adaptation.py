@@ -24,11 +24,14 @@ and answers :meth:`~AdaptiveIdentifier.identify` with the same
      d <= ``distractor_radius`` * lambda are remembered (the last ``distractor_memory``) as
      look-alikes;
    * the statistics take a damped step (a = ``damping``) toward the target's feature x:
-     mu' = mu + a (x - mu), var' = (1 - a)(sigma^2 + a (x - mu)^2), sigma' floored at the
-     calibrated model's smallest sigma;
+     mu' = mu + a (x - mu), var' = (1 - a)(sigma^2 + a (x - mu)^2), sigma' floored per dimension
+     at ``sigma_floor_ratio`` times the calibrated sigma (a target standing still gives nearly
+     the same feature frame after frame: without that floor sigma shrinks by (1 - a) a frame, d
+     grows, and the target's next turn is rejected — seen in the simulator's drift scenario);
    * (clear and unambiguous frames) mu_d / sigma_d take the same step toward d(x) (measured
      before the update, out of sample like the calibration's threshold set) and
-     lambda' = mu_d' + k sigma_d' clipped to ``lambda_bounds`` times the calibrated lambda;
+     sigma_d' floored the same way, lambda' = mu_d' + k sigma_d' clipped to ``lambda_bounds``
+     times the calibrated lambda;
    * any step is refused when it brings a remembered look-alike closer (d / lambda decreases)
      and leaves it within ``distractor_radius`` * lambda';
    * the target's feature becomes a positive of the discriminator (even when the step is refused).
@@ -121,6 +124,12 @@ class AdaptiveIdentifier:
     * ``distractor_memory`` [10]: look-alikes remembered, >= 0 (0 disables the guard);
     * ``distractor_radius`` [1.5]: look-alikes are others with d <= radius * lambda, >= 1;
     * ``lambda_bounds`` [(0.8, 1.2)]: lambda stays within these factors of the calibrated lambda;
+    * ``sigma_floor_ratio`` [1.0]: sigma and sigma_d never fall below this fraction of the
+      calibrated ones, (0, 1];
+    * ``min_change`` [0.1]: a frame updates the statistics only when the target's feature differs
+      from the one of the last update by at least this fraction of lambda (RMS of the
+      sigma-standardised difference), >= 0: near-duplicate frames of a target standing still
+      carry no new information and would pull mu_d, and so lambda, down;
     * ``discriminative`` [True]: use the ridge discriminator once it has ``min_negatives`` [5]
       negatives; ``regularisation`` [1.0]: its ridge alpha, > 0; ``buffer_size`` [200]: samples
       kept per class, >= 1; ``relaxed_gate`` [1.0]: candidates it may pick have
@@ -132,7 +141,7 @@ class AdaptiveIdentifier:
                  distractor_memory: int = 10, distractor_radius: float = 1.5,
                  lambda_bounds: Tuple[float, float] = (0.8, 1.2), discriminative: bool = True,
                  regularisation: float = 1.0, min_negatives: int = 5, buffer_size: int = 200,
-                 relaxed_gate: float = 1.0):
+                 relaxed_gate: float = 1.0, sigma_floor_ratio: float = 1.0, min_change: float = 0.1):
         if not isinstance(model, TargetModel):
             raise ValueError(f"model must be a TargetModel, got {type(model).__name__}")
         self.damping = _check("damping", damping, 0.0, 1.0, low_open=True)
@@ -140,6 +149,8 @@ class AdaptiveIdentifier:
         self.max_position_error = _check("max_position_error", max_position_error, 0.0, np.inf, True)
         self.distractor_radius = _check("distractor_radius", distractor_radius, 1.0, np.inf)
         self.relaxed_gate = _check("relaxed_gate", relaxed_gate, 1.0, np.inf)
+        self.sigma_floor_ratio = _check("sigma_floor_ratio", sigma_floor_ratio, 0.0, 1.0, low_open=True)
+        self.min_change = _check("min_change", min_change, 0.0, np.inf)
         self.regularisation = _check("regularisation", regularisation, 0.0, np.inf, low_open=True)
         for name, value, low in (("distractor_memory", distractor_memory, 0),
                                  ("min_negatives", min_negatives, 1), ("buffer_size", buffer_size, 1)):
@@ -163,7 +174,8 @@ class AdaptiveIdentifier:
         self.discriminative = bool(discriminative)
         self.min_negatives = int(min_negatives)
         self.buffer_size = int(buffer_size)
-        self._sigma_floor = float(model.sigma.min())
+        self._sigma_floor = self.sigma_floor_ratio * model.sigma.astype(np.float64)
+        self._sigma_d_floor = self.sigma_floor_ratio * float(model.sigma_d)
         self.reset()
 
     def reset(self) -> None:
@@ -176,6 +188,7 @@ class AdaptiveIdentifier:
         self.discriminator.add(positives=np.atleast_2d(initial))
         self.updates = 0
         self.refused = 0
+        self._last_update_feature = None
 
     @property
     def model(self) -> TargetModel:
@@ -252,9 +265,11 @@ class AdaptiveIdentifier:
             return False
         index = identification.index
         model, threshold = self._model, self._model.threshold
+        if not self._novel(features[index]):
+            return False
         if not self.is_clear(identification, predicted_position, positions):
             candidate = self._step(features[index], float(identification.distances[index]), appearance=False)
-            return self._commit(model, candidate, stamp)
+            return self._commit(model, candidate, stamp, features[index])
         others = [j for j in range(len(features)) if j != index]
         for j in others:
             if identification.distances[j] <= self.distractor_radius * threshold:
@@ -262,14 +277,24 @@ class AdaptiveIdentifier:
         self.discriminator.add(positives=features[index:index + 1], negatives=features[others])
         if self.discriminative:
             self.discriminator.fit()
-        return self._commit(model, self._step(features[index], float(identification.distances[index])), stamp)
+        return self._commit(model, self._step(features[index], float(identification.distances[index])), stamp,
+                            features[index])
 
-    def _commit(self, model: TargetModel, candidate: TargetModel, stamp) -> bool:
+    def _novel(self, x: np.ndarray) -> bool:
+        """Whether ``x`` differs enough from the last update's feature (``min_change``)."""
+        last = self._last_update_feature
+        if last is None or self.min_change == 0.0:
+            return True
+        change = float(np.sqrt(np.mean(((x - last) / self._model.sigma) ** 2)))
+        return change >= self.min_change * self._model.threshold
+
+    def _commit(self, model: TargetModel, candidate: TargetModel, stamp, x: np.ndarray) -> bool:
         if self._moves_toward_distractor(model, candidate):
             self.refused += 1
             log.debug("adaptation at %s: update refused, it moves toward a remembered look-alike", stamp)
             return False
         self._model = candidate
+        self._last_update_feature = np.array(x, dtype=np.float64)
         self.updates += 1
         return True
 
@@ -283,7 +308,7 @@ class AdaptiveIdentifier:
                                self._sigma_floor)
         d_diff = d - model.mu_d
         mu_d = model.mu_d + a * d_diff
-        sigma_d = float(np.sqrt((1.0 - a) * (model.sigma_d ** 2 + a * d_diff ** 2)))
+        sigma_d = max(float(np.sqrt((1.0 - a) * (model.sigma_d ** 2 + a * d_diff ** 2))), self._sigma_d_floor)
         threshold = float(np.clip(mu_d + model.k * sigma_d, *self.lambda_bounds))
         return dataclasses.replace(model, mu=mu, sigma=sigma, mu_d=mu_d, sigma_d=sigma_d, threshold=threshold)
 

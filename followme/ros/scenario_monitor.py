@@ -2,7 +2,8 @@
 
 Feeds a :class:`followme.sim.metrics.ScenarioRecord` from the topics below (all times are ROS =
 simulated seconds); when the ground truth reaches the scenario's duration it writes
-``~output_dir/metrics.json`` and ``~output_dir/timeline.json``, publishes the metrics and, with
+``~output_dir/metrics.json`` (with the after-change metrics when the scenario changes the target's
+look) and ``~output_dir/timeline.json``, publishes the metrics and, with
 ``~exit_when_done``, shuts down (a required node then ends the launch). Logs progress every 5 s
 of simulated time.
 
@@ -31,6 +32,7 @@ from std_msgs.msg import String
 
 from followme.core import navigation
 from followme.msg import TargetStatus
+from followme.sim.appearance import first_change
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.scenario import load_scenario
 from followme.ros.node_start import start_node
@@ -101,7 +103,7 @@ class ScenarioMonitor:
 
     def finish(self):
         self.done = True
-        metrics = self.record.metrics(self.d_safe, self.tolerance)
+        metrics = self.record.metrics(self.d_safe, self.tolerance, after=first_change(self.scenario))
         os.makedirs(self.output_dir, exist_ok=True)
         with open(os.path.join(self.output_dir, "timeline.json"), "w") as handle:
             json.dump(self.record.timeline(), handle)

@@ -84,3 +84,11 @@ def apply_lighting(rgb: np.ndarray, factor) -> np.ndarray:
     if np.allclose(factor, 1.0):
         return rgb
     return np.clip(rgb.astype(np.float32) * factor.astype(np.float32), 0, 255).astype(np.uint8)
+
+
+def first_change(scenario):
+    """When the target's look first changes (its first appearance or the scene's first lighting
+    change, s), or None for a scenario without either."""
+    starts = [c.t for c in scenario.people[scenario.target_index].appearance_changes]
+    starts += [c.t for c in scenario.lighting]
+    return min(starts) if starts else None

@@ -18,6 +18,12 @@ the move_base goals and results. :meth:`ScenarioRecord.metrics` turns them into 
 ``time_in_state_s``     follower state -> seconds (the first state holds from the first sample).
 ``perception_hz``       target_status messages per simulated second (one per processed frame).
 ``goals``, ``aborted_goals``: counts.
+With ``after`` (s; the monitor passes the start of the scenario's first appearance or lighting
+change, :func:`followme.sim.appearance.first_change`), also:
+``seen_fraction_after``   of the ``target_status`` samples from ``after`` on at which the true
+                        target was visible (ground truth), the fraction with ``seen`` (someone was
+                        accepted as the target: read it with ``false_follow_s``); None if none.
+``time_in_state_after_s`` as ``time_in_state_s``, from ``after`` on.
 """
 import bisect
 import math
@@ -115,18 +121,27 @@ class ScenarioRecord:
                 run = 0.0
         return total, longest, flags
 
-    def time_in_state(self, t_end):
-        """State -> seconds from the first ground-truth sample to ``t_end``."""
+    def time_in_state(self, t_end, t_start=None):
+        """State -> seconds from the first ground-truth sample (or ``t_start``) to ``t_end``."""
         out = {}
         if not self.states or not self.truth:
             return out
-        t0 = self.truth[0]["t"]
+        t0 = self.truth[0]["t"] if t_start is None else max(self.truth[0]["t"], t_start)
         for i, (t, state) in enumerate(self.states):
             start = max(t, t0) if i else t0
             end = min(self.states[i + 1][0], t_end) if i + 1 < len(self.states) else t_end
             if end > start:
                 out[state] = out.get(state, 0.0) + end - start
         return out
+
+    def seen_fraction(self, start):
+        """Fraction of target_status samples at t >= ``start`` with ``seen``, among those at which
+        the true target was visible (nearest ground-truth sample); None when there are none."""
+        flags = []
+        for t, seen, *_rest in self.status:
+            if t >= start and self.target_of(self.truth_at(t))["visible"]:
+                flags.append(seen)
+        return round(sum(flags) / len(flags), 3) if flags else None
 
     def state_at(self, t):
         """The follower state at time ``t`` (the first one before any change), or None."""
@@ -167,7 +182,7 @@ class ScenarioRecord:
         return out
 
     # -- results -----------------------------------------------------------------------------------
-    def metrics(self, d_safe, tolerance=0.75, max_gap=0.5):
+    def metrics(self, d_safe, tolerance=0.75, max_gap=0.5, after=None):
         """The metrics dict of the module docstring."""
         if not self.truth:
             raise ValueError("no ground truth recorded: the scenario did not run")
@@ -188,7 +203,12 @@ class ScenarioRecord:
         t0 = self.truth[0]["t"]
         span = last["t"] - t0
         n_status = len({s[0] for s in self.status if t0 <= s[0] <= last["t"]})
-        return {
+        extra = {}
+        if after is not None:
+            extra = {"after_s": float(after), "seen_fraction_after": self.seen_fraction(after),
+                     "time_in_state_after_s": {k: round(v, 2) for k, v in
+                                               self.time_in_state(last["t"], after).items()}}
+        return dict(extra, **{
             "duration_s": round(span, 3),
             "final_distance_m": round(distances[-1], 3),
             "min_distance_m": round(min(distances), 3),
@@ -203,7 +223,7 @@ class ScenarioRecord:
             "perception_hz": round(n_status / span, 2) if span > 0 else 0.0,
             "d_safe_m": round(d_safe, 3),
             "false_follow_tolerance_m": tolerance,
-        }
+        })
 
     def timeline(self):
         """Every track as JSON-ready lists (for plots and the scenario tests)."""

@@ -29,7 +29,8 @@ def test_paper_behaviour_before_negatives_and_validation():
     np.testing.assert_allclose(ours.distances, paper.distances)
     for name, value in (("damping", 0.0), ("clear_margin", 1.0), ("max_position_error", 0.0),
                         ("distractor_memory", -1), ("distractor_radius", 0.5), ("regularisation", 0.0),
-                        ("min_negatives", 0), ("relaxed_gate", 0.9), ("buffer_size", 1.5)):
+                        ("min_negatives", 0), ("relaxed_gate", 0.9), ("buffer_size", 1.5),
+                        ("sigma_floor_ratio", 0.0), ("sigma_floor_ratio", 1.5), ("min_change", -0.1)):
         with pytest.raises(ValueError, match=name):
             AdaptiveIdentifier(model, **{name: value})
     with pytest.raises(ValueError, match="lambda_bounds"):
@@ -66,6 +67,29 @@ def test_updates_only_on_clear_frames_and_reset_restores():
         adapter.identify(np.stack([target, far]), positions=[None])
 
 
+def test_a_target_standing_still_does_not_shrink_the_model():
+    # the same feature frame after frame (a person standing in front of the robot) must not
+    # teach the model that the target never changes: sigma and sigma_d keep the calibrated floor
+    model, features = calibrated()
+    adapter = AdaptiveIdentifier(model, features, discriminative=False)
+    still = model.mu + 0.05
+    far = at_ratio(model, np.ones(D), 4.0)
+    rng = np.random.default_rng(1)
+    for _ in range(200):                                  # sensor noise only: near duplicates
+        adapter.identify(np.stack([still + rng.normal(0.0, 0.01, D), far]))
+    assert adapter.updates == 1                           # one update, then nothing new to learn
+    assert np.all(adapter.model.sigma >= model.sigma - 1e-6)
+    assert adapter.model.threshold >= 0.97 * model.threshold
+    turned = at_ratio(model, np.r_[np.ones(D // 2), np.zeros(D - D // 2)], 0.9)   # the target turns
+    assert adapter.identify(np.stack([turned, far])).index == 0
+    # without the two guards the standing target collapses the model and its turn is rejected
+    loose = AdaptiveIdentifier(model, features, discriminative=False, sigma_floor_ratio=0.3, min_change=0.0)
+    for _ in range(200):
+        loose.identify(np.stack([still, far]))
+    assert np.median(loose.model.sigma / model.sigma) < 0.5
+    assert loose.identify(np.stack([turned, far])).index is None
+
+
 def test_refuses_update_toward_a_remembered_distractor():
     model, features = calibrated()
     adapter = AdaptiveIdentifier(model, features, damping=0.3, discriminative=False)
@@ -93,7 +117,7 @@ def test_lambda_stays_in_bounds():
     low, high = 0.9, 1.1
     for spread in (0.0, 1.0):      # identical samples pull lambda down, scattered ones push it up
         adapter = AdaptiveIdentifier(model, features, damping=0.5, lambda_bounds=(low, high),
-                                     discriminative=False)
+                                     discriminative=False, min_change=0.0)
         for _ in range(60):
             x = model.mu + spread * rng.normal(size=D) * model.sigma * 0.9
             adapter.identify(np.stack([x, model.mu + 50.0]))

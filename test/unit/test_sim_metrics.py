@@ -95,3 +95,21 @@ def test_timeline_round_trip_and_bad_input(record):
         ScenarioRecord().metrics(1.26)
     with pytest.raises(ValueError, match="without 'robot'"):
         ScenarioRecord().add_truth({"t": 0.0})
+
+
+def test_after_a_change_seen_fraction_counts_only_frames_with_the_target_visible(record):
+    for i, sample in enumerate(record.truth):
+        sample["people"][0]["visible"] = i not in (7, 8)  # out of view at t = 7, 8
+    record.add_state(0.0, "Steady")
+    record.add_state(2.0, "Follow")
+    record.add_state(7.0, "Search")
+    record.add_state(8.5, "Follow")
+    for k in range(11):                                   # seen until t = 5, lost after
+        record.add_status(float(k), k <= 5, True, True, 1.0, 1.5)
+    m = record.metrics(d_safe=1.26, after=4.0)
+    # from t = 4: samples 4, 5, 6, 9, 10 with the target visible; seen at 4 and 5
+    assert m["seen_fraction_after"] == pytest.approx(0.4) and m["after_s"] == 4.0
+    assert m["time_in_state_after_s"] == {"Follow": 4.5, "Search": 1.5}
+    assert m["time_in_state_s"] == {"Steady": 2.0, "Follow": 6.5, "Search": 1.5}
+    assert "seen_fraction_after" not in record.metrics(d_safe=1.26)
+    assert record.metrics(d_safe=1.26, after=11.0)["seen_fraction_after"] is None

@@ -118,7 +118,7 @@ def oracle_follow(path, d_safe=1.26, dt=0.02):
     return final, world.collisions, between
 
 
-@pytest.mark.parametrize("name", ["follow_l", "distractors"])
+@pytest.mark.parametrize("name", ["follow_l", "distractors", "drift", "drift_abrupt"])
 def test_e_scenarios_are_followable_with_ground_truth(name):
     # The scenario files fit the stand-in: an oracle follower ends near the target without contact,
     # and in the distractors scenario both people really cross between the robot and the target.
@@ -126,3 +126,5 @@ def test_e_scenarios_are_followable_with_ground_truth(name):
     assert final < 2.0 and collisions == 0
     if name == "distractors":
         assert set(between) == {"lookalike", "crosser"} and min(between.values()) > 0.3
+    if name.startswith("drift"):                          # the person in the new look crosses
+        assert set(between) == {"new_look"} and between["new_look"] > 0.3
