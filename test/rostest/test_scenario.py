@@ -65,6 +65,12 @@ class ScenarioTest(unittest.TestCase):
     def test_false_goals(self):
         self.assertLessEqual(self.metrics["false_goals"], self.check("false_goals_max"), self.metrics)
 
+    def test_seen_after_change(self):
+        # the share of frames with the target visible in which it was re-identified, after the
+        # scenario's first appearance change (drift scenarios only)
+        self.assertGreaterEqual(self.metrics.get("seen_fraction_after", -1.0),
+                                self.check("seen_fraction_after_min"), self.metrics)
+
     def test_goals_inside_safety(self):
         self.assertLessEqual(self.metrics["goals_inside_safety"], self.check("goals_inside_safety_max"), self.metrics)
 
