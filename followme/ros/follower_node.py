@@ -53,6 +53,7 @@ from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core import fsm, navigation
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.node_start import start_node
+from followme.ros.params import private_param
 
 WARN_PERIOD = 5.0
 CIRCLE_POINTS = 48
@@ -85,17 +86,8 @@ PARAMETERS = {
 
 def read_parameters():
     """Every ``~param`` of :data:`PARAMETERS`, type-checked; ValueError naming a bad one."""
-    params = {}
-    for name, (default, kind, positive) in PARAMETERS.items():
-        value = rospy.get_param("~" + name, default)
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, kind) or (kind is str and not value):
-            raise ValueError("~%s must be a %s%s, got %r" %
-                             (name, "non-empty " if kind is str else "", kind.__name__, value))
-        if positive and not (math.isfinite(value) and value > 0):
-            raise ValueError("~%s must be > 0, got %r" % (name, value))
-        params[name] = value
+    params = {name: private_param(name, default, kind, positive=positive)
+              for name, (default, kind, positive) in PARAMETERS.items()}
     if params["retry_backoff_max"] < params["retry_backoff_initial"]:
         raise ValueError("~retry_backoff_max (%r) must be >= ~retry_backoff_initial (%r)" %
                          (params["retry_backoff_max"], params["retry_backoff_initial"]))

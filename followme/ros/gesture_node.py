@@ -44,43 +44,29 @@ from followme.cfg import GesturesConfig
 from followme.core.gesture_features import parse_landmarks
 from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer, expand_box
 from followme.ros.node_start import start_node
+from followme.ros.params import private_param
 
 DEFAULT_MODEL = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "data", "gestures", "gesture_svm.joblib")
 ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
 
 
-def _param(name, default, check, requirement):
-    value = rospy.get_param("~" + name, default)
-    if not check(value):
-        raise ValueError("~%s %s, got %r" % (name, requirement, value))
-    return value
-
-
 class GestureNode:
     """Wires images / landmarks and target_roi to a GestureRecognizer; publishes commands."""
 
     def __init__(self):
-        number = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)  # noqa: E731
-        model_path = os.path.expanduser(_param("model", DEFAULT_MODEL, lambda v: isinstance(v, str)
-                                               and v, "must be a file path"))
-        xi = _param("xi", 5, lambda v: isinstance(v, int) and v >= 1, "must be an integer >= 1")
-        margin = _param("margin", 0.1, lambda v: number(v) and v >= 0, "must be >= 0")
-        min_confidence = _param("min_confidence", 0.5, number, "must be a number")
-        max_hands = _param("max_hands", 2, lambda v: isinstance(v, int) and v >= 1,
-                           "must be an integer >= 1")
-        detection = _param("min_detection_confidence", 0.5, lambda v: number(v) and 0 <= v <= 1,
-                           "must be in [0, 1]")
-        complexity = _param("model_complexity", 0, lambda v: v in (0, 1), "must be 0 or 1")
-        max_rate = _param("max_rate", 10.0, lambda v: number(v) and v >= 0, "must be >= 0")
-        self.roi_timeout = rospy.Duration(_param("roi_timeout", 1.0, lambda v: number(v) and v > 0,
-                                                 "must be > 0"))
-        units = _param("landmarks_units", "pixels", lambda v: v in ("pixels", "normalised"),
-                       "must be 'pixels' or 'normalised'")
-        self.image_size = (_param("image_width", 640, lambda v: isinstance(v, int) and v > 0,
-                                  "must be a positive integer"),
-                           _param("image_height", 480, lambda v: isinstance(v, int) and v > 0,
-                                  "must be a positive integer"))
+        model_path = os.path.expanduser(private_param("model", DEFAULT_MODEL, str))
+        xi = private_param("xi", 5, int, low=1)
+        margin = private_param("margin", 0.1, low=0.0)
+        min_confidence = private_param("min_confidence", 0.5)
+        max_hands = private_param("max_hands", 2, int, low=1)
+        detection = private_param("min_detection_confidence", 0.5, low=0.0, high=1.0)
+        complexity = private_param("model_complexity", 0, int, choices=(0, 1))
+        max_rate = private_param("max_rate", 10.0, low=0.0)
+        self.roi_timeout = rospy.Duration(private_param("roi_timeout", 1.0, positive=True))
+        units = private_param("landmarks_units", "pixels", str, choices=("pixels", "normalised"))
+        self.image_size = (private_param("image_width", 640, int, positive=True),
+                           private_param("image_height", 480, int, positive=True))
         self.normalised = units == "normalised"
         self.min_period = rospy.Duration(1.0 / max_rate) if max_rate > 0 else rospy.Duration(0)
 

@@ -53,6 +53,7 @@ import os
 import threading
 import time
 
+import diagnostic_updater
 import numpy as np
 import rospy
 import tf2_ros
@@ -64,19 +65,20 @@ from message_filters import ApproximateTimeSynchronizer, Subscriber
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_srvs.srv import Trigger, TriggerResponse
 from visualization_msgs.msg import MarkerArray
-import diagnostic_updater
 
 from followme.cfg import PerceptionConfig
 from followme.core.adaptation import AdaptiveIdentifier
+from followme.core.debug_view import debug_image
 from followme.core.pipeline import Frame, PerceptionPipeline
-from followme.core.reid import CalibrationCollector, CalibrationError, ProfileError, TargetModel, make_extractor
-from followme.core.segmentation import make_segmenter
+from followme.core.reid import (EXTRACTORS, CalibrationCollector, CalibrationError, ProfileError, TargetModel,
+                                make_extractor)
+from followme.core.segmentation import BACKENDS, make_segmenter
 from followme.core.tracking import TargetFilter, goal_from_position
 from followme.msg import TargetStatus
 from followme.ros import conversions
-from followme.core.debug_view import debug_image
-from followme.ros.perception_markers import person_markers
 from followme.ros.node_start import start_node
+from followme.ros.params import private_param
+from followme.ros.perception_markers import person_markers
 from followme.srv import Calibrate, CalibrateResponse, Profile, ProfileResponse
 
 NAN = float("nan")
@@ -85,42 +87,32 @@ NAN = float("nan")
 def read_params():
     """Every ~param once, validated; ValueError names the bad one."""
     p = {
-        "segmenter": rospy.get_param("~segmenter", "hog_selfie"),
-        "segmenter_params": rospy.get_param("~segmenter_params", {}),
-        "extractor": rospy.get_param("~extractor", "mobilenetv2_imagenet"),
-        "extractor_params": rospy.get_param("~extractor_params", {}),
-        "profile_path": os.path.expanduser(rospy.get_param("~profile_path", "~/.ros/followme/target.npz")),
-        "map_frame": rospy.get_param("~map_frame", "map"),
-        "tf_timeout": float(rospy.get_param("~tf_timeout", 0.1)),
-        "sync_queue_size": int(rospy.get_param("~sync_queue_size", 5)),
-        "sync_slop": float(rospy.get_param("~sync_slop", 0.05)),
-        "threshold_k": float(rospy.get_param("~threshold_k", 2.0)),
-        "calibration_samples": int(rospy.get_param("~calibration_samples", 60)),
-        "calibration_timeout": float(rospy.get_param("~calibration_timeout", 60.0)),
-        "calibration_plot": bool(rospy.get_param("~calibration_plot", True)),
-        "calibration_max_distance": float(rospy.get_param("~calibration_max_distance", 3.5)),
-        "t_exp": float(rospy.get_param("~t_exp", 3.0)),
-        "process_noise": float(rospy.get_param("~process_noise", 0.5)),
-        "measurement_noise": float(rospy.get_param("~measurement_noise", 0.1)),
-        "min_depth": float(rospy.get_param("~min_depth", 0.3)),
-        "max_depth": float(rospy.get_param("~max_depth", 8.0)),
-        "erode_px": int(rospy.get_param("~erode_px", 3)),
-        "centroid_method": rospy.get_param("~centroid_method", "median"),
-        "adapt": bool(rospy.get_param("~adapt", False)),
-        "adapt_params": rospy.get_param("~adapt_params", {}),
+        "segmenter": private_param("segmenter", "hog_selfie", str, choices=sorted(BACKENDS)),
+        "segmenter_params": private_param("segmenter_params", {}, dict),
+        "extractor": private_param("extractor", "mobilenetv2_imagenet", str, choices=sorted(EXTRACTORS)),
+        "extractor_params": private_param("extractor_params", {}, dict),
+        "profile_path": os.path.expanduser(private_param("profile_path", "~/.ros/followme/target.npz", str)),
+        "map_frame": private_param("map_frame", "map", str),
+        "tf_timeout": private_param("tf_timeout", 0.1, positive=True),
+        "sync_queue_size": private_param("sync_queue_size", 5, int, low=1),
+        "sync_slop": private_param("sync_slop", 0.05, positive=True),
+        "threshold_k": private_param("threshold_k", 2.0, low=0.0),
+        "calibration_samples": private_param("calibration_samples", 60, int, low=5),
+        "calibration_timeout": private_param("calibration_timeout", 60.0, positive=True),
+        "calibration_plot": private_param("calibration_plot", True, bool),
+        "calibration_max_distance": private_param("calibration_max_distance", 3.5, positive=True),
+        "t_exp": private_param("t_exp", 3.0, positive=True),
+        "process_noise": private_param("process_noise", 0.5, low=0.0),
+        "measurement_noise": private_param("measurement_noise", 0.1, positive=True),
+        "min_depth": private_param("min_depth", 0.3, low=0.0),
+        "max_depth": private_param("max_depth", 8.0, positive=True),
+        "erode_px": private_param("erode_px", 3, int, low=0),
+        "centroid_method": private_param("centroid_method", "median", str, choices=("median", "trimmed_mean")),
+        "adapt": private_param("adapt", False, bool),
+        "adapt_params": private_param("adapt_params", {}, dict),
     }
-    for name in ("segmenter_params", "extractor_params", "adapt_params"):
-        if not isinstance(p[name], dict):
-            raise ValueError("~%s must be a dict, got %r" % (name, p[name]))
-    for name in ("tf_timeout", "sync_slop", "t_exp", "calibration_timeout", "calibration_max_distance"):
-        if not p[name] > 0:
-            raise ValueError("~%s must be > 0, got %r" % (name, p[name]))
-    if p["sync_queue_size"] < 1:
-        raise ValueError("~sync_queue_size must be >= 1, got %r" % p["sync_queue_size"])
-    if p["calibration_samples"] < 3:
-        raise ValueError("~calibration_samples must be >= 3, got %r" % p["calibration_samples"])
-    if not p["map_frame"]:
-        raise ValueError("~map_frame must not be empty")
+    if p["max_depth"] <= p["min_depth"]:
+        raise ValueError("~max_depth (%r) must be > ~min_depth (%r)" % (p["max_depth"], p["min_depth"]))
     return p
 
 

@@ -69,6 +69,7 @@ from visualization_msgs.msg import MarkerArray
 
 from followme.ros import sim_messages as msgs
 from followme.ros.node_start import start_node
+from followme.ros.params import private_param
 from followme.ros.sim_move_base import MoveBaseStandIn
 from followme.sim.appearance import apply_lighting
 from followme.sim.gestures import KeypointBank, place_landmarks
@@ -85,13 +86,8 @@ PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__
 
 
 def _param(name, default, low=None, high=None, positive=False):
-    value = rospy.get_param("~" + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError("~%s must be a number, got %r" % (name, value))
-    if positive and value <= 0 or low is not None and value < low or high is not None and value > high:
-        raise ValueError("~%s = %r is out of range (%s)" % (name, value, "> 0" if positive else
-                                                          "%s..%s" % (low, high)))
-    return float(value)
+    """A numeric ``~name`` within [low, high] (> 0 with ``positive``), as float."""
+    return private_param(name, default, float, low=low, high=high, positive=positive)
 
 
 def _steps(name, period, dt):
