@@ -170,6 +170,7 @@ class PerceptionNode:
         self.latest = None                    # the newest synchronised message tuple
         self.camera_info = None
         self.calibration = None               # a CalibrationCollector while calibrating
+        self.calibration_goal = 0             # frames it wants (0: until its duration ends)
         self._model = None                    # the calibrated / loaded TargetModel, or None
         self.adapter = None                   # its AdaptiveIdentifier with ~adapt
         self.profile_message = "no profile"
@@ -276,7 +277,7 @@ class PerceptionNode:
             # while calibrating nobody is identified: every frame is a calibration sample
             self.pipeline.target_model = None if calibrating else self.model
             result = self.pipeline.process(frame)
-            if calibrating:
+            if calibrating and not (self.calibration_goal and self.calibration.used >= self.calibration_goal):
                 near = [p.feature for p in result.persons if self._counts_for_calibration(p)]
                 self.calibration.add_frame(np.stack(near) if near else np.zeros((0, 1), np.float32))
         self.stats.mark_processed(result.stage_ms)
@@ -433,6 +434,7 @@ class PerceptionNode:
             if self.calibration is not None:
                 return CalibrateResponse(success=False, message="a calibration is already running")
             self.calibration = CalibrationCollector(extractor_name=self.extractor.name)
+            self.calibration_goal = samples
         collector = self.calibration
         goal = "%d frames" % samples if samples else "%.1f s" % duration
         rospy.loginfo("perception_node: calibrating (%s): the person must be alone in view", goal)
