@@ -67,14 +67,6 @@ def roi_from_box(box, width, height):
                             do_rectify=False)
 
 
-def box_from_roi(roi):
-    """sensor_msgs/RegionOfInterest -> (x0, y0, x1, y1), or None for an empty ROI."""
-    if roi.width == 0 or roi.height == 0:
-        return None
-    return (float(roi.x_offset), float(roi.y_offset),
-            float(roi.x_offset + roi.width), float(roi.y_offset + roi.height))
-
-
 def yaw_quaternion(yaw):
     """A geometry_msgs/Quaternion of a rotation by ``yaw`` about z."""
     return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))

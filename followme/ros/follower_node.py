@@ -51,6 +51,7 @@ from visualization_msgs.msg import Marker
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core import fsm, navigation
+from followme.ros.conversions import quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.node_start import start_node
 from followme.ros.params import private_param
@@ -112,12 +113,6 @@ def machine_config(params):
             search_step_period=params["search_step_period"])
     except ValueError as exc:
         raise ValueError("~%s" % exc)
-
-
-def yaw_of(quaternion):
-    """The heading (rotation about z) of a geometry_msgs quaternion."""
-    q = quaternion
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class FollowerNode:
@@ -223,7 +218,7 @@ class FollowerNode:
                                    "sent: %s" % (self.map_frame, self.params["base_frame"], exc))
             return None
         translation = t.transform.translation
-        return (translation.x, translation.y, yaw_of(t.transform.rotation))
+        return (translation.x, translation.y, quaternion_yaw(t.transform.rotation))
 
     def observe(self, now):
         """The state machine's :class:`fsm.Observation` at ``now`` (takes the pending gesture)."""

@@ -10,13 +10,14 @@ Wraps ``actionlib.SimpleActionClient(ns, move_base_msgs/MoveBaseAction)``:
   the newest is the one retried; a SUCCEEDED goal or a cancel resets the back-off;
 - feedback (move_base's ``base_position``) and results are kept for diagnostics.
 """
-import math
 import threading
 
 import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+
+from followme.ros.conversions import yaw_quaternion
 
 _STATE_NAMES = {value: name for name, value in vars(GoalStatus).items()
                 if name.isupper() and isinstance(value, int)}
@@ -31,8 +32,7 @@ def make_goal(x, y, yaw, frame_id, stamp):
     pose.header.stamp = stamp
     pose.pose.position.x = x
     pose.pose.position.y = y
-    pose.pose.orientation.z = math.sin(yaw / 2.0)
-    pose.pose.orientation.w = math.cos(yaw / 2.0)
+    pose.pose.orientation = yaw_quaternion(yaw)
     return goal
 
 

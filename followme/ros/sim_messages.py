@@ -1,10 +1,9 @@
 """ROS messages of the simulator: images, camera_info, the map, tf, ground truth, landmarks.
 
 Pure conversions from followme.sim values to std / sensor / nav / geometry / visualization
-messages (no cv_bridge: the images are built directly, so the simulator needs no OpenCV).
+messages (no cv_bridge: the images are built directly from the numpy arrays).
 """
 import json
-import math
 
 import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, Quaternion, TransformStamped
@@ -13,14 +12,11 @@ from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import ColorRGBA, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
+from followme.ros.conversions import yaw_quaternion  # noqa: F401 (part of this module's API)
+
 # camera_link (x forward, y left, z up) -> optical frame (z forward, x right, y down), REP-103.
 OPTICAL_ROTATION = Quaternion(-0.5, 0.5, -0.5, 0.5)
 _ENCODINGS = {"rgb8": (np.uint8, 3), "16UC1": (np.uint16, 1), "mono16": (np.uint16, 1)}
-
-
-def yaw_quaternion(yaw):
-    """The quaternion of a rotation by ``yaw`` about z."""
-    return Quaternion(0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
 def transform(parent, child, stamp, x, y, z, rotation):

@@ -19,18 +19,13 @@ pursuit.
 There is no execute thread: :meth:`step` is called by the simulator once per world step, so
 goal handling is deterministic in simulated time.
 """
-import math
 
 import actionlib
 from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
 
-from followme.ros.sim_messages import yaw_quaternion
+from followme.ros.conversions import quaternion_yaw, yaw_quaternion
 from followme.sim.navigator import ABORTED, SUCCEEDED
-
-
-def _yaw(q):
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class MoveBaseStandIn:
@@ -91,7 +86,7 @@ class MoveBaseStandIn:
                                     "stand-in takes goals in %r only" % (frame, self.map_frame, self.map_frame))
             return
         p = goal.target_pose.pose
-        xyyaw = (p.position.x, p.position.y, _yaw(p.orientation))
+        xyyaw = (p.position.x, p.position.y, quaternion_yaw(p.orientation))
         reason = self.navigator.start(xyyaw, t, pose, people)
         if reason:
             self.server.set_aborted(MoveBaseResult(), reason)

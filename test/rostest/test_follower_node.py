@@ -21,6 +21,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
 from followme.core import navigation
+from followme.ros.conversions import quaternion_yaw, yaw_quaternion
 
 ROBOT = (1.0, 1.0, 0.3)
 ODOM_IN_MAP = (1.0, 0.0)
@@ -28,10 +29,6 @@ FOLLOW_DISTANCE = 1.5
 D_SAFE = 1.4 * 0.3 * 3.0
 T_EXP = 3.0
 TARGET_TIMEOUT = 1.0   # follower.yaml: no target_pose for this long = no target
-
-
-def yaw_of(q):
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def standoff(target):
@@ -50,7 +47,7 @@ def static_transform(parent, child, x, y, yaw):
     t.header.stamp = rospy.Time.now()
     t.header.frame_id, t.child_frame_id = parent, child
     t.transform.translation.x, t.transform.translation.y = x, y
-    t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    t.transform.rotation = yaw_quaternion(yaw)
     return t
 
 
@@ -79,7 +76,7 @@ class World:
         p = msg.pose
         with self.lock:
             self.goals.append((time.monotonic(), (p.position.x, p.position.y,
-                                                  yaw_of(p.orientation)), msg.header.frame_id))
+                                                  quaternion_yaw(p.orientation)), msg.header.frame_id))
 
     def on_cancel(self, _msg):
         with self.lock:
