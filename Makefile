@@ -80,7 +80,7 @@ $(STAMP_VENV): requirements.txt requirements-nodeps.txt | $(STAMP_ROS)
 	@$(VENV)/bin/python -m pip install --disable-pip-version-check -r requirements.txt > $(VENV)/pip.log 2>&1 \
 	  && $(VENV)/bin/python -m pip install --disable-pip-version-check --no-deps -r requirements-nodeps.txt >> $(VENV)/pip.log 2>&1 \
 	  || { grep -v 'is ignored: it is neither' $(VENV)/pip.log | tail -30; echo "[setup] pip install failed" >&2; exit 1; }
-	@cd $(REPO) && $(VENV)/bin/python -m followme.core.dependencies
+	@cd $(REPO) && $(VENV)/bin/python -m followme.tools.dependencies
 	@touch $@
 
 # 3. catkin workspace ----------------------------------------------------------------------------

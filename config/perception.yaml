@@ -21,4 +21,4 @@ max_depth: 8.0
 erode_px: 3                    # mask erosion before the centroid (background edges)
 centroid_method: median        # median | trimmed_mean
 adapt: false                   # online adaptation of the target model (opt-in: see README, issue notes)
-adapt_params: {}               # followme.core.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}
+adapt_params: {}               # followme.core.target.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}

@@ -18,7 +18,7 @@ def count_cases(path):
     names = []
     for case in root.iter("testcase"):
         outcome = {child.tag for child in case}
-        name = "%s.%s" % (case.get("classname", ""), case.get("name", ""))
+        name = "{}.{}".format(case.get("classname", ""), case.get("name", ""))
         if outcome & {"failure", "error"}:
             failed += 1
             names.append(name)
@@ -52,26 +52,26 @@ def main(argv=None):
             files.append(args.unit)
         else:
             failed += 1
-            failures.append("unit tests: no result file %s" % args.unit)
+            failures.append(f"unit tests: no result file {args.unit}")
     results = sorted(glob.glob(os.path.join(args.rostest_dir or "", "*.xml"))) if args.rostest_dir else []
     files += results
     for test_file in args.rostest_files:
         stem = os.path.splitext(os.path.basename(test_file))[0]
-        if not any(("rostest-test_rostest_%s.xml" % stem) == os.path.basename(r)
-                   or os.path.basename(r).endswith("_%s.xml" % stem) for r in results):
+        if not any((f"rostest-test_rostest_{stem}.xml") == os.path.basename(r)
+                   or os.path.basename(r).endswith(f"_{stem}.xml") for r in results):
             failed += 1
-            failures.append("rostest %s: no result (did it build and launch?)" % test_file)
+            failures.append(f"rostest {test_file}: no result (did it build and launch?)")
     for path in files:
         try:
             p, f, s, names = count_cases(path)
         except ET.ParseError as exc:
             failed += 1
-            failures.append("%s: unreadable result (%s)" % (path, exc))
+            failures.append(f"{path}: unreadable result ({exc})")
             continue
         passed, failed, skipped = passed + p, failed + f, skipped + s
         failures += names
     for name in failures:
-        print("FAILED: %s" % name)
+        print(f"FAILED: {name}")
     line = "%d passed, %d failed" % (passed, failed)
     if skipped:
         line += ", %d skipped" % skipped

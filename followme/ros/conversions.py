@@ -10,7 +10,7 @@ from geometry_msgs.msg import PoseStamped, Quaternion
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import RegionOfInterest
 
-from followme.core.camera import PinholeCamera, depth_to_metres
+from followme.core.perception.camera import PinholeCamera, depth_to_metres
 
 COLOUR_ENCODINGS = ("rgb8", "bgr8")
 DEPTH_ENCODINGS = {"16UC1": "16UC1", "mono16": "16UC1", "32FC1": "32FC1"}
@@ -19,8 +19,7 @@ DEPTH_ENCODINGS = {"16UC1": "16UC1", "mono16": "16UC1", "32FC1": "32FC1"}
 def colour_image(bridge, msg):
     """sensor_msgs/Image (rgb8 or bgr8) -> HxWx3 uint8 RGB."""
     if msg.encoding not in COLOUR_ENCODINGS:
-        raise ValueError("unsupported colour encoding %r (need one of %s)"
-                         % (msg.encoding, ", ".join(COLOUR_ENCODINGS)))
+        raise ValueError("unsupported colour encoding {!r} (need one of {})".format(msg.encoding, ", ".join(COLOUR_ENCODINGS)))
     try:
         return bridge.imgmsg_to_cv2(msg, desired_encoding="rgb8")
     except Exception as exc:  # cv_bridge raises CvBridgeError or TypeError on malformed data
@@ -32,7 +31,7 @@ def depth_image(bridge, msg):
     """sensor_msgs/Image 16UC1 (mm) or 32FC1 (m) -> HxW float32 metres, NaN where invalid."""
     encoding = DEPTH_ENCODINGS.get(msg.encoding)
     if encoding is None:
-        raise ValueError("unsupported depth encoding %r (need 16UC1 in mm or 32FC1 in m)" % msg.encoding)
+        raise ValueError(f"unsupported depth encoding {msg.encoding!r} (need 16UC1 in mm or 32FC1 in m)")
     try:
         raw = bridge.imgmsg_to_cv2(msg, desired_encoding="passthrough")
     except Exception as exc:

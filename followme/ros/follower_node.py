@@ -1,6 +1,6 @@
 """follower_node: target pose + gestures + robot pose -> state machine -> move_base goals.
 
-Runs :class:`followme.core.fsm.FollowerStateMachine` in a timer and carries out its actions with
+Runs :class:`followme.core.follower.fsm.FollowerStateMachine` in a timer and carries out its actions with
 a :class:`followme.ros.move_base_client.MoveBaseClient`. The robot never drives on stale data:
 perception_node publishes ``target_pose`` only while its filter is valid (``t_exp`` after the last
 re-identification), stamped with the frame it comes from; a pose older than ``~target_timeout``
@@ -50,7 +50,7 @@ from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
-from followme.core import fsm, navigation
+from followme.core.follower import fsm, navigation
 from followme.ros.conversions import quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.node_start import start_node
@@ -90,12 +90,11 @@ def read_parameters():
     params = {name: private_param(name, default, kind, positive=positive)
               for name, (default, kind, positive) in PARAMETERS.items()}
     if params["retry_backoff_max"] < params["retry_backoff_initial"]:
-        raise ValueError("~retry_backoff_max (%r) must be >= ~retry_backoff_initial (%r)" %
-                         (params["retry_backoff_max"], params["retry_backoff_initial"]))
+        raise ValueError("~retry_backoff_max ({!r}) must be >= ~retry_backoff_initial ({!r})".format(params["retry_backoff_max"], params["retry_backoff_initial"]))
     if params["search_with_cmd_vel"] and params["search_step_period"] < \
             params["search_step_angle"] / params["search_angular_speed"]:
-        raise ValueError("~search_step_period (%r s) is shorter than one step at "
-                         "~search_angular_speed (%r s)" % (params["search_step_period"],
+        raise ValueError("~search_step_period ({!r} s) is shorter than one step at "
+                         "~search_angular_speed ({!r} s)".format(params["search_step_period"],
                                                           params["search_step_angle"] /
                                                           params["search_angular_speed"]))
     return params
@@ -112,7 +111,7 @@ def machine_config(params):
             search_step_angle=params["search_step_angle"],
             search_step_period=params["search_step_period"])
     except ValueError as exc:
-        raise ValueError("~%s" % exc)
+        raise ValueError(f"~{exc}")
 
 
 class FollowerNode:
@@ -192,9 +191,8 @@ class FollowerNode:
                 msg = self.tf_buffer.transform(msg, self.map_frame,
                                                rospy.Duration(self.params["tf_timeout"]))
             except tf2_ros.TransformException as exc:
-                rospy.logwarn_throttle(WARN_PERIOD, "follower: target_pose in '%s' rejected, no "
-                                       "transform to '%s': %s" % (msg.header.frame_id,
-                                                                  self.map_frame, exc))
+                rospy.logwarn_throttle(WARN_PERIOD, f"follower: target_pose in '{msg.header.frame_id}' rejected, no "
+                                       f"transform to '{self.map_frame}': {exc}")
                 return
         with self._lock:
             self._target = (msg.pose.position.x, msg.pose.position.y, msg.header.stamp.to_sec())
@@ -202,7 +200,7 @@ class FollowerNode:
     def on_gesture(self, msg):
         gesture = msg.data.strip().lower()
         if gesture not in fsm.GESTURES:
-            rospy.logwarn_throttle(WARN_PERIOD, "follower: unknown gesture %r ignored" % msg.data)
+            rospy.logwarn_throttle(WARN_PERIOD, f"follower: unknown gesture {msg.data!r} ignored")
             return
         with self._lock:
             self._gesture = gesture
@@ -214,8 +212,8 @@ class FollowerNode:
                                                 rospy.Time(0),
                                                 rospy.Duration(self.params["tf_timeout"]))
         except tf2_ros.TransformException as exc:
-            rospy.logwarn_throttle(WARN_PERIOD, "follower: no robot pose (%s -> %s), no goal is "
-                                   "sent: %s" % (self.map_frame, self.params["base_frame"], exc))
+            rospy.logwarn_throttle(WARN_PERIOD, "follower: no robot pose ({} -> {}), no goal is "
+                                   "sent: {}".format(self.map_frame, self.params["base_frame"], exc))
             return None
         translation = t.transform.translation
         return (translation.x, translation.y, quaternion_yaw(t.transform.rotation))
@@ -255,7 +253,7 @@ class FollowerNode:
         elif isinstance(action, fsm.Rotate):
             self._rotate(action, now)
         else:
-            raise TypeError("unknown action %r" % (action,))
+            raise TypeError(f"unknown action {action!r}")
 
     def _rotate(self, action, now):
         if self.params["search_with_cmd_vel"]:
@@ -313,7 +311,7 @@ class FollowerNode:
         if not self.client.connected:
             problems.append("move_base not connected")
         if not self._tf_ok:
-            problems.append("no tf %s -> %s" % (self.map_frame, self.params["base_frame"]))
+            problems.append("no tf {} -> {}".format(self.map_frame, self.params["base_frame"]))
         if problems:
             stat.summary(diagnostic_msgs.msg.DiagnosticStatus.WARN, "; ".join(problems))
         else:
@@ -323,16 +321,16 @@ class FollowerNode:
         stat.add("state", self.machine.current)
         stat.add("move_base connected", str(self.client.connected))
         stat.add("last goal", "none" if self.client.last_goal is None else
-                 "(%.2f, %.2f, yaw %.2f)" % self.client.last_goal)
+                 "({:.2f}, {:.2f}, yaw {:.2f})".format(*self.client.last_goal))
         stat.add("last result", self.client.last_result)
         feedback = self.client.last_feedback
         stat.add("base position (feedback)", "none" if feedback is None else
-                 "(%.2f, %.2f)" % feedback)
+                 "({:.2f}, {:.2f})".format(*feedback))
         stat.add("goal failures", str(self.client.failures))
         stat.add("tf ok", str(self._tf_ok))
         stat.add("target age", "none" if target is None else
                  "%.2f s" % (rospy.get_time() - target[2]))
-        stat.add("d_safe", "%.2f m" % self.config.d_safe)
+        stat.add("d_safe", f"{self.config.d_safe:.2f} m")
         return stat
 
 

@@ -2,7 +2,7 @@
 
 MediaPipe Hands on the colour image; only hands whose wrist lies inside the target's box
 (``target_roi``, grown by ``~margin``) are classified by the SVM; a command is published once
-after ``~xi`` equal consecutive frames (see :mod:`followme.core.gestures`).
+after ``~xi`` equal consecutive frames (see :mod:`followme.core.gestures.recognition`).
 
 ROS interface
 -------------
@@ -41,8 +41,8 @@ from sensor_msgs.msg import Image, RegionOfInterest
 from std_msgs.msg import Float32MultiArray, String
 
 from followme.cfg import GesturesConfig
-from followme.core.gesture_features import parse_landmarks
-from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer, expand_box
+from followme.core.gestures.features import parse_landmarks
+from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer, expand_box
 from followme.ros.node_start import start_node
 from followme.ros.params import private_param
 
@@ -126,7 +126,7 @@ class GestureNode:
             hands = parse_landmarks(msg.data, [d.size for d in msg.layout.dim], self.normalised,
                                     *self.image_size)
         except ValueError as exc:
-            rospy.logwarn_throttle(5.0, "hand_landmarks skipped: %s" % exc)
+            rospy.logwarn_throttle(5.0, f"hand_landmarks skipped: {exc}")
             return
         self.process(hands)
 
@@ -136,17 +136,16 @@ class GestureNode:
             return
         self.last_image = now
         if msg.encoding not in ENCODINGS:
-            rospy.logwarn_throttle(5.0, "image skipped: encoding %r not in %s"
-                                   % (msg.encoding, ", ".join(ENCODINGS)))
+            rospy.logwarn_throttle(5.0, "image skipped: encoding {!r} not in {}".format(msg.encoding, ", ".join(ENCODINGS)))
             return
         from cv_bridge import CvBridge, CvBridgeError
         try:
             rgb = CvBridge().imgmsg_to_cv2(msg, desired_encoding="rgb8")
         except CvBridgeError as exc:
-            rospy.logwarn_throttle(5.0, "image skipped: %s" % exc)
+            rospy.logwarn_throttle(5.0, f"image skipped: {exc}")
             return
         if self.landmarker is None:
-            from followme.core.gesture_landmarks import HandLandmarker
+            from followme.core.gestures.landmarks import HandLandmarker
             self.landmarker = HandLandmarker(self.max_hands, self.detection,
                                              model_complexity=self.complexity)
         hands = [hand.landmarks for hand in self.landmarker.detect(rgb)]
@@ -165,7 +164,7 @@ class GestureNode:
         for hand in hands:
             for x, y in hand[:, :2].astype(int):
                 cv2.circle(image, (int(x), int(y)), 3, (0, 255, 0), -1)
-        label = "no target hand" if name is None else "%s %.2f" % (name, confidence)
+        label = "no target hand" if name is None else f"{name} {confidence:.2f}"
         cv2.putText(image, label, (10, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (0, 0, 255), 2)
         out = CvBridge().cv2_to_imgmsg(image, encoding="bgr8")
         out.header = msg.header

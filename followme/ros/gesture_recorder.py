@@ -25,9 +25,9 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import Image, RegionOfInterest
 
-from followme.core.gesture_data import CLASS_LABELS, append_keypoint_rows
-from followme.core.gesture_landmarks import HandLandmarker
-from followme.core.gestures import hands_in_box
+from followme.core.gestures.dataset import CLASS_LABELS, append_keypoint_rows
+from followme.core.gestures.landmarks import HandLandmarker
+from followme.core.gestures.recognition import hands_in_box
 from followme.ros.gesture_node import ENCODINGS
 from followme.ros.node_start import start_node
 
@@ -38,15 +38,14 @@ class GestureRecorder:
     def __init__(self):
         self.label = rospy.get_param("~label", "")
         if self.label not in CLASS_LABELS:
-            raise ValueError("~label must be one of %s, got %r" % (sorted(CLASS_LABELS), self.label))
+            raise ValueError(f"~label must be one of {sorted(CLASS_LABELS)}, got {self.label!r}")
         self.output = rospy.get_param("~output", "")
         if not self.output:
             raise ValueError("~output must name the CSV file to append to")
         self.count = int(rospy.get_param("~count", 200))
         max_rate = float(rospy.get_param("~max_rate", 5.0))
         if self.count < 1 or max_rate <= 0:
-            raise ValueError("~count must be >= 1 and ~max_rate > 0, got %s, %s"
-                             % (self.count, max_rate))
+            raise ValueError(f"~count must be >= 1 and ~max_rate > 0, got {self.count}, {max_rate}")
         self.use_roi = bool(rospy.get_param("~use_roi", False))
         self.margin = float(rospy.get_param("~margin", 0.1))
         self.min_period = rospy.Duration(1.0 / max_rate)
@@ -66,7 +65,7 @@ class GestureRecorder:
         if now - self.last < self.min_period or self.written >= self.count:
             return
         if msg.encoding not in ENCODINGS:
-            rospy.logwarn_throttle(5.0, "image skipped: encoding %r" % msg.encoding)
+            rospy.logwarn_throttle(5.0, f"image skipped: encoding {msg.encoding!r}")
             return
         from cv_bridge import CvBridge
         hands = [h.landmarks for h in self.landmarker.detect(

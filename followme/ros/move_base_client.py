@@ -41,8 +41,7 @@ class MoveBaseClient:
 
     def __init__(self, action_ns, frame_id, backoff_initial, backoff_max):
         if backoff_initial <= 0 or backoff_max < backoff_initial:
-            raise ValueError("need 0 < backoff_initial <= backoff_max, got %r, %r" %
-                             (backoff_initial, backoff_max))
+            raise ValueError(f"need 0 < backoff_initial <= backoff_max, got {backoff_initial!r}, {backoff_max!r}")
         self.action_ns = action_ns
         self.frame_id = frame_id
         self.backoff_initial = float(backoff_initial)
@@ -144,4 +143,4 @@ class MoveBaseClient:
 
     @staticmethod
     def _format(goal):
-        return "none" if goal is None else "(%.2f, %.2f, yaw %.2f)" % goal
+        return "none" if goal is None else "({:.2f}, {:.2f}, yaw {:.2f})".format(*goal)

@@ -16,9 +16,9 @@ def _coerce(name, value, kind):
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if isinstance(value, bool) and kind is not bool or not isinstance(value, kind):
-        raise ValueError("~%s must be %s, got %r" % (name, _KIND_NAMES.get(kind, kind.__name__), value))
+        raise ValueError(f"~{name} must be {_KIND_NAMES.get(kind, kind.__name__)}, got {value!r}")
     if kind is float and not math.isfinite(value):
-        raise ValueError("~%s must be finite, got %r" % (name, value))
+        raise ValueError(f"~{name} must be finite, got {value!r}")
     return value
 
 
@@ -27,12 +27,12 @@ def private_param(name, default, kind=float, low=None, high=None, positive=False
     one of ``choices``; a non-empty string for ``kind=str``. ValueError names ``~name``."""
     value = _coerce(name, rospy.get_param("~" + name, default), kind)
     if kind is str and not value:
-        raise ValueError("~%s must not be empty" % name)
+        raise ValueError(f"~{name} must not be empty")
     if choices is not None and value not in choices:
-        raise ValueError("~%s must be one of %s, got %r" % (name, ", ".join(map(repr, choices)), value))
+        raise ValueError("~{} must be one of {}, got {!r}".format(name, ", ".join(map(repr, choices)), value))
     if positive and not value > 0:
-        raise ValueError("~%s must be > 0, got %r" % (name, value))
+        raise ValueError(f"~{name} must be > 0, got {value!r}")
     if low is not None and value < low or high is not None and value > high:
-        raise ValueError("~%s must be in [%s, %s], got %r" % (name, "-inf" if low is None else low,
+        raise ValueError("~{} must be in [{}, {}], got {!r}".format(name, "-inf" if low is None else low,
                                                              "inf" if high is None else high, value))
     return value

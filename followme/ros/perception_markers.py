@@ -35,9 +35,9 @@ def person_markers(result, positions, frame_id, stamp, threshold=None, lifetime=
         label.pose.orientation.w = 1.0
         label.scale.z = 0.2
         label.color.r = label.color.g = label.color.b = label.color.a = 1.0
-        text = "d=%.2f" % person.distance if person.distance is not None else "?"
+        text = f"d={person.distance:.2f}" if person.distance is not None else "?"
         if threshold is not None:
-            text += " / %.2f" % threshold
+            text += f" / {threshold:.2f}"
         label.text = ("TARGET " if is_target else "") + text
         label.lifetime = body.lifetime
         markers.markers.append(label)

@@ -1,6 +1,6 @@
 """perception_node: finds the calibrated person in each RGB-D frame and publishes their map pose.
 
-Per frame: segmentation -> Re-ID -> identification (followme.core.pipeline) -> the target's
+Per frame: segmentation -> Re-ID -> identification (followme.core.perception.pipeline) -> the target's
 masked centroid in the camera optical frame -> tf2 to the map frame at the image stamp ->
 TargetFilter (Kalman, expires after t_exp) -> ``target_pose``. Frames it cannot keep up with are
 dropped (the latest frame wins) and counted. Bad input (an unsupported encoding, depth of another
@@ -43,7 +43,7 @@ Parameters (config/perception.yaml; read once at start):
     ~t_exp (float s, 3.0), ~process_noise (float, 0.5), ~measurement_noise (float m, 0.1)
     ~min_depth, ~max_depth (float m, 0.3, 8.0), ~erode_px (int, 3), ~centroid_method (median)
     ~adapt (bool, false), ~adapt_params (dict): online adaptation of the target model
-        (followme.core.adaptation.AdaptiveIdentifier: damped mu/sigma updates from clear frames,
+        (followme.core.target.adaptation.AdaptiveIdentifier: damped mu/sigma updates from clear frames,
         distractor guard, a discriminator trained on the other people in view); opt-in
 Dynamic reconfigure (cfg/Perception.cfg): threshold_k, t_exp, and detection_score (the
     segmenter's minimum score; starts at the backend's own value from ~segmenter_params).
@@ -67,13 +67,13 @@ from std_srvs.srv import Trigger, TriggerResponse
 from visualization_msgs.msg import MarkerArray
 
 from followme.cfg import PerceptionConfig
-from followme.core.adaptation import AdaptiveIdentifier
-from followme.core.debug_view import debug_image
-from followme.core.pipeline import Frame, PerceptionPipeline
-from followme.core.reid import (EXTRACTORS, CalibrationCollector, CalibrationError, ProfileError, TargetModel,
-                                make_extractor)
-from followme.core.segmentation import BACKENDS, make_segmenter
-from followme.core.tracking import TargetFilter, goal_from_position
+from followme.core.perception.debug_view import debug_image
+from followme.core.perception.pipeline import Frame, PerceptionPipeline
+from followme.core.perception.reid import EXTRACTORS, make_extractor
+from followme.core.perception.segmentation import BACKENDS, make_segmenter
+from followme.core.target.adaptation import AdaptiveIdentifier
+from followme.core.target.filter import TargetFilter, goal_from_position
+from followme.core.target.model import CalibrationCollector, CalibrationError, ProfileError, TargetModel
 from followme.msg import TargetStatus
 from followme.ros import conversions
 from followme.ros.node_start import start_node
@@ -112,7 +112,7 @@ def read_params():
         "adapt_params": private_param("adapt_params", {}, dict),
     }
     if p["max_depth"] <= p["min_depth"]:
-        raise ValueError("~max_depth (%r) must be > ~min_depth (%r)" % (p["max_depth"], p["min_depth"]))
+        raise ValueError("~max_depth ({!r}) must be > ~min_depth ({!r})".format(p["max_depth"], p["min_depth"]))
     return p
 
 
@@ -239,17 +239,17 @@ class PerceptionNode:
             except ValueError as exc:
                 self._reject(str(exc))
             except Exception as exc:  # keep the node alive, say what happened
-                rospy.logerr_throttle(5.0, "perception_node: frame failed: %r" % exc)
-                self._reject("internal error: %r" % exc)
+                rospy.logerr_throttle(5.0, f"perception_node: frame failed: {exc!r}")
+                self._reject(f"internal error: {exc!r}")
 
     def _reject(self, message):
         self.stats.reject(message)
-        rospy.logwarn_throttle(5.0, "perception_node: frame skipped: %s" % message)
+        rospy.logwarn_throttle(5.0, f"perception_node: frame skipped: {message}")
         self._publish_status(rospy.Time.now(), None, calibrated=self.model is not None)
 
     def _frame_from(self, colour_msg, depth_msg, ids_msg=None):
         if self.camera_info is None:
-            raise ValueError("no camera_info received on %s" % rospy.resolve_name("camera/color/camera_info"))
+            raise ValueError("no camera_info received on {}".format(rospy.resolve_name("camera/color/camera_info")))
         rgb = conversions.colour_image(self.bridge, colour_msg)
         depth = conversions.depth_image(self.bridge, depth_msg)
         if not np.isfinite(depth).any():
@@ -351,8 +351,8 @@ class PerceptionNode:
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException,
                 tf2_ros.ExtrapolationException, tf2_ros.TransformException) as exc:
             self.tf_ok = False
-            self.stats.last_error = "tf %s -> %s failed: %s" % (camera_frame, self.params["map_frame"], exc)
-            rospy.logwarn_throttle(5.0, "perception_node: %s; frame not localised" % self.stats.last_error)
+            self.stats.last_error = "tf {} -> {} failed: {}".format(camera_frame, self.params["map_frame"], exc)
+            rospy.logwarn_throttle(5.0, f"perception_node: {self.stats.last_error}; frame not localised")
             return None
         self.tf_ok = True
         return conversions.transform_matrix(transform)
@@ -380,13 +380,13 @@ class PerceptionNode:
     def _load_profile_at_start(self):
         path = self.params["profile_path"]
         if not os.path.isfile(path):
-            self.profile_message = "no profile at %s: call the calibrate service" % path
+            self.profile_message = f"no profile at {path}: call the calibrate service"
             rospy.logwarn("perception_node: %s", self.profile_message)
             return
         try:
             self._load(path)
         except ProfileError as exc:
-            self.profile_message = "profile not loaded: %s" % exc
+            self.profile_message = f"profile not loaded: {exc}"
             rospy.logerr("perception_node: %s", self.profile_message)
 
     def _load(self, path):
@@ -416,8 +416,8 @@ class PerceptionNode:
             os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
             model.save(path)
         except (OSError, ValueError) as exc:
-            return ProfileResponse(success=False, message="cannot write %s: %s" % (path, exc), path=path)
-        return ProfileResponse(success=True, message="saved to %s" % path, path=path)
+            return ProfileResponse(success=False, message=f"cannot write {path}: {exc}", path=path)
+        return ProfileResponse(success=True, message=f"saved to {path}", path=path)
 
     def _handle_reset(self, _req):
         with self.lock:
@@ -436,7 +436,7 @@ class PerceptionNode:
             self.calibration = CalibrationCollector(extractor_name=self.extractor.name)
             self.calibration_goal = samples
         collector = self.calibration
-        goal = "%d frames" % samples if samples else "%.1f s" % duration
+        goal = "%d frames" % samples if samples else f"{duration:.1f} s"
         rospy.loginfo("perception_node: calibrating (%s): the person must be alone in view", goal)
         start = time.monotonic()
         limit = duration if duration else self.params["calibration_timeout"]
@@ -459,18 +459,18 @@ class PerceptionNode:
             rospy.logerr("perception_node: calibration failed: %s", exc)
             return CalibrateResponse(success=False, message=str(exc), threshold=NAN,
                                      samples=collector.used, skipped=skipped)
-        message = "calibrated on %s; lambda %.3f" % (collector.summary(), model.threshold)
+        message = f"calibrated on {collector.summary()}; lambda {model.threshold:.3f}"
         try:
             os.makedirs(os.path.dirname(self.params["profile_path"]) or ".", exist_ok=True)
             model.save(self.params["profile_path"])
-            message += "; saved to %s" % self.params["profile_path"]
+            message += "; saved to {}".format(self.params["profile_path"])
             if self.params["calibration_plot"]:
-                from followme.core.calibration_plot import write_calibration_plot
+                from followme.core.target.calibration_plot import write_calibration_plot
                 plot = os.path.splitext(self.params["profile_path"])[0] + "_calibration.png"
                 write_calibration_plot(model, collector.features, plot, split=collector.split)
-                message += " (plot %s)" % plot
+                message += f" (plot {plot})"
         except (OSError, ValueError) as exc:
-            message += "; NOT saved: %s" % exc
+            message += f"; NOT saved: {exc}"
         with self.lock:
             self._set_model(model, calibration_features=collector.features)
         self.profile_message = "calibrated profile (lambda %.3f, %d samples)" % (model.threshold, collector.used)
@@ -502,29 +502,28 @@ class PerceptionNode:
         s = self.stats
         recent_error = s.last_error and time.monotonic() - s.last_error_time < 5.0
         if self.camera_info is None:
-            stat.summary(DiagnosticStatus.ERROR, "no camera_info on %s"
-                         % rospy.resolve_name("camera/color/camera_info"))
+            stat.summary(DiagnosticStatus.ERROR, "no camera_info on {}".format(rospy.resolve_name("camera/color/camera_info")))
         elif s.received == 0:
             stat.summary(DiagnosticStatus.ERROR, "no synchronised colour + depth frames")
         elif recent_error:
             stat.summary(DiagnosticStatus.WARN, s.last_error)
         else:
-            stat.summary(DiagnosticStatus.OK, "%.1f Hz" % s.rate())
+            stat.summary(DiagnosticStatus.OK, f"{s.rate():.1f} Hz")
         stat.add("frames received", s.received)
         stat.add("frames processed", s.processed)
         stat.add("frames rejected", s.rejected)
-        stat.add("drop rate", "%.2f" % s.drop_rate())
-        stat.add("rate (Hz)", "%.2f" % s.rate())
+        stat.add("drop rate", f"{s.drop_rate():.2f}")
+        stat.add("rate (Hz)", f"{s.rate():.2f}")
         stat.add("last error", s.last_error or "none")
         for stage, ms in sorted(s.stage_ms.items()):
-            stat.add("%s (ms)" % stage, "%.1f" % ms)
+            stat.add(f"{stage} (ms)", f"{ms:.1f}")
         return stat
 
     def _diagnose_target(self, stat):
         if self.model is None:
             stat.summary(DiagnosticStatus.WARN, self.profile_message)
         elif self.tf_ok is False:
-            stat.summary(DiagnosticStatus.ERROR, "tf to %s failing" % self.params["map_frame"])
+            stat.summary(DiagnosticStatus.ERROR, "tf to {} failing".format(self.params["map_frame"]))
         else:
             stat.summary(DiagnosticStatus.OK, self.profile_message)
         stat.add("profile", self.profile_message)

@@ -38,7 +38,7 @@ def _topics_of(bag, msg_type):
 def _guess(topics, words, what, path, exclude=()):
     matches = [t for t in topics if any(w in t for w in words) and not any(x in t for x in exclude)]
     if len(matches) != 1:
-        raise ValueError("%s: cannot tell the %s topic among %s: name it" % (path, what, topics))
+        raise ValueError(f"{path}: cannot tell the {what} topic among {topics}: name it")
     return matches[0]
 
 
@@ -46,7 +46,7 @@ def read_rgbd_bag(path: str, color_topic: Optional[str] = None, depth_topic: Opt
                   info_topic: Optional[str] = None, slop: float = 0.1) -> List[RgbdFrame]:
     """All colour frames of ``path`` with their depth and intrinsics; topics guessed when omitted."""
     if not os.path.isfile(path):
-        raise FileNotFoundError("no bag at %s" % path)
+        raise FileNotFoundError(f"no bag at {path}")
     bridge = CvBridge()
     with rosbag.Bag(path) as bag:
         images = _topics_of(bag, "sensor_msgs/Image")

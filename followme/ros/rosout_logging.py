@@ -20,7 +20,7 @@ class RosoutHandler(logging.Handler):
 
     def emit(self, record):
         try:
-            message = "[%s] %s" % (record.name, self.format(record))
+            message = f"[{record.name}] {self.format(record)}"
             for level, log_function in _ROSPY_BY_LEVEL:
                 if record.levelno >= level:
                     log_function(message)

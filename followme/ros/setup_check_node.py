@@ -26,23 +26,23 @@ import diagnostic_updater
 import rospy
 import std_srvs.srv
 
-from followme.core import dependencies
 from followme.ros.node_start import start_node
+from followme.tools import dependencies
 
 
 def check_generated_services():
     """Return '' when catkin's ``followme.srv`` imports beside the source package, else the error."""
     try:
-        from followme.srv import Calibrate, CalibrateRequest  # noqa: F401 (import is the check)
         import followme.core  # noqa: F401
+        from followme.srv import Calibrate, CalibrateRequest  # noqa: F401 (import is the check)
     except ImportError as exc:
-        return "followme.srv not importable (%s): source .ws/devel/setup.bash" % exc
+        return f"followme.srv not importable ({exc}): source .ws/devel/setup.bash"
     return ""
 
 
 def check_model_files(model_files):
     """Return one problem string per named file that does not exist."""
-    return ["%s: no file at %s" % (name, path)
+    return [f"{name}: no file at {path}"
             for name, path in sorted(model_files.items())
             if not os.path.isfile(os.path.expanduser(str(path)))]
 
@@ -53,10 +53,10 @@ class SetupCheckNode:
     def __init__(self):
         self.model_files = rospy.get_param("~model_files", {})
         if not isinstance(self.model_files, dict):
-            raise ValueError("~model_files must be a dict name -> path, got %r" % (self.model_files,))
+            raise ValueError(f"~model_files must be a dict name -> path, got {self.model_files!r}")
         self.period = float(rospy.get_param("~period", 5.0))
         if self.period <= 0:
-            raise ValueError("~period must be > 0, got %s" % self.period)
+            raise ValueError(f"~period must be > 0, got {self.period}")
         self.problems = []
         self.versions = {}
         self.run_checks()
@@ -77,8 +77,8 @@ class SetupCheckNode:
     def report(self):
         """A human-readable report of the last check."""
         lines = ["followme setup check: %s" % ("OK" if not self.problems else "PROBLEMS")]
-        lines += ["  %s %s" % (module, version) for module, version in sorted(self.versions.items())]
-        lines += ["  PROBLEM: %s" % p for p in self.problems]
+        lines += [f"  {module} {version}" for module, version in sorted(self.versions.items())]
+        lines += [f"  PROBLEM: {p}" for p in self.problems]
         return "\n".join(lines)
 
     def diagnose(self, stat):

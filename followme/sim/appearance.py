@@ -80,7 +80,7 @@ def apply_lighting(rgb: np.ndarray, factor) -> np.ndarray:
     """``rgb`` (H, W, 3 uint8) with every channel scaled by ``factor`` (3,), clipped to 0..255."""
     factor = np.asarray(factor, np.float64).reshape(3)
     if not np.all(np.isfinite(factor)) or np.any(factor < 0):
-        raise ValueError("factor must be three finite values >= 0, got %r" % (factor,))
+        raise ValueError(f"factor must be three finite values >= 0, got {factor!r}")
     if np.allclose(factor, 1.0):
         return rgb
     return np.clip(rgb.astype(np.float32) * factor.astype(np.float32), 0, 255).astype(np.uint8)

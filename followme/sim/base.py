@@ -33,9 +33,9 @@ class UnicycleBase:
     def __init__(self, pose, v_max, w_max):
         for name, value in (("v_max", v_max), ("w_max", w_max)):
             if not (math.isfinite(value) and value > 0):
-                raise ValueError("%s must be > 0, got %r" % (name, value))
+                raise ValueError(f"{name} must be > 0, got {value!r}")
         if len(pose) != 3 or not all(math.isfinite(p) for p in pose):
-            raise ValueError("pose must be finite (x, y, yaw), got %r" % (pose,))
+            raise ValueError(f"pose must be finite (x, y, yaw), got {pose!r}")
         self.pose = tuple(float(p) for p in pose)
         self.v_max, self.w_max = float(v_max), float(w_max)
         self.v = self.w = 0.0
@@ -47,7 +47,7 @@ class UnicycleBase:
     def step(self, v, w, dt, is_free=lambda x, y: True):
         """Execute (v, w) for ``dt``; returns True, or False (pose kept, stopped) on a collision."""
         if not dt > 0:
-            raise ValueError("dt must be > 0, got %r" % (dt,))
+            raise ValueError(f"dt must be > 0, got {dt!r}")
         v, w = self.clip(v, w)
         new = integrate(self.pose, v, w, dt)
         if not is_free(new[0], new[1]):
@@ -63,7 +63,7 @@ class Odometry:
     def __init__(self, noise_v=0.0, noise_w=0.0, seed=0):
         for name, value in (("noise_v", noise_v), ("noise_w", noise_w)):
             if not (math.isfinite(value) and value >= 0):
-                raise ValueError("%s must be >= 0, got %r" % (name, value))
+                raise ValueError(f"{name} must be >= 0, got {value!r}")
         self.noise_v, self.noise_w = float(noise_v), float(noise_w)
         self.rng = np.random.default_rng(seed)
         self.pose = (0.0, 0.0, 0.0)

@@ -21,7 +21,7 @@ class KeypointBank:
         try:
             data = np.loadtxt(path, delimiter=",", ndmin=2)
         except OSError as exc:
-            raise ValueError("path: cannot read keypoint CSV %s (%s)" % (path, exc)) from exc
+            raise ValueError(f"path: cannot read keypoint CSV {path} ({exc})") from exc
         if data.shape[1] != 1 + 2 * N_LANDMARKS:
             raise ValueError("path: %s has %d columns, expected 43 (label + 21 x, y)" % (path, data.shape[1]))
         labels = data[:, 0].astype(int)
@@ -36,7 +36,7 @@ class KeypointBank:
     def draw(self, gesture):
         """One recorded (21, 2) row of ``gesture`` ('follow', 'wait' or 'other')."""
         if gesture not in self.rows:
-            raise ValueError("gesture must be one of %s, got %r" % (sorted(self.rows), gesture))
+            raise ValueError(f"gesture must be one of {sorted(self.rows)}, got {gesture!r}")
         rows = self.rows[gesture]
         return rows[self.rng.integers(len(rows))]
 
@@ -44,7 +44,7 @@ class KeypointBank:
 def place_landmarks(row, wrist_uv, depth, fx, mirror=True):
     """(21, 2) pixel landmarks of ``row`` with the wrist at ``wrist_uv``, a hand ``depth`` m away."""
     if not depth > 0:
-        raise ValueError("depth must be > 0, got %r" % (depth,))
+        raise ValueError(f"depth must be > 0, got {depth!r}")
     scale = HAND_LENGTH * fx / depth
     xy = np.array(row, np.float64, copy=True)
     if mirror:

@@ -52,7 +52,7 @@ class ScenarioRecord:
         """One ground-truth dict (the simulator's JSON) with keys t, robot, target_id, people, collisions."""
         for key in ("t", "robot", "target_id", "people", "collisions"):
             if key not in sample:
-                raise ValueError("sample: ground truth without %r" % key)
+                raise ValueError(f"sample: ground truth without {key!r}")
         self.truth.append({"t": float(sample["t"]), "robot": dict(sample["robot"]),
                            "target_id": int(sample["target_id"]), "collisions": int(sample["collisions"]),
                            "people": [{"id": int(p["id"]), "x": float(p["x"]), "y": float(p["y"]),

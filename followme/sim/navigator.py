@@ -27,7 +27,7 @@ class Navigator:
                             ("replan_period", replan_period), ("blocked_timeout", blocked_timeout),
                             ("slow_radius", slow_radius)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError("%s must be > 0, got %r" % (name, value))
+                raise ValueError(f"{name} must be > 0, got {value!r}")
         self.planner = planner
         self.v_max, self.w_max = float(v_max), float(w_max)
         self.xy_tolerance, self.yaw_tolerance = float(xy_tolerance), float(yaw_tolerance)
@@ -39,7 +39,7 @@ class Navigator:
     def start(self, goal, t, pose, people=()):
         """Begin goal (x, y, yaw) at time t; returns '' or the reason it cannot be reached."""
         if len(goal) != 3 or not all(math.isfinite(g) for g in goal):
-            raise ValueError("goal must be finite (x, y, yaw), got %r" % (goal,))
+            raise ValueError(f"goal must be finite (x, y, yaw), got {goal!r}")
         self.goal = tuple(float(g) for g in goal)
         self.arrived = False
         self.blocked_since = None
@@ -64,7 +64,7 @@ class Navigator:
             error = wrap_angle(gyaw - pose[2])
             if abs(error) <= self.yaw_tolerance:
                 self.goal = self.path = None
-                return 0.0, 0.0, SUCCEEDED, "goal reached (%.2f m, %.2f rad off)" % (distance, error)
+                return 0.0, 0.0, SUCCEEDED, f"goal reached ({distance:.2f} m, {error:.2f} rad off)"
             return 0.0, float(np.clip(2.0 * error, -self.w_max, self.w_max)), ACTIVE, "turning to the goal yaw"
         self.arrived = False
         if t - self.planned_at >= self.replan_period or self.path is None:
@@ -86,7 +86,7 @@ class Navigator:
         if abs(alpha) > math.pi / 3:
             return 0.0, w, ACTIVE, "turning toward the path"
         v = self.v_max * min(1.0, max(distance / self.slow_radius, 0.2)) * math.cos(alpha)
-        return v, w, ACTIVE, "following the path (%.2f m to go)" % distance
+        return v, w, ACTIVE, f"following the path ({distance:.2f} m to go)"
 
     def _lookahead_point(self, pose):
         path = self.path

@@ -42,13 +42,13 @@ class GridPlanner:
     def __init__(self, occupied, origin, resolution, robot_radius, person_radius=0.25):
         occupied = np.asarray(occupied, bool)
         if occupied.ndim != 2 or occupied.size == 0:
-            raise ValueError("occupied must be a non-empty 2D grid, got shape %s" % (occupied.shape,))
+            raise ValueError(f"occupied must be a non-empty 2D grid, got shape {occupied.shape}")
         if not resolution > 0:
-            raise ValueError("resolution must be > 0, got %r" % (resolution,))
+            raise ValueError(f"resolution must be > 0, got {resolution!r}")
         if not robot_radius >= 0:
-            raise ValueError("robot_radius must be >= 0, got %r" % (robot_radius,))
+            raise ValueError(f"robot_radius must be >= 0, got {robot_radius!r}")
         if not person_radius >= 0:
-            raise ValueError("person_radius must be >= 0, got %r" % (person_radius,))
+            raise ValueError(f"person_radius must be >= 0, got {person_radius!r}")
         self.occupied = occupied
         self.origin = np.asarray(origin, np.float64)
         self.resolution = float(resolution)
@@ -87,16 +87,15 @@ class GridPlanner:
         """A :class:`PlanResult` from map point ``start`` to ``goal`` around ``people`` (x, y)."""
         start_cell, goal_cell = self.cell(start), self.cell(goal)
         if start_cell is None:
-            return PlanResult(None, "start (%.2f, %.2f) is outside the map" % tuple(start[:2]))
+            return PlanResult(None, "start ({:.2f}, {:.2f}) is outside the map".format(*tuple(start[:2])))
         if goal_cell is None:
-            return PlanResult(None, "goal (%.2f, %.2f) is outside the map" % tuple(goal[:2]))
+            return PlanResult(None, "goal ({:.2f}, {:.2f}) is outside the map".format(*tuple(goal[:2])))
         if self.static_blocked[goal_cell]:
-            return PlanResult(None, "goal (%.2f, %.2f) is in an obstacle (map inflated by the robot radius "
-                                    "%.2f m)" % (goal[0], goal[1], self.robot_radius))
+            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in an obstacle (map inflated by the robot radius "
+                                    f"{self.robot_radius:.2f} m)")
         blocked = self.blocked(people)
         if blocked[goal_cell]:
-            return PlanResult(None, "goal (%.2f, %.2f) is within %.2f m of a person"
-                              % (goal[0], goal[1], self.person_radius + self.robot_radius))
+            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is within {self.person_radius + self.robot_radius:.2f} m of a person")
         free = ~blocked
         lead_in = []
         if not free[start_cell]:
@@ -123,8 +122,7 @@ class GridPlanner:
         source, target = index[start_cell], index[goal_cell]
         distances, predecessors = dijkstra(graph, indices=source, return_predecessors=True)
         if not np.isfinite(distances[target]):
-            return PlanResult(None, "no path from (%.2f, %.2f) to (%.2f, %.2f)"
-                              % (start[0], start[1], goal[0], goal[1]))
+            return PlanResult(None, f"no path from ({start[0]:.2f}, {start[1]:.2f}) to ({goal[0]:.2f}, {goal[1]:.2f})")
         chain = [target]
         while chain[-1] != source:
             chain.append(predecessors[chain[-1]])

@@ -67,7 +67,7 @@ def path_chart(record, scenario, path, metrics=None):
     ax.grid(True, alpha=0.3)
     ax.set_xlabel("x (m, map)")
     ax.set_ylabel("y (m, map)")
-    title = "%s: robot following the target" % scenario.name
+    title = f"{scenario.name}: robot following the target"
     if metrics:
         title += "\nfinal %.2f m, min %.2f m, collisions %d, false follow %.1f s" % (
             metrics["final_distance_m"], metrics["min_distance_m"], metrics["collisions"], metrics["false_follow_s"])
@@ -89,7 +89,7 @@ def timeline_chart(record, scenario, path):
     top.set_yticks(range(len(STATES)))
     top.set_yticklabels(STATES)
     top.set_ylim(-0.6, len(STATES) - 0.4)
-    top.set_title("%s: follower state and Re-ID distance" % scenario.name, fontsize=10)
+    top.set_title(f"{scenario.name}: follower state and Re-ID distance", fontsize=10)
     for spec in scenario.people:
         for g in spec.gestures:
             top.axvspan(g.t, g.t + g.duration, color="#ce93d8", alpha=0.4)

@@ -22,7 +22,7 @@ from typing import Tuple
 
 import numpy as np
 
-from followme.core.camera import PinholeCamera
+from followme.core.perception.camera import PinholeCamera
 from followme.sim.scenario import Material
 
 _HAIR = "hair"       # internal pattern of a head: color2 (hair) above the forehead and at the back
@@ -114,13 +114,13 @@ class Renderer:
     def __init__(self, intrinsics, max_range=10.0, near=0.05,
                  background=(188, 196, 206), floor_colors=((150, 150, 145), (120, 118, 112)), floor_tile=0.5):
         if not isinstance(intrinsics, PinholeCamera):
-            raise ValueError("intrinsics must be a PinholeCamera, got %r" % (intrinsics,))
+            raise ValueError(f"intrinsics must be a PinholeCamera, got {intrinsics!r}")
         if not math.isfinite(max_range) or max_range <= near:
-            raise ValueError("max_range must be a finite distance > near (%s), got %r" % (near, max_range))
+            raise ValueError(f"max_range must be a finite distance > near ({near}), got {max_range!r}")
         if not near > 0:
-            raise ValueError("near must be > 0, got %r" % (near,))
+            raise ValueError(f"near must be > 0, got {near!r}")
         if not floor_tile > 0:
-            raise ValueError("floor_tile must be > 0, got %r" % (floor_tile,))
+            raise ValueError(f"floor_tile must be > 0, got {floor_tile!r}")
         self.intrinsics = intrinsics
         self.max_range, self.near, self.floor_tile = float(max_range), float(near), float(floor_tile)
         self.background = np.asarray(background, np.uint8)
@@ -152,7 +152,7 @@ class Renderer:
         k = self.intrinsics
         origin, cam_z, forward, right = self._axes(camera_pose)
         if cam_z <= 0:
-            raise ValueError("camera_pose: the camera must be above the floor, z = %r" % cam_z)
+            raise ValueError(f"camera_pose: the camera must be above the floor, z = {cam_z!r}")
         # Horizontal ray direction of every column (per unit of optical depth).
         dirs = forward[None, :] + self.a_u[:, None] * right[None, :]
         depth = np.full((k.height, k.width), np.inf, np.float64)
@@ -166,7 +166,7 @@ class Renderer:
             elif isinstance(primitive, (Prism, Cylinder)):
                 self._prism(primitive, origin, cam_z, dirs, depth, rgb, instance)
             else:
-                raise ValueError("primitives: unknown primitive %r" % (primitive,))
+                raise ValueError(f"primitives: unknown primitive {primitive!r}")
         depth[~(depth <= self.max_range)] = 0.0     # out of range: colour, but no depth (like a D415)
         return RenderedFrame(rgb, depth.astype(np.float32), instance)
 

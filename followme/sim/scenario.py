@@ -185,11 +185,10 @@ class Scenario:
 
 def _number(value, where, low=-math.inf, high=math.inf, low_open=False):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError("%s: expected a number, got %r" % (where, value))
+        raise ValueError(f"{where}: expected a number, got {value!r}")
     if value < low or value > high or (low_open and value == low):
-        bound = ("> %g" % low) if low_open else (">= %g" % low)
-        raise ValueError("%s: must be %s%s, got %r"
-                         % (where, bound, "" if high == math.inf else " and <= %g" % high, value))
+        bound = (f"> {low:g}") if low_open else (f">= {low:g}")
+        raise ValueError("{}: must be {}{}, got {!r}".format(where, bound, "" if high == math.inf else f" and <= {high:g}", value))
     return float(value)
 
 
@@ -202,25 +201,25 @@ def _vector(value, where, n):
 def _color(value, where):
     rgb = _vector(value, where, 3)
     if any(c < 0 or c > 255 for c in rgb):
-        raise ValueError("%s: colour values must be 0..255, got %r" % (where, value))
+        raise ValueError(f"{where}: colour values must be 0..255, got {value!r}")
     return tuple(int(round(c)) for c in rgb)
 
 
 def _mapping(value, where, allowed, required=()):
     if not isinstance(value, dict):
-        raise ValueError("%s: expected a mapping, got %r" % (where, value))
+        raise ValueError(f"{where}: expected a mapping, got {value!r}")
     unknown = sorted(set(value) - set(allowed))
     if unknown:
-        raise ValueError("%s: unknown field(s) %s (allowed: %s)" % (where, unknown, sorted(allowed)))
+        raise ValueError(f"{where}: unknown field(s) {unknown} (allowed: {sorted(allowed)})")
     missing = [k for k in required if k not in value]
     if missing:
-        raise ValueError("%s: missing field(s) %s" % (where, missing))
+        raise ValueError(f"{where}: missing field(s) {missing}")
     return value
 
 
 def _list(value, where):
     if not isinstance(value, list):
-        raise ValueError("%s: expected a list, got %r" % (where, value))
+        raise ValueError(f"{where}: expected a list, got {value!r}")
     return value
 
 
@@ -230,7 +229,7 @@ def _material(value, where, default_color=(200, 200, 200)):
     spec = _mapping(value, where, ("color", "pattern", "color2", "scale"), ("color",))
     pattern = spec.get("pattern", "solid")
     if pattern not in PATTERNS:
-        raise ValueError("%s.pattern: must be one of %s, got %r" % (where, list(PATTERNS), pattern))
+        raise ValueError(f"{where}.pattern: must be one of {list(PATTERNS)}, got {pattern!r}")
     return Material(_color(spec["color"], where + ".color"), pattern,
                     _color(spec.get("color2", [255, 255, 255]), where + ".color2"),
                     _number(spec.get("scale", 0.1), where + ".scale", 0.01))
@@ -241,9 +240,9 @@ def _clothing(value, where, base=None):
     if base is not None:
         spec = _mapping(value, where, ("shirt", "pants", "skin", "hair"))
         if not spec:
-            raise ValueError("%s: names nothing to change (give shirt, pants, skin or hair)" % where)
-        changed = {k: _material(spec[k], "%s.%s" % (where, k)) for k in ("shirt", "pants") if k in spec}
-        changed.update({k: _color(spec[k], "%s.%s" % (where, k)) for k in ("skin", "hair") if k in spec})
+            raise ValueError(f"{where}: names nothing to change (give shirt, pants, skin or hair)")
+        changed = {k: _material(spec[k], f"{where}.{k}") for k in ("shirt", "pants") if k in spec}
+        changed.update({k: _color(spec[k], f"{where}.{k}") for k in ("skin", "hair") if k in spec})
         return dataclasses.replace(base, **changed)
     spec = _mapping(value, where, ("shirt", "pants", "skin", "hair"), ("shirt", "pants"))
     return Clothing(_material(spec["shirt"], where + ".shirt"), _material(spec["pants"], where + ".pants"),
@@ -255,7 +254,7 @@ def _wall(value, where, default_height):
     spec = _mapping(value, where, ("from", "to", "thickness", "height", "color"), ("from", "to"))
     start, end = _vector(spec["from"], where + ".from", 2), _vector(spec["to"], where + ".to", 2)
     if start == end:
-        raise ValueError("%s: from and to are the same point %s" % (where, start))
+        raise ValueError(f"{where}: from and to are the same point {start}")
     color = spec.get("color")
     return Wall(start, end, _number(spec.get("thickness", 0.1), where + ".thickness", 0.0, low_open=True),
                 _number(spec.get("height", default_height), where + ".height", 0.0, low_open=True),
@@ -293,7 +292,7 @@ def _map(value, where):
     height = _number(spec.get("wall_height", 2.5), where + ".wall_height", 0.0, low_open=True)
     border = spec.get("border", True)
     if not isinstance(border, bool):
-        raise ValueError("%s.border: expected true or false, got %r" % (where, border))
+        raise ValueError(f"{where}.border: expected true or false, got {border!r}")
     walls = tuple(_wall(w, "%s.walls[%d]" % (where, i), height)
                   for i, w in enumerate(_list(spec.get("walls", []), where + ".walls")))
     boxes = tuple(_box(b, "%s.boxes[%d]" % (where, i))
@@ -312,7 +311,7 @@ def _robot(value, where):
 def _gesture(value, where):
     spec = _mapping(value, where, ("t", "gesture", "duration"), ("t", "gesture"))
     if spec["gesture"] not in GESTURES:
-        raise ValueError("%s.gesture: must be one of %s, got %r" % (where, list(GESTURES), spec["gesture"]))
+        raise ValueError("{}.gesture: must be one of {}, got {!r}".format(where, list(GESTURES), spec["gesture"]))
     return GestureEvent(_number(spec["t"], where + ".t", 0.0), spec["gesture"],
                         _number(spec.get("duration", 1.5), where + ".duration", 0.0, low_open=True))
 
@@ -324,7 +323,7 @@ def _timed(items, where, make):
         w = "%s[%d]" % (where, i)
         change = make(item, w, out[-1] if out else None)
         if change.t < end:
-            raise ValueError("%s.t: %.3g s starts before the previous change ends (%.3g s)" % (w, change.t, end))
+            raise ValueError(f"{w}.t: {change.t:.3g} s starts before the previous change ends ({end:.3g} s)")
         end = change.t + change.duration
         out.append(change)
     return tuple(out)
@@ -353,19 +352,19 @@ def _person(value, where):
                                    "clothing", "gestures", "appearance_changes"), ("name", "path", "clothing"))
     name = spec["name"]
     if not isinstance(name, str) or not name:
-        raise ValueError("%s.name: expected a non-empty string, got %r" % (where, name))
+        raise ValueError(f"{where}.name: expected a non-empty string, got {name!r}")
     target = spec.get("target", False)
     if not isinstance(target, bool):
-        raise ValueError("%s.target: expected true or false, got %r" % (where, target))
+        raise ValueError(f"{where}.target: expected true or false, got {target!r}")
     points, waits = [], []
     for i, waypoint in enumerate(_list(spec["path"], where + ".path")):
         w = "%s.path[%d]" % (where, i)
         if not isinstance(waypoint, list) or len(waypoint) not in (2, 3):
-            raise ValueError("%s: expected [x, y] or [x, y, wait_s], got %r" % (w, waypoint))
+            raise ValueError(f"{w}: expected [x, y] or [x, y, wait_s], got {waypoint!r}")
         points.append(_vector(waypoint[:2], w, 2))
         waits.append(_number(waypoint[2], w + "[2]", 0.0) if len(waypoint) == 3 else 0.0)
     if not points:
-        raise ValueError("%s.path: needs at least one waypoint" % where)
+        raise ValueError(f"{where}.path: needs at least one waypoint")
     speed = spec.get("speed", 0.5)
     n_segments = len(points) - 1
     if isinstance(speed, list):
@@ -393,7 +392,7 @@ def parse_scenario(data, source="scenario"):
     names = [p.name for p in people]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
-        raise ValueError("people: names must be unique, repeated: %s" % duplicates)
+        raise ValueError(f"people: names must be unique, repeated: {duplicates}")
     targets = [p.name for p in people if p.target]
     if len(targets) != 1:
         raise ValueError("people: exactly one person must have target: true, got %d (%s)" % (len(targets), targets))
@@ -408,7 +407,7 @@ def load_scenario(path):
         with open(path) as handle:
             data = yaml.safe_load(handle)
     except OSError as exc:
-        raise ValueError("path: cannot read scenario %s (%s)" % (path, exc.strerror)) from exc
+        raise ValueError(f"path: cannot read scenario {path} ({exc.strerror})") from exc
     except yaml.YAMLError as exc:
-        raise ValueError("path: %s is not valid YAML (%s)" % (path, exc)) from exc
+        raise ValueError(f"path: {path} is not valid YAML ({exc})") from exc
     return parse_scenario(data, source=str(path))

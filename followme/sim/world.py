@@ -100,7 +100,7 @@ class World:
         self.collisions = 0
         self.in_contact = False
         if not self.is_free(*robot.pose[:2]):
-            raise ValueError("robot.pose: the robot (radius %.2f m) starts inside a wall or box" % robot.radius)
+            raise ValueError(f"robot.pose: the robot (radius {robot.radius:.2f} m) starts inside a wall or box")
 
     def _distance_to_walls(self):
         if not self.occupied.any():
@@ -131,7 +131,7 @@ class World:
     def step(self, dt, v, w):
         """Advance by ``dt`` seconds, driving the base at (v, w); returns the people's states."""
         if not dt > 0:
-            raise ValueError("dt must be > 0, got %r" % (dt,))
+            raise ValueError(f"dt must be > 0, got {dt!r}")
         moved = self.base.step(v, w, dt, self._allowed)
         self.odometry.update(self.base.v, self.base.w, dt)
         self.t += dt

@@ -20,7 +20,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
-from followme.core import navigation
+from followme.core.follower import navigation
 from followme.ros.conversions import quaternion_yaw, yaw_quaternion
 
 ROBOT = (1.0, 1.0, 0.3)
@@ -116,7 +116,7 @@ def wait_until(predicate, timeout, what):
         if predicate():
             return
         time.sleep(0.05)
-    raise AssertionError("timed out after %.1f s waiting for %s" % (timeout, what))
+    raise AssertionError(f"timed out after {timeout:.1f} s waiting for {what}")
 
 
 class FollowerNodeTest(unittest.TestCase):

@@ -22,10 +22,10 @@ class FollowmeLaunchTest(unittest.TestCase):
             time.sleep(0.5)
         self.assertLessEqual(set(NODES), set(rosnode.get_node_names()))
         for node in NODES:
-            self.assertTrue(rosnode.rosnode_ping(node, max_count=1), "%s does not answer" % node)
+            self.assertTrue(rosnode.rosnode_ping(node, max_count=1), f"{node} does not answer")
 
     def test_2_services(self):
-        for name, srv in (("calibrate", Calibrate), ("save_profile", Profile),
+        for name, _srv in (("calibrate", Calibrate), ("save_profile", Profile),
                           ("load_profile", Profile), ("reset_target", Trigger)):
             rospy.wait_for_service("/followme/" + name, timeout=60)
         # no profile yet: saving says so instead of writing an empty file

@@ -14,8 +14,8 @@ import rostest
 from sensor_msgs.msg import Image, RegionOfInterest
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension, String
 
-from followme.core.gesture_data import classes_of, load_keypoint_csv
-from followme.core.gestures import GestureClassifier
+from followme.core.gestures.dataset import classes_of, load_keypoint_csv
+from followme.core.gestures.recognition import GestureClassifier
 
 DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                     "data", "gestures")
@@ -103,7 +103,7 @@ class GestureNodeTest(unittest.TestCase):
     def test_images_of_a_real_frame_give_a_debug_image_and_no_command(self):
         import sys
         sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        import rgbd_bags   # test/rgbd_bags.py: the real RGB-D bags
+        import rgbd_bags  # test/rgbd_bags.py: the real RGB-D bags
 
         frame = rgbd_bags.load_frame(rgbd_bags.bag_paths()[0])
         images = rospy.Publisher("/followme/camera/color/image_raw", Image, queue_size=1)

@@ -66,7 +66,7 @@ class PerceptionBagsTest(unittest.TestCase):
         pose = wait_for(NS + "target_pose", PoseStamped)
         self.assertEqual(pose.header.frame_id, "map")
         distance = math.hypot(pose.pose.position.x, pose.pose.position.y)
-        self.assertTrue(1.3 <= distance <= 2.3, "target at %.2f m" % distance)
+        self.assertTrue(1.3 <= distance <= 2.3, f"target at {distance:.2f} m")
         self.assertGreater(pose.pose.position.x, 0.0)  # in front of the robot
         self.assertEqual(pose.pose.position.z, 0.0)    # projected on the floor plane
         status = wait_for(NS + "target_status", TargetStatus)
@@ -109,7 +109,7 @@ class PerceptionBagsTest(unittest.TestCase):
             sub.unregister()
             self.assertIsNotNone(status)
             self.assertIn(expected, status.message)
-            self.assertEqual(got, [], "target_pose published on %s input" % mode)
+            self.assertEqual(got, [], f"target_pose published on {mode} input")
         finally:
             self.set_mode("normal")
         wait_for(NS + "target_pose", PoseStamped)   # and it recovers

@@ -43,7 +43,7 @@ class ScenarioTest(unittest.TestCase):
 
     def check(self, name):
         if name not in self.checks:
-            self.skipTest("%s not asked for in ~checks" % name)
+            self.skipTest(f"{name} not asked for in ~checks")
         return self.checks[name]
 
     def test_calibrated_at_start(self):
@@ -78,16 +78,15 @@ class ScenarioTest(unittest.TestCase):
         wanted = list(self.check("states_in_order"))
         visited = [s for _t, s in self.record.states]
         it = iter(visited)
-        self.assertTrue(all(state in it for state in wanted), "wanted %s in order, visited %s" % (wanted, visited))
+        self.assertTrue(all(state in it for state in wanted), f"wanted {wanted} in order, visited {visited}")
 
     def test_search_toward_bearing(self):
         self.check("search_toward_bearing")
         turns = self.record.search_turns()
         self.assertTrue(turns, "no Search episode")
         for start, _end, bearing, turned in turns:
-            self.assertIsNotNone(bearing, "no estimate before the search at %.1f s" % start)
-            self.assertGreater(bearing * turned, 0.0, "search at %.1f s: last bearing %.2f rad, turned %.2f rad"
-                               % (start, bearing, turned))
+            self.assertIsNotNone(bearing, f"no estimate before the search at {start:.1f} s")
+            self.assertGreater(bearing * turned, 0.0, f"search at {start:.1f} s: last bearing {bearing:.2f} rad, turned {turned:.2f} rad")
 
     def test_wait_stop(self):
         c = self.check("wait_stop")
@@ -108,31 +107,30 @@ class ScenarioTest(unittest.TestCase):
             if c["start"] + c["stop_within"] <= t <= c["end"]:
                 robot = record.truth_at(t)["robot"]
                 self.assertLess(math.hypot(x - robot["x"], y - robot["y"]), IN_PLACE,
-                                "a drive goal at %.1f s on stale data" % t)
+                                f"a drive goal at {t:.1f} s on stale data")
         self.assertFalse([p for p in record.poses if c["start"] + 0.2 < p[0] < c["end"]], "target_pose during the outage")
         back = [t for t, s in record.states if c["end"] < t <= c["end"] + c["recover_within"] and s == "Follow"]
         self.assertTrue(back or record.state_at(c["end"] + c["recover_within"]) == "Follow",
-                        "not back in Follow within %.1f s: %s" % (c["recover_within"], record.states))
+                        "not back in Follow within {:.1f} s: {}".format(c["recover_within"], record.states))
 
     def test_abort(self):
         c = self.check("abort")
         aborted = [r for r in self.record.results if r[0] >= c["after"] and r[1] == 4]
-        self.assertTrue(aborted, "no aborted goal after %.1f s: %s" % (c["after"], self.record.results))
+        self.assertTrue(aborted, "no aborted goal after {:.1f} s: {}".format(c["after"], self.record.results))
         t = aborted[0][0]
         retries = [g for g in self.record.goals if t < g[0] <= t + c["retry_within"]]
-        self.assertTrue(retries, "no goal within %.1f s of the abort at %.1f s" % (c["retry_within"], t))
+        self.assertTrue(retries, "no goal within {:.1f} s of the abort at {:.1f} s".format(c["retry_within"], t))
 
     def test_restart(self):
         c = self.check("restart")
         kills = [t for t, e in self.record.events if e == "kill_perception" and t >= c["after"]]
-        self.assertTrue(kills, "perception was not killed: %s" % self.record.events)
+        self.assertTrue(kills, f"perception was not killed: {self.record.events}")
         kill = kills[0]
         status = [s for s in self.record.status if s[0] > kill + 0.5]
-        self.assertTrue(status and status[0][0] <= kill + c["within"], "no target_status within %.1f s of the kill"
-                        % c["within"])
+        self.assertTrue(status and status[0][0] <= kill + c["within"], "no target_status within {:.1f} s of the kill".format(c["within"]))
         self.assertTrue(status[0][3], "the restarted perception has no profile")
         self.assertTrue([p for p in self.record.poses if kill + 0.5 < p[0] <= kill + c["within"]],
-                        "no target_pose within %.1f s of the kill" % c["within"])
+                        "no target_pose within {:.1f} s of the kill".format(c["within"]))
         self.assertEqual(len([e for e in self.record.events if e[1].startswith("calibrat")]), 1)
 
 

@@ -12,7 +12,7 @@ class SetupCheckTest(unittest.TestCase):
     def test_generated_service_and_source_package_coexist(self):
         # catkin's generated followme.srv (devel space) and the source followme.core (the repo)
         # are both reachable through the one `followme` package.
-        import followme.core.dependencies as deps
+        import followme.tools.dependencies as deps
         from followme.srv import Calibrate, CalibrateRequest, CalibrateResponse
 
         self.assertEqual(Calibrate._type, "followme/Calibrate")

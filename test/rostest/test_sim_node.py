@@ -10,10 +10,10 @@ import rospy
 import rostest
 import tf2_ros
 from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
-from geometry_msgs.msg import Twist
 from std_msgs.msg import Float32MultiArray, String
 
 NS = "/followme/"

@@ -3,8 +3,8 @@ discriminator against a look-alike, and a drifting target kept only with adaptat
 import numpy as np
 import pytest
 
-from followme.core.adaptation import AdaptiveIdentifier
-from followme.core.target_model import TargetModel
+from followme.core.target.adaptation import AdaptiveIdentifier
+from followme.core.target.model import TargetModel
 
 D = 16
 

@@ -1,10 +1,15 @@
-"""followme.core.camera: intrinsics, depth units, masked point cloud and robust centroid."""
+"""followme.core.perception.camera: intrinsics, depth units, masked point cloud and robust centroid."""
 import cv2
 import numpy as np
 import pytest
 
-from followme.core.camera import (PinholeCamera, depth_to_metres, masked_centroid, masked_point_cloud,
-                                  robust_centroid)
+from followme.core.perception.camera import (
+    PinholeCamera,
+    depth_to_metres,
+    masked_centroid,
+    masked_point_cloud,
+    robust_centroid,
+)
 
 CAM = PinholeCamera(fx=500.0, fy=400.0, cx=320.0, cy=240.0, width=640, height=480)
 

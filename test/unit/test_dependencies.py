@@ -1,6 +1,6 @@
-"""followme.core.dependencies: the environment check that `make setup` runs."""
-from followme.core import dependencies
-from followme.core.dependencies import Requirement, check_requirements, format_report
+"""followme.tools.dependencies: the environment check that `make setup` runs."""
+from followme.tools import dependencies
+from followme.tools.dependencies import Requirement, check_requirements, format_report
 
 
 def test_all_shipped_python_requirements_are_installed():

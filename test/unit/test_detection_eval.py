@@ -1,4 +1,4 @@
-"""Tests of followme.core.detection_eval: IoU, optimal matching, counting with ignored boxes,
+"""Tests of followme.tools.detection_eval: IoU, optimal matching, counting with ignored boxes,
 MOTChallenge loading and the CLI, on hand-made boxes and a synthetic sequence."""
 import json
 
@@ -6,9 +6,17 @@ import cv2
 import numpy as np
 import pytest
 
-from followme.core.detection_eval import (Counts, box_iou, count_frame, evaluate_sequence,
-                                          find_sequences, load_sequence, main, match)
-from followme.core.segmentation import PersonInstance
+from followme.core.perception.segmentation.base import PersonInstance
+from followme.tools.detection_eval import (
+    Counts,
+    box_iou,
+    count_frame,
+    evaluate_sequence,
+    find_sequences,
+    load_sequence,
+    main,
+    match,
+)
 
 
 def test_box_iou_hand_computed():
@@ -53,7 +61,7 @@ def _write_sequence(root, name="SEQ-01"):
     seq = root / name
     (seq / "img1").mkdir(parents=True)
     (seq / "gt").mkdir()
-    (seq / "seqinfo.ini").write_text("[Sequence]\nname=%s\nimDir=img1\nimExt=.jpg\n" % name)
+    (seq / "seqinfo.ini").write_text(f"[Sequence]\nname={name}\nimDir=img1\nimExt=.jpg\n")
     for number in (1, 2):
         cv2.imwrite(str(seq / "img1" / f"{number:06d}.jpg"), np.full((200, 300, 3), 90, np.uint8))
     rows = [

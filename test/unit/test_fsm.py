@@ -1,11 +1,11 @@
-"""followme.core.fsm: every edge of the transition table, driven with a fake clock."""
+"""followme.core.follower.fsm: every edge of the transition table, driven with a fake clock."""
 import logging
 import math
 
 import pytest
 
-from followme.core import fsm
-from followme.core.fsm import CancelGoal, Observation, Rotate, SendGoal, Stop
+from followme.core.follower import fsm
+from followme.core.follower.fsm import CancelGoal, Observation, Rotate, SendGoal, Stop
 
 CONFIG = fsm.FollowerConfig(d_safe=1.26, follow_distance=1.5, goal_min_displacement=0.3,
                             goal_min_period=2.0, search_step_angle=math.pi / 2,
@@ -58,7 +58,7 @@ def test_starts_steady_and_ignores_target_and_wait_there(machine, clock):
 
 
 def test_steady_to_follow_on_follow_gesture_sends_standoff_goal(machine, clock, caplog):
-    with caplog.at_level(logging.INFO, logger="followme.core.fsm"):
+    with caplog.at_level(logging.INFO, logger="followme.core.follower.fsm"):
         following(machine, clock)
     assert "Steady -> Follow on follow: follow gesture" in caplog.text
 
@@ -85,7 +85,7 @@ def test_follow_stops_inside_the_safety_circle_and_stays_in_follow(machine, cloc
 
 def test_follow_to_wait_on_wait_gesture_and_back(machine, clock, caplog):
     following(machine, clock)
-    with caplog.at_level(logging.INFO, logger="followme.core.fsm"):
+    with caplog.at_level(logging.INFO, logger="followme.core.follower.fsm"):
         assert machine.step(seen(gesture="wait"), clock.tick()) == [CancelGoal(), Stop()]
         assert machine.current == "Wait"
         assert machine.step(seen(), clock.tick()) == []
@@ -117,7 +117,7 @@ def test_search_rotates_right_when_last_seen_on_the_right(machine, clock):
 def test_search_to_steady_after_one_full_turn_at_most(machine, clock, caplog):
     following(machine, clock)
     rotations = [a for a in machine.step(unseen(), clock.tick()) if isinstance(a, Rotate)]
-    with caplog.at_level(logging.INFO, logger="followme.core.fsm"):
+    with caplog.at_level(logging.INFO, logger="followme.core.follower.fsm"):
         for _ in range(100):                                           # 10 s at 10 Hz
             actions = machine.step(unseen(), clock.tick())
             rotations += [a for a in actions if isinstance(a, Rotate)]
@@ -140,7 +140,7 @@ def test_search_steps_wait_for_the_step_period(machine, clock):
 def test_search_to_follow_on_alpha(machine, clock, caplog):
     following(machine, clock)
     machine.step(unseen(), clock.tick())
-    with caplog.at_level(logging.INFO, logger="followme.core.fsm"):
+    with caplog.at_level(logging.INFO, logger="followme.core.follower.fsm"):
         actions = machine.step(seen(), clock.tick())
     assert machine.current == "Follow"
     assert actions == [Stop(), SendGoal(2.5, 0.0, 0.0)]

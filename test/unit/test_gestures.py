@@ -6,13 +6,18 @@ import shutil
 import numpy as np
 import pytest
 
-from followme.core import gesture_cli, gesture_train
-from followme.core.gesture_data import (classes_of, load_golden_csv, load_keypoint_csv,
-                                        recording_groups)
-from followme.core.gesture_features import feature_vector, normalise_landmarks
-from followme.core.gesture_synthesis import compose, synthesise
-from followme.core.gestures import (Debouncer, GestureClassifier, GestureModelError,
-                                    GestureRecognizer, hands_in_box)
+from followme.core.gestures.dataset import classes_of, load_golden_csv, load_keypoint_csv, recording_groups
+from followme.core.gestures.features import feature_vector, normalise_landmarks
+from followme.core.gestures.recognition import (
+    Debouncer,
+    GestureClassifier,
+    GestureModelError,
+    GestureRecognizer,
+    hands_in_box,
+)
+from followme.tools.gestures import cli as gesture_cli
+from followme.tools.gestures import training as gesture_train
+from followme.tools.gestures.synthesis import compose, synthesise
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(REPO, "data", "gestures")
@@ -176,8 +181,7 @@ def test_train_and_evaluate_commands(tmp_path, capsys, data):
     model = str(tmp_path / "small.joblib")
     assert gesture_train.main([csv_path, "--output", model, "--per-family", "20"]) == 0
     info = json.load(open(str(tmp_path / "small.json")))
-    assert info["training_command"] == "scripts/train_gestures %s --output %s --per-family 20" \
-        % (csv_path, model)
+    assert info["training_command"] == f"scripts/train_gestures {csv_path} --output {model} --per-family 20"
     capsys.readouterr()
     png = str(tmp_path / "confusion.png")
     assert gesture_cli.main([csv_path, "--model", model, "--json", "--confusion", png]) == 0

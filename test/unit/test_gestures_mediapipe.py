@@ -4,8 +4,8 @@ import os
 import numpy as np
 import pytest
 
-from followme.core.gesture_landmarks import HandLandmarker
-from followme.core.gestures import Debouncer, GestureClassifier, GestureRecognizer
+from followme.core.gestures.landmarks import HandLandmarker
+from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MODEL = os.path.join(REPO, "data", "gestures", "gesture_svm.joblib")
@@ -29,7 +29,7 @@ def test_no_command_from_real_frames_of_a_standing_person(rgbd_frames):
 
 
 def test_node_parses_landmark_arrays():
-    from followme.core.gesture_features import parse_landmarks
+    from followme.core.gestures.features import parse_landmarks
 
     one = parse_landmarks(np.arange(42), [])
     assert one.shape == (1, 21, 2) and one[0, 1, 1] == 3

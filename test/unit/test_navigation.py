@@ -1,9 +1,9 @@
-"""followme.core.navigation: d_safe (paper Eq. 2), stand-off goal, goal throttle, search plan."""
+"""followme.core.follower.navigation: d_safe (paper Eq. 2), stand-off goal, goal throttle, search plan."""
 import math
 
 import pytest
 
-from followme.core import navigation
+from followme.core.follower import navigation
 
 
 def test_safety_distance_is_paper_eq_2():

@@ -26,15 +26,15 @@ SCRIPTS = sorted(os.listdir(os.path.join(REPO, "scripts")))
 @pytest.mark.parametrize("name", SCRIPTS)
 def test_script_is_executable_python_that_imports_an_existing_module(name):
     path = os.path.join(REPO, "scripts", name)
-    assert os.access(path, os.X_OK), "%s is not executable" % name
+    assert os.access(path, os.X_OK), f"{name} is not executable"
     with open(path) as f:
         source = f.read()
-    assert source.startswith("#!/usr/bin/env python3"), "%s: catkin_install_python needs python" % name
+    assert source.startswith("#!/usr/bin/env python3"), f"{name}: catkin_install_python needs python"
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("followme"):
             rel = node.module.replace(".", os.sep)
             assert os.path.exists(os.path.join(REPO, rel + ".py")) or \
-                os.path.isdir(os.path.join(REPO, rel)), "%s imports missing %s" % (name, node.module)
+                os.path.isdir(os.path.join(REPO, rel)), f"{name} imports missing {node.module}"
 
 
 def test_every_core_module_is_ros_free():
@@ -53,4 +53,4 @@ def test_every_core_module_is_ros_free():
             for module in modules:
                 top = module.split(".")[0]
                 assert top not in banned and not top.endswith("_msgs") and not top.endswith("_srvs"), \
-                    "followme/core/%s imports %s" % (name, module)
+                    f"followme/core/{name} imports {module}"

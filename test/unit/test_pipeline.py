@@ -1,4 +1,4 @@
-"""followme.core.pipeline (the per-frame stages) and the perception benchmark's plumbing."""
+"""followme.core.perception.pipeline (the per-frame stages) and the perception benchmark's plumbing."""
 import json
 import os
 
@@ -6,11 +6,12 @@ import cv2
 import numpy as np
 import pytest
 
-from followme.core import perception_benchmark
-from followme.core.camera import PinholeCamera
-from followme.core.pipeline import STAGES, Frame, PerceptionPipeline
-from followme.core.reid import FeatureExtractor, TargetModel
-from followme.core.segmentation import PersonInstance, Segmenter
+from followme.core.perception.camera import PinholeCamera
+from followme.core.perception.pipeline import STAGES, Frame, PerceptionPipeline
+from followme.core.perception.reid.base import FeatureExtractor
+from followme.core.perception.segmentation.base import PersonInstance, Segmenter
+from followme.core.target.model import TargetModel
+from followme.tools import perception_benchmark
 
 CAM = PinholeCamera(fx=100.0, fy=100.0, cx=80.0, cy=60.0, width=160, height=120)
 
@@ -169,7 +170,7 @@ def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
 
 
 def test_ground_truth_instance_ids_reach_the_segmenter(scene):
-    from followme.core.segmentation import GroundTruthSegmenter
+    from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
 
     rgb, depth, _ = scene
     ids = np.zeros((120, 160), np.uint16)

@@ -5,10 +5,16 @@ import numpy as np
 import pytest
 import torch
 
-from followme.core import reid, target_model
-from followme.core.reid import (MobileNetV2ImageNetExtractor, OnnxExtractor, ResNet50IbnExtractor,
-                                make_extractor, masked_crop, preprocess)
-from followme.core.reid_models import ResNet50IbnA
+from followme.core.perception.reid import make_extractor
+from followme.core.perception.reid.base import IMAGENET_MEAN, IMAGENET_STD, masked_crop, preprocess
+from followme.core.perception.reid.networks import ResNet50IbnA
+from followme.core.perception.reid.onnx_extractor import OnnxExtractor
+from followme.core.perception.reid.torch_extractors import (
+    MobileNetV2ImageNetExtractor,
+    ResNet50IbnExtractor,
+    default_mobilenetv2_weights,
+)
+from followme.core.target import model as target_model
 
 torch.set_num_threads(1)
 
@@ -32,7 +38,7 @@ def test_masked_crop_cuts_the_box_and_blanks_the_background():
 def test_preprocess_normalises_and_resizes():
     crop = np.zeros((10, 6, 3), np.uint8)
     crop[..., 0] = 255
-    batch = preprocess([crop, crop], (8, 4), reid.IMAGENET_MEAN, reid.IMAGENET_STD)
+    batch = preprocess([crop, crop], (8, 4), IMAGENET_MEAN, IMAGENET_STD)
     assert batch.shape == (2, 3, 8, 4) and batch.dtype == np.float32
     np.testing.assert_allclose(batch[0, :, 0, 0], [(1 - 0.485) / 0.229, -0.456 / 0.224, -0.406 / 0.225], rtol=1e-5)
     bgr = preprocess([crop], (8, 4), (0, 0, 0), (1, 1, 1), bgr=True)
@@ -48,7 +54,6 @@ def test_make_extractor_names_and_errors(tmp_path):
         make_extractor("resnet50_ibn", weights=str(tmp_path / "none.pth.tar"))
     with pytest.raises(FileNotFoundError, match="torch.onnx.export"):
         make_extractor("onnx")
-    assert reid.TargetModel is target_model.TargetModel
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +62,7 @@ def mobilenet():
 
 
 def test_mobilenet_loads_the_shipped_weights_strictly(mobilenet, tmp_path):
-    shipped = torch.load(reid.default_mobilenetv2_weights(), map_location="cpu", weights_only=True)
+    shipped = torch.load(default_mobilenetv2_weights(), map_location="cpu", weights_only=True)
     assert set(shipped) == set(mobilenet.network.state_dict())
     key = "features.18.1.running_var"
     assert torch.equal(mobilenet.network.state_dict()[key], shipped[key])
@@ -135,12 +140,12 @@ def test_onnx_extractor_matches_torch(tmp_path, caplog):
     rng = np.random.default_rng(1)
     crops = [rng.integers(0, 256, (40 + 7 * i, 20 + 3 * i, 3), dtype=np.uint8) for i in range(3)]
     with torch.inference_mode():
-        expected = net(torch.from_numpy(preprocess(crops, (32, 16), reid.IMAGENET_MEAN, reid.IMAGENET_STD))).numpy()
+        expected = net(torch.from_numpy(preprocess(crops, (32, 16), IMAGENET_MEAN, IMAGENET_STD))).numpy()
     dynamic = make_extractor("onnx", weights=str(tmp_path / "dyn.onnx"), num_threads=1, device="cpu")
     assert dynamic.dim == 24 and dynamic.input_size == (32, 16) and dynamic.fixed_batch is None
     np.testing.assert_allclose(dynamic.extract(crops), expected, rtol=1e-4, atol=1e-5)
     assert dynamic.extract([]).shape == (0, 24)
-    with caplog.at_level(logging.INFO, logger="followme.core.reid"):
+    with caplog.at_level(logging.INFO, logger="followme.core.perception.reid"):
         fixed = OnnxExtractor(weights=str(tmp_path / "fixed.onnx"), num_threads=1, device="cpu")
         np.testing.assert_allclose(fixed.extract(crops), expected, rtol=1e-4, atol=1e-5)
         fixed.extract(crops)
@@ -203,7 +208,7 @@ def test_resnet50_ibn_loads_an_mmt_checkpoint(mmt_checkpoint):
     crops = [rng.integers(0, 256, (80, 40, 3), dtype=np.uint8) for _ in range(2)]
     features = extractor.extract(crops)
     with torch.inference_mode():
-        expected = network(torch.from_numpy(preprocess(crops, (64, 32), reid.IMAGENET_MEAN, reid.IMAGENET_STD)))
+        expected = network(torch.from_numpy(preprocess(crops, (64, 32), IMAGENET_MEAN, IMAGENET_STD)))
     np.testing.assert_allclose(features, expected.numpy(), rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(np.linalg.norm(features, axis=1), 1.0, rtol=1e-5)  # MMT's test-time L2 norm
 

@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
-from followme.core import reid_eval, reid_eval_cli
-from followme.core.reid_eval import Scene, SceneCounts
+from followme.tools import reid_eval, reid_eval_cli
+from followme.tools.reid_eval import Scene, SceneCounts
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PALETTE = [(200, 40, 40), (40, 200, 40), (40, 40, 200), (200, 200, 40), (40, 200, 200), (200, 40, 200)]
@@ -201,7 +201,7 @@ def test_cli_json_png_and_help(tmp_path, monkeypatch, capsys):
 def test_real_mobilenet_features_on_silhouettes(tmp_path):
     torch = pytest.importorskip("torch")
     torch.set_num_threads(1)
-    from followme.core.reid import make_extractor
+    from followme.core.perception.reid import make_extractor
     try:
         extractor = make_extractor("mobilenetv2_imagenet", device="cpu", num_threads=1)
     except FileNotFoundError:

@@ -1,4 +1,4 @@
-"""Tests of followme.core.segmentation: hog_selfie on the real RGB-D frames, yolo_onnx on a tiny
+"""Tests of followme.core.perception.segmentation: hog_selfie on the real RGB-D frames, yolo_onnx on a tiny
 ONNX model built here with known outputs, ground_truth on id images, and input validation."""
 import warnings
 
@@ -7,8 +7,11 @@ import pytest
 import torch
 from scipy import ndimage
 
-from followme.core.segmentation import (GroundTruthSegmenter, HogSelfieSegmenter, PersonInstance,
-                                        YoloOnnxSegmenter, letterbox, make_segmenter, mask_box)
+from followme.core.perception.segmentation import make_segmenter
+from followme.core.perception.segmentation.base import PersonInstance, mask_box
+from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
+from followme.core.perception.segmentation.hog_selfie import HogSelfieSegmenter
+from followme.core.perception.segmentation.yolo_onnx import YoloOnnxSegmenter, letterbox
 
 torch.set_num_threads(1)
 

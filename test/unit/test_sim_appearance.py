@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from followme.sim.appearance import (apply_lighting, blend_material, clothing_at, first_change, light_at)
+from followme.sim.appearance import apply_lighting, blend_material, clothing_at, first_change, light_at
 from followme.sim.render import Renderer, d415
 from followme.sim.scenario import Material, load_scenario, parse_scenario
 from followme.sim.world import CameraMount, World

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from followme.core.perception.camera import PinholeCamera
 from followme.sim.people import PersonState, body
-from followme.core.camera import PinholeCamera
 from followme.sim.render import Cylinder, Prism, Renderer, Sphere, d415, pattern_mask
 from followme.sim.scenario import Clothing, Material, PersonSpec
 from followme.sim.world import rectangle

@@ -6,9 +6,16 @@ import zipfile
 import numpy as np
 import pytest
 
-from followme.core import target_model
-from followme.core.target_model import (CalibrationCollector, CalibrationError, ProfileError, TargetModel,
-                                        guard_sigma, minimum_samples, split_indices)
+from followme.core.target import model as target_model
+from followme.core.target.model import (
+    CalibrationCollector,
+    CalibrationError,
+    ProfileError,
+    TargetModel,
+    guard_sigma,
+    minimum_samples,
+    split_indices,
+)
 
 S3 = math.sqrt(3.0)
 

@@ -1,11 +1,11 @@
-"""followme.core.tracking: the constant-velocity TargetFilter with expiration, and the goal."""
+"""followme.core.target.filter: the constant-velocity TargetFilter with expiration, and the goal."""
 import logging
 import math
 
 import numpy as np
 import pytest
 
-from followme.core.tracking import TargetFilter, goal_from_position
+from followme.core.target.filter import TargetFilter, goal_from_position
 
 
 def walker(t):
@@ -69,7 +69,7 @@ def test_out_of_order_stamp_is_ignored_with_a_warning(caplog):
     f.update(walker(5.0), stamp=5.0)
     f.update(walker(5.1), stamp=5.1)
     before, velocity = f.predict(5.1), f.velocity
-    with caplog.at_level(logging.WARNING, logger="followme.core.tracking"):
+    with caplog.at_level(logging.WARNING, logger="followme.core.target.filter"):
         f.update([9.0, 9.0, 9.0], stamp=5.05)
     assert "older" in caplog.text
     assert f.last_update == 5.1

@@ -1,0 +1,150 @@
+"""Navigation maths for following: safety distance, stand-off goal, goal throttle, search rotation.
+
+ROS-free and pure. Positions are ``(x, y)`` in the map frame (metres), poses ``(x, y, yaw)``
+(radians, counter-clockwise from the map x axis).
+
+- :func:`safety_distance`: the paper's Eq. 2, ``d_safe = 1.4 * v_max * t_exp``: the distance
+  the robot may cover at full speed while the filtered position is still believed (1.26 m for
+  0.3 m/s and 3 s).
+- :func:`standoff_goal`: never the person's own position (unreachable, and it aims the robot at
+  them) but a point ``follow_distance`` before the target on the robot-target line, facing it.
+- :class:`GoalThrottle`: move_base replans on every new goal, so a goal is re-sent only when the
+  target moved by more than a threshold or a minimum period passed.
+- :func:`search_rotation_plan`: in-place rotation steps toward the side where the target was last
+  seen, at most one full turn in total.
+"""
+import math
+
+FULL_TURN = 2.0 * math.pi
+PAPER_SAFETY_FACTOR = 1.4
+ANGLE_TOLERANCE = 1e-6      # rad: a search step shorter than this is not worth a step
+
+
+def _require_positive(name, value):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+def _require_point(name, point, size):
+    if point is None or len(point) != size or not all(math.isfinite(v) for v in point):
+        raise ValueError("%s must be %d finite numbers, got %r" % (name, size, point))
+
+
+def normalize_angle(angle):
+    """``angle`` wrapped into [-pi, pi)."""
+    return (angle + math.pi) % FULL_TURN - math.pi
+
+
+def safety_distance(v_max, t_exp, factor=PAPER_SAFETY_FACTOR):
+    """The safety-circle radius ``factor * v_max * t_exp`` (paper Eq. 2), in metres."""
+    _require_positive("v_max", v_max)
+    _require_positive("t_exp", t_exp)
+    _require_positive("factor", factor)
+    return factor * v_max * t_exp
+
+
+def distance(a, b):
+    """Euclidean distance between two ``(x, y, ...)`` points, using x and y only."""
+    return math.hypot(b[0] - a[0], b[1] - a[1])
+
+
+def inside_safety_circle(robot_pose, target, d_safe):
+    """True when ``target`` (x, y) is within ``d_safe`` of the robot (the paper's event beta)."""
+    _require_point("robot_pose", robot_pose, 3)
+    _require_point("target", target, 2)
+    _require_positive("d_safe", d_safe)
+    return distance(robot_pose, target) <= d_safe
+
+
+def standoff_goal(robot_pose, target, follow_distance):
+    """The goal ``(x, y, yaw)``: ``follow_distance`` before ``target`` on the robot-target line.
+
+    The goal faces the target. When the robot is already within ``follow_distance`` of the target
+    it is not sent backwards: the goal is the robot's own position, turned to face the target.
+    """
+    _require_point("robot_pose", robot_pose, 3)
+    _require_point("target", target, 2)
+    _require_positive("follow_distance", follow_distance)
+    dx, dy = target[0] - robot_pose[0], target[1] - robot_pose[1]
+    gap = math.hypot(dx, dy)
+    if gap == 0.0:
+        raise ValueError(f"target {target!r} coincides with robot_pose {robot_pose!r}: no direction to face")
+    yaw = math.atan2(dy, dx)
+    if gap <= follow_distance:
+        return (float(robot_pose[0]), float(robot_pose[1]), yaw)
+    return (target[0] - follow_distance * dx / gap, target[1] - follow_distance * dy / gap, yaw)
+
+
+def relative_bearing(robot_pose, target):
+    """The target's bearing relative to the robot heading, in [-pi, pi) (positive = on the left)."""
+    _require_point("robot_pose", robot_pose, 3)
+    _require_point("target", target, 2)
+    return normalize_angle(math.atan2(target[1] - robot_pose[1], target[0] - robot_pose[0])
+                           - robot_pose[2])
+
+
+def search_rotation_plan(bearing, step_angle, total=FULL_TURN):
+    """Signed in-place rotation steps (radians) that turn toward ``bearing``, ``total`` in all.
+
+    ``bearing`` is the last seen target bearing relative to the robot heading (None when unknown:
+    turn left). The first step turns to face that bearing (beyond the paper, which only says
+    "toward that side": a target lost straight ahead, e.g. behind a passer-by or during a camera
+    outage, is looked for where it was before the camera sweeps on, instead of a whole step past
+    it); then steps of ``step_angle`` the same way, the last one shorter, so the steps add up to
+    ``total`` (at most one full turn; a remainder under :data:`ANGLE_TOLERANCE` is dropped).
+    """
+    _require_positive("step_angle", step_angle)
+    _require_positive("total", total)
+    if total > FULL_TURN + ANGLE_TOLERANCE:
+        raise ValueError(f"total must be <= 2*pi (one full turn), got {total!r}")
+    if step_angle > total:
+        raise ValueError(f"step_angle must be <= total ({total!r}), got {step_angle!r}")
+    if bearing is not None and not math.isfinite(bearing):
+        raise ValueError(f"bearing must be finite or None, got {bearing!r}")
+    direction = -1.0 if bearing is not None and bearing < 0 else 1.0
+    steps = []
+    if bearing is not None and abs(bearing) > ANGLE_TOLERANCE:
+        steps.append(min(abs(bearing), total))
+    left = total - sum(steps)
+    full_steps = int(math.floor(left / step_angle + ANGLE_TOLERANCE))
+    steps += [step_angle] * full_steps
+    rest = left - full_steps * step_angle
+    if rest > ANGLE_TOLERANCE:
+        steps.append(rest)
+    return [direction * s for s in steps]
+
+
+class GoalThrottle:
+    """Decides when a new goal is worth sending (move_base replans on every new goal).
+
+    A goal is due when none was sent yet (or after :meth:`reset`), when the target moved more than
+    ``min_displacement`` metres from where it was at the last sent goal, or when ``min_period``
+    seconds passed since then (so the stand-off point follows the robot's own motion too).
+    """
+
+    def __init__(self, min_displacement, min_period):
+        _require_positive("min_displacement", min_displacement)
+        _require_positive("min_period", min_period)
+        self.min_displacement = float(min_displacement)
+        self.min_period = float(min_period)
+        self._last_target = None
+        self._last_time = None
+
+    def due(self, target, now):
+        """True when a goal for ``target`` (x, y) should be sent at time ``now`` (seconds)."""
+        _require_point("target", target, 2)
+        if self._last_target is None:
+            return True
+        return (distance(self._last_target, target) > self.min_displacement
+                or now - self._last_time >= self.min_period)
+
+    def sent(self, target, now):
+        """Record that a goal for ``target`` was sent at ``now``."""
+        _require_point("target", target, 2)
+        self._last_target = (float(target[0]), float(target[1]))
+        self._last_time = float(now)
+
+    def reset(self):
+        """Forget the last goal (it was cancelled): the next :meth:`due` is True."""
+        self._last_target = None
+        self._last_time = None

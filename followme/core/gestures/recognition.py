@@ -1,0 +1,217 @@
+"""Gesture commands: landmarks -> SVM class -> debounced ``follow`` / ``wait``.
+
+* :class:`GestureClassifier`: StandardScaler + SVC (RBF, one-vs-one, as in the paper) on the
+  features of :mod:`followme.core.gestures.features`; its confidence is the winner's smallest
+  one-vs-one decision value (>= 1: outside every pairwise margin). Saved as joblib plus a JSON
+  file (scikit-learn version, layout, classes, training command, checksum) that is checked
+  before unpickling.
+* :func:`hands_in_box`: only hands whose wrist lies inside the target's box count.
+* :class:`Debouncer`: a command is emitted once after ``xi`` equal consecutive outputs.
+* :class:`GestureRecognizer`: the three composed for one frame.
+"""
+import hashlib
+import json
+import logging
+import os
+
+import joblib
+import numpy as np
+import sklearn
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from followme.core.gestures.dataset import CLASSES, COMMANDS
+from followme.core.gestures.features import LAYOUTS, feature_matrix
+
+LOG = logging.getLogger(__name__)
+FORMAT_VERSION = 1
+
+
+class GestureModelError(ValueError):
+    """A gesture model file is missing, corrupt, or made by an incompatible scikit-learn."""
+
+
+def metadata_path(model_path):
+    """The JSON metadata file that goes with ``model_path`` (same name, ``.json``)."""
+    return os.path.splitext(model_path)[0] + ".json"
+
+
+def _sha256(path):
+    with open(path, "rb") as handle:
+        return hashlib.sha256(handle.read()).hexdigest()
+
+
+class GestureClassifier:
+    """An RBF SVC (one-vs-one) with feature scaling over normalised hand landmarks."""
+
+    def __init__(self, layout="xy", C=10.0, gamma="scale", pipeline=None, metadata=None):
+        if layout not in LAYOUTS:
+            raise ValueError(f"layout must be one of {sorted(LAYOUTS)}, got {layout!r}")
+        if float(C) <= 0:
+            raise ValueError(f"C must be > 0, got {C}")
+        self.layout = layout
+        self.pipeline = pipeline or Pipeline([
+            ("scale", StandardScaler()),
+            ("svm", SVC(kernel="rbf", C=float(C), gamma=gamma, decision_function_shape="ovo")),
+        ])
+        self.metadata = dict(metadata or {})
+
+    @property
+    def classes(self):
+        """Class names in the order of the SVM (sorted)."""
+        return tuple(self.pipeline.classes_)
+
+    def fit(self, hands, classes):
+        """Train on hands (n, 21, 2/3) and their class names; returns self."""
+        classes = np.asarray(classes)
+        missing = sorted(set(CLASSES) - set(classes))
+        if missing:
+            raise ValueError(f"classes: no training rows for {missing}")
+        self.pipeline.fit(feature_matrix(hands, self.layout), classes)
+        return self
+
+    def predict(self, hands):
+        """(class names (n,), confidences (n,)) for hands (n, 21, 2/3)."""
+        features = feature_matrix(hands, self.layout)
+        if len(features) == 0:
+            return np.array([], dtype=object), np.zeros(0)
+        names = self.pipeline.predict(features)
+        margins = np.atleast_2d(self.pipeline.decision_function(features))
+        classes = self.classes
+        pairs = [(i, j) for i in range(len(classes)) for j in range(i + 1, len(classes))]
+        confidence = np.full(len(names), np.inf)
+        for k, (i, j) in enumerate(pairs):
+            for row, name in enumerate(names):   # libsvm: a positive value votes for class i
+                if name == classes[i]:
+                    confidence[row] = min(confidence[row], margins[row, k])
+                elif name == classes[j]:
+                    confidence[row] = min(confidence[row], -margins[row, k])
+        return names, confidence
+
+    def classify(self, hand, min_confidence=0.0):
+        """(class, confidence) of one hand; ``other`` when the confidence is below the minimum."""
+        names, confidence = self.predict([hand])
+        name = names[0] if confidence[0] >= min_confidence else "other"
+        return str(name), float(confidence[0])
+
+    def save(self, path, **metadata):
+        """Write the joblib model and its JSON metadata (``metadata`` adds fields to it)."""
+        joblib.dump(self.pipeline, path)
+        info = dict(metadata, format_version=FORMAT_VERSION, sklearn_version=sklearn.__version__,
+                    layout=self.layout, feature_size=len(self.pipeline.named_steps["scale"].mean_),
+                    classes=list(self.classes), sha256=_sha256(path))
+        with open(metadata_path(path), "w") as handle:
+            json.dump(info, handle, indent=2, sort_keys=True)
+            handle.write("\n")
+        self.metadata = info
+
+    @classmethod
+    def load(cls, path):
+        """Load a model saved by :meth:`save`; :class:`GestureModelError` says what is wrong."""
+        meta_file = metadata_path(path)
+        retrain = "retrain it with scripts/train_gestures (see data/gestures/README.md)"
+        for needed in (path, meta_file):
+            if not os.path.isfile(needed):
+                raise GestureModelError(f"gesture model: no file at {needed}; {retrain}")
+        try:
+            with open(meta_file) as handle:
+                meta = json.load(handle)
+            saved_version, layout = meta["sklearn_version"], meta["layout"]
+        except (ValueError, KeyError) as exc:
+            raise GestureModelError(f"gesture model: unreadable metadata {meta_file} ({exc}); {retrain}")
+        if saved_version.split(".")[:2] != sklearn.__version__.split(".")[:2]:
+            raise GestureModelError(
+                f"gesture model {path} was made with scikit-learn {saved_version}, this is {sklearn.__version__}: {retrain}")
+        if saved_version != sklearn.__version__:
+            LOG.warning("gesture model %s was made with scikit-learn %s, this is %s",
+                        path, saved_version, sklearn.__version__)
+        if meta.get("sha256") != _sha256(path):
+            raise GestureModelError(f"gesture model {path} does not match the checksum in {meta_file} "
+                                    f"(corrupt or replaced); {retrain}")
+        try:
+            pipeline = joblib.load(path)
+        except Exception as exc:   # any unpickling failure means the same thing here
+            raise GestureModelError(f"gesture model {path} cannot be loaded ({exc}); {retrain}")
+        if tuple(pipeline.classes_) != tuple(sorted(CLASSES)):
+            raise GestureModelError(f"gesture model {path} has classes {list(pipeline.classes_)}, expected {sorted(CLASSES)}; {retrain}")
+        return cls(layout=layout, pipeline=pipeline, metadata=meta)
+
+
+def expand_box(box, margin):
+    """(x_min, y_min, x_max, y_max) of box (x, y, width, height) grown by ``margin`` x its size."""
+    x, y, width, height = (float(v) for v in box)
+    if width <= 0 or height <= 0:
+        raise ValueError(f"box must have a positive width and height, got {box}")
+    if margin < 0:
+        raise ValueError(f"margin must be >= 0, got {margin}")
+    return (x - margin * width, y - margin * height,
+            x + (1 + margin) * width, y + (1 + margin) * height)
+
+
+def hands_in_box(hands, box, margin=0.0):
+    """The hands (each 21 x 2/3, pixels) whose wrist lies inside ``box`` expanded by ``margin``."""
+    x_min, y_min, x_max, y_max = expand_box(box, margin)
+    return [hand for hand in hands
+            if x_min <= hand[0][0] <= x_max and y_min <= hand[0][1] <= y_max]
+
+
+class Debouncer:
+    """Emits a command once after ``xi`` equal consecutive outputs (paper: xi = 5).
+
+    Any other output (``other`` or the other command) restarts the count; :meth:`reset` (a lost
+    hand, no target) does too. A command held for longer is not emitted again.
+    """
+
+    def __init__(self, xi=5, commands=COMMANDS):
+        if int(xi) != xi or xi < 1:
+            raise ValueError(f"xi must be an integer >= 1, got {xi!r}")
+        self.xi = int(xi)
+        self.commands = tuple(commands)
+        self.reset()
+
+    def reset(self):
+        """Forget the current run of outputs."""
+        self.current, self.count = None, 0
+
+    def update(self, output):
+        """Feed one frame's output; returns the command to emit now, or None."""
+        if output is None:
+            self.reset()
+            return None
+        if output == self.current:
+            self.count += 1
+        else:
+            self.current, self.count = output, 1
+        if self.count == self.xi and output in self.commands:
+            return output
+        return None
+
+
+class GestureRecognizer:
+    """One frame: target-box filter -> classifier (most confident hand) -> debouncer."""
+
+    def __init__(self, classifier, debouncer, min_confidence=0.0, margin=0.1):
+        if margin < 0:
+            raise ValueError(f"margin must be >= 0, got {margin}")
+        self.classifier = classifier
+        self.debouncer = debouncer
+        self.min_confidence = float(min_confidence)
+        self.margin = float(margin)
+
+    def update(self, hands, box):
+        """hands: landmarks in pixels; box: the target's (x, y, w, h) or None.
+
+        Returns (class of the frame or None when no target hand, confidence, command or None).
+        """
+        if box is None:
+            self.debouncer.reset()
+            return None, 0.0, None
+        candidates = hands_in_box(hands, box, self.margin)
+        if not candidates:
+            self.debouncer.reset()
+            return None, 0.0, None
+        names, confidence = self.classifier.predict(candidates)
+        best = int(np.argmax(confidence))
+        name = str(names[best]) if confidence[best] >= self.min_confidence else "other"
+        return name, float(confidence[best]), self.debouncer.update(name)

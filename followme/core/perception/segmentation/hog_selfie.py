@@ -1,0 +1,160 @@
+"""``hog_selfie``: OpenCV HOG people boxes + MediaPipe selfie segmentation in each box (CPU, offline)."""
+import logging
+import math
+from typing import List, Tuple
+
+import cv2
+import numpy as np
+
+from followme.core.perception.segmentation.base import (
+    PAD_VALUE,
+    PersonInstance,
+    Segmenter,
+    _check_range,
+    check_rgb,
+    clip_box,
+)
+
+log = logging.getLogger(__name__)
+
+
+class HogSelfieSegmenter(Segmenter):
+    """OpenCV HOG people boxes + MediaPipe selfie segmentation inside each padded box (CPU).
+
+    Parameters
+    ----------
+    working_width: the image is downscaled to this width (never upscaled) for HOG; boxes are
+        scaled back. HOG needs a person about 96 px tall at this resolution: 320 px on a 640x480
+        camera reaches about 4 m.
+    border: fraction of the working height padded (grey) above and below, half of it left and
+        right, so persons cut by the image edge still fit the detection window.
+    win_stride, scale: HOG sliding-window stride (px) and pyramid scale step.
+    score_threshold: minimum score in [0, 1]. HOG returns the raw linear-SVM decision value s of
+        each window (s = 0 on the separating hyperplane); the score is the logistic
+        ``1 / (1 + exp(-s))``, so s = 0 -> 0.5 and the threshold is applied to HOG as s >= logit.
+    nms_threshold: IoU above which a lower-scoring window is suppressed.
+    containment_threshold: a box lying this much (intersection / its own area) inside a larger
+        kept box is dropped: the window on the legs of a person cut by the image edge.
+    box_padding: fraction of the box's width/height added on each side of the crop that
+        MediaPipe segments.
+    mask_threshold: selfie-segmentation probability above which a pixel is the person.
+    min_mask_fraction: a detection whose mask covers less than this fraction of its box is
+        dropped (the selfie model sees no person there).
+    model_selection: MediaPipe selfie model, 0 general (256x256) or 1 landscape (144x256).
+    """
+
+    name = "hog_selfie"
+    # Dalal & Triggs' 64x128 training windows hold the person with a 16 px margin on every side:
+    # the returned box is the window minus that margin, i.e. the person's extent.
+    _MARGIN_X = 16.0 / 64.0
+    _MARGIN_Y = 16.0 / 128.0
+
+    score_attribute = "score_threshold"
+
+    @property
+    def _hit_threshold(self) -> float:
+        """The HOG SVM margin whose logistic score is ``score_threshold``."""
+        return math.log(max(self.score_threshold, 1e-6) / (1.0 - self.score_threshold))
+
+    def __init__(self, working_width: int = 320, border: float = 0.25, win_stride: int = 8,
+                 scale: float = 1.05, score_threshold: float = 0.6, nms_threshold: float = 0.4,
+                 containment_threshold: float = 0.7, box_padding: float = 0.1, mask_threshold: float = 0.5,
+                 min_mask_fraction: float = 0.1, model_selection: int = 0):
+        if not isinstance(working_width, int) or working_width < 64:
+            raise ValueError(f"working_width must be an int >= 64, got {working_width!r}")
+        if not isinstance(win_stride, int) or win_stride < 1 or 8 % win_stride:
+            raise ValueError(f"win_stride must be 1, 2, 4 or 8, got {win_stride!r}")
+        if model_selection not in (0, 1):
+            raise ValueError(f"model_selection must be 0 or 1, got {model_selection!r}")
+        self.working_width = working_width
+        self.border = _check_range("border", border, 0.0, 1.0)
+        self.win_stride = win_stride
+        self.scale = _check_range("scale", scale, 1.001, 2.0)
+        self.score_threshold = _check_range("score_threshold", score_threshold, 0.0, 1.0 - 1e-6)
+        self.nms_threshold = _check_range("nms_threshold", nms_threshold, 0.0, 1.0)
+        self.containment_threshold = _check_range("containment_threshold", containment_threshold,
+                                                  0.0, 1.0)
+        self.box_padding = _check_range("box_padding", box_padding, 0.0, 1.0)
+        self.mask_threshold = _check_range("mask_threshold", mask_threshold, 0.0, 1.0)
+        self.min_mask_fraction = _check_range("min_mask_fraction", min_mask_fraction, 0.0, 1.0)
+        self._hog = cv2.HOGDescriptor()
+        self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
+        from mediapipe.python.solutions import selfie_segmentation
+        self._selfie = selfie_segmentation.SelfieSegmentation(model_selection=model_selection)
+
+    def close(self) -> None:
+        """Close the MediaPipe graph."""
+        if self._selfie is not None:
+            self._selfie.close()
+            self._selfie = None
+
+    def detect(self, rgb: np.ndarray) -> List[Tuple[Tuple[float, float, float, float], float]]:
+        """HOG person boxes ``[(box, score)]`` in image pixels after NMS, best first."""
+        check_rgb(rgb)
+        height, width = rgb.shape[:2]
+        factor = min(1.0, self.working_width / width)
+        small = rgb if factor == 1.0 else cv2.resize(
+            rgb, (max(1, round(width * factor)), max(1, round(height * factor))),
+            interpolation=cv2.INTER_AREA)
+        pad_y = int(round(self.border * small.shape[0]))
+        pad_x = pad_y // 2
+        fx, fy = small.shape[1] / width, small.shape[0] / height
+        padded = cv2.copyMakeBorder(np.ascontiguousarray(small[..., ::-1]), pad_y, pad_y, pad_x,
+                                    pad_x, cv2.BORDER_CONSTANT, value=(PAD_VALUE,) * 3)
+        stride = (self.win_stride, self.win_stride)
+        rects, weights = self._hog.detectMultiScale(
+            padded, hitThreshold=self._hit_threshold, winStride=stride, padding=(8, 8),
+            scale=self.scale, groupThreshold=0)
+        if len(rects) == 0:
+            return []
+        rects = np.asarray(rects, dtype=np.float64).reshape(-1, 4)
+        scores = 1.0 / (1.0 + np.exp(-np.asarray(weights, dtype=np.float64).ravel()))
+        keep = np.asarray(cv2.dnn.NMSBoxes(rects.tolist(), scores.tolist(), self.score_threshold,
+                                           self.nms_threshold), dtype=int).ravel()
+        found = []
+        for i in keep:
+            x, y, w, h = rects[i]
+            box = ((x + w * self._MARGIN_X - pad_x) / fx, (y + h * self._MARGIN_Y - pad_y) / fy,
+                   (x + w * (1 - self._MARGIN_X) - pad_x) / fx, (y + h * (1 - self._MARGIN_Y) - pad_y) / fy)
+            box = clip_box(box, width, height)
+            if box[2] - box[0] >= 1 and box[3] - box[1] >= 1:
+                found.append((box, float(scores[i])))
+        return self._drop_contained(found)
+
+    def _drop_contained(self, found):
+        def area(box):
+            return (box[2] - box[0]) * (box[3] - box[1])
+
+        kept = []
+        for box, score in sorted(found, key=lambda item: -area(item[0])):
+            inside = max((max(0.0, min(box[2], k[2]) - max(box[0], k[0]))
+                          * max(0.0, min(box[3], k[3]) - max(box[1], k[1])) for k, _ in kept), default=0.0)
+            if inside < self.containment_threshold * area(box):
+                kept.append((box, score))
+        return sorted(kept, key=lambda item: -item[1])
+
+    def _mask(self, rgb: np.ndarray, box: Tuple[float, float, float, float]) -> np.ndarray:
+        height, width = rgb.shape[:2]
+        pad_w = (box[2] - box[0]) * self.box_padding
+        pad_h = (box[3] - box[1]) * self.box_padding
+        x0, y0 = int(max(0, math.floor(box[0] - pad_w))), int(max(0, math.floor(box[1] - pad_h)))
+        x1, y1 = int(min(width, math.ceil(box[2] + pad_w))), int(min(height, math.ceil(box[3] + pad_h)))
+        prob = self._selfie.process(np.ascontiguousarray(rgb[y0:y1, x0:x1])).segmentation_mask
+        mask = np.zeros((height, width), dtype=bool)
+        mask[y0:y1, x0:x1] = prob > self.mask_threshold
+        return mask
+
+    def segment(self, rgb: np.ndarray) -> List[PersonInstance]:
+        """HOG boxes, then a selfie-segmentation mask inside each padded box."""
+        if self._selfie is None:
+            raise RuntimeError("HogSelfieSegmenter is closed")
+        persons = []
+        for box, score in self.detect(rgb):
+            mask = self._mask(rgb, box)
+            area = (box[2] - box[0]) * (box[3] - box[1])
+            if mask.sum() < self.min_mask_fraction * area:
+                log.debug("dropped HOG box %s (score %.2f): mask covers too little", box, score)
+                continue
+            persons.append(PersonInstance(mask=mask, box=box, score=score))
+        log.debug("hog_selfie: %d persons", len(persons))
+        return persons

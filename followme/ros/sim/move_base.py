@@ -1,0 +1,94 @@
+"""MoveBaseStandIn: a test double for move_base + AMCL, driven by the simulator's clock.
+
+It serves ``move_base`` (move_base_msgs/MoveBaseAction) with move_base's semantics, so the
+follower talks to it exactly as to the real navigation stack, but it is not move_base: the
+localisation is perfect (the simulator's true pose plays AMCL), the costmap is the scenario's
+map inflated by the robot radius plus a disc around every person (the target included: nobody
+is driven through), and the local planner is :class:`followme.sim.navigator.Navigator`'s pure
+pursuit.
+
+* A goal must be in the map frame; any other frame is aborted with a message saying so.
+* A new goal preempts the current one (the old goal ends PREEMPTED); a cancel stops the base and
+  ends the goal PREEMPTED.
+* No path (goal in a wall or a person, or enclosed), at once or for ``blocked_timeout`` while
+  driving: ABORTED with the planner's reason.
+* Feedback: the base pose in the map frame, once per ``feedback_every`` steps.
+* Fault injection (scenario tests): for each time of ``abort_at``, the first goal active at or
+  after it is ABORTED ("injected fault").
+
+There is no execute thread: :meth:`step` is called by the simulator once per world step, so
+goal handling is deterministic in simulated time.
+"""
+
+import actionlib
+from geometry_msgs.msg import PoseStamped
+from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
+
+from followme.ros.conversions import quaternion_yaw, yaw_quaternion
+from followme.sim.navigator import ABORTED, SUCCEEDED
+
+
+class MoveBaseStandIn:
+    """The ``move_base`` action server of the simulator (see the module docstring)."""
+
+    def __init__(self, navigator, map_frame, name="move_base", feedback_every=5, abort_at=()):
+        self.navigator = navigator
+        self.map_frame = map_frame
+        self.feedback_every = int(feedback_every)
+        self.goal = None                  # (x, y, yaw) of the active goal
+        self.steps = 0
+        self.abort_at = sorted(abort_at)  # injected faults still to come
+        self.server = actionlib.SimpleActionServer(name, MoveBaseAction, auto_start=False)
+        self.server.start()
+
+    def step(self, t, pose, people, stamp):
+        """One world step: take new goals / cancels, drive; returns (v, w), or None when idle."""
+        self.steps += 1
+        if self.server.is_new_goal_available():
+            self._accept(t, pose, people)
+        elif self.server.is_active() and self.server.is_preempt_requested():
+            self.navigator.cancel()
+            self.goal = None
+            self.server.set_preempted(MoveBaseResult(), "goal cancelled")
+            return 0.0, 0.0
+        if self.goal is None or not self.server.is_active():
+            return None
+        if self.abort_at and t >= self.abort_at[0]:
+            self.abort_at.pop(0)
+            self.navigator.cancel()
+            self.goal = None
+            self.server.set_aborted(MoveBaseResult(), "injected fault (abort_goals_at)")
+            return 0.0, 0.0
+        v, w, state, message = self.navigator.step(t, pose, people)
+        if state == SUCCEEDED:
+            self.goal = None
+            self.server.set_succeeded(MoveBaseResult(), message)
+        elif state == ABORTED:
+            self.goal = None
+            self.server.set_aborted(MoveBaseResult(), message)
+        elif self.steps % self.feedback_every == 0:
+            feedback = MoveBaseFeedback()
+            feedback.base_position = PoseStamped()
+            feedback.base_position.header.stamp = stamp
+            feedback.base_position.header.frame_id = self.map_frame
+            feedback.base_position.pose.position.x, feedback.base_position.pose.position.y = pose[:2]
+            feedback.base_position.pose.orientation = yaw_quaternion(pose[2])
+            self.server.publish_feedback(feedback)
+        return v, w
+
+    def _accept(self, t, pose, people):
+        goal = self.server.accept_new_goal()
+        self.goal = None
+        self.navigator.cancel()
+        frame = goal.target_pose.header.frame_id.lstrip("/")
+        if frame != self.map_frame:
+            self.server.set_aborted(MoveBaseResult(), f"goal frame {frame!r} is not the map frame {self.map_frame!r}: the move_base "
+                                    f"stand-in takes goals in {self.map_frame!r} only")
+            return
+        p = goal.target_pose.pose
+        xyyaw = (p.position.x, p.position.y, quaternion_yaw(p.orientation))
+        reason = self.navigator.start(xyyaw, t, pose, people)
+        if reason:
+            self.server.set_aborted(MoveBaseResult(), reason)
+        else:
+            self.goal = xyyaw

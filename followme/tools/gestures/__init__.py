@@ -1,0 +1,1 @@
+"""Gesture tools: training data synthesis, training, cross-validated evaluation and their CLI."""
