@@ -1,0 +1,68 @@
+"""Shared argument checks and angle maths: the one source for range checks and angle wrapping.
+
+Every core module validates its arguments with these, so the messages read the same everywhere
+(``"<name> must be ..., got <value>"``, ValueError naming the argument). Pure Python + numpy.
+"""
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+FULL_TURN = 2.0 * math.pi
+
+
+def wrap_angle(angle):
+    """``angle`` (radians; a float or a numpy array) wrapped into [-pi, pi)."""
+    if isinstance(angle, np.ndarray):
+        return (angle + np.pi) % FULL_TURN - np.pi
+    return (angle + math.pi) % FULL_TURN - math.pi
+
+
+def angle_difference(a, b):
+    """The signed angle from ``b`` to ``a``, wrapped into [-pi, pi)."""
+    return wrap_angle(a - b)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_number(name: str, value, low: Optional[float] = None, high: Optional[float] = None,
+                 positive: bool = False) -> float:
+    """``value`` as a finite float within [low, high] (and > 0 with ``positive``), else ValueError."""
+    if not _is_number(value) or not math.isfinite(float(value)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    value = float(value)
+    if positive and not value > 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    if low is not None and value < low or high is not None and value > high:
+        raise ValueError(f"{name} must be a number in [{'-inf' if low is None else low}, "
+                         f"{'inf' if high is None else high}], got {value!r}")
+    return value
+
+
+def check_positive(name: str, value) -> float:
+    """``value`` as a finite float > 0, else ValueError naming ``name``."""
+    return check_number(name, value, positive=True)
+
+
+def check_int(name: str, value, low: Optional[int] = None, high: Optional[int] = None) -> int:
+    """``value`` as an int within [low, high] (a float with an integral value is accepted)."""
+    if not _is_number(value) or not math.isfinite(float(value)) or int(value) != value:
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if low is not None and value < low or high is not None and value > high:
+        raise ValueError(f"{name} must be an integer in [{'-inf' if low is None else low}, "
+                         f"{'inf' if high is None else high}], got {value!r}")
+    return value
+
+
+def check_point(name: str, point: Sequence[float], size: int) -> np.ndarray:
+    """``point`` as a float array of ``size`` finite numbers, else ValueError naming ``name``."""
+    try:
+        array = np.asarray(point, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {size} finite numbers, got {point!r}") from None
+    if array.size != size or not np.isfinite(array).all():
+        raise ValueError(f"{name} must be {size} finite numbers, got {point!r}")
+    return array
