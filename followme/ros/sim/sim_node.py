@@ -68,9 +68,9 @@ from std_msgs.msg import Float32MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
 from followme.core.perception.camera import PinholeCamera
-from followme.ros import sim_messages as msgs
 from followme.ros.node_start import start_node
 from followme.ros.params import private_param
+from followme.ros.sim import messages as msgs
 from followme.ros.sim.move_base import MoveBaseStandIn
 from followme.sim.appearance import apply_lighting
 from followme.sim.gestures import KeypointBank, place_landmarks
