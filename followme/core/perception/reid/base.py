@@ -7,7 +7,6 @@ from typing import Sequence, Tuple
 import cv2
 import numpy as np
 
-from followme.core.target.model import CalibrationCollector, CalibrationError, Identification, ProfileError, TargetModel  # noqa: F401
 
 log = logging.getLogger(__name__)
 

@@ -13,7 +13,6 @@ from followme.core.perception.reid.base import (
     _check_weights,
     preprocess,
 )
-from followme.core.target.model import CalibrationCollector, CalibrationError, Identification, ProfileError, TargetModel  # noqa: F401
 
 log = logging.getLogger(__name__)
 
