@@ -4,21 +4,23 @@ Every core module validates its arguments with these, so the messages read the s
 (``"<name> must be ..., got <value>"``, ValueError naming the argument). Pure Python + numpy.
 """
 import math
-from typing import Optional, Sequence
+from typing import Optional, Sequence, TypeVar, Union
 
 import numpy as np
 
 FULL_TURN = 2.0 * math.pi
 
+Angle = TypeVar("Angle", float, np.ndarray)
 
-def wrap_angle(angle):
+
+def wrap_angle(angle: Angle) -> Angle:
     """``angle`` (radians; a float or a numpy array) wrapped into [-pi, pi)."""
     if isinstance(angle, np.ndarray):
         return (angle + np.pi) % FULL_TURN - np.pi
     return (angle + math.pi) % FULL_TURN - math.pi
 
 
-def angle_difference(a, b):
+def angle_difference(a: Angle, b: Union[float, np.ndarray]) -> Angle:
     """The signed angle from ``b`` to ``a``, wrapped into [-pi, pi)."""
     return wrap_angle(a - b)
 
@@ -27,7 +29,7 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
-def check_number(name: str, value, low: Optional[float] = None, high: Optional[float] = None,
+def check_number(name: str, value: float, low: Optional[float] = None, high: Optional[float] = None,
                  positive: bool = False) -> float:
     """``value`` as a finite float within [low, high] (and > 0 with ``positive``), else ValueError."""
     if not _is_number(value) or not math.isfinite(float(value)):
@@ -41,12 +43,12 @@ def check_number(name: str, value, low: Optional[float] = None, high: Optional[f
     return value
 
 
-def check_positive(name: str, value) -> float:
+def check_positive(name: str, value: float) -> float:
     """``value`` as a finite float > 0, else ValueError naming ``name``."""
     return check_number(name, value, positive=True)
 
 
-def check_int(name: str, value, low: Optional[int] = None, high: Optional[int] = None) -> int:
+def check_int(name: str, value: int, low: Optional[int] = None, high: Optional[int] = None) -> int:
     """``value`` as an int within [low, high] (a float with an integral value is accepted)."""
     if not _is_number(value) or not math.isfinite(float(value)) or int(value) != value:
         raise ValueError(f"{name} must be an integer, got {value!r}")
@@ -58,11 +60,16 @@ def check_int(name: str, value, low: Optional[int] = None, high: Optional[int] =
 
 
 def check_point(name: str, point: Sequence[float], size: int) -> np.ndarray:
-    """``point`` as a float array of ``size`` finite numbers, else ValueError naming ``name``."""
+    """``point`` as a float array of ``size`` finite numbers, else ValueError naming ``name``.
+
+    Strings and booleans are not numbers here (numpy would turn ``"1"`` into 1.0 and True into 1.0).
+    """
     try:
-        array = np.asarray(point, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+        array = np.asarray(point)
+    except (TypeError, ValueError):  # ragged nesting
         raise ValueError(f"{name} must be {size} finite numbers, got {point!r}") from None
-    if array.size != size or not np.isfinite(array).all():
+    has_bool = not isinstance(point, np.ndarray) and any(
+        isinstance(v, (bool, np.bool_)) for v in np.asarray(point, dtype=object).ravel())
+    if array.dtype.kind not in "iuf" or has_bool or array.size != size or not np.isfinite(array).all():
         raise ValueError(f"{name} must be {size} finite numbers, got {point!r}")
-    return array
+    return array.astype(float).reshape(-1)

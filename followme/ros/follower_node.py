@@ -50,6 +50,7 @@ from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
+from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, navigation
 from followme.ros.conversions import quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
@@ -268,7 +269,7 @@ class FollowerNode:
             return
         x, y, yaw = self._robot
         target_yaw = action.yaw if action.yaw is not None else yaw + action.angle
-        self.client.send(x, y, navigation.normalize_angle(target_yaw), now)
+        self.client.send(x, y, wrap_angle(target_yaw), now)
 
     def _drive_rotation(self):
         if self._rotation is None:

@@ -1,6 +1,7 @@
 """followme.core.follower.navigation: d_safe (paper Eq. 2), stand-off goal, goal throttle, search plan."""
 import math
 
+import numpy as np
 import pytest
 
 from followme.core.follower import navigation
@@ -54,12 +55,13 @@ def test_inside_safety_circle():
         navigation.inside_safety_circle((0, 0, 0), (1, 1), -1.0)
 
 
-def test_relative_bearing_and_normalize_angle():
+def test_relative_bearing_is_wrapped():
     assert navigation.relative_bearing((0, 0, 0), (1, 1)) == pytest.approx(math.pi / 4)
     assert navigation.relative_bearing((0, 0, math.pi / 2), (1, 0)) == pytest.approx(-math.pi / 2)
     assert navigation.relative_bearing((0, 0, 3.0), (-1, -0.5)) == pytest.approx(
         math.atan2(-0.5, -1) + 2 * math.pi - 3.0)
-    assert navigation.normalize_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+    assert navigation.relative_bearing((0, 0, -3.0), (-1, 0.5)) == pytest.approx(
+        math.atan2(0.5, -1) + 3.0 - 2 * math.pi)
 
 
 def test_goal_throttle_resends_on_displacement_or_period_only():
@@ -110,3 +112,17 @@ def test_search_plan_rejects_bad_args():
         navigation.search_rotation_plan(0.0, 1.0, total=0.5)
     with pytest.raises(ValueError, match="bearing"):
         navigation.search_rotation_plan(float("inf"), 0.5)
+
+
+@pytest.mark.parametrize("point", [(1.0, float("nan")), (1.0,), ("1", "2"), None, (True, False)])
+def test_points_must_be_finite_numbers_of_the_right_size(point):
+    with pytest.raises(ValueError, match="target"):
+        navigation.GoalThrottle(0.3, 2.0).due(point, now=0.0)
+    with pytest.raises(ValueError, match="target"):
+        navigation.inside_safety_circle((0, 0, 0), point, 1.0)
+
+
+def test_numpy_inputs_give_plain_float_goals():
+    goal = navigation.standoff_goal(np.array([0.0, 0.0, 0.0]), np.array([4.0, 0.0]), np.float32(1.0))
+    assert goal == pytest.approx((3.0, 0.0, 0.0))
+    assert all(type(v) is float for v in goal)

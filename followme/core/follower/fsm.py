@@ -38,8 +38,9 @@ leaves the circle. A robot pose that is unknown (no tf) makes Follow send nothin
 import logging
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Optional, Tuple
+from typing import Dict, List, Mapping, NamedTuple, Optional, Tuple, Union
 
+from followme.core.checks import FULL_TURN, check_point, check_positive, wrap_angle
 from followme.core.follower import navigation
 
 LOG = logging.getLogger(__name__)
@@ -66,13 +67,13 @@ class Observation:
     def __post_init__(self):
         if self.gesture is not None and self.gesture not in GESTURES:
             raise ValueError(f"gesture must be one of {GESTURES} or None, got {self.gesture!r}")
-        if self.target is not None and len(self.target) != 2:
-            raise ValueError(f"target must be (x, y) or None, got {self.target!r}")
-        if self.robot_pose is not None and len(self.robot_pose) != 3:
-            raise ValueError(f"robot_pose must be (x, y, yaw) or None, got {self.robot_pose!r}")
+        if self.target is not None:
+            check_point("target (x, y)", self.target, 2)
+        if self.robot_pose is not None:
+            check_point("robot_pose (x, y, yaw)", self.robot_pose, 3)
 
     @property
-    def alpha(self):
+    def alpha(self) -> bool:
         """Event alpha: a valid, non-expired target position."""
         return self.target_valid and self.target is not None
 
@@ -125,12 +126,10 @@ class FollowerConfig:
     def __post_init__(self):
         for name in ("d_safe", "follow_distance", "goal_min_displacement", "goal_min_period",
                      "search_step_angle", "search_step_period"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            check_positive(name, getattr(self, name))
         if self.follow_distance < self.d_safe:
             raise ValueError(f"follow_distance ({self.follow_distance!r}) must be >= d_safe ({self.d_safe!r})")
-        if self.search_step_angle > navigation.FULL_TURN:
+        if self.search_step_angle > FULL_TURN:
             raise ValueError(f"search_step_angle must be <= 2*pi, got {self.search_step_angle!r}")
 
 
@@ -139,6 +138,11 @@ class Outcome(NamedTuple):
 
     label: str
     cause: str
+
+
+Action = Union[SendGoal, CancelGoal, Rotate, Stop]
+#: what :meth:`State.execute` returns: the outcome (None = stay) and the actions to carry out
+StepResult = Tuple[Optional[Outcome], List[Action]]
 
 
 @dataclass
@@ -155,13 +159,13 @@ class State:
     ``execute`` returns ``(outcome, actions)``; an outcome of None means "stay in this state".
     """
 
-    outcomes = ()
+    outcomes: Tuple[str, ...] = ()
 
-    def enter(self, userdata, observation, now):
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         """Called when the machine arrives in this state; returns actions."""
         return []
 
-    def execute(self, userdata, observation, now):
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
         raise NotImplementedError
 
 
@@ -170,7 +174,7 @@ class Steady(State):
 
     outcomes = ("follow",)
 
-    def execute(self, userdata, observation, now):
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
         if observation.gesture == FOLLOW:
             return Outcome("follow", "follow gesture"), []
         return None, []
@@ -181,25 +185,25 @@ class Follow(State):
 
     outcomes = ("wait", "lost")
 
-    def __init__(self):
-        self._throttle = None
+    def __init__(self) -> None:
+        self._throttle: Optional[navigation.GoalThrottle] = None
         self._stopped = False
 
-    def enter(self, userdata, observation, now):
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         config = userdata.config
         self._throttle = navigation.GoalThrottle(config.goal_min_displacement,
                                                  config.goal_min_period)
         self._stopped = False
         return self._track(userdata, observation, now) if observation.alpha else []
 
-    def execute(self, userdata, observation, now):
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
         if observation.gesture == WAIT:
             return Outcome("wait", "wait gesture"), [CancelGoal(), Stop()]
         if not observation.alpha:
             return Outcome("lost", "no valid target position (expired)"), [CancelGoal(), Stop()]
         return None, self._track(userdata, observation, now)
 
-    def _track(self, userdata, observation, now):
+    def _track(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         robot, target = observation.robot_pose, observation.target
         if robot is None:
             return []
@@ -230,13 +234,13 @@ class Search(State):
 
     outcomes = ("found", "wait", "give_up")
 
-    def __init__(self):
-        self._plan = []
+    def __init__(self) -> None:
+        self._plan: List[float] = []
         self._index = 0
         self._step_time = 0.0
-        self._start_yaw = None
+        self._start_yaw: Optional[float] = None
 
-    def enter(self, userdata, observation, now):
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         robot, last = observation.robot_pose, userdata.last_target
         bearing = navigation.relative_bearing(robot, last) if robot and last else None
         self._plan = navigation.search_rotation_plan(bearing, userdata.config.search_step_angle)
@@ -248,7 +252,7 @@ class Search(State):
                  "unknown" if bearing is None else f"{math.degrees(bearing):.0f} deg")
         return [self._next_step(now)]
 
-    def execute(self, userdata, observation, now):
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
         if observation.gesture == WAIT:
             return Outcome("wait", "wait gesture"), [CancelGoal(), Stop()]
         if observation.alpha:
@@ -259,13 +263,13 @@ class Search(State):
             return Outcome("give_up", "full turn without the target"), [CancelGoal(), Stop()]
         return None, [self._next_step(now)]
 
-    def _next_step(self, now):
+    def _next_step(self, now: float) -> Rotate:
         self._index += 1
         self._step_time = now
         angle = self._plan[self._index]
         yaw = None
         if self._start_yaw is not None:
-            yaw = navigation.normalize_angle(self._start_yaw + sum(self._plan[:self._index + 1]))
+            yaw = wrap_angle(self._start_yaw + sum(self._plan[:self._index + 1]))
         return Rotate(angle, yaw)
 
 
@@ -274,7 +278,7 @@ class Wait(State):
 
     outcomes = ("follow",)
 
-    def execute(self, userdata, observation, now):
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
         if observation.gesture == FOLLOW:
             return Outcome("follow", "follow gesture"), []
         return None, []
@@ -286,20 +290,22 @@ class StateMachine:
     The constructor checks that every declared outcome has a transition to a known state.
     """
 
-    def __init__(self, states, transitions, initial, userdata):
+    def __init__(self, states: Mapping[str, State], transitions: Mapping[Tuple[str, str], str], initial: str,
+                 userdata: UserData) -> None:
         if initial not in states:
             raise ValueError(f"initial state {initial!r} is not in states {sorted(states)}")
         for name, state in states.items():
             for outcome in state.outcomes:
                 target = transitions.get((name, outcome))
                 if target not in states:
-                    raise ValueError(f"transitions: outcome {outcome!r} of state {name!r} leads to {target!r}, not a state")
+                    raise ValueError(f"transitions: outcome {outcome!r} of state {name!r} leads to "
+                                     f"{target!r}, not a state")
         self.states = dict(states)
         self.transitions = dict(transitions)
         self.userdata = userdata
         self.current = initial
 
-    def step(self, observation, now):
+    def step(self, observation: Observation, now: float) -> List[Action]:
         """Run the current state once on ``observation`` at ``now``; returns the actions."""
         if observation.alpha:
             self.userdata.last_target = tuple(observation.target)
@@ -315,7 +321,7 @@ class StateMachine:
         return list(actions) + self.states[following].enter(self.userdata, observation, now)
 
 
-TRANSITIONS = {
+TRANSITIONS: Dict[Tuple[str, str], str] = {
     ("Steady", "follow"): "Follow",
     ("Follow", "wait"): "Wait",
     ("Follow", "lost"): "Search",
@@ -329,7 +335,7 @@ TRANSITIONS = {
 class FollowerStateMachine(StateMachine):
     """The paper's follower machine (see the module docstring), starting in Steady."""
 
-    def __init__(self, config):
+    def __init__(self, config: FollowerConfig) -> None:
         if not isinstance(config, FollowerConfig):
             raise ValueError(f"config must be a FollowerConfig, got {config!r}")
         super().__init__({"Steady": Steady(), "Follow": Follow(), "Search": Search(),

@@ -14,76 +14,59 @@ ROS-free and pure. Positions are ``(x, y)`` in the map frame (metres), poses ``(
   seen, at most one full turn in total.
 """
 import math
+from typing import List, Optional, Sequence, Tuple
 
-FULL_TURN = 2.0 * math.pi
+from followme.core.checks import FULL_TURN, check_number, check_point, check_positive, wrap_angle
+
 PAPER_SAFETY_FACTOR = 1.4
 ANGLE_TOLERANCE = 1e-6      # rad: a search step shorter than this is not worth a step
 
 
-def _require_positive(name, value):
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-
-
-def _require_point(name, point, size):
-    if point is None or len(point) != size or not all(math.isfinite(v) for v in point):
-        raise ValueError("%s must be %d finite numbers, got %r" % (name, size, point))
-
-
-def normalize_angle(angle):
-    """``angle`` wrapped into [-pi, pi)."""
-    return (angle + math.pi) % FULL_TURN - math.pi
-
-
-def safety_distance(v_max, t_exp, factor=PAPER_SAFETY_FACTOR):
+def safety_distance(v_max: float, t_exp: float, factor: float = PAPER_SAFETY_FACTOR) -> float:
     """The safety-circle radius ``factor * v_max * t_exp`` (paper Eq. 2), in metres."""
-    _require_positive("v_max", v_max)
-    _require_positive("t_exp", t_exp)
-    _require_positive("factor", factor)
-    return factor * v_max * t_exp
+    return check_positive("factor", factor) * check_positive("v_max", v_max) * check_positive("t_exp", t_exp)
 
 
-def distance(a, b):
+def distance(a: Sequence[float], b: Sequence[float]) -> float:
     """Euclidean distance between two ``(x, y, ...)`` points, using x and y only."""
     return math.hypot(b[0] - a[0], b[1] - a[1])
 
 
-def inside_safety_circle(robot_pose, target, d_safe):
+def inside_safety_circle(robot_pose: Sequence[float], target: Sequence[float], d_safe: float) -> bool:
     """True when ``target`` (x, y) is within ``d_safe`` of the robot (the paper's event beta)."""
-    _require_point("robot_pose", robot_pose, 3)
-    _require_point("target", target, 2)
-    _require_positive("d_safe", d_safe)
-    return distance(robot_pose, target) <= d_safe
+    robot = check_point("robot_pose", robot_pose, 3)
+    person = check_point("target", target, 2)
+    return distance(robot, person) <= check_positive("d_safe", d_safe)
 
 
-def standoff_goal(robot_pose, target, follow_distance):
+def standoff_goal(robot_pose: Sequence[float], target: Sequence[float],
+                  follow_distance: float) -> Tuple[float, float, float]:
     """The goal ``(x, y, yaw)``: ``follow_distance`` before ``target`` on the robot-target line.
 
     The goal faces the target. When the robot is already within ``follow_distance`` of the target
     it is not sent backwards: the goal is the robot's own position, turned to face the target.
     """
-    _require_point("robot_pose", robot_pose, 3)
-    _require_point("target", target, 2)
-    _require_positive("follow_distance", follow_distance)
-    dx, dy = target[0] - robot_pose[0], target[1] - robot_pose[1]
+    rx, ry, _ = (float(v) for v in check_point("robot_pose", robot_pose, 3))
+    tx, ty = (float(v) for v in check_point("target", target, 2))
+    follow_distance = check_positive("follow_distance", follow_distance)
+    dx, dy = tx - rx, ty - ry
     gap = math.hypot(dx, dy)
     if gap == 0.0:
         raise ValueError(f"target {target!r} coincides with robot_pose {robot_pose!r}: no direction to face")
     yaw = math.atan2(dy, dx)
     if gap <= follow_distance:
-        return (float(robot_pose[0]), float(robot_pose[1]), yaw)
-    return (target[0] - follow_distance * dx / gap, target[1] - follow_distance * dy / gap, yaw)
+        return (rx, ry, yaw)
+    return (tx - follow_distance * dx / gap, ty - follow_distance * dy / gap, yaw)
 
 
-def relative_bearing(robot_pose, target):
+def relative_bearing(robot_pose: Sequence[float], target: Sequence[float]) -> float:
     """The target's bearing relative to the robot heading, in [-pi, pi) (positive = on the left)."""
-    _require_point("robot_pose", robot_pose, 3)
-    _require_point("target", target, 2)
-    return normalize_angle(math.atan2(target[1] - robot_pose[1], target[0] - robot_pose[0])
-                           - robot_pose[2])
+    rx, ry, yaw = (float(v) for v in check_point("robot_pose", robot_pose, 3))
+    tx, ty = (float(v) for v in check_point("target", target, 2))
+    return wrap_angle(math.atan2(ty - ry, tx - rx) - yaw)
 
 
-def search_rotation_plan(bearing, step_angle, total=FULL_TURN):
+def search_rotation_plan(bearing: Optional[float], step_angle: float, total: float = FULL_TURN) -> List[float]:
     """Signed in-place rotation steps (radians) that turn toward ``bearing``, ``total`` in all.
 
     ``bearing`` is the last seen target bearing relative to the robot heading (None when unknown:
@@ -93,14 +76,14 @@ def search_rotation_plan(bearing, step_angle, total=FULL_TURN):
     it); then steps of ``step_angle`` the same way, the last one shorter, so the steps add up to
     ``total`` (at most one full turn; a remainder under :data:`ANGLE_TOLERANCE` is dropped).
     """
-    _require_positive("step_angle", step_angle)
-    _require_positive("total", total)
+    step_angle = check_positive("step_angle", step_angle)
+    total = check_positive("total", total)
     if total > FULL_TURN + ANGLE_TOLERANCE:
         raise ValueError(f"total must be <= 2*pi (one full turn), got {total!r}")
     if step_angle > total:
         raise ValueError(f"step_angle must be <= total ({total!r}), got {step_angle!r}")
-    if bearing is not None and not math.isfinite(bearing):
-        raise ValueError(f"bearing must be finite or None, got {bearing!r}")
+    if bearing is not None:
+        bearing = check_number("bearing", bearing)
     direction = -1.0 if bearing is not None and bearing < 0 else 1.0
     steps = []
     if bearing is not None and abs(bearing) > ANGLE_TOLERANCE:
@@ -122,29 +105,28 @@ class GoalThrottle:
     seconds passed since then (so the stand-off point follows the robot's own motion too).
     """
 
-    def __init__(self, min_displacement, min_period):
-        _require_positive("min_displacement", min_displacement)
-        _require_positive("min_period", min_period)
-        self.min_displacement = float(min_displacement)
-        self.min_period = float(min_period)
+    def __init__(self, min_displacement: float, min_period: float) -> None:
+        self.min_displacement = check_positive("min_displacement", min_displacement)
+        self.min_period = check_positive("min_period", min_period)
         self._last_target = None
         self._last_time = None
 
-    def due(self, target, now):
+    def due(self, target: Sequence[float], now: float) -> bool:
         """True when a goal for ``target`` (x, y) should be sent at time ``now`` (seconds)."""
-        _require_point("target", target, 2)
+        check_point("target", target, 2)
+        now = check_number("now", now)
         if self._last_target is None:
             return True
         return (distance(self._last_target, target) > self.min_displacement
                 or now - self._last_time >= self.min_period)
 
-    def sent(self, target, now):
+    def sent(self, target: Sequence[float], now: float) -> None:
         """Record that a goal for ``target`` was sent at ``now``."""
-        _require_point("target", target, 2)
-        self._last_target = (float(target[0]), float(target[1]))
-        self._last_time = float(now)
+        x, y = check_point("target", target, 2)
+        self._last_target = (float(x), float(y))
+        self._last_time = check_number("now", now)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the last goal (it was cancelled): the next :meth:`due` is True."""
         self._last_target = None
         self._last_time = None
