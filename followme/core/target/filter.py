@@ -14,6 +14,10 @@ from filterpy.kalman import KalmanFilter
 
 log = logging.getLogger(__name__)
 
+#: Seconds without a re-identified measurement before the target expires (the paper's t_exp). The
+#: one default of perception_node's ~t_exp (the filter) and follower_node's (the safety distance).
+T_EXP_DEFAULT = 3.0
+
 
 class TargetFilter:
     """Constant-velocity Kalman filter (filterpy) of the target in the map frame, with expiration.
@@ -36,7 +40,7 @@ class TargetFilter:
     drives, instead of being carried along with the camera.
     """
 
-    def __init__(self, t_exp: float = 3.0, process_noise: float = 0.5, measurement_noise: float = 0.1,
+    def __init__(self, t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5, measurement_noise: float = 0.1,
                  dims: int = 3, initial_velocity_std: float = 1.0):
         if not (np.isfinite(t_exp) and t_exp > 0):
             raise ValueError(f"t_exp must be a positive number of seconds, got {t_exp!r}")
@@ -83,7 +87,7 @@ class TargetFilter:
     def _check_position(self, position) -> np.ndarray:
         z = np.asarray(position, dtype=np.float64).reshape(-1)
         if z.shape != (self.dims,) or not np.all(np.isfinite(z)):
-            raise ValueError("position must be %d finite numbers, got %r" % (self.dims, position))
+            raise ValueError(f"position must be {self.dims} finite numbers, got {position!r}")
         return z
 
     def _transition(self, dt: float) -> Tuple[np.ndarray, np.ndarray]:
