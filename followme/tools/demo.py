@@ -16,11 +16,12 @@ import subprocess
 import sys
 import time
 
+from followme.package_data import package_root
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.plots import path_chart, timeline_chart
 from followme.sim.scenario import load_scenario
 
-PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PACKAGE_DIR = package_root()
 SCENARIOS = ("follow_l", "distractors")
 PROGRESS = re.compile(r"(scenario_(?:monitor|director): .*)|(\[(?:FATAL|ERROR)\].*)")
 ANSI = re.compile(r"\x1b\[[0-9;]*m")

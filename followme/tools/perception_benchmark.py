@@ -35,10 +35,11 @@ from followme.core.perception.reid.base import FeatureExtractor, masked_crop
 from followme.core.perception.segmentation import BACKENDS as SEGMENTERS
 from followme.core.perception.segmentation import make_segmenter
 from followme.core.perception.segmentation.base import PersonInstance, Segmenter
+from followme.package_data import share_path
 
 log = logging.getLogger(__name__)
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
+REPO = os.path.dirname(os.path.realpath(share_path("package.xml")))  # the checkout, through a devel space's links
 DEFAULT_DATA = os.path.normpath(os.path.join(REPO, "..", "shared", "data", "mot17-mini"))
 DEFAULT_BAGS = os.path.join(REPO, "test", "data", "rgbd")
 SIZE = (640, 480)

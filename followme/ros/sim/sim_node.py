@@ -68,6 +68,7 @@ from std_msgs.msg import Float32MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
 from followme.core.perception.camera import PinholeCamera
+from followme.package_data import package_root
 from followme.ros.node_start import start_node
 from followme.ros.params import private_param
 from followme.ros.sim import messages as msgs
@@ -82,7 +83,7 @@ from followme.sim.scenario import load_scenario
 from followme.sim.world import CameraMount, World
 
 MIN_VISIBLE_PIXELS = 20      # ground truth "visible": at least this many pixels in the instance mask
-PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PACKAGE_DIR = package_root()
 
 
 def _param(name, default, low=None, high=None, positive=False):

@@ -15,6 +15,7 @@ import numpy as np
 
 from followme.core.gestures.dataset import CLASSES, classes_of, load_golden_csv, load_keypoint_csv, recording_groups
 from followme.core.gestures.recognition import GestureClassifier
+from followme.package_data import share_path
 from followme.tools.gestures.evaluation import (
     cross_validate,
     false_command_study,
@@ -25,8 +26,7 @@ from followme.tools.gestures.evaluation import (
     save_confusion_png,
 )
 
-DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                    "data", "gestures")
+DATA = share_path("data", "gestures")
 IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png", ".bmp")
 
 
