@@ -36,6 +36,9 @@ def test_from_intrinsics_accepts_camera_info_k_and_3x3():
     (dict(K=[1, 0, 0, 0, 1, 0, 0, 0], width=4, height=4), "K"),
     (dict(K=np.eye(3) * 0, width=4, height=4), "fx"),
     (dict(K=np.eye(3), width=0, height=4), "width"),
+    (dict(K=np.eye(3), width=640.5, height=4), "width"),       # not silently truncated to 640
+    (dict(K=np.eye(3), width=4, height="480"), "height"),
+    (dict(K=[[1, 0, float("nan")], [0, 1, 0], [0, 0, 1]], width=4, height=4), "cx"),
 ])
 def test_bad_intrinsics_raise_naming_the_argument(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -149,6 +152,27 @@ def test_robust_centroid_methods_by_hand():
         robust_centroid(points, "mean")
     with pytest.raises(ValueError, match="trim"):
         robust_centroid(points, "trimmed_mean", trim=0.5)
+
+
+def test_camera_fields_are_stored_as_plain_numbers():
+    cam = PinholeCamera(np.float32(500), 400, np.int64(320), 240.0, np.int32(640), 480.0)
+    assert [type(v) for v in (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height)] == [float] * 4 + [int] * 2
+    assert cam == PinholeCamera(500.0, 400.0, 320.0, 240.0, 640, 480)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(min_depth=-0.1), "min_depth"), (dict(min_depth=2.0, max_depth=1.0), "max_depth"),
+    (dict(max_depth=float("nan")), "max_depth"), (dict(erode_px=1.5), "erode_px"), (dict(erode_px=-1), "erode_px"),
+])
+def test_point_cloud_arguments_are_checked_by_name(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        masked_point_cloud(np.ones((4, 4), np.float32), np.ones((4, 4), bool), CAM, **kwargs)
+
+
+def test_centroid_min_points_must_be_a_positive_integer():
+    for bad in (0, 2.5, None):
+        with pytest.raises(ValueError, match="min_points"):
+            robust_centroid(np.zeros((5, 3)), min_points=bad)
 
 
 def test_mask_shape_is_checked():

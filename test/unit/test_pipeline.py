@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from followme.core.perception.camera import PinholeCamera
+from followme.core.perception.debug_view import OTHER_RGB, TARGET_RGB, UNKNOWN_RGB, debug_image
 from followme.core.perception.pipeline import STAGES, Frame, PerceptionPipeline
 from followme.core.perception.reid.base import FeatureExtractor
 from followme.core.perception.segmentation.base import PersonInstance, Segmenter
@@ -183,3 +184,22 @@ def test_ground_truth_instance_ids_reach_the_segmenter(scene):
     assert depths == pytest.approx([2.0, 4.0])
     with pytest.raises(ValueError, match="instance_ids"):
         pipeline.process(Frame(rgb, depth, CAM, 1.0))
+
+
+def test_debug_image_colours_the_target_green_and_the_others_red(scene):
+    rgb, depth, persons = scene
+    pipeline = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(), red_target_model(), erode_px=1,
+                                  min_points=10)
+    result = pipeline.process(Frame(rgb, depth, CAM, stamp=1.0))
+    image = debug_image(rgb, result, threshold=0.5, mask_alpha=1.0)
+    assert image.shape == rgb.shape and image.dtype == np.uint8 and image is not rgb
+    assert rgb[60, 35].tolist() == [200, 10, 10]                    # the input is not drawn on
+    assert image[60, 35].tolist() == list(TARGET_RGB)               # inside the target's mask
+    assert image[60, 115].tolist() == list(OTHER_RGB)               # the rejected person
+    assert image[20, 20].tolist() == list(TARGET_RGB)               # the target's box outline
+    assert image[5, 80].tolist() == [0, 0, 0]                       # background untouched
+    unidentified = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor()).process(
+        Frame(rgb, depth, CAM, stamp=1.0))
+    assert debug_image(rgb, unidentified, mask_alpha=1.0)[60, 35].tolist() == list(UNKNOWN_RGB)
+    with pytest.raises(ValueError, match="mask_alpha"):
+        debug_image(rgb, result, mask_alpha=1.5)

@@ -6,7 +6,14 @@ import pytest
 import torch
 
 from followme.core.perception.reid import make_extractor
-from followme.core.perception.reid.base import IMAGENET_MEAN, IMAGENET_STD, masked_crop, preprocess
+from followme.core.perception.reid.base import (
+    IMAGENET_MEAN,
+    IMAGENET_STD,
+    check_input_size,
+    check_normalisation,
+    masked_crop,
+    preprocess,
+)
 from followme.core.perception.reid.networks import ResNet50IbnA
 from followme.core.perception.reid.onnx_extractor import OnnxExtractor
 from followme.core.perception.reid.torch_extractors import (
@@ -72,6 +79,20 @@ def test_mobilenet_loads_the_shipped_weights_strictly(mobilenet, tmp_path):
     torch.save(shipped, broken)
     with pytest.raises(ValueError, match="features.5.conv.4.weight"):
         MobileNetV2ImageNetExtractor(weights=str(broken), num_threads=1, device="cpu")
+
+
+def test_input_size_and_normalisation_checks():
+    assert check_input_size([256, 128.0]) == (256, 128)
+    for bad in ((256,), (256, 0), (256, 12.5), ("256", "128"), None):
+        with pytest.raises(ValueError, match="input_size"):
+            check_input_size(bad)
+    assert check_normalisation("mean", np.array(IMAGENET_MEAN)) == IMAGENET_MEAN
+    with pytest.raises(ValueError, match="mean"):
+        check_normalisation("mean", (0.5, 0.5))
+    with pytest.raises(ValueError, match="std of B"):
+        check_normalisation("std", (0.2, 0.2, 0.0))
+    with pytest.raises(ValueError, match="input_size"):
+        MobileNetV2ImageNetExtractor(input_size=(0, 128), num_threads=1, device="cpu")
 
 
 def test_torch_device_and_threads_are_validated():

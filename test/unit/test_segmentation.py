@@ -232,11 +232,19 @@ def test_make_segmenter_builds_by_name_and_lists_the_valid_names(yolo_model):
 
 @pytest.mark.parametrize("params", [dict(working_width=10), dict(score_threshold=1.5),
                                     dict(win_stride=3), dict(model_selection=2),
-                                    dict(mask_threshold=-0.1)])
+                                    dict(mask_threshold=-0.1), dict(working_width=320.5),
+                                    dict(border=True), dict(scale=float("nan")), dict(win_stride=True)])
 def test_hog_selfie_rejects_bad_parameters(params):
     name = next(iter(params))
     with pytest.raises(ValueError, match=name):
         HogSelfieSegmenter(**params)
+
+
+@pytest.mark.parametrize("params, name", [(dict(min_pixels=0), "min_pixels"), (dict(min_pixels=1.5), "min_pixels"),
+                                          (dict(ignore_ids=[1, "two"]), "ignore_ids")])
+def test_ground_truth_rejects_bad_parameters(params, name):
+    with pytest.raises(ValueError, match=name):
+        GroundTruthSegmenter(**params)
 
 
 def test_person_instance_fields():

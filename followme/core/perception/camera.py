@@ -13,9 +13,13 @@ from typing import Optional, Sequence, Tuple, Union
 import cv2
 import numpy as np
 
+from followme.core.checks import check_int, check_number, check_positive
+
 log = logging.getLogger(__name__)
 
 CENTROID_METHODS = ("median", "trimmed_mean")
+
+ArrayLike = Union[float, Sequence[float], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -34,17 +38,13 @@ class PinholeCamera:
     height: int
 
     def __post_init__(self):
+        # stored as plain float / int whatever numeric type came in (frozen: set through object)
         for name in ("fx", "fy"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a positive focal length in pixels, got {value!r}")
+            object.__setattr__(self, name, check_positive(f"{name} (focal length, pixels)", getattr(self, name)))
         for name in ("cx", "cy"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, check_number(f"{name} (principal point, pixels)", getattr(self, name)))
         for name in ("width", "height"):
-            value = getattr(self, name)
-            if int(value) != value or value <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            object.__setattr__(self, name, check_int(name, getattr(self, name), low=1))
 
     @classmethod
     def from_intrinsics(cls, K: Union[np.ndarray, Sequence[float]], width: int, height: int) -> "PinholeCamera":
@@ -55,7 +55,7 @@ class PinholeCamera:
         k = k.reshape(3, 3)
         if k[0, 1] != 0 or not np.allclose(k[2], [0.0, 0.0, 1.0]):
             raise ValueError(f"K must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], got {k.tolist()}")
-        return cls(float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]), int(width), int(height))
+        return cls(float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]), width, height)
 
     @property
     def K(self) -> np.ndarray:
@@ -68,15 +68,12 @@ class PinholeCamera:
         Pixel centres map as u' = (u + 0.5) * s - 0.5, the convention of cv2.resize, so the
         principal point moves by half a pixel minus half a scaled pixel.
         """
-        if int(width) != width or width <= 0:
-            raise ValueError(f"width must be a positive integer, got {width!r}")
-        if int(height) != height or height <= 0:
-            raise ValueError(f"height must be a positive integer, got {height!r}")
+        width, height = check_int("width", width, low=1), check_int("height", height, low=1)
         if (width, height) == (self.width, self.height):
             return self
         sx, sy = width / self.width, height / self.height
         return PinholeCamera(self.fx * sx, self.fy * sy, (self.cx + 0.5) * sx - 0.5,
-                             (self.cy + 0.5) * sy - 0.5, int(width), int(height))
+                             (self.cy + 0.5) * sy - 0.5, width, height)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Pixel coordinates [N, 2] (u, v) of points [N, 3]; NaN for points not in front (z <= 0)."""
@@ -86,7 +83,7 @@ class PinholeCamera:
         z = np.where(p[:, 2] > 0, p[:, 2], np.nan)
         return np.stack([self.fx * p[:, 0] / z + self.cx, self.fy * p[:, 1] / z + self.cy], axis=1)
 
-    def deproject(self, u, v, z) -> np.ndarray:
+    def deproject(self, u: ArrayLike, v: ArrayLike, z: ArrayLike) -> np.ndarray:
         """3D points [..., 3] of pixels (u, v) at depth z (metres); the inputs broadcast."""
         u, v, z = np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64),
                                       np.asarray(z, dtype=np.float64))
@@ -141,10 +138,10 @@ def masked_point_cloud(depth_m: np.ndarray, mask: np.ndarray, camera: PinholeCam
     d = np.asarray(depth_m)
     if d.ndim != 2 or d.dtype.kind != "f":
         raise ValueError(f"depth_m must be a 2D floating-point image in metres, got {d.dtype} {d.shape}")
-    if not 0 <= min_depth < max_depth:
-        raise ValueError(f"min_depth/max_depth must satisfy 0 <= min_depth < max_depth, got {min_depth!r}, {max_depth!r}")
-    if int(erode_px) != erode_px or erode_px < 0:
-        raise ValueError(f"erode_px must be a non-negative integer, got {erode_px!r}")
+    min_depth = check_number("min_depth", min_depth, low=0.0)
+    if not check_number("max_depth", max_depth) > min_depth:
+        raise ValueError(f"max_depth must be > min_depth ({min_depth!r}), got {max_depth!r}")
+    erode_px = check_int("erode_px", erode_px, low=0)
     m = _mask_at(mask, d.shape)
     rows = np.flatnonzero(m.any(axis=1))
     if rows.size == 0:
@@ -176,10 +173,9 @@ def robust_centroid(points: np.ndarray, method: str = "median", trim: float = 0.
     """
     if method not in CENTROID_METHODS:
         raise ValueError(f"method must be one of {CENTROID_METHODS}, got {method!r}")
-    if not 0 <= trim < 0.5:
+    if not check_number("trim", trim, low=0.0) < 0.5:
         raise ValueError(f"trim must be in [0, 0.5), got {trim!r}")
-    if int(min_points) != min_points or min_points < 1:
-        raise ValueError(f"min_points must be a positive integer, got {min_points!r}")
+    min_points = check_int("min_points", min_points, low=1)
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"points must have shape [N, 3], got {p.shape}")

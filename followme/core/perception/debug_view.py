@@ -3,29 +3,39 @@
 Pure OpenCV drawing on a copy of the RGB frame, so the node only converts and publishes it.
 The target is green, rejected people are red; each label is "d=<distance>" (and "TARGET").
 """
+from typing import Optional
+
 import cv2
 import numpy as np
+
+from followme.core.checks import check_number
+from followme.core.perception.pipeline import FrameResult
 
 TARGET_RGB = (40, 220, 40)
 OTHER_RGB = (230, 50, 50)
 UNKNOWN_RGB = (240, 200, 0)
 
 
-def debug_image(rgb, result, threshold=None, calibrating=False, mask_alpha=0.4):
-    """Draw a :class:`followme.core.perception.pipeline.FrameResult` on ``rgb``; returns a new HxWx3 uint8."""
+def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float] = None,
+                calibrating: bool = False, mask_alpha: float = 0.4) -> np.ndarray:
+    """Draw a :class:`~followme.core.perception.pipeline.FrameResult` on ``rgb``; returns a new HxWx3 uint8.
+
+    ``threshold``: the Re-ID threshold lambda in use (None: not calibrated); ``mask_alpha``: the
+    opacity of the mask colours in [0, 1].
+    """
+    mask_alpha = check_number("mask_alpha", mask_alpha, 0.0, 1.0)
     image = np.ascontiguousarray(rgb, dtype=np.uint8).copy()
     overlay = image.copy()
-    for i, person in enumerate(result.persons):
-        colour = (TARGET_RGB if i == result.target_index
-                  else UNKNOWN_RGB if person.distance is None else OTHER_RGB)
+    colours = [TARGET_RGB if i == result.target_index else UNKNOWN_RGB if person.distance is None else OTHER_RGB
+               for i, person in enumerate(result.persons)]
+    for person, colour in zip(result.persons, colours):
         overlay[person.instance.mask] = colour
     cv2.addWeighted(overlay, mask_alpha, image, 1.0 - mask_alpha, 0.0, dst=image)
-    for i, person in enumerate(result.persons):
+    for i, (person, colour) in enumerate(zip(result.persons, colours)):
         is_target = i == result.target_index
-        colour = TARGET_RGB if is_target else UNKNOWN_RGB if person.distance is None else OTHER_RGB
         x0, y0, x1, y1 = (int(round(v)) for v in person.instance.box)
         cv2.rectangle(image, (x0, y0), (x1 - 1, y1 - 1), colour, 2)
-        label = "#%d" % i if person.distance is None else "#%d d=%.2f" % (i, person.distance)
+        label = f"#{i}" if person.distance is None else f"#{i} d={person.distance:.2f}"
         if is_target:
             label += " TARGET"
         if person.centroid_camera is not None:
@@ -34,7 +44,7 @@ def debug_image(rgb, result, threshold=None, calibrating=False, mask_alpha=0.4):
                     cv2.LINE_AA)
     header = ("CALIBRATING" if calibrating else
               f"lambda={threshold:.2f}" if threshold is not None else "not calibrated")
-    header += "  persons=%d" % len(result.persons)
+    header += f"  persons={len(result.persons)}"
     cv2.putText(image, header, (6, image.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
                 cv2.LINE_AA)
     return image

@@ -1,12 +1,14 @@
 """What every Re-ID backend shares: masked crops, preprocessing, input checks, FeatureExtractor."""
 import abc
 import logging
+import math
 import os
-from typing import Sequence, Tuple
+from typing import Optional, Sequence, Tuple, Union
 
 import cv2
 import numpy as np
 
+from followme.core.checks import check_int, check_point, check_positive
 
 log = logging.getLogger(__name__)
 
@@ -18,7 +20,7 @@ IMAGENET_STD = (0.229, 0.224, 0.225)
 
 
 def masked_crop(rgb: np.ndarray, mask: np.ndarray, box: Sequence[float],
-                background=0) -> np.ndarray:
+                background: Union[int, Sequence[int]] = 0) -> np.ndarray:
     """The person's box cut from ``rgb`` with every pixel outside ``mask`` set to ``background``.
 
     ``rgb`` HxWx3 uint8, ``mask`` HxW bool (the whole image's instance mask), ``box`` =
@@ -31,13 +33,12 @@ def masked_crop(rgb: np.ndarray, mask: np.ndarray, box: Sequence[float],
         raise ValueError(f"rgb must be HxWx3, got shape {rgb.shape}")
     if mask.shape != rgb.shape[:2]:
         raise ValueError(f"mask must have the image's shape {rgb.shape[:2]}, got {mask.shape}")
-    if len(box) != 4 or not np.all(np.isfinite(box)):
-        raise ValueError(f"box must be 4 finite numbers (x0, y0, x1, y1), got {box!r}")
+    bx0, by0, bx1, by1 = check_point("box (x0, y0, x1, y1)", box, 4).tolist()
     height, width = mask.shape
-    x0, y0 = max(int(np.floor(box[0])), 0), max(int(np.floor(box[1])), 0)
-    x1, y1 = min(int(np.ceil(box[2])), width), min(int(np.ceil(box[3])), height)
+    x0, y0 = max(math.floor(bx0), 0), max(math.floor(by0), 0)
+    x1, y1 = min(math.ceil(bx1), width), min(math.ceil(by1), height)
     if x1 <= x0 or y1 <= y0:
-        raise ValueError(f"box {tuple(box)} has no pixels inside the {width}x{height} image")
+        raise ValueError(f"box {(bx0, by0, bx1, by1)} has no pixels inside the {width}x{height} image")
     crop = rgb[y0:y1, x0:x1].copy()
     crop[~mask[y0:y1, x0:x1].astype(bool)] = background
     return crop
@@ -55,21 +56,23 @@ def preprocess(crops: Sequence[np.ndarray], input_size: Tuple[int, int],
     return np.ascontiguousarray(batch.transpose(0, 3, 1, 2))
 
 
-def _check_size(input_size) -> Tuple[int, int]:
-    size = tuple(int(v) for v in input_size)
-    if len(size) != 2 or min(size) < 1:
-        raise ValueError(f"input_size must be (height, width) of positive ints, got {input_size!r}")
-    return size
+def check_input_size(input_size: Sequence[int]) -> Tuple[int, int]:
+    """A network input size ``(height, width)`` of positive integers, else ValueError."""
+    height, width = check_point("input_size (height, width)", input_size, 2)
+    return check_int("input_size height", height, low=1), check_int("input_size width", width, low=1)
 
 
-def _check_norm(name: str, values) -> Tuple[float, float, float]:
-    values = tuple(float(v) for v in values)
-    if len(values) != 3 or (name == "std" and min(values) <= 0):
-        raise ValueError(f"{name} must be 3 numbers, one per RGB channel (std > 0), got {values!r}")
+def check_normalisation(name: str, values: Sequence[float]) -> Tuple[float, float, float]:
+    """``mean`` or ``std`` of the input normalisation: one finite number per RGB channel, std > 0."""
+    values = tuple(float(v) for v in check_point(f"{name} (one number per RGB channel)", values, 3))
+    if name == "std":
+        for channel, value in zip("RGB", values):
+            check_positive(f"std of {channel}", value)
     return values
 
 
-def _check_weights(path, hint: str) -> str:
+def check_weights_file(path: Optional[str], hint: str) -> str:
+    """``path`` if it is an existing file, else FileNotFoundError followed by ``hint`` (where to get one)."""
     if path is None or not os.path.isfile(str(path)):
         raise FileNotFoundError(f"Re-ID weights file {path!r} does not exist. {hint}")
     return str(path)

@@ -4,13 +4,14 @@ from typing import Optional
 
 import numpy as np
 
+from followme.core.checks import check_int
 from followme.core.perception.reid.base import (
     IMAGENET_MEAN,
     IMAGENET_STD,
     FeatureExtractor,
-    _check_norm,
-    _check_size,
-    _check_weights,
+    check_input_size,
+    check_normalisation,
+    check_weights_file,
     preprocess,
 )
 
@@ -34,14 +35,13 @@ class OnnxExtractor(FeatureExtractor):
                  device: str = "auto", num_threads: Optional[int] = None):
         import onnxruntime as ort
 
-        path = _check_weights(weights, "Export one yourself, e.g. OSNet from torchreid "
+        path = check_weights_file(weights, "Export one yourself, e.g. OSNet from torchreid "
                                        "(torchreid.utils.FeatureExtractor(...).model -> "
                                        "torch.onnx.export) or FastReID's tools/deploy/onnx_export.py.")
         options = ort.SessionOptions()
         if num_threads is not None:
-            if int(num_threads) < 1:
-                raise ValueError(f"num_threads must be >= 1 or None, got {num_threads!r}")
-            options.intra_op_num_threads = int(num_threads)
+            num_threads = check_int("num_threads (>= 1 or None)", num_threads, low=1)
+            options.intra_op_num_threads = num_threads
         if device not in ("cpu", "cuda", "auto"):
             raise ValueError(f"device must be 'cpu', 'cuda' or 'auto', got {device!r}")
         available = ort.get_available_providers()
@@ -63,15 +63,15 @@ class OnnxExtractor(FeatureExtractor):
             if not all(isinstance(v, int) for v in static_hw):
                 raise ValueError(f"{path!r} has a dynamic input size {static_hw}: give input_size (H, W)")
             input_size = static_hw
-        self.input_size = _check_size(input_size)
+        self.input_size = check_input_size(input_size)
         if all(isinstance(v, int) for v in static_hw) and static_hw != self.input_size:
             raise ValueError(f"input_size {self.input_size} differs from the model's fixed {static_hw}")
         outputs = [o.name for o in self.session.get_outputs()]
         if output_name is not None and output_name not in outputs:
             raise ValueError(f"output_name {output_name!r} is not an output of {path!r} (it has {outputs})")
         self.output_name = output_name or outputs[0]
-        self.mean = _check_norm("mean", mean)
-        self.std = _check_norm("std", std)
+        self.mean = check_normalisation("mean", mean)
+        self.std = check_normalisation("std", std)
         self.bgr = bool(bgr)
         batch = model_input.shape[0]
         self.fixed_batch = batch if isinstance(batch, int) else None

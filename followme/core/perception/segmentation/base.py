@@ -6,6 +6,8 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from followme.core.checks import check_number
+
 log = logging.getLogger(__name__)
 
 
@@ -29,12 +31,6 @@ def check_rgb(rgb, name: str = "rgb") -> np.ndarray:
         desc = f"{rgb.dtype} {rgb.shape}" if isinstance(rgb, np.ndarray) else type(rgb).__name__
         raise ValueError(f"{name} must be an HxWx3 uint8 RGB image, got {desc}")
     return rgb
-
-
-def _check_range(name: str, value, low: float, high: float) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not low <= value <= high:
-        raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
-    return float(value)
 
 
 def clip_box(box: Sequence[float], width: int, height: int) -> Tuple[float, float, float, float]:
@@ -79,14 +75,14 @@ class Segmenter(abc.ABC):
         """
         if self.score_attribute is None:
             return False
-        setattr(self, self.score_attribute, _check_range("score_threshold", value, 0.0, 1.0 - 1e-6))
+        setattr(self, self.score_attribute, check_number("score_threshold", value, 0.0, 1.0 - 1e-6))
         return True
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (optional hook: most backends hold nothing to release)
         """Release the backend's resources (a no-op unless overridden)."""
 
-    def __enter__(self):
+    def __enter__(self) -> "Segmenter":
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc) -> None:
         self.close()

@@ -3,6 +3,7 @@ from typing import Iterable, List, Optional
 
 import numpy as np
 
+from followme.core.checks import check_int
 from followme.core.perception.segmentation.base import PersonInstance, Segmenter, check_rgb, mask_box
 
 
@@ -16,10 +17,8 @@ class GroundTruthSegmenter(Segmenter):
     name = "ground_truth"
 
     def __init__(self, ignore_ids: Iterable[int] = (), min_pixels: int = 1):
-        if not isinstance(min_pixels, int) or min_pixels < 1:
-            raise ValueError(f"min_pixels must be an int >= 1, got {min_pixels!r}")
-        self.ignore_ids = frozenset(int(i) for i in ignore_ids)
-        self.min_pixels = min_pixels
+        self.ignore_ids = frozenset(check_int("ignore_ids[]", i) for i in ignore_ids)
+        self.min_pixels = check_int("min_pixels", min_pixels, low=1)
 
     def segment_ids(self, instance_ids: np.ndarray) -> List[PersonInstance]:
         """One instance per id present in ``instance_ids`` (HxW integer), by ascending id."""

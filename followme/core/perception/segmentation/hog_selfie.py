@@ -6,11 +6,11 @@ from typing import List, Tuple
 import cv2
 import numpy as np
 
+from followme.core.checks import check_int, check_number
 from followme.core.perception.segmentation.base import (
     PAD_VALUE,
     PersonInstance,
     Segmenter,
-    _check_range,
     check_rgb,
     clip_box,
 )
@@ -60,23 +60,20 @@ class HogSelfieSegmenter(Segmenter):
                  scale: float = 1.05, score_threshold: float = 0.6, nms_threshold: float = 0.4,
                  containment_threshold: float = 0.7, box_padding: float = 0.1, mask_threshold: float = 0.5,
                  min_mask_fraction: float = 0.1, model_selection: int = 0):
-        if not isinstance(working_width, int) or working_width < 64:
-            raise ValueError(f"working_width must be an int >= 64, got {working_width!r}")
-        if not isinstance(win_stride, int) or win_stride < 1 or 8 % win_stride:
+        if win_stride not in (1, 2, 4, 8) or isinstance(win_stride, bool):
             raise ValueError(f"win_stride must be 1, 2, 4 or 8, got {win_stride!r}")
-        if model_selection not in (0, 1):
-            raise ValueError(f"model_selection must be 0 or 1, got {model_selection!r}")
-        self.working_width = working_width
-        self.border = _check_range("border", border, 0.0, 1.0)
-        self.win_stride = win_stride
-        self.scale = _check_range("scale", scale, 1.001, 2.0)
-        self.score_threshold = _check_range("score_threshold", score_threshold, 0.0, 1.0 - 1e-6)
-        self.nms_threshold = _check_range("nms_threshold", nms_threshold, 0.0, 1.0)
-        self.containment_threshold = _check_range("containment_threshold", containment_threshold,
+        model_selection = check_int("model_selection", model_selection, 0, 1)
+        self.working_width = check_int("working_width", working_width, low=64)
+        self.border = check_number("border", border, 0.0, 1.0)
+        self.win_stride = int(win_stride)
+        self.scale = check_number("scale", scale, 1.001, 2.0)
+        self.score_threshold = check_number("score_threshold", score_threshold, 0.0, 1.0 - 1e-6)
+        self.nms_threshold = check_number("nms_threshold", nms_threshold, 0.0, 1.0)
+        self.containment_threshold = check_number("containment_threshold", containment_threshold,
                                                   0.0, 1.0)
-        self.box_padding = _check_range("box_padding", box_padding, 0.0, 1.0)
-        self.mask_threshold = _check_range("mask_threshold", mask_threshold, 0.0, 1.0)
-        self.min_mask_fraction = _check_range("min_mask_fraction", min_mask_fraction, 0.0, 1.0)
+        self.box_padding = check_number("box_padding", box_padding, 0.0, 1.0)
+        self.mask_threshold = check_number("mask_threshold", mask_threshold, 0.0, 1.0)
+        self.min_mask_fraction = check_number("min_mask_fraction", min_mask_fraction, 0.0, 1.0)
         self._hog = cv2.HOGDescriptor()
         self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
         from mediapipe.python.solutions import selfie_segmentation

@@ -7,11 +7,11 @@ from typing import Iterable, List, Optional, Sequence, Tuple
 import cv2
 import numpy as np
 
+from followme.core.checks import check_int, check_number
 from followme.core.perception.segmentation.base import (
     PAD_VALUE,
     PersonInstance,
     Segmenter,
-    _check_range,
     check_rgb,
     clip_box,
 )
@@ -64,14 +64,13 @@ class YoloOnnxSegmenter(Segmenter):
                  providers: Optional[Sequence[str]] = None, num_threads: int = 0):
         if not isinstance(model_path, (str, os.PathLike)) or not os.path.isfile(model_path):
             raise FileNotFoundError(f"model_path: no ONNX model at {model_path!r}; {YOLO_EXPORT_HINT}")
-        self.conf_threshold = _check_range("conf_threshold", conf_threshold, 0.0, 1.0)
-        self.nms_threshold = _check_range("nms_threshold", nms_threshold, 0.0, 1.0)
-        self.mask_threshold = _check_range("mask_threshold", mask_threshold, 0.0, 1.0)
-        self.classes = tuple(int(c) for c in classes)
-        if not self.classes or min(self.classes) < 0:
-            raise ValueError(f"classes must be non-negative class ids, got {classes!r}")
-        if not isinstance(num_threads, int) or num_threads < 0:
-            raise ValueError(f"num_threads must be an int >= 0, got {num_threads!r}")
+        self.conf_threshold = check_number("conf_threshold", conf_threshold, 0.0, 1.0)
+        self.nms_threshold = check_number("nms_threshold", nms_threshold, 0.0, 1.0)
+        self.mask_threshold = check_number("mask_threshold", mask_threshold, 0.0, 1.0)
+        self.classes = tuple(check_int(f"classes[{i}]", c, low=0) for i, c in enumerate(classes))
+        if not self.classes:
+            raise ValueError(f"classes must be at least one class id, got {classes!r}")
+        num_threads = check_int("num_threads", num_threads, low=0)
         import onnxruntime as ort
         if providers is None:
             providers = [p for p in ("CUDAExecutionProvider", "CPUExecutionProvider")
