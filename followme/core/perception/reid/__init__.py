@@ -16,7 +16,7 @@ scales to [0, 1] and normalises with ``mean`` / ``std`` (ImageNet by default). W
 paths and never download; a missing file is a FileNotFoundError that says where to get one.
 torch and onnxruntime are imported only by the backends that use them.
 """
-from typing import Dict, Type
+from typing import Any, Dict, Type
 
 from followme.core.perception.reid.base import FeatureExtractor
 from followme.core.perception.reid.onnx_extractor import OnnxExtractor
@@ -26,7 +26,7 @@ EXTRACTORS: Dict[str, Type[FeatureExtractor]] = {
     cls.name: cls for cls in (MobileNetV2ImageNetExtractor, OnnxExtractor, ResNet50IbnExtractor)}
 
 
-def make_extractor(name: str, **params) -> FeatureExtractor:
+def make_extractor(name: str, **params: Any) -> FeatureExtractor:
     """The backend called ``name`` built with ``params`` (its constructor's keyword arguments)."""
     if name not in EXTRACTORS:
         raise ValueError(f"unknown Re-ID extractor {name!r}; valid: {', '.join(sorted(EXTRACTORS))}")

@@ -1,6 +1,6 @@
 """``onnx``: any exported Re-ID network (OSNet, FastReID, ...) run by onnxruntime."""
 import logging
-from typing import Optional
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -30,9 +30,9 @@ class OnnxExtractor(FeatureExtractor):
 
     name = "onnx"
 
-    def __init__(self, weights: Optional[str] = None, input_size=None, mean=IMAGENET_MEAN,
-                 std=IMAGENET_STD, bgr: bool = False, output_name: Optional[str] = None,
-                 device: str = "auto", num_threads: Optional[int] = None):
+    def __init__(self, weights: Optional[str] = None, input_size: Optional[Tuple[int, int]] = None,
+                 mean: Sequence[float] = IMAGENET_MEAN, std: Sequence[float] = IMAGENET_STD, bgr: bool = False,
+                 output_name: Optional[str] = None, device: str = "auto", num_threads: Optional[int] = None):
         import onnxruntime as ort
 
         path = check_weights_file(weights, "Export one yourself, e.g. OSNet from torchreid "

@@ -2,7 +2,7 @@
 import importlib.util
 import logging
 import os
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Dict, Optional, Sequence, Tuple
 
 from followme.core.checks import check_int
 from followme.core.perception.reid.base import (
@@ -14,6 +14,9 @@ from followme.core.perception.reid.base import (
     check_weights_file,
     preprocess,
 )
+
+if TYPE_CHECKING:  # torch is imported only when a torch backend is built
+    import torch
 
 log = logging.getLogger(__name__)
 
@@ -37,7 +40,8 @@ def _torch_device(device: str):
 class _TorchExtractor(FeatureExtractor):
     """Shared torch plumbing: preprocessing, device, thread count, eval + inference mode."""
 
-    def __init__(self, network, input_size, mean, std, device: str, num_threads: Optional[int]):
+    def __init__(self, network: "torch.nn.Module", input_size: Tuple[int, int], mean: Sequence[float],
+                 std: Sequence[float], device: str, num_threads: Optional[int]):
         import torch
 
         if num_threads is not None:
@@ -87,8 +91,9 @@ class MobileNetV2ImageNetExtractor(_TorchExtractor):
 
     name = "mobilenetv2_imagenet"
 
-    def __init__(self, weights: Optional[str] = None, input_size=(256, 128), mean=IMAGENET_MEAN,
-                 std=IMAGENET_STD, device: str = "auto", num_threads: Optional[int] = None):
+    def __init__(self, weights: Optional[str] = None, input_size: Tuple[int, int] = (256, 128),
+                 mean: Sequence[float] = IMAGENET_MEAN, std: Sequence[float] = IMAGENET_STD,
+                 device: str = "auto", num_threads: Optional[int] = None):
         from followme.core.perception.reid.networks import MobileNetV2Features
 
         path = check_weights_file(weights or default_mobilenetv2_weights(),
@@ -103,7 +108,7 @@ class MobileNetV2ImageNetExtractor(_TorchExtractor):
         super().__init__(network, input_size, mean, std, device, num_threads)
 
 
-def mmt_state_dict(checkpoint) -> dict:
+def mmt_state_dict(checkpoint: Any) -> Dict[str, Any]:
     """An MMT checkpoint's model weights with ``module.`` prefixes and ``classifier*`` keys removed.
 
     MMT saves ``{'state_dict': DataParallel(model).state_dict(), 'epoch', 'best_mAP'}``; a bare
@@ -133,7 +138,8 @@ class ResNet50IbnExtractor(_TorchExtractor):
     name = "resnet50_ibn"
 
     def __init__(self, weights: Optional[str] = None, num_features: int = 256, normalize: bool = True,
-                 input_size=(256, 128), mean=IMAGENET_MEAN, std=IMAGENET_STD, device: str = "auto",
+                 input_size: Tuple[int, int] = (256, 128), mean: Sequence[float] = IMAGENET_MEAN,
+                 std: Sequence[float] = IMAGENET_STD, device: str = "auto",
                  num_threads: Optional[int] = None):
         from followme.core.perception.reid.networks import ResNet50IbnA
 

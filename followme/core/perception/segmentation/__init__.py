@@ -22,7 +22,7 @@ sorted by descending score) and is built by name with :func:`make_segmenter`:
 ``ground_truth`` (tests and the simulator)
     Masks from an instance-id image (0 = background, every other id one person), score 1.
 """
-from typing import Callable, Dict
+from typing import Any, Callable, Dict
 
 from followme.core.perception.segmentation.base import Segmenter
 from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
@@ -36,7 +36,7 @@ BACKENDS: Dict[str, Callable[..., Segmenter]] = {
 }
 
 
-def make_segmenter(name: str, **params) -> Segmenter:
+def make_segmenter(name: str, **params: Any) -> Segmenter:
     """Build the backend called ``name`` with its keyword parameters."""
     if name not in BACKENDS:
         raise ValueError(f"name: unknown segmenter {name!r}; valid: {', '.join(sorted(BACKENDS))}")

@@ -24,7 +24,7 @@ class PersonInstance:
     score: float
 
 
-def check_rgb(rgb, name: str = "rgb") -> np.ndarray:
+def check_rgb(rgb: np.ndarray, name: str = "rgb") -> np.ndarray:
     """Return ``rgb`` if it is an HxWx3 uint8 array, else raise ValueError naming ``name``."""
     if not isinstance(rgb, np.ndarray) or rgb.dtype != np.uint8 or rgb.ndim != 3 \
             or rgb.shape[2] != 3 or rgb.shape[0] == 0 or rgb.shape[1] == 0:

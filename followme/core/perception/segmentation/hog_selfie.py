@@ -119,7 +119,7 @@ class HogSelfieSegmenter(Segmenter):
         return self._drop_contained(found)
 
     def _drop_contained(self, found):
-        def area(box):
+        def area(box: Tuple[float, float, float, float]) -> float:
             return (box[2] - box[0]) * (box[3] - box[1])
 
         kept = []

@@ -2,7 +2,7 @@
 import logging
 import math
 import os
-from typing import Iterable, List, Optional, Sequence, Tuple
+from typing import Iterable, List, Optional, Sequence, Tuple, Union
 
 import cv2
 import numpy as np
@@ -60,7 +60,8 @@ class YoloOnnxSegmenter(Segmenter):
     score_attribute = "conf_threshold"
 
     def __init__(self, model_path: str, conf_threshold: float = 0.25, nms_threshold: float = 0.45,
-                 classes: Iterable[int] = (0,), input_size=None, mask_threshold: float = 0.5,
+                 classes: Iterable[int] = (0,), input_size: Union[int, Sequence[int], None] = None,
+                 mask_threshold: float = 0.5,
                  providers: Optional[Sequence[str]] = None, num_threads: int = 0):
         if not isinstance(model_path, (str, os.PathLike)) or not os.path.isfile(model_path):
             raise FileNotFoundError(f"model_path: no ONNX model at {model_path!r}; {YOLO_EXPORT_HINT}")
