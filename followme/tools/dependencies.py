@@ -89,10 +89,9 @@ def format_report(statuses: Sequence[Status]) -> str:
     lines = []
     for s in statuses:
         if s.ok:
-            lines.append("  ok       %-20s %s" % (s.requirement.module, s.version))
+            lines.append(f"  ok       {s.requirement.module:<20} {s.version}")
         else:
-            lines.append("  MISSING  %-20s %s (pip/apt: %s)"
-                         % (s.requirement.module, s.problem, s.requirement.package))
+            lines.append(f"  MISSING  {s.requirement.module:<20} {s.problem} (pip/apt: {s.requirement.package})")
     return "\n".join(lines)
 
 
@@ -106,7 +105,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("[setup] missing or unusable: " + ", ".join(s.requirement.module for s in bad))
         return 1
     print("[setup] Python environment ok: " + ", ".join(
-        "{} {}".format(s.requirement.module.split(".")[0], s.version) for s in statuses if s.version))
+        f"{s.requirement.module.split('.')[0]} {s.version}" for s in statuses if s.version))
     return 0
 
 

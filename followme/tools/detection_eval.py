@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from followme.core.checks import check_number
 from followme.tools.cli_args import key_value
 
 log = logging.getLogger(__name__)
@@ -60,7 +61,7 @@ def box_iou(a, b) -> np.ndarray:
 
 def match(pred, gt, iou_threshold: float = 0.5) -> List[Tuple[int, int]]:
     """One-to-one (pred index, gt index) pairs with IoU >= iou_threshold, maximising total IoU."""
-    if not 0.0 < iou_threshold <= 1.0:
+    if not check_number("iou_threshold", iou_threshold, high=1.0) > 0.0:
         raise ValueError(f"iou_threshold must be in (0, 1], got {iou_threshold!r}")
     iou = box_iou(pred, gt)
     if iou.size == 0:
@@ -117,8 +118,7 @@ class Frame:
 
 def load_sequence(seq_dir: str, min_visibility: float = 0.5) -> List[Frame]:
     """The frames of one MOTChallenge sequence that have an image, with their boxes."""
-    if not 0.0 <= min_visibility <= 1.0:
-        raise ValueError(f"min_visibility must be in [0, 1], got {min_visibility!r}")
+    min_visibility = check_number("min_visibility", min_visibility, 0.0, 1.0)
     info = configparser.ConfigParser()
     if not info.read(os.path.join(seq_dir, "seqinfo.ini")):
         raise ValueError(f"seq_dir: {seq_dir} has no seqinfo.ini")

@@ -6,8 +6,9 @@ MOT17-style folder: ``<seq>/img1/*.jpg`` and ``<seq>/gt/gt.txt``): in each image
 window (at least 480 px tall, so never upscaled) that holds exactly N visible pedestrians (ground
 truth), cuts as few others as possible and shows its smallest person the largest is resized to
 640x480, like a RealSense colour frame, with a synthetic depth plane at 3 m; the frames with the
-fewest cut pedestrians are used. The real RGB-D bag frames of test/data/rgbd (one person) join the N = 1 set when the test
-helper and rosbag are available. MOT17 is CC BY-NC-SA: it is read from ``--data``, never copied.
+fewest cut pedestrians are used. The real RGB-D bag frames of test/data/rgbd (one person) join
+the N = 1 set when the test helper and rosbag are available. MOT17 is CC BY-NC-SA: it is read
+from ``--data``, never copied.
 
 The segmenter does not always find exactly N people. So that the Re-ID and localisation stages
 always scale with N, its persons are topped up with the scene's ground-truth boxes (box-shaped
@@ -178,8 +179,8 @@ def mot_scenes(data_dir: str, count: int, limit: int) -> List[Scene]:
         truth = [box_instance(((b[0] - x0) * s, (b[1] - y0) * s, (b[2] - x0) * s, (b[3] - y0) * s), *SIZE)
                  for b in rows[idx, 2:6]]
         depth = np.full((SIZE[1], SIZE[0]), PLANE_DEPTH_M, np.float32)
-        name = "%s/%s window %s (%d cut)" % (os.path.basename(os.path.dirname(os.path.dirname(image_path))),
-                                               os.path.basename(image_path), window.astype(int).tolist(), cut)
+        sequence = os.path.basename(os.path.dirname(os.path.dirname(image_path)))
+        name = f"{sequence}/{os.path.basename(image_path)} window {window.astype(int).tolist()} ({cut} cut)"
         scenes.append(Scene(name, Frame(np.ascontiguousarray(rgb), depth, SYNTHETIC_CAMERA, 0.0), truth))
     return scenes
 
@@ -278,14 +279,13 @@ def format_table(rows: List[dict], header: str) -> str:
              "Re-ID and localisation always run on N persons: the segmenter's persons are topped up",
              "with ground-truth boxes (or cut to its N best); 'detected' = what it found by itself,",
              "'matched' = how many of those hit a ground-truth person (IoU >= 0.5). Medians in ms.",
-             "%7s %6s %8s %7s %13s %7s %14s %12s %8s %6s" % (
-                 "persons", "frames", "detected", "matched", "segmentation", "reid", "identification",
-                 "localisation", "total", "Hz")]
+             f"{'persons':>7} {'frames':>6} {'detected':>8} {'matched':>7} {'segmentation':>13} {'reid':>7} "
+             f"{'identification':>14} {'localisation':>12} {'total':>8} {'Hz':>6}"]
     for r in rows:
         s = r["stages_ms"]
-        lines.append("%7d %6d %8.1f %7.1f %13.1f %7.1f %14.2f %12.2f %8.1f %6.1f" % (
-            r["persons"], r["frames"], r["detected"], r["matched"], s["segmentation"], s["reid"],
-            s["identification"], s["localisation"], r["total_ms"], r["hz"]))
+        lines.append(f"{r['persons']:7d} {r['frames']:6d} {r['detected']:8.1f} {r['matched']:7.1f} "
+                     f"{s['segmentation']:13.1f} {s['reid']:7.1f} {s['identification']:14.2f} "
+                     f"{s['localisation']:12.2f} {r['total_ms']:8.1f} {r['hz']:6.1f}")
     return "\n".join(lines)
 
 
@@ -334,7 +334,8 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
     torch.set_num_threads(args.threads)
     cv2.setNumThreads(args.threads)
     if not os.path.isdir(args.data):
-        print(f"benchmark_perception: --data {args.data} is not a folder (MOT17-style, e.g. ../shared/data/mot17-mini)", file=sys.stderr)
+        print(f"benchmark_perception: --data {args.data} is not a folder (MOT17-style, "
+              "e.g. ../shared/data/mot17-mini)", file=sys.stderr)
         return 2
     if segmenter is None:
         params = {"model_path": args.segmenter_model} if args.segmenter_model else {}
@@ -364,6 +365,6 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
     if args.json:
         print(json.dumps(rows))
     else:
-        print(format_table(rows, "benchmark_perception: %s + %s, %d threads, %d repeats, frames %dx%d"
-                           % (segmenter.name, extractor.name, args.threads, args.repeats, *SIZE)))
+        print(format_table(rows, f"benchmark_perception: {segmenter.name} + {extractor.name}, {args.threads} "
+                                 f"threads, {args.repeats} repeats, frames {SIZE[0]}x{SIZE[1]}"))
     return 0

@@ -1,18 +1,6 @@
 """Re-ID evaluation with the FollowMe paper's scene protocol, retrieval metrics and a drift protocol.
 
-Data: person images labelled by identity (:func:`load_dataset`), in either layout
-
-* ``folders``: ``ROOT/<identity>/<any sub-folders>/*.{jpg,jpeg,png}``; the camera of an image is
-  its first sub-folder under the identity (``""`` when the image sits in the identity folder);
-* ``market``: Market-1501 file names anywhere under ROOT, ``0001_c1s1_000151_01.jpg`` = identity
-  0001, camera c1; identities ``-1`` and ``0000`` (junk / distractor images) are skipped;
-
-optionally with masks: a parallel folder holding, for each image, a PNG at the same relative path
-with the extension replaced by ``.png``, nonzero = person (pixels outside are set to 0, as the
-paper's image x mask). :func:`load_mot` reads MOTChallenge sequences instead (ground-truth boxes
-of pedestrians, class 1, active, visibility >= 0.5, cropped in memory; identity
-``<sequence>/<id>``, camera = the sequence). Time order is the relative path (folders), the file
-name (market) or the frame number (MOT).
+Data: :mod:`followme.tools.reid_data` (labelled person images and their features).
 
 Protocol (:func:`build_trials`), every identity with enough images in turn is the target:
 
@@ -45,178 +33,21 @@ gallery is the target's calibration images plus its distractor pool; cosine dist
 the nearest gallery image is the target; AP over the calibration images' ranks; both averaged over
 all queries.
 """
-import configparser
 import logging
-import os
-import re
 from dataclasses import dataclass, field
-from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 
-import cv2
 import numpy as np
 
+from followme.core.checks import check_int
 from followme.core.target.adaptation import AdaptiveIdentifier
 from followme.core.target.model import CalibrationError, TargetModel
+from followme.tools.reid_data import Sample
 
 log = logging.getLogger(__name__)
 
-IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png")
-MARKET_NAME = re.compile(r"^(-?\d+)_c(\d+)")
-JUNK_IDENTITIES = ("-1", "0000")
-
-
-@dataclass(frozen=True)
-class Sample:
-    """One labelled person image: identity, camera, time-order key, the image file, its mask file
-    (or None) and, for MOT frames, the (x0, y0, x1, y1) box to crop (None: the whole image)."""
-
-    identity: str
-    camera: str
-    key: str
-    path: str
-    mask_path: Optional[str] = None
-    box: Optional[Tuple[float, float, float, float]] = None
-
-
-def _images_under(root: str) -> List[str]:
-    found = []
-    for directory, _dirs, files in os.walk(root):
-        found += [os.path.join(directory, f) for f in files if f.lower().endswith(IMAGE_EXTENSIONS)]
-    return sorted(found)
-
-
-def _mask_for(masks: Optional[str], root: str, path: str) -> Optional[str]:
-    if masks is None:
-        return None
-    mask = os.path.join(masks, os.path.splitext(os.path.relpath(path, root))[0] + ".png")
-    if not os.path.isfile(mask):
-        raise ValueError(f"masks: no mask {mask} for image {path}")
-    return mask
-
-
-def _check_root(root: str, name: str) -> None:
-    if not os.path.isdir(root):
-        raise ValueError(f"{name}: {root!r} is not a folder")
-
-
-def load_folders(root: str, masks: Optional[str] = None) -> List[Sample]:
-    """``ROOT/<identity>/<sub-folders>/*.jpg|png`` (module docstring)."""
-    _check_root(root, "root")
-    samples = []
-    for path in _images_under(root):
-        parts = os.path.relpath(path, root).split(os.sep)
-        if len(parts) < 2:
-            continue  # an image directly in ROOT has no identity
-        samples.append(Sample(parts[0], parts[1] if len(parts) > 2 else "", "/".join(parts[1:]), path,
-                              _mask_for(masks, root, path)))
-    return samples
-
-
-def load_market(root: str, masks: Optional[str] = None) -> List[Sample]:
-    """Market-1501 names ``<id>_c<camera>...`` anywhere under ROOT; junk ids -1 / 0000 skipped."""
-    _check_root(root, "root")
-    samples = []
-    for path in _images_under(root):
-        name = os.path.basename(path)
-        match = MARKET_NAME.match(name)
-        if match is None or match.group(1) in JUNK_IDENTITIES or int(match.group(1)) < 0:
-            continue
-        samples.append(Sample(match.group(1), "c" + match.group(2), name, path, _mask_for(masks, root, path)))
-    return samples
-
-
-def detect_layout(root: str) -> str:
-    """'market' when every image file name under ROOT is a Market-1501 name, else 'folders'."""
-    names = [os.path.basename(p) for p in _images_under(root)]
-    if names and all(MARKET_NAME.match(n) for n in names):
-        return "market"
-    return "folders"
-
-
-def load_dataset(root: str, layout: str = "auto", masks: Optional[str] = None) -> List[Sample]:
-    """The labelled images under ``root`` in ``layout`` 'folders' | 'market' | 'auto'."""
-    _check_root(root, "root")
-    if masks is not None:
-        _check_root(masks, "masks")
-    if layout == "auto":
-        layout = detect_layout(root)
-    loaders = {"folders": load_folders, "market": load_market}
-    if layout not in loaders:
-        raise ValueError(f"layout must be 'auto', 'folders' or 'market', got {layout!r}")
-    samples = loaders[layout](root, masks)
-    log.info("%s: %d images of %d identities (%s layout)", root, len(samples),
-             len({s.identity for s in samples}), layout)
-    return samples
-
-
-def load_mot(root: str, min_visibility: float = 0.5, min_height: float = 0.0) -> List[Sample]:
-    """Ground-truth pedestrian boxes (class 1, active, visibility >= ``min_visibility``, height >=
-    ``min_height`` px) of the MOTChallenge sequence ``root`` or of its sequence sub-folders."""
-    from followme.tools.detection_eval import find_sequences
-
-    if not 0.0 <= float(min_visibility) <= 1.0:
-        raise ValueError(f"min_visibility must be in [0, 1], got {min_visibility!r}")
-    samples = []
-    for seq_dir in find_sequences(root):
-        info = configparser.ConfigParser()
-        info.read(os.path.join(seq_dir, "seqinfo.ini"))
-        seq = info["Sequence"]
-        name = seq.get("name", os.path.basename(seq_dir))
-        image_dir = os.path.join(seq_dir, seq.get("imDir", "img1"))
-        rows = np.loadtxt(os.path.join(seq_dir, "gt", "gt.txt"), delimiter=",", ndmin=2)
-        keep = ((rows[:, 7] == 1) & (rows[:, 6] == 1) & (rows[:, 8] >= min_visibility)
-                & (rows[:, 5] >= min_height))
-        for frame, identity, x, y, w, h in rows[keep][:, :6]:
-            path = os.path.join(image_dir, "%06d%s" % (int(frame), seq.get("imExt", ".jpg")))
-            if os.path.isfile(path):
-                samples.append(Sample(f"{name}/{int(identity):04d}", name, "%06d" % int(frame), path,
-                                      box=(x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h)))  # MOT is 1-based
-    return sorted(samples, key=lambda s: (s.identity, s.key))
-
-
-def _read_rgb(path: str) -> np.ndarray:
-    bgr = cv2.imread(path, cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise ValueError(f"cannot read image {path}")
-    return np.ascontiguousarray(bgr[..., ::-1])
-
-
-def read_crops(samples: Sequence[Sample]) -> Iterable[np.ndarray]:
-    """The RGB uint8 person crop of each sample (masked, cut to its box), one image read at a time."""
-    cached_path, cached = None, None
-    for sample in samples:
-        if sample.path != cached_path:
-            cached_path, cached = sample.path, _read_rgb(sample.path)
-        image = cached
-        if sample.mask_path is not None:
-            mask = cv2.imread(sample.mask_path, cv2.IMREAD_GRAYSCALE)
-            if mask is None or mask.shape != image.shape[:2]:
-                raise ValueError(f"mask {sample.mask_path} is unreadable or not the size of {sample.path}")
-            image = image.copy()
-            image[mask == 0] = 0
-        if sample.box is not None:
-            height, width = image.shape[:2]
-            x0, y0 = max(int(np.floor(sample.box[0])), 0), max(int(np.floor(sample.box[1])), 0)
-            x1, y1 = min(int(np.ceil(sample.box[2])), width), min(int(np.ceil(sample.box[3])), height)
-            if x1 <= x0 or y1 <= y0:
-                raise ValueError(f"box {sample.box} of {sample.identity} lies outside {sample.path}")
-            image = image[y0:y1, x0:x1]
-        yield np.ascontiguousarray(image)
-
-
-def extract_features(samples: Sequence[Sample], extractor, batch_size: int = 32) -> np.ndarray:
-    """``extractor``'s features of every sample's crop, [len(samples), D] float32."""
-    if int(batch_size) < 1:
-        raise ValueError(f"batch_size must be >= 1, got {batch_size!r}")
-    chunks, batch = [], []
-    for crop in read_crops(samples):
-        batch.append(crop)
-        if len(batch) == batch_size:
-            chunks.append(extractor.extract(batch))
-            batch = []
-    if batch:
-        chunks.append(extractor.extract(batch))
-    return np.concatenate(chunks) if chunks else np.zeros((0, extractor.dim), np.float32)
+#: what the protocol identifies with: :class:`TargetModel` or :class:`AdaptiveIdentifier`
+Identifier = Union[TargetModel, AdaptiveIdentifier]
 
 
 @dataclass(frozen=True)
@@ -240,7 +71,7 @@ class Trial:
     scenes: Tuple[Scene, ...]
 
 
-def _split_arg(camera_split) -> Optional[Tuple[str, str]]:
+def _split_arg(camera_split: Optional[Sequence[str]]) -> Optional[Tuple[str, str]]:
     if camera_split is None:
         return None
     if len(camera_split) != 2 or camera_split[0] == camera_split[1]:
@@ -248,14 +79,20 @@ def _split_arg(camera_split) -> Optional[Tuple[str, str]]:
     return str(camera_split[0]), str(camera_split[1])
 
 
+def _draw_distractors(rng: np.random.Generator, pool_by_id: Dict[str, List[int]], pool_ids: Sequence[str],
+                      count: int) -> List[int]:
+    """``count`` distinct identities of the pool, one random image (sample index) of each."""
+    picked = rng.choice(len(pool_ids), count, replace=False)
+    return [int(rng.choice(pool_by_id[pool_ids[p]])) for p in picked]
+
+
 def build_trials(samples: Sequence[Sample], calibration_images: int = 5, distractors: int = 5,
                  scenes: int = 20, seed: int = 0, camera_split: Optional[Tuple[str, str]] = None,
                  drift: bool = False) -> Tuple[List[Trial], List[str]]:
     """The protocol's trials (module docstring) and the identities skipped for too few images."""
-    for name, value, low in (("calibration_images", calibration_images, 2), ("distractors", distractors, 1),
-                             ("scenes", scenes, 1)):
-        if int(value) != value or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    calibration_images = check_int("calibration_images", calibration_images, low=2)
+    distractors = check_int("distractors", distractors, low=1)
+    scenes = check_int("scenes", scenes, low=1)
     split = _split_arg(camera_split)
     by_identity: Dict[str, List[int]] = {}
     for index in sorted(range(len(samples)), key=lambda i: (samples[i].identity, samples[i].key)):
@@ -292,18 +129,13 @@ def build_trials(samples: Sequence[Sample], calibration_images: int = 5, distrac
             skipped.append(identity)
             continue
         pool_ids = sorted(pool_by_id)
-
-        def draw():
-            picked = rng.choice(len(pool_ids), distractors, replace=False)
-            return [int(rng.choice(pool_by_id[pool_ids[p]])) for p in picked]
-
         with_target, without = [], []
         for i in range(scenes):
-            people = draw()
+            people = _draw_distractors(rng, pool_by_id, pool_ids, distractors)
             position = int(rng.integers(0, distractors + 1))
             people.insert(position, test[(i * len(test)) // scenes])
             with_target.append(Scene(tuple(people), position))
-            without.append(Scene(tuple(draw()), None))
+            without.append(Scene(tuple(_draw_distractors(rng, pool_by_id, pool_ids, distractors)), None))
         if drift:
             stream = [s for pair in zip(with_target, without) for s in pair]
         else:
@@ -393,15 +225,16 @@ def paper_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = 
 
 
 def adaptive_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = "unknown",
-                        **params) -> Callable[[np.ndarray], AdaptiveIdentifier]:
+                        **params: float) -> Callable[[np.ndarray], AdaptiveIdentifier]:
     """A factory: calibration features -> an :class:`AdaptiveIdentifier` with ``params``."""
-    def make(calibration):
+    def make(calibration: np.ndarray) -> AdaptiveIdentifier:
         model = TargetModel.calibrate(calibration, k=k, split=split, extractor=extractor)
         return AdaptiveIdentifier(model, calibration_features=calibration, **params)
     return make
 
 
-def run_trials(trials: Sequence[Trial], features: np.ndarray, make_identifier) -> List[SceneCounts]:
+def run_trials(trials: Sequence[Trial], features: np.ndarray,
+               make_identifier: Callable[[np.ndarray], Identifier]) -> List[SceneCounts]:
     """Calibrate one identifier per trial and score its scenes in order (a trial whose
     calibration fails is skipped with a warning)."""
     results = []
@@ -436,7 +269,7 @@ def retrieval_metrics(trials: Sequence[Trial], features: np.ndarray) -> Dict[str
     return {"rank1": float(np.mean(hits)), "mAP": float(np.mean(precisions))}
 
 
-def save_confusion_png(confusion, path: str, title: str = "") -> None:
+def save_confusion_png(confusion: Sequence[Sequence[int]], path: str, title: str = "") -> None:
     """The 2x3 scene confusion matrix (counts and row fractions) as a PNG (matplotlib Agg)."""
     import matplotlib
     matplotlib.use("Agg")
@@ -449,7 +282,7 @@ def save_confusion_png(confusion, path: str, title: str = "") -> None:
     figure, axes = plt.subplots(figsize=(5.5, 3.2))
     axes.imshow(fractions, cmap="Blues", vmin=0.0, vmax=1.0)
     for (row, column), value in np.ndenumerate(matrix):
-        axes.text(column, row, "%d\n%.2f" % (value, fractions[row, column]), ha="center", va="center",
+        axes.text(column, row, f"{value:.0f}\n{fractions[row, column]:.2f}", ha="center", va="center",
                   color="white" if fractions[row, column] > 0.5 else "black")
     axes.set_xticks(range(3), ["target chosen", "other chosen", "nobody"])
     axes.set_yticks(range(2), ["target present", "target absent"])

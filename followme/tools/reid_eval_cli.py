@@ -15,7 +15,7 @@ import numpy as np
 
 from followme.core.perception.reid import make_extractor
 from followme.core.target.model import minimum_samples
-from followme.tools import reid_eval
+from followme.tools import reid_data, reid_eval
 from followme.tools.cli_args import key_value
 
 log = logging.getLogger(__name__)
@@ -103,9 +103,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             raise ValueError(f"--calibration-images {args.calibration_images} is too few for --split "
                              f"{args.split:.3f}: the calibration needs >= {minimum_samples(args.split)}")
         if args.from_mot:
-            samples = reid_eval.load_mot(args.from_mot, args.min_visibility)
+            samples = reid_data.load_mot(args.from_mot, args.min_visibility)
         else:
-            samples = reid_eval.load_dataset(args.data, args.layout, args.masks)
+            samples = reid_data.load_dataset(args.data, args.layout, args.masks)
         trials, skipped = reid_eval.build_trials(samples, args.calibration_images, args.distractors,
                                                  args.scenes, args.seed, args.camera_split, args.drift)
         if not trials:
@@ -115,7 +115,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         used = sorted({i for t in trials for i in t.calibration + t.test + t.pool})
         start = time.perf_counter()
         features = np.zeros((len(samples), extractor.dim), np.float32)
-        features[used] = reid_eval.extract_features([samples[i] for i in used], extractor, args.batch_size)
+        features[used] = reid_data.extract_features([samples[i] for i in used], extractor, args.batch_size)
         log.info("%d crops through %s in %.1f s", len(used), extractor.name, time.perf_counter() - start)
         common = dict(k=args.k, split=args.split, extractor=extractor.name)
         result = reid_eval.summarise(reid_eval.run_trials(trials, features, reid_eval.paper_identifier(**common)))
