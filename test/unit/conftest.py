@@ -15,5 +15,5 @@ import rgbd_bags  # noqa: E402  (test/rgbd_bags.py)
 
 @pytest.fixture(scope="session")
 def rgbd_frames():
-    """The five real RGB-D frames of test/data/rgbd as :class:`rgbd_bags.RgbdFrame`."""
+    """The five real RGB-D frames of test/data/rgbd as :class:`followme.ros.rgbd_bag.RgbdFrame`."""
     return rgbd_bags.load_frames()
