@@ -62,7 +62,11 @@ class PerceptionBagsTest(unittest.TestCase):
         self.assertTrue(os.path.isfile("/tmp/followme_rostest/perception/target_calibration.png"))
 
     def test_2_target_pose_in_map_at_the_expected_range(self):
-        self.assertEqual(rospy.get_param(NS + "perception/adapt"), rospy.get_param("~adapt", False))
+        adapt = rospy.get_param("~adapt", False)   # what this launch set (unset: the node's default, off)
+        self.assertEqual(rospy.get_param(NS + "perception/adapt", False), adapt)
+        status = diagnostic("followme/perception: target")
+        values = {v.key: v.value for v in status.values}
+        self.assertEqual(values["adaptation"].startswith("on"), adapt, values["adaptation"])
         pose = wait_for(NS + "target_pose", PoseStamped)
         self.assertEqual(pose.header.frame_id, "map")
         distance = math.hypot(pose.pose.position.x, pose.pose.position.y)

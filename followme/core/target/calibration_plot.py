@@ -24,7 +24,7 @@ def write_calibration_plot(model, features, path, split=2.0 / 3.0):
     ax.axhline(model.mu_d, color="tab:blue", linestyle="--", linewidth=0.8, label=f"mu_d = {model.mu_d:.2f}")
     ax.set_xlabel("calibration frame")
     ax.set_ylabel("Re-ID distance d")
-    ax.set_title("followme calibration (%s, D=%d)" % (model.extractor_name, model.dim))
+    ax.set_title(f"followme calibration ({model.extractor_name}, D={model.dim})")
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(path)
