@@ -54,8 +54,9 @@ from followme.core.target.model import CalibrationCollector, CalibrationError, I
 class TargetUpdate:
     """What one :meth:`TargetState.step` gives the node to publish.
 
-    ``result``: the frame result with this frame's identification applied (None while calibrating
-    or uncalibrated); ``position``: the filtered map-frame position at the stamp, None when the
+    ``result``: a copy of the frame result with this frame's identification applied (its
+    ``identification`` None while calibrating, before a model or without people; the time taken
+    added to ``stage_ms["identification"]``); ``position``: the filtered map-frame position at the stamp, None when the
     filter is not valid; ``model``: the target model after the frame (the adapted one with
     ``adapt``), None before calibration; ``calibrating``: the frame went to the calibration;
     ``measured``: the target's position corrected the filter.
