@@ -33,8 +33,15 @@ list(FILTER FOLLOWME_SCRIPTS EXCLUDE REGEX "\\.(md|txt)$")
 catkin_install_python(PROGRAMS ${FOLLOWME_SCRIPTS}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
+# What the nodes and launch files read at run time, found through the share path
+# (followme.package_data.share_path, $(find followme)): configs, the gesture model and its data, the
+# launch files, and the simulator's scenario worlds (scenario.launch, sim.launch, make demo). The
+# Python package (catkin_python_setup), the generated msg / srv / cfg modules and package.xml are
+# installed by catkin itself. `make install-check` proves an install space works without the source.
 install(DIRECTORY launch config data
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY test/scenarios
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test)
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)

@@ -1,6 +1,6 @@
 # followme: two commands do all set-up on a fresh machine.
 #   make demo   the main job (installs what it needs first)
-#   make test   every test: pytest on test/unit + rostest (catkin_make run_tests)
+#   make test   every test: pytest on test/unit + rostest (catkin_make run_tests) + the install space
 # `make setup` is idempotent and is called by both; a second run with nothing changed takes seconds.
 
 SHELL       := /bin/bash
@@ -39,11 +39,13 @@ STAMP_WS    := $(WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
                $(wildcard test/rostest/*.test) scripts test/rostest $(REPO)
 
-.PHONY: help setup ros venv workspace test unit-test rostest demo clean
+.PHONY: help setup ros venv workspace lint test unit-test rostest install-check demo clean
 
 help:
 	@echo "make demo   run the main job (sets everything up first)"
-	@echo "make test   run every test (unit + rostest); ends with 'N passed, M failed'"
+	@echo "make test   run every test (unit + rostest + install-check); ends with 'N passed, M failed'"
+	@echo "make install-check  catkin_make install of a copy, source deleted, nodes run from install/"
+	@echo "make lint   ruff (pinned in requirements.txt, config in ruff.toml); make test runs it first"
 	@echo "make setup  install ROS (Debian 12) / use /opt/ros/noetic, the venv and the catkin workspace"
 	@echo "make clean  remove .venv and .ws"
 
@@ -102,19 +104,35 @@ $(STAMP_WS): $(WS_INPUTS) | $(STAMP_VENV)
 # Tests ------------------------------------------------------------------------------------------
 RESULTS := $(WS)/test_results
 
+# ruff: findings are printed and each counts as a failure in make test's summary (lint.xml).
+lint: venv
+	@cd $(REPO) && $(VENV)/bin/ruff check .
+
 test: setup
 	@rm -rf $(RESULTS) $(WS)/build/test_results && mkdir -p $(RESULTS)
+	@cd $(REPO) && $(VENV)/bin/ruff check . --output-format concise || true
+	@cd $(REPO) && $(VENV)/bin/ruff check . --output-format junit --output-file $(RESULTS)/lint.xml || true
 	@$(WS_ENV) && cd $(REPO) && python -m pytest test/unit -q -p no:cacheprovider \
 	    --junitxml=$(RESULTS)/unit.xml || true
 	@$(WS_ENV) && cd $(WS) && catkin_make run_tests -DPYTHON_EXECUTABLE=$(VENV)/bin/python \
 	    > $(RESULTS)/rostest.log 2>&1 || { tail -40 $(RESULTS)/rostest.log; true; }
 	@$(WS_ENV) && grep -E '^\[ROSTEST\]|^\[ROSUNIT\]|SUMMARY|\* RESULT|FAILURE|ERROR:' $(RESULTS)/rostest.log || true
 	@$(WS_ENV) && catkin_test_results $(WS)/build/test_results --verbose > $(RESULTS)/catkin_test_results.txt 2>&1 || true
+	@$(INSTALL_CHECK) --junit $(RESULTS)/install_check.xml || true
 	@$(WS_ENV) && python test/summarize_results.py --unit $(RESULTS)/unit.xml \
-	    --rostest-dir $(WS)/build/test_results/followme --rostest-files test/rostest/*.test
+	    --rostest-dir $(WS)/build/test_results/followme --rostest-files test/rostest/*.test \
+	    --junit $(RESULTS)/lint.xml --junit $(RESULTS)/install_check.xml
 
 unit-test: setup
 	@$(WS_ENV) && cd $(REPO) && python -m pytest test/unit -q -p no:cacheprovider
+
+# The install space without the source tree: a second catkin build of a copy of the package in a
+# temporary workspace (catkin_make install), the copy deleted, then imports, launch files,
+# setup_check_node and gesture_node from install/ alone. Only ROS itself is sourced, never .ws.
+INSTALL_CHECK = $(ROS_ENV) && cd $(REPO) && $(VENV)/bin/python test/install_check.py --python $(VENV)/bin/python
+
+install-check: setup
+	@$(INSTALL_CHECK)
 
 rostest: setup
 	@$(WS_ENV) && cd $(WS) && catkin_make run_tests -DPYTHON_EXECUTABLE=$(VENV)/bin/python

@@ -1,6 +1,7 @@
 <launch>
   <!-- follower_node: FollowMe's decision making (Steady / Follow / Search / Wait) driving
-       move_base. Parameters: config/follower.yaml, in the node's private namespace. -->
+       move_base. Parameters: followme.ros.follower_node.PARAMETERS (defaults), overridden by
+       config/follower.yaml and the args below, in the node's private namespace. -->
   <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
   <arg name="config" default="$(find followme)/config/follower.yaml" doc="parameter file"/>
   <arg name="target_pose" default="target_pose" doc="filtered target pose (map frame)"/>
@@ -8,12 +9,15 @@
   <arg name="move_base" default="move_base" doc="move_base action namespace"/>
   <arg name="map_frame" default="map" doc="frame of goals and target"/>
   <arg name="base_frame" default="base_link" doc="robot base frame"/>
+  <arg name="t_exp" default="" doc="s, perception's target expiration (for d_safe); empty: the package
+       default followme.core.target.filter.T_EXP_DEFAULT. followme.launch passes one value to both nodes"/>
   <group ns="$(arg ns)">
     <node pkg="followme" type="follower_node" name="follower" output="screen">
       <rosparam command="load" file="$(arg config)"/>
       <param name="move_base_action" value="$(arg move_base)"/>
       <param name="map_frame" value="$(arg map_frame)"/>
       <param name="base_frame" value="$(arg base_frame)"/>
+      <param unless="$(eval arg('t_exp') == '')" name="t_exp" type="double" value="$(arg t_exp)"/>
       <remap from="target_pose" to="$(arg target_pose)"/>
       <remap from="gesture" to="$(arg gesture)"/>
     </node>

@@ -14,6 +14,9 @@
   <arg name="map_frame" default="map" doc="fixed frame of target_pose and goals"/>
   <arg name="base_frame" default="base_link" doc="robot base frame (tf map -> base_frame)"/>
   <arg name="move_base" default="/move_base" doc="move_base action namespace"/>
+  <!-- the target expiration: perception's filter and the follower's d_safe use the same value -->
+  <arg name="t_exp" default="" doc="s without re-identification before the target expires, for both
+       perception and follower (d_safe); empty: followme.core.target.filter.T_EXP_DEFAULT"/>
   <!-- backends and models -->
   <arg name="segmenter" default="hog_selfie" doc="hog_selfie (CPU) | yolo_onnx (real-time, set segmenter_params) | ground_truth (sim)"/>
   <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
@@ -40,6 +43,7 @@
     <arg name="extractor" value="$(arg extractor)"/>
     <arg name="profile_path" value="$(arg profile_path)"/>
     <arg name="config" value="$(arg perception_config)"/>
+    <arg name="t_exp" value="$(arg t_exp)"/>
   </include>
 
   <include file="$(find followme)/launch/gestures.launch">
@@ -55,6 +59,7 @@
     <arg name="move_base" value="$(arg move_base)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>
+    <arg name="t_exp" value="$(arg t_exp)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="followme_rviz"

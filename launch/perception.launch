@@ -10,6 +10,9 @@
   <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
   <arg name="profile_path" default="$(env HOME)/.ros/followme/target.npz" doc="target profile (loaded at start)"/>
   <arg name="config" default="$(find followme)/config/perception.yaml" doc="parameter file"/>
+  <arg name="t_exp" default="" doc="s without re-identification before the target expires; empty: the
+       package default followme.core.target.filter.T_EXP_DEFAULT. followme.launch passes one value to
+       perception and follower"/>
   <group ns="$(arg ns)">
     <node pkg="followme" type="perception_node" name="perception" output="screen" required="false">
       <rosparam command="load" file="$(arg config)"/>
@@ -17,6 +20,7 @@
       <param name="segmenter" value="$(arg segmenter)"/>
       <param name="extractor" value="$(arg extractor)"/>
       <param name="profile_path" value="$(arg profile_path)"/>
+      <param unless="$(eval arg('t_exp') == '')" name="t_exp" type="double" value="$(arg t_exp)"/>
       <remap from="camera/color/image_raw" to="$(arg color_topic)"/>
       <remap from="camera/aligned_depth_to_color/image_raw" to="$(arg depth_topic)"/>
       <remap from="camera/color/camera_info" to="$(arg info_topic)"/>

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""Add up pytest's and rostest's JUnit XML results; print 'N passed, M failed'; exit 1 on failure.
+"""Add up the JUnit XML results of ``make test``; print 'N passed, M failed'; exit 1 on failure.
 
-Used by ``make test``. A rostest file without a result file (it did not build or launch) counts
-as one failure, so a broken launch cannot pass silently.
+Used by ``make test``: pytest's file (``--unit``), rostest's folder (``--rostest-dir``) and any
+other step's file (``--junit``, e.g. the install-space check). A rostest file without a result
+file (it did not build or launch), or a named result file that is missing, counts as one
+failure, so a broken step cannot pass silently.
 """
 import argparse
 import glob
@@ -18,7 +20,7 @@ def count_cases(path):
     names = []
     for case in root.iter("testcase"):
         outcome = {child.tag for child in case}
-        name = "{}.{}".format(case.get("classname", ""), case.get("name", ""))
+        name = f"{case.get('classname', '')}.{case.get('name', '')}"
         if outcome & {"failure", "error"}:
             failed += 1
             names.append(name)
@@ -30,8 +32,7 @@ def count_cases(path):
     suite_errors = sum(int(s.get("errors", 0) or 0) + int(s.get("failures", 0) or 0)
                        for s in ([root] if root.tag == "testsuite" else root.iter("testsuite")))
     if suite_errors > failed:
-        names.append("%s (%d errors without a test case)" % (os.path.basename(path),
-                                                            suite_errors - failed))
+        names.append(f"{os.path.basename(path)} ({suite_errors - failed} errors without a test case)")
         failed = suite_errors
     return passed, failed, skipped, names
 
@@ -42,17 +43,19 @@ def main(argv=None):
     parser.add_argument("--rostest-dir", help="catkin's test_results/<package> directory")
     parser.add_argument("--rostest-files", nargs="*", default=[],
                         help="the .test files that must each have produced a result")
+    parser.add_argument("--junit", action="append", default=[],
+                        help="another step's JUnit XML file that must exist (repeatable)")
     args = parser.parse_args(argv)
 
     passed = failed = skipped = 0
     failures = []
     files = []
-    if args.unit:
-        if os.path.isfile(args.unit):
-            files.append(args.unit)
+    for what, path in ([("unit tests", args.unit)] if args.unit else []) + [("step", p) for p in args.junit]:
+        if os.path.isfile(path):
+            files.append(path)
         else:
             failed += 1
-            failures.append(f"unit tests: no result file {args.unit}")
+            failures.append(f"{what}: no result file {path}")
     results = sorted(glob.glob(os.path.join(args.rostest_dir or "", "*.xml"))) if args.rostest_dir else []
     files += results
     for test_file in args.rostest_files:
@@ -72,9 +75,9 @@ def main(argv=None):
         failures += names
     for name in failures:
         print(f"FAILED: {name}")
-    line = "%d passed, %d failed" % (passed, failed)
+    line = f"{passed} passed, {failed} failed"
     if skipped:
-        line += ", %d skipped" % skipped
+        line += f", {skipped} skipped"
     print(line)
     return 1 if failed or passed == 0 else 0
 

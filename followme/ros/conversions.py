@@ -19,12 +19,12 @@ DEPTH_ENCODINGS = {"16UC1": "16UC1", "mono16": "16UC1", "32FC1": "32FC1"}
 def colour_image(bridge, msg):
     """sensor_msgs/Image (rgb8 or bgr8) -> HxWx3 uint8 RGB."""
     if msg.encoding not in COLOUR_ENCODINGS:
-        raise ValueError("unsupported colour encoding {!r} (need one of {})".format(msg.encoding, ", ".join(COLOUR_ENCODINGS)))
+        raise ValueError(f"unsupported colour encoding {msg.encoding!r} (need one of {', '.join(COLOUR_ENCODINGS)})")
     try:
         return bridge.imgmsg_to_cv2(msg, desired_encoding="rgb8")
     except Exception as exc:  # cv_bridge raises CvBridgeError or TypeError on malformed data
-        raise ValueError("malformed colour image (%dx%d, %s, %d bytes): %s"
-                         % (msg.width, msg.height, msg.encoding, len(msg.data), exc))
+        raise ValueError(f"malformed colour image ({msg.width}x{msg.height}, {msg.encoding}, "
+                         f"{len(msg.data)} bytes): {exc}") from exc
 
 
 def depth_image(bridge, msg):
@@ -35,8 +35,8 @@ def depth_image(bridge, msg):
     try:
         raw = bridge.imgmsg_to_cv2(msg, desired_encoding="passthrough")
     except Exception as exc:
-        raise ValueError("malformed depth image (%dx%d, %s, %d bytes): %s"
-                         % (msg.width, msg.height, msg.encoding, len(msg.data), exc))
+        raise ValueError(f"malformed depth image ({msg.width}x{msg.height}, {msg.encoding}, "
+                         f"{len(msg.data)} bytes): {exc}") from exc
     return depth_to_metres(raw, encoding)
 
 
@@ -47,8 +47,7 @@ def camera_from_info(msg, width=None, height=None):
     calibration (a resized stream) gets the intrinsics scaled to it.
     """
     if msg.width <= 0 or msg.height <= 0 or len(msg.K) != 9 or msg.K[0] <= 0 or msg.K[4] <= 0:
-        raise ValueError("camera_info has no valid calibration (size %dx%d, K %s)"
-                         % (msg.width, msg.height, list(msg.K)))
+        raise ValueError(f"camera_info has no valid calibration (size {msg.width}x{msg.height}, K {list(msg.K)})")
     camera = PinholeCamera.from_intrinsics(np.asarray(msg.K, dtype=np.float64).reshape(3, 3),
                                            int(msg.width), int(msg.height))
     if width is not None and (width, height) != (camera.width, camera.height):

@@ -24,15 +24,10 @@ Published:
         move_base connection, last goal, result and feedback, failures, tf and target age.
 Actions:
     ``~move_base_action`` (move_base_msgs/MoveBaseAction, client): goals in ``~map_frame``.
-Parameters (config/follower.yaml; read once at start, a bad value is fatal):
-    ~rate (10 Hz), ~map_frame (map), ~base_frame (base_link), ~tf_timeout (0.05 s),
-    ~t_exp (3 s), ~v_max (0.3 m/s), ~safety_factor (1.4): d_safe = safety_factor * v_max * t_exp,
-    ~target_timeout (1 s): a target_pose older than this counts as no target,
-    ~follow_distance (1.5 m, >= d_safe), ~goal_min_displacement (0.3 m), ~goal_min_period (2 s),
-    ~search_step_angle (pi/4 rad), ~search_step_period (2 s), ~search_with_cmd_vel (false),
-    ~search_angular_speed (0.5 rad/s), ~stop_with_zero_twist (false), ~cmd_vel_topic (cmd_vel),
-    ~move_base_action (move_base), ~server_wait (5 s), ~retry_backoff_initial (0.5 s),
-    ~retry_backoff_max (8 s); ~diagnostic_period (1 s) is read by diagnostic_updater.
+Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~name``); read once
+    at start, a bad value is fatal. config/follower.yaml holds only deployment overrides. ``~t_exp``
+    is perception's target expiration (default :data:`followme.core.target.filter.T_EXP_DEFAULT`):
+    launch/followme.launch passes one value to both nodes.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """
@@ -52,52 +47,63 @@ from visualization_msgs.msg import Marker
 from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, navigation
+from followme.core.target.filter import T_EXP_DEFAULT
 from followme.ros.conversions import quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.node_start import start_node
-from followme.ros.params import private_param
+from followme.ros.params import Param, read_params
 
 WARN_PERIOD = 5.0
 CIRCLE_POINTS = 48
 
-# name: (default, type, must be > 0)
-PARAMETERS = {
-    "rate": (10.0, float, True),
-    "map_frame": ("map", str, False),
-    "base_frame": ("base_link", str, False),
-    "tf_timeout": (0.05, float, True),
-    "t_exp": (3.0, float, True),
-    "target_timeout": (1.0, float, True),
-    "v_max": (0.3, float, True),
-    "safety_factor": (navigation.PAPER_SAFETY_FACTOR, float, True),
-    "follow_distance": (1.5, float, True),
-    "goal_min_displacement": (0.3, float, True),
-    "goal_min_period": (2.0, float, True),
-    "search_step_angle": (math.pi / 4, float, True),
-    "search_step_period": (2.0, float, True),
-    "search_with_cmd_vel": (False, bool, False),
-    "search_angular_speed": (0.5, float, True),
-    "stop_with_zero_twist": (False, bool, False),
-    "cmd_vel_topic": ("cmd_vel", str, False),
-    "move_base_action": ("move_base", str, False),
-    "server_wait": (5.0, float, True),
-    "retry_backoff_initial": (0.5, float, True),
-    "retry_backoff_max": (8.0, float, True),
-}
+#: Every ``~param`` of the node: the single source of defaults (config/follower.yaml only overrides).
+#: The live ones (cfg/Follower.cfg) have the .cfg's limits, so a start value is never clamped silently.
+PARAMETERS = (
+    Param("rate", 10.0, doc="Hz, state machine period", low=1.0, high=100.0),
+    Param("map_frame", "map", str, "goals, target and safety circle are in this frame"),
+    Param("base_frame", "base_link", str, "robot pose = tf map_frame -> base_frame"),
+    Param("tf_timeout", 0.05, doc="s, per tf lookup / transform (blocks the timer)", positive=True, high=1.0),
+    Param("t_exp", T_EXP_DEFAULT, doc="s, perception's target expiration (for d_safe); followme.launch "
+          "passes one value to both nodes", low=0.1, high=30.0),
+    Param("target_timeout", 1.0, doc="s, a target_pose older than this counts as no target (then Search)",
+          positive=True),
+    Param("v_max", 0.3, doc="m/s, the base's maximum speed (set move_base's max_vel_x to match)",
+          low=0.05, high=2.0),
+    Param("safety_factor", navigation.PAPER_SAFETY_FACTOR,
+          doc="d_safe = safety_factor * v_max * t_exp (paper Eq. 2: 1.4 * 0.3 * 3 = 1.26 m)", positive=True),
+    Param("follow_distance", 1.5, doc="m, the goal stands this far before the target (>= d_safe)",
+          positive=True, low=0.0, high=10.0),
+    Param("goal_min_displacement", 0.3, doc="m, re-send the goal when the target moved more than this",
+          positive=True, low=0.0, high=5.0),
+    Param("goal_min_period", 2.0, doc="s, or when this long passed since the last goal",
+          positive=True, low=0.0, high=30.0),
+    Param("search_step_angle", math.pi / 4, doc="rad per in-place search step (at most one full turn)",
+          positive=True, high=2 * math.pi),
+    Param("search_step_period", 2.0, doc="s allowed per search step", positive=True),
+    Param("search_with_cmd_vel", False, bool, "rotate with a Twist on ~cmd_vel_topic instead of move_base"),
+    Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True),
+    Param("stop_with_zero_twist", False, bool, "publish a zero Twist on ~cmd_vel_topic at every stop"),
+    Param("cmd_vel_topic", "cmd_vel", str, "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
+    Param("move_base_action", "move_base", str, "move_base action namespace"),
+    Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then keeps trying)",
+          positive=True, high=60.0),
+    Param("retry_backoff_initial", 0.5, doc="s, first retry after an aborted / rejected goal, doubling...",
+          positive=True),
+    Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True),
+    Param("diagnostic_period", 1.0, doc="s, /diagnostics period (read by diagnostic_updater itself)",
+          positive=True),
+)
 
 
-def read_parameters():
-    """Every ``~param`` of :data:`PARAMETERS`, type-checked; ValueError naming a bad one."""
-    params = {name: private_param(name, default, kind, positive=positive)
-              for name, (default, kind, positive) in PARAMETERS.items()}
+def check_relations(params):
+    """``params`` when the values agree with each other; ValueError naming the pair otherwise."""
     if params["retry_backoff_max"] < params["retry_backoff_initial"]:
-        raise ValueError("~retry_backoff_max ({!r}) must be >= ~retry_backoff_initial ({!r})".format(params["retry_backoff_max"], params["retry_backoff_initial"]))
-    if params["search_with_cmd_vel"] and params["search_step_period"] < \
-            params["search_step_angle"] / params["search_angular_speed"]:
-        raise ValueError("~search_step_period ({!r} s) is shorter than one step at "
-                         "~search_angular_speed ({!r} s)".format(params["search_step_period"],
-                                                          params["search_step_angle"] /
-                                                          params["search_angular_speed"]))
+        raise ValueError(f"~retry_backoff_max ({params['retry_backoff_max']!r}) must be >= "
+                         f"~retry_backoff_initial ({params['retry_backoff_initial']!r})")
+    step = params["search_step_angle"] / params["search_angular_speed"]
+    if params["search_with_cmd_vel"] and params["search_step_period"] < step:
+        raise ValueError(f"~search_step_period ({params['search_step_period']!r} s) is shorter than one step "
+                         f"at ~search_angular_speed ({step!r} s)")
     return params
 
 
@@ -112,7 +118,7 @@ def machine_config(params):
             search_step_angle=params["search_step_angle"],
             search_step_period=params["search_step_period"])
     except ValueError as exc:
-        raise ValueError(f"~{exc}")
+        raise ValueError(f"~{exc}") from None
 
 
 class FollowerNode:
@@ -213,8 +219,8 @@ class FollowerNode:
                                                 rospy.Time(0),
                                                 rospy.Duration(self.params["tf_timeout"]))
         except tf2_ros.TransformException as exc:
-            rospy.logwarn_throttle(WARN_PERIOD, "follower: no robot pose ({} -> {}), no goal is "
-                                   "sent: {}".format(self.map_frame, self.params["base_frame"], exc))
+            rospy.logwarn_throttle(WARN_PERIOD, f"follower: no robot pose ({self.map_frame} -> "
+                                   f"{self.params['base_frame']}), no goal is sent: {exc}")
             return None
         translation = t.transform.translation
         return (translation.x, translation.y, quaternion_yaw(t.transform.rotation))
@@ -312,7 +318,7 @@ class FollowerNode:
         if not self.client.connected:
             problems.append("move_base not connected")
         if not self._tf_ok:
-            problems.append("no tf {} -> {}".format(self.map_frame, self.params["base_frame"]))
+            problems.append(f"no tf {self.map_frame} -> {self.params['base_frame']}")
         if problems:
             stat.summary(diagnostic_msgs.msg.DiagnosticStatus.WARN, "; ".join(problems))
         else:
@@ -330,12 +336,12 @@ class FollowerNode:
         stat.add("goal failures", str(self.client.failures))
         stat.add("tf ok", str(self._tf_ok))
         stat.add("target age", "none" if target is None else
-                 "%.2f s" % (rospy.get_time() - target[2]))
+                 f"{rospy.get_time() - target[2]:.2f} s")
         stat.add("d_safe", f"{self.config.d_safe:.2f} m")
         return stat
 
 
 def main():
-    node = start_node("follower", lambda: FollowerNode(read_parameters()))
+    node = start_node("follower", lambda: FollowerNode(check_relations(read_params(PARAMETERS))))
     rospy.spin()
     node.timer.shutdown()

@@ -18,17 +18,9 @@ Published:
     gesture (std_msgs/String): "follow" or "wait", once per recognised command.
     ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
         drawn while someone subscribes.
-Parameters:
-    ~model (str, <package>/data/gestures/gesture_svm.joblib): the trained classifier.
-    ~xi (int, 5): equal consecutive frames before a command.
-    ~margin (float, 0.1): the target box grows by this fraction of its size on every side.
-    ~min_confidence (float, 0.5): below this SVM margin a frame counts as "other".
-    ~max_hands (int, 2), ~min_detection_confidence (float, 0.5), ~model_complexity (0 or 1, 0):
-        MediaPipe Hands settings.
-    ~max_rate (float, 10.0 Hz): the most images a second given to MediaPipe (0: every image).
-    ~roi_timeout (float, 1.0 s): a target_roi older than this is ignored.
-    ~landmarks_units (str, "pixels"): "pixels" or "normalised" (x * ~image_width,
-        y * ~image_height; int params, 640 x 480) for hand_landmarks.
+Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~name``); read once
+    at start, a bad value or a missing / corrupt model is fatal. config/gestures.yaml holds only
+    deployment overrides.
 Dynamic reconfigure (cfg/Gestures.cfg): xi, min_confidence, margin, applied live.
 Services: none.
 """
@@ -43,37 +35,52 @@ from std_msgs.msg import Float32MultiArray, String
 from followme.cfg import GesturesConfig
 from followme.core.gestures.features import parse_landmarks
 from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer, expand_box
+from followme.package_data import share_path
 from followme.ros.node_start import start_node
-from followme.ros.params import private_param
+from followme.ros.params import Param, read_params
 
-DEFAULT_MODEL = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__)))), "data", "gestures", "gesture_svm.joblib")
+DEFAULT_MODEL = share_path("data", "gestures", "gesture_svm.joblib")
 ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
+
+#: Every ``~param`` of the node: the single source of defaults (config/gestures.yaml only overrides).
+#: The live ones (cfg/Gestures.cfg) have the .cfg's limits, so a start value is never clamped silently.
+PARAMETERS = (
+    Param("model", DEFAULT_MODEL, str, "the trained classifier (scripts/train_gestures); ~ is expanded"),
+    Param("xi", 5, int, "equal consecutive frames before a command (paper: 5)", low=1, high=50),
+    Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side", low=0.0, high=2.0),
+    Param("min_confidence", 0.5, doc="SVM one-vs-one margin below which a frame counts as 'other'",
+          low=0.0, high=5.0),
+    Param("max_hands", 2, int, "MediaPipe Hands: most hands per image", low=1),
+    Param("min_detection_confidence", 0.5, doc="MediaPipe Hands detection threshold", low=0.0, high=1.0),
+    Param("model_complexity", 0, int, "MediaPipe Hands: 0 the faster landmark model, 1 the full one",
+          choices=(0, 1)),
+    Param("max_rate", 10.0, doc="Hz, the most images a second given to MediaPipe (0: every image)", low=0.0),
+    Param("roi_timeout", 1.0, doc="s, a target_roi older than this means no target", positive=True),
+    Param("landmarks_units", "pixels", str, "hand_landmarks input: pixels, or normalised (x ~image_width, "
+          "y ~image_height)", choices=("pixels", "normalised")),
+    Param("image_width", 640, int, "px, width of normalised hand_landmarks", positive=True),
+    Param("image_height", 480, int, "px, height of normalised hand_landmarks", positive=True),
+)
 
 
 class GestureNode:
     """Wires images / landmarks and target_roi to a GestureRecognizer; publishes commands."""
 
-    def __init__(self):
-        model_path = os.path.expanduser(private_param("model", DEFAULT_MODEL, str))
-        xi = private_param("xi", 5, int, low=1)
-        margin = private_param("margin", 0.1, low=0.0)
-        min_confidence = private_param("min_confidence", 0.5)
-        max_hands = private_param("max_hands", 2, int, low=1)
-        detection = private_param("min_detection_confidence", 0.5, low=0.0, high=1.0)
-        complexity = private_param("model_complexity", 0, int, choices=(0, 1))
-        max_rate = private_param("max_rate", 10.0, low=0.0)
-        self.roi_timeout = rospy.Duration(private_param("roi_timeout", 1.0, positive=True))
-        units = private_param("landmarks_units", "pixels", str, choices=("pixels", "normalised"))
-        self.image_size = (private_param("image_width", 640, int, positive=True),
-                           private_param("image_height", 480, int, positive=True))
-        self.normalised = units == "normalised"
+    def __init__(self, params):
+        model_path = os.path.expanduser(params["model"])
+        xi, margin, min_confidence = params["xi"], params["margin"], params["min_confidence"]
+        self.roi_timeout = rospy.Duration(params["roi_timeout"])
+        self.image_size = (params["image_width"], params["image_height"])
+        self.normalised = params["landmarks_units"] == "normalised"
+        max_rate = params["max_rate"]
         self.min_period = rospy.Duration(1.0 / max_rate) if max_rate > 0 else rospy.Duration(0)
 
         classifier = GestureClassifier.load(model_path)   # GestureModelError says what is wrong
         self.recognizer = GestureRecognizer(classifier, Debouncer(xi), min_confidence, margin)
         self.margin = margin
-        self.max_hands, self.detection, self.complexity = max_hands, detection, complexity
+        self.max_hands = params["max_hands"]
+        self.detection = params["min_detection_confidence"]
+        self.complexity = params["model_complexity"]
         self.landmarker = None   # MediaPipe starts with the first image (the sim needs none)
         self.lock = threading.Lock()
         self.roi, self.roi_stamp = None, rospy.Time(0)
@@ -136,7 +143,7 @@ class GestureNode:
             return
         self.last_image = now
         if msg.encoding not in ENCODINGS:
-            rospy.logwarn_throttle(5.0, "image skipped: encoding {!r} not in {}".format(msg.encoding, ", ".join(ENCODINGS)))
+            rospy.logwarn_throttle(5.0, f"image skipped: encoding {msg.encoding!r} not in {', '.join(ENCODINGS)}")
             return
         from cv_bridge import CvBridge, CvBridgeError
         try:
@@ -172,5 +179,5 @@ class GestureNode:
 
 
 def main():
-    start_node("gesture_node", GestureNode)
+    start_node("gesture_node", lambda: GestureNode(read_params(PARAMETERS)))
     rospy.spin()

@@ -13,12 +13,7 @@ Subscribed:
     camera/color/image_raw (sensor_msgs/Image, rgb8 / bgr8 / rgba8 / bgra8 / mono8).
     target_roi (sensor_msgs/RegionOfInterest): only with ~use_roi.
 Published: none.
-Parameters:
-    ~label (str, required): wait, follow or other (written as label id 0, 1 or 2).
-    ~output (str, required): CSV file to append to.
-    ~count (int, 200): rows to record before the node exits.
-    ~max_rate (float, 5.0 Hz): the most rows a second (successive frames are near-identical).
-    ~use_roi (bool, false), ~margin (float, 0.1): keep only hands in the target's box.
+Parameters: :data:`PARAMETERS` below; ~label and ~output have no default and must be given.
 Services: none.
 """
 import numpy as np
@@ -30,25 +25,29 @@ from followme.core.gestures.landmarks import HandLandmarker
 from followme.core.gestures.recognition import hands_in_box
 from followme.ros.gesture_node import ENCODINGS
 from followme.ros.node_start import start_node
+from followme.ros.params import Param, read_params
+
+#: Every ``~param`` of the node (a default of None: required).
+PARAMETERS = (
+    Param("label", None, str, "the class shown: wait, follow or other (label id 0, 1 or 2); required",
+          choices=tuple(CLASS_LABELS)),
+    Param("output", None, str, "the keypoint CSV file to append to; required"),
+    Param("count", 200, int, "rows to record before the node exits", low=1),
+    Param("max_rate", 5.0, doc="Hz, the most rows a second (successive frames are near-identical)",
+          positive=True),
+    Param("use_roi", False, bool, "keep only hands in the target's box (target_roi)"),
+    Param("margin", 0.1, doc="with ~use_roi: the box grows by this fraction of its size on every side",
+          low=0.0, high=2.0),
+)
 
 
 class GestureRecorder:
     """Appends one keypoint row per image with a (target) hand until ~count rows are written."""
 
-    def __init__(self):
-        self.label = rospy.get_param("~label", "")
-        if self.label not in CLASS_LABELS:
-            raise ValueError(f"~label must be one of {sorted(CLASS_LABELS)}, got {self.label!r}")
-        self.output = rospy.get_param("~output", "")
-        if not self.output:
-            raise ValueError("~output must name the CSV file to append to")
-        self.count = int(rospy.get_param("~count", 200))
-        max_rate = float(rospy.get_param("~max_rate", 5.0))
-        if self.count < 1 or max_rate <= 0:
-            raise ValueError(f"~count must be >= 1 and ~max_rate > 0, got {self.count}, {max_rate}")
-        self.use_roi = bool(rospy.get_param("~use_roi", False))
-        self.margin = float(rospy.get_param("~margin", 0.1))
-        self.min_period = rospy.Duration(1.0 / max_rate)
+    def __init__(self, params):
+        self.label, self.output, self.count = params["label"], params["output"], params["count"]
+        self.use_roi, self.margin = params["use_roi"], params["margin"]
+        self.min_period = rospy.Duration(1.0 / params["max_rate"])
         self.written, self.last, self.roi = 0, rospy.Time(0), None
         self.landmarker = HandLandmarker(max_hands=2)
         rospy.Subscriber("target_roi", RegionOfInterest, self.on_roi, queue_size=1)
@@ -77,11 +76,11 @@ class GestureRecorder:
         self.last = now
         append_keypoint_rows(self.output, CLASS_LABELS[self.label], [np.asarray(hands[0])])
         self.written += 1
-        rospy.loginfo_throttle(2.0, "record_gestures: %d / %d" % (self.written, self.count))
+        rospy.loginfo_throttle(2.0, f"record_gestures: {self.written} / {self.count}")
         if self.written >= self.count:
-            rospy.signal_shutdown("recorded %d rows" % self.written)
+            rospy.signal_shutdown(f"recorded {self.written} rows")
 
 
 def main():
-    start_node("record_gestures", GestureRecorder)
+    start_node("record_gestures", lambda: GestureRecorder(read_params(PARAMETERS)))
     rospy.spin()

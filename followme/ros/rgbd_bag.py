@@ -69,7 +69,7 @@ def read_rgbd_bag(path: str, color_topic: Optional[str] = None, depth_topic: Opt
         info = cams[max(k, 0)]
         base = os.path.splitext(os.path.basename(path))[0]
         frames.append(RgbdFrame(
-            name=base if len(colours) == 1 else "%s#%d" % (base, i),
+            name=base if len(colours) == 1 else f"{base}#{i}",
             rgb=conversions.colour_image(bridge, colour),
             depth=conversions.depth_image(bridge, depths[j]),
             K=np.asarray(info.K, dtype=np.float64).reshape(3, 3),

@@ -1,8 +1,10 @@
 """setup_check_node: reports whether this machine can run followme, on diagnostics and a service.
 
 A robot engineer's first stop after installing: it checks the Python dependencies (the same
-list ``make setup`` checks), the ROS Python packages, the catkin-generated ``followme.srv``
-module, and the model files named in ``~model_files``, and publishes the result.
+list ``make setup`` checks), the ROS Python packages, the catkin-generated modules (``followme.msg``,
+``followme.srv``, the dynamic_reconfigure ``followme.cfg``), the package's shipped files where the
+nodes look for them (:func:`followme.package_data.share_path`: the install space's share folder, or
+the source tree), and the model files named in ``~model_files``, and publishes the result.
 
 ROS interface
 -------------
@@ -12,11 +14,7 @@ Published:
 Services:
     ~check (std_srvs/Trigger): re-runs the checks; success false and a message naming what is
         missing when something is.
-Parameters:
-    ~once (bool, false): run the checks once, print the report and exit (status 0 when all is
-        well, 1 otherwise) instead of staying up.
-    ~model_files (dict name -> path, {}): files that must exist (weights, profiles, classifiers).
-    ~period (float, 5.0 s): how often diagnostics are refreshed.
+Parameters: :data:`PARAMETERS` below.
 """
 import os
 import sys
@@ -26,18 +24,42 @@ import diagnostic_updater
 import rospy
 import std_srvs.srv
 
+from followme.package_data import package_root, share_path
 from followme.ros.node_start import start_node
+from followme.ros.params import Param, read_params
 from followme.tools import dependencies
 
+#: Every ``~param`` of the node.
+PARAMETERS = (
+    Param("once", False, bool, "run the checks once, print the report and exit (0 when all is well, "
+          "1 otherwise) instead of staying up"),
+    Param("model_files", {}, dict, "name -> path of files that must exist (weights, profiles, classifiers)"),
+    Param("period", 5.0, doc="s, how often diagnostics are refreshed", positive=True, high=3600.0),
+)
 
-def check_generated_services():
-    """Return '' when catkin's ``followme.srv`` imports beside the source package, else the error."""
+
+#: what the nodes read from the package at run time (see launch/*.launch and the node defaults)
+PACKAGE_FILES = ("config/perception.yaml", "config/gestures.yaml", "config/follower.yaml",
+                 "data/gestures/gesture_svm.joblib", "launch/followme.launch")
+
+
+def check_generated_modules():
+    """Return '' when catkin's generated modules import beside the Python package, else the error."""
     try:
         import followme.core  # noqa: F401
-        from followme.srv import Calibrate, CalibrateRequest  # noqa: F401 (import is the check)
+        from followme.cfg import FollowerConfig, GesturesConfig, PerceptionConfig  # noqa: F401
+        from followme.msg import TargetStatus  # noqa: F401 (the import is the check)
+        from followme.srv import Calibrate, CalibrateRequest  # noqa: F401
     except ImportError as exc:
-        return f"followme.srv not importable ({exc}): source .ws/devel/setup.bash"
+        return (f"catkin's generated followme modules are not importable ({exc}): source the workspace's "
+                "devel/ or install/ setup.bash")
     return ""
+
+
+def check_package_files():
+    """Return one problem string per shipped file the nodes would not find."""
+    return [f"package file {name}: no file at {share_path(name)}"
+            for name in PACKAGE_FILES if not os.path.isfile(share_path(name))]
 
 
 def check_model_files(model_files):
@@ -50,13 +72,8 @@ def check_model_files(model_files):
 class SetupCheckNode:
     """Runs the checks and exposes them on diagnostics and ``~check``."""
 
-    def __init__(self):
-        self.model_files = rospy.get_param("~model_files", {})
-        if not isinstance(self.model_files, dict):
-            raise ValueError(f"~model_files must be a dict name -> path, got {self.model_files!r}")
-        self.period = float(rospy.get_param("~period", 5.0))
-        if self.period <= 0:
-            raise ValueError(f"~period must be > 0, got {self.period}")
+    def __init__(self, params):
+        self.once, self.model_files, self.period = params["once"], params["model_files"], params["period"]
         self.problems = []
         self.versions = {}
         self.run_checks()
@@ -67,16 +84,18 @@ class SetupCheckNode:
             dependencies.PYTHON_REQUIREMENTS + dependencies.ROS_REQUIREMENTS)
         self.versions = {s.requirement.module: s.version for s in statuses if s.ok}
         problems = [s.problem for s in statuses if not s.ok]
-        srv_problem = check_generated_services()
-        if srv_problem:
-            problems.append(srv_problem)
+        generated = check_generated_modules()
+        if generated:
+            problems.append(generated)
+        problems.extend(check_package_files())
         problems.extend(check_model_files(self.model_files))
         self.problems = problems
         return problems
 
     def report(self):
         """A human-readable report of the last check."""
-        lines = ["followme setup check: %s" % ("OK" if not self.problems else "PROBLEMS")]
+        lines = [f"followme setup check: {'PROBLEMS' if self.problems else 'OK'}",
+                 f"  package files: {package_root()}"]
         lines += [f"  {module} {version}" for module, version in sorted(self.versions.items())]
         lines += [f"  PROBLEM: {p}" for p in self.problems]
         return "\n".join(lines)
@@ -114,8 +133,8 @@ class SetupCheckNode:
 
 
 def main():
-    node = start_node("setup_check", SetupCheckNode)
-    if rospy.get_param("~once", False):
+    node = start_node("setup_check", lambda: SetupCheckNode(read_params(PARAMETERS)))
+    if node.once:
         print(node.report())
         sys.exit(0 if not node.problems else 1)
     node.spin()

@@ -2,8 +2,9 @@
 """rostest node for follower_node: one scenario, in order, against fake_move_base.py.
 
 The robot stands still at (1, 1, yaw 0.3) in map (a static tf map -> base_link published here);
-map -> odom is a pure (1, 0) shift. follower.yaml's defaults: d_safe 1.26 m, follow distance
-1.5 m, t_exp 3 s; the launch file shortens the search step period to 0.5 s (8 steps of 45 deg).
+map -> odom is a pure (1, 0) shift. The defaults of follower_node.PARAMETERS (config/follower.yaml
+overrides none): d_safe 1.26 m, follow distance 1.5 m, t_exp 3 s; the launch file shortens the
+search step period to 0.5 s (8 steps of 45 deg).
 """
 import math
 import threading
@@ -28,7 +29,7 @@ ODOM_IN_MAP = (1.0, 0.0)
 FOLLOW_DISTANCE = 1.5
 D_SAFE = 1.4 * 0.3 * 3.0
 T_EXP = 3.0
-TARGET_TIMEOUT = 1.0   # follower.yaml: no target_pose for this long = no target
+TARGET_TIMEOUT = 1.0   # ~target_timeout: no target_pose for this long = no target
 
 
 def standoff(target):

@@ -10,6 +10,7 @@ from dynamic_reconfigure.client import Client as ReconfigureClient
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from followme.package_data import share_path
 from followme.srv import Calibrate, Profile
 
 NODES = ("/followme/perception", "/followme/gestures", "/followme/follower")
@@ -39,13 +40,20 @@ class FollowmeLaunchTest(unittest.TestCase):
         self.assertEqual(rospy.get_param("/followme/perception/segmenter"), "hog_selfie")
         self.assertEqual(rospy.get_param("/followme/follower/move_base_action"), "/move_base")
         self.assertEqual(rospy.get_param("/followme/gestures/xi"), 5)
+        # followme.launch's one t_exp arg (2.5 in the .test) reaches both nodes
+        self.assertEqual(rospy.get_param("/followme/perception/t_exp"), 2.5)
+        self.assertEqual(rospy.get_param("/followme/follower/t_exp"), 2.5)
+        # gestures.launch's model arg names the file gesture_node's own default does
+        self.assertEqual(rospy.get_param("/followme/gestures/model"),
+                         share_path("data", "gestures", "gesture_svm.joblib"))
 
     def test_4_live_parameters(self):
         follower = ReconfigureClient("/followme/follower", timeout=60)
         applied = follower.update_configuration({"v_max": 0.5, "follow_distance": 1.0})
-        # d_safe = 1.4 * 0.5 * 3 = 2.1 m: the follow distance is raised to it
+        # d_safe = 1.4 * 0.5 * 2.5 = 1.75 m (t_exp 2.5 from the launch arg): the follow distance is raised to it
         self.assertAlmostEqual(applied["v_max"], 0.5)
-        self.assertAlmostEqual(applied["follow_distance"], 2.1, places=3)
+        self.assertAlmostEqual(applied["t_exp"], 2.5)
+        self.assertAlmostEqual(applied["follow_distance"], 1.75, places=3)
         perception = ReconfigureClient("/followme/perception", timeout=60)
         self.assertAlmostEqual(perception.get_configuration(timeout=30)["detection_score"], 0.6)
         applied = perception.update_configuration({"threshold_k": 3.0, "detection_score": 0.7})

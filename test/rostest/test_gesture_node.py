@@ -6,6 +6,7 @@ per held gesture, and never without a target box or for a hand outside it.
 """
 import os
 import threading
+import time
 import unittest
 
 import numpy as np
@@ -16,9 +17,9 @@ from std_msgs.msg import Float32MultiArray, MultiArrayDimension, String
 
 from followme.core.gestures.dataset import classes_of, load_keypoint_csv
 from followme.core.gestures.recognition import GestureClassifier
+from followme.package_data import share_path
 
-DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                    "data", "gestures")
+DATA = share_path("data", "gestures")
 BOX = (200, 80, 240, 380)         # the target's box in a 640 x 480 image
 INSIDE, OUTSIDE = (320.0, 200.0), (600.0, 60.0)
 
@@ -113,12 +114,15 @@ class GestureNodeTest(unittest.TestCase):
         rospy.sleep(1.0)
         before = len(self.received)
         depth = Image(height=2, width=2, encoding="32FC1", step=8, data=bytes(16))
-        for _ in range(10):
+        # MediaPipe starts with the first image: allow it time on a loaded machine (was a fixed 4 s)
+        deadline, sent = time.time() + 30.0, 0
+        while sent < 10 or not debug and time.time() < deadline:
             images.publish(depth)     # unsupported: logged and skipped, the node keeps going
             rospy.sleep(0.15)
             images.publish(Image(height=frame.height, width=frame.width, encoding="rgb8",
                                  step=3 * frame.width, data=frame.rgb.tobytes()))
             rospy.sleep(0.15)
+            sent += 1
         rospy.sleep(1.0)
         self.assertTrue(debug, "no debug_image")
         self.assertEqual((debug[-1].width, debug[-1].encoding), (frame.width, "bgr8"))

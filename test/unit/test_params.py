@@ -1,8 +1,8 @@
-"""followme.ros.params.private_param against a stand-in parameter server (rospy.get_param)."""
+"""followme.ros.params (Param, read_params, private_param) against a stand-in parameter server (rospy.get_param)."""
 import pytest
 import rospy
 
-from followme.ros.params import private_param
+from followme.ros.params import Param, param_table_doc, private_param, read_params
 
 
 @pytest.fixture
@@ -36,3 +36,69 @@ def test_bad_values_name_the_parameter(server, name, value, kwargs, message):
     kind = kwargs.pop("kind", float)
     with pytest.raises(ValueError, match=message):
         private_param(name, None, kind, **kwargs)
+
+
+# Param tables and read_params ---------------------------------------------------------------------
+
+TABLE = (
+    Param("rate", 10.0, doc="Hz", low=1.0, high=100.0),
+    Param("frame", "map", str, "fixed frame"),
+    Param("topic", "", str, "optional topic", allow_empty=True),
+    Param("xi", 5, int, "frames", low=1),
+    Param("mode", "a", str, "mode", choices=("a", "b")),
+    Param("flag", False, bool, "a switch"),
+    Param("extra", {}, dict, "backend arguments"),
+    Param("label", None, str, "required"),
+)
+
+
+def test_read_params_gives_every_declared_default(server):
+    server["~label"] = "follow"
+    assert read_params(TABLE) == {"rate": 10.0, "frame": "map", "topic": "", "xi": 5, "mode": "a", "flag": False,
+                                  "extra": {}, "label": "follow"}
+
+
+def test_read_params_takes_the_server_values_checked(server):
+    server.update({"~rate": 20, "~mode": "b", "~flag": True, "~extra": {"k": 1}, "~label": "wait"})
+    params = read_params(TABLE)
+    assert params["rate"] == 20.0 and type(params["rate"]) is float
+    assert (params["mode"], params["flag"], params["extra"]) == ("b", True, {"k": 1})
+    server["~undeclared"] = 1          # not in the table: not read (test_params_tables finds such keys)
+    assert "undeclared" not in read_params(TABLE)
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("rate", 0.5, r"~rate must be in \[1.0, 100.0\], got 0.5"),
+    ("rate", 101.0, r"~rate must be in \[1.0, 100.0\]"),
+    ("xi", 0, r"~xi must be in \[1, inf\]"),
+    ("mode", "c", "~mode must be one of 'a', 'b', got 'c'"),
+    ("frame", "", "~frame must not be empty"),
+    ("extra", [1], "~extra must be a dict"),
+    ("flag", "yes", "~flag must be a boolean"),
+])
+def test_read_params_names_the_first_bad_value(server, name, value, message):
+    server.update({"~label": "x", "~" + name: value})
+    with pytest.raises(ValueError, match=message):
+        read_params(TABLE)
+
+
+def test_a_parameter_without_default_is_required(server):
+    with pytest.raises(ValueError, match="~label must be a string, got None"):
+        read_params(TABLE)
+
+
+def test_limits_and_positive_together():
+    p = Param("period", 2.0, low=0.0, high=30.0, positive=True)
+    assert p.check(30) == 30.0
+    with pytest.raises(ValueError, match="~period must be > 0"):
+        p.check(0.0)
+    with pytest.raises(ValueError, match=r"~period must be in \[0.0, 30.0\]"):
+        p.check(31.0)
+
+
+def test_params_are_frozen_and_documented():
+    with pytest.raises(AttributeError):
+        TABLE[0].default = 1.0
+    doc = param_table_doc(TABLE[:2])
+    assert "| `~rate` | float | `10.0` | [1.0, 100.0] | Hz |" in doc
+    assert "| `~frame` | str | `'map'` |  | fixed frame |" in doc

@@ -1,0 +1,243 @@
+"""Every node's PARAMETERS table against what sets its parameters: config/*.yaml, launch files, .cfg.
+
+The table (:class:`followme.ros.params.Param`) is the single source of defaults. These tests keep
+the other places honest: a key in a config YAML or a ``<param>`` in a launch file that the table
+does not declare would be silently ignored by the node; a dynamic_reconfigure .cfg whose default
+differs from the table would overwrite the table's default at start (the reconfigure server starts
+from the .cfg's default when the parameter is unset), and one whose limits differ would clamp a
+start value silently. ``~t_exp`` has one default for perception and follower.
+"""
+import glob
+import importlib
+import math
+import os
+import re
+import sys
+import types
+
+import pytest
+import yaml
+
+from followme.core.target.filter import T_EXP_DEFAULT
+from followme.ros.params import Param
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+#: the product's nodes: each must declare a table
+PRODUCT_NODES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node",
+                 "followme.ros.gesture_recorder", "followme.ros.setup_check_node")
+#: the simulator's nodes: checked like the product's once they declare a table (being converted)
+SIM_NODES = ("followme.ros.sim.sim_node", "followme.ros.sim.scenario_director", "followme.ros.sim.scenario_monitor")
+#: config/<file> -> the node module whose private namespace the launch files load it into
+CONFIG_FILES = {"perception.yaml": "followme.ros.perception_node", "follower.yaml": "followme.ros.follower_node",
+                "gestures.yaml": "followme.ros.gesture_node", "sim.yaml": "followme.ros.sim.sim_node"}
+#: live parameters whose reconfigure server starts from the backend's own value, not the .cfg default
+BACKEND_STARTED = {("followme.ros.perception_node", "detection_score")}
+CFG_KINDS = {"double_t": float, "int_t": int, "bool_t": bool, "str_t": str}
+
+
+def table(module_name):
+    """The module's PARAMETERS, or None when it declares none."""
+    return getattr(importlib.import_module(module_name), "PARAMETERS", None)
+
+
+def tables():
+    """module name -> {name: Param} for every product node and every converted simulator node."""
+    found = {name: table(name) for name in PRODUCT_NODES}
+    found.update({name: table(name) for name in SIM_NODES if table(name) is not None})
+    return {name: {p.name: p for p in params} for name, params in found.items() if params is not None}
+
+
+def declared(module_name):
+    params = tables().get(module_name)
+    if params is None:
+        if module_name in SIM_NODES:
+            pytest.skip(f"{module_name} has no PARAMETERS table yet (the simulator's nodes are being converted)")
+        pytest.fail(f"{module_name} declares no PARAMETERS table")
+    return params
+
+
+# The tables themselves --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("module_name", PRODUCT_NODES)
+def test_every_product_node_declares_a_table(module_name):
+    params = table(module_name)
+    assert isinstance(params, tuple) and params, f"{module_name}.PARAMETERS must be a non-empty tuple of Param"
+    assert all(isinstance(p, Param) for p in params)
+    names = [p.name for p in params]
+    assert len(names) == len(set(names)), f"{module_name}: a parameter is declared twice"
+
+
+@pytest.mark.parametrize("module_name", SIM_NODES)
+def test_simulator_nodes_declare_a_table_once_converted(module_name):
+    params = table(module_name)
+    if params is None:
+        pytest.skip(f"{module_name} has no PARAMETERS table yet (the simulator's nodes are being converted)")
+    assert isinstance(params, tuple) and all(isinstance(p, Param) for p in params)
+    assert len({p.name for p in params}) == len(params)
+
+
+def test_every_default_passes_its_own_check():
+    for module_name, params in tables().items():
+        for p in params.values():
+            if p.default is None:      # no default: the parameter is required
+                with pytest.raises(ValueError, match=f"~{p.name}"):
+                    p.check(None)
+                continue
+            try:
+                value = p.check(p.default)
+            except ValueError as exc:
+                pytest.fail(f"{module_name} ~{p.name}: the default fails its own check: {exc}")
+            assert value == p.default and type(value) is p.kind, f"{module_name} ~{p.name}"
+            assert p.doc, f"{module_name} ~{p.name} has no doc line"
+
+
+def test_t_exp_has_one_default_for_perception_and_follower():
+    for module_name in ("followme.ros.perception_node", "followme.ros.follower_node"):
+        assert declared(module_name)["t_exp"].default == T_EXP_DEFAULT, module_name
+
+
+# config/*.yaml ----------------------------------------------------------------------------------
+
+def test_every_config_file_has_a_node():
+    files = {os.path.basename(p) for p in glob.glob(os.path.join(REPO, "config", "*.yaml"))}
+    assert files == set(CONFIG_FILES), "map every config/*.yaml to its node in CONFIG_FILES"
+
+
+@pytest.mark.parametrize("config", sorted(CONFIG_FILES))
+def test_every_config_key_is_declared_and_valid(config):
+    params = declared(CONFIG_FILES[config])
+    with open(os.path.join(REPO, "config", config)) as f:
+        overrides = yaml.safe_load(f) or {}
+    assert isinstance(overrides, dict), f"config/{config} must be a mapping"
+    for key, value in overrides.items():
+        assert key in params, f"config/{config}: '{key}' is not a parameter of {CONFIG_FILES[config]}"
+        params[key].check(value)
+    # perception and follower take ~t_exp from one place: launch/followme.launch's t_exp arg
+    assert "t_exp" not in overrides, f"config/{config} sets t_exp: use followme.launch's t_exp arg"
+
+
+# launch files -----------------------------------------------------------------------------------
+
+def script_modules():
+    """scripts/<type> -> the followme module whose main() it runs."""
+    modules = {}
+    for path in glob.glob(os.path.join(REPO, "scripts", "*")):
+        with open(path) as f:
+            match = re.search(r"^from (followme\.[\w.]+) import main$", f.read(), re.M)
+        if match:
+            modules[os.path.basename(path)] = match.group(1)
+    return modules
+
+
+LAUNCH_FILES = sorted(os.path.relpath(p, REPO) for p in glob.glob(os.path.join(REPO, "launch", "*.launch"))
+                      + glob.glob(os.path.join(REPO, "test", "rostest", "*.test")))
+
+
+@pytest.fixture(scope="module")
+def roslaunch_config():
+    config = pytest.importorskip("roslaunch.config")
+    rospkg = pytest.importorskip("rospkg")
+    try:
+        rospkg.RosPack().get_path("followme")
+    except rospkg.ResourceNotFound:
+        pytest.skip("followme is not on ROS_PACKAGE_PATH (source .ws/devel/setup.bash)")
+    # (file, argv): roslaunch's own loader, its args as on the command line (name:=value)
+    return lambda path, args=(): config.load_config_default([(os.path.join(REPO, path), ["roslaunch", *args])],
+                                                             None, verbose=False)
+
+
+@pytest.mark.parametrize("path", LAUNCH_FILES)
+def test_every_launch_parameter_of_a_node_is_declared(roslaunch_config, path):
+    """Each ~param a launch file gives a followme node (YAML loads, <param>, <rosparam>) is in its table."""
+    config, modules, all_tables = roslaunch_config(path), script_modules(), tables()
+    for node in config.nodes:
+        module_name = modules.get(node.type) if node.package == "followme" else None
+        if module_name not in all_tables:
+            continue
+        prefix = (node.namespace.rstrip("/") + "/" + node.name + "/")
+        for full, param in config.params.items():
+            if not full.startswith(prefix):
+                continue
+            key = full[len(prefix):].split("/")[0]
+            assert key in all_tables[module_name], f"{path}: ~{key} of {prefix[:-1]} is not declared by {module_name}"
+            if "/" not in full[len(prefix):]:
+                all_tables[module_name][key].check(param.value)
+
+
+def test_followme_launch_gives_perception_and_follower_one_t_exp(roslaunch_config):
+    names = ("/followme/perception/t_exp", "/followme/follower/t_exp")
+    config = roslaunch_config("launch/followme.launch", ["t_exp:=2.5"])
+    assert [config.params[n].value for n in names] == [2.5, 2.5]
+    # unset: neither node gets one, so both take T_EXP_DEFAULT from their tables
+    assert not set(names) & set(roslaunch_config("launch/followme.launch").params)
+
+
+# dynamic_reconfigure .cfg -----------------------------------------------------------------------
+
+def run_cfg(path):
+    """(node module, [{name, kind, default, min, max}]) of a .cfg, run with a stand-in generator."""
+    added, generated = [], []
+
+    class ParameterGenerator:
+        def add(self, name, paramtype, level, description, default=None, min=None, max=None, edit_method=""):
+            added.append(dict(name=name, kind=CFG_KINDS[paramtype], default=default, min=min, max=max))
+
+        def enum(self, constants, description):
+            return constants
+
+        def const(self, name, paramtype, value, description):
+            return value
+
+        def generate(self, package, node, name):
+            generated.append((package, node, name))
+            return 0
+
+    stand_in = types.ModuleType("dynamic_reconfigure.parameter_generator_catkin")
+    stand_in.ParameterGenerator = ParameterGenerator
+    for kind in CFG_KINDS:
+        setattr(stand_in, kind, kind)
+    saved = sys.modules.get(stand_in.__name__)
+    sys.modules[stand_in.__name__] = stand_in
+    try:
+        with open(path) as f:
+            code = compile(f.read(), path, "exec")
+        with pytest.raises(SystemExit) as exit_:
+            exec(code, {"__name__": "__main__", "exit": sys.exit})
+        assert exit_.value.code == 0
+    finally:
+        if saved is None:
+            del sys.modules[stand_in.__name__]
+        else:
+            sys.modules[stand_in.__name__] = saved
+    (package, node, _name), = generated
+    assert package == "followme"
+    return f"followme.ros.{node}", added
+
+
+CFG_FILES = sorted(os.path.basename(p) for p in glob.glob(os.path.join(REPO, "cfg", "*.cfg")))
+
+
+@pytest.mark.parametrize("cfg", CFG_FILES)
+def test_cfg_agrees_with_the_table(cfg):
+    module_name, live = run_cfg(os.path.join(REPO, "cfg", cfg))
+    assert module_name in PRODUCT_NODES + SIM_NODES, f"cfg/{cfg} generates for an unknown node {module_name}"
+    params = declared(module_name)
+    assert live, f"cfg/{cfg} declares no parameter"
+    for entry in live:
+        name, where = entry["name"], f"cfg/{cfg} {entry['name']}"
+        assert name in params, f"{where} is not declared by {module_name}.PARAMETERS"
+        p = params[name]
+        assert p.kind is entry["kind"], f"{where}: {entry['kind'].__name__} in the cfg, {p.kind.__name__} in the table"
+        if (module_name, name) in BACKEND_STARTED:
+            if p.default is not None:
+                assert entry["min"] <= p.default <= entry["max"], f"{where}: table default outside the cfg's limits"
+        else:
+            assert p.default == entry["default"], \
+                f"{where}: default {entry['default']!r} in the cfg, {p.default!r} in the table"
+        if p.kind in (int, float):
+            # the table's range lies within the cfg's, so a start value is rejected rather than clamped
+            assert p.high is not None and p.high == entry["max"], f"{where}: max {entry['max']!r}, table {p.high!r}"
+            assert p.low == entry["min"] or p.low is None and p.positive and entry["min"] <= 0, \
+                f"{where}: min {entry['min']!r}, table {p.low!r}"
+            assert math.isfinite(entry["min"]) and math.isfinite(entry["max"])
