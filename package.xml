@@ -39,6 +39,8 @@
   <exec_depend>diagnostic_updater</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>roslaunch</exec_depend>
+  <!-- followme.package_data finds config/ and data/ through rospkg (the install space's share/) -->
+  <exec_depend>python3-rospkg</exec_depend>
 
   <!-- Python libraries (rosdep keys); pinned versions live in requirements.txt -->
   <exec_depend>python3-numpy</exec_depend>

@@ -204,6 +204,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     start = time.time()
+    args.python = os.path.abspath(args.python)
     env = clean_environment(args.python)
     root = tempfile.mkdtemp(prefix="followme_install_check_")
     ws, install = os.path.join(root, "ws"), os.path.join(root, "ws", "install")
