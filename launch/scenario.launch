@@ -4,11 +4,18 @@
        simulator's hand landmarks, follower driving the move_base stand-in), a director that
        calibrates the target through perception's calibrate service and injects scripted faults,
        and a monitor that writes metrics.json + timeline.json to output_dir when the scenario ends.
+       Lock-step (on by default, a test-harness feature): the simulator's clock waits after each
+       camera frame until perception (target_status) and the gesture node (gestures/processed)
+       answered it, so the outcome does not depend on how busy the machine is; lockstep:=false
+       runs free (interactive use, rviz; a busy pipeline then drops frames).
        Example: roslaunch followme scenario.launch name:=follow_l rviz:=true
        Used by test/rostest/scenario_*.test and scripts/run_demo. -->
   <arg name="name" default="follow_l" doc="scenario name: test/scenarios/NAME.yaml"/>
   <arg name="scenario" default="$(find followme)/test/scenarios/$(arg name).yaml" doc="scenario YAML"/>
-  <arg name="real_time_factor" default="1.0" doc="simulated seconds per wall second"/>
+  <arg name="real_time_factor" default="1.0" doc="the most simulated seconds per wall second"/>
+  <arg name="lockstep" default="true" doc="the clock waits for perception and gestures after each frame"/>
+  <arg name="lockstep_timeout" default="5.0" doc="wall s a consumer has to answer one frame (then the
+       simulation goes on without it until it answers again; metrics.json lockstep counts it)"/>
   <arg name="rviz" default="false" doc="open config/followme.rviz"/>
   <arg name="profile_dir" default="/tmp/followme_$(arg name)" doc="where calibrate writes target.npz"/>
   <arg name="output_dir" default="/tmp/followme_$(arg name)" doc="where the monitor writes metrics.json"/>
@@ -28,6 +35,9 @@
   <include file="$(find followme)/launch/sim.launch">
     <arg name="scenario" value="$(arg scenario)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="lockstep" value="$(arg lockstep)"/>
+    <arg name="lockstep_consumers" value="[target_status, gestures/processed]"/>
+    <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
   <!-- sim_node: start the world once perception serves calibrate (scenario t = 0: pipeline up) -->

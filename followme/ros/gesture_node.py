@@ -18,6 +18,8 @@ Published:
     gesture (std_msgs/String): "follow" or "wait", once per recognised command.
     ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
         drawn while someone subscribes.
+    ~processed (std_msgs/Header): one per processed frame (landmarks or image), stamp = the ROS
+        time it was processed; the simulator's lock-step handshake waits for it (test harness).
 Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~name``); read once
     at start, a bad value or a missing / corrupt model is fatal. config/gestures.yaml holds only
     deployment overrides.
@@ -30,7 +32,7 @@ import threading
 import rospy
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from sensor_msgs.msg import Image, RegionOfInterest
-from std_msgs.msg import Float32MultiArray, String
+from std_msgs.msg import Float32MultiArray, Header, String
 
 from followme.cfg import GesturesConfig
 from followme.core.gestures.features import parse_landmarks
@@ -88,6 +90,7 @@ class GestureNode:
 
         self.gesture_pub = rospy.Publisher("gesture", String, queue_size=10)
         self.debug_pub = rospy.Publisher("~debug_image", Image, queue_size=1)
+        self.processed_pub = rospy.Publisher("~processed", Header, queue_size=10)
         rospy.Subscriber("target_roi", RegionOfInterest, self.on_roi, queue_size=1)
         rospy.Subscriber("hand_landmarks", Float32MultiArray, self.on_landmarks, queue_size=30)
         rospy.Subscriber("camera/color/image_raw", Image, self.on_image, queue_size=1,
@@ -126,6 +129,7 @@ class GestureNode:
         if command:
             rospy.loginfo("gesture: %s (confidence %.2f)", command, confidence)
             self.gesture_pub.publish(String(data=command))
+        self.processed_pub.publish(Header(stamp=rospy.get_rostime()))
         return box, name, confidence
 
     def on_landmarks(self, msg):

@@ -10,10 +10,7 @@ import math
 
 import numpy as np
 
-
-def wrap_angle(angle):
-    """``angle`` wrapped into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+from followme.core.checks import wrap_angle
 
 
 def integrate(pose, v, w, dt):

@@ -23,13 +23,13 @@ class KeypointBank:
         except OSError as exc:
             raise ValueError(f"path: cannot read keypoint CSV {path} ({exc})") from exc
         if data.shape[1] != 1 + 2 * N_LANDMARKS:
-            raise ValueError("path: %s has %d columns, expected 43 (label + 21 x, y)" % (path, data.shape[1]))
+            raise ValueError(f"path: {path} has {data.shape[1]} columns, expected 43 (label + 21 x, y)")
         labels = data[:, 0].astype(int)
         self.rows = {}
         for gesture, label in LABELS.items():
             rows = data[labels == label, 1:].reshape(-1, N_LANDMARKS, 2)
             if len(rows) == 0:
-                raise ValueError("path: %s has no rows of label %d (%s)" % (path, label, gesture))
+                raise ValueError(f"path: {path} has no rows of label {label} ({gesture})")
             self.rows[gesture] = rows
         self.rng = np.random.default_rng(seed)
 

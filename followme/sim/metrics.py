@@ -28,18 +28,17 @@ change, :func:`followme.sim.appearance.first_change`), also:
 import bisect
 import math
 
+from followme.core.checks import wrap_angle
+
 ABORTED = 4          # actionlib_msgs/GoalStatus.ABORTED
-
-
-def _wrap(angle):
-    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 class ScenarioRecord:
     """Time-stamped tracks of one scenario run; :meth:`metrics` and :meth:`timeline` read them."""
 
     def __init__(self):
-        self.truth = []       # dicts {t, robot: {x, y, yaw, v, w}, target_id, people: [{id, x, y, visible}], collisions}
+        # {t, robot: {x, y, yaw, v, w}, target_id, people: [{id, x, y, visible, gesture}], collisions}
+        self.truth = []
         self.poses = []       # (t, x, y) target_pose
         self.status = []      # (t, seen, tracking, calibrated, distance, threshold)
         self.states = []      # (t, state)
@@ -56,7 +55,8 @@ class ScenarioRecord:
         self.truth.append({"t": float(sample["t"]), "robot": dict(sample["robot"]),
                            "target_id": int(sample["target_id"]), "collisions": int(sample["collisions"]),
                            "people": [{"id": int(p["id"]), "x": float(p["x"]), "y": float(p["y"]),
-                                       "visible": bool(p.get("visible", False))} for p in sample["people"]]})
+                                       "visible": bool(p.get("visible", False)), "gesture": p.get("gesture")}
+                                      for p in sample["people"]]})
 
     def add_pose(self, t, x, y):
         self.poses.append((float(t), float(x), float(y)))
@@ -91,7 +91,7 @@ class ScenarioRecord:
         for person in sample["people"]:
             if person["id"] == sample["target_id"]:
                 return person
-        raise ValueError("ground truth at t=%.2f has no person with the target id %d" % (sample["t"], sample["target_id"]))
+        raise ValueError(f"ground truth at t={sample['t']:.2f} has no person with the target id {sample['target_id']}")
 
     def robot_target_distance(self, sample):
         target, robot = self.target_of(sample), sample["robot"]
@@ -152,6 +152,24 @@ class ScenarioRecord:
             current = state
         return current
 
+    def gesture_intervals(self):
+        """``[(start, end, gesture, person id)]`` of the gestures shown, from the ground truth (the
+        scripted ones that waited for a condition included)."""
+        out, open_ = [], {}
+        for sample in self.truth:
+            for person in sample["people"]:
+                pid, gesture = person["id"], person.get("gesture")
+                current = open_.get(pid)
+                if current is not None and current[1] != gesture:
+                    out.append((current[0], sample["t"], current[1], pid))
+                    del open_[pid]
+                    current = None
+                if current is None and gesture:
+                    open_[pid] = (sample["t"], gesture)
+        end = self.truth[-1]["t"] if self.truth else 0.0
+        out += [(start, end, gesture, pid) for pid, (start, gesture) in open_.items()]
+        return sorted(out)
+
     def speed_max(self, start, end):
         """Largest |v| of the robot over ground-truth samples with start <= t <= end (0 if none)."""
         return max([abs(s["robot"]["v"]) for s in self.truth if start <= s["t"] <= end] or [0.0])
@@ -175,8 +193,8 @@ class ScenarioRecord:
             bearing = None
             if before:
                 _t, x, y = before[-1]
-                bearing = _wrap(math.atan2(y - first["y"], x - first["x"]) - first["yaw"])
-            turned = sum(_wrap(b["robot"]["yaw"] - a["robot"]["yaw"]) for a, b in zip(self.truth, self.truth[1:])
+                bearing = wrap_angle(math.atan2(y - first["y"], x - first["x"]) - first["yaw"])
+            turned = sum(wrap_angle(b["robot"]["yaw"] - a["robot"]["yaw"]) for a, b in zip(self.truth, self.truth[1:])
                          if start <= a["t"] and b["t"] <= end)
             out.append((start, end, bearing, turned))
         return out

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from followme.sim.base import wrap_angle
+from followme.core.checks import wrap_angle
 
 ACTIVE, SUCCEEDED, ABORTED = "active", "succeeded", "aborted"
 

@@ -14,6 +14,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from followme.sim.conditions import GestureTimeline
 from followme.sim.render import Cylinder, Sphere, head_material
 from followme.sim.scenario import Material
 
@@ -34,10 +35,13 @@ class PersonState:
 
 
 class Walker:
-    """The scripted motion of one person."""
+    """The scripted motion of one person; its gestures come from ``timeline`` (a
+    :class:`~followme.sim.conditions.GestureTimeline`; by default one of the spec's gestures, which
+    shows the timed ones and waits for conditions nobody reports)."""
 
-    def __init__(self, spec):
+    def __init__(self, spec, timeline=None):
         self.spec = spec
+        self.timeline = GestureTimeline(spec.gestures) if timeline is None else timeline
         self.segments = []            # (t0, t1, p0, p1, distance walked at t0)
         t, walked = spec.start_time, 0.0
         first_yaw = spec.yaw
@@ -58,7 +62,7 @@ class Walker:
 
     def state(self, t):
         """The :class:`PersonState` at time ``t`` (seconds of simulated time)."""
-        gesture = next((g.gesture for g in self.spec.gestures if g.t <= t < g.t + g.duration), None)
+        gesture = self.timeline.gesture_at(t)
         x, y = self.spec.path[0]
         yaw, moving, walked = self.first_yaw, False, 0.0
         for t0, t1, p0, p1, d0 in self.segments:

@@ -5,9 +5,10 @@ corner at ``origin``. A cell is blocked when its centre is within ``robot_radius
 cell (a Euclidean distance transform) or within ``person_radius + robot_radius`` of a person.
 Moves go to the 8 neighbours (diagonals only when both side cells are free, so paths never cut a
 corner). Edges near obstacles cost more (x ``1 + 2 exp(-d / 0.2 m)`` at clearance d beyond the
-inflation, as a costmap's inflation layer), so paths keep to the middle of passages and a pure-pursuit
-controller that cuts corners stays clear of them. A start inside the inflated area (the robot brushed a wall, a person stepped close) is
-left by the shortest way to the nearest free cell; a goal inside it fails with the reason.
+inflation, as a costmap's inflation layer), so paths keep to the middle of passages and a
+pure-pursuit controller that cuts corners stays clear of them. A start inside the inflated area
+(the robot brushed a wall, a person stepped close) is left by the shortest way to the nearest free
+cell; a goal inside it fails with the reason.
 """
 import math
 from dataclasses import dataclass
@@ -91,11 +92,12 @@ class GridPlanner:
         if goal_cell is None:
             return PlanResult(None, "goal ({:.2f}, {:.2f}) is outside the map".format(*tuple(goal[:2])))
         if self.static_blocked[goal_cell]:
-            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in an obstacle (map inflated by the robot radius "
-                                    f"{self.robot_radius:.2f} m)")
+            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in an obstacle (map inflated by the "
+                                    f"robot radius {self.robot_radius:.2f} m)")
         blocked = self.blocked(people)
         if blocked[goal_cell]:
-            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is within {self.person_radius + self.robot_radius:.2f} m of a person")
+            reach = self.person_radius + self.robot_radius
+            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is within {reach:.2f} m of a person")
         free = ~blocked
         lead_in = []
         if not free[start_cell]:

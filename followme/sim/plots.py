@@ -69,8 +69,8 @@ def path_chart(record, scenario, path, metrics=None):
     ax.set_ylabel("y (m, map)")
     title = f"{scenario.name}: robot following the target"
     if metrics:
-        title += "\nfinal %.2f m, min %.2f m, collisions %d, false follow %.1f s" % (
-            metrics["final_distance_m"], metrics["min_distance_m"], metrics["collisions"], metrics["false_follow_s"])
+        title += (f"\nfinal {metrics['final_distance_m']:.2f} m, min {metrics['min_distance_m']:.2f} m, "
+                  f"collisions {metrics['collisions']}, false follow {metrics['false_follow_s']:.1f} s")
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
     fig.tight_layout()
@@ -90,10 +90,9 @@ def timeline_chart(record, scenario, path):
     top.set_yticklabels(STATES)
     top.set_ylim(-0.6, len(STATES) - 0.4)
     top.set_title(f"{scenario.name}: follower state and Re-ID distance", fontsize=10)
-    for spec in scenario.people:
-        for g in spec.gestures:
-            top.axvspan(g.t, g.t + g.duration, color="#ce93d8", alpha=0.4)
-            top.annotate(g.gesture, (g.t, len(STATES) - 0.5), fontsize=8, color="#6a1b9a")
+    for start, end, gesture, _pid in record.gesture_intervals():      # as shown (conditions resolved)
+        top.axvspan(start, end, color="#ce93d8", alpha=0.4)
+        top.annotate(gesture, (start, len(STATES) - 0.5), fontsize=8, color="#6a1b9a")
     for t, text in record.events:
         for axis in (top, bottom):
             axis.axvline(t, color="#616161", linestyle=":", linewidth=1)

@@ -29,7 +29,9 @@ seconds of simulated time, colours as [r, g, b] 0-255)::
           pants: {color: [30, 40, 120]}
           skin: [224, 172, 135]
           hair: [50, 30, 20]
-        gestures: [{t: 2.0, gesture: follow, duration: 1.5}]
+        gestures:                    # in list order, never overlapping
+          - {t: 7.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}
+          - {t: 19.5, gesture: wait}
         appearance_changes:          # optional: the clothing changes over [t, t + duration]
           - {t: 20.0, duration: 10.0, clothing: {shirt: {color: [120, 20, 20]}}}
     lighting:                        # optional: the light changes over [t, t + duration]
@@ -44,7 +46,13 @@ colour (default white). Changes of one list are in time order and must not overl
 
 Patterns: ``solid``, ``hstripes``, ``vstripes``, ``checks`` (period ``scale`` m), ``logo`` (a
 square of ``color2`` on the chest / front). Gestures: ``follow`` (closed hand), ``wait`` (open
-hand), ``other`` (pointer). Person k of the list (1-based) has instance id k in the simulator.
+hand), ``other`` (pointer), shown for ``duration`` s (default 1.5) from ``t``, or -- with
+``after`` -- ``delay`` s (default 0) after a condition of the closed loop, and not before ``t``
+when both are given: ``calibrated``, ``calibration_failed``, ``kill_perception``,
+``perception_restarted`` (the scenario director's announcements) or ``state:<S>`` (the follower
+entered Steady, Follow, Search or Wait); see :mod:`followme.sim.conditions`. Use ``after`` where a
+fixed time would race the pipeline (a calibration that takes longer on a busy machine). Person k
+of the list (1-based) has instance id k in the simulator.
 """
 import dataclasses
 import math
@@ -52,6 +60,8 @@ from dataclasses import dataclass, field
 from typing import Optional, Tuple
 
 import yaml
+
+from followme.sim.conditions import check_condition
 
 PATTERNS = ("solid", "hstripes", "vstripes", "checks", "logo")
 GESTURES = ("follow", "wait", "other")
@@ -88,11 +98,14 @@ class AppearanceChange:
 
 @dataclass(frozen=True)
 class GestureEvent:
-    """The person shows ``gesture`` from time ``t`` for ``duration`` seconds."""
+    """The person shows ``gesture`` for ``duration`` seconds from time ``t`` or, with ``after``,
+    from ``delay`` s after that condition (:mod:`followme.sim.conditions`), whichever is later."""
 
     t: float
     gesture: str
     duration: float
+    after: Optional[str] = None
+    delay: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -188,14 +201,15 @@ def _number(value, where, low=-math.inf, high=math.inf, low_open=False):
         raise ValueError(f"{where}: expected a number, got {value!r}")
     if value < low or value > high or (low_open and value == low):
         bound = (f"> {low:g}") if low_open else (f">= {low:g}")
-        raise ValueError("{}: must be {}{}, got {!r}".format(where, bound, "" if high == math.inf else f" and <= {high:g}", value))
+        upper = "" if high == math.inf else f" and <= {high:g}"
+        raise ValueError(f"{where}: must be {bound}{upper}, got {value!r}")
     return float(value)
 
 
 def _vector(value, where, n):
     if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise ValueError("%s: expected a list of %d numbers, got %r" % (where, n, value))
-    return tuple(_number(v, "%s[%d]" % (where, i)) for i, v in enumerate(value))
+        raise ValueError(f"{where}: expected a list of {n} numbers, got {value!r}")
+    return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
 
 
 def _color(value, where):
@@ -266,7 +280,7 @@ def _box(value, where):
                     ("center", "size"))
     size = _vector(spec["size"], where + ".size", 2)
     for i, s in enumerate(size):
-        _number(s, "%s.size[%d]" % (where, i), 0.0, low_open=True)
+        _number(s, f"{where}.size[{i}]", 0.0, low_open=True)
     material = _material({k: spec[k] for k in ("color", "pattern", "color2", "scale") if k in spec}
                          or {"color": [140, 100, 60]}, where)
     return Box(_vector(spec["center"], where + ".center", 2), size, _number(spec.get("yaw", 0.0), where + ".yaw"),
@@ -286,16 +300,16 @@ def _map(value, where):
                     ("size", "origin"))
     size = _vector(spec["size"], where + ".size", 2)
     for i, s in enumerate(size):
-        _number(s, "%s.size[%d]" % (where, i), 0.5)
+        _number(s, f"{where}.size[{i}]", 0.5)
     origin = _vector(spec["origin"], where + ".origin", 2)
     resolution = _number(spec.get("resolution", 0.05), where + ".resolution", 0.01, 0.5)
     height = _number(spec.get("wall_height", 2.5), where + ".wall_height", 0.0, low_open=True)
     border = spec.get("border", True)
     if not isinstance(border, bool):
         raise ValueError(f"{where}.border: expected true or false, got {border!r}")
-    walls = tuple(_wall(w, "%s.walls[%d]" % (where, i), height)
+    walls = tuple(_wall(w, f"{where}.walls[{i}]", height)
                   for i, w in enumerate(_list(spec.get("walls", []), where + ".walls")))
-    boxes = tuple(_box(b, "%s.boxes[%d]" % (where, i))
+    boxes = tuple(_box(b, f"{where}.boxes[{i}]")
                   for i, b in enumerate(_list(spec.get("boxes", []), where + ".boxes")))
     return MapSpec(size, origin, resolution, (_border_walls(size, origin, height) if border else ()) + walls, boxes)
 
@@ -309,18 +323,39 @@ def _robot(value, where):
 
 
 def _gesture(value, where):
-    spec = _mapping(value, where, ("t", "gesture", "duration"), ("t", "gesture"))
+    spec = _mapping(value, where, ("t", "gesture", "duration", "after", "delay"), ("gesture",))
     if spec["gesture"] not in GESTURES:
         raise ValueError("{}.gesture: must be one of {}, got {!r}".format(where, list(GESTURES), spec["gesture"]))
-    return GestureEvent(_number(spec["t"], where + ".t", 0.0), spec["gesture"],
-                        _number(spec.get("duration", 1.5), where + ".duration", 0.0, low_open=True))
+    after = spec.get("after")
+    if after is None and "t" not in spec:
+        raise ValueError(f"{where}: needs a time t, a condition after, or both")
+    if after is None and "delay" in spec:
+        raise ValueError(f"{where}.delay: only with after (the delay counts from that condition)")
+    if after is not None:
+        check_condition(after, where + ".after")
+    return GestureEvent(_number(spec.get("t", 0.0), where + ".t", 0.0), spec["gesture"],
+                        _number(spec.get("duration", 1.5), where + ".duration", 0.0, low_open=True),
+                        after, _number(spec.get("delay", 0.0), where + ".delay", 0.0))
+
+
+def _gestures(items, where):
+    """The gestures of one person, in list order; timed ones must not overlap the timed one before."""
+    out, end = [], -math.inf
+    for i, item in enumerate(_list(items, where)):
+        w = f"{where}[{i}]"
+        gesture = _gesture(item, w)
+        if gesture.after is None and gesture.t < end:
+            raise ValueError(f"{w}.t: {gesture.t:.3g} s starts before the previous gesture ends ({end:.3g} s)")
+        end = max(end, gesture.t + gesture.duration)
+        out.append(gesture)
+    return tuple(out)
 
 
 def _timed(items, where, make):
     """``make(item, where[i], previous)`` of every item; each starts after the previous ended."""
     out, end = [], -math.inf
     for i, item in enumerate(_list(items, where)):
-        w = "%s[%d]" % (where, i)
+        w = f"{where}[{i}]"
         change = make(item, w, out[-1] if out else None)
         if change.t < end:
             raise ValueError(f"{w}.t: {change.t:.3g} s starts before the previous change ends ({end:.3g} s)")
@@ -358,7 +393,7 @@ def _person(value, where):
         raise ValueError(f"{where}.target: expected true or false, got {target!r}")
     points, waits = [], []
     for i, waypoint in enumerate(_list(spec["path"], where + ".path")):
-        w = "%s.path[%d]" % (where, i)
+        w = f"{where}.path[{i}]"
         if not isinstance(waypoint, list) or len(waypoint) not in (2, 3):
             raise ValueError(f"{w}: expected [x, y] or [x, y, wait_s], got {waypoint!r}")
         points.append(_vector(waypoint[:2], w, 2))
@@ -369,13 +404,12 @@ def _person(value, where):
     n_segments = len(points) - 1
     if isinstance(speed, list):
         if len(speed) != n_segments:
-            raise ValueError("%s.speed: %d speeds given for %d path segments" % (where, len(speed), n_segments))
-        speeds = tuple(_number(s, "%s.speed[%d]" % (where, i), 0.0, low_open=True) for i, s in enumerate(speed))
+            raise ValueError(f"{where}.speed: {len(speed)} speeds given for {n_segments} path segments")
+        speeds = tuple(_number(s, f"{where}.speed[{i}]", 0.0, low_open=True) for i, s in enumerate(speed))
     else:
         speeds = (_number(speed, where + ".speed", 0.0, low_open=True),) * n_segments
     yaw = spec.get("yaw")
-    gestures = tuple(_gesture(g, "%s.gestures[%d]" % (where, i))
-                     for i, g in enumerate(_list(spec.get("gestures", []), where + ".gestures")))
+    gestures = _gestures(spec.get("gestures", []), where + ".gestures")
     clothing = _clothing(spec["clothing"], where + ".clothing")
     changes = _timed(spec.get("appearance_changes", []), where + ".appearance_changes", _appearance_change(clothing))
     return PersonSpec(name, target, _number(spec.get("height", 1.75), where + ".height", 1.0, 2.2),
@@ -388,14 +422,14 @@ def parse_scenario(data, source="scenario"):
     """A :class:`Scenario` from parsed YAML ``data``; ValueError naming the bad field otherwise."""
     spec = _mapping(data, source, ("name", "duration", "map", "robot", "people", "lighting"),
                     ("map", "robot", "people"))
-    people = tuple(_person(p, "people[%d]" % i) for i, p in enumerate(_list(spec["people"], "people")))
+    people = tuple(_person(p, f"people[{i}]") for i, p in enumerate(_list(spec["people"], "people")))
     names = [p.name for p in people]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise ValueError(f"people: names must be unique, repeated: {duplicates}")
     targets = [p.name for p in people if p.target]
     if len(targets) != 1:
-        raise ValueError("people: exactly one person must have target: true, got %d (%s)" % (len(targets), targets))
+        raise ValueError(f"people: exactly one person must have target: true, got {len(targets)} ({targets})")
     return Scenario(str(spec.get("name", source)), _number(spec.get("duration", 60.0), "duration", 0.0, low_open=True),
                     _map(spec["map"], "map"), _robot(spec["robot"], "robot"), people,
                     _timed(spec.get("lighting", []), "lighting", _lighting_change))

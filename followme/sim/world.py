@@ -5,6 +5,8 @@
   boolean occupancy grid (for ``map``, the planner and collisions);
 * :class:`~followme.sim.people.Walker` people, person k (1-based, scenario order) with instance id k,
   dressed as :mod:`followme.sim.appearance` says at the current time, and the scene's light factor;
+  their gestures wait for the conditions reported to :meth:`World.notify`
+  (:mod:`followme.sim.conditions`);
 * a :class:`~followme.sim.base.UnicycleBase` robot with :class:`~followme.sim.base.Odometry`.
 
 :meth:`World.step` advances the clock by a fixed ``dt`` and drives the base; it never looks at a
@@ -20,6 +22,7 @@ from scipy import ndimage
 
 from followme.sim.appearance import dressed, light_at
 from followme.sim.base import Odometry, UnicycleBase
+from followme.sim.conditions import GestureTimeline
 from followme.sim.people import BODY_RADIUS, Walker, body
 from followme.sim.render import Prism
 
@@ -90,7 +93,8 @@ class World:
         self.static = [Prism(wall_polygon(w), 0.0, w.height, w.material) for w in spec.walls]
         self.static += [Prism(rectangle(b.center, b.size, b.yaw), 0.0, b.height, b.material) for b in spec.boxes]
         self.occupied = rasterise([p.polygon for p in self.static], self.origin, self.resolution, self.shape)
-        self.walkers = [Walker(p) for p in scenario.people]
+        self.timelines = [GestureTimeline(p.gestures) for p in scenario.people]
+        self.walkers = [Walker(p, timeline) for p, timeline in zip(scenario.people, self.timelines)]
         robot = scenario.robot
         self.robot_radius = robot.radius
         self.base = UnicycleBase(robot.pose, robot.v_max, robot.w_max)
@@ -123,6 +127,11 @@ class World:
         # A move is refused when it ends in contact and goes deeper into it (turning in place and
         # backing out stay possible).
         return self.is_free(x, y) or self.clearance(x, y) >= self.clearance(*self.base.pose[:2])
+
+    def notify(self, condition):
+        """A condition of the closed loop happened now (conditional gestures wait for them)."""
+        for timeline in self.timelines:
+            timeline.notify(condition, self.t)
 
     def people(self):
         """The :class:`~followme.sim.people.PersonState` of every person now."""

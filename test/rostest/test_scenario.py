@@ -10,7 +10,10 @@
     outage {start, end, stop_within, recover_within}: stopped, only in-place goals, then Follow,
     abort {after, retry_within}: a goal aborted after ``after`` and a goal sent within retry_within,
     restart {after, within}: perception back (calibrated, target_pose) within ``within`` s of the
-        kill after ``after``, and only the director's first calibration.
+        kill after ``after``, and only the director's first calibration,
+    lockstep {restarts: n}: the run was in lock-step throughout (the simulator's counts in
+        metrics.lockstep: every consumer live at the end, no timeout, none lost, ``restarts``
+        respawns of perception), and every scripted gesture was shown (no condition missing).
 ``~timeout`` (wall s): how long to wait for the metrics.
 """
 import json
@@ -50,6 +53,17 @@ class ScenarioTest(unittest.TestCase):
         events = [e for e in self.record.events if e[1].startswith("calibrat")]
         self.assertTrue(events and events[0][1].startswith("calibrated"), events)
 
+    def test_lockstep(self):
+        c = self.check("lockstep")
+        lockstep = self.metrics.get("lockstep") or {}
+        self.assertEqual(lockstep.get("mode"), "lockstep", lockstep)
+        for name, counts in lockstep["consumers"].items():
+            self.assertEqual((counts["state"], counts["timeouts"], counts["lost"]), ("live", 0, 0), f"{name}: {counts}")
+            self.assertGreater(counts["answered"], 0, name)
+        restarts = sum(counts["restarts"] for counts in lockstep["consumers"].values())
+        self.assertEqual(restarts, c.get("restarts", 0), lockstep)
+        self.assertEqual(self.metrics.get("gestures_waiting"), [], "gestures whose condition never happened")
+
     def test_final_distance(self):
         self.assertLessEqual(self.metrics["final_distance_m"], self.check("final_distance_max"), self.metrics)
 
@@ -86,7 +100,8 @@ class ScenarioTest(unittest.TestCase):
         self.assertTrue(turns, "no Search episode")
         for start, _end, bearing, turned in turns:
             self.assertIsNotNone(bearing, f"no estimate before the search at {start:.1f} s")
-            self.assertGreater(bearing * turned, 0.0, f"search at {start:.1f} s: last bearing {bearing:.2f} rad, turned {turned:.2f} rad")
+            self.assertGreater(bearing * turned, 0.0,
+                               f"search at {start:.1f} s: last bearing {bearing:.2f} rad, turned {turned:.2f} rad")
 
     def test_wait_stop(self):
         c = self.check("wait_stop")
@@ -108,7 +123,8 @@ class ScenarioTest(unittest.TestCase):
                 robot = record.truth_at(t)["robot"]
                 self.assertLess(math.hypot(x - robot["x"], y - robot["y"]), IN_PLACE,
                                 f"a drive goal at {t:.1f} s on stale data")
-        self.assertFalse([p for p in record.poses if c["start"] + 0.2 < p[0] < c["end"]], "target_pose during the outage")
+        self.assertFalse([p for p in record.poses if c["start"] + 0.2 < p[0] < c["end"]],
+                         "target_pose during the outage")
         back = [t for t, s in record.states if c["end"] < t <= c["end"] + c["recover_within"] and s == "Follow"]
         self.assertTrue(back or record.state_at(c["end"] + c["recover_within"]) == "Follow",
                         "not back in Follow within {:.1f} s: {}".format(c["recover_within"], record.states))
@@ -127,7 +143,8 @@ class ScenarioTest(unittest.TestCase):
         self.assertTrue(kills, f"perception was not killed: {self.record.events}")
         kill = kills[0]
         status = [s for s in self.record.status if s[0] > kill + 0.5]
-        self.assertTrue(status and status[0][0] <= kill + c["within"], "no target_status within {:.1f} s of the kill".format(c["within"]))
+        self.assertTrue(status and status[0][0] <= kill + c["within"],
+                        f"no target_status within {c['within']:.1f} s of the kill")
         self.assertTrue(status[0][3], "the restarted perception has no profile")
         self.assertTrue([p for p in self.record.poses if kill + 0.5 < p[0] <= kill + c["within"]],
                         "no target_pose within {:.1f} s of the kill".format(c["within"]))

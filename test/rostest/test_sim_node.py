@@ -1,7 +1,14 @@
 #!/usr/bin/env python3
-"""rostest node for sim_node: camera topics, tf, map, ground truth and the move_base stand-in."""
+"""rostest node for sim_node: camera topics, tf, map, ground truth, the move_base stand-in and lock-step.
+
+sim.test runs the simulator in lock-step with this node as its one consumer: :class:`Answerer`
+answers every colour frame on ``test/frame_answer`` (a Header with the image stamp), unless a test
+pauses it to see the clock wait and, past ``lockstep_timeout`` (2 s), go on without it.
+"""
 import json
 import math
+import threading
+import time
 import unittest
 
 import actionlib
@@ -10,14 +17,46 @@ import rospy
 import rostest
 import tf2_ros
 from actionlib_msgs.msg import GoalStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
-from std_msgs.msg import Float32MultiArray, String
+from std_msgs.msg import Float32MultiArray, Header, String
 
 NS = "/followme/"
 WIDTH, HEIGHT = 320, 240
+DT = 0.02                      # config/sim.yaml
+ANSWER_TOPIC = NS + "test/frame_answer"
+LOCKSTEP_TIMEOUT = 2.0         # sim.test
+
+
+class Answerer:
+    """The lock-step consumer of sim.test: answers each colour frame unless paused; keeps the clock."""
+
+    def __init__(self):
+        self.paused = threading.Event()
+        self.last_frame = None
+        self.clock, self.clock_wall = None, None
+        self.pub = rospy.Publisher(ANSWER_TOPIC, Header, queue_size=10)
+        rospy.Subscriber(NS + "camera/color/image_raw", Image, self.on_image, queue_size=5, buff_size=2 ** 24)
+        rospy.Subscriber("/clock", Clock, self.on_clock, queue_size=50)
+
+    def on_image(self, msg):
+        self.last_frame = msg.header.stamp
+        if not self.paused.is_set():
+            self.pub.publish(Header(stamp=msg.header.stamp))
+
+    def on_clock(self, msg):
+        self.clock, self.clock_wall = msg.clock, time.monotonic()
+
+    def resume(self):
+        self.paused.clear()
+        self.pub.publish(Header(stamp=self.last_frame))
+
+
+ANSWERER = None
 
 
 def goal(x, y, yaw=0.0, frame="map"):
@@ -46,7 +85,8 @@ class SimNodeTest(unittest.TestCase):
         depth = rospy.wait_for_message(NS + "camera/aligned_depth_to_color/image_raw", Image, timeout=20)
         mask = rospy.wait_for_message(NS + "camera/instance_mask", Image, timeout=20)
         info = rospy.wait_for_message(NS + "camera/color/camera_info", CameraInfo, timeout=20)
-        for msg, encoding, step in ((color, "rgb8", 3 * WIDTH), (depth, "16UC1", 2 * WIDTH), (mask, "16UC1", 2 * WIDTH)):
+        for msg, encoding, step in ((color, "rgb8", 3 * WIDTH), (depth, "16UC1", 2 * WIDTH),
+                                    (mask, "16UC1", 2 * WIDTH)):
             self.assertEqual((msg.width, msg.height, msg.encoding, msg.step), (WIDTH, HEIGHT, encoding, step))
             self.assertEqual(len(msg.data), step * HEIGHT)
             self.assertEqual(msg.header.frame_id, "camera_color_optical_frame")
@@ -132,7 +172,37 @@ class SimNodeTest(unittest.TestCase):
         rospy.sleep(1.0)                                      # cmd_vel times out: the base stops
         self.assertEqual(truth()["robot"]["w"], 0.0)
 
+    def test_i_lockstep_holds_the_clock_until_the_frame_is_answered(self):
+        ANSWERER.paused.set()
+        time.sleep(1.5)                                       # wall time: the ROS clock is held
+        held, frame = ANSWERER.clock, ANSWERER.last_frame
+        self.assertGreater(time.monotonic() - ANSWERER.clock_wall, 1.0, "the clock should be held, not ticking")
+        self.assertAlmostEqual((held - frame).to_sec(), DT, delta=1e-6)   # one step past the frame, no more
+        ANSWERER.resume()
+        time.sleep(0.5)
+        self.assertGreater(ANSWERER.clock, held + rospy.Duration(0.1))
+        counts = truth()["lockstep"]["consumers"][ANSWER_TOPIC]
+        self.assertEqual((counts["state"], counts["timeouts"]), ("live", 0), counts)
+
+    def test_j_a_consumer_that_stops_answering_is_left_behind_and_reported(self):
+        diagnostics = []
+        rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: diagnostics.extend(
+            s for s in m.status if s.name.endswith("lock-step")))
+        ANSWERER.paused.set()
+        time.sleep(LOCKSTEP_TIMEOUT + 1.5)
+        self.assertLess(time.monotonic() - ANSWERER.clock_wall, 0.5, "the simulation should go on after the timeout")
+        counts = truth()["lockstep"]["consumers"][ANSWER_TOPIC]
+        self.assertEqual((counts["state"], counts["timeouts"]), ("off", 1), counts)
+        self.assertGreater(counts["unwaited"], 0, counts)
+        time.sleep(1.5)
+        self.assertTrue(diagnostics and diagnostics[-1].level == DiagnosticStatus.WARN, diagnostics[-1:])
+        self.assertIn("timeouts 1", diagnostics[-1].message)
+        ANSWERER.resume()
+        time.sleep(0.5)
+        self.assertEqual(truth()["lockstep"]["consumers"][ANSWER_TOPIC]["state"], "live")
+
 
 if __name__ == "__main__":
     rospy.init_node("test_sim_node")
+    ANSWERER = Answerer()
     rostest.rosrun("followme", "test_sim_node", SimNodeTest)

@@ -2,8 +2,8 @@
 # first a look-alike (same red-and-white striped shirt but narrower stripes, grey trousers, fair
 # hair; it then walks away to the left), then a person in green checks crossing the other way.
 # The robot must keep following the target. As in follow_l the target is calibrated alone first
-# (stands 1 s, walks a small loop, faces the robot at t = 6.75 s), shows "follow" at t = 8 s and
-# leaves at t = 10.75 s.
+# (stands 1 s, walks a small loop, faces the robot at t = 6.75 s), shows "follow" 1 s after the
+# calibration succeeded (not before t = 7 s) and leaves at t = 10.75 s.
 name: distractors
 duration: 50.0
 map:
@@ -26,7 +26,7 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 8.0, gesture: follow, duration: 2.0}
+      - {t: 7.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}   # not before it faces the robot
   - name: lookalike
     height: 1.72
     start_time: 16.0

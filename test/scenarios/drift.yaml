@@ -2,7 +2,8 @@
 # a person dressed like the target's NEW look crosses between them (adapting toward the new look
 # is the risk: a false follow). As in distractors.yaml the target is calibrated alone first
 # (stands 1 s, walks a small loop, faces the robot at t = 6.75 s) and, so that a slow calibration
-# on a loaded machine (60 frames) is over first, waits until it shows "follow" at t = 11 s; it
+# on a loaded machine (60 frames) is over first, shows "follow" at t = 11 s (or 1 s after the
+# calibration succeeded, if that is later); it
 # walks off along x at t = 14.75 s. From t = 18 s to 33 s it walks into a dim, warm-lit hall
 # (lighting gain 1 -> 0.6, warm tint) while its red-and-white striped top fades into a navy one
 # (a gradual proxy for zipping a navy jacket up: both stripe colours blend to navy, so the
@@ -37,7 +38,7 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 11.0, gesture: follow, duration: 2.0}
+      - {t: 11.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}
     appearance_changes:
       - {t: 18.0, duration: 15.0, clothing: {shirt: {color: [30, 40, 90], pattern: hstripes, color2: [30, 40, 90], scale: 0.1}}}
   - name: new_look

@@ -30,7 +30,7 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 11.0, gesture: follow, duration: 2.0}
+      - {t: 11.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}
     appearance_changes:
       - {t: 22.0, duration: 2.0, clothing: {shirt: {color: [235, 235, 235], pattern: solid}}}
   - name: new_look

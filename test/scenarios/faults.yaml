@@ -1,10 +1,11 @@
 # Scenario 5 (issue 7): faults, injected by test/rostest/scenario_faults.test (sim_node's
 # camera_outages / abort_goals_at, the director's kill_perception). Calibration as in follow_l;
-# "follow" at t = 8 s; the target walks 4 m along x (t = 10.75..21.75 s; the camera is off for
+# "follow" 1 s after the calibration succeeded (not before t = 7 s); the target walks 4 m along x (t = 10.75..21.75 s; the camera is off for
 # t = 13..18 s: Search, a full turn, found again), turns to the robot, shows "wait" at t = 34 s;
-# perception is killed at t = 37 s and respawned; "follow" at t = 50 s needs the reloaded
-# profile (the target's box comes from perception); it walks on at t = 52 s (the goal active at
-# t = 55 s is aborted).
+# perception is killed at t = 37 s and respawned (in lock-step the clock waits for the respawn:
+# it costs no simulated time); "follow" at t = 50 s, or 1 s after perception is back if that is
+# later, needs the reloaded profile (the target's box comes from perception); it walks on at
+# t = 52 s (the goal active at t = 55 s is aborted).
 name: faults
 duration: 66.0
 map:
@@ -26,6 +27,6 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 8.0, gesture: follow, duration: 2.0}
+      - {t: 7.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}   # not before it faces the robot
       - {t: 34.0, gesture: wait, duration: 2.0}
-      - {t: 50.0, gesture: follow, duration: 2.0}
+      - {t: 50.0, after: perception_restarted, delay: 1.0, gesture: follow, duration: 2.0}

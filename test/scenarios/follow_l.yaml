@@ -2,7 +2,8 @@
 # around a block of shelves; a bystander stands near the desk side. While the scenario director
 # calibrates the target (60 frames, t = 0..6.5 s) it stands 1 s, then walks a small loop in front
 # of the robot (front, sides and back in view), alone; it faces the robot at t = 6.75 s, shows
-# "follow" at t = 8 s and leaves at t = 10.75 s.
+# "follow" 1 s after the calibration succeeded (not before t = 7 s; ~7.2 s in lock-step) and leaves
+# at t = 10.75 s.
 name: follow_l
 duration: 45.0
 map:
@@ -28,7 +29,7 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 8.0, gesture: follow, duration: 2.0}
+      - {t: 7.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}   # not before it faces the robot
   - name: bystander
     height: 1.68
     yaw: 1.5708

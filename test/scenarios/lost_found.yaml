@@ -1,4 +1,4 @@
-# Scenario 3 (issue 7): lost and found. Calibration as in follow_l; "follow" at t = 8 s; the
+# Scenario 3 (issue 7): lost and found. Calibration as in follow_l; "follow" 1 s after it; the
 # target walks 2.5 m along x, turns left behind a tall cabinet (out of sight), comes out on the
 # far side and stops at (2.0, 1.4), to the robot's left, outside the camera's field of view: the robot must
 # enter Search, rotate toward the last bearing (left), re-identify the target and follow again.
@@ -28,4 +28,4 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 8.0, gesture: follow, duration: 2.0}
+      - {t: 7.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}   # not before it faces the robot

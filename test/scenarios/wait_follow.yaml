@@ -1,5 +1,6 @@
 # Scenario 4 (issue 7): wait / follow gestures. Calibration as in follow_l (the target stands 1 s,
-# walks a small loop alone, faces the robot at t = 6.75 s), "follow" at t = 8 s; the target walks
+# walks a small loop alone, faces the robot at t = 6.75 s), "follow" 1 s after the calibration
+# succeeded (not before t = 7 s); the target walks
 # 3 m, turns to the robot and shows "wait" at t = 19.5 s, then walks on to x = 7.5 m while the
 # robot must stay stopped; it turns again and shows "follow" at t = 30 s: the robot resumes and
 # follows it to the end of the room.
@@ -26,6 +27,6 @@ people:
       skin: [224, 172, 135]
       hair: [45, 30, 20]
     gestures:
-      - {t: 8.0, gesture: follow, duration: 2.0}
+      - {t: 7.0, after: calibrated, delay: 1.0, gesture: follow, duration: 2.0}   # not before it faces the robot
       - {t: 19.5, gesture: wait, duration: 2.0}
       - {t: 30.0, gesture: follow, duration: 2.0}

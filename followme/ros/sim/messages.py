@@ -104,10 +104,10 @@ def people_poses(people, stamp, frame_id):
     return msg
 
 
-def ground_truth_json(t, world, people, target_index, visible_ids, goal):
-    """The ground-truth JSON document (see sim_node's docstring for its keys)."""
+def ground_truth_json(t, world, people, target_index, visible_ids, goal, extra=None):
+    """The ground-truth JSON document (see sim_node's docstring for its keys), with ``extra``'s keys."""
     x, y, yaw = world.base.pose
-    return json.dumps({
+    return json.dumps(dict(extra or {}, **{
         "scenario": world.scenario.name,
         "duration": world.scenario.duration,
         "t": round(t, 4),
@@ -119,7 +119,7 @@ def ground_truth_json(t, world, people, target_index, visible_ids, goal):
         "collisions": world.collisions,
         "in_contact": world.in_contact,
         "goal": None if goal is None else {"x": goal[0], "y": goal[1], "yaw": goal[2]},
-    })
+    }))
 
 
 def markers(world, people, target_index, stamp, frame_id):

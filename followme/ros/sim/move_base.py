@@ -82,8 +82,8 @@ class MoveBaseStandIn:
         self.navigator.cancel()
         frame = goal.target_pose.header.frame_id.lstrip("/")
         if frame != self.map_frame:
-            self.server.set_aborted(MoveBaseResult(), f"goal frame {frame!r} is not the map frame {self.map_frame!r}: the move_base "
-                                    f"stand-in takes goals in {self.map_frame!r} only")
+            self.server.set_aborted(MoveBaseResult(), f"goal frame {frame!r} is not the map frame {self.map_frame!r}: "
+                                    f"the move_base stand-in takes goals in {self.map_frame!r} only")
             return
         p = goal.target_pose.pose
         xyyaw = (p.position.x, p.position.y, quaternion_yaw(p.orientation))

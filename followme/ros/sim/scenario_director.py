@@ -3,33 +3,51 @@
 At scenario time 0 (the simulator starts its world once perception serves ``calibrate``) it
 calls perception's real ``calibrate`` service with ``~calibration_samples`` frames, while the
 scenario keeps the target alone in front of the robot. Then it carries out ``~events`` at their
-simulated times. Everything it does is announced on ``sim/events`` for the monitor.
+simulated times. Everything it does is announced on ``sim/events``, for the monitor and for the
+simulator's gestures that wait for a condition (:mod:`followme.sim.conditions`: the first word
+of an announcement is its condition).
 
 Events (``~events``, a list of dicts, times in simulated seconds):
     {t: 30.0, action: kill_perception}: ``rosnode kill`` of ``~perception_node``; roslaunch
-        respawns it (respawn="true") and the new process loads ``~profile_path`` from disk.
+        respawns it (respawn="true") and the new process loads ``~profile_path`` from disk. Once
+        the old process has gone and the new one published its first ``target_status``, the
+        director announces ``perception_restarted``.
 
 ROS interface
 -------------
+Subscribed:
+    target_status (followme/TargetStatus): only to see a killed perception come back.
 Published:
-    sim/events (std_msgs/String): "calibrated lambda=... samples=...", "calibration failed: ...",
-        "kill_perception", "profile missing" (latched history is not kept: the monitor records).
+    sim/events (std_msgs/String): "calibrated lambda=... samples=... skipped=...",
+        "calibration_failed: ...", "kill_perception", "profile_missing: ..." (before a kill),
+        "perception_restarted calibrated=true|false"; no latched history (the monitor records).
 Services called:
     calibrate (followme/Calibrate).
-Parameters:
-    ~calibration_samples (int, 20), ~perception_node (str, /followme/perception),
-    ~profile_path (str): checked to exist before a kill, ~events (list, []).
+Parameters: :data:`PARAMETERS` below.
 """
 import os
+import threading
+import time
 
 import rosnode
 import rospy
 from std_msgs.msg import String
 
+from followme.msg import TargetStatus
 from followme.ros.node_start import start_node
+from followme.ros.params import Param, read_params
 from followme.srv import Calibrate
 
 ACTIONS = ("kill_perception",)
+GONE_TIMEOUT_S = 30.0       # wall s for a killed perception's connection to close
+
+#: Every ``~param`` of the node: the single source of defaults.
+PARAMETERS = (
+    Param("calibration_samples", 20, int, "frames of the target alone for the calibrate call", low=3),
+    Param("perception_node", "/followme/perception", str, "the node kill_perception kills"),
+    Param("profile_path", "", str, "perception's profile; checked to exist before a kill", allow_empty=True),
+    Param("events", [], list, "scripted faults [{t, action}], t in simulated s; actions: " + ", ".join(ACTIONS)),
+)
 
 
 def parse_events(values):
@@ -39,28 +57,36 @@ def parse_events(values):
     out = []
     for i, event in enumerate(values):
         if not isinstance(event, dict) or set(event) != {"t", "action"}:
-            raise ValueError("~events[%d] must be {t, action}, got %r" % (i, event))
+            raise ValueError(f"~events[{i}] must be {{t, action}}, got {event!r}")
         if event["action"] not in ACTIONS:
-            raise ValueError("~events[%d].action must be one of %s, got %r" % (i, ACTIONS, event["action"]))
-        out.append((float(event["t"]), event["action"]))
+            raise ValueError(f"~events[{i}].action must be one of {ACTIONS}, got {event['action']!r}")
+        t = event["t"]
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not t >= 0:
+            raise ValueError(f"~events[{i}].t must be a time >= 0 (s), got {t!r}")
+        out.append((float(t), event["action"]))
     return sorted(out)
 
 
 class ScenarioDirector:
     """Calibration at the start, then the scripted events."""
 
-    def __init__(self):
-        self.samples = int(rospy.get_param("~calibration_samples", 20))
-        if self.samples < 3:
-            raise ValueError("~calibration_samples must be >= 3, got %d" % self.samples)
-        self.perception = rospy.get_param("~perception_node", "/followme/perception")
-        self.profile_path = rospy.get_param("~profile_path", "")
-        self.events = parse_events(rospy.get_param("~events", []))
+    def __init__(self, params):
+        self.samples = params["calibration_samples"]
+        self.perception = params["perception_node"]
+        self.profile_path = params["profile_path"]
+        self.events = parse_events(params["events"])
         self.pub = rospy.Publisher("sim/events", String, queue_size=10)
+        self.restart_pending = threading.Event()
+        self.status_sub = rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=1)
 
     def announce(self, text):
         rospy.loginfo("scenario_director: t %.2f s: %s", rospy.get_time(), text)
         self.pub.publish(String(data=text))
+
+    def on_status(self, msg):
+        if self.restart_pending.is_set():
+            self.restart_pending.clear()
+            self.announce(f"perception_restarted calibrated={str(msg.calibrated).lower()}")
 
     def calibrate(self):
         rospy.wait_for_service("calibrate")
@@ -68,10 +94,24 @@ class ScenarioDirector:
             rospy.sleep(0.05)
         response = rospy.ServiceProxy("calibrate", Calibrate)(samples=self.samples, duration=0.0)
         if response.success:
-            self.announce("calibrated lambda=%.3f samples=%d skipped=%d"
-                          % (response.threshold, response.samples, response.skipped))
+            self.announce(f"calibrated lambda={response.threshold:.3f} samples={response.samples} "
+                          f"skipped={response.skipped}")
         else:
-            self.announce(f"calibration failed: {response.message}")
+            self.announce(f"calibration_failed: {response.message}")
+
+    def kill_perception(self):
+        if not os.path.isfile(self.profile_path):
+            self.announce(f"profile_missing: {self.profile_path}")
+        self.announce("kill_perception")
+        rosnode.kill_nodes([self.perception])
+        threading.Thread(target=self._watch_restart, daemon=True).start()
+
+    def _watch_restart(self):
+        """Once the killed process's connection has closed, the next status is the new process's."""
+        deadline = time.monotonic() + GONE_TIMEOUT_S
+        while self.status_sub.get_num_connections() > 0 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        self.restart_pending.set()
 
     def run(self):
         self.calibrate()
@@ -81,13 +121,10 @@ class ScenarioDirector:
             if rospy.is_shutdown():
                 return
             if action == "kill_perception":
-                if not os.path.isfile(self.profile_path):
-                    self.announce(f"profile missing: {self.profile_path}")
-                rosnode.kill_nodes([self.perception])
-                self.announce("kill_perception")
+                self.kill_perception()
 
 
 def main():
-    director = start_node("director", ScenarioDirector)
+    director = start_node("director", lambda: ScenarioDirector(read_params(PARAMETERS)))
     director.run()
     rospy.spin()

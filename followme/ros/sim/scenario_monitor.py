@@ -16,12 +16,15 @@ Subscribed:
     sim/events (std_msgs/String): what the director did (calibration, faults).
 Published:
     sim/metrics (std_msgs/String JSON, latched): {"metrics": {...}, "output_dir": ...} at the end.
-Parameters:
-    ~scenario (str, required): the scenario YAML (its name and duration).
-    ~output_dir (str, required), ~exit_when_done (bool, false),
-    ~false_follow_tolerance (float m, 0.75), ~follower/v_max, ~follower/t_exp,
-    ~follower/safety_factor (0.3, 3.0, 1.4): d_safe as the follower computes it.
+Parameters: :data:`PARAMETERS` below; ``~follower/v_max``, ``~follower/t_exp`` and
+    ``~follower/safety_factor`` are read with the follower's own table
+    (:data:`followme.ros.follower_node.PARAMETERS`), so d_safe is the follower's.
+
+The metrics also get, from the last ground-truth sample, ``lockstep`` (the simulator's handshake
+counts: a consumer's ``timeouts`` or ``lost`` > 0 means the run was not fully in lock-step) and
+``gestures_waiting`` (scripted gestures whose condition never happened).
 """
+import dataclasses
 import json
 import os
 
@@ -32,29 +35,39 @@ from std_msgs.msg import String
 
 from followme.core.follower import navigation
 from followme.msg import TargetStatus
+from followme.ros import follower_node
 from followme.ros.node_start import start_node
+from followme.ros.params import Param, read_params
 from followme.sim.appearance import first_change
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.scenario import load_scenario
 
 PROGRESS_PERIOD = 5.0
+FOLLOWER_KEYS = ("v_max", "t_exp", "safety_factor")
+
+#: Every ``~param`` of the node: the single source of defaults.
+PARAMETERS = (
+    Param("scenario", "", str, "the scenario YAML (its name and duration); required", allow_empty=True),
+    Param("output_dir", "", str, "where metrics.json and timeline.json go; required", allow_empty=True),
+    Param("exit_when_done", False, bool, "shut down when the scenario ends (a required node ends the launch)"),
+    Param("false_follow_tolerance", 0.75, doc="m, see followme.sim.metrics", positive=True),
+) + tuple(dataclasses.replace(p, name="follower/" + p.name)
+          for p in follower_node.PARAMETERS if p.name in FOLLOWER_KEYS)
 
 
 class ScenarioMonitor:
     """Subscribes the scenario's topics into a ScenarioRecord and finishes at the duration."""
 
-    def __init__(self):
-        path = rospy.get_param("~scenario", "")
-        self.output_dir = rospy.get_param("~output_dir", "")
-        if not path or not self.output_dir:
+    def __init__(self, params):
+        if not params["scenario"] or not params["output_dir"]:
             raise ValueError("~scenario and ~output_dir are required")
-        self.scenario = load_scenario(path)
-        self.exit_when_done = bool(rospy.get_param("~exit_when_done", False))
-        self.tolerance = float(rospy.get_param("~false_follow_tolerance", 0.75))
-        self.d_safe = navigation.safety_distance(float(rospy.get_param("~follower/v_max", 0.3)),
-                                                 float(rospy.get_param("~follower/t_exp", 3.0)),
-                                                 float(rospy.get_param("~follower/safety_factor", 1.4)))
+        self.scenario = load_scenario(params["scenario"])
+        self.output_dir = params["output_dir"]
+        self.exit_when_done = params["exit_when_done"]
+        self.tolerance = params["false_follow_tolerance"]
+        self.d_safe = navigation.safety_distance(*(params["follower/" + k] for k in FOLLOWER_KEYS))
         self.record = ScenarioRecord()
+        self.lockstep, self.gestures_waiting = None, []
         self.done = False
         self.next_progress = 0.0
         self.metrics_pub = rospy.Publisher("sim/metrics", String, queue_size=1, latch=True)
@@ -91,6 +104,8 @@ class ScenarioMonitor:
             return
         sample = json.loads(msg.data)
         self.record.add_truth(sample)
+        self.lockstep = sample.get("lockstep")
+        self.gestures_waiting = sample.get("gestures_waiting", [])
         t = sample["t"]
         if t >= self.next_progress:
             self.next_progress += PROGRESS_PERIOD
@@ -104,6 +119,8 @@ class ScenarioMonitor:
     def finish(self):
         self.done = True
         metrics = self.record.metrics(self.d_safe, self.tolerance, after=first_change(self.scenario))
+        metrics["lockstep"] = self.lockstep
+        metrics["gestures_waiting"] = self.gestures_waiting
         os.makedirs(self.output_dir, exist_ok=True)
         with open(os.path.join(self.output_dir, "timeline.json"), "w") as handle:
             json.dump(self.record.timeline(), handle)
@@ -111,10 +128,17 @@ class ScenarioMonitor:
             json.dump(metrics, handle, indent=1, sort_keys=True)
         self.metrics_pub.publish(String(data=json.dumps({"metrics": metrics, "output_dir": self.output_dir})))
         rospy.loginfo("scenario_monitor: [%s] done: %s", self.scenario.name, json.dumps(metrics, sort_keys=True))
+        if self.gestures_waiting:
+            rospy.logwarn("scenario_monitor: [%s] gestures never shown (their condition did not happen): %s",
+                          self.scenario.name, self.gestures_waiting)
+        lockstep = self.lockstep or {}
+        troubled = {k: c for k, c in lockstep.get("consumers", {}).items() if c.get("timeouts") or c.get("lost")}
+        if troubled:
+            rospy.logwarn("scenario_monitor: [%s] not fully in lock-step: %s", self.scenario.name, troubled)
         if self.exit_when_done:
             rospy.signal_shutdown(f"scenario {self.scenario.name} done")
 
 
 def main():
-    start_node("monitor", ScenarioMonitor)
+    start_node("monitor", lambda: ScenarioMonitor(read_params(PARAMETERS)))
     rospy.spin()

@@ -1,22 +1,40 @@
 """sim_node: the simulated RGB-D world of a scenario file, with a move_base stand-in.
 
 Runs :class:`followme.sim.world.World` with a fixed step ``~dt`` (the world never reads a wall
-clock), renders the robot's level RGB-D camera every ``~camera_period`` of simulated time, and
-serves ``move_base`` through :class:`followme.ros.sim.move_base.MoveBaseStandIn`, a test double
-for move_base + AMCL (perfect localisation, the scenario map inflated by the robot radius, people
-as obstacles). The scenario YAML (:mod:`followme.sim.scenario`) drives everything, its
-appearance and lighting changes (:mod:`followme.sim.appearance`) included.
+clock), renders the robot's level RGB-D camera every ``~camera_period`` of simulated time
+(:class:`followme.ros.sim.camera.SimCamera`), and serves ``move_base`` through
+:class:`followme.ros.sim.move_base.MoveBaseStandIn`, a test double for move_base + AMCL (perfect
+localisation, the scenario map inflated by the robot radius, people as obstacles). The scenario
+YAML (:mod:`followme.sim.scenario`) drives everything, its appearance and lighting changes and
+its gestures included; gestures that wait for a condition (``after``) hear of it here, from the
+director's ``sim/events`` and the follower's ``state`` (:mod:`followme.sim.conditions`).
 
 Time: with ``/use_sim_time`` true (set it globally, ``<param name="/use_sim_time" value="true"/>``
 before any node starts, so every node follows the simulator) this node publishes ``/clock`` =
-scenario time and paces steps at ``~real_time_factor`` x real time (a slow render lowers the
-achieved factor, never the step). Without sim time it runs at real time (factor 1), stamps =
-start wall time + scenario time.
+scenario time and paces steps at most at ``~real_time_factor`` x real time (a slow step lowers
+the achieved factor, never changes the step). Without sim time it runs at real time (factor 1),
+stamps = start wall time + scenario time.
+
+Lock-step (``~lockstep``, needs sim time; a test-harness feature, not part of the robot's graph):
+after publishing a camera frame stamped T the world steps once more (T + dt) and the clock then
+waits until every topic of ``~lockstep_consumers`` answered that frame (a message with a Header
+stamped in (T - camera_period + dt, T + dt]: perception's ``target_status``, the gesture node's
+``gestures/processed``), so each simulated second gets the same number of processed frames however
+busy the machine is. Bounded: a consumer that does not answer within ``~lockstep_timeout`` (wall
+s) is not waited for until it answers again; one that goes away (killed, respawning) is waited
+for up to ``~lockstep_restart_timeout`` while the frame is re-sent every ``~lockstep_resend_period``
+(so a respawn costs no simulated time), then the simulation goes on without it. All of it is
+logged, on /diagnostics, and counted in the ground truth's ``lockstep`` (see
+:mod:`followme.sim.lockstep`). Without it (free-running, interactive use with rviz) the clock
+never waits and a busy pipeline drops frames.
 
 ROS interface
 -------------
 Subscribed:
     cmd_vel (geometry_msgs/Twist): used while no move_base goal is active, for ``~cmd_vel_timeout``.
+    ~events_topic (std_msgs/String, sim/events), ~state_topic (std_msgs/String, state): conditions
+        of the scenario's gestures (the director's announcements, the follower's state).
+    ~lockstep_consumers: the answers of the handshake (any type with a std_msgs/Header first).
 Published:
     /clock (rosgraph_msgs/Clock): only with /use_sim_time.
     camera/color/image_raw (sensor_msgs/Image rgb8), camera/aligned_depth_to_color/image_raw (16UC1 mm,
@@ -25,70 +43,104 @@ Published:
     map (nav_msgs/OccupancyGrid, latched), odom (nav_msgs/Odometry: the noisy wheel odometry).
     sim/ground_truth (std_msgs/String, JSON, map frame): {scenario, duration, t, robot {x, y, yaw,
         v, w}, target_id, people [{id, name, x, y, yaw, moving, gesture, visible}], collisions (count
-        of contacts begun), in_contact, goal {x, y, yaw} or null}.
-    sim/people (geometry_msgs/PoseArray, scenario order), sim/markers (visualization_msgs/MarkerArray).
+        of contacts begun), in_contact, goal {x, y, yaw} or null, gestures_waiting [{person, index,
+        after}], lockstep {mode, frames, wait_s, wall_s, real_time_factor, consumers {topic: counts}}}.
+    sim/people (geometry_msgs/PoseArray, scenario order), sim/markers (visualization_msgs/MarkerArray,
+        only while subscribed).
     sim/target_roi (sensor_msgs/RegionOfInterest): the target's box in the image (all 0 if unseen).
     hand_landmarks (std_msgs/Float32MultiArray [hands][21][2]): pixel landmarks of every visible
         hand showing a scripted gesture (real keypoint rows), one message per camera frame.
     tf: map -> odom -> base_link (dynamic), base_link -> camera_link -> optical frame (static).
+    /diagnostics (diagnostic_msgs/DiagnosticArray): "followme sim: lock-step" (OK / WARN).
 Actions:
     move_base (move_base_msgs/MoveBaseAction): see followme.ros.sim.move_base.
-Parameters:
-    ~scenario (str, required): the scenario YAML.
-    ~dt (0.02 s), ~real_time_factor (1.0; > 1 needs /use_sim_time), ~camera_period (0.1 s, a multiple
-        of dt), ~ground_truth_period (0.1 s), ~width / ~height (640 x 480), ~fx ~fy ~cx ~cy (RealSense
-        D415 scaled to the size when absent), ~max_range (10 m), ~camera_x ~camera_y ~camera_z ~camera_yaw
-        (0.1, 0, 1.2 m, 0 rad in base_link), ~odom_noise_v / ~odom_noise_w (0: relative std of the
-        executed v / w), ~seed (0), ~person_radius (0.25 m), ~xy_tolerance (0.15 m), ~yaw_tolerance
-        (0.2 rad), ~lookahead (0.4 m), ~replan_period (0.5 s), ~blocked_timeout (2 s),
-        ~cmd_vel_timeout (0.5 s), ~keypoints (data/gestures/keypoint.csv of this package),
-        ~map_frame ~odom_frame ~base_frame ~camera_frame ~optical_frame (map, odom, base_link,
-        camera_link, camera_color_optical_frame).
-    Scenario tests (fault injection and a deterministic start):
-    ~wait_for_services (list of str, []): the world does not start (no /clock, no camera) until
-        these services exist, e.g. perception's calibrate: scenario time 0 = the pipeline is up.
-    ~camera_outages (list of [start, end] s, []): no camera topics (colour, depth, info, mask,
-        target_roi, hand_landmarks) while start <= t < end: a camera that stops publishing.
-    ~abort_goals_at (list of s, []): for each time, the move_base stand-in aborts the first goal
-        active at or after it (an injected navigation failure).
+Parameters: :data:`PARAMETERS` below (default, type, range, meaning); config/sim.yaml overrides.
 """
 import math
-import os
 import threading
 import time
 
-import numpy as np
+import diagnostic_updater
 import rospy
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseArray, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
-from std_msgs.msg import Float32MultiArray, String
+from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from followme.core.perception.camera import PinholeCamera
-from followme.package_data import package_root
+from followme.package_data import share_path
 from followme.ros.node_start import start_node
-from followme.ros.params import private_param
+from followme.ros.params import Param, read_params
 from followme.ros.sim import messages as msgs
+from followme.ros.sim.camera import SimCamera
+from followme.ros.sim.lockstep import LockStepHandshake
 from followme.ros.sim.move_base import MoveBaseStandIn
-from followme.sim.appearance import apply_lighting
-from followme.sim.gestures import KeypointBank, place_landmarks
+from followme.sim.conditions import DIRECTOR_EVENTS, event_condition, state_condition
+from followme.sim.gestures import KeypointBank
 from followme.sim.navigator import Navigator
-from followme.sim.people import BODY_RADIUS, hand_wrist
+from followme.sim.people import BODY_RADIUS
 from followme.sim.planner import GridPlanner
 from followme.sim.render import Renderer, d415
 from followme.sim.scenario import load_scenario
 from followme.sim.world import CameraMount, World
 
-MIN_VISIBLE_PIXELS = 20      # ground truth "visible": at least this many pixels in the instance mask
-PACKAGE_DIR = package_root()
+REBASE_LAG_S = 0.5       # wall s behind the requested pace after which the pace restarts from now
 
-
-def _param(name, default, low=None, high=None, positive=False):
-    """A numeric ``~name`` within [low, high] (> 0 with ``positive``), as float."""
-    return private_param(name, default, float, low=low, high=high, positive=positive)
+#: Every ``~param`` of the node: the single source of defaults (config/sim.yaml only overrides).
+PARAMETERS = (
+    Param("scenario", "", str, "the scenario YAML (required; test/scenarios/*.yaml)", allow_empty=True),
+    Param("dt", 0.02, doc="s, the fixed world step", low=0.001, high=0.1),
+    Param("real_time_factor", 1.0, doc="the most simulated s per wall s (> 1 needs /use_sim_time)", positive=True),
+    Param("camera_period", 0.1, doc="s of simulated time between frames, a multiple of ~dt", positive=True),
+    Param("ground_truth_period", 0.1, doc="s, sim/ground_truth, sim/people, sim/markers, a multiple of ~dt",
+          positive=True),
+    Param("width", 640, int, "px, image width", low=8, high=4096),
+    Param("height", 480, int, "px, image height", low=8, high=4096),
+    Param("fx", 0.0, doc="px, focal length; 0: a RealSense D415's scaled to the image size", low=0.0),
+    Param("fy", 0.0, doc="px; 0: the D415's", low=0.0),
+    Param("cx", 0.0, doc="px, principal point; 0: the D415's", low=0.0),
+    Param("cy", 0.0, doc="px; 0: the D415's", low=0.0),
+    Param("max_range", 10.0, doc="m; farther surfaces have colour but depth 0", positive=True),
+    Param("camera_x", 0.1, doc="m, camera_link in base_link (the camera is level)"),
+    Param("camera_y", 0.0, doc="m"),
+    Param("camera_z", 1.2, doc="m", positive=True),
+    Param("camera_yaw", 0.0, doc="rad"),
+    Param("odom_noise_v", 0.0, doc="relative std of the executed v in the odom frame (0: no drift)", low=0.0),
+    Param("odom_noise_w", 0.0, doc="relative std of the executed w", low=0.0),
+    Param("seed", 0, int, "odometry noise and gesture keypoint draws"),
+    Param("person_radius", BODY_RADIUS, doc="m, every person (the target too) is a disc obstacle of this radius",
+          low=0.0),
+    Param("xy_tolerance", 0.15, doc="m, move_base stand-in goal tolerance", positive=True),
+    Param("yaw_tolerance", 0.2, doc="rad, move_base stand-in goal tolerance", positive=True),
+    Param("lookahead", 0.4, doc="m, pure pursuit", positive=True),
+    Param("replan_period", 0.5, doc="s", positive=True),
+    Param("blocked_timeout", 2.0, doc="s without a path before a goal aborts", positive=True),
+    Param("cmd_vel_timeout", 0.5, doc="s a cmd_vel lasts (used only while no goal is active)", positive=True),
+    Param("keypoints", share_path("data", "gestures", "keypoint.csv"), str,
+          "keypoint CSV of the scripted gestures' landmark rows"),
+    Param("map_frame", "map", str, "tf frame"),
+    Param("odom_frame", "odom", str, "tf frame"),
+    Param("base_frame", "base_link", str, "tf frame"),
+    Param("camera_frame", "camera_link", str, "tf frame"),
+    Param("optical_frame", "camera_color_optical_frame", str, "tf frame of the images"),
+    Param("wait_for_services", [], list, "the world does not start (no /clock, no camera) until these "
+          "services exist, e.g. perception's calibrate: scenario time 0 = the pipeline is up"),
+    Param("camera_outages", [], list, "[[start, end], ...] s: no camera topics while start <= t < end"),
+    Param("abort_goals_at", [], list, "[t, ...] s: the stand-in aborts the first goal active at or after each"),
+    Param("events_topic", "sim/events", str, "director announcements: gesture conditions ('' = none)",
+          allow_empty=True),
+    Param("state_topic", "state", str, "follower state: gesture conditions state:<S> ('' = none)", allow_empty=True),
+    Param("lockstep", False, bool, "hold the clock after each frame until ~lockstep_consumers answered it"),
+    Param("lockstep_consumers", [], list, "answer topics (a Header first), e.g. [target_status, gestures/processed]"),
+    Param("lockstep_timeout", 5.0, doc="wall s a live consumer has to answer one frame", positive=True),
+    Param("lockstep_restart_timeout", 60.0, doc="wall s for a consumer's first answer, or its return after "
+          "it went away (0: never wait for a restart)", low=0.0),
+    Param("lockstep_resend_period", 1.0, doc="wall s between re-sends of the frame to a starting / respawning "
+          "consumer", positive=True),
+)
 
 
 def _steps(name, period, dt):
@@ -98,77 +150,74 @@ def _steps(name, period, dt):
     return int(round(steps))
 
 
-def _times(name):
-    values = rospy.get_param("~" + name, [])
-    if not isinstance(values, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                               for v in values):
-        raise ValueError(f"~{name} must be a list of times (s), got {values!r}")
-    return sorted(float(v) for v in values)
+def _number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _intervals(name):
-    values = rospy.get_param("~" + name, [])
-    if not isinstance(values, list) or not all(
-            isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v) and v[0] < v[1]
-            for v in values):
-        raise ValueError(f"~{name} must be a list of [start, end] times (s) with start < end, got {values!r}")
-    return [(float(a), float(b)) for a, b in values]
+def check_params(p):
+    """``p`` with the list parameters checked and converted; ValueError naming a bad one."""
+    if not p["scenario"]:
+        raise ValueError("~scenario is required: the path of a scenario YAML (see test/scenarios)")
+    if not all(_number(v) for v in p["abort_goals_at"]):
+        raise ValueError(f"~abort_goals_at must be a list of times (s), got {p['abort_goals_at']!r}")
+    if not all(isinstance(v, list) and len(v) == 2 and all(_number(x) for x in v) and v[0] < v[1]
+               for v in p["camera_outages"]):
+        raise ValueError("~camera_outages must be a list of [start, end] times (s) with start < end, got "
+                         f"{p['camera_outages']!r}")
+    for name in ("wait_for_services", "lockstep_consumers"):
+        if not all(isinstance(v, str) and v for v in p[name]):
+            raise ValueError(f"~{name} must be a list of names, got {p[name]!r}")
+    return dict(p, abort_goals_at=sorted(float(v) for v in p["abort_goals_at"]),
+                camera_outages=[(float(a), float(b)) for a, b in p["camera_outages"]])
 
 
 class SimNode:
-    """Owns the world, the camera, tf, the ground truth and the move_base stand-in."""
+    """Owns the world, the camera, tf, the ground truth, the move_base stand-in and the handshake."""
 
-    def __init__(self):
-        path = rospy.get_param("~scenario", "")
-        if not path:
-            raise ValueError("~scenario is required: the path of a scenario YAML (see test/scenarios)")
+    def __init__(self, params):
+        p = self.params = check_params(params)
         try:
-            self.scenario = load_scenario(path)
+            self.scenario = load_scenario(p["scenario"])
         except ValueError as exc:
-            raise ValueError(f"~scenario {path}: {exc}") from exc
+            raise ValueError(f"~scenario {p['scenario']}: {exc}") from exc
         self.sim_time = bool(rospy.get_param("/use_sim_time", False))
-        self.dt = _param("dt", 0.02, 0.001, 0.1)
-        self.real_time_factor = _param("real_time_factor", 1.0, positive=True)
-        if not self.sim_time and self.real_time_factor != 1.0:
-            raise ValueError(f"~real_time_factor = {self.real_time_factor!r} needs /use_sim_time true (set it before starting any "
-                             "node); without it the simulator runs at real time")
-        self.camera_every = _steps("camera_period", _param("camera_period", 0.1, positive=True), self.dt)
-        self.truth_every = _steps("ground_truth_period", _param("ground_truth_period", 0.1, positive=True), self.dt)
-        width, height = int(_param("width", 640, 8, 4096)), int(_param("height", 480, 8, 4096))
+        self.dt, self.real_time_factor = p["dt"], p["real_time_factor"]
+        if not self.sim_time and (self.real_time_factor != 1.0 or p["lockstep"]):
+            raise ValueError("~real_time_factor != 1 and ~lockstep need /use_sim_time true (set it before starting "
+                             "any node); without it the simulator runs at real time")
+        self.camera_every = _steps("camera_period", p["camera_period"], self.dt)
+        self.truth_every = _steps("ground_truth_period", p["ground_truth_period"], self.dt)
+        if p["lockstep"] and self.camera_every < 2:
+            raise ValueError(f"~lockstep needs ~camera_period >= 2 ~dt (the clock waits one step past a frame), got "
+                             f"{p['camera_period']!r} and {self.dt!r}")
+        width, height = p["width"], p["height"]
         default = d415(width, height)
-        self.intrinsics = PinholeCamera(fx=_param("fx", default.fx, positive=True),
-                                        fy=_param("fy", default.fy, positive=True),
-                                        cx=_param("cx", default.cx, 0, width), cy=_param("cy", default.cy, 0, height),
+        self.intrinsics = PinholeCamera(fx=p["fx"] or default.fx, fy=p["fy"] or default.fy,
+                                        cx=p["cx"] or default.cx, cy=p["cy"] or default.cy,
                                         width=width, height=height)
-        self.renderer = Renderer(self.intrinsics, max_range=_param("max_range", 10.0, positive=True))
-        self.mount = CameraMount(_param("camera_x", 0.1), _param("camera_y", 0.0),
-                                 _param("camera_z", 1.2, positive=True), _param("camera_yaw", 0.0))
-        seed = int(_param("seed", 0))
-        self.world = World(self.scenario, (_param("odom_noise_v", 0.0, 0.0), _param("odom_noise_w", 0.0, 0.0)), seed)
+        self.renderer = Renderer(self.intrinsics, max_range=p["max_range"])
+        self.mount = CameraMount(p["camera_x"], p["camera_y"], p["camera_z"], p["camera_yaw"])
+        self.world = World(self.scenario, (p["odom_noise_v"], p["odom_noise_w"]), p["seed"])
         planner = GridPlanner(self.world.occupied, self.world.origin, self.world.resolution,
-                              self.world.robot_radius, _param("person_radius", BODY_RADIUS, 0.0))
-        self.navigator = Navigator(planner, self.world.base.v_max, self.world.base.w_max,
-                                   _param("xy_tolerance", 0.15, positive=True), _param("yaw_tolerance", 0.2, positive=True),
-                                   _param("lookahead", 0.4, positive=True), _param("replan_period", 0.5, positive=True),
-                                   _param("blocked_timeout", 2.0, positive=True))
-        self.cmd_vel_timeout = _param("cmd_vel_timeout", 0.5, positive=True)
-        keypoints = rospy.get_param("~keypoints", os.path.join(PACKAGE_DIR, "data", "gestures", "keypoint.csv"))
+                              self.world.robot_radius, p["person_radius"])
+        self.navigator = Navigator(planner, self.world.base.v_max, self.world.base.w_max, p["xy_tolerance"],
+                                   p["yaw_tolerance"], p["lookahead"], p["replan_period"], p["blocked_timeout"])
         self.bank = None
-        if any(p.gestures for p in self.scenario.people):
+        if any(person.gestures for person in self.scenario.people):
             try:
-                self.bank = KeypointBank(keypoints, seed)
+                self.bank = KeypointBank(p["keypoints"], p["seed"])
             except ValueError as exc:
                 raise ValueError(f"~keypoints (the scenario scripts gestures): {exc}") from exc
-        self.frames = {name: str(rospy.get_param("~" + name, default)) for name, default in (
-            ("map_frame", "map"), ("odom_frame", "odom"), ("base_frame", "base_link"),
-            ("camera_frame", "camera_link"), ("optical_frame", "camera_color_optical_frame"))}
+        self.frames = {name: p[name] for name in
+                       ("map_frame", "odom_frame", "base_frame", "camera_frame", "optical_frame")}
         self.lock = threading.Lock()
         self.twist, self.twist_time = (0.0, 0.0), -math.inf
         self.last_visible = set()
+        self.last_state = None
         self.wall_start = time.time()       # reset when spin() starts
-        self.wait_for_services = [str(name) for name in rospy.get_param("~wait_for_services", [])]
-        self.camera_outages = _intervals("camera_outages")
-        self.abort_goals_at = _times("abort_goals_at")
+        self.spin_start = None
+        self.handshake = None
+        self.frame_tf, self.last_tf = [], []      # tf sent at the last frame's step and at the last step
 
     # -- time ------------------------------------------------------------------------------------
     def stamp(self):
@@ -176,139 +225,183 @@ class SimNode:
 
     # -- set-up ----------------------------------------------------------------------------------
     def advertise(self):
+        p, f, m = self.params, self.frames, self.mount
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.sim_time else None
-        self.color_pub = rospy.Publisher("camera/color/image_raw", Image, queue_size=2)
-        self.depth_pub = rospy.Publisher("camera/aligned_depth_to_color/image_raw", Image, queue_size=2)
-        self.info_pub = rospy.Publisher("camera/color/camera_info", CameraInfo, queue_size=2)
-        self.mask_pub = rospy.Publisher("camera/instance_mask", Image, queue_size=2)
+        self.camera = SimCamera(self.renderer, self.intrinsics, m, self.bank, f["optical_frame"])
         self.map_pub = rospy.Publisher("map", OccupancyGrid, queue_size=1, latch=True)
         self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
         self.truth_pub = rospy.Publisher("sim/ground_truth", String, queue_size=10)
         self.people_pub = rospy.Publisher("sim/people", PoseArray, queue_size=10)
         self.markers_pub = rospy.Publisher("sim/markers", MarkerArray, queue_size=2)
-        self.roi_pub = rospy.Publisher("sim/target_roi", RegionOfInterest, queue_size=2)
-        self.hands_pub = rospy.Publisher("hand_landmarks", Float32MultiArray, queue_size=2)
         self.tf = tf2_ros.TransformBroadcaster()
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
         rospy.Subscriber("cmd_vel", Twist, self.on_twist, queue_size=1)
-        f, m = self.frames, self.mount
+        if p["events_topic"]:
+            rospy.Subscriber(p["events_topic"], String, self.on_event, queue_size=10)
+        if p["state_topic"]:
+            rospy.Subscriber(p["state_topic"], String, self.on_state, queue_size=10)
+        if p["lockstep"]:
+            self.handshake = LockStepHandshake(p["lockstep_consumers"], p["camera_period"], self.dt,
+                                               p["lockstep_timeout"], p["lockstep_restart_timeout"],
+                                               p["lockstep_resend_period"])
+        self.updater = diagnostic_updater.Updater()
+        self.updater.setHardwareID("followme simulator")
+        self.updater.add("followme sim: lock-step", self.diagnose)
         stamp = self.stamp()
         self.static_tf.sendTransform([
             msgs.transform(f["base_frame"], f["camera_frame"], stamp, m.x, m.y, m.z, msgs.yaw_quaternion(m.yaw)),
             msgs.transform(f["camera_frame"], f["optical_frame"], stamp, 0.0, 0.0, 0.0, msgs.OPTICAL_ROTATION)])
         self.map_pub.publish(msgs.occupancy_grid(self.world.occupied, self.world.origin, self.world.resolution,
                                                  stamp, f["map_frame"]))
-        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"], abort_at=self.abort_goals_at)
+        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"], abort_at=p["abort_goals_at"])
 
     def on_twist(self, msg):
         with self.lock:
             self.twist, self.twist_time = (msg.linear.x, msg.angular.z), self.world.t
 
+    def notify(self, condition):
+        with self.lock:
+            self.world.notify(condition)
+            t = self.world.t
+        rospy.loginfo("sim_node: t %.2f s: condition %s", t, condition)
+
+    def on_event(self, msg):
+        condition = event_condition(msg.data)
+        if condition in DIRECTOR_EVENTS:
+            self.notify(condition)
+
+    def on_state(self, msg):
+        if msg.data != self.last_state:
+            self.last_state = msg.data
+            self.notify(state_condition(msg.data))
+
     # -- one step --------------------------------------------------------------------------------
     def step(self, index):
+        """One world step and what it publishes; returns the stamp of the camera frame it
+        published (None: no frame this step)."""
         world = self.world
         people = world.people()
-        obstacles = [(p.x, p.y) for p in people]
+        obstacles = [(person.x, person.y) for person in people]
         stamp = self.stamp()
         with self.lock:
             command = self.move_base.step(world.t, world.base.pose, obstacles, stamp)
             if command is None:
-                fresh = world.t - self.twist_time <= self.cmd_vel_timeout
+                fresh = world.t - self.twist_time <= self.params["cmd_vel_timeout"]
                 command = self.twist if fresh else (0.0, 0.0)
             people = world.step(self.dt, *command)
         stamp = self.stamp()
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
-        self.publish_tf(stamp)
-        visible = None
-        if index % self.camera_every == 0 and not any(a <= world.t < b for a, b in self.camera_outages):
-            visible = self.publish_camera(people, stamp)
+        self.last_tf = self.publish_tf(stamp)
+        frame = None
+        if index % self.camera_every == 0 and not any(a <= world.t < b for a, b in self.params["camera_outages"]):
+            if self.handshake is not None:
+                self.handshake.frame(stamp)
+            self.last_visible = self.camera.publish(world, people, stamp)
+            self.frame_tf, frame = self.last_tf, stamp
         if index % self.truth_every == 0:
-            if visible is None:
-                visible = self.last_visible
-            self.publish_truth(people, visible, stamp)
+            self.publish_truth(people, self.last_visible, stamp)
+        return frame
 
     def publish_tf(self, stamp):
+        """map -> odom -> base_link and odom at ``stamp``; returns the transforms sent."""
         f = self.frames
         mx, my, myaw = self.world.map_to_odom()
         ox, oy, oyaw = self.world.odometry.pose
-        self.tf.sendTransform([
+        transforms = [
             msgs.transform(f["map_frame"], f["odom_frame"], stamp, mx, my, 0.0, msgs.yaw_quaternion(myaw)),
-            msgs.transform(f["odom_frame"], f["base_frame"], stamp, ox, oy, 0.0, msgs.yaw_quaternion(oyaw))])
+            msgs.transform(f["odom_frame"], f["base_frame"], stamp, ox, oy, 0.0, msgs.yaw_quaternion(oyaw))]
+        self.tf.sendTransform(transforms)
         odom = Odometry()
         odom.header.stamp, odom.header.frame_id, odom.child_frame_id = stamp, f["odom_frame"], f["base_frame"]
         odom.pose.pose.position.x, odom.pose.pose.position.y = ox, oy
         odom.pose.pose.orientation = msgs.yaw_quaternion(oyaw)
         odom.twist.twist.linear.x, odom.twist.twist.angular.z = self.world.base.v, self.world.base.w
         self.odom_pub.publish(odom)
+        return transforms
 
-    def publish_camera(self, people, stamp):
-        """Render and publish one RGB-D frame, the target box and the gesture landmarks; visible ids."""
-        frame_id = self.frames["optical_frame"]
-        camera_pose = self.world.camera_pose(self.mount)
-        primitives, hands = self.world.primitives(people)
-        frame = self.renderer.render(camera_pose, primitives)
-        rgb = apply_lighting(frame.rgb, self.world.light())
-        self.color_pub.publish(msgs.image(rgb, "rgb8", stamp, frame_id))
-        self.depth_pub.publish(msgs.image(msgs.depth_mm(frame.depth), "16UC1", stamp, frame_id))
-        self.mask_pub.publish(msgs.image(frame.instance, "16UC1", stamp, frame_id))
-        self.info_pub.publish(msgs.camera_info(self.intrinsics, stamp, frame_id))
-        target_id = self.scenario.target_index + 1
-        self.roi_pub.publish(msgs.roi(msgs.box_of(frame.instance == target_id)))
-        self.hands_pub.publish(msgs.landmarks(self.visible_hands(people, hands, frame, camera_pose)))
-        counts = np.bincount(frame.instance.ravel(), minlength=len(self.scenario.people) + 1)
-        self.last_visible = {int(k) for k in np.nonzero(counts[1:] >= MIN_VISIBLE_PIXELS)[0] + 1}
-        return self.last_visible
+    def resend(self, respawning):
+        """The frame being waited for again, for a consumer that starts or respawns: the clock (a new
+        node's time is 0 until it hears it), with ``respawning`` tf at the frame and now (a new
+        process looks the camera up at the image stamp; the other listeners warn of the repeated
+        stamps, so only then), and the camera topics."""
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=self.stamp()))
+        if respawning:
+            self.tf.sendTransform(self.frame_tf + self.last_tf)
+        self.camera.republish()
 
-    def visible_hands(self, people, hands, frame, camera_pose):
-        out = []
-        k = self.intrinsics
-        for pid, (spec, state, hand) in enumerate(zip(self.scenario.people, people, hands), start=1):
-            if hand is None:
-                continue
-            seen = self.renderer.project(camera_pose, hand)
-            wrist = self.renderer.project(camera_pose, hand_wrist(spec, hand))
-            if seen is None or wrist is None:
-                continue
-            u, v = int(round(seen[0])), int(round(seen[1]))
-            if not (0 <= u < k.width and 0 <= v < k.height) or frame.instance[v, u] != pid:
-                continue                                  # outside the image, or hidden
-            out.append(place_landmarks(self.bank.draw(state.gesture), wrist[:2], wrist[2], k.fx))
+    def lockstep_summary(self):
+        """The ground truth's ``lockstep``: the handshake's counts, wall time and achieved speed."""
+        out = self.handshake.summary() if self.handshake is not None else {"mode": "free-run"}
+        wall = time.monotonic() - self.spin_start if self.spin_start is not None else 0.0
+        out.update(wall_s=round(wall, 2), real_time_factor=round(self.world.t / wall, 3) if wall > 0 else None)
         return out
 
     def publish_truth(self, people, visible, stamp):
         f = self.frames["map_frame"]
-        goal = self.move_base.goal
+        waiting = [{"person": spec.name, "index": i, "after": after}
+                   for spec, timeline in zip(self.scenario.people, self.world.timelines)
+                   for i, after in timeline.unresolved()]
         self.truth_pub.publish(String(data=msgs.ground_truth_json(
-            self.world.t, self.world, people, self.scenario.target_index, visible, goal)))
+            self.world.t, self.world, people, self.scenario.target_index, visible, self.move_base.goal,
+            extra={"gestures_waiting": waiting, "lockstep": self.lockstep_summary()})))
         self.people_pub.publish(msgs.people_poses(people, stamp, f))
-        self.markers_pub.publish(msgs.markers(self.world, people, self.scenario.target_index, stamp, f))
+        if self.markers_pub.get_num_connections() > 0:
+            self.markers_pub.publish(msgs.markers(self.world, people, self.scenario.target_index, stamp, f))
+        self.updater.update()
+
+    def diagnose(self, stat):
+        summary = self.lockstep_summary()
+        if self.handshake is None:
+            stat.summary(DiagnosticStatus.OK, "free-running: the clock does not wait for the pipeline")
+        elif self.handshake.healthy():
+            stat.summary(DiagnosticStatus.OK, "lock-step: every consumer answers every frame")
+        else:
+            bad = [f"{name} {c['state']} (timeouts {c['timeouts']}, lost {c['lost']})"
+                   for name, c in summary["consumers"].items()
+                   if c["state"] != "live" or c["timeouts"] or c["lost"]]
+            stat.summary(DiagnosticStatus.WARN, "lock-step: " + "; ".join(bad))
+        for key in ("frames", "wait_s", "wall_s", "real_time_factor"):
+            if key in summary:
+                stat.add(key, str(summary[key]))
+        for name, counts in summary.get("consumers", {}).items():
+            stat.add(name, ", ".join(f"{k} {v}" for k, v in counts.items()))
+        return stat
 
     # -- main loop -------------------------------------------------------------------------------
     def spin(self):
         self.wall_start = time.time() - self.world.t
-        wall_start, index, behind_warned = time.monotonic(), 0, False
+        self.spin_start = pace_start = time.monotonic()
+        pace_t, index, awaiting, behind_warned = self.world.t, 0, None, False
         while not rospy.is_shutdown():
             index += 1
-            self.step(index)
-            lag = time.monotonic() - (wall_start + self.world.t / self.real_time_factor)
+            frame = self.step(index)
+            if awaiting is not None:        # the clock is one step past the frame: wait for its answers
+                self.handshake.wait(self.resend)
+            awaiting = frame if self.handshake is not None else None
+            lag = time.monotonic() - (pace_start + (self.world.t - pace_t) / self.real_time_factor)
             if lag < 0:
                 time.sleep(-lag)
-            elif lag > 1.0 and not behind_warned:
-                behind_warned = True
-                rospy.logwarn("sim_node: %.1f s behind the requested real-time factor %.2f (rendering too "
-                              "slow for this size / period); the world still steps by %.3f s",
-                              lag, self.real_time_factor, self.dt)
+            elif lag > REBASE_LAG_S:        # no sprint to catch up after a slow stretch
+                pace_start, pace_t = time.monotonic(), self.world.t
+                if self.handshake is None and not behind_warned:
+                    behind_warned = True
+                    rospy.logwarn("sim_node: %.1f s behind the requested real-time factor %.2f (rendering too slow "
+                                  "for this size / period); the world still steps by %.3f s", lag,
+                                  self.real_time_factor, self.dt)
 
 
 def main():
-    node = start_node("sim", SimNode)
+    node = start_node("sim", lambda: SimNode(read_params(PARAMETERS)))
     node.advertise()
-    for name in node.wait_for_services:
+    for name in node.params["wait_for_services"]:
         rospy.loginfo("sim_node: waiting for service %s before starting the world", name)
         rospy.wait_for_service(name)
-    rospy.loginfo("sim_node: scenario %r, %d people, camera %dx%d every %.3f s, dt %.3f s, %s",
-                  node.scenario.name, len(node.scenario.people), node.intrinsics.width, node.intrinsics.height,
+    rospy.loginfo("sim_node: scenario %r, %d people, camera %dx%d every %.3f s, dt %.3f s, %s", node.scenario.name,
+                  len(node.scenario.people), node.intrinsics.width, node.intrinsics.height,
                   node.camera_every * node.dt, node.dt,
-                  f"sim time x{node.real_time_factor:.2f}" if node.sim_time else "real time")
+                  (f"sim time at most x{node.real_time_factor:.2f}, "
+                   + (f"lock-step with {', '.join(node.handshake.topics) or 'no consumer'}" if node.handshake
+                      else "free-running")) if node.sim_time else "real time")
     node.spin()

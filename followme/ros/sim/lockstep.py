@@ -1,0 +1,88 @@
+"""LockStepHandshake: the simulator's clock waits for its consumers' answers (test harness only).
+
+The ROS side of :class:`followme.sim.lockstep.LockStep`: one ``rospy.AnyMsg`` subscriber per
+answer topic (any message type whose first field is a std_msgs/Header, or a Header itself; the
+type is read from the connection), the connection state of each from the subscriber's connection
+count, and a bounded wait that re-sends the frame while a consumer is starting or respawning.
+What happens is logged on rosout (a consumer that times out, goes away, comes back) and counted
+for the ground truth and /diagnostics. Not part of the robot's graph: only sim_node uses it.
+"""
+import functools
+import threading
+import time
+
+import rospy
+from roslib.message import get_message_class
+
+from followme.sim.lockstep import LockStep
+
+POLL_S = 0.005          # wall s between checks of timeouts and connections while waiting
+
+
+class LockStepHandshake:
+    """Answers on ``topics`` (resolved in the caller's namespace) gate the simulator's clock."""
+
+    def __init__(self, topics, period, step, timeout, restart_timeout, resend_period):
+        self.topics = [rospy.resolve_name(t) for t in topics]
+        self.book = LockStep(tuple(self.topics), period, step, timeout, restart_timeout)
+        self.resend_period = float(resend_period)
+        self.cond = threading.Condition()
+        self.classes = {}
+        self.subscribers = {t: rospy.Subscriber(t, rospy.AnyMsg, functools.partial(self._on_answer, t),
+                                                queue_size=50) for t in self.topics}
+
+    def _header_of(self, topic, raw):
+        cls = self.classes.get(topic)
+        if cls is None:
+            type_name = raw._connection_header.get("type", "")
+            cls = get_message_class(type_name)
+            if cls is None or not (type_name == "std_msgs/Header" or cls._slot_types[:1] == ["std_msgs/Header"]):
+                rospy.logwarn_throttle(10.0, f"sim_node: lock-step answer topic {topic} carries {type_name!r}, "
+                                       "which has no std_msgs/Header first: ignored")
+                return None
+            self.classes[topic] = cls
+        msg = cls().deserialize(raw._buff)
+        return msg if cls._type == "std_msgs/Header" else getattr(msg, cls.__slots__[0])
+
+    def _on_answer(self, topic, raw):
+        header = self._header_of(topic, raw)
+        if header is None:
+            return
+        with self.cond:
+            line = self.book.answer(topic, header.stamp.to_sec(), time.monotonic())
+            self.cond.notify_all()
+        if line:
+            rospy.loginfo(f"sim_node: lock-step: {line}")
+
+    def frame(self, stamp):
+        """Call before publishing the frame stamped ``stamp`` (a rospy.Time)."""
+        with self.cond:
+            self.book.frame(stamp.to_sec(), time.monotonic())
+
+    def wait(self, resend):
+        """Block until every consumer answered the frame or its bound passed; ``resend(respawning)``
+        re-publishes the frame while a consumer is starting or (``respawning`` true) respawning."""
+        start = last_resend = time.monotonic()
+        with self.cond:
+            while not rospy.is_shutdown():
+                now = time.monotonic()
+                lines = [self.book.connection(t, s.get_num_connections() > 0, now)
+                         for t, s in self.subscribers.items()]
+                done, more = self.book.check(now)
+                for line in [x for x in lines if x] + more:
+                    rospy.logwarn(f"sim_node: lock-step: {line}")
+                if done:
+                    break
+                if self.book.needs_resend() and now - last_resend >= self.resend_period:
+                    last_resend = now
+                    resend(self.book.respawning())
+                self.cond.wait(POLL_S)
+            self.book.wait_s += time.monotonic() - start
+
+    def summary(self):
+        with self.cond:
+            return self.book.summary()
+
+    def healthy(self):
+        with self.cond:
+            return self.book.healthy()
