@@ -143,7 +143,7 @@ def test_search_to_follow_on_alpha(machine, clock, caplog):
     with caplog.at_level(logging.INFO, logger="followme.core.follower.fsm"):
         actions = machine.step(seen(), clock.tick())
     assert machine.current == "Follow"
-    assert actions == [Stop(), SendGoal(2.5, 0.0, 0.0)]
+    assert actions == [CancelGoal(), Stop(), SendGoal(2.5, 0.0, 0.0)]
     assert "Search -> Follow on found: target re-identified" in caplog.text
 
 

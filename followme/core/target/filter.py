@@ -84,6 +84,18 @@ class TargetFilter:
             return None
         return self._kf.P[:self.dims, :self.dims].copy()
 
+    @property
+    def state(self) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """``(x, P)``: the state [position, velocity] and its full covariance at the last update
+        (copies), None before the first (for predictions beyond ``t_exp``, e.g. the follower's search)."""
+        if self.last_update is None:
+            return None
+        return self._kf.x[:, 0].copy(), self._kf.P.copy()
+
+    def transition(self, dt: float) -> Tuple[np.ndarray, np.ndarray]:
+        """The model's ``(F, Q)`` over ``dt`` seconds (constant velocity, white acceleration)."""
+        return self._transition(float(dt))
+
     def _check_position(self, position) -> np.ndarray:
         z = np.asarray(position, dtype=np.float64).reshape(-1)
         if z.shape != (self.dims,) or not np.all(np.isfinite(z)):

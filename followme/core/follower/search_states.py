@@ -1,0 +1,250 @@
+"""The Search state: a nested container of sub-steps that go where the target was going.
+
+Sub-states (table in :data:`SEARCH_TRANSITIONS`, documented in :mod:`followme.core.follower.fsm`):
+``LastSeen`` (a goal at the last seen position), ``Lookout`` (a goal with line of sight to the
+predicted position), ``Look`` (turn to the prediction and watch), ``Sweep`` (the in-place turn,
+at most one full turn). The moving sub-steps need a map and ``moving_search``; without either they
+decline at once (:meth:`State.skip`) and the search is today's in-place sweep, on the same step.
+The container itself checks first, on every step, for a ``wait`` gesture and for the target's
+re-identification (alpha): either ends the search at once and cancels any search goal.
+"""
+import logging
+import math
+from dataclasses import dataclass
+from typing import List, Optional, Tuple
+
+from followme.core.checks import wrap_angle
+from followme.core.follower import navigation, search
+from followme.core.follower.interface import WAIT, Action, CancelGoal, Observation, Rotate, SendGoal, Stop, UserData
+from followme.core.follower.machine import Container, Outcome, State, StepResult
+from followme.core.follower.prediction import MotionPrediction
+
+LOG = logging.getLogger("followme.core.follower.fsm")
+ANGLE_TOLERANCE = 0.05     # rad: a look turn smaller than this is not sent
+
+
+@dataclass
+class SearchContext:
+    """Where and when the current search started (set by :class:`Search` on entry)."""
+
+    start: Tuple[float, float] = (0.0, 0.0)
+    start_time: float = 0.0
+
+
+def _limits(userdata: UserData) -> search.SearchLimits:
+    c = userdata.config
+    return search.SearchLimits(d_safe=c.d_safe, clearance=c.search_clearance,
+                               max_distance=c.search_max_distance, view_range=c.search_view_range)
+
+
+def _prediction(userdata: UserData, now: float) -> Optional[MotionPrediction]:
+    return userdata.predictor.predict(now, userdata.grid)
+
+
+class GoTo(State):
+    """Drives to one search goal: ``arrived`` within the tolerance, ``skip`` when there is no goal,
+    its time is up, or the goal can no longer keep d_safe from the people."""
+
+    outcomes = ("arrived", "skip")
+    what = "goal"
+
+    def __init__(self, context: SearchContext) -> None:
+        self.context = context
+        self.goal: Optional[Tuple[float, float, float]] = None
+        self._sent_time = 0.0
+
+    def plan(self, userdata: UserData, observation: Observation, now: float) -> Tuple[Optional[tuple], str]:
+        """``(goal, reason)``: the goal pose, or None and why there is none."""
+        raise NotImplementedError
+
+    def _unavailable(self, userdata: UserData, observation: Observation, now: float) -> Optional[str]:
+        config = userdata.config
+        if not config.moving_search:
+            return "moving search off"
+        if userdata.grid is None:
+            return "no map"
+        if observation.robot_pose is None:
+            return "no robot pose"
+        if now - self.context.start_time >= config.search_max_time:
+            return "search time used up"
+        return None
+
+    def skip(self, userdata: UserData, observation: Observation, now: float) -> Optional[Outcome]:
+        reason = self._unavailable(userdata, observation, now)
+        if reason is None:
+            self.goal, reason = self.plan(userdata, observation, now)
+            if self.goal is not None:
+                return None
+        return Outcome("skip", reason)
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        self._sent_time = now
+        LOG.info("Search/%s: goal (%.2f, %.2f, yaw %.0f deg)", type(self).__name__, self.goal[0], self.goal[1],
+                 math.degrees(self.goal[2]))
+        return [SendGoal(*self.goal)]
+
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
+        config = userdata.config
+        if search.reached(observation.robot_pose, self.goal, config.search_goal_tolerance):
+            return Outcome("arrived", f"{self.what} reached"), []
+        if now - self._sent_time >= config.search_goal_timeout:
+            return Outcome("skip", f"{self.what} not reached in {config.search_goal_timeout:.1f} s"), [CancelGoal()]
+        if now - self.context.start_time >= config.search_max_time:
+            return Outcome("skip", "search time used up"), [CancelGoal()]
+        if not search.clear_of_people(self.goal[:2], observation.people, config.d_safe):
+            goal, reason = (self.plan(userdata, observation, now) if observation.robot_pose is not None
+                            else (None, "no robot pose"))
+            if goal is None:
+                return Outcome("skip", f"a person within d_safe of the {self.what}, {reason}"), [CancelGoal()]
+            self.goal = goal
+            LOG.info("Search/%s: a person came within d_safe of the goal: new goal (%.2f, %.2f)",
+                     type(self).__name__, goal[0], goal[1])
+            return None, [SendGoal(*goal)]
+        return None, []
+
+
+class LastSeen(GoTo):
+    """Goes to where the target was last seen, facing where it is predicted to be."""
+
+    what = "last seen position"
+
+    def plan(self, userdata, observation, now):
+        last, robot = userdata.last_target, observation.robot_pose
+        if last is None:
+            return None, "the target was never seen"
+        if navigation.distance(robot, last) <= userdata.config.search_goal_tolerance:
+            return None, "already at the last seen position"
+        prediction = _prediction(userdata, now)
+        facing = None if prediction is None or prediction.position == tuple(last) else prediction.position
+        goal = search.last_seen_goal(userdata.grid, last, facing, robot, self.context.start, _limits(userdata),
+                                     observation.people)
+        return goal, "no free pose near the last seen position (walls, people or distance)"
+
+
+class Lookout(GoTo):
+    """Goes to the nearest pose with line of sight to the predicted position (at arrival time)."""
+
+    what = "look-out"
+
+    def plan(self, userdata, observation, now):
+        config, robot = userdata.config, observation.robot_pose
+        prediction = _prediction(userdata, now)
+        if prediction is None:
+            return None, "no prediction of the target"
+        # predict to when the robot could be there: about the distance to the prediction at speed
+        eta = navigation.distance(robot, prediction.position) / config.search_speed
+        prediction = _prediction(userdata, now + eta) or prediction
+        if prediction.std > config.search_max_uncertainty:
+            return None, f"prediction too uncertain ({prediction.std:.1f} m std)"
+        goal = search.lookout_goal(userdata.grid, prediction, robot, self.context.start, _limits(userdata),
+                                   observation.people)
+        return goal, "no look-out pose (the prediction is in view, or none is free and near enough)"
+
+
+class Look(State):
+    """At the look-out: turns to the predicted position and watches for ``search_look_time``."""
+
+    outcomes = ("done",)
+
+    def __init__(self) -> None:
+        self._until = 0.0
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        config, robot = userdata.config, observation.robot_pose
+        prediction = _prediction(userdata, now)
+        turn = 0.0
+        actions: List[Action] = []
+        if robot is not None and prediction is not None and navigation.distance(robot, prediction.position) > 0:
+            turn = navigation.relative_bearing(robot, prediction.position)
+            if abs(turn) > ANGLE_TOLERANCE:
+                actions.append(Rotate(turn, wrap_angle(robot[2] + turn)))
+        # the turn takes about a step period per step angle
+        self._until = now + config.search_look_time + config.search_step_period * abs(turn) / config.search_step_angle
+        return actions
+
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
+        if now >= self._until:
+            return Outcome("done", "looked toward the prediction"), []
+        return None, []
+
+
+class Sweep(State):
+    """Rotates in place toward the last seen side (or the prediction, after a moving search), step
+    by step, at most one full turn (today's search, :func:`navigation.search_rotation_plan`)."""
+
+    outcomes = ("done",)
+
+    def __init__(self) -> None:
+        self._plan: List[float] = []
+        self._index = 0
+        self._step_time = 0.0
+        self._start_yaw: Optional[float] = None
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        robot, focus = observation.robot_pose, userdata.last_target
+        if userdata.grid is not None and userdata.config.moving_search:
+            prediction = _prediction(userdata, now)
+            focus = prediction.position if prediction is not None else focus
+        bearing = None
+        if robot and focus and navigation.distance(robot, focus) > 0:
+            bearing = navigation.relative_bearing(robot, focus)
+        self._plan = navigation.search_rotation_plan(bearing, userdata.config.search_step_angle)
+        self._start_yaw = robot[2] if robot else None
+        self._index = -1
+        LOG.info("Search: %d rotation steps of %.0f deg to the %s (last bearing %s)",
+                 len(self._plan), math.degrees(abs(self._plan[0])),
+                 "left" if self._plan[0] > 0 else "right",
+                 "unknown" if bearing is None else f"{math.degrees(bearing):.0f} deg")
+        return [self._next_step(now)]
+
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
+        if now - self._step_time < userdata.config.search_step_period:
+            return None, []
+        if self._index + 1 >= len(self._plan):
+            return Outcome("done", "full turn without the target"), [CancelGoal(), Stop()]
+        return None, [self._next_step(now)]
+
+    def _next_step(self, now: float) -> Rotate:
+        self._index += 1
+        self._step_time = now
+        angle = self._plan[self._index]
+        yaw = None
+        if self._start_yaw is not None:
+            yaw = wrap_angle(self._start_yaw + sum(self._plan[:self._index + 1]))
+        return Rotate(angle, yaw)
+
+
+SEARCH_TRANSITIONS = {
+    ("LastSeen", "arrived"): "Lookout",
+    ("LastSeen", "skip"): "Lookout",
+    ("Lookout", "arrived"): "Look",
+    ("Lookout", "skip"): "Sweep",
+    ("Look", "done"): "Sweep",
+    ("Sweep", "done"): "give_up",
+}
+
+
+class Search(Container):
+    """The search container: ``found`` (re-identified) or ``wait`` (gesture) at any step, cancelling
+    the search goal; ``give_up`` after the sweep's full turn."""
+
+    def __init__(self) -> None:
+        self.context = SearchContext()
+        super().__init__("Search", {"LastSeen": LastSeen(self.context), "Lookout": Lookout(self.context),
+                                    "Look": Look(), "Sweep": Sweep()},
+                         SEARCH_TRANSITIONS, "LastSeen", ("found", "wait", "give_up"))
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        robot = observation.robot_pose
+        self.context.start = (robot[0], robot[1]) if robot is not None else (0.0, 0.0)
+        self.context.start_time = now
+        return super().enter(userdata, observation, now)
+
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
+        if observation.gesture == WAIT:
+            self.current = None
+            return Outcome("wait", "wait gesture"), [CancelGoal(), Stop()]
+        if observation.alpha:
+            self.current = None
+            return Outcome("found", "target re-identified"), [CancelGoal(), Stop()]
+        return super().execute(userdata, observation, now)
