@@ -46,7 +46,7 @@ from visualization_msgs.msg import Marker
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core.checks import wrap_angle
-from followme.core.follower import fsm, navigation
+from followme.core.follower import fsm, interface, navigation
 from followme.core.target.filter import T_EXP_DEFAULT
 from followme.ros.conversions import quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
@@ -108,10 +108,10 @@ def check_relations(params):
 
 
 def machine_config(params):
-    """The :class:`fsm.FollowerConfig` for ``params`` (ValueError names a bad value)."""
+    """The :class:`interface.FollowerConfig` for ``params`` (ValueError names a bad value)."""
     d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
     try:
-        return fsm.FollowerConfig(
+        return interface.FollowerConfig(
             d_safe=d_safe, follow_distance=params["follow_distance"],
             goal_min_displacement=params["goal_min_displacement"],
             goal_min_period=params["goal_min_period"],
@@ -206,7 +206,7 @@ class FollowerNode:
 
     def on_gesture(self, msg):
         gesture = msg.data.strip().lower()
-        if gesture not in fsm.GESTURES:
+        if gesture not in interface.GESTURES:
             rospy.logwarn_throttle(WARN_PERIOD, f"follower: unknown gesture {msg.data!r} ignored")
             return
         with self._lock:
@@ -226,11 +226,11 @@ class FollowerNode:
         return (translation.x, translation.y, quaternion_yaw(t.transform.rotation))
 
     def observe(self, now):
-        """The state machine's :class:`fsm.Observation` at ``now`` (takes the pending gesture)."""
+        """The state machine's :class:`interface.Observation` at ``now`` (takes the pending gesture)."""
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
         valid = target is not None and now - target[2] <= self.params["target_timeout"]
-        return fsm.Observation(target=None if target is None else target[:2],
+        return interface.Observation(target=None if target is None else target[:2],
                                target_valid=valid, robot_pose=self._robot, gesture=gesture)
 
     def tick(self, _event=None):
@@ -248,16 +248,16 @@ class FollowerNode:
 
     def execute(self, action, now):
         """Carry out one action of the state machine."""
-        if isinstance(action, fsm.SendGoal):
+        if isinstance(action, interface.SendGoal):
             self._rotation = None
             self.client.send(action.x, action.y, action.yaw, now)
-        elif isinstance(action, fsm.CancelGoal):
+        elif isinstance(action, interface.CancelGoal):
             self.client.cancel()
-        elif isinstance(action, fsm.Stop):
+        elif isinstance(action, interface.Stop):
             rotating, self._rotation = self._rotation is not None, None
             if self.twist_pub is not None and (rotating or self.params["stop_with_zero_twist"]):
                 self.twist_pub.publish(Twist())
-        elif isinstance(action, fsm.Rotate):
+        elif isinstance(action, interface.Rotate):
             self._rotate(action, now)
         else:
             raise TypeError(f"unknown action {action!r}")

@@ -4,10 +4,11 @@ import math
 
 import pytest
 
-from followme.core.follower import fsm
-from followme.core.follower.fsm import CancelGoal, Observation, Rotate, SendGoal, Stop
+from followme.core.follower import fsm, interface
+from followme.core.follower.interface import CancelGoal, Observation, Rotate, SendGoal, Stop
+from followme.core.follower.machine import StateMachine
 
-CONFIG = fsm.FollowerConfig(d_safe=1.26, follow_distance=1.5, goal_min_displacement=0.3,
+CONFIG = interface.FollowerConfig(d_safe=1.26, follow_distance=1.5, goal_min_displacement=0.3,
                             goal_min_period=2.0, search_step_angle=math.pi / 2,
                             search_step_period=1.0)
 ROBOT = (0.0, 0.0, 0.0)
@@ -184,16 +185,16 @@ def test_every_declared_outcome_has_a_transition():
 
 def test_container_rejects_a_dangling_outcome():
     with pytest.raises(ValueError, match="outcome 'follow' of state 'Steady'"):
-        fsm.StateMachine({"Steady": fsm.Steady()}, {}, "Steady", fsm.UserData(CONFIG))
+        StateMachine({"Steady": fsm.Steady()}, {}, "Steady", interface.UserData(CONFIG))
     with pytest.raises(ValueError, match="initial"):
-        fsm.StateMachine({"Steady": fsm.Steady()}, {}, "Nowhere", fsm.UserData(CONFIG))
+        StateMachine({"Steady": fsm.Steady()}, {}, "Nowhere", interface.UserData(CONFIG))
 
 
 def test_bad_config_and_observation_are_rejected_by_name():
     with pytest.raises(ValueError, match="follow_distance"):
-        fsm.FollowerConfig(d_safe=1.26, follow_distance=1.0)
+        interface.FollowerConfig(d_safe=1.26, follow_distance=1.0)
     with pytest.raises(ValueError, match="search_step_period"):
-        fsm.FollowerConfig(d_safe=1.26, follow_distance=1.5, search_step_period=0)
+        interface.FollowerConfig(d_safe=1.26, follow_distance=1.5, search_step_period=0)
     with pytest.raises(ValueError, match="gesture"):
         Observation(gesture="dance")
     with pytest.raises(ValueError, match="robot_pose"):

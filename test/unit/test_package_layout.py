@@ -48,10 +48,11 @@ GENERATED = ("followme.msg", "followme.srv", "followme.cfg")   # catkin's, in th
 #: the core concerns each core concern may import (besides itself), as their package docstrings say
 CORE_DEPENDENCIES = {
     "checks": set(),
+    "time_sanity": {"checks"},
     "tracking": {"checks"},
     "target": {"checks", "tracking"},
     "perception": {"checks", "target", "tracking"},
-    "follower": {"checks"},
+    "follower": {"checks", "target"},
     "gestures": {"checks"},
 }
 #: product nodes' allowed imports of offline tools: the install check's dependency table

@@ -68,15 +68,13 @@ import logging
 from typing import Dict, List, Optional, Tuple
 
 from followme.core.follower import navigation
-from followme.core.follower.interface import (  # noqa: F401 (the machine's interface, re-exported)
+from followme.core.follower.interface import (
     FOLLOW,
-    GESTURES,
     WAIT,
     Action,
     CancelGoal,
     FollowerConfig,
     Observation,
-    Rotate,
     SendGoal,
     Stop,
     UserData,
