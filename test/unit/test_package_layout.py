@@ -48,6 +48,7 @@ GENERATED = ("followme.msg", "followme.srv", "followme.cfg")   # catkin's, in th
 #: the core concerns each core concern may import (besides itself), as their package docstrings say
 CORE_DEPENDENCIES = {
     "checks": set(),
+    "time_sanity": {"checks"},
     "tracking": {"checks"},
     "target": {"checks", "tracking"},
     "perception": {"checks", "target", "tracking"},

@@ -273,3 +273,85 @@ def test_profile_of_another_extractor_or_dim(tmp_path):
     with pytest.raises(ProfileError, match="D=8.*D=256"):
         TargetModel.load(path, expected_extractor="resnet50_ibn", expected_dim=256)
     assert zipfile.is_zipfile(path)
+
+
+def _resaved(path, **changes):
+    arrays = _arrays(path)
+    arrays.update(changes)
+    np.savez(path, **arrays)
+
+
+@pytest.mark.parametrize("damage, message", [
+    # issue 18 #6: a .npy (np.load gives an array, not an NpzFile: an AttributeError came through)
+    ("npy", "holds one ndarray, not the arrays of a profile"),
+    ("pickle", "corrupt"),
+    ("mu_strings", "mu must be of dtype kind 'f'"),
+    ("mu_complex", "mu must be of dtype kind 'f'"),
+    ("mu_matrix", "mu must be a vector"),
+    ("mu_nan", "mu must be a non-empty finite 1-d vector"),
+    ("sigma_inf", "sigma must be a non-empty finite 1-d vector"),
+    ("threshold_vector", "threshold must be a scalar"),
+    ("threshold_string", "threshold must be of dtype kind"),
+    ("threshold_nan", "threshold must be finite"),
+    ("name_number", "extractor_name must be of dtype kind 'U'"),
+    ("negative_count", "n_calibration must be >= 0"),
+    ("version_float", "format_version must be of dtype kind 'iu'"),
+    ("directory", "not a regular file"),
+    ("fifo", "not a regular file"),
+    ("too_large", "bytes; a profile is at most"),
+    ("bomb", "unpacks to"),
+    ("zip_of_text", "lacks"),
+])
+def test_any_bad_profile_file_is_a_profile_error(tmp_path, damage, message):
+    path = str(tmp_path / "target.npz")
+    random_model().save(path)
+    mu = _arrays(path)["mu"]
+    if damage == "npy":
+        os.remove(path)
+        np.save(path + ".npy", mu)
+        os.rename(path + ".npy", path)
+    elif damage == "pickle":
+        import pickle
+        with open(path, "wb") as f:
+            pickle.dump({"mu": mu}, f)
+    elif damage == "directory":
+        os.remove(path)
+        os.mkdir(path)
+    elif damage == "fifo":
+        os.remove(path)
+        os.mkfifo(path)        # np.load would block forever in open() waiting for a writer
+    elif damage == "too_large":
+        with open(path, "ab") as f:
+            f.truncate(target_model.MAX_PROFILE_BYTES + 1)
+    elif damage == "bomb":
+        os.remove(path)
+        with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
+            for key in target_model._PROFILE_KEYS:
+                z.writestr(key + ".npy", b"\0" * (target_model.MAX_PROFILE_BYTES + 1 if key == "mu" else 10))
+    elif damage == "zip_of_text":
+        os.remove(path)
+        with zipfile.ZipFile(path, "w") as z:
+            z.writestr("readme.txt", "hello")
+    else:
+        changes = {
+            "mu_strings": dict(mu=np.array(["a"] * mu.size)),
+            "mu_complex": dict(mu=mu.astype(np.complex64)),
+            "mu_matrix": dict(mu=mu.reshape(2, -1)),
+            "mu_nan": dict(mu=np.where(np.arange(mu.size) == 3, np.nan, mu).astype(np.float32)),
+            "sigma_inf": dict(sigma=np.full(mu.size, np.inf, np.float32)),
+            "threshold_vector": dict(threshold=np.ones(3)),
+            "threshold_string": dict(threshold=np.asarray("1.5")),
+            "threshold_nan": dict(threshold=np.asarray(np.nan)),
+            "name_number": dict(extractor_name=np.asarray(7)),
+            "negative_count": dict(n_calibration=np.asarray(-3)),
+            "version_float": dict(format_version=np.asarray(1.0)),
+        }[damage]
+        _resaved(path, **changes)
+    with pytest.raises(ProfileError, match=message) as info:
+        TargetModel.load(path)
+    assert path in str(info.value)
+
+
+def test_a_path_that_is_not_a_path_is_a_profile_error():
+    with pytest.raises(ProfileError, match="must be a path"):
+        TargetModel.load(None)

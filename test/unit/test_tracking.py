@@ -77,6 +77,31 @@ def test_out_of_order_stamp_is_ignored_with_a_warning(caplog):
     np.testing.assert_array_equal(f.velocity, velocity)
 
 
+def test_one_future_stamp_does_not_freeze_the_filter(caplog):
+    """Issue 18 #3: one measurement stamped an hour ahead made every later one "older than the last
+    update", and the frozen position stayed valid for an hour."""
+    f = TargetFilter(t_exp=3.0)
+    f.update(walker(10.0), stamp=10.0)
+    f.update([50.0, 50.0, 1.0], stamp=10.0 + 3600.0)          # a future-stamped frame
+    with caplog.at_level(logging.WARNING, logger="followme.core.target.filter"):
+        f.update(walker(10.2), stamp=10.2)                      # the real timeline goes on
+    assert "stamps went back" in caplog.text
+    assert f.last_update == 10.2
+    np.testing.assert_allclose(f.predict(10.2), walker(10.2))
+    # the future-timeline position is not valid on the real timeline either
+    assert f.predict(10.2 + 3600.0) is None
+
+
+def test_a_stamp_far_before_the_last_update_is_not_valid():
+    f = TargetFilter(t_exp=3.0)
+    f.update(walker(100.0), stamp=100.0)
+    np.testing.assert_array_equal(f.predict(98.0), f.predict(100.0))   # late, within t_exp: last position
+    assert f.is_valid(97.0) and not f.is_valid(96.9)
+    assert f.predict(96.9) is None                                     # stale-stamped: no position
+    with pytest.raises(ValueError, match="stamp"):
+        f.predict(float("nan"))
+
+
 def test_reset_forgets_the_target():
     f = TargetFilter()
     f.update(walker(1.0), stamp=1.0)

@@ -67,8 +67,9 @@ class TargetFilter:
         self.last_update = None
 
     def is_valid(self, stamp: float) -> bool:
-        """True when the filter was updated no more than ``t_exp`` seconds before ``stamp``."""
-        return self.last_update is not None and float(stamp) - self.last_update <= self.t_exp
+        """True when the filter was updated no more than ``t_exp`` seconds before ``stamp`` (or after
+        it: a ``stamp`` more than ``t_exp`` before the last update belongs to another timeline)."""
+        return self.last_update is not None and abs(float(stamp) - self.last_update) <= self.t_exp
 
     @property
     def velocity(self) -> Optional[np.ndarray]:
@@ -113,18 +114,23 @@ class TargetFilter:
         """Predict to ``stamp`` (seconds), then correct with the measured ``position`` (map frame).
 
         A stamp older than the last update is ignored with a warning (late message); an update
-        after expiry restarts the filter at ``position``.
+        after expiry restarts the filter at ``position``, and so does one stamped more than ``t_exp``
+        *before* the last update: the stamps went back (a clock reset, or the last update came from a
+        future-stamped frame), and ignoring every later measurement would freeze the filter.
         """
         z = self._check_position(position)
         stamp = float(stamp)
         if not np.isfinite(stamp):
             raise ValueError(f"stamp must be finite, got {stamp!r}")
-        if self.last_update is not None and stamp < self.last_update:
+        if self.last_update is not None and self.last_update - self.t_exp <= stamp < self.last_update:
             log.warning("TargetFilter: ignoring a measurement stamped %.3f, older than the last update %.3f",
                         stamp, self.last_update)
             return
         if not self.is_valid(stamp):
-            if self.last_update is not None:
+            if self.last_update is not None and stamp < self.last_update:
+                log.warning("TargetFilter: a measurement stamped %.3f s before the last update (more than "
+                            "t_exp): the stamps went back; restarting", self.last_update - stamp)
+            elif self.last_update is not None:
                 log.info("TargetFilter: expired %.2f s after its last update; restarting",
                          stamp - self.last_update)
             self._kf.x = np.concatenate([z, np.zeros(self.dims)]).reshape(-1, 1)
@@ -139,8 +145,11 @@ class TargetFilter:
     def predict(self, stamp: float) -> Optional[np.ndarray]:
         """The position extrapolated to ``stamp`` (not stored); None if expired or never updated.
 
-        A stamp before the last update gives the position at the last update.
+        A stamp before the last update gives the position at the last update (None when it is more than
+        ``t_exp`` before it); a non-finite stamp is a ValueError.
         """
+        if not np.isfinite(float(stamp)):
+            raise ValueError(f"stamp must be finite, got {stamp!r}")
         if not self.is_valid(stamp):
             return None
         dt = max(0.0, float(stamp) - self.last_update)

@@ -32,10 +32,9 @@ import dataclasses
 import logging
 import math
 import os
+import stat
 import tempfile
 import time
-import zipfile
-import zlib
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
@@ -47,6 +46,13 @@ FORMAT_VERSION = 1
 DEFAULT_EXTRACTOR = "mobilenetv2_imagenet"
 _PROFILE_KEYS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k", "extractor_name",
                  "dim", "n_calibration", "n_threshold", "created", "sigma_shrinkage", "sigma_floor")
+#: The largest profile file (and uncompressed member) read: a 2048-d profile is about 20 kB.
+MAX_PROFILE_BYTES = 16 * 2 ** 20
+#: What each member of a profile must be: numpy dtype kinds, and a vector (mu, sigma) or a scalar.
+_VECTOR_FIELDS = ("mu", "sigma")
+_FIELD_KINDS = {"format_version": "iu", "dim": "iu", "n_calibration": "iu", "n_threshold": "iu",
+                "extractor_name": "U", "mu": "f", "sigma": "f"}
+_NUMBER_KINDS = "iuf"
 
 
 class CalibrationError(ValueError):
@@ -257,32 +263,34 @@ class TargetModel:
     @classmethod
     def load(cls, path: str, expected_extractor: Optional[str] = None,
              expected_dim: Optional[int] = None) -> "TargetModel":
-        """Read a profile written by :meth:`save`; any problem is a :class:`ProfileError` naming ``path``."""
-        path = os.fspath(path)
+        """Read a profile written by :meth:`save`; any problem is a :class:`ProfileError` naming ``path``.
+
+        Whatever the file holds -- not a regular file, too large, a single ``.npy`` array, a
+        truncated or corrupt zip, pickled objects, members of the wrong dtype or shape, NaN in
+        ``mu`` / ``sigma`` -- the result is a model or a ProfileError, never another exception.
+        """
         try:
-            with np.load(path, allow_pickle=False) as data:
-                missing = [key for key in _PROFILE_KEYS if key not in data.files]
-                if missing:
-                    raise ProfileError(f"profile {path!r} lacks {', '.join(missing)}")
-                values = {key: data[key] for key in _PROFILE_KEYS}
+            path = os.fspath(path)
+        except TypeError:
+            raise ProfileError(f"profile path must be a path, got {path!r}") from None
+        try:
+            values = _read_profile(path)
         except ProfileError:
             raise
         except FileNotFoundError as exc:
             raise ProfileError(f"profile {path!r} does not exist") from exc
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        except _FieldError as exc:
+            raise ProfileError(f"profile {path!r} holds invalid values: {exc}") from exc
+        except Exception as exc:  # any reader failure on any file (numpy, zipfile, zlib, OS) is a bad profile
             raise ProfileError(f"profile {path!r} is corrupt or not a followme profile "
                                f"({type(exc).__name__}: {exc})") from exc
+        version, dim = values.pop("format_version"), values.pop("dim")
+        if version != FORMAT_VERSION:
+            raise ProfileError(f"profile {path!r} has format version {version}; this followme "
+                               f"reads version {FORMAT_VERSION}")
         try:
-            version = int(values.pop("format_version"))
-            if version != FORMAT_VERSION:
-                raise ProfileError(f"profile {path!r} has format version {version}; this followme "
-                                   f"reads version {FORMAT_VERSION}")
-            dim = int(values.pop("dim"))
-            fields = {key: (value if key in ("mu", "sigma") else value.item()) for key, value in values.items()}
-            model = cls(**fields)
-        except ProfileError:
-            raise
-        except (TypeError, ValueError) as exc:
+            model = cls(**values)
+        except Exception as exc:  # the dataclass's own checks (finite, positive sigma, shapes, ...)
             raise ProfileError(f"profile {path!r} holds invalid values: {exc}") from exc
         if model.dim != dim:
             raise ProfileError(f"profile {path!r} says D={dim} but mu has {model.dim} values")
@@ -293,6 +301,50 @@ class TargetModel:
             raise ProfileError(f"profile {path!r} has D={model.dim}, the extractor gives "
                                f"D={expected_dim}: calibrate again")
         return model
+
+
+class _FieldError(ValueError):
+    """A member of the profile has the wrong dtype, shape or value."""
+
+
+def _read_profile(path: str) -> dict:
+    """The profile's members as plain Python values (vectors as float arrays), checked for kind and
+    shape; ProfileError / _FieldError say what is wrong, numpy's and zipfile's own errors pass."""
+    info = os.stat(path)
+    if not stat.S_ISREG(info.st_mode):
+        raise ProfileError(f"profile {path!r} is not a regular file")
+    if info.st_size > MAX_PROFILE_BYTES:
+        raise ProfileError(f"profile {path!r} is {info.st_size} bytes; a profile is at most {MAX_PROFILE_BYTES}")
+    loaded = np.load(path, allow_pickle=False)
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise ProfileError(f"profile {path!r} holds one {type(loaded).__name__}, not the arrays of a "
+                           "profile (.npz): not a followme profile")
+    with loaded as data:
+        missing = [key for key in _PROFILE_KEYS if key not in data.files]
+        if missing:
+            raise ProfileError(f"profile {path!r} lacks {', '.join(missing)}")
+        for member in data.zip.infolist():
+            if member.file_size > MAX_PROFILE_BYTES:
+                raise ProfileError(f"profile {path!r}: member {member.filename!r} unpacks to "
+                                   f"{member.file_size} bytes; corrupt or not a followme profile")
+        return {key: _field(key, data[key]) for key in _PROFILE_KEYS}
+
+
+def _field(key: str, value: np.ndarray):
+    """One member checked for its dtype kind and shape: a float vector, or a Python scalar."""
+    kinds = _FIELD_KINDS.get(key, _NUMBER_KINDS)
+    if not isinstance(value, np.ndarray) or value.dtype.kind not in kinds:
+        raise _FieldError(f"{key} must be of dtype kind {kinds!r}, got {getattr(value, 'dtype', type(value))}")
+    if key in _VECTOR_FIELDS:
+        if value.ndim != 1:
+            raise _FieldError(f"{key} must be a vector, got shape {value.shape}")
+        return value.astype(np.float64)
+    if value.ndim != 0:
+        raise _FieldError(f"{key} must be a scalar, got shape {value.shape}")
+    item = value.item()
+    if key in ("n_calibration", "n_threshold") and item < 0:
+        raise _FieldError(f"{key} must be >= 0, got {item}")
+    return item
 
 
 class CalibrationCollector:
