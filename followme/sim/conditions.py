@@ -22,12 +22,11 @@ import bisect
 import math
 from typing import List, Optional, Tuple
 
-from followme.core.follower.fsm import TRANSITIONS
-
 #: conditions announced by the scenario director on sim/events (the first word of the message)
 DIRECTOR_EVENTS = ("calibrated", "calibration_failed", "kill_perception", "perception_restarted")
-#: the follower's states, from its transition table
-FOLLOWER_STATES = tuple(sorted({s for key, target in TRANSITIONS.items() for s in (key[0], target)}))
+#: the follower's states as it publishes them on ``state`` (test_sim_conditions checks them against
+#: followme.core.follower.fsm; not imported from there, so the simulator does not depend on it)
+FOLLOWER_STATES = ("Follow", "Search", "Steady", "Wait")
 STATE_PREFIX = "state:"
 
 

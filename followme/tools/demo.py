@@ -2,11 +2,18 @@
 
 Each scenario is one ``roslaunch followme scenario.launch name:=<scenario> exit_when_done:=true``
 (the simulator, the real pipeline, the director that calibrates the target and the monitor that
-ends the launch when the scenario is over). Progress lines of the director and the monitor are
-printed; the full log goes to ``<output>/<scenario>/roslaunch.log``. Then ``<output>/`` gets, per
-scenario, ``paths_<scenario>.png`` and ``timeline_<scenario>.png`` and, for all,
-``metrics.json``; a one-screen summary closes the run. Exit status 1 when a scenario gave no
-metrics or missed its pass criteria.
+ends the launch when the scenario is over), in lock-step by default (the simulator's clock waits
+for perception and the gesture node after every frame, so a busy machine changes the wall time,
+not the outcome; ``--free-run`` lets the clock run at the real-time factor instead). Progress
+lines of the director, the monitor and the lock-step handshake are printed; the full log goes to
+``<output>/<scenario>/roslaunch.log``. Then ``<output>/`` gets, per scenario,
+``paths_<scenario>.png`` and ``timeline_<scenario>.png`` and, for all, ``metrics.json`` (each
+scenario's metrics with its ``launch_wall_s``); a one-screen summary closes the run. Exit status 1
+when a scenario gave no metrics or missed its pass criteria.
+
+``--repeat N`` runs each scenario N times (``<output>/<scenario>``, ``<scenario>_run2``, ...) and
+checks that every run agrees with the first within :mod:`followme.sim.repeatability`'s
+tolerances (exit status 1 otherwise): ``scripts/run_demo --scenarios follow_l --repeat 2``.
 """
 import argparse
 import json
@@ -17,34 +24,40 @@ import sys
 import time
 
 from followme.package_data import package_root
+from followme.sim import repeatability
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.plots import path_chart, timeline_chart
 from followme.sim.scenario import load_scenario
 
 PACKAGE_DIR = package_root()
 SCENARIOS = ("follow_l", "distractors")
-PROGRESS = re.compile(r"(scenario_(?:monitor|director): .*)|(\[(?:FATAL|ERROR)\].*)")
+PROGRESS = re.compile(r"(scenario_(?:monitor|director): .*)|(sim_node: lock-step: .*)|(\[(?:FATAL|ERROR)\].*)")
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 FALSE_FOLLOW_BUDGET_S = 1.0
+SLOWEST_FACTOR = 0.2     # a run gets duration / this + START_S of wall time before it is stopped
+START_S = 120.0
 
 
 def criteria(metrics):
     """The pass criteria of scenarios 1 and 2 (issue 7) -> list of failed ones (empty: pass)."""
     failed = []
     if metrics["final_distance_m"] > 2.0:
-        failed.append("final distance {:.2f} m > 2 m".format(metrics["final_distance_m"]))
+        failed.append(f"final distance {metrics['final_distance_m']:.2f} m > 2 m")
     if metrics["min_distance_m"] < metrics["d_safe_m"]:
-        failed.append("min distance {:.2f} m < d_safe {:.2f} m".format(metrics["min_distance_m"], metrics["d_safe_m"]))
+        failed.append(f"min distance {metrics['min_distance_m']:.2f} m < d_safe {metrics['d_safe_m']:.2f} m")
     if metrics["collisions"]:
-        failed.append("%d collisions" % metrics["collisions"])
+        failed.append(f"{metrics['collisions']} collisions")
     if metrics["false_follow_s"] > FALSE_FOLLOW_BUDGET_S or metrics["false_goals"]:
-        failed.append("false follow %.1f s, %d goals on a distractor" % (metrics["false_follow_s"], metrics["false_goals"]))
+        failed.append(f"false follow {metrics['false_follow_s']:.1f} s, {metrics['false_goals']} goals on a distractor")
+    lockstep = metrics.get("lockstep") or {}
+    troubled = [k for k, c in lockstep.get("consumers", {}).items() if c["timeouts"] or c["lost"]]
+    if troubled:
+        failed.append(f"not in lock-step throughout: {', '.join(troubled)} (see metrics.json lockstep)")
     return failed
 
 
-def run_scenario(name, output_dir, real_time_factor, rviz):
-    """roslaunch one scenario to its end; returns its output folder."""
-    folder = os.path.join(output_dir, name)
+def run_scenario(name, folder, args):
+    """roslaunch one scenario to its end, into ``folder``; returns its wall time (s)."""
     os.makedirs(folder, exist_ok=True)
     # a fresh run: no metrics and no calibration profile of an earlier one (the profile and its
     # calibration plot of this run are written to <folder>/profile)
@@ -52,16 +65,20 @@ def run_scenario(name, output_dir, real_time_factor, rviz):
         if os.path.exists(os.path.join(folder, stale)):
             os.remove(os.path.join(folder, stale))
     scenario = load_scenario(os.path.join(PACKAGE_DIR, "test", "scenarios", name + ".yaml"))
-    command = ["roslaunch", "followme", "scenario.launch", "name:=" + name, "exit_when_done:=true",
-               f"real_time_factor:={real_time_factor:g}", "output_dir:=" + folder,
-               "profile_dir:=" + os.path.join(folder, "profile"), "calibration_plot:=true",
-               "rviz:=" + ("true" if rviz else "false")]
-    print(f"== {name}: {scenario.duration:.0f} s of simulated time at {real_time_factor:g}x real time (log: {folder}/roslaunch.log)", flush=True)
-    limit = scenario.duration / real_time_factor + 180.0
+    command = ["roslaunch"] + (["-p", str(args.port)] if args.port else []) + [
+        "followme", "scenario.launch", "name:=" + name, "exit_when_done:=true",
+        f"real_time_factor:={args.real_time_factor:g}", "output_dir:=" + folder,
+        "profile_dir:=" + os.path.join(folder, "profile"), "calibration_plot:=true",
+        "lockstep:=" + ("false" if args.free_run else "true"), "rviz:=" + ("true" if args.rviz else "false")]
+    mode = "free-running" if args.free_run else "lock-step"
+    print(f"== {name}: {scenario.duration:.0f} s of simulated time, {mode}, at most {args.real_time_factor:g}x "
+          f"real time (log: {folder}/roslaunch.log)", flush=True)
+    limit = scenario.duration / SLOWEST_FACTOR + START_S
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{args.port}") if args.port else None
+    start = time.monotonic()
     with open(os.path.join(folder, "roslaunch.log"), "w") as log:
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                   bufsize=1)
-        start = time.monotonic()
+                                   bufsize=1, env=env)
         for line in process.stdout:
             log.write(line)
             match = PROGRESS.search(ANSI.sub("", line))
@@ -72,26 +89,34 @@ def run_scenario(name, output_dir, real_time_factor, rviz):
                 process.terminate()
                 break
         process.wait()
-    return folder
+    return time.monotonic() - start
 
 
-def report(names, output_dir):
+def load_run(folder):
+    """(metrics, ScenarioRecord) of a finished run, or None when it left no metrics."""
+    try:
+        with open(os.path.join(folder, "metrics.json")) as handle:
+            metrics = json.load(handle)
+        with open(os.path.join(folder, "timeline.json")) as handle:
+            record = ScenarioRecord.from_timeline(json.load(handle))
+    except OSError:
+        return None
+    return metrics, record
+
+
+def report(names, output_dir, walls):
     """Figures + metrics.json for the runs in ``output_dir``; returns {name: metrics or None}."""
     results = {}
     for name in names:
-        folder = os.path.join(output_dir, name)
-        try:
-            with open(os.path.join(folder, "metrics.json")) as handle:
-                metrics = json.load(handle)
-            with open(os.path.join(folder, "timeline.json")) as handle:
-                record = ScenarioRecord.from_timeline(json.load(handle))
-        except OSError:
+        run = load_run(os.path.join(output_dir, name))
+        if run is None:
             results[name] = None
             continue
+        metrics, record = run
         scenario = load_scenario(os.path.join(PACKAGE_DIR, "test", "scenarios", name + ".yaml"))
         path_chart(record, scenario, os.path.join(output_dir, f"paths_{name}.png"), metrics)
         timeline_chart(record, scenario, os.path.join(output_dir, f"timeline_{name}.png"))
-        results[name] = metrics
+        results[name] = dict(metrics, launch_wall_s=round(walls[name], 1))
     with open(os.path.join(output_dir, "metrics.json"), "w") as handle:
         json.dump({k: v for k, v in results.items() if v is not None}, handle, indent=1, sort_keys=True)
     return results
@@ -101,38 +126,71 @@ def summary(results, output_dir, wall_s):
     """The one-screen summary; returns whether every scenario passed."""
     ok = True
     print(f"\n== FollowMe demo summary ({wall_s:.0f} s wall) ==")
-    print("%-12s %8s %8s %9s %6s %8s %8s  %s" % ("scenario", "final m", "min m", "false s", "coll", "goals",
-                                                 "perc Hz", "time in state (s)"))
+    print(f"{'scenario':<12} {'final m':>8} {'min m':>8} {'false s':>9} {'coll':>6} {'goals':>8} {'perc Hz':>8} "
+          f"{'wall s':>7} {'x real':>7}  time in state (s)")
     for name, m in results.items():
         if m is None:
             ok = False
-            print("%-12s  NO METRICS: see %s/roslaunch.log" % (name, os.path.join(output_dir, name)))
+            print(f"{name:<12}  NO METRICS: see {os.path.join(output_dir, name)}/roslaunch.log")
             continue
-        states = ", ".join("{} {:.0f}".format(*kv) for kv in sorted(m["time_in_state_s"].items()))
-        print("%-12s %8.2f %8.2f %9.1f %6d %8d %8.1f  %s" % (name, m["final_distance_m"], m["min_distance_m"],
-                                                            m["false_follow_s"], m["collisions"], m["goals"],
-                                                            m["perception_hz"], states))
+        states = ", ".join(f"{k} {v:.0f}" for k, v in sorted(m["time_in_state_s"].items()))
+        factor = (m.get("lockstep") or {}).get("real_time_factor") or 0.0
+        print(f"{name:<12} {m['final_distance_m']:8.2f} {m['min_distance_m']:8.2f} {m['false_follow_s']:9.1f} "
+              f"{m['collisions']:6d} {m['goals']:8d} {m['perception_hz']:8.1f} {m['launch_wall_s']:7.0f} "
+              f"{factor:7.2f}  {states}")
         failed = criteria(m)
         ok = ok and not failed
-        print("%-12s %s" % ("", "PASS" if not failed else "FAIL: " + "; ".join(failed)))
+        print(f"{'':<12} {'PASS' if not failed else 'FAIL: ' + '; '.join(failed)}")
     print(f"figures and metrics.json in {output_dir}")
+    return ok
+
+
+def check_repeatability(names, output_dir, runs):
+    """Compare runs 2..N of every scenario with its first; print the differences; True if all agree."""
+    ok = True
+    print(f"\n== repeatability ({runs} runs each; tolerances {repeatability.TOLERANCES}, exact: "
+          f"{', '.join(repeatability.EXACT)}) ==")
+    for name in names:
+        first = load_run(os.path.join(output_dir, name))
+        for k in range(2, runs + 1):
+            other = load_run(os.path.join(output_dir, f"{name}_run{k}"))
+            if first is None or other is None:
+                ok = False
+                print(f"{name} run {k}: a run left no metrics")
+                continue
+            diffs = repeatability.differences(first[0], first[1], other[0], other[1])
+            problems = repeatability.compare(first[0], first[1], other[0], other[1])
+            ok = ok and not problems
+            print(f"{name} run 1 vs {k}: {json.dumps(diffs, sort_keys=True)}")
+            print(f"{'':<4}{'REPEATABLE' if not problems else 'DIFFERENT: ' + '; '.join(problems)}")
     return ok
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", default=os.path.join(os.getcwd(), "demo_output"), help="output folder")
-    parser.add_argument("--real-time-factor", type=float, default=2.0, help="simulated s per wall s")
+    parser.add_argument("--real-time-factor", type=float, default=2.0, help="the most simulated s per wall s")
+    parser.add_argument("--free-run", action="store_true",
+                        help="no lock-step: the clock does not wait for the pipeline")
     parser.add_argument("--rviz", action="store_true", help="open config/followme.rviz during each run")
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
+    parser.add_argument("--repeat", type=int, default=1, help="runs per scenario; > 1 checks their repeatability")
+    parser.add_argument("--port", type=int, default=0, help="ROS master port of the runs (0: ROS_MASTER_URI's)")
     args, _ros_args = parser.parse_known_args(argv)
+    if args.repeat < 1:
+        parser.error(f"--repeat must be >= 1, got {args.repeat}")
     output_dir = os.path.abspath(args.output)
     os.makedirs(output_dir, exist_ok=True)
-    start = time.monotonic()
+    start, walls = time.monotonic(), {}
     for name in args.scenarios:
-        run_scenario(name, output_dir, args.real_time_factor, args.rviz)
-    results = report(args.scenarios, output_dir)
-    return 0 if summary(results, output_dir, time.monotonic() - start) else 1
+        for k in range(1, args.repeat + 1):
+            key = name if k == 1 else f"{name}_run{k}"
+            walls[key] = run_scenario(name, os.path.join(output_dir, key), args)
+    results = report(args.scenarios, output_dir, walls)
+    ok = summary(results, output_dir, time.monotonic() - start)
+    if args.repeat > 1:
+        ok = check_repeatability(args.scenarios, output_dir, args.repeat) and ok
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -14,7 +14,8 @@
     lockstep {restarts: n}: the run was in lock-step throughout (the simulator's counts in
         metrics.lockstep: every consumer live at the end, no timeout, none lost, ``restarts``
         respawns of perception), and every scripted gesture was shown (no condition missing).
-``~timeout`` (wall s): how long to wait for the metrics.
+``~timeout`` (wall s, 570): how long to wait for the metrics (in lock-step a loaded machine runs the
+scenario slower, never differently: the .test files' time-limit is 600 s).
 """
 import json
 import math
@@ -37,7 +38,7 @@ class ScenarioTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_scenario")
         cls.checks = rospy.get_param("~checks", {})
-        msg = rospy.wait_for_message("/followme/sim/metrics", String, timeout=float(rospy.get_param("~timeout", 240)))
+        msg = rospy.wait_for_message("/followme/sim/metrics", String, timeout=float(rospy.get_param("~timeout", 570)))
         data = json.loads(msg.data)
         cls.metrics = data["metrics"]
         with open(os.path.join(data["output_dir"], "timeline.json")) as handle:

@@ -22,8 +22,13 @@ def shown(timeline, times):
     return [timeline.gesture_at(t) for t in times]
 
 
+def test_follower_states_are_the_state_machines():
+    from followme.core.follower import fsm
+    states = {s for (state, _outcome), target in fsm.TRANSITIONS.items() for s in (state, target)}
+    assert set(FOLLOWER_STATES) == states
+
+
 def test_condition_names():
-    assert FOLLOWER_STATES == ("Follow", "Search", "Steady", "Wait")
     assert event_condition("calibrated lambda=1.2 samples=60") == "calibrated"
     assert event_condition("calibration_failed: no person") == "calibration_failed"
     assert state_condition("Follow") == "state:Follow" == check_condition("state:Follow")

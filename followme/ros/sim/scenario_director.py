@@ -1,8 +1,10 @@
 """scenario_director: calibrates the target at the start of a scenario and runs scripted faults.
 
-At scenario time 0 (the simulator starts its world once perception serves ``calibrate``) it
-calls perception's real ``calibrate`` service with ``~calibration_samples`` frames, while the
-scenario keeps the target alone in front of the robot. Then it carries out ``~events`` at their
+At scenario time ``~calibrate_at`` (the simulator starts its world once perception serves
+``calibrate``; in lock-step its clock passes the first frame only once every consumer answered
+it, so no re-sent start-up frame is a calibration sample) it calls perception's real
+``calibrate`` service with ``~calibration_samples`` frames, while the scenario keeps the target
+alone in front of the robot. Then it carries out ``~events`` at their
 simulated times. Everything it does is announced on ``sim/events``, for the monitor and for the
 simulator's gestures that wait for a condition (:mod:`followme.sim.conditions`: the first word
 of an announcement is its condition).
@@ -44,6 +46,7 @@ GONE_TIMEOUT_S = 30.0       # wall s for a killed perception's connection to clo
 #: Every ``~param`` of the node: the single source of defaults.
 PARAMETERS = (
     Param("calibration_samples", 20, int, "frames of the target alone for the calibrate call", low=3),
+    Param("calibrate_at", 0.5, doc="s of simulated time at which the calibrate call starts", low=0.0),
     Param("perception_node", "/followme/perception", str, "the node kill_perception kills"),
     Param("profile_path", "", str, "perception's profile; checked to exist before a kill", allow_empty=True),
     Param("events", [], list, "scripted faults [{t, action}], t in simulated s; actions: " + ", ".join(ACTIONS)),
@@ -71,7 +74,7 @@ class ScenarioDirector:
     """Calibration at the start, then the scripted events."""
 
     def __init__(self, params):
-        self.samples = params["calibration_samples"]
+        self.samples, self.calibrate_at = params["calibration_samples"], params["calibrate_at"]
         self.perception = params["perception_node"]
         self.profile_path = params["profile_path"]
         self.events = parse_events(params["events"])
@@ -90,8 +93,8 @@ class ScenarioDirector:
 
     def calibrate(self):
         rospy.wait_for_service("calibrate")
-        while not rospy.is_shutdown() and rospy.get_time() <= 0.0:   # the world has started
-            rospy.sleep(0.05)
+        while not rospy.is_shutdown() and rospy.get_time() < max(self.calibrate_at, 1e-3):   # the world runs
+            rospy.sleep(0.02)
         response = rospy.ServiceProxy("calibrate", Calibrate)(samples=self.samples, duration=0.0)
         if response.success:
             self.announce(f"calibrated lambda={response.threshold:.3f} samples={response.samples} "
