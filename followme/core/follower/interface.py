@@ -126,7 +126,7 @@ class FollowerConfig:
     search_view_range: float = 4.0
     search_clearance: float = 0.3
     search_look_time: float = 1.5
-    search_max_uncertainty: float = 3.0
+    search_max_uncertainty: float = 5.0
     prediction_horizon: float = 6.0
     prediction_keep: float = 60.0
 

@@ -11,8 +11,9 @@ the prediction stays put), and the position covariance grows as the filter's own
 With an :class:`followme.core.follower.occupancy.OccupancyGrid` the predicted path does not go
 through walls: it is walked in half-cell steps; where the next step would enter an occupied cell
 the walker turns by the smallest of +-45, +-90 degrees that is free (at equal turns, toward the
-longer free run: a person at a corridor's end turns into the open side), and stops when none is.
-The distance walked is the same as on the straight path (speed * time).
+longer free run: a person at a corridor's end turns into the open side), never more than 90
+degrees away from the original heading (a person does not walk back the way they came), and stops
+when no turn is free. The distance walked is the same as on the straight path (speed * time).
 """
 import math
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from followme.core.checks import check_number, check_point, check_positive
+from followme.core.checks import check_number, check_point, check_positive, wrap_angle
 from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.target.filter import TargetFilter
 
@@ -53,11 +54,13 @@ class TargetPredictor:
     """Constant-velocity prediction of the target, kept ``keep`` seconds after the last update.
 
     ``horizon``: seconds the mean keeps moving after the last update; ``process_noise`` (m^2/s^3)
-    and ``measurement_noise`` (m) as in :class:`TargetFilter` (the measurements are already
-    filtered positions, hence the small default noise).
+    and ``measurement_noise`` (m) as in :class:`TargetFilter`. The measurements are already
+    filtered positions, hence the small measurement noise; the process noise is a tenth of
+    perception's (0.5, tuned for 15 Hz tracking): over a search's seconds a walking person's
+    velocity changes little, and 0.05 gives about 1.5 m std 5 s after the last sighting.
     """
 
-    def __init__(self, keep: float = 60.0, horizon: float = 8.0, process_noise: float = 0.5,
+    def __init__(self, keep: float = 60.0, horizon: float = 6.0, process_noise: float = 0.05,
                  measurement_noise: float = 0.05, initial_velocity_std: float = 1.0) -> None:
         self.keep = check_positive("keep", keep)
         self.horizon = check_number("horizon", horizon, low=0.0)
@@ -109,6 +112,7 @@ def walk(grid: OccupancyGrid, start: Sequence[float], heading: float, length: fl
     occupied cell (turns as in the module docstring). Returns ``(points, blocked)``: the start,
     each turning point and the end; ``blocked`` when the walk stopped short at a wall."""
     step = grid.resolution / 2.0
+    original = heading
     position = np.asarray(start, dtype=np.float64)
     points = [position.copy()]
     walked, blocked = 0.0, False
@@ -120,7 +124,7 @@ def walk(grid: OccupancyGrid, start: Sequence[float], heading: float, length: fl
             position = position + advance * np.array([math.cos(heading), math.sin(heading)])
             walked += advance
             continue
-        turned = _turn(grid, position, heading, ahead, step)
+        turned = _turn(grid, position, heading, ahead, step, original)
         if turned is None:
             # go as close to the wall as the free run allows, then stop
             if run > 0:
@@ -134,9 +138,12 @@ def walk(grid: OccupancyGrid, start: Sequence[float], heading: float, length: fl
     return points, blocked
 
 
-def _turn(grid: OccupancyGrid, position: np.ndarray, heading: float, ahead: float, step: float) -> Optional[float]:
+def _turn(grid: OccupancyGrid, position: np.ndarray, heading: float, ahead: float, step: float,
+          original: float) -> Optional[float]:
     for turn in TURNS:
-        runs = {sign: grid.free_run(position, heading + sign * turn, ahead, step) for sign in (1.0, -1.0)}
+        signs = [sign for sign in (1.0, -1.0)
+                 if abs(wrap_angle(heading + sign * turn - original)) <= math.pi / 2 + 1e-9]
+        runs = {sign: grid.free_run(position, heading + sign * turn, ahead, step) for sign in signs}
         open_sides = [sign for sign, run in runs.items() if run >= ahead - 1e-9]
         if open_sides:
             best = max(open_sides, key=lambda sign: grid.free_run(position, heading + sign * turn, 4 * ahead, step))

@@ -110,7 +110,7 @@ def lookout_goal(grid: OccupancyGrid, prediction: MotionPrediction, robot: Seque
     start = check_point("start", start, 2)
     target = np.asarray(prediction.position, dtype=np.float64)
     reach = math.hypot(*(target - robot[:2]))
-    if limits.d_safe < reach <= limits.view_range and grid.line_of_sight(robot[:2], target):
+    if reach <= limits.view_range and grid.line_of_sight(robot[:2], target):
         return None
     points = _candidates(grid, target, limits.view_range, limits, people, start)
     if points.size == 0:

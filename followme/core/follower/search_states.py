@@ -114,7 +114,8 @@ class LastSeen(GoTo):
             return None, "the target was never seen"
         if navigation.distance(robot, last) <= userdata.config.search_goal_tolerance:
             return None, "already at the last seen position"
-        prediction = _prediction(userdata, now)
+        # face where the target is predicted to be when the robot gets there
+        prediction = _prediction(userdata, now + navigation.distance(robot, last) / userdata.config.search_speed)
         facing = None if prediction is None or prediction.position == tuple(last) else prediction.position
         goal = search.last_seen_goal(userdata.grid, last, facing, robot, self.context.start, _limits(userdata),
                                      observation.people)

@@ -1,0 +1,94 @@
+"""followme.core.follower.search: last-seen and look-out goals on a real grid, d_safe from people."""
+import math
+
+import pytest
+from test_search_prediction import l_corridor
+
+from followme.core.follower import search
+from followme.core.follower.prediction import MotionPrediction
+
+LIMITS = search.SearchLimits(d_safe=1.0, clearance=0.3, max_distance=8.0, view_range=4.0)
+ROBOT = (1.0, 0.8, 0.0)             # in corridor A, facing +x
+START = ROBOT[:2]
+
+
+def predicted(position, std=0.5):
+    return MotionPrediction(0.0, position, std, (0.0, 1.0), (position,), False, 2.0)
+
+
+def test_last_seen_goal_is_there_facing_the_prediction():
+    grid = l_corridor()
+    goal = search.last_seen_goal(grid, (4.0, 0.8), (5.2, 3.0), ROBOT, START, LIMITS)
+    assert math.dist(goal[:2], (4.0, 0.8)) <= 0.1
+    assert goal[2] == pytest.approx(math.atan2(3.0 - goal[1], 5.2 - goal[0]), abs=1e-6)
+    assert grid.clearance(goal[:2]) >= LIMITS.clearance
+    # no facing point: the direction of travel
+    goal = search.last_seen_goal(grid, (4.0, 0.8), None, ROBOT, START, LIMITS)
+    assert goal[2] == pytest.approx(0.0, abs=0.1)
+
+
+def test_last_seen_next_to_a_wall_moves_out_to_the_clearance():
+    grid = l_corridor()
+    goal = search.last_seen_goal(grid, (3.0, 0.05), None, ROBOT, START, LIMITS)
+    assert grid.clearance(goal[:2]) >= LIMITS.clearance
+    assert math.dist(goal[:2], (3.0, 0.05)) < 0.5
+
+
+def test_last_seen_goal_keeps_d_safe_from_people():
+    grid = l_corridor()
+    person = (4.2, 0.8)
+    goal = search.last_seen_goal(grid, (4.0, 0.8), None, ROBOT, START, LIMITS, [person])
+    assert math.dist(goal[:2], person) > LIMITS.d_safe
+    # people all around the last seen spot: no goal
+    crowd = [(4.0 + dx, 0.8 + dy) for dx in (-0.8, 0.0, 0.8) for dy in (-0.5, 0.5)]
+    assert search.last_seen_goal(grid, (4.0, 0.8), None, ROBOT, START, LIMITS, crowd) is None
+
+
+def test_last_seen_beyond_max_distance_gives_no_goal():
+    grid = l_corridor()
+    limits = search.SearchLimits(d_safe=1.0, max_distance=2.0)
+    assert search.last_seen_goal(grid, (5.0, 0.8), None, ROBOT, START, limits) is None
+
+
+def test_lookout_around_the_corner_sees_the_prediction_from_the_nearest_pose():
+    grid = l_corridor()
+    target = (5.2, 4.0)                                  # up corridor B, out of sight from corridor A's start
+    assert not grid.line_of_sight(ROBOT[:2], target)
+    goal = search.lookout_goal(grid, predicted(target), ROBOT, START, LIMITS)
+    assert grid.line_of_sight(goal[:2], target)
+    assert LIMITS.d_safe < math.dist(goal[:2], target) <= LIMITS.view_range
+    assert grid.clearance(goal[:2]) >= LIMITS.clearance
+    assert goal[2] == pytest.approx(math.atan2(target[1] - goal[1], target[0] - goal[0]))
+    # the nearest such pose: in corridor A, peeking past the corner (4.4, 1.6), not up in corridor B
+    assert goal[1] < 1.6 and math.dist(goal[:2], (4.4, 1.6)) < 1.5
+
+
+def test_lookout_keeps_d_safe_from_people_and_the_target():
+    grid = l_corridor()
+    target = (5.2, 4.0)
+    free = search.lookout_goal(grid, predicted(target), ROBOT, START, LIMITS)
+    goal = search.lookout_goal(grid, predicted(target), ROBOT, START, LIMITS, [free[:2]])
+    assert math.dist(goal[:2], free[:2]) > LIMITS.d_safe
+    assert grid.line_of_sight(goal[:2], target)
+
+
+def test_no_lookout_when_the_prediction_is_in_view_or_out_of_reach():
+    grid = l_corridor()
+    assert search.lookout_goal(grid, predicted((3.5, 0.8)), ROBOT, START, LIMITS) is None
+    limits = search.SearchLimits(d_safe=1.0, max_distance=1.5)
+    assert search.lookout_goal(grid, predicted((5.2, 4.0)), ROBOT, START, limits) is None
+
+
+def test_reached_and_clear_of_people():
+    assert search.reached((1.0, 1.0, 0.0), (1.2, 1.0, 3.0), 0.3)
+    assert not search.reached((1.0, 1.0, 0.0), (1.5, 1.0, 0.0), 0.3)
+    assert not search.reached(None, (1.0, 1.0, 0.0), 0.3)
+    assert search.clear_of_people((0.0, 0.0), [(2.0, 0.0)], 1.0)
+    assert not search.clear_of_people((0.0, 0.0), [(2.0, 0.0), (0.5, 0.5)], 1.0)
+
+
+def test_limits_are_checked_by_name():
+    with pytest.raises(ValueError, match="view_range"):
+        search.SearchLimits(d_safe=2.0, view_range=1.5)
+    with pytest.raises(ValueError, match="clearance"):
+        search.SearchLimits(d_safe=1.0, clearance=0.0)

@@ -1,0 +1,248 @@
+"""Search's sub-steps (followme.core.follower.search_states) edge by edge, with a fake clock and a real map.
+
+The map is the L corridor of test_search_prediction: corridor A along x (y 0..1.6), corridor B up
+from its end (x 4.4..6). The target walks along A at 1 m/s and is lost at (4.0, 0.8): its
+prediction turns up corridor B, out of sight from corridor A's start.
+"""
+import dataclasses
+import logging
+import math
+
+import pytest
+from test_search_prediction import l_corridor
+
+from followme.core.follower import fsm, interface
+from followme.core.follower.interface import CancelGoal, Observation, Rotate, SendGoal, Stop
+from followme.core.follower.search_states import SEARCH_TRANSITIONS
+
+CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5, search_step_angle=math.pi / 2,
+                                  search_step_period=1.0, search_goal_timeout=10.0, search_max_time=30.0,
+                                  search_look_time=1.0, search_goal_tolerance=0.3)
+ROBOT = (1.0, 0.8, 0.0)
+LOGGER = "followme.core.follower.fsm"
+#: the edges the two runs below take: together, every row of SEARCH_TRANSITIONS
+MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Lookout", "arrived"), ("Look", "done"), ("Sweep", "done")}
+NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Lookout", "skip")}
+
+
+class FakeClock:
+    def __init__(self):
+        self.now = 100.0
+
+    def tick(self, dt=0.1):
+        self.now += dt
+        return self.now
+
+
+@pytest.fixture
+def clock():
+    return FakeClock()
+
+
+def machine_for(config=CONFIG, grid=True):
+    machine = fsm.FollowerStateMachine(config)
+    machine.set_map(l_corridor() if grid else None)
+    return machine
+
+
+def unseen(robot=ROBOT, people=(), gesture=None):
+    return Observation(target=(4.0, 0.8), target_valid=False, robot_pose=robot, people=tuple(people),
+                       gesture=gesture)
+
+
+def follow_and_lose(machine, clock, robot=ROBOT):
+    """Follow the target walking (2, 0.8) -> (4, 0.8) at 1 m/s; 2 s without it, lost: that step's actions."""
+    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=robot, gesture="follow",
+                             target_stamp=clock.now), clock.tick())
+    for i in range(1, 21):
+        t = clock.tick()
+        machine.step(Observation(target=(2.0 + 0.1 * i, 0.8), target_valid=True, robot_pose=robot,
+                                 target_stamp=t), t)
+    assert machine.current == "Follow"
+    return machine.step(unseen(robot), clock.tick(2.0))
+
+
+def edges(caplog):
+    """The (sub-step, outcome) edges logged, e.g. "Search/LastSeen -> Lookout on skip: no map"."""
+    found = set()
+    for message in caplog.messages:
+        if message.startswith("Search/") and " -> " in message:
+            name, rest = message[len("Search/"):].split(" -> ", 1)
+            found.add((name, rest.split(" on ", 1)[1].split(":", 1)[0]))
+        elif message.startswith("Search -> Steady on give_up"):
+            found.add(("Sweep", "done"))
+    return found
+
+
+def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_and_sweeps(clock, caplog):
+    machine = machine_for()
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = follow_and_lose(machine, clock)
+        assert machine.current == "Search" and machine.substate == "LastSeen"
+        assert actions[:2] == [CancelGoal(), Stop()] and isinstance(actions[2], SendGoal)
+        last_seen = actions[2]
+        assert math.dist((last_seen.x, last_seen.y), (4.0, 0.8)) <= 0.15
+        assert last_seen.yaw > 0.3                       # faces the prediction, up corridor B
+        # on the way: nothing new
+        assert machine.step(unseen((2.5, 0.8, 0.0)), clock.tick()) == []
+        # arrived at the last seen spot: the look-out goal
+        here = (last_seen.x, last_seen.y, last_seen.yaw)
+        actions = machine.step(unseen(here), clock.tick())
+        assert machine.substate == "Lookout" and len(actions) == 1 and isinstance(actions[0], SendGoal)
+        lookout = actions[0]
+        prediction = machine.userdata.predictor.predict(clock.now, machine.userdata.grid)
+        assert machine.userdata.grid.line_of_sight((lookout.x, lookout.y), prediction.position) or \
+            prediction.position[1] > 1.6
+        assert (lookout.x, lookout.y) != pytest.approx((last_seen.x, last_seen.y), abs=0.3)
+        # arrived at the look-out 4 s later, facing +x: turn to the prediction (now up corridor B)
+        there = (lookout.x, lookout.y, 0.0)
+        assert machine.step(unseen((lookout.x - 0.5, lookout.y, 0.0)), clock.tick(4.0)) == []
+        actions = machine.step(unseen(there), clock.tick())
+        assert machine.substate == "Look" and len(actions) == 1 and isinstance(actions[0], Rotate)
+        prediction = machine.userdata.predictor.predict(clock.now, machine.userdata.grid)
+        bearing = math.atan2(prediction.position[1] - there[1], prediction.position[0] - there[0])
+        assert actions[0].yaw == pytest.approx(bearing, abs=1e-6)
+        # looking: the look time plus the turn's time, then the sweep starts
+        looked = there[:2] + (bearing,)
+        assert machine.step(unseen(looked), clock.tick(0.5)) == []
+        actions = []
+        for _ in range(40):
+            actions = machine.step(unseen(looked), clock.tick(0.1))
+            if machine.substate == "Sweep":
+                break
+        assert machine.substate == "Sweep" and len(actions) == 1 and isinstance(actions[0], Rotate)
+        # the sweep: a full turn, then Steady
+        for _ in range(100):
+            actions = machine.step(unseen(looked), clock.tick(0.5))
+            if machine.current != "Search":
+                break
+        assert machine.current == "Steady" and actions == [CancelGoal(), Stop()]
+    assert edges(caplog) == MOVING_RUN_EDGES
+    assert "Search -> Steady on give_up: full turn without the target" in caplog.text
+
+
+def test_without_a_map_the_search_is_the_in_place_sweep_on_the_same_step(clock, caplog):
+    machine = machine_for(grid=False)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = follow_and_lose(machine, clock)
+    assert edges(caplog) == NO_MAP_RUN_EDGES
+    assert machine.substate == "Sweep"
+    assert actions[:2] == [CancelGoal(), Stop()] and len(actions) == 3 and isinstance(actions[2], Rotate)
+    assert "Search/LastSeen -> Lookout on skip: no map" in caplog.text
+    assert "Search/Lookout -> Sweep on skip: no map" in caplog.text
+
+
+def test_moving_search_off_is_the_in_place_sweep_even_with_a_map(clock):
+    machine = machine_for(dataclasses.replace(CONFIG, moving_search=False))
+    actions = follow_and_lose(machine, clock)
+    assert machine.substate == "Sweep" and isinstance(actions[-1], Rotate)
+
+
+def test_no_robot_pose_sweeps_without_a_heading(clock):
+    machine = machine_for()
+    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT, gesture="follow"),
+                 clock.tick())
+    actions = machine.step(unseen(robot=None), clock.tick())
+    assert machine.substate == "Sweep" and actions[-1] == Rotate(math.pi / 2, None)
+
+
+@pytest.mark.parametrize("substate_steps", [0, 1])
+def test_re_identification_cancels_the_search_at_once(clock, caplog, substate_steps):
+    machine = machine_for()
+    actions = follow_and_lose(machine, clock)
+    if substate_steps:
+        goal = actions[-1]
+        machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
+        assert machine.substate == "Lookout"
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(Observation(target=(5.0, 3.0), target_valid=True, robot_pose=ROBOT), clock.tick())
+    assert machine.current == "Follow" and machine.substate is None
+    assert actions[:2] == [CancelGoal(), Stop()] and isinstance(actions[2], SendGoal)
+    assert "Search -> Follow on found: target re-identified" in caplog.text
+
+
+def test_a_position_alone_at_the_prediction_is_not_a_re_confirmation(clock):
+    machine = machine_for()
+    follow_and_lose(machine, clock)
+    prediction = machine.userdata.predictor.predict(clock.now, machine.userdata.grid)
+    observation = Observation(target=prediction.position, target_valid=False, robot_pose=ROBOT)
+    machine.step(observation, clock.tick())
+    assert machine.current == "Search"
+
+
+def test_wait_during_the_moving_search_cancels_and_waits(clock):
+    machine = machine_for()
+    follow_and_lose(machine, clock)
+    assert machine.step(unseen(gesture="wait"), clock.tick()) == [CancelGoal(), Stop()]
+    assert machine.current == "Wait"
+
+
+def test_a_goal_not_reached_in_time_is_cancelled_and_the_next_step_taken(clock, caplog):
+    machine = machine_for(dataclasses.replace(CONFIG, search_goal_timeout=2.0, search_max_uncertainty=20.0))
+    follow_and_lose(machine, clock)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        assert machine.step(unseen(), clock.tick(1.9)) == []
+        actions = machine.step(unseen(), clock.tick(0.1))
+    assert machine.substate == "Lookout"
+    assert actions[0] == CancelGoal() and isinstance(actions[1], SendGoal)
+    assert "Search/LastSeen -> Lookout on skip: last seen position not reached in 2.0 s" in caplog.text
+    # ... and a prediction grown too uncertain gives no look-out: the sweep
+    machine = machine_for(dataclasses.replace(CONFIG, search_goal_timeout=20.0))
+    follow_and_lose(machine, clock)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(unseen(), clock.tick(20.0))
+    assert machine.substate == "Sweep" and actions[0] == CancelGoal()
+    assert "Search/Lookout -> Sweep on skip: prediction too uncertain" in caplog.text
+
+
+def test_the_search_time_limit_ends_the_moving_part(clock, caplog):
+    machine = machine_for(dataclasses.replace(CONFIG, search_max_time=3.0, search_goal_timeout=10.0))
+    follow_and_lose(machine, clock)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(unseen(), clock.tick(3.0))
+    assert machine.substate == "Sweep"
+    assert actions[0] == CancelGoal() and isinstance(actions[-1], Rotate)
+    assert "Search/Lookout -> Sweep on skip: search time used up" in caplog.text
+
+
+def test_a_person_near_the_goal_moves_the_goal_away_from_them(clock, caplog):
+    machine = machine_for()
+    goal = follow_and_lose(machine, clock)[-1]
+    person = (goal.x + 0.3, goal.y)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(unseen(people=[person]), clock.tick())
+    assert len(actions) == 1 and isinstance(actions[0], SendGoal)
+    assert math.dist((actions[0].x, actions[0].y), person) > CONFIG.d_safe
+    assert "a person came within d_safe of the goal" in caplog.text
+    # the same person, still there: no new goal
+    assert machine.step(unseen(people=[person]), clock.tick()) == []
+
+
+def test_people_everywhere_near_the_goal_skip_it(clock, caplog):
+    machine = machine_for()
+    goal = follow_and_lose(machine, clock)[-1]
+    crowd = [(goal.x + dx, goal.y + dy) for dx in (-0.9, 0.0, 0.9) for dy in (-0.6, 0.6)]
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(unseen(people=crowd), clock.tick())
+    assert actions[0] == CancelGoal()
+    assert machine.substate in ("Lookout", "Sweep")
+    assert "Search/LastSeen -> Lookout on skip: a person within d_safe of the last seen position" in caplog.text
+
+
+def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, caplog):
+    machine = machine_for()
+    # a target standing still at (4, 0.8): the prediction stays there, seen from anywhere in corridor A
+    machine.step(Observation(target=(4.0, 0.8), target_valid=True, robot_pose=ROBOT, gesture="follow",
+                             target_stamp=clock.now), clock.tick())
+    for _ in range(20):
+        t = clock.tick()
+        machine.step(Observation(target=(4.0, 0.8), target_valid=True, robot_pose=ROBOT, target_stamp=t), t)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        goal = machine.step(unseen(), clock.tick())[-1]
+        actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
+    assert machine.substate == "Sweep" and isinstance(actions[-1], Rotate)
+    assert "Search/Lookout -> Sweep on skip: no look-out pose" in caplog.text
+
+
+def test_the_two_runs_take_every_search_edge():
+    assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES == set(SEARCH_TRANSITIONS)
