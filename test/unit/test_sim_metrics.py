@@ -113,3 +113,14 @@ def test_after_a_change_seen_fraction_counts_only_frames_with_the_target_visible
     assert m["time_in_state_s"] == {"Steady": 2.0, "Follow": 6.5, "Search": 1.5}
     assert "seen_fraction_after" not in record.metrics(d_safe=1.26)
     assert record.metrics(d_safe=1.26, after=11.0)["seen_fraction_after"] is None
+
+
+def test_gesture_intervals_come_from_the_ground_truth():
+    r = ScenarioRecord()
+    for i in range(10):                                   # t = 0..0.9 s; person 1 shows follow at 0.3..0.6
+        sample = truth(0.1 * i, (0.0, 0.0), (2.0, 0.0), (4.0, 0.0))
+        sample["people"][0]["gesture"] = "follow" if 3 <= i < 7 else None
+        sample["people"][1]["gesture"] = "wait" if i >= 8 else None
+        r.add_truth(sample)
+    assert r.gesture_intervals() == [(pytest.approx(0.3), pytest.approx(0.7), "follow", 1),
+                                     (pytest.approx(0.8), pytest.approx(0.9), "wait", 2)]

@@ -119,8 +119,8 @@ PARAMETERS = (
     Param("replan_period", 0.5, doc="s", positive=True),
     Param("blocked_timeout", 2.0, doc="s without a path before a goal aborts", positive=True),
     Param("cmd_vel_timeout", 0.5, doc="s a cmd_vel lasts (used only while no goal is active)", positive=True),
-    Param("keypoints", share_path("data", "gestures", "keypoint.csv"), str,
-          "keypoint CSV of the scripted gestures' landmark rows"),
+    Param("keypoints", "", str, "keypoint CSV of the scripted gestures' landmark rows ('': the package's "
+          "data/gestures/keypoint.csv)", allow_empty=True),
     Param("map_frame", "map", str, "tf frame"),
     Param("odom_frame", "odom", str, "tf frame"),
     Param("base_frame", "base_link", str, "tf frame"),
@@ -205,7 +205,7 @@ class SimNode:
         self.bank = None
         if any(person.gestures for person in self.scenario.people):
             try:
-                self.bank = KeypointBank(p["keypoints"], p["seed"])
+                self.bank = KeypointBank(p["keypoints"] or share_path("data", "gestures", "keypoint.csv"), p["seed"])
             except ValueError as exc:
                 raise ValueError(f"~keypoints (the scenario scripts gestures): {exc}") from exc
         self.frames = {name: p[name] for name in
