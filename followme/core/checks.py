@@ -3,8 +3,9 @@
 Every core module validates its arguments with these, so the messages read the same everywhere
 (``"<name> must be ..., got <value>"``, ValueError naming the argument). Pure Python + numpy.
 """
+import inspect
 import math
-from typing import Optional, Sequence, TypeVar, Union
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence, TypeVar, Union
 
 import numpy as np
 
@@ -73,3 +74,23 @@ def check_point(name: str, point: Sequence[float], size: int) -> np.ndarray:
     if array.dtype.kind not in "iuf" or has_bool or array.size != size or not np.isfinite(array).all():
         raise ValueError(f"{name} must be {size} finite numbers, got {point!r}")
     return array.astype(float).reshape(-1)
+
+
+def check_keywords(name: str, factory: Callable[..., Any], params: Mapping[str, Any]) -> Dict[str, Any]:
+    """``params`` as a dict when ``factory(**params)`` would bind; ValueError naming ``name`` and the
+    unknown or missing keyword otherwise (a backend's ``*_params`` from a YAML file, say), so that
+    a typo is a configuration error rather than a TypeError from deep inside a constructor."""
+    if not isinstance(params, Mapping) or not all(isinstance(key, str) for key in params):
+        raise ValueError(f"{name} must be a dict of keyword arguments, got {params!r}")
+    signature = inspect.signature(factory)
+    accepted = [p.name for p in signature.parameters.values()
+                if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    try:
+        signature.bind(**params)
+    except TypeError as exc:
+        unknown = sorted(set(params) - set(accepted))
+        if unknown and not any(p.kind == p.VAR_KEYWORD for p in signature.parameters.values()):
+            raise ValueError(f"{name}: unknown parameter {', '.join(map(repr, unknown))}; valid: "
+                             f"{', '.join(accepted)}") from None
+        raise ValueError(f"{name}: {exc}") from None
+    return dict(params)

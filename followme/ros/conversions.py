@@ -65,6 +65,17 @@ def roi_from_box(box, width, height):
                             do_rectify=False)
 
 
+def finite_pose(pose):
+    """``(x, y, z)`` of a geometry_msgs/Pose whose seven numbers are all finite; ValueError naming the others."""
+    numbers = {"position.x": pose.position.x, "position.y": pose.position.y, "position.z": pose.position.z,
+               "orientation.x": pose.orientation.x, "orientation.y": pose.orientation.y,
+               "orientation.z": pose.orientation.z, "orientation.w": pose.orientation.w}
+    bad = [f"{name} = {value!r}" for name, value in numbers.items() if not math.isfinite(value)]
+    if bad:
+        raise ValueError(f"pose has non-finite numbers: {', '.join(bad)}")
+    return pose.position.x, pose.position.y, pose.position.z
+
+
 def yaw_quaternion(yaw):
     """A geometry_msgs/Quaternion of a rotation by ``yaw`` about z."""
     return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))

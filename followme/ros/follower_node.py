@@ -6,14 +6,35 @@ perception_node publishes ``target_pose`` only while its filter is valid (``t_ex
 re-identification), stamped with the frame it comes from; a pose older than ``~target_timeout``
 (perception stopped, or lost the target) counts as no target.
 
+No message makes the robot move wrongly (README "What the nodes do with bad input"):
+
+* a ``target_pose`` with a non-finite number, a zero stamp, a stamp more than ``~stamp_tolerance``
+  in the future, older than ``~target_timeout`` or older than the last one, or in a frame with no
+  transform, and an unknown ``gesture``, are rejected at the subscriber, counted and named on
+  /diagnostics (followme.core.time_sanity is the stamp rule);
+* the control tick cannot die: any exception in it cancels the goal, stops the base (a zero
+  Twist when one is configured), restarts the state machine in Steady (the robot does not resume
+  on its own: show follow again), is logged at ERROR (throttled) and shown as ERROR on
+  /diagnostics; the next tick runs as usual. A goal that is not finite never reaches move_base;
+* a jump back of the ROS clock (simulated time restarted, a bag looped) does the same without
+  the ERROR, as tf2 clears its buffer: every time-based memory of the node is void.
+
 ROS interface
 -------------
 Subscribed:
     target_pose (geometry_msgs/PoseStamped): the filtered target position, stamped with the
         camera frame it was estimated for; a pose in another frame than ``~map_frame`` is transformed with tf2, or
-        rejected with a throttled warning. A zero stamp is rejected.
-    gesture (std_msgs/String): "follow" or "wait" (anything else is ignored with a warning).
+        rejected. Rejected (throttled warning, counted on diagnostics): non-finite numbers, a zero,
+        future, stale or out-of-order stamp.
+    gesture (std_msgs/String): "follow" or "wait" (case and surrounding blanks ignored); anything
+        else is rejected the same way.
     tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
+    ``~map_topic`` (nav_msgs/OccupancyGrid, latched; default /map): the map for the moving search (a
+        map in another frame than ``~map_frame`` is rejected). Without one the search is the in-place
+        sweep, and /diagnostics says so.
+    persons (visualization_msgs/MarkerArray, ``~map_frame``): perception's people (the CYLINDER
+        markers); every search goal keeps d_safe from them (markers older than ``~people_timeout``
+        are forgotten).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
     safety_circle (visualization_msgs/Marker): a line strip of radius d_safe around the robot in
@@ -21,34 +42,42 @@ Published:
     ``~cmd_vel_topic`` (geometry_msgs/Twist): only with ``~stop_with_zero_twist`` (a zero twist
         on each stop) or ``~search_with_cmd_vel`` (the search rotation).
     /diagnostics (diagnostic_msgs/DiagnosticArray): "followme: follower" with the state,
-        move_base connection, last goal, result and feedback, failures, tf and target age.
+        move_base connection, last goal, result and feedback, failures, tf and target age, rejected
+        inputs and control-tick faults (ERROR for 10 s after a fault).
 Actions:
     ``~move_base_action`` (move_base_msgs/MoveBaseAction, client): goals in ``~map_frame``.
 Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~name``); read once
     at start, a bad value is fatal. config/follower.yaml holds only deployment overrides. ``~t_exp``
     is perception's target expiration (default :data:`followme.core.target.filter.T_EXP_DEFAULT`):
     launch/followme.launch passes one value to both nodes.
+Search (followme.core.follower.search_states): with a map, first to where the target was last seen,
+    then to a look-out with line of sight to its predicted position (its track, kept while lost,
+    never through walls), turning to look, then the in-place sweep, then Steady; a re-identification
+    cancels it at once. ``~search_*`` and ``~prediction_*`` are its limits.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """
 import math
 import threading
 
-import diagnostic_msgs.msg
 import diagnostic_updater
 import rospy
 import tf2_geometry_msgs  # noqa: F401 (registers PoseStamped with tf2's transform)
 import tf2_ros
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import Point, PoseStamped, Twist
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from std_msgs.msg import ColorRGBA, String
-from visualization_msgs.msg import Marker
+from visualization_msgs.msg import Marker, MarkerArray
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, interface, navigation
+from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.target.filter import T_EXP_DEFAULT
-from followme.ros.conversions import quaternion_yaw
+from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, StampGuard, check_stamp
+from followme.ros.bad_input import InputRejections, StepFaults, quote, summarise
+from followme.ros.conversions import finite_pose, quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
@@ -66,11 +95,14 @@ PARAMETERS = (
     Param("t_exp", T_EXP_DEFAULT, doc="s, perception's target expiration (for d_safe); followme.launch "
           "passes one value to both nodes", low=0.1, high=30.0),
     Param("target_timeout", 1.0, doc="s, a target_pose older than this counts as no target (then Search)",
-          positive=True),
+          positive=True, high=10.0),
+    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s, a target_pose stamped further ahead of this "
+          "node's clock is rejected (clock skew between machines)", low=0.0, high=10.0),
     Param("v_max", 0.3, doc="m/s, the base's maximum speed (set move_base's max_vel_x to match)",
           low=0.05, high=2.0),
     Param("safety_factor", navigation.PAPER_SAFETY_FACTOR,
-          doc="d_safe = safety_factor * v_max * t_exp (paper Eq. 2: 1.4 * 0.3 * 3 = 1.26 m)", positive=True),
+          doc="d_safe = safety_factor * v_max * t_exp (paper Eq. 2: 1.4 * 0.3 * 3 = 1.26 m)", positive=True,
+          high=5.0),
     Param("follow_distance", 1.5, doc="m, the goal stands this far before the target (>= d_safe)",
           positive=True, low=0.0, high=10.0),
     Param("goal_min_displacement", 0.3, doc="m, re-send the goal when the target moved more than this",
@@ -79,19 +111,42 @@ PARAMETERS = (
           positive=True, low=0.0, high=30.0),
     Param("search_step_angle", math.pi / 4, doc="rad per in-place search step (at most one full turn)",
           positive=True, high=2 * math.pi),
-    Param("search_step_period", 2.0, doc="s allowed per search step", positive=True),
+    Param("search_step_period", 2.0, doc="s allowed per search step", positive=True, high=30.0),
     Param("search_with_cmd_vel", False, bool, "rotate with a Twist on ~cmd_vel_topic instead of move_base"),
-    Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True),
+    Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True, high=5.0),
+    Param("moving_search", True, bool, "with a map: search at the last seen spot and a look-out first"),
+    Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
+    Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
+    Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
+          positive=True, high=300.0),
+    Param("search_max_time", 40.0, doc="s, the moving part of a search ends after this (then the sweep)",
+          positive=True, high=600.0),
+    Param("search_max_distance", 8.0, doc="m, no search goal farther than this from where the search "
+          "started", positive=True, high=100.0),
+    Param("search_view_range", 4.0, doc="m, a look-out sees the predicted position within this (> d_safe)",
+          positive=True, high=20.0),
+    Param("search_clearance", 0.3, doc="m, search goals keep this far from walls (about the robot radius)",
+          positive=True, high=2.0),
+    Param("search_look_time", 1.5, doc="s, watching at the look-out, turned to the prediction", low=0.0,
+          high=60.0),
+    Param("search_max_uncertainty", 5.0, doc="m, no look-out when the prediction's std is larger",
+          positive=True, high=50.0),
+    Param("prediction_horizon", 6.0, doc="s, the predicted target keeps walking this long after the last "
+          "sighting", low=0.0, high=60.0),
+    Param("prediction_keep", 60.0, doc="s, the prediction is kept this long after the last sighting",
+          positive=True, high=600.0),
+    Param("people_timeout", 1.0, doc="s, people markers older than this are forgotten", positive=True,
+          high=10.0),
     Param("stop_with_zero_twist", False, bool, "publish a zero Twist on ~cmd_vel_topic at every stop"),
     Param("cmd_vel_topic", "cmd_vel", str, "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
     Param("move_base_action", "move_base", str, "move_base action namespace"),
     Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then keeps trying)",
           positive=True, high=60.0),
     Param("retry_backoff_initial", 0.5, doc="s, first retry after an aborted / rejected goal, doubling...",
-          positive=True),
-    Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True),
+          positive=True, high=60.0),
+    Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True, high=600.0),
     Param("diagnostic_period", 1.0, doc="s, /diagnostics period (read by diagnostic_updater itself)",
-          positive=True),
+          positive=True, high=60.0),
 )
 
 
@@ -107,6 +162,12 @@ def check_relations(params):
     return params
 
 
+#: the ~params passed to :class:`interface.FollowerConfig` under their own names
+SEARCH_PARAMETERS = ("search_goal_tolerance", "search_goal_timeout", "search_max_time", "search_max_distance",
+                     "search_view_range", "search_clearance", "search_look_time", "search_max_uncertainty",
+                     "prediction_horizon", "prediction_keep")
+
+
 def machine_config(params):
     """The :class:`interface.FollowerConfig` for ``params`` (ValueError names a bad value)."""
     d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
@@ -116,7 +177,9 @@ def machine_config(params):
             goal_min_displacement=params["goal_min_displacement"],
             goal_min_period=params["goal_min_period"],
             search_step_angle=params["search_step_angle"],
-            search_step_period=params["search_step_period"])
+            search_step_period=params["search_step_period"],
+            moving_search=params["moving_search"], search_speed=params["v_max"],
+            **{name: params[name] for name in SEARCH_PARAMETERS})
     except ValueError as exc:
         raise ValueError(f"~{exc}") from None
 
@@ -136,6 +199,11 @@ class FollowerNode:
         self._tf_ok = False
         self._rotation = None        # (angular velocity, timer ticks left) of a cmd_vel rotation
         self._published_state = None
+        self.rejections = InputRejections("follower", WARN_PERIOD)
+        self.faults = StepFaults("follower", "control tick", WARN_PERIOD)
+        self.stamps = StampGuard(params["stamp_tolerance"], max_age=params["target_timeout"],
+                                 what="target_pose stamp")
+        self.clock = ClockWatch()
 
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
@@ -152,6 +220,11 @@ class FollowerNode:
         self._publish_state()
         rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
         rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
+        self._grid = None            # the OccupancyGrid of the moving search, None: in place only
+        self._grid_info = "none: in-place search only"
+        self._people = ((), None)    # (positions, receive time) of perception's people markers
+        rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
+        rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
         rospy.loginfo("follower: d_safe %.2f m, follow distance %.2f m, waiting up to %.1f s for "
                       "move_base", self.config.d_safe, self.config.follow_distance,
                       params["server_wait"])
@@ -159,7 +232,8 @@ class FollowerNode:
             rospy.logwarn("follower: move_base action server '%s' not available; running without "
                           "it and retrying", rospy.resolve_name(params["move_base_action"]))
         self.reconfigure = ReconfigureServer(FollowerConfigCfg, self.on_reconfigure)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / params["rate"]), self.tick)
+        # reset=True: the timer survives a jump back of the ROS clock (by default its thread dies)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / params["rate"]), self.tick, reset=True)
 
     def on_reconfigure(self, config, _level):
         """dynamic_reconfigure: v_max / t_exp (d_safe recomputed), follow distance, goal throttle.
@@ -190,27 +264,60 @@ class FollowerNode:
         return config
 
     def on_target(self, msg):
-        if msg.header.stamp.is_zero():
-            rospy.logwarn_throttle(WARN_PERIOD, "follower: target_pose without a stamp ignored")
-            return
-        if msg.header.frame_id != self.map_frame:
-            try:
-                msg = self.tf_buffer.transform(msg, self.map_frame,
-                                               rospy.Duration(self.params["tf_timeout"]))
-            except tf2_ros.TransformException as exc:
-                rospy.logwarn_throttle(WARN_PERIOD, f"follower: target_pose in '{msg.header.frame_id}' rejected, no "
-                                       f"transform to '{self.map_frame}': {exc}")
-                return
-        with self._lock:
-            self._target = (msg.pose.position.x, msg.pose.position.y, msg.header.stamp.to_sec())
+        """Store a target_pose that passes every check; reject (count, say why) any other."""
+        try:
+            finite_pose(msg.pose)
+            if msg.header.stamp.is_zero():
+                raise ValueError("no stamp (0)")
+            if msg.header.frame_id != self.map_frame:
+                try:
+                    msg = self.tf_buffer.transform(msg, self.map_frame, rospy.Duration(self.params["tf_timeout"]))
+                except tf2_ros.TransformException as exc:
+                    raise ValueError(f"in '{msg.header.frame_id}', no transform to '{self.map_frame}': {exc}") from None
+                finite_pose(msg.pose)
+            stamp = msg.header.stamp.to_sec()
+            with self._lock:
+                self.stamps.check(stamp, rospy.get_time())
+                self._target = (msg.pose.position.x, msg.pose.position.y, stamp)
+        except ValueError as exc:      # StampError included
+            self.rejections.reject("target_pose", str(exc))
 
     def on_gesture(self, msg):
-        gesture = msg.data.strip().lower()
+        gesture = msg.data.strip().lower() if isinstance(msg.data, str) else None
         if gesture not in interface.GESTURES:
-            rospy.logwarn_throttle(WARN_PERIOD, f"follower: unknown gesture {msg.data!r} ignored")
+            self.rejections.reject("gesture", f"unknown gesture {quote(msg.data)} "
+                                   f"(valid: {', '.join(interface.GESTURES)})")
             return
         with self._lock:
             self._gesture = gesture
+
+    def on_map(self, msg):
+        """A new map for the moving search (one in another frame, or malformed, is rejected)."""
+        frame = msg.header.frame_id.lstrip("/")
+        info = msg.info
+        try:
+            if frame != self.map_frame:
+                raise ValueError(f"in frame '{frame}', not '{self.map_frame}'")
+            o = info.origin
+            grid = OccupancyGrid(msg.data, info.width, info.height, info.resolution,
+                                 (o.position.x, o.position.y, quaternion_yaw(o.orientation)))
+            grid.clearance_map()     # here, not in the control tick of the first search
+        except ValueError as exc:
+            rospy.logwarn(f"follower: map on {rospy.resolve_name(self.params['map_topic'])} rejected: {exc}")
+            return
+        with self._lock:
+            self._grid = grid
+            self._grid_info = f"{info.width} x {info.height} cells of {info.resolution:.3f} m"
+        rospy.loginfo(f"follower: map for the moving search: {self._grid_info}")
+
+    def on_persons(self, msg):
+        """The people perception sees (CYLINDER markers in ~map_frame), for the search's d_safe."""
+        people = tuple((m.pose.position.x, m.pose.position.y) for m in msg.markers
+                       if m.type == Marker.CYLINDER and m.action == Marker.ADD
+                       and m.header.frame_id.lstrip("/") == self.map_frame
+                       and math.isfinite(m.pose.position.x) and math.isfinite(m.pose.position.y))
+        with self._lock:
+            self._people = (people, rospy.get_time())
 
     def lookup_robot_pose(self):
         """``(x, y, yaw)`` of the base in the map frame from tf, or None (throttled warning)."""
@@ -229,14 +336,45 @@ class FollowerNode:
         """The state machine's :class:`interface.Observation` at ``now`` (takes the pending gesture)."""
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
-        valid = target is not None and now - target[2] <= self.params["target_timeout"]
-        return interface.Observation(target=None if target is None else target[:2],
-                               target_valid=valid, robot_pose=self._robot, gesture=gesture)
+            people, seen = self._people
+        if seen is None or now - seen > self.params["people_timeout"]:
+            people = ()
+        valid = target is not None and self._fresh(target[2], now)
+        return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
+                                     robot_pose=self._robot, gesture=gesture,
+                                     target_stamp=None if target is None else target[2], people=people)
+
+    def _fresh(self, stamp, now):
+        """Whether a stored target stamp is fresh at ``now`` (time_sanity: not stale, not in the future)."""
+        try:
+            check_stamp(stamp, now, self.params["stamp_tolerance"], self.params["target_timeout"])
+        except StampError:
+            return False
+        return True
 
     def tick(self, _event=None):
+        """One control step. It cannot die: any exception stops the robot (see the module docstring)."""
         now = rospy.get_time()
+        try:
+            jump = self.clock.update(now)
+            if jump is not None:
+                rospy.logwarn(f"follower: the ROS clock jumped back by {jump:.3f} s: goal cancelled, target "
+                              "forgotten, state machine restarted in Steady")
+                self._restart()
+                self.updater.force_update()   # its next-update time is in the future now
+            self._step(now)
+        except Exception as exc:  # noqa: BLE001 -- the control loop must survive any fault
+            self.faults.record(exc, "goal cancelled, base stopped, state machine restarted in Steady")
+            self._restart()
+        try:
+            self.updater.update()
+        except Exception as exc:  # noqa: BLE001
+            rospy.logerr_throttle(WARN_PERIOD, f"follower: diagnostics failed: {exc!r}")
+
+    def _step(self, now):
         self._robot = self.lookup_robot_pose()
         self._tf_ok = self._robot is not None
+        self.machine.set_map(self._grid)   # every tick: a restarted machine gets it too
         observation = self.observe(now)
         for action in self.machine.step(observation, now):
             self.execute(action, now)
@@ -244,7 +382,28 @@ class FollowerNode:
         self._drive_rotation()
         self._publish_state()
         self._publish_circle(observation)
-        self.updater.update()
+
+    def _restart(self):
+        """Stop the robot and start over: cancel the goal, a zero Twist (when configured), forget the
+        target and any pending gesture, a new state machine in Steady. Never raises."""
+        steps = (("cancel the goal", self.client.cancel), ("stop the base", self._stop_base),
+                 ("restart the state machine", self._reset_machine), ("publish the state", self._publish_state))
+        for what, step in steps:
+            try:
+                step()
+            except Exception as exc:  # noqa: BLE001 -- each step is tried, whatever the others did
+                rospy.logerr_throttle(WARN_PERIOD, f"follower: could not {what}: {exc!r}")
+
+    def _stop_base(self):
+        self._rotation = None
+        if self.twist_pub is not None:
+            self.twist_pub.publish(Twist())
+
+    def _reset_machine(self):
+        with self._lock:
+            self._target = self._gesture = None
+            self.stamps.reset()
+            self.machine = fsm.FollowerStateMachine(self.config)
 
     def execute(self, action, now):
         """Carry out one action of the state machine."""
@@ -313,16 +472,14 @@ class FollowerNode:
         self.marker_pub.publish(marker)
 
     def diagnose(self, stat):
-        """diagnostic_updater task: WARN without move_base or tf, OK otherwise."""
+        """diagnostic_updater task: ERROR after a tick fault, WARN without move_base or tf or after a
+        rejected input, OK otherwise."""
         problems = []
         if not self.client.connected:
             problems.append("move_base not connected")
         if not self._tf_ok:
             problems.append(f"no tf {self.map_frame} -> {self.params['base_frame']}")
-        if problems:
-            stat.summary(diagnostic_msgs.msg.DiagnosticStatus.WARN, "; ".join(problems))
-        else:
-            stat.summary(diagnostic_msgs.msg.DiagnosticStatus.OK, self.machine.current)
+        summarise(stat, problems, self.faults, self.rejections, ok_message=self.machine.current)
         with self._lock:
             target = self._target
         stat.add("state", self.machine.current)
@@ -338,6 +495,11 @@ class FollowerNode:
         stat.add("target age", "none" if target is None else
                  f"{rospy.get_time() - target[2]:.2f} s")
         stat.add("d_safe", f"{self.config.d_safe:.2f} m")
+        stat.add("search map", self._grid_info if self.params["moving_search"] else "moving search off")
+        stat.add("search step", self.machine.substate or "-")
+        self.rejections.report(stat)
+        self.faults.report(stat)
+        stat.add("clock jumps back", str(self.clock.jumps))
         return stat
 
 

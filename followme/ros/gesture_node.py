@@ -10,14 +10,20 @@ Subscribed:
     camera/color/image_raw (sensor_msgs/Image): rgb8, bgr8, rgba8, bgra8 or mono8; other
         encodings are logged (throttled) and skipped.
     target_roi (sensor_msgs/RegionOfInterest): the target's box in image pixels; a box of zero
-        size, or one older than ~roi_timeout, means no target (no command is accepted).
+        size, or one older than ~roi_timeout, means no target (no command is accepted). It has no
+        header: its age is counted from its arrival, on this node's clock.
     hand_landmarks (std_msgs/Float32MultiArray): landmarks instead of images (simulator,
         tests): layout.dim sizes [hands, 21, 2 or 3] (or no layout and 42 / 63 values for one
         hand), x, y in pixels or normalised (~landmarks_units); no values = no hand seen.
+Bad input (an image of another encoding, empty or stamped more than ~stamp_tolerance in the future,
+    landmarks of a wrong layout or with NaN) is skipped, counted and named on /diagnostics; a jump
+    back of the ROS clock forgets the target box and the count of equal frames (followme.core.
+    time_sanity), as tf2 clears its buffer.
 Published:
     gesture (std_msgs/String): "follow" or "wait", once per recognised command.
     ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
         drawn while someone subscribes.
+    /diagnostics: "gestures": WARN while inputs are being rejected (counts, last reason).
     ~processed (std_msgs/Header): one per processed frame (landmarks or image), stamp = the ROS
         time it was processed; the simulator's lock-step handshake waits for it (test harness).
 Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~name``); read once
@@ -29,6 +35,7 @@ Services: none.
 import os
 import threading
 
+import diagnostic_updater
 import rospy
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from sensor_msgs.msg import Image, RegionOfInterest
@@ -37,7 +44,9 @@ from std_msgs.msg import Float32MultiArray, Header, String
 from followme.cfg import GesturesConfig
 from followme.core.gestures.features import parse_landmarks
 from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer, expand_box
+from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, check_stamp
 from followme.package_data import share_path
+from followme.ros.bad_input import InputRejections, summarise
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 
@@ -52,16 +61,19 @@ PARAMETERS = (
     Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side", low=0.0, high=2.0),
     Param("min_confidence", 0.5, doc="SVM one-vs-one margin below which a frame counts as 'other'",
           low=0.0, high=5.0),
-    Param("max_hands", 2, int, "MediaPipe Hands: most hands per image", low=1),
+    Param("max_hands", 2, int, "MediaPipe Hands: most hands per image", low=1, high=10),
     Param("min_detection_confidence", 0.5, doc="MediaPipe Hands detection threshold", low=0.0, high=1.0),
     Param("model_complexity", 0, int, "MediaPipe Hands: 0 the faster landmark model, 1 the full one",
           choices=(0, 1)),
-    Param("max_rate", 10.0, doc="Hz, the most images a second given to MediaPipe (0: every image)", low=0.0),
-    Param("roi_timeout", 1.0, doc="s, a target_roi older than this means no target", positive=True),
+    Param("max_rate", 10.0, doc="Hz, the most images a second given to MediaPipe (0: every image)", low=0.0,
+          high=100.0),
+    Param("roi_timeout", 1.0, doc="s, a target_roi older than this means no target", positive=True, high=10.0),
+    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s, an image stamped further ahead of this node's "
+          "clock is skipped (clock skew)", low=0.0, high=10.0),
     Param("landmarks_units", "pixels", str, "hand_landmarks input: pixels, or normalised (x ~image_width, "
           "y ~image_height)", choices=("pixels", "normalised")),
-    Param("image_width", 640, int, "px, width of normalised hand_landmarks", positive=True),
-    Param("image_height", 480, int, "px, height of normalised hand_landmarks", positive=True),
+    Param("image_width", 640, int, "px, width of normalised hand_landmarks", positive=True, high=16384),
+    Param("image_height", 480, int, "px, height of normalised hand_landmarks", positive=True, high=16384),
 )
 
 
@@ -87,6 +99,13 @@ class GestureNode:
         self.lock = threading.Lock()
         self.roi, self.roi_stamp = None, rospy.Time(0)
         self.last_image = rospy.Time(0)
+        self.stamp_tolerance = params["stamp_tolerance"]
+        self.rejections = InputRejections("gesture_node")
+        self.clock = ClockWatch()
+        self.updater = diagnostic_updater.Updater()
+        self.updater.setHardwareID("followme")
+        self.updater.add("gestures", self.diagnose)
+        rospy.Timer(rospy.Duration(1.0), lambda _e: self.updater.update(), reset=True)
 
         self.gesture_pub = rospy.Publisher("gesture", String, queue_size=10)
         self.debug_pub = rospy.Publisher("~debug_image", Image, queue_size=1)
@@ -109,8 +128,28 @@ class GestureNode:
             self.recognizer.margin = self.margin = float(config.margin)
         return config
 
+    def diagnose(self, stat):
+        """diagnostic_updater task: WARN while inputs are rejected, with the counts and the last reason."""
+        summarise(stat, [], rejections=self.rejections, ok_message="running")
+        self.rejections.report(stat)
+        stat.add("clock jumps back", str(self.clock.jumps))
+        return stat
+
+    def _check_clock(self):
+        """The ROS clock, after forgetting the box, the count of equal frames and the image throttle if
+        it jumped back (their times are on the old timeline). Call with the lock held."""
+        now = rospy.get_rostime()
+        jump = self.clock.update(now.to_sec())
+        if jump is not None:
+            rospy.logwarn(f"gesture_node: the ROS clock jumped back by {jump:.3f} s: target box and count forgotten")
+            self.roi, self.roi_stamp, self.last_image = None, rospy.Time(0), rospy.Time(0)
+            self.recognizer.debouncer.reset()
+            self.updater.force_update()
+        return now
+
     def on_roi(self, msg):
         with self.lock:
+            self._check_clock()
             self.roi = (msg.x_offset, msg.y_offset, msg.width, msg.height) \
                 if msg.width > 0 and msg.height > 0 else None
             self.roi_stamp = rospy.get_rostime()
@@ -124,6 +163,7 @@ class GestureNode:
     def process(self, hands):
         """Run one frame of landmarks (pixels) through the recognizer; publish a command."""
         with self.lock:
+            self._check_clock()
             box = self.target_box()
             name, confidence, command = self.recognizer.update(list(hands), box)
         if command:
@@ -136,25 +176,41 @@ class GestureNode:
         try:
             hands = parse_landmarks(msg.data, [d.size for d in msg.layout.dim], self.normalised,
                                     *self.image_size)
+            self.process(hands)             # NaN landmarks: ValueError from the features
         except ValueError as exc:
-            rospy.logwarn_throttle(5.0, f"hand_landmarks skipped: {exc}")
-            return
-        self.process(hands)
+            self.rejections.reject("hand_landmarks", str(exc))
 
     def on_image(self, msg):
-        now = rospy.get_rostime()
-        if now - self.last_image < self.min_period:
-            return
-        self.last_image = now
-        if msg.encoding not in ENCODINGS:
-            rospy.logwarn_throttle(5.0, f"image skipped: encoding {msg.encoding!r} not in {', '.join(ENCODINGS)}")
-            return
-        from cv_bridge import CvBridge, CvBridgeError
+        with self.lock:
+            now = self._check_clock()
+            if now - self.last_image < self.min_period:
+                return
+            self.last_image = now
         try:
-            rgb = CvBridge().imgmsg_to_cv2(msg, desired_encoding="rgb8")
-        except CvBridgeError as exc:
-            rospy.logwarn_throttle(5.0, f"image skipped: {exc}")
-            return
+            rgb = self._image(msg, now)
+            self._landmarks_of(msg, rgb)
+        except ValueError as exc:
+            self.rejections.reject("image", str(exc))
+
+    def _image(self, msg, now):
+        """The image as HxWx3 RGB; ValueError (the image is skipped) for what cannot be used."""
+        if msg.encoding not in ENCODINGS:
+            raise ValueError(f"encoding {msg.encoding!r} not in {', '.join(ENCODINGS)}")
+        if msg.width == 0 or msg.height == 0:
+            raise ValueError(f"empty image ({msg.width}x{msg.height})")
+        if not msg.header.stamp.is_zero():
+            try:
+                check_stamp(msg.header.stamp.to_sec(), now.to_sec(), self.stamp_tolerance, what="image stamp")
+            except StampError as exc:
+                raise ValueError(str(exc)) from None
+        from cv_bridge import CvBridge
+        try:
+            return CvBridge().imgmsg_to_cv2(msg, desired_encoding="rgb8")
+        except Exception as exc:  # noqa: BLE001 -- CvBridgeError, or TypeError / ValueError on a short buffer
+            raise ValueError(f"malformed {msg.width}x{msg.height} {msg.encoding} image ({len(msg.data)} bytes): "
+                             f"{exc}") from None
+
+    def _landmarks_of(self, msg, rgb):
         if self.landmarker is None:
             from followme.core.gestures.landmarks import HandLandmarker
             self.landmarker = HandLandmarker(self.max_hands, self.detection,

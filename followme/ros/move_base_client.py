@@ -8,8 +8,10 @@ Wraps ``actionlib.SimpleActionClient(ns, move_base_msgs/MoveBaseAction)``:
 - an ABORTED or REJECTED goal is reported and sent again after a back-off that doubles from
   ``backoff_initial`` up to ``backoff_max``; goals asked for during a back-off wait for it, and
   the newest is the one retried; a SUCCEEDED goal or a cancel resets the back-off;
-- feedback (move_base's ``base_position``) and results are kept for diagnostics.
+- feedback (move_base's ``base_position``) and results are kept for diagnostics;
+- a goal with a non-finite number is refused with a ValueError before anything is sent.
 """
+import math
 import threading
 
 import actionlib
@@ -64,9 +66,16 @@ class MoveBaseClient:
         return self.connected
 
     def send(self, x, y, yaw, now):
-        """Ask for a goal (preempting the current one); sent now unless absent or backing off."""
+        """Ask for a goal (preempting the current one); sent now unless absent or backing off.
+
+        A goal with a non-finite number is a ValueError and never reaches move_base (an overflow
+        in the caller's geometry must not become a goal at (nan, nan)).
+        """
+        goal = (float(x), float(y), float(yaw))
+        if not all(math.isfinite(v) for v in goal):
+            raise ValueError(f"refusing a move_base goal that is not finite: {goal}")
         with self._lock:
-            self._wanted = (float(x), float(y), float(yaw))
+            self._wanted = goal
             self._with_server = False
         self.poll(now)
 

@@ -3,7 +3,10 @@
 Each node's ``main()`` is ``node = start_node("name", NodeClass)`` followed by what that node
 does (usually ``rospy.spin()``). A constructor that raises (a bad ``~param``, a missing model or
 weights file, a corrupt gesture model) ends the process with one FATAL line on rosout naming the
-problem and exit status 2, so roslaunch shows why the node died.
+problem and exit status 2, so roslaunch shows why the node died. Backends built from a ``*_params``
+dict go through :func:`configured`, so that line names the parameter. Configuration errors are
+ValueError / OSError (the backends check their arguments and raise those); anything else is a bug
+and keeps its traceback.
 """
 import logging
 import sys
@@ -25,3 +28,13 @@ def start_node(name, factory, *args, **kwargs):
     except CONFIGURATION_ERRORS as exc:
         rospy.logfatal("%s: %s", rospy.get_name(), exc)
         sys.exit(2)
+
+
+def configured(param, factory, *args, **kwargs):
+    """``factory(*args, **kwargs)`` for the backend that ``~param`` configures: a configuration error
+    (ValueError, OSError) is re-raised as a ValueError naming ``~param``, so the FATAL line says which
+    parameter to fix (``~segmenter_params: model_path: no ONNX model at None ...``)."""
+    try:
+        return factory(*args, **kwargs)
+    except CONFIGURATION_ERRORS as exc:
+        raise ValueError(f"~{param}: {exc}") from exc

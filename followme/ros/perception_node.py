@@ -61,11 +61,12 @@ from followme.core.perception.pipeline import Frame, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.target.filter import T_EXP_DEFAULT, goal_from_position
-from followme.core.target.model import ProfileError
+from followme.core.target.model import ProfileError, calibration_request
 from followme.core.target.state import TargetState
+from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
 from followme.ros import conversions
-from followme.ros.node_start import start_node
+from followme.ros.node_start import configured, start_node
 from followme.ros.params import Param, read_params
 from followme.ros.perception_diagnostics import FrameStats, diagnose_input, diagnose_target
 from followme.ros.perception_markers import person_markers
@@ -86,25 +87,30 @@ PARAMETERS = (
     Param("profile_path", "~/.ros/followme/target.npz", str,
           doc="target profile: loaded at start when present, written by calibrate"),
     Param("map_frame", "map", str, doc="fixed frame of target_pose, persons and the filter"),
-    Param("tf_timeout", 0.1, positive=True, doc="s to wait for camera -> map_frame at the image stamp"),
-    Param("sync_queue_size", 5, int, low=1, doc="colour / depth synchroniser queue"),
-    Param("sync_slop", 0.05, positive=True, doc="s allowed between colour and depth stamps"),
+    Param("tf_timeout", 0.1, positive=True, high=1.0, doc="s to wait for camera -> map_frame at the image stamp"),
+    Param("sync_queue_size", 5, int, low=1, high=100, doc="colour / depth synchroniser queue"),
+    Param("sync_slop", 0.05, positive=True, high=1.0, doc="s allowed between colour and depth stamps"),
+    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, low=0.0, high=10.0,
+          doc="s, a frame stamped further ahead of this node's clock is skipped (clock skew)"),
+    Param("max_frame_age", 2.0, positive=True, high=60.0,
+          doc="s, a frame older than this (vs this node's clock) when its turn comes is skipped: stale"),
     Param("threshold_k", 2.0, low=0.0, high=10.0, doc="lambda = mu_d + k sigma_d (paper: 2); live"),
     Param("detection_score", 0.6, low=0.0, high=0.999,
           doc="live only (dynamic_reconfigure): the segmenter's minimum score; starts at the backend's own"
               " (score_threshold in ~segmenter_params), not at this value"),
-    Param("calibration_samples", 60, int, low=5, doc="frames with the person alone that calibrate asks for"),
-    Param("calibration_timeout", 60.0, positive=True, doc="s a calibrate call waits for its frames"),
+    Param("calibration_samples", 60, int, low=5, high=1000, doc="frames with the person alone that calibrate asks for"),
+    Param("calibration_timeout", 60.0, positive=True, high=600.0,
+          doc="s, the longest a calibrate call runs (a longer duration is refused)"),
     Param("calibration_plot", True, bool, doc="write <profile>_calibration.png next to the profile"),
-    Param("calibration_max_distance", 3.5, positive=True,
+    Param("calibration_max_distance", 3.5, positive=True, high=20.0,
           doc="m: people farther from the camera do not spoil 'alone in view' while calibrating"),
     Param("t_exp", T_EXP_DEFAULT, low=0.1, high=30.0,
           doc="s without re-identification before the target expires (paper); live"),
-    Param("process_noise", 0.5, low=0.0, doc="Kalman white-acceleration density (m^2/s^3)"),
-    Param("measurement_noise", 0.1, positive=True, doc="centroid std (m)"),
-    Param("min_depth", 0.3, low=0.0, doc="m, nearer depth is ignored for centroids"),
-    Param("max_depth", 8.0, positive=True, doc="m, farther depth is ignored for centroids (> min_depth)"),
-    Param("erode_px", 3, int, low=0, doc="mask erosion before the centroid (background edges)"),
+    Param("process_noise", 0.5, low=0.0, high=100.0, doc="Kalman white-acceleration density (m^2/s^3)"),
+    Param("measurement_noise", 0.1, positive=True, high=10.0, doc="centroid std (m)"),
+    Param("min_depth", 0.3, low=0.0, high=10.0, doc="m, nearer depth is ignored for centroids"),
+    Param("max_depth", 8.0, positive=True, high=50.0, doc="m, farther depth is ignored for centroids (> min_depth)"),
+    Param("erode_px", 3, int, low=0, high=50, doc="mask erosion before the centroid (background edges)"),
     Param("centroid_method", "median", str, choices=("median", "trimmed_mean"), doc="robust 3D centroid"),
     Param("adapt", False, bool, doc="online adaptation of the target model (opt-in)"),
     Param("adapt_params", {}, dict,
@@ -128,8 +134,9 @@ class PerceptionNode:
 
     def __init__(self):
         self.params = p = read_parameters()
-        self.segmenter = make_segmenter(p["segmenter"], **p["segmenter_params"])
-        self.extractor = make_extractor(p["extractor"], **p["extractor_params"])
+        self.segmenter = configured("segmenter_params", make_segmenter, p["segmenter"], **p["segmenter_params"])
+        self.extractor = configured("extractor_params", make_extractor, p["extractor"], **p["extractor_params"])
+        self.stamps = StampGuard(p["stamp_tolerance"], max_age=p["max_frame_age"], what="frame stamp")
         self.ground_truth = p["segmenter"] == "ground_truth"
         # no target model in the pipeline: TargetState identifies (the paper's rule or the adapter)
         self.pipeline = PerceptionPipeline(self.segmenter, self.extractor, None, localise_all=True,
@@ -183,7 +190,7 @@ class PerceptionNode:
 
         self.worker = threading.Thread(target=self._work, name="perception", daemon=True)
         self.worker.start()
-        rospy.Timer(rospy.Duration(1.0), lambda _e: self.updater.update())
+        rospy.Timer(rospy.Duration(1.0), lambda _e: self.updater.update(), reset=True)  # survives a clock jump
         rospy.loginfo("perception_node: %s + %s, %s", p["segmenter"], p["extractor"], self.profile_message)
 
     # -- input ------------------------------------------------------------------------------------
@@ -241,6 +248,9 @@ class PerceptionNode:
     def process(self, colour_msg, depth_msg, ids_msg=None):
         """Run the pipeline and the target state on one synchronised frame and publish what they give."""
         frame = self._frame_from(colour_msg, depth_msg, ids_msg)
+        jump = self.stamps.check(frame.stamp, rospy.get_time())   # StampError (ValueError): frame skipped
+        if jump is not None:
+            self._on_clock_jump(jump)
         stamp = colour_msg.header.stamp
         result = self.pipeline.process(frame)
         to_map = self._lookup_to_map(colour_msg.header.frame_id, stamp)
@@ -268,6 +278,12 @@ class PerceptionNode:
             msg = self.bridge.cv2_to_imgmsg(image, encoding="rgb8")
             msg.header = colour_msg.header
             self.pub_debug.publish(msg)
+
+    def _on_clock_jump(self, jump):
+        """The ROS clock went back (sim restarted, bag looped): forget the target, as tf2 its buffer."""
+        self.target.reset()
+        self.updater.force_update()   # its next-update time lies in the future now
+        rospy.logwarn("perception_node: the ROS clock jumped back by %.3f s: target position forgotten", jump)
 
     def _lookup_to_map(self, camera_frame, stamp):
         """4x4 camera -> map at the image stamp, or None (throttled warning) when tf fails."""
@@ -343,15 +359,22 @@ class PerceptionNode:
         return ProfileResponse(success=True, message=f"saved to {path}", path=path)
 
     def _handle_reset(self, _req):
-        adaptive = self.target.reset()
+        adaptive, cancelled = self.target.reset(), self.target.cancel_calibration()
         return TriggerResponse(success=True, message="target position forgotten; profile kept"
-                               + ("; adaptation restarted from the calibration" if adaptive else ""))
+                               + ("; adaptation restarted from the calibration" if adaptive else "")
+                               + ("; the running calibration cancelled" if cancelled else ""))
 
     def _handle_calibrate(self, req):
-        samples = int(req.samples) or (0 if req.duration > 0 else self.params["calibration_samples"])
-        duration = float(req.duration) if not req.samples and req.duration > 0 else None
+        """Bounded by ~calibration_timeout (a longer request is refused); reset_target cancels it."""
+        try:
+            samples, duration = calibration_request(int(req.samples), float(req.duration),
+                                                    self.params["calibration_samples"],
+                                                    self.params["calibration_timeout"])
+        except ValueError as exc:
+            return CalibrateResponse(success=False, message=f"calibrate refused: {exc}", threshold=NAN)
         if not self.target.start_calibration(samples):
-            return CalibrateResponse(success=False, message="a calibration is already running")
+            return CalibrateResponse(success=False, threshold=NAN,
+                                     message="a calibration is already running (reset_target cancels it)")
         rospy.loginfo("perception_node: calibrating (%s): the person must be alone in view",
                       f"{samples} frames" if samples else f"{duration:.1f} s")
         start = time.monotonic()
@@ -359,6 +382,8 @@ class PerceptionNode:
         next_report = 0.1
         while not rospy.is_shutdown() and time.monotonic() - start < limit:
             progress = self.target.calibration_progress()
+            if progress is None:      # cancelled by reset_target
+                break
             done = progress.used / float(samples) if samples else (time.monotonic() - start) / limit
             if done >= next_report:
                 rospy.loginfo("perception_node: calibration %3d%%: %s", int(min(done, 1.0) * 100), progress.summary)
@@ -366,7 +391,12 @@ class PerceptionNode:
             if progress.done:
                 break
             time.sleep(0.05)
-        outcome = self.target.finish_calibration()
+        try:
+            outcome = self.target.finish_calibration()
+        except RuntimeError:          # cancelled by reset_target
+            rospy.logwarn("perception_node: calibration cancelled by reset_target; profile unchanged")
+            return CalibrateResponse(success=False, message="calibration cancelled by reset_target; profile unchanged",
+                                     threshold=NAN)
         if not outcome.success:
             rospy.logerr("perception_node: calibration failed: %s", outcome.error)
             return CalibrateResponse(success=False, message=outcome.error, threshold=NAN,

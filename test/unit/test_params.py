@@ -1,4 +1,6 @@
 """followme.ros.params (Param, read_params, private_param) against a stand-in parameter server (rospy.get_param)."""
+import math
+
 import pytest
 import rospy
 
@@ -102,3 +104,35 @@ def test_params_are_frozen_and_documented():
     doc = param_table_doc(TABLE[:2])
     assert "| `~rate` | float | `10.0` | [1.0, 100.0] | Hz |" in doc
     assert "| `~frame` | str | `'map'` |  | fixed frame |" in doc
+
+
+# issue 18 #8: rate 1e-9 or server_wait 1e12 were accepted and the node then never acted. Every
+# number a product node reads has both limits, so an absurd value is a FATAL at start, not a hang.
+NODES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node")
+
+
+@pytest.mark.parametrize("module_name", NODES)
+def test_every_number_of_the_nodes_is_bounded_on_both_sides(module_name):
+    import importlib
+
+    for p in importlib.import_module(module_name).PARAMETERS:
+        if p.kind not in (int, float) or p.choices is not None:
+            continue
+        assert p.high is not None and math.isfinite(p.high), f"{module_name} ~{p.name} has no upper limit"
+        assert p.low is not None or p.positive, f"{module_name} ~{p.name} has no lower limit"
+
+
+@pytest.mark.parametrize("module_name, name, value", [
+    ("followme.ros.follower_node", "rate", 1e-9), ("followme.ros.follower_node", "server_wait", 1e12),
+    ("followme.ros.follower_node", "v_max", 3.0),   # issue 18 #4: was clamped to the .cfg's 2.0
+    ("followme.ros.follower_node", "target_timeout", 1e9),
+    ("followme.ros.perception_node", "calibration_timeout", 1e30),
+    ("followme.ros.perception_node", "sync_queue_size", 10 ** 9),
+    ("followme.ros.gesture_node", "max_rate", 1e12), ("followme.ros.gesture_node", "roi_timeout", math.inf),
+])
+def test_absurd_values_are_rejected_naming_the_parameter(server, module_name, name, value):
+    import importlib
+
+    server["~" + name] = value
+    with pytest.raises(ValueError, match=f"~{name} must be"):
+        read_params(importlib.import_module(module_name).PARAMETERS)

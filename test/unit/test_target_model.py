@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from followme.core.target import model as target_model
+from followme.core.target import profile_file
 from followme.core.target.model import (
     CalibrationCollector,
     CalibrationError,
@@ -322,12 +323,12 @@ def test_any_bad_profile_file_is_a_profile_error(tmp_path, damage, message):
         os.mkfifo(path)        # np.load would block forever in open() waiting for a writer
     elif damage == "too_large":
         with open(path, "ab") as f:
-            f.truncate(target_model.MAX_PROFILE_BYTES + 1)
+            f.truncate(profile_file.MAX_PROFILE_BYTES + 1)
     elif damage == "bomb":
         os.remove(path)
         with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
             for key in target_model._PROFILE_KEYS:
-                z.writestr(key + ".npy", b"\0" * (target_model.MAX_PROFILE_BYTES + 1 if key == "mu" else 10))
+                z.writestr(key + ".npy", b"\0" * (profile_file.MAX_PROFILE_BYTES + 1 if key == "mu" else 10))
     elif damage == "zip_of_text":
         os.remove(path)
         with zipfile.ZipFile(path, "w") as z:
@@ -355,3 +356,21 @@ def test_any_bad_profile_file_is_a_profile_error(tmp_path, damage, message):
 def test_a_path_that_is_not_a_path_is_a_profile_error():
     with pytest.raises(ProfileError, match="must be a path"):
         TargetModel.load(None)
+
+
+@pytest.mark.parametrize("samples, duration, expected", [
+    (0, 0.0, (60, None)), (8, 0.0, (8, None)), (8, 5.0, (8, None)), (0, 20.0, (0, 20.0)), (0, 60.0, (0, 60.0))])
+def test_calibration_requests(samples, duration, expected):
+    assert target_model.calibration_request(samples, duration, 60, timeout=60.0) == expected
+
+
+@pytest.mark.parametrize("samples, duration, message", [
+    (0, 1e30, r"duration 1e\+30 s is longer than the calibration timeout \(60 s"),   # issue 18 #7
+    (0, 60.5, "longer than the calibration timeout"),
+    (0, math.nan, "duration must be a finite number"), (0, math.inf, "duration must be a finite number"),
+    (0, -1.0, "duration must be a finite number of seconds >= 0"),
+    (4294967295, 0.0, "samples must be 0 .* or up to 10000"), (-1, 0.0, "samples must be"),
+])
+def test_unbounded_calibration_requests_are_refused(samples, duration, message):
+    with pytest.raises(ValueError, match=message):
+        target_model.calibration_request(samples, duration, 60, timeout=60.0)

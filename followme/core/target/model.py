@@ -32,7 +32,6 @@ import dataclasses
 import logging
 import math
 import os
-import stat
 import tempfile
 import time
 from dataclasses import dataclass
@@ -40,19 +39,14 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from followme.core.target.profile_file import InvalidField, NotAProfile, read_profile_file
+
 log = logging.getLogger(__name__)
 
 FORMAT_VERSION = 1
 DEFAULT_EXTRACTOR = "mobilenetv2_imagenet"
 _PROFILE_KEYS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k", "extractor_name",
                  "dim", "n_calibration", "n_threshold", "created", "sigma_shrinkage", "sigma_floor")
-#: The largest profile file (and uncompressed member) read: a 2048-d profile is about 20 kB.
-MAX_PROFILE_BYTES = 16 * 2 ** 20
-#: What each member of a profile must be: numpy dtype kinds, and a vector (mu, sigma) or a scalar.
-_VECTOR_FIELDS = ("mu", "sigma")
-_FIELD_KINDS = {"format_version": "iu", "dim": "iu", "n_calibration": "iu", "n_threshold": "iu",
-                "extractor_name": "U", "mu": "f", "sigma": "f"}
-_NUMBER_KINDS = "iuf"
 
 
 class CalibrationError(ValueError):
@@ -274,12 +268,12 @@ class TargetModel:
         except TypeError:
             raise ProfileError(f"profile path must be a path, got {path!r}") from None
         try:
-            values = _read_profile(path)
-        except ProfileError:
-            raise
+            values = read_profile_file(path, _PROFILE_KEYS)
         except FileNotFoundError as exc:
             raise ProfileError(f"profile {path!r} does not exist") from exc
-        except _FieldError as exc:
+        except NotAProfile as exc:
+            raise ProfileError(f"profile {path!r} {exc}") from exc
+        except InvalidField as exc:
             raise ProfileError(f"profile {path!r} holds invalid values: {exc}") from exc
         except Exception as exc:  # any reader failure on any file (numpy, zipfile, zlib, OS) is a bad profile
             raise ProfileError(f"profile {path!r} is corrupt or not a followme profile "
@@ -303,48 +297,30 @@ class TargetModel:
         return model
 
 
-class _FieldError(ValueError):
-    """A member of the profile has the wrong dtype, shape or value."""
+#: The most frames one calibrate request may ask for.
+MAX_CALIBRATION_SAMPLES = 10000
 
 
-def _read_profile(path: str) -> dict:
-    """The profile's members as plain Python values (vectors as float arrays), checked for kind and
-    shape; ProfileError / _FieldError say what is wrong, numpy's and zipfile's own errors pass."""
-    info = os.stat(path)
-    if not stat.S_ISREG(info.st_mode):
-        raise ProfileError(f"profile {path!r} is not a regular file")
-    if info.st_size > MAX_PROFILE_BYTES:
-        raise ProfileError(f"profile {path!r} is {info.st_size} bytes; a profile is at most {MAX_PROFILE_BYTES}")
-    loaded = np.load(path, allow_pickle=False)
-    if not isinstance(loaded, np.lib.npyio.NpzFile):
-        raise ProfileError(f"profile {path!r} holds one {type(loaded).__name__}, not the arrays of a "
-                           "profile (.npz): not a followme profile")
-    with loaded as data:
-        missing = [key for key in _PROFILE_KEYS if key not in data.files]
-        if missing:
-            raise ProfileError(f"profile {path!r} lacks {', '.join(missing)}")
-        for member in data.zip.infolist():
-            if member.file_size > MAX_PROFILE_BYTES:
-                raise ProfileError(f"profile {path!r}: member {member.filename!r} unpacks to "
-                                   f"{member.file_size} bytes; corrupt or not a followme profile")
-        return {key: _field(key, data[key]) for key in _PROFILE_KEYS}
-
-
-def _field(key: str, value: np.ndarray):
-    """One member checked for its dtype kind and shape: a float vector, or a Python scalar."""
-    kinds = _FIELD_KINDS.get(key, _NUMBER_KINDS)
-    if not isinstance(value, np.ndarray) or value.dtype.kind not in kinds:
-        raise _FieldError(f"{key} must be of dtype kind {kinds!r}, got {getattr(value, 'dtype', type(value))}")
-    if key in _VECTOR_FIELDS:
-        if value.ndim != 1:
-            raise _FieldError(f"{key} must be a vector, got shape {value.shape}")
-        return value.astype(np.float64)
-    if value.ndim != 0:
-        raise _FieldError(f"{key} must be a scalar, got shape {value.shape}")
-    item = value.item()
-    if key in ("n_calibration", "n_threshold") and item < 0:
-        raise _FieldError(f"{key} must be >= 0, got {item}")
-    return item
+def calibration_request(samples: int, duration: float, default_samples: int,
+                        timeout: float) -> Tuple[int, Optional[float]]:
+    """``(frames, seconds)`` a calibrate request asks for: ``samples`` frames, or (``samples`` 0) for
+    ``duration`` seconds (``seconds`` None when counting frames), or (both 0) ``default_samples``
+    frames. ValueError, saying what may be asked, for a duration that is not a finite number >= 0,
+    longer than ``timeout`` (the node's bound on every calibrate call), or more than
+    :data:`MAX_CALIBRATION_SAMPLES` frames: such a request is refused before anything starts.
+    """
+    if not isinstance(duration, (int, float)) or isinstance(duration, bool) or not math.isfinite(duration) \
+            or duration < 0:
+        raise ValueError(f"duration must be a finite number of seconds >= 0, got {duration!r}")
+    if not isinstance(samples, int) or isinstance(samples, bool) or not 0 <= samples <= MAX_CALIBRATION_SAMPLES:
+        raise ValueError(f"samples must be 0 (use the duration) or up to {MAX_CALIBRATION_SAMPLES} frames, "
+                         f"got {samples!r}")
+    if samples:
+        return samples, None
+    if duration > timeout:
+        raise ValueError(f"duration {duration:g} s is longer than the calibration timeout ({timeout:g} s, "
+                         "~calibration_timeout): ask for less, or raise the parameter")
+    return (0, float(duration)) if duration > 0 else (int(default_samples), None)
 
 
 class CalibrationCollector:

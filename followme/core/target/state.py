@@ -278,6 +278,12 @@ class TargetState:
                 return None
             return CalibrationProgress(c.used, c.skipped_none, c.skipped_many, self._calibration_goal, c.summary())
 
+    def cancel_calibration(self) -> bool:
+        """Stop a running calibration without building a model (the current one stays); False if none runs."""
+        with self._lock:
+            running, self._collector = self._collector is not None, None
+        return running
+
     def finish_calibration(self) -> CalibrationOutcome:
         """Stop collecting and build the model from the samples; on success it is in use at once
         (a new adapter, the filter reset). RuntimeError when no calibration runs."""

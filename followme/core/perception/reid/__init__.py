@@ -18,6 +18,7 @@ torch and onnxruntime are imported only by the backends that use them.
 """
 from typing import Any, Dict, Type
 
+from followme.core.checks import check_keywords
 from followme.core.perception.reid.base import FeatureExtractor
 from followme.core.perception.reid.onnx_extractor import OnnxExtractor
 from followme.core.perception.reid.torch_extractors import MobileNetV2ImageNetExtractor, ResNet50IbnExtractor
@@ -30,4 +31,4 @@ def make_extractor(name: str, **params: Any) -> FeatureExtractor:
     """The backend called ``name`` built with ``params`` (its constructor's keyword arguments)."""
     if name not in EXTRACTORS:
         raise ValueError(f"unknown Re-ID extractor {name!r}; valid: {', '.join(sorted(EXTRACTORS))}")
-    return EXTRACTORS[name](**params)
+    return EXTRACTORS[name](**check_keywords(f"{name}'s parameters", EXTRACTORS[name], params))

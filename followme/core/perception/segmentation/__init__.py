@@ -24,6 +24,7 @@ sorted by descending score) and is built by name with :func:`make_segmenter`:
 """
 from typing import Any, Callable, Dict
 
+from followme.core.checks import check_keywords
 from followme.core.perception.segmentation.base import Segmenter
 from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
 from followme.core.perception.segmentation.hog_selfie import HogSelfieSegmenter
@@ -40,4 +41,4 @@ def make_segmenter(name: str, **params: Any) -> Segmenter:
     """Build the backend called ``name`` with its keyword parameters."""
     if name not in BACKENDS:
         raise ValueError(f"name: unknown segmenter {name!r}; valid: {', '.join(sorted(BACKENDS))}")
-    return BACKENDS[name](**params)
+    return BACKENDS[name](**check_keywords(f"{name}'s parameters", BACKENDS[name], params))

@@ -48,6 +48,8 @@ class HogSelfieSegmenter(Segmenter):
     # the returned box is the window minus that margin, i.e. the person's extent.
     _MARGIN_X = 16.0 / 64.0
     _MARGIN_Y = 16.0 / 128.0
+    _WINDOW = (64, 128)          # cv2.HOGDescriptor()'s default people detector window (w, h)
+    _HOG_PADDING = (8, 8)        # detectMultiScale's padding (x, y)
 
     score_attribute = "score_threshold"
 
@@ -85,22 +87,45 @@ class HogSelfieSegmenter(Segmenter):
             self._selfie.close()
             self._selfie = None
 
+    def working_size(self, width: int, height: int) -> Tuple[Tuple[int, int], int, int]:
+        """What HOG gets for a ``width`` x ``height`` image: ((w, h) after scaling to ``working_width``,
+        vertical border, horizontal border), in pixels."""
+        factor = min(1.0, self.working_width / width)
+        small = (width, height) if factor == 1.0 else (max(1, round(width * factor)), max(1, round(height * factor)))
+        pad_y = int(round(self.border * small[1]))
+        return small, pad_y, pad_y // 2
+
+    def check_size(self, rgb: np.ndarray) -> None:
+        """ValueError unless one HOG detection window fits the image as HOG gets it.
+
+        OpenCV's ``detectMultiScale`` reads outside the image (SIGSEGV / SIGABRT, issue 18) or
+        asserts when not even one 64x128 window fits the image plus its (8, 8) padding; such an
+        image could not show a detection anyway.
+        """
+        height, width = rgb.shape[:2]
+        (small_w, small_h), pad_y, pad_x = self.working_size(width, height)
+        seen = (small_w + 2 * pad_x, small_h + 2 * pad_y)
+        need = (self._WINDOW[0] - 2 * self._HOG_PADDING[0], self._WINDOW[1] - 2 * self._HOG_PADDING[1])
+        if seen[0] < need[0] or seen[1] < need[1]:
+            raise ValueError(f"rgb: a {width}x{height} image is too small for hog_selfie: HOG sees it as "
+                             f"{seen[0]}x{seen[1]} (working_width {self.working_width}, border {self.border:g}) "
+                             f"and needs >= {need[0]}x{need[1]} for one {self._WINDOW[0]}x{self._WINDOW[1]} "
+                             "detection window")
+
     def detect(self, rgb: np.ndarray) -> List[Tuple[Tuple[float, float, float, float], float]]:
         """HOG person boxes ``[(box, score)]`` in image pixels after NMS, best first."""
         check_rgb(rgb)
+        self.check_size(rgb)
         height, width = rgb.shape[:2]
         factor = min(1.0, self.working_width / width)
-        small = rgb if factor == 1.0 else cv2.resize(
-            rgb, (max(1, round(width * factor)), max(1, round(height * factor))),
-            interpolation=cv2.INTER_AREA)
-        pad_y = int(round(self.border * small.shape[0]))
-        pad_x = pad_y // 2
+        (small_w, small_h), pad_y, pad_x = self.working_size(width, height)
+        small = rgb if factor == 1.0 else cv2.resize(rgb, (small_w, small_h), interpolation=cv2.INTER_AREA)
         fx, fy = small.shape[1] / width, small.shape[0] / height
         padded = cv2.copyMakeBorder(np.ascontiguousarray(small[..., ::-1]), pad_y, pad_y, pad_x,
                                     pad_x, cv2.BORDER_CONSTANT, value=(PAD_VALUE,) * 3)
         stride = (self.win_stride, self.win_stride)
         rects, weights = self._hog.detectMultiScale(
-            padded, hitThreshold=self._hit_threshold, winStride=stride, padding=(8, 8),
+            padded, hitThreshold=self._hit_threshold, winStride=stride, padding=self._HOG_PADDING,
             scale=self.scale, groupThreshold=0)
         if len(rects) == 0:
             return []

@@ -2,6 +2,7 @@
 import logging
 import math
 import os
+from collections import abc
 from typing import Iterable, List, Optional, Sequence, Tuple, Union
 
 import cv2
@@ -30,6 +31,9 @@ def letterbox(rgb: np.ndarray, size: Tuple[int, int]) -> Tuple[np.ndarray, float
     height, width = rgb.shape[:2]
     ratio = min(size[0] / height, size[1] / width)
     new_w, new_h = int(round(width * ratio)), int(round(height * ratio))
+    if new_w < 1 or new_h < 1:
+        raise ValueError(f"rgb: a {width}x{height} image letterboxed to {size[1]}x{size[0]} is {new_w}x{new_h} "
+                         "pixels: aspect ratio too extreme for the model input")
     dw, dh = (size[1] - new_w) / 2.0, (size[0] - new_h) / 2.0
     top, bottom = int(round(dh - 0.1)), int(round(dh + 0.1))
     left, right = int(round(dw - 0.1)), int(round(dw + 0.1))
@@ -59,7 +63,7 @@ class YoloOnnxSegmenter(Segmenter):
 
     score_attribute = "conf_threshold"
 
-    def __init__(self, model_path: str, conf_threshold: float = 0.25, nms_threshold: float = 0.45,
+    def __init__(self, model_path: Optional[str] = None, conf_threshold: float = 0.25, nms_threshold: float = 0.45,
                  classes: Iterable[int] = (0,), input_size: Union[int, Sequence[int], None] = None,
                  mask_threshold: float = 0.5,
                  providers: Optional[Sequence[str]] = None, num_threads: int = 0):
@@ -68,11 +72,16 @@ class YoloOnnxSegmenter(Segmenter):
         self.conf_threshold = check_number("conf_threshold", conf_threshold, 0.0, 1.0)
         self.nms_threshold = check_number("nms_threshold", nms_threshold, 0.0, 1.0)
         self.mask_threshold = check_number("mask_threshold", mask_threshold, 0.0, 1.0)
+        if isinstance(classes, (str, bytes)) or not isinstance(classes, abc.Iterable):
+            raise ValueError(f"classes must be a list of class ids, got {classes!r}")
         self.classes = tuple(check_int(f"classes[{i}]", c, low=0) for i, c in enumerate(classes))
         if not self.classes:
             raise ValueError(f"classes must be at least one class id, got {classes!r}")
         num_threads = check_int("num_threads", num_threads, low=0)
         import onnxruntime as ort
+        if providers is not None and (isinstance(providers, str) or not isinstance(providers, abc.Iterable)
+                                      or not all(isinstance(p, str) for p in providers)):
+            raise ValueError(f"providers must be a list of onnxruntime provider names, got {providers!r}")
         if providers is None:
             providers = [p for p in ("CUDAExecutionProvider", "CPUExecutionProvider")
                          if p in ort.get_available_providers()]
@@ -94,6 +103,8 @@ class YoloOnnxSegmenter(Segmenter):
         fixed = all(isinstance(v, int) and v > 0 for v in model_hw)
         if requested is None:
             return tuple(model_hw) if fixed else (640, 640)
+        if not isinstance(requested, (int, abc.Sequence)) or isinstance(requested, str):
+            raise ValueError(f"input_size must be an int or (height, width), multiples of 32, got {requested!r}")
         size = (requested, requested) if isinstance(requested, int) else tuple(requested)
         if len(size) != 2 or not all(isinstance(v, int) and v > 0 and v % 32 == 0 for v in size):
             raise ValueError(f"input_size must be an int or (height, width), multiples of 32, "
