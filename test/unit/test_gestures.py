@@ -1,13 +1,14 @@
 """Gesture core: feature invariances, synthesis, debouncer, target box, model files, classifier."""
 import json
 import os
+import shlex
 import shutil
 
 import numpy as np
 import pytest
 
 from followme.core.gestures.dataset import classes_of, load_golden_csv, load_keypoint_csv, recording_groups
-from followme.core.gestures.features import feature_vector, normalise_landmarks
+from followme.core.gestures.features import LAYOUTS, feature_vector, normalise_landmarks
 from followme.core.gestures.recognition import (
     Debouncer,
     GestureClassifier,
@@ -118,9 +119,27 @@ def test_recognizer_needs_a_target_box_and_a_hand_inside_it(data, shipped):
 
 
 def test_shipped_model_metadata_names_the_training_command(shipped):
-    assert shipped.layout == "xy" and shipped.classes == ("follow", "other", "wait")
+    assert shipped.layout == gesture_train.DEFAULT_LAYOUT and shipped.classes == ("follow", "other", "wait")
     assert shipped.metadata["training_command"].startswith("scripts/train_gestures")
-    assert shipped.metadata["feature_size"] == 42
+    assert "--photos data/gestures/sign_digits_landmarks.csv" in shipped.metadata["training_command"]
+    assert shipped.metadata["feature_size"] == LAYOUTS[shipped.layout]
+
+
+@pytest.mark.skipif(json.load(open(os.path.join(DATA, "gesture_svm.json")))["sklearn_version"]
+                    != __import__("sklearn").__version__, reason="the model was made by another scikit-learn")
+def test_the_shipped_command_retrains_the_shipped_model_bit_identically(tmp_path, shipped):
+    args = shlex.split(shipped.metadata["training_command"])[1:]
+    output = args.index("--output") + 1
+    args[output] = str(tmp_path / "again.joblib")
+    cwd = os.getcwd()
+    os.chdir(REPO)
+    try:
+        assert gesture_train.main(args) == 0
+    finally:
+        os.chdir(cwd)
+    again = json.load(open(str(tmp_path / "again.json")))
+    # the same numbers bit for bit (the file's own bytes also depend on pickle's memo of equal strings)
+    assert again["content_sha256"] == shipped.metadata["content_sha256"]
 
 
 def test_missing_incompatible_and_corrupt_models_fail_clearly(tmp_path):
@@ -186,7 +205,7 @@ def test_train_and_evaluate_commands(tmp_path, capsys, data):
     png = str(tmp_path / "confusion.png")
     assert gesture_cli.main([csv_path, "--model", model, "--json", "--confusion", png]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert set(report) == {"accuracy", "per_class", "hand_detection_rate", "n"}
+    assert set(report) == {"accuracy", "per_class", "hand_detection_rate", "n", "confusion", "not_found"}
     assert set(report["per_class"]) == {"wait", "follow", "other"}
     assert set(report["per_class"]["wait"]) == {"precision", "recall", "f1"}
     assert report["n"] == 240 and report["hand_detection_rate"] == 1.0

@@ -8,26 +8,30 @@ to the wrist and divided by the row's largest absolute value. Label ids:
 
 Golden CSV (data/gestures/mediapipe_golden_landmarks.csv): header ``source, handedness,
 x0, y0, z0, ...``; MediaPipe's normalised image landmarks of its reference photos.
+
+Photo landmark CSV (data/gestures/sign_digits_landmarks.csv, written by
+``python -m followme.tools.gestures.photos extract``): ``#`` comment lines (the command that
+made it), a header :data:`PHOTO_COLUMNS`, one row per photo: its path, class, digit (blank if
+none), person id, the framing that found the hand and MediaPipe's score, then x0, y0, z0, ...
+in the photo's pixels; the last 65 fields are blank where no hand was found.
 """
 import csv
+from dataclasses import dataclass
 
 import numpy as np
 
 from followme.core.gestures.features import N_LANDMARKS, as_landmarks
+from followme.core.gestures.vocabulary import GOLDEN_CLASSES, LABEL_CLASSES, OTHER, check_class
 
-CLASSES = ("wait", "follow", "other")
-COMMANDS = ("wait", "follow")
-LABEL_CLASSES = {0: "wait", 1: "follow", 2: "other", 3: "other"}
-CLASS_LABELS = {"wait": 0, "follow": 1, "other": 2}   # the id record_gestures writes
-GOLDEN_CLASSES = {"fist": "follow"}                   # every other golden shape is "other"
+PHOTO_COLUMNS = ("file", "class", "digit", "person", "framing", "score") + tuple(
+    f"{c}{i}" for i in range(N_LANDMARKS) for c in "xyz")
 
 
 def load_keypoint_csv(path):
     """(hands (n, 21, 2), label ids (n,)) from a keypoint CSV."""
     data = np.loadtxt(path, delimiter=",", ndmin=2)
     if data.shape[1] != 1 + 2 * N_LANDMARKS:
-        raise ValueError("path %s: expected 43 columns (label + 21 x, y), got %d"
-                         % (path, data.shape[1]))
+        raise ValueError(f"path {path}: expected 43 columns (label + 21 x, y), got {data.shape[1]}")
     labels = data[:, 0].astype(int)
     unknown = sorted(set(labels) - set(LABEL_CLASSES))
     if unknown:
@@ -76,12 +80,51 @@ def recording_groups(hands, labels, jump=1.0):
     return np.concatenate([[0], np.cumsum(starts)])
 
 
+@dataclass
+class PhotoLandmarks:
+    """The rows of a photo landmark CSV; ``found`` marks the photos whose hand was found."""
+
+    files: np.ndarray
+    classes: np.ndarray
+    digits: np.ndarray      # -1 where the photo has no digit
+    people: np.ndarray      # person id (str) per photo: the cross-validation group
+    found: np.ndarray
+    hands: np.ndarray       # (n, 21, 3) pixels; NaN where not found
+
+    def detected(self):
+        """The same rows less the photos whose hand was not found."""
+        keep = self.found
+        return PhotoLandmarks(self.files[keep], self.classes[keep], self.digits[keep],
+                              self.people[keep], self.found[keep], self.hands[keep])
+
+
+def load_photo_csv(path):
+    """A :class:`PhotoLandmarks` from a photo landmark CSV."""
+    files, classes, digits, people, found, hands = [], [], [], [], [], []
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(line for line in handle if not line.startswith("#"))
+        missing = sorted(set(PHOTO_COLUMNS) - set(reader.fieldnames or ()))
+        if missing:
+            raise ValueError(f"path {path}: not a photo landmark CSV (missing columns {missing})")
+        for number, row in enumerate(reader, start=2):
+            check_class(row["class"], f"{path} row {number}: class")
+            files.append(row["file"])
+            classes.append(row["class"])
+            digits.append(int(row["digit"]) if row["digit"] else -1)
+            people.append(row["person"])
+            found.append(bool(row["x0"]))
+            hands.append([float(row[c]) if row[c] else np.nan for c in PHOTO_COLUMNS[6:]])
+    return PhotoLandmarks(np.array(files), np.array(classes), np.array(digits, dtype=int),
+                          np.array(people), np.array(found, dtype=bool),
+                          np.array(hands, dtype=np.float64).reshape(len(files), N_LANDMARKS, 3))
+
+
 def load_golden_csv(path):
     """(names, hands (n, 21, 3) in normalised image units, expected class per row)."""
     names, hands = [], []
     with open(path, newline="") as handle:
         for row in csv.DictReader(handle):
             names.append(row["source"])
-            hands.append([[float(row["%s%d" % (c, i)]) for c in "xyz"] for i in range(N_LANDMARKS)])
-    expected = [GOLDEN_CLASSES.get(name.split("_rotated")[0], "other") for name in names]
+            hands.append([[float(row[f"{c}{i}"]) for c in "xyz"] for i in range(N_LANDMARKS)])
+    expected = [GOLDEN_CLASSES.get(name.split("_rotated")[0], OTHER) for name in names]
     return names, np.array(hands).reshape(len(names), N_LANDMARKS, 3), expected

@@ -21,8 +21,8 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from followme.core.gestures.dataset import CLASSES, COMMANDS
-from followme.core.gestures.features import LAYOUTS, feature_matrix
+from followme.core.gestures.features import check_layout, feature_matrix
+from followme.core.gestures.vocabulary import CLASSES, COMMANDS
 
 LOG = logging.getLogger(__name__)
 FORMAT_VERSION = 1
@@ -42,12 +42,32 @@ def _sha256(path):
         return hashlib.sha256(handle.read()).hexdigest()
 
 
+def content_digest(pipeline):
+    """sha256 of what a fitted pipeline computes with: every step's parameters and fitted arrays.
+
+    Unlike the file's checksum it does not depend on how pickle happened to lay the objects out
+    (equal strings that are or are not the same object give different bytes), so two trainings
+    that give the same numbers bit for bit give the same digest.
+    """
+    digest = hashlib.sha256()
+    for name, step in pipeline.steps:
+        digest.update(name.encode())
+        for key, value in sorted(vars(step).items()):
+            digest.update(key.encode())
+            if isinstance(value, np.ndarray):
+                array = np.ascontiguousarray(value)
+                digest.update(f"{array.dtype.str}{array.shape}".encode())
+                digest.update(array.tobytes() if array.dtype != object else repr(array.tolist()).encode())
+            elif key != "_sklearn_version":
+                digest.update(repr(value).encode())
+    return digest.hexdigest()
+
+
 class GestureClassifier:
     """An RBF SVC (one-vs-one) with feature scaling over normalised hand landmarks."""
 
     def __init__(self, layout="xy", C=10.0, gamma="scale", pipeline=None, metadata=None):
-        if layout not in LAYOUTS:
-            raise ValueError(f"layout must be one of {sorted(LAYOUTS)}, got {layout!r}")
+        check_layout(layout)
         if float(C) <= 0:
             raise ValueError(f"C must be > 0, got {C}")
         self.layout = layout
@@ -62,13 +82,14 @@ class GestureClassifier:
         """Class names in the order of the SVM (sorted)."""
         return tuple(self.pipeline.classes_)
 
-    def fit(self, hands, classes):
-        """Train on hands (n, 21, 2/3) and their class names; returns self."""
+    def fit(self, hands, classes, sample_weight=None):
+        """Train on hands (n, 21, 2/3), their class names and optional row weights; returns self."""
         classes = np.asarray(classes)
         missing = sorted(set(CLASSES) - set(classes))
         if missing:
             raise ValueError(f"classes: no training rows for {missing}")
-        self.pipeline.fit(feature_matrix(hands, self.layout), classes)
+        options = {} if sample_weight is None else {"svm__sample_weight": np.asarray(sample_weight, float)}
+        self.pipeline.fit(feature_matrix(hands, self.layout), classes, **options)
         return self
 
     def predict(self, hands):
@@ -100,7 +121,7 @@ class GestureClassifier:
         joblib.dump(self.pipeline, path)
         info = dict(metadata, format_version=FORMAT_VERSION, sklearn_version=sklearn.__version__,
                     layout=self.layout, feature_size=len(self.pipeline.named_steps["scale"].mean_),
-                    classes=list(self.classes), sha256=_sha256(path))
+                    classes=list(self.classes), sha256=_sha256(path), content_sha256=content_digest(self.pipeline))
         with open(metadata_path(path), "w") as handle:
             json.dump(info, handle, indent=2, sort_keys=True)
             handle.write("\n")
@@ -119,10 +140,10 @@ class GestureClassifier:
                 meta = json.load(handle)
             saved_version, layout = meta["sklearn_version"], meta["layout"]
         except (ValueError, KeyError) as exc:
-            raise GestureModelError(f"gesture model: unreadable metadata {meta_file} ({exc}); {retrain}")
+            raise GestureModelError(f"gesture model: unreadable metadata {meta_file} ({exc}); {retrain}") from exc
         if saved_version.split(".")[:2] != sklearn.__version__.split(".")[:2]:
-            raise GestureModelError(
-                f"gesture model {path} was made with scikit-learn {saved_version}, this is {sklearn.__version__}: {retrain}")
+            raise GestureModelError(f"gesture model {path} was made with scikit-learn {saved_version}, "
+                                    f"this is {sklearn.__version__}: {retrain}")
         if saved_version != sklearn.__version__:
             LOG.warning("gesture model %s was made with scikit-learn %s, this is %s",
                         path, saved_version, sklearn.__version__)
@@ -132,9 +153,10 @@ class GestureClassifier:
         try:
             pipeline = joblib.load(path)
         except Exception as exc:   # any unpickling failure means the same thing here
-            raise GestureModelError(f"gesture model {path} cannot be loaded ({exc}); {retrain}")
+            raise GestureModelError(f"gesture model {path} cannot be loaded ({exc}); {retrain}") from exc
         if tuple(pipeline.classes_) != tuple(sorted(CLASSES)):
-            raise GestureModelError(f"gesture model {path} has classes {list(pipeline.classes_)}, expected {sorted(CLASSES)}; {retrain}")
+            raise GestureModelError(f"gesture model {path} has classes {list(pipeline.classes_)}, "
+                                    f"expected {sorted(CLASSES)}; {retrain}")
         return cls(layout=layout, pipeline=pipeline, metadata=meta)
 
 

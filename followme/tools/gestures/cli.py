@@ -1,116 +1,194 @@
 """``scripts/evaluate_gestures``: Table-I metrics of a gesture model on labelled hands.
 
-Inputs: keypoint CSVs (label id + 42 values a row) and/or ``--images DIR`` with one sub-folder
-per class (``wait/``, ``follow/``, ``other/``) of photos run through MediaPipe (a photo whose
-hand is missed counts as predicted ``other``). ``--cv K`` instead cross-validates the training
-recipe on the CSVs, split by recording (:func:`followme.core.gestures.dataset.recording_groups`);
+Inputs, any mix:
+
+* keypoint CSVs (label id + 42 values a row, data/gestures/keypoint.csv's format);
+* ``--photos CSV``: photo landmark CSVs (``python -m followme.tools.gestures.photos extract``);
+* ``--images DIR``: photos run through MediaPipe here (:func:`followme.tools.gestures.photos.
+  labelled_photos`: one folder per class, ``DIR/wait/``, ``DIR/follow/``, ``DIR/other/``, photos
+  anywhere below them; or the Sign Language Digits' ``DIR/0/`` ... ``DIR/9/``). A photo whose hand
+  is not found counts as predicted ``other`` and is listed.
+
+Prints per-class precision / recall / F1, accuracy, the confusion counts and the hand-detection
+rate; ``--output-dir`` also writes confusion.png, pr_curves.png (per-frame precision / recall
+against min_confidence), not_found.txt and report.json. ``--cv K`` instead cross-validates the
+training recipe (``--layout``, ``--families``, ...) on the CSVs, grouped by recording / person;
 ``--false-commands`` prints the command rate on shapes left out of training.
 """
 import argparse
-import glob
 import json
 import os
 
 import numpy as np
 
-from followme.core.gestures.dataset import CLASSES, classes_of, load_golden_csv, load_keypoint_csv, recording_groups
+from followme.core.gestures.dataset import load_golden_csv
+from followme.core.gestures.features import LAYOUTS
 from followme.core.gestures.recognition import GestureClassifier
+from followme.core.gestures.vocabulary import OTHER
 from followme.package_data import share_path
 from followme.tools.gestures.evaluation import (
+    confusion_counts,
     cross_validate,
     false_command_study,
+    format_confusion,
     format_false_commands,
     format_table,
     metrics,
-    predict_with_confidence,
     save_confusion_png,
+)
+from followme.tools.gestures.operating_point import floor_names, save_curves_png, threshold_curves
+from followme.tools.gestures.synthesis import FAMILIES
+from followme.tools.gestures.training import (
+    DEFAULT_C,
+    DEFAULT_FAMILIES,
+    DEFAULT_LAYOUT,
+    DEFAULT_PER_FAMILY,
+    load_hands,
+    row_weights,
 )
 
 DATA = share_path("data", "gestures")
-IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png", ".bmp")
+DEFAULT_MIN_CONFIDENCE = 0.5    # gesture_node's ~min_confidence default
+FLOORS = np.round(np.arange(-1.0, 3.01, 0.05), 2)
 
 
-def image_predictions(model, root, min_confidence):
-    """(true classes, predicted classes, detected count) for ``root``/<class>/* photos."""
-    import cv2
-
+def image_predictions(model, root):
+    """(paths, true classes, predicted names, confidences, found) for the photos under ``root``."""
     from followme.core.gestures.landmarks import HandLandmarker
+    from followme.tools.gestures.photos import labelled_photos, read_rgb
 
-    landmarker = HandLandmarker(max_hands=1, static_image_mode=True)
-    true, predicted, detected = [], [], 0
+    photos = labelled_photos(root)
+    landmarker = HandLandmarker(max_hands=1, static_image_mode=True, model_complexity=1)
+    names, confidence, found = [], [], []
     try:
-        for name in CLASSES:
-            for path in sorted(glob.glob(os.path.join(root, name, "*"))):
-                if not path.lower().endswith(IMAGE_EXTENSIONS):
-                    continue
-                bgr = cv2.imread(path)
-                if bgr is None:
-                    continue
-                hands = landmarker.detect(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
-                true.append(name)
-                if hands:
-                    detected += 1
-                    predicted.append(predict_with_confidence(
-                        model, [hands[0].landmarks], min_confidence)[0])
-                else:
-                    predicted.append("other")
+        for path, _, _ in photos:
+            rgb = read_rgb(path)
+            hands = landmarker.detect_photo(rgb)[0] if rgb is not None else []
+            found.append(bool(hands))
+            if hands:
+                name, conf = model.predict([hands[0].landmarks])
+                names.append(str(name[0]))
+                confidence.append(float(conf[0]))
+            else:
+                names.append(OTHER)
+                confidence.append(-np.inf)
     finally:
         landmarker.close()
-    return true, predicted, detected
+    return ([p for p, _, _ in photos], [c for _, c, _ in photos], np.array(names), np.array(confidence),
+            np.array(found, dtype=bool))
+
+
+def _parser():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("csv", nargs="*", help="labelled keypoint CSV file(s)")
+    parser.add_argument("--photos", action="append", default=[], help="photo landmark CSV; repeatable")
+    parser.add_argument("--images", help="photo folder: wait/ follow/ other/ (or 0/ ... 9/) sub-folders")
+    parser.add_argument("--model", default=os.path.join(DATA, "gesture_svm.joblib"))
+    parser.add_argument("--min-confidence", type=float, default=DEFAULT_MIN_CONFIDENCE)
+    parser.add_argument("--output-dir", help="write confusion.png, pr_curves.png, not_found.txt, report.json")
+    parser.add_argument("--confusion", help="also write the confusion matrix PNG here")
+    parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    cv = parser.add_argument_group("cross-validation of the training recipe (--cv)")
+    cv.add_argument("--cv", type=int, default=0, metavar="K", help="K-fold CV grouped by recording / person")
+    cv.add_argument("--layout", default=DEFAULT_LAYOUT, choices=sorted(LAYOUTS))
+    cv.add_argument("--families", default=",".join(DEFAULT_FAMILIES), help="synthetic families or 'none'")
+    cv.add_argument("--per-family", type=int, default=DEFAULT_PER_FAMILY)
+    cv.add_argument("--photo-weight", type=float, default=1.0)
+    cv.add_argument("--C", type=float, default=DEFAULT_C)
+    parser.add_argument("--false-commands", action="store_true",
+                        help="command rate on shapes left out of training (needs keypoint CSVs)")
+    parser.add_argument("--golden", default=os.path.join(DATA, "mediapipe_golden_landmarks.csv"))
+    return parser
+
+
+def _print_report(report, counts, title):
+    print(f"== {title}")
+    print(format_table(report))
+    print(format_confusion(counts))
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("csv", nargs="*", help="labelled keypoint CSV file(s)")
-    parser.add_argument("--images", help="folder with wait/ follow/ other/ photo sub-folders")
-    parser.add_argument("--model", default=os.path.join(DATA, "gesture_svm.joblib"))
-    parser.add_argument("--min-confidence", type=float, default=0.5)
-    parser.add_argument("--cv", type=int, default=0, metavar="K",
-                        help="K-fold cross-validation of the training recipe on the CSVs")
-    parser.add_argument("--false-commands", action="store_true",
-                        help="command rate on shapes left out of training (needs the CSVs)")
-    parser.add_argument("--golden", default=os.path.join(DATA, "mediapipe_golden_landmarks.csv"))
-    parser.add_argument("--confusion", default="gesture_confusion.png", help="PNG to write")
-    parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    parser = _parser()
     args = parser.parse_args(argv)
-    if not args.csv and not args.images:
-        parser.error("give keypoint CSV files and/or --images DIR")
-    if (args.cv or args.false_commands) and not args.csv:
-        parser.error("--cv and --false-commands need keypoint CSV files")
-
-    loaded = [load_keypoint_csv(path) for path in args.csv]
-    hands = np.concatenate([h for h, _ in loaded]) if loaded else np.zeros((0, 21, 2))
-    labels = np.concatenate([lab for _, lab in loaded]) if loaded else np.zeros(0, dtype=int)
-    true = list(classes_of(labels))
+    if not (args.csv or args.photos or args.images):
+        parser.error("give keypoint CSV files, --photos CSV and/or --images DIR")
+    if (args.cv or args.false_commands) and not (args.csv or args.photos):
+        parser.error("--cv and --false-commands need CSV files")
+    families = () if args.families == "none" else tuple(f for f in args.families.split(",") if f)
+    if set(families) - set(FAMILIES):
+        parser.error(f"--families: unknown {sorted(set(families) - set(FAMILIES))}")
+    data = load_hands(args.csv, args.photos) if (args.csv or args.photos) else None
     if args.false_commands:
-        names, golden, expected = load_golden_csv(args.golden)
-        rows = false_command_study(hands, np.array(true), recording_groups(hands, labels),
-                                   golden, expected, args.min_confidence)
+        if not args.csv:
+            parser.error("--false-commands needs keypoint CSV files")
+        _, golden, expected = load_golden_csv(args.golden)
+        kp = data.subset(data.sources == "keypoint")
+        rows = false_command_study(kp.hands, kp.classes, kp.groups, golden, expected, args.min_confidence)
         print(format_false_commands(rows, args.min_confidence))
         return 0
+
+    # (source label, true, names, confidence, found)
+    parts = []
     if args.cv:
-        predicted = list(cross_validate(hands, np.array(true), recording_groups(hands, labels),
-                                        args.cv, args.min_confidence))
-        detected, title = len(true), "%d-fold CV by recording" % args.cv
+        names, confidence = cross_validate(
+            data.hands, data.classes, data.groups, args.cv, weights=row_weights(data, args.photo_weight),
+            families=families, per_family=args.per_family, C=args.C, layout=args.layout)
+        title = f"{args.cv}-fold CV grouped by recording / person, layout {args.layout}, " \
+                f"families {','.join(families) or 'none'}, C {args.C:g}, photo weight {args.photo_weight:g}"
+        for source in sorted(set(data.sources)):
+            rows = data.sources == source
+            parts.append((source, data.classes[rows], names[rows], confidence[rows], np.ones(rows.sum(), bool)))
+        missed = []
     else:
         model = GestureClassifier.load(args.model)
-        predicted = list(predict_with_confidence(model, hands, args.min_confidence)) if true else []
-        detected, title = len(true), os.path.basename(args.model)
+        title = os.path.basename(args.model)
+        if data is not None:
+            for source in sorted(set(data.sources)):
+                rows = data.sources == source
+                names, confidence = model.predict(data.hands[rows])
+                parts.append((source, data.classes[rows], names, confidence, np.ones(rows.sum(), bool)))
+        missed = []
         if args.images:
-            image_true, image_predicted, image_detected = image_predictions(
-                model, args.images, args.min_confidence)
-            true, predicted = true + image_true, predicted + image_predicted
-            detected += image_detected
-    if not true:
-        parser.error("no labelled hands found")
-    report = metrics(true, predicted)
-    report["hand_detection_rate"] = detected / float(len(true))
-    save_confusion_png(true, predicted, args.confusion, title=title)
+            paths, true, names, confidence, found = image_predictions(model, args.images)
+            parts.append(("images", np.array(true), names, confidence, found))
+            missed = [os.path.relpath(p, args.images) for p, f in zip(paths, found) if not f]
+
+    report = {"title": title, "min_confidence": args.min_confidence, "sets": {}}
+    all_true = np.concatenate([p[1] for p in parts])
+    all_predicted = np.concatenate([floor_names(p[2], p[3], args.min_confidence) for p in parts])
+    all_found = np.concatenate([p[4] for p in parts])
+    for label, true, names, confidence, found in parts + ([("all", all_true, None, None, all_found)]
+                                                             if len(parts) > 1 else []):
+        predicted = all_predicted if names is None else floor_names(names, confidence, args.min_confidence)
+        result = metrics(true, predicted)
+        result["hand_detection_rate"] = float(np.mean(found))
+        result["confusion"] = confusion_counts(true, predicted)
+        report["sets"][label] = result
+        if not args.json:
+            _print_report(result, result["confusion"], f"{title}: {label}")
+            print(f"hand found in {int(np.sum(found))} of {len(found)} ({np.mean(found):.3f})")
+    if missed and not args.json:
+        print(f"hand not found in {len(missed)} photos:")
+        print("\n".join("  " + m for m in missed))
+    report["not_found"] = missed
+    overall = report["sets"]["all" if len(parts) > 1 else parts[0][0]]
+    for key in ("accuracy", "per_class", "hand_detection_rate", "n", "confusion"):
+        report[key] = overall[key]
+    if args.confusion:
+        save_confusion_png(all_true, all_predicted, args.confusion, title=title[:60])
+    if args.output_dir:
+        os.makedirs(args.output_dir, exist_ok=True)
+        save_confusion_png(all_true, all_predicted, os.path.join(args.output_dir, "confusion.png"), title=title[:60])
+        curves = {label: threshold_curves(true, names, confidence, FLOORS)
+                  for label, true, names, confidence, _ in parts}
+        save_curves_png(curves, os.path.join(args.output_dir, "pr_curves.png"), chosen=args.min_confidence)
+        with open(os.path.join(args.output_dir, "not_found.txt"), "w") as handle:
+            handle.write("".join(m + "\n" for m in missed))
+        with open(os.path.join(args.output_dir, "report.json"), "w") as handle:
+            json.dump(report, handle, indent=1, sort_keys=True)
+        if not args.json:
+            print(f"wrote confusion.png, pr_curves.png, not_found.txt, report.json to {args.output_dir}")
     if args.json:
         print(json.dumps({key: report[key] for key in
-                          ("accuracy", "per_class", "hand_detection_rate", "n")}))
-    else:
-        print(format_table(report))
-        print("hand detection rate {:.3f}; confusion matrix: {}".format(report["hand_detection_rate"], args.confusion))
+                          ("accuracy", "per_class", "hand_detection_rate", "n", "confusion", "not_found")}))
     return 0
-

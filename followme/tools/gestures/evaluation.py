@@ -1,9 +1,10 @@
 """Evaluation of the gesture classifier: Table-I metrics, cross-validation, false commands.
 
 * :func:`metrics` / :func:`format_table`: per-class precision, recall, F1 and accuracy (the
-  paper's Table I) and :func:`save_confusion_png` (matplotlib, Agg).
-* :func:`cross_validate`: grouped K-fold with the full training recipe (synthetic shapes are
-  made from the training folds only).
+  paper's Table I), :func:`confusion_counts` / :func:`format_confusion` and
+  :func:`save_confusion_png` (matplotlib, Agg).
+* :func:`cross_validate`: grouped K-fold (groups = recordings / people, never rows) with the
+  full training recipe (synthetic shapes are made from the training folds only).
 * :func:`false_command_study`: how often hand shapes the model was *not* trained on come out
   as ``follow`` / ``wait``: each synthetic family in turn is left out of training and made
   from held-out recordings; the MediaPipe golden landmarks are never trained on.
@@ -12,8 +13,8 @@ import numpy as np
 from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
 from sklearn.model_selection import GroupKFold
 
-from followme.core.gestures.dataset import CLASSES, COMMANDS
 from followme.core.gestures.features import normalise_landmarks
+from followme.core.gestures.vocabulary import CLASSES, COMMANDS
 from followme.tools.gestures.synthesis import FAMILIES, synthesise
 from followme.tools.gestures.training import train
 
@@ -34,10 +35,25 @@ def metrics(true, predicted, classes=CLASSES):
 
 def format_table(report):
     """The metrics as a plain-text table like the paper's Table I."""
-    lines = ["%-8s %9s %7s %6s" % ("class", "precision", "recall", "F1")]
+    lines = ["{:<8} {:>9} {:>7} {:>6}".format("class", "precision", "recall", "F1")]
     for name, row in report["per_class"].items():
-        lines.append("%-8s %9.3f %7.3f %6.3f" % (name, row["precision"], row["recall"], row["f1"]))
-    lines.append("accuracy %.3f  (n = %d)" % (report["accuracy"], report["n"]))
+        lines.append("{:<8} {:9.3f} {:7.3f} {:6.3f}".format(name, row["precision"], row["recall"], row["f1"]))
+    lines.append("accuracy {:.3f}  (n = {})".format(report["accuracy"], report["n"]))
+    return "\n".join(lines)
+
+
+def confusion_counts(true, predicted, classes=CLASSES):
+    """{true class: {predicted class: count}} over ``classes``."""
+    matrix = confusion_matrix(true, predicted, labels=list(classes))
+    return {a: {b: int(matrix[i, j]) for j, b in enumerate(classes)} for i, a in enumerate(classes)}
+
+
+def format_confusion(counts):
+    """:func:`confusion_counts` as a text table (rows: true, columns: predicted)."""
+    classes = list(counts)
+    lines = ["true \\ predicted " + " ".join(f"{c:>7}" for c in classes)]
+    for name in classes:
+        lines.append(f"{name:<17} " + " ".join(f"{counts[name][c]:7d}" for c in classes))
     return "\n".join(lines)
 
 
@@ -69,14 +85,20 @@ def predict_with_confidence(model, hands, min_confidence):
     return np.where(confidence >= min_confidence, names, "other")
 
 
-def cross_validate(hands, classes, groups, folds=5, min_confidence=0.0, **train_options):
-    """Pooled out-of-fold predictions of grouped K-fold cross-validation."""
+def cross_validate(hands, classes, groups, folds=5, weights=None, **train_options):
+    """Out-of-fold (class names, confidences) of grouped K-fold cross-validation.
+
+    ``groups``: one id per row (a recording, a person): no group is in two folds.
+    ``weights``: optional per-row sample weights; ``train_options`` go to :func:`train`.
+    """
     classes = np.asarray(classes)
-    predicted = np.empty(len(classes), dtype=object)
+    names = np.empty(len(classes), dtype=object)
+    confidence = np.zeros(len(classes))
     for train_rows, test_rows in GroupKFold(n_splits=folds).split(hands, classes, groups):
-        model = train(hands[train_rows], classes[train_rows], **train_options)
-        predicted[test_rows] = predict_with_confidence(model, hands[test_rows], min_confidence)
-    return predicted.astype(str)
+        model = train(hands[train_rows], classes[train_rows],
+                      weights=None if weights is None else np.asarray(weights)[train_rows], **train_options)
+        names[test_rows], confidence[test_rows] = model.predict(hands[test_rows])
+    return names.astype(str), confidence
 
 
 def command_rate(model, hands, min_confidence):
@@ -122,9 +144,9 @@ def false_command_study(hands, classes, groups, golden, golden_expected, min_con
 
 def format_false_commands(rows, min_confidence):
     """The :func:`false_command_study` rows as a text table."""
-    head = "%-18s %4s %10s %10s %10s %10s" % (
+    head = "{:<18} {:>4} {:>10} {:>10} {:>10} {:>10}".format(
         "held-out shape", "n", "real", "real+conf", "widened", "wide+conf")
     lines = [head, f"(command rate; conf = min confidence {min_confidence:.2f})"]
     for row in rows:
-        lines.append("%-18s %4d %10.3f %10.3f %10.3f %10.3f" % row)
+        lines.append("{:<18} {:4d} {:10.3f} {:10.3f} {:10.3f} {:10.3f}".format(*row))
     return "\n".join(lines)

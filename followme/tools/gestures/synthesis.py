@@ -53,7 +53,7 @@ def compose(palm, extended, folded, openness):
     value per finger, thumb first.
     """
     if len(openness) != len(_ORDER):
-        raise ValueError("openness must have 5 values (thumb first), got %d" % len(openness))
+        raise ValueError(f"openness must have 5 values (thumb first), got {len(openness)}")
     hand = np.array(palm, dtype=np.float64)[:, :2].copy()
     for name, t in zip(_ORDER, openness):
         joints = FINGERS[name]
