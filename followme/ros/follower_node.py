@@ -29,12 +29,8 @@ Subscribed:
     gesture (std_msgs/String): "follow" or "wait" (case and surrounding blanks ignored); anything
         else is rejected the same way.
     tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
-    ``~map_topic`` (nav_msgs/OccupancyGrid, latched; default /map): the map for the moving search (a
-        map in another frame than ``~map_frame`` is rejected). Without one the search is the in-place
-        sweep, and /diagnostics says so.
-    persons (visualization_msgs/MarkerArray, ``~map_frame``): perception's people (the CYLINDER
-        markers); every search goal keeps d_safe from them (markers older than ``~people_timeout``
-        are forgotten).
+    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map) and persons
+        (visualization_msgs/MarkerArray): the moving search's map and people (followme.ros.follower_search).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
     safety_circle (visualization_msgs/Marker): a line strip of radius d_safe around the robot in
@@ -50,10 +46,9 @@ Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~n
     at start, a bad value is fatal. config/follower.yaml holds only deployment overrides. ``~t_exp``
     is perception's target expiration (default :data:`followme.core.target.filter.T_EXP_DEFAULT`):
     launch/followme.launch passes one value to both nodes.
-Search (followme.core.follower.search_states): with a map, first to where the target was last seen,
-    then to a look-out with line of sight to its predicted position (its track, kept while lost,
-    never through walls), turning to look, then the in-place sweep, then Steady; a re-identification
-    cancels it at once. ``~search_*`` and ``~prediction_*`` are its limits.
+Search (core.follower.search_states): with a map, to where the target was last seen, then to a look-out
+    with line of sight to its predicted position, turning to look; then the sweep (without a map, only
+    the sweep: /diagnostics says so), then Steady; a re-identification cancels it at once.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """
@@ -66,16 +61,15 @@ import tf2_geometry_msgs  # noqa: F401 (registers PoseStamped with tf2's transfo
 import tf2_ros
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import Point, PoseStamped, Twist
-from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from std_msgs.msg import ColorRGBA, String
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import Marker
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, interface, navigation
-from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.target.filter import T_EXP_DEFAULT
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, StampGuard, check_stamp
+from followme.ros import follower_search
 from followme.ros.bad_input import InputRejections, StepFaults, quote, summarise
 from followme.ros.conversions import finite_pose, quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
@@ -114,29 +108,6 @@ PARAMETERS = (
     Param("search_step_period", 2.0, doc="s allowed per search step", positive=True, high=30.0),
     Param("search_with_cmd_vel", False, bool, "rotate with a Twist on ~cmd_vel_topic instead of move_base"),
     Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True, high=5.0),
-    Param("moving_search", True, bool, "with a map: search at the last seen spot and a look-out first"),
-    Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
-    Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
-    Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
-          positive=True, high=300.0),
-    Param("search_max_time", 40.0, doc="s, the moving part of a search ends after this (then the sweep)",
-          positive=True, high=600.0),
-    Param("search_max_distance", 8.0, doc="m, no search goal farther than this from where the search "
-          "started", positive=True, high=100.0),
-    Param("search_view_range", 4.0, doc="m, a look-out sees the predicted position within this (> d_safe)",
-          positive=True, high=20.0),
-    Param("search_clearance", 0.3, doc="m, search goals keep this far from walls (about the robot radius)",
-          positive=True, high=2.0),
-    Param("search_look_time", 1.5, doc="s, watching at the look-out, turned to the prediction", low=0.0,
-          high=60.0),
-    Param("search_max_uncertainty", 5.0, doc="m, no look-out when the prediction's std is larger",
-          positive=True, high=50.0),
-    Param("prediction_horizon", 6.0, doc="s, the predicted target keeps walking this long after the last "
-          "sighting", low=0.0, high=60.0),
-    Param("prediction_keep", 60.0, doc="s, the prediction is kept this long after the last sighting",
-          positive=True, high=600.0),
-    Param("people_timeout", 1.0, doc="s, people markers older than this are forgotten", positive=True,
-          high=10.0),
     Param("stop_with_zero_twist", False, bool, "publish a zero Twist on ~cmd_vel_topic at every stop"),
     Param("cmd_vel_topic", "cmd_vel", str, "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
     Param("move_base_action", "move_base", str, "move_base action namespace"),
@@ -147,7 +118,7 @@ PARAMETERS = (
     Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True, high=600.0),
     Param("diagnostic_period", 1.0, doc="s, /diagnostics period (read by diagnostic_updater itself)",
           positive=True, high=60.0),
-)
+) + follower_search.PARAMETERS
 
 
 def check_relations(params):
@@ -162,12 +133,6 @@ def check_relations(params):
     return params
 
 
-#: the ~params passed to :class:`interface.FollowerConfig` under their own names
-SEARCH_PARAMETERS = ("search_goal_tolerance", "search_goal_timeout", "search_max_time", "search_max_distance",
-                     "search_view_range", "search_clearance", "search_look_time", "search_max_uncertainty",
-                     "prediction_horizon", "prediction_keep")
-
-
 def machine_config(params):
     """The :class:`interface.FollowerConfig` for ``params`` (ValueError names a bad value)."""
     d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
@@ -177,9 +142,7 @@ def machine_config(params):
             goal_min_displacement=params["goal_min_displacement"],
             goal_min_period=params["goal_min_period"],
             search_step_angle=params["search_step_angle"],
-            search_step_period=params["search_step_period"],
-            moving_search=params["moving_search"], search_speed=params["v_max"],
-            **{name: params[name] for name in SEARCH_PARAMETERS})
+            search_step_period=params["search_step_period"], **follower_search.config_fields(params))
     except ValueError as exc:
         raise ValueError(f"~{exc}") from None
 
@@ -220,11 +183,7 @@ class FollowerNode:
         self._publish_state()
         rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
         rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
-        self._grid = None            # the OccupancyGrid of the moving search, None: in place only
-        self._grid_info = "none: in-place search only"
-        self._people = ((), None)    # (positions, receive time) of perception's people markers
-        rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
-        rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
+        self.search = follower_search.SearchInputs(params, self.map_frame)
         rospy.loginfo("follower: d_safe %.2f m, follow distance %.2f m, waiting up to %.1f s for "
                       "move_base", self.config.d_safe, self.config.follow_distance,
                       params["server_wait"])
@@ -291,34 +250,6 @@ class FollowerNode:
         with self._lock:
             self._gesture = gesture
 
-    def on_map(self, msg):
-        """A new map for the moving search (one in another frame, or malformed, is rejected)."""
-        frame = msg.header.frame_id.lstrip("/")
-        info = msg.info
-        try:
-            if frame != self.map_frame:
-                raise ValueError(f"in frame '{frame}', not '{self.map_frame}'")
-            o = info.origin
-            grid = OccupancyGrid(msg.data, info.width, info.height, info.resolution,
-                                 (o.position.x, o.position.y, quaternion_yaw(o.orientation)))
-            grid.clearance_map()     # here, not in the control tick of the first search
-        except ValueError as exc:
-            rospy.logwarn(f"follower: map on {rospy.resolve_name(self.params['map_topic'])} rejected: {exc}")
-            return
-        with self._lock:
-            self._grid = grid
-            self._grid_info = f"{info.width} x {info.height} cells of {info.resolution:.3f} m"
-        rospy.loginfo(f"follower: map for the moving search: {self._grid_info}")
-
-    def on_persons(self, msg):
-        """The people perception sees (CYLINDER markers in ~map_frame), for the search's d_safe."""
-        people = tuple((m.pose.position.x, m.pose.position.y) for m in msg.markers
-                       if m.type == Marker.CYLINDER and m.action == Marker.ADD
-                       and m.header.frame_id.lstrip("/") == self.map_frame
-                       and math.isfinite(m.pose.position.x) and math.isfinite(m.pose.position.y))
-        with self._lock:
-            self._people = (people, rospy.get_time())
-
     def lookup_robot_pose(self):
         """``(x, y, yaw)`` of the base in the map frame from tf, or None (throttled warning)."""
         try:
@@ -336,13 +267,10 @@ class FollowerNode:
         """The state machine's :class:`interface.Observation` at ``now`` (takes the pending gesture)."""
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
-            people, seen = self._people
-        if seen is None or now - seen > self.params["people_timeout"]:
-            people = ()
         valid = target is not None and self._fresh(target[2], now)
         return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
-                                     robot_pose=self._robot, gesture=gesture,
-                                     target_stamp=None if target is None else target[2], people=people)
+                                     robot_pose=self._robot, gesture=gesture, people=self.search.people(now),
+                                     target_stamp=None if target is None else target[2])
 
     def _fresh(self, stamp, now):
         """Whether a stored target stamp is fresh at ``now`` (time_sanity: not stale, not in the future)."""
@@ -374,7 +302,7 @@ class FollowerNode:
     def _step(self, now):
         self._robot = self.lookup_robot_pose()
         self._tf_ok = self._robot is not None
-        self.machine.set_map(self._grid)   # every tick: a restarted machine gets it too
+        self.machine.set_map(self.search.grid)   # every tick: a restarted machine gets it too
         observation = self.observe(now)
         for action in self.machine.step(observation, now):
             self.execute(action, now)
@@ -495,8 +423,7 @@ class FollowerNode:
         stat.add("target age", "none" if target is None else
                  f"{rospy.get_time() - target[2]:.2f} s")
         stat.add("d_safe", f"{self.config.d_safe:.2f} m")
-        stat.add("search map", self._grid_info if self.params["moving_search"] else "moving search off")
-        stat.add("search step", self.machine.substate or "-")
+        self.search.report(stat, self.machine)
         self.rejections.report(stat)
         self.faults.report(stat)
         stat.add("clock jumps back", str(self.clock.jumps))

@@ -4,7 +4,7 @@
 The robot stands still at (1, 1, yaw 0.3) in map (a static tf map -> base_link published here);
 map -> odom is a pure (1, 0) shift. The defaults of follower_node.PARAMETERS (config/follower.yaml
 overrides none): d_safe 1.26 m, follow distance 1.5 m, t_exp 3 s; the launch file shortens the
-search step period to 0.5 s (8 steps of 45 deg).
+search step period to 0.5 s (8 steps of 45 deg). No /map until test_6 publishes one (latched).
 """
 import math
 import threading
@@ -17,6 +17,7 @@ import tf2_ros
 from actionlib_msgs.msg import GoalID
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TransformStamped
+from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
@@ -213,6 +214,49 @@ class FollowerNodeTest(unittest.TestCase):
             self.assertGoal(goal, (ROBOT[0], ROBOT[1], ROBOT[2] + sum(plan[:k])))
         rospy.loginfo("search after %.2f s without target: %d rotation goals over %.2f s",
                       waited, len(rotations), rotations[-1][0] - rotations[0][0])
+
+    def test_6_with_a_map_the_search_first_goes_to_where_the_target_was_last_seen(self):
+        w = self.world
+        wait_until(lambda: w.values().get("search map", "").startswith("none on /map"), 5,
+                   "diagnostics saying there is no map")
+        grid = OccupancyGrid()                  # 12 m x 10 m from (-2, -3), walls on the border
+        grid.header.frame_id, grid.header.stamp = "map", rospy.Time.now()
+        grid.info.resolution, grid.info.width, grid.info.height = 0.05, 240, 200
+        grid.info.origin.position.x, grid.info.origin.position.y = -2.0, -3.0
+        grid.info.origin.orientation.w = 1.0
+        cells = [[100 if r in (0, 199) or c in (0, 239) else 0 for c in range(240)] for r in range(200)]
+        grid.data = [v for row in cells for v in row]
+        map_pub = rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
+        map_pub.publish(grid)
+        wait_until(lambda: "240 x 200 cells" in w.values().get("search map", ""), 10, "the map taken")
+        w.target = (5.0, 4.0, "map")
+        start = time.monotonic()
+        while w.state != "Follow" and time.monotonic() - start < 10:
+            w.gesture_pub.publish(String(data="follow"))
+            time.sleep(0.2)
+        self.assertEqual(w.state, "Follow")
+        for k in range(1, 21):                  # the target walks +x at 0.5 m/s for 2 s, then is lost
+            w.target = (5.0 + 0.05 * k, 4.0, "map")
+            time.sleep(0.1)
+        w.target = None
+        lost = time.monotonic()
+        wait_until(lambda: w.state == "Search", TARGET_TIMEOUT + 3, "Search after target_timeout")
+        wait_until(lambda: w.goals_since(lost + TARGET_TIMEOUT - 0.3), 3, "a search goal")
+        goal = w.goals_since(lost + TARGET_TIMEOUT - 0.3)[0]
+        (_, (x, y, yaw), frame) = goal
+        self.assertEqual(frame, "map")
+        self.assertLess(math.hypot(x - 6.0, y - 4.0), 0.2, f"search goal {goal[1]} is not the last seen spot")
+        self.assertLess(angle_diff(yaw, 0.0), 0.3, "the goal does not face the way the target went")
+        wait_until(lambda: w.values().get("search step") == "LastSeen", 3, "search step LastSeen on diagnostics")
+        # re-identified: the search goal is cancelled at once and following resumes
+        found = time.monotonic()
+        w.target = (6.5, 4.0, "map")
+        wait_until(lambda: w.state == "Follow", 3, "Follow on re-identification")
+        self.assertTrue([t for t in w.cancels if t >= found], "no cancel on re-identification")
+        wait_until(lambda: w.goals_since(found), 3, "the stand-off goal")
+        self.assertGoal(w.goals_since(found)[0], standoff((6.5, 4.0)))
+        rospy.loginfo("moving search: goal %s %.2f s after the loss; Follow %.2f s after re-identification",
+                      goal[1], goal[0] - lost, time.monotonic() - found)
 
 
 if __name__ == "__main__":

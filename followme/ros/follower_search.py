@@ -1,0 +1,117 @@
+"""follower_node's moving-search inputs: the map and the people it keeps d_safe from, and their ~params.
+
+:class:`SearchInputs` subscribes to ``~map_topic`` (nav_msgs/OccupancyGrid, latched) and to
+``persons`` (perception's visualization_msgs/MarkerArray: one CYLINDER per person seen, in the
+map frame) and hands them to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
+:class:`~followme.core.follower.occupancy.OccupancyGrid` and a tuple of positions. Without a map the
+search is the in-place sweep, and :meth:`SearchInputs.report` says so on /diagnostics.
+:data:`PARAMETERS` is the search's part of follower_node's PARAMETERS table.
+"""
+import math
+import threading
+
+import rospy
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+from visualization_msgs.msg import Marker, MarkerArray
+
+from followme.core.follower.occupancy import OccupancyGrid
+from followme.ros.conversions import quaternion_yaw
+from followme.ros.params import Param
+
+#: the moving search's ~params (follower_node appends them to its table)
+PARAMETERS = (
+    Param("moving_search", True, bool, "with a map: search at the last seen spot and a look-out first"),
+    Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
+    Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
+    Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
+          positive=True, high=300.0),
+    Param("search_max_time", 40.0, doc="s, the moving part of a search ends after this (then the sweep)",
+          positive=True, high=600.0),
+    Param("search_max_distance", 8.0, doc="m, no search goal farther than this from where the search started",
+          positive=True, high=100.0),
+    Param("search_view_range", 4.0, doc="m, a look-out sees the predicted position within this (> d_safe)",
+          positive=True, high=20.0),
+    Param("search_clearance", 0.3, doc="m, search goals keep this far from walls (about the robot radius)",
+          positive=True, high=2.0),
+    Param("search_look_time", 1.5, doc="s, watching at the look-out, turned to the prediction", low=0.0,
+          high=60.0),
+    Param("search_max_uncertainty", 5.0, doc="m, no look-out when the prediction's std is larger",
+          positive=True, high=50.0),
+    Param("prediction_horizon", 6.0, doc="s, the predicted target keeps walking this long after the last "
+          "sighting", low=0.0, high=60.0),
+    Param("prediction_keep", 60.0, doc="s, the prediction is kept this long after the last sighting",
+          positive=True, high=600.0),
+    Param("people_timeout", 1.0, doc="s, people markers older than this are forgotten", positive=True,
+          high=10.0),
+)
+#: the ~params that are FollowerConfig fields of the same name
+CONFIG_FIELDS = ("moving_search", "search_goal_tolerance", "search_goal_timeout", "search_max_time",
+                 "search_max_distance", "search_view_range", "search_clearance", "search_look_time",
+                 "search_max_uncertainty", "prediction_horizon", "prediction_keep")
+
+
+def config_fields(params):
+    """The FollowerConfig keyword arguments of the search from the node's ``params``."""
+    return dict({name: params[name] for name in CONFIG_FIELDS}, search_speed=params["v_max"])
+
+
+def grid_from_msg(msg, map_frame):
+    """The OccupancyGrid of a nav_msgs/OccupancyGrid in ``map_frame``; ValueError says what is wrong."""
+    frame = msg.header.frame_id.lstrip("/")
+    if frame != map_frame:
+        raise ValueError(f"in frame '{frame}', not '{map_frame}'")
+    info, origin = msg.info, msg.info.origin
+    return OccupancyGrid(msg.data, info.width, info.height, info.resolution,
+                         (origin.position.x, origin.position.y, quaternion_yaw(origin.orientation)))
+
+
+def people_from_markers(msg, map_frame):
+    """Positions (x, y) of the CYLINDER markers added in ``map_frame`` (others ignored)."""
+    return tuple((m.pose.position.x, m.pose.position.y) for m in msg.markers
+                 if m.type == Marker.CYLINDER and m.action == Marker.ADD
+                 and m.header.frame_id.lstrip("/") == map_frame
+                 and math.isfinite(m.pose.position.x) and math.isfinite(m.pose.position.y))
+
+
+class SearchInputs:
+    """The latest map and people for the search (thread-safe; callbacks run in rospy's threads)."""
+
+    def __init__(self, params, map_frame):
+        self.map_frame = map_frame
+        self.topic = rospy.resolve_name(params["map_topic"])
+        self.people_timeout = params["people_timeout"]
+        self.moving = params["moving_search"]
+        self._lock = threading.Lock()
+        self.grid = None             # the OccupancyGrid; None: the in-place search only
+        self._grid_info = f"none on {self.topic}: in-place search only"
+        self._people = ((), None)    # (positions, receive time)
+        rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
+        rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
+
+    def on_map(self, msg):
+        try:
+            grid = grid_from_msg(msg, self.map_frame)
+            grid.clearance_map()     # here, not in the control tick of the first search
+        except ValueError as exc:
+            rospy.logwarn(f"follower: map on {self.topic} rejected: {exc}")
+            return
+        info = f"{grid.width} x {grid.height} cells of {grid.resolution:.3f} m"
+        with self._lock:
+            self.grid, self._grid_info = grid, info
+        rospy.loginfo(f"follower: map for the moving search: {info}")
+
+    def on_persons(self, msg):
+        people = people_from_markers(msg, self.map_frame)
+        with self._lock:
+            self._people = (people, rospy.get_time())
+
+    def people(self, now):
+        """The people seen no more than ``~people_timeout`` before ``now``."""
+        with self._lock:
+            people, seen = self._people
+        return people if seen is not None and now - seen <= self.people_timeout else ()
+
+    def report(self, stat, machine):
+        """Add the search's lines to a diagnostic status."""
+        stat.add("search map", self._grid_info if self.moving else "moving search off (~moving_search)")
+        stat.add("search step", machine.substate or "-")
