@@ -54,6 +54,7 @@ CORE_DEPENDENCIES = {
     "perception": {"checks", "target", "tracking"},
     "follower": {"checks", "target"},
     "gestures": {"checks"},
+    "laser": {"checks"},
 }
 #: product nodes' allowed imports of offline tools: the install check's dependency table
 TOOL_IMPORT_EXCEPTIONS = {"followme.ros.setup_check_node": {"followme.tools.dependencies"}}

@@ -1,0 +1,20 @@
+"""People from a 2D laser scanner's legs (ROS-free).
+
+* :mod:`~followme.core.laser.scan`: :class:`Scan` (a sensor_msgs/LaserScan's numbers) -> points in
+  the scan's frame (invalid, out-of-limits, NaN and inf ranges dropped) -> clusters of points
+  closer than a jump distance.
+* :mod:`~followme.core.laser.features`: per-cluster geometric features (points, spread, width,
+  length, linearity, circularity, radius, boundary regularity, mean curvature, distance, ...).
+* :mod:`~followme.core.laser.classifier`: :class:`LegClassifier`, a scikit-learn ensemble over
+  those features, saved as joblib with checked JSON metadata.
+* :mod:`~followme.core.laser.detector`: :class:`LegDetector`, one scan -> legs with their leg
+  probability -> legs paired into person candidates.
+* :mod:`~followme.core.laser.tracker`: :class:`LaserPeopleTracker`, person candidates tracked
+  across scans (norfair, time-based constant-velocity filter) in the scan's frame or in a fixed
+  frame whose transform the caller supplies.
+
+It may import numpy, scipy, scikit-learn, joblib, norfair (and filterpy) and
+:mod:`followme.core.checks`; nothing from ROS, :mod:`followme.ros`, :mod:`followme.sim` or
+:mod:`followme.tools`, and no other core subpackage. A ROS message is read by attribute
+(:meth:`Scan.from_message`), never imported.
+"""

@@ -1,0 +1,128 @@
+"""LegClassifier: leg / not-leg probability of laser clusters from their geometric features.
+
+A scikit-learn ensemble over :data:`~followme.core.laser.features.FEATURE_NAMES`: a random forest
+(``random_forest``) or gradient-boosted trees (``gradient_boosting``), fixed seeds, so training is
+deterministic. Saved as joblib plus a JSON file (format, scikit-learn version, kind, feature names,
+the clustering it was trained with, training command, checksum) that is checked before unpickling:
+a model must be loaded by the scikit-learn major.minor that made it.
+"""
+import hashlib
+import json
+import logging
+import os
+from typing import Optional, Sequence
+
+import joblib
+import numpy as np
+import sklearn
+from sklearn.ensemble import GradientBoostingClassifier, RandomForestClassifier
+
+from followme.core.laser.features import FEATURE_NAMES
+
+LOG = logging.getLogger(__name__)
+FORMAT_VERSION = 1
+KINDS = ("random_forest", "gradient_boosting")
+RETRAIN = "retrain it with scripts/train_leg_detector (see data/laser/README.md)"
+
+
+class LegModelError(ValueError):
+    """A leg model file is missing, corrupt, or made by an incompatible scikit-learn."""
+
+
+def metadata_path(model_path: str) -> str:
+    """The JSON metadata file that goes with ``model_path`` (same name, ``.json``)."""
+    return os.path.splitext(model_path)[0] + ".json"
+
+
+def _sha256(path: str) -> str:
+    with open(path, "rb") as handle:
+        return hashlib.sha256(handle.read()).hexdigest()
+
+
+def make_estimator(kind: str, seed: int = 0, trees: int = 100):
+    """The untrained scikit-learn estimator of ``kind`` (one of :data:`KINDS`)."""
+    if kind == "random_forest":
+        # leg_tracker's OpenCV forest: 100 full-depth trees, 2 features tried per split
+        return RandomForestClassifier(n_estimators=trees, max_features=2, min_samples_leaf=1,
+                                      class_weight="balanced", random_state=seed, n_jobs=1)
+    if kind == "gradient_boosting":
+        return GradientBoostingClassifier(n_estimators=trees, max_depth=4, learning_rate=0.1, subsample=0.8,
+                                          random_state=seed)
+    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+
+
+class LegClassifier:
+    """Leg probability of clusters (rows of :data:`FEATURE_NAMES` features)."""
+
+    def __init__(self, kind: str = "random_forest", seed: int = 0, trees: int = 100, estimator=None,
+                 metadata: Optional[dict] = None):
+        self.kind = kind
+        self.estimator = estimator if estimator is not None else make_estimator(kind, seed, trees)
+        self.metadata = dict(metadata or {})
+
+    def fit(self, features: np.ndarray, is_leg: Sequence[bool], sample_weight=None) -> "LegClassifier":
+        """Train on ``features`` (n, len(FEATURE_NAMES)) and labels (n,) with both classes; returns self."""
+        features = self._check(features)
+        labels = np.asarray(is_leg, dtype=bool).reshape(-1)
+        if labels.size != len(features):
+            raise ValueError(f"is_leg has {labels.size} labels for {len(features)} feature rows")
+        if labels.all() or not labels.any():
+            raise ValueError("is_leg must have both legs and non-legs to train on")
+        self.estimator.fit(features, labels.astype(np.int64), sample_weight=sample_weight)
+        return self
+
+    def leg_probability(self, features: np.ndarray) -> np.ndarray:
+        """(n,) probabilities that each row is a leg."""
+        features = self._check(features)
+        if len(features) == 0:
+            return np.zeros(0)
+        column = list(self.estimator.classes_).index(1)
+        return self.estimator.predict_proba(features)[:, column]
+
+    @staticmethod
+    def _check(features) -> np.ndarray:
+        features = np.asarray(features, dtype=np.float64)
+        if features.ndim != 2 or features.shape[1] != len(FEATURE_NAMES):
+            raise ValueError(f"features must be (n, {len(FEATURE_NAMES)}), got shape {features.shape}")
+        if not np.all(np.isfinite(features)):
+            raise ValueError("features must be finite")
+        return features
+
+    def save(self, path: str, **metadata) -> None:
+        """Write the joblib model and its JSON metadata (``metadata`` adds fields to it)."""
+        joblib.dump(self.estimator, path)
+        info = dict(metadata, format_version=FORMAT_VERSION, sklearn_version=sklearn.__version__, kind=self.kind,
+                    features=list(FEATURE_NAMES), sha256=_sha256(path))
+        with open(metadata_path(path), "w") as handle:
+            json.dump(info, handle, indent=2, sort_keys=True)
+            handle.write("\n")
+        self.metadata = info
+
+    @classmethod
+    def load(cls, path: str) -> "LegClassifier":
+        """Load a model saved by :meth:`save`; :class:`LegModelError` says what is wrong."""
+        meta_file = metadata_path(path)
+        for needed in (path, meta_file):
+            if not os.path.isfile(needed):
+                raise LegModelError(f"leg model: no file at {needed}; {RETRAIN}")
+        try:
+            with open(meta_file) as handle:
+                meta = json.load(handle)
+            saved_version, kind, features = meta["sklearn_version"], meta["kind"], meta["features"]
+        except (ValueError, KeyError) as exc:
+            raise LegModelError(f"leg model: unreadable metadata {meta_file} ({exc}); {RETRAIN}") from exc
+        if saved_version.split(".")[:2] != sklearn.__version__.split(".")[:2]:
+            raise LegModelError(f"leg model {path} was made with scikit-learn {saved_version}, "
+                                f"this is {sklearn.__version__}: {RETRAIN}")
+        if tuple(features) != FEATURE_NAMES or meta.get("format_version") != FORMAT_VERSION:
+            raise LegModelError(f"leg model {path} has other features or format than this code; {RETRAIN}")
+        if meta.get("sha256") != _sha256(path):
+            raise LegModelError(f"leg model {path} does not match the checksum in {meta_file} "
+                                f"(corrupt or replaced); {RETRAIN}")
+        try:
+            estimator = joblib.load(path)
+        except Exception as exc:   # any unpickling failure means the same thing here
+            raise LegModelError(f"leg model {path} cannot be loaded ({exc}); {RETRAIN}") from exc
+        if list(getattr(estimator, "classes_", [])) != [0, 1]:
+            raise LegModelError(f"leg model {path} is not a leg / not-leg classifier; {RETRAIN}")
+        return cls(kind=kind, estimator=estimator, metadata=meta)

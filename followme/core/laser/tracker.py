@@ -1,0 +1,196 @@
+"""LaserPeopleTracker: person candidates of laser scans tracked across scans, on norfair.
+
+Each scan's person candidates (:class:`~followme.core.laser.detector.PersonCandidate`) are moved
+into the tracking frame by the caller's 2-d transform (x, y, yaw of the scan frame in that frame,
+e.g. from tf2 at the scan's stamp; None = track in the scan's frame) and go into a norfair
+``Tracker`` with one point per track: the person's floor position, filtered by a constant-velocity
+Kalman filter (filterpy) whose prediction uses the real time between scans (white-acceleration
+process noise ``process_noise`` m^2/s^3), so a dropped scan or a 7.5 / 15 / 40 Hz scanner needs no
+retuning. norfair's association is greedy nearest-first on the metric distance to the predicted
+position, gated at ``gate`` m.
+
+Births: a track is *confirmed* after ``min_hits`` matched scans (norfair's initialization_delay);
+deaths: a track not matched for more than ``max_age`` s is removed. (The camera tracker of
+:mod:`followme.core.tracking` tracks boxes and positions together; a laser track has only a
+position, so this is the same norfair recipe with one point.)
+"""
+import math
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from norfair import Detection, Tracker
+from norfair.filter import FilterFactory
+
+from followme.core.checks import check_int, check_number, check_positive
+from followme.core.laser.detector import LegDetector, PersonCandidate, ScanDetections
+from followme.core.laser.scan import Scan
+
+Transform2D = Tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class LaserTrack:
+    """A laser person track after an update: ``position`` / ``velocity`` (x, y) in the tracking
+    frame (m, m/s), ``candidate`` (index of this scan's matched person candidate, or None),
+    ``confirmed``, ``hits`` (scans matched), ``first_seen`` / ``last_seen`` (s)."""
+
+    track_id: int
+    position: Tuple[float, float]
+    velocity: Tuple[float, float]
+    candidate: Optional[int]
+    confirmed: bool
+    hits: int
+    first_seen: float
+    last_seen: float
+
+
+@dataclass(frozen=True)
+class LaserTrackerParams:
+    """LaserPeopleTracker parameters (see the module doc): gate m, min_hits scans, max_age s,
+    position_noise m (measurement std), process_noise m^2/s^3, initial_velocity_std m/s."""
+
+    gate: float = 0.5
+    min_hits: int = 3
+    max_age: float = 1.0
+    position_noise: float = 0.05
+    process_noise: float = 2.0
+    initial_velocity_std: float = 1.0
+
+    def __post_init__(self):
+        for name in ("gate", "max_age", "position_noise", "initial_velocity_std"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        object.__setattr__(self, "process_noise", check_number("process_noise", self.process_noise, low=0.0))
+        object.__setattr__(self, "min_hits", check_int("min_hits", self.min_hits, low=1, high=100))
+
+
+def to_frame(positions: np.ndarray, transform: Optional[Transform2D]) -> np.ndarray:
+    """``positions`` (n, 2) of the scan frame in the frame of ``transform`` (x, y, yaw of the scan
+    frame there; None = unchanged)."""
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+    if transform is None:
+        return positions
+    if len(transform) != 3 or not all(math.isfinite(float(v)) for v in transform):
+        raise ValueError(f"transform must be three finite numbers (x, y, yaw), got {transform!r}")
+    x, y, yaw = (float(v) for v in transform)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return positions @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+
+class _Clock:
+    def __init__(self):
+        self.dt = 0.0
+
+
+class _TimedFilter(KalmanFilter):
+    """Constant-velocity filter of one (x, y) whose predict() uses the shared clock's dt."""
+
+    def __init__(self, clock: _Clock, params: LaserTrackerParams, position: np.ndarray):
+        super().__init__(dim_x=4, dim_z=2)
+        self._clock, self._q = clock, params.process_noise
+        self.H = np.hstack([np.eye(2), np.zeros((2, 2))])
+        self.R = np.eye(2) * params.position_noise ** 2
+        self.x = np.concatenate([position, np.zeros(2)]).reshape(-1, 1)
+        self.P = np.diag([params.position_noise ** 2] * 2 + [params.initial_velocity_std ** 2] * 2)
+
+    def predict(self, u=None, B=None, F=None, Q=None):
+        dt, q = self._clock.dt, self._q
+        F = np.eye(4)
+        F[0, 2] = F[1, 3] = dt
+        Q = np.zeros((4, 4))
+        Q[[0, 1], [0, 1]] = q * dt ** 3 / 3.0
+        Q[[0, 1, 2, 3], [2, 3, 0, 1]] = q * dt ** 2 / 2.0
+        Q[[2, 3], [2, 3]] = q * dt
+        super().predict(F=F, Q=Q)
+
+
+class _Factory(FilterFactory):
+    def __init__(self, clock: _Clock, params: LaserTrackerParams):
+        self.clock, self.params = clock, params
+
+    def create_filter(self, initial_detection: np.ndarray) -> KalmanFilter:
+        return _TimedFilter(self.clock, self.params, initial_detection.reshape(-1).astype(float))
+
+
+@dataclass
+class _Meta:
+    first_seen: float
+    last_seen: float
+    hits: int = 1
+
+
+class LaserPeopleTracker:
+    """Person tracks from laser person candidates (see the module doc). Call :meth:`update` once
+    per scan in time order (an empty list when nobody was seen); it returns the live tracks."""
+
+    def __init__(self, params: Optional[LaserTrackerParams] = None, **overrides):
+        if params is None:
+            params = LaserTrackerParams(**overrides)
+        elif overrides:
+            params = LaserTrackerParams(**{**params.__dict__, **overrides})
+        self.params = params
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every track (e.g. after a jump back in time)."""
+        self._clock = _Clock()
+        self._norfair = Tracker(distance_function="euclidean", distance_threshold=self.params.gate,
+                                hit_counter_max=1_000_000, initialization_delay=self.params.min_hits - 1,
+                                filter_factory=_Factory(self._clock, self.params), past_detections_length=0)
+        self._meta: Dict[int, _Meta] = {}
+        self._stamp: Optional[float] = None
+        self.tracks: List[LaserTrack] = []
+
+    def update(self, positions: Sequence[Sequence[float]], stamp: float) -> List[LaserTrack]:
+        """Associate this scan's candidate ``positions`` (n, 2, tracking frame) at ``stamp`` s."""
+        stamp = check_number("stamp", stamp)
+        if self._stamp is not None and stamp < self._stamp:
+            raise ValueError(f"stamp {stamp!r} is before the previous scan's {self._stamp!r}: "
+                             "scans must come in time order (reset() after a jump back)")
+        positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        if not np.all(np.isfinite(positions)):
+            raise ValueError("positions must be finite")
+        detections = [Detection(p.reshape(1, 2), data=i) for i, p in enumerate(positions)]
+        self._clock.dt = 0.0 if self._stamp is None else stamp - self._stamp
+        self._stamp = stamp
+        self._norfair.tracked_objects = [o for o in self._norfair.tracked_objects
+                                         if stamp - self._meta[o.initializing_id].last_seen <= self.params.max_age]
+        self._meta = {o.initializing_id: self._meta[o.initializing_id] for o in self._norfair.tracked_objects}
+        self._norfair.update(detections or None)
+        matched = {id(d): d.data for d in detections}
+        tracks = []
+        for obj in self._norfair.tracked_objects:
+            if obj.hit_counter < 0:
+                continue
+            index = matched.get(id(obj.last_detection)) if obj.last_detection is not None else None
+            meta = self._meta.get(obj.initializing_id)
+            if meta is None:
+                meta = self._meta[obj.initializing_id] = _Meta(first_seen=stamp, last_seen=stamp)
+            elif index is not None:
+                meta.last_seen = stamp
+                meta.hits += 1
+            estimate, velocity = obj.estimate[0], obj.estimate_velocity[0]
+            tracks.append(LaserTrack(int(obj.initializing_id), (float(estimate[0]), float(estimate[1])),
+                                     (float(velocity[0]), float(velocity[1])), index, not obj.is_initializing,
+                                     meta.hits, meta.first_seen, meta.last_seen))
+        self.tracks = sorted(tracks, key=lambda t: t.track_id)
+        return self.tracks
+
+
+class LaserPeople:
+    """A :class:`LegDetector` and a :class:`LaserPeopleTracker` composed: one call per scan."""
+
+    def __init__(self, detector: LegDetector, tracker: Optional[LaserPeopleTracker] = None,
+                 min_confidence: float = 0.0):
+        self.detector = detector
+        self.tracker = tracker or LaserPeopleTracker()
+        self.min_confidence = check_number("min_confidence", min_confidence, 0.0, 1.0)
+        self.detections: Optional[ScanDetections] = None
+
+    def update(self, scan: Scan, transform: Optional[Transform2D] = None) -> List[LaserTrack]:
+        """Detect people in ``scan`` and track them (in the frame of ``transform``, see :func:`to_frame`)."""
+        self.detections = self.detector.detect(scan)
+        people: List[PersonCandidate] = [p for p in self.detections.people if p.confidence >= self.min_confidence]
+        positions = to_frame(np.array([p.position for p in people]).reshape(-1, 2), transform)
+        return self.tracker.update(positions, scan.stamp)

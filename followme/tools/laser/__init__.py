@@ -1,0 +1,1 @@
+"""Offline tools of the laser leg detector: reading bags, training, evaluation, benchmark."""
