@@ -57,7 +57,8 @@ ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
 #: The live ones (cfg/Gestures.cfg) have the .cfg's limits, so a start value is never clamped silently.
 PARAMETERS = (
     Param("model", DEFAULT_MODEL, str, "the trained classifier (scripts/train_gestures); ~ is expanded"),
-    Param("xi", 5, int, "equal consecutive frames before a command (paper: 5)", low=1, high=50),
+    Param("xi", 4, int, "equal consecutive frames before a command (paper: 5; 4 from data/gestures/README.md)",
+          low=1, high=50),
     Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side", low=0.0, high=2.0),
     Param("min_confidence", 0.5, doc="SVM one-vs-one margin below which a frame counts as 'other'",
           low=0.0, high=5.0),
