@@ -44,7 +44,10 @@ def fit(data: ClusterSet, kind: str, seed: int, trees: int) -> LegClassifier:
 
 
 def cross_validate(data: ClusterSet, kind: str, seed: int, trees: int) -> np.ndarray:
-    """Out-of-fold leg probabilities, leaving one group out at a time."""
+    """Out-of-fold leg probabilities, leaving one group out at a time (each class needs two groups)."""
+    for label, name in ((True, "positive"), (False, "negative")):
+        if len(set(data.group[data.is_leg == label])) < 2:
+            raise ValueError(f"cross-validation by group needs at least two groups of {name} clusters")
     probability = np.zeros(len(data))
     for train, test in LeaveOneGroupOut().split(data.features, data.is_leg, data.group):
         probability[test] = fit(data.subset(train), kind, seed, trees).leg_probability(data.features[test])
@@ -82,6 +85,14 @@ def _command(argv: List[str]) -> str:
 
 
 def main(argv=None) -> int:
+    try:
+        return _run(argv)
+    except (OSError, ValueError) as exc:
+        print(f"train_leg_detector: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout, force=True)
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parse_args(argv)

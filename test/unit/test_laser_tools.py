@@ -1,0 +1,153 @@
+"""followme.tools.laser on real bags written here (rosbag) from geometric scans: labelling,
+deterministic training, and evaluate_leg_tracking's scores."""
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+import rosbag
+import rospy
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped
+from sensor_msgs.msg import LaserScan
+from test_laser import ROOM, cast, person
+
+from followme.core.laser.classifier import metadata_path
+from followme.core.laser.detector import DetectorParams
+from followme.tools.laser import evaluation, training
+from followme.tools.laser.bags import ground_truth_of, read_scans
+from followme.tools.laser.dataset import load_negative, load_positive
+
+
+def _scan_msg(scan, stamp):
+    msg = LaserScan()
+    msg.header.stamp = rospy.Time.from_sec(stamp)
+    msg.header.frame_id = "laser"
+    msg.angle_min, msg.angle_increment = scan.angle_min, scan.angle_increment
+    msg.angle_max = scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1)
+    msg.range_min, msg.range_max = scan.range_min, scan.range_max
+    msg.ranges = scan.ranges.astype(np.float32).tolist()
+    return msg
+
+
+def write_walk(path, scans=40, label_legs=False, with_room=True):
+    """A bag of a person walking diagonally (gt: PoseStamped of the person, or a PoseArray of leg
+    positions at the leg clusters' means when ``label_legs``)."""
+    truth = []
+    with rosbag.Bag(path, "w") as bag:
+        for k in range(scans):
+            stamp = 100.0 + k / 15.0
+            x, y = 1.2 + 0.06 * k, -1.5 + 0.07 * k
+            legs = person(x, y, 0.5 * k)
+            scan = cast(legs, ROOM if with_room else [], seed=k, stamp=stamp)
+            t = rospy.Time.from_sec(stamp)
+            if label_legs:
+                points = scan.points()
+                from followme.core.laser.scan import cluster_points
+                means = np.array([points.xy[c].mean(axis=0) for c in cluster_points(points)])
+                labels = PoseArray()
+                for cx, cy, _ in legs:
+                    mx, my = means[np.argmin(np.linalg.norm(means - (cx, cy), axis=1))]
+                    pose = Pose()
+                    pose.position.x, pose.position.y = float(mx), float(my)
+                    labels.poses.append(pose)
+                bag.write("/leg_cluster_positions", labels, t)
+            else:
+                gt = PoseStamped()
+                gt.header.stamp = t
+                gt.pose.position.x, gt.pose.position.y = x, y
+                bag.write("/gt", gt, t)
+            bag.write("/scan", _scan_msg(scan, stamp), t + rospy.Duration(0.001))
+            truth.append((x, y))
+    return truth
+
+
+def write_room(path, scans=30):
+    with rosbag.Bag(path, "w") as bag:
+        for k in range(scans):
+            rng = np.random.default_rng(k)
+            box = (rng.uniform(1, 5), rng.uniform(-3, 3))
+            scan = cast([], ROOM + [(box[0], box[1], box[0] + 0.4, box[1] + 0.3)], seed=k)
+            bag.write("/scan", _scan_msg(scan, 50.0 + k / 15.0), rospy.Time.from_sec(50.0 + k / 15.0))
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("laser_bags")
+    paths = {name: str(folder / f"{name}.bag") for name in ("pos1", "pos2", "room", "room2", "walk")}
+    write_walk(paths["pos1"], label_legs=True)
+    write_walk(paths["pos2"], scans=30, label_legs=True)
+    write_room(paths["room"])
+    write_room(paths["room2"], scans=10)
+    write_walk(paths["walk"])
+    return paths
+
+
+def test_ground_truth_of_any_message_with_positions():
+    stamped = PoseStamped()
+    stamped.pose.position.x, stamped.pose.position.y = 1.0, 2.0
+    assert ground_truth_of(stamped).positions.tolist() == [[1.0, 2.0]]
+    array = PoseArray(poses=[Pose(), Pose()])
+    assert ground_truth_of(array).positions.shape == (2, 2)
+    assert ground_truth_of(PoseArray()).positions.shape == (0, 2)
+
+
+def test_read_scans_matches_gt_to_the_nearest_scan_and_names_missing_topics(bags):
+    data = read_scans(bags["walk"], "/scan", "/gt")
+    assert len(data.scans) == 40 and all(len(t) == 1 for t in data.truth)
+    assert data.scans[3].stamp == pytest.approx(100.2, abs=1e-6)
+    with pytest.raises(ValueError, match="no topic '/nope'"):
+        read_scans(bags["walk"], "/nope")
+
+
+def test_labelled_legs_become_positives_and_room_clusters_negatives(bags):
+    params = DetectorParams()
+    positives = load_positive(bags["pos1"], "/scan", params)
+    assert positives.labels == 80 and positives.labels_matched >= 70 and positives.is_leg.all()
+    negatives = load_negative(bags["room"], "/scan", params)
+    assert len(negatives) > 20 and not negatives.is_leg.any()
+    assert set(negatives.group) == {"room:/scan"}
+
+
+def test_training_is_deterministic_and_records_its_command(bags, tmp_path, capsys):
+    args = ["--pos", bags["pos1"], "/scan", "--pos", bags["pos2"], "/scan", "--neg", bags["room"], "/scan",
+            "--trees", "20"]
+    digests = []
+    for name in ("a", "b"):
+        model = str(tmp_path / f"{name}.joblib")
+        assert training.main(args + ["--output", model]) == 0
+        with open(model, "rb") as handle:
+            digests.append(hashlib.sha256(handle.read()).hexdigest())
+    assert digests[0] == digests[1]
+    with open(metadata_path(model)) as handle:
+        meta = json.load(handle)
+    assert meta["training_command"].startswith("scripts/train_leg_detector --pos")
+    assert meta["groups"] == ["pos1:/scan", "pos2:/scan", "room:/scan"] and meta["kind"] == "gradient_boosting"
+    assert training.main(args + ["--cv"]) == 2
+    assert "needs at least two groups of negative clusters" in capsys.readouterr().err
+    assert training.main(args + ["--neg", bags["room2"], "/scan", "--cv"]) == 0
+    assert "cv gradient_boosting threshold 0.50: precision" in capsys.readouterr().out
+
+
+def test_evaluate_leg_tracking_scores_a_walk(bags, tmp_path, capsys):
+    model = str(tmp_path / "legs.joblib")
+    assert training.main(["--pos", bags["pos1"], "/scan", "--neg", bags["room"], "/scan", "--trees", "30",
+                          "--output", model]) == 0
+    capsys.readouterr()
+    assert evaluation.main([bags["walk"], "--scan-topic", "/scan", "--gt-topic", "/gt", "--json",
+                            "--model", model, "--gt-complete"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= {"scans", "gt", "matched_fraction", "mean_error_m", "false_tracks_per_scan", "hz"}
+    assert result["scans"] == 40 and result["gt"] == 40
+    assert result["matched_fraction"] >= 0.9       # all but the first min_hits - 1 scans
+    assert result["mean_error_m"] < 0.1 and result["false_tracks_per_scan"] == 0.0
+    no_gt = evaluation.evaluate(bags["walk"], "/scan", model=model)
+    assert no_gt["matched_fraction"] is None and no_gt["false_tracks_per_scan"] is None
+    assert no_gt["tracks_per_scan"] == pytest.approx(38 / 40)
+    assert evaluation.main([bags["walk"], "--scan-topic", "/missing", "--model", model]) == 2
+
+
+def test_gt_merge_turns_leg_labels_into_people():
+    merged = evaluation.merge_close(np.array([[1.0, 0.0], [1.0, 0.2], [3.0, 0.0]]), 0.5)
+    np.testing.assert_allclose(merged, [[1.0, 0.1], [3.0, 0.0]])
+    assert math.isclose(evaluation.merge_close(np.array([[1.0, 0.0]]), 0.5)[0, 1], 0.0)
