@@ -106,7 +106,7 @@ class FollowerConfig:
     ``search_max_time`` in all and never goes farther than ``search_max_distance`` from where the
     search started; a look-out sees the predicted position within ``search_view_range``; goals
     keep ``search_clearance`` from walls; ``search_look_time``: the pause at the look-out, turned
-    to the prediction; no look-out when the prediction's std exceeds ``search_max_uncertainty``;
+    to the prediction; no look-out when the prediction's std now exceeds ``search_max_uncertainty``;
     ``prediction_horizon``: seconds the prediction keeps moving, ``prediction_keep``: seconds it is
     kept after the last sighting.
     """

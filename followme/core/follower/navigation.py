@@ -56,7 +56,10 @@ def standoff_goal(robot_pose: Sequence[float], target: Sequence[float],
     yaw = math.atan2(dy, dx)
     if gap <= follow_distance:
         return (rx, ry, yaw)
-    return (tx - follow_distance * dx / gap, ty - follow_distance * dy / gap, yaw)
+    goal = (tx - follow_distance * dx / gap, ty - follow_distance * dy / gap, yaw)
+    if not all(math.isfinite(v) for v in goal):    # the geometry overflowed (coordinates near 1e308)
+        raise ValueError(f"target {target!r} and robot_pose {robot_pose!r} are too far apart for a goal")
+    return goal
 
 
 def relative_bearing(robot_pose: Sequence[float], target: Sequence[float]) -> float:

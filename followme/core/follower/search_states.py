@@ -132,11 +132,12 @@ class Lookout(GoTo):
         prediction = _prediction(userdata, now)
         if prediction is None:
             return None, "no prediction of the target"
-        # predict to when the robot could be there: about the distance to the prediction at speed
-        eta = navigation.distance(robot, prediction.position) / config.search_speed
-        prediction = _prediction(userdata, now + eta) or prediction
+        # how well the target is known now decides whether a look-out is worth it ...
         if prediction.std > config.search_max_uncertainty:
             return None, f"prediction too uncertain ({prediction.std:.1f} m std)"
+        # ... and the look-out is for when the robot could be there: the distance to the prediction at speed
+        eta = navigation.distance(robot, prediction.position) / config.search_speed
+        prediction = _prediction(userdata, now + eta) or prediction
         goal = search.lookout_goal(userdata.grid, prediction, robot, self.context.start, _limits(userdata),
                                    observation.people)
         return goal, "no look-out pose (the prediction is in view, or none is free and near enough)"
