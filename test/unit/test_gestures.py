@@ -152,6 +152,9 @@ def test_missing_incompatible_and_corrupt_models_fail_clearly(tmp_path):
     json.dump(dict(info, sklearn_version="0.24.2"), open(meta, "w"))
     with pytest.raises(GestureModelError, match="scikit-learn 0.24.2.*train_gestures"):
         GestureClassifier.load(model)
+    json.dump(dict(info, layout="polar"), open(meta, "w"))
+    with pytest.raises(GestureModelError, match="layout 'polar'"):
+        GestureClassifier.load(model)
     json.dump(info, open(meta, "w"))
     GestureClassifier.load(model)
     with open(model, "r+b") as handle:

@@ -94,8 +94,8 @@ class HandLandmarker:
     def detect(self, rgb):
         """The hands in an RGB uint8 (H, W, 3) image, most confident first."""
         image = np.asarray(rgb)
-        if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-            raise ValueError(f"rgb must be an (H, W, 3) uint8 image, got {image.dtype} {image.shape}")
+        if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3 or 0 in image.shape:
+            raise ValueError(f"rgb must be a non-empty (H, W, 3) uint8 image, got {image.dtype} {image.shape}")
         height, width = image.shape[:2]
         result = self._hands.process(np.ascontiguousarray(image))
         hands = []

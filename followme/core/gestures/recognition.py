@@ -21,7 +21,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from followme.core.gestures.features import check_layout, feature_matrix
+from followme.core.gestures.features import LAYOUTS, check_layout, feature_matrix
 from followme.core.gestures.vocabulary import CLASSES, COMMANDS
 
 LOG = logging.getLogger(__name__)
@@ -141,6 +141,9 @@ class GestureClassifier:
             saved_version, layout = meta["sklearn_version"], meta["layout"]
         except (ValueError, KeyError) as exc:
             raise GestureModelError(f"gesture model: unreadable metadata {meta_file} ({exc}); {retrain}") from exc
+        if layout not in LAYOUTS or meta.get("feature_size", LAYOUTS[layout]) != LAYOUTS[layout]:
+            raise GestureModelError(f"gesture model {path}: feature layout {layout!r} with {meta.get('feature_size')} "
+                                    f"values is not one this code computes ({LAYOUTS}); {retrain}")
         if saved_version.split(".")[:2] != sklearn.__version__.split(".")[:2]:
             raise GestureModelError(f"gesture model {path} was made with scikit-learn {saved_version}, "
                                     f"this is {sklearn.__version__}: {retrain}")
