@@ -115,8 +115,9 @@ def depth_to_metres(depth: np.ndarray, encoding: str) -> np.ndarray:
 
 def _mask_at(mask: np.ndarray, shape: Tuple[int, int]) -> np.ndarray:
     m = np.asarray(mask)
-    if m.ndim != 2:
-        raise ValueError(f"mask must be a 2D image, got shape {m.shape}")
+    if m.ndim != 2 or 0 in m.shape or 0 in shape:
+        raise ValueError(f"mask must be a non-empty 2D image (for a {shape[1]}x{shape[0]} depth image), "
+                         f"got shape {m.shape}")
     if m.dtype != bool:
         m = m != 0
     if m.shape != shape:

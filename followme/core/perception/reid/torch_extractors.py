@@ -27,6 +27,8 @@ MOBILENETV2_WEIGHTS = os.path.join("embedder", "weights", "mobilenetv2_bottlenec
 def _torch_device(device: str):
     import torch
 
+    if not isinstance(device, str):
+        raise ValueError(f"device must be 'cpu', 'cuda', 'cuda:<n>' or 'auto', got {device!r}")
     if device == "auto":
         device = "cuda" if torch.cuda.is_available() else "cpu"
     if device.startswith("cuda") and not torch.cuda.is_available():

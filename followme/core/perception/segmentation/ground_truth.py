@@ -1,4 +1,5 @@
 """``ground_truth``: person masks from an instance-id image (the simulator; tests and demo only)."""
+from collections import abc
 from typing import Iterable, List, Optional
 
 import numpy as np
@@ -17,6 +18,8 @@ class GroundTruthSegmenter(Segmenter):
     name = "ground_truth"
 
     def __init__(self, ignore_ids: Iterable[int] = (), min_pixels: int = 1):
+        if isinstance(ignore_ids, (str, bytes)) or not isinstance(ignore_ids, abc.Iterable):
+            raise ValueError(f"ignore_ids must be a list of instance ids, got {ignore_ids!r}")
         self.ignore_ids = frozenset(check_int("ignore_ids[]", i) for i in ignore_ids)
         self.min_pixels = check_int("min_pixels", min_pixels, low=1)
 
