@@ -39,10 +39,11 @@ STAMP_WS    := $(WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
                $(wildcard test/rostest/*.test) scripts test/rostest $(REPO)
 
-.PHONY: help setup ros venv workspace lint test unit-test rostest install-check demo clean
+.PHONY: help setup ros venv workspace lint test unit-test rostest install-check demo repeatability clean
 
 help:
 	@echo "make demo   run the main job (sets everything up first)"
+	@echo "make repeatability  follow_l twice in lock-step; fails when the runs differ beyond the tolerances"
 	@echo "make test   run every test (unit + rostest + install-check); ends with 'N passed, M failed'"
 	@echo "make install-check  catkin_make install of a copy, source deleted, nodes run from install/"
 	@echo "make lint   ruff (pinned in requirements.txt, config in ruff.toml); make test runs it first"
@@ -141,6 +142,10 @@ rostest: setup
 # The main job -----------------------------------------------------------------------------------
 demo: setup
 	@$(WS_ENV) && cd $(REPO) && python scripts/run_demo
+
+# Two lock-step runs of one scenario agree (followme.sim.repeatability: same states, distances within 0.1 m).
+repeatability: setup
+	@$(WS_ENV) && cd $(REPO) && python scripts/run_demo --scenarios follow_l --repeat 2 --output $(REPO)/demo_output/repeatability
 
 clean:
 	rm -rf $(VENV) $(WS)

@@ -21,6 +21,8 @@
   <arg name="output_dir" default="/tmp/followme_$(arg name)" doc="where the monitor writes metrics.json"/>
   <arg name="exit_when_done" default="false" doc="the monitor ends the launch when the scenario ends (demo)"/>
   <arg name="calibration_samples" default="60" doc="frames of the target alone for the calibrate call"/>
+  <arg name="calibrate_at" default="0.5" doc="s: the director's calibrate call; the simulator's clock holds
+       there until the director announces it sent the call (the same first calibration frame every run)"/>
   <arg name="calibration_plot" default="false" doc="write the calibration plot PNG next to the profile"/>
   <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d: noise-free renders make consecutive
        calibration frames near duplicates, so sigma_d underestimates new views (paper k = 2 on a camera)"/>
@@ -44,6 +46,8 @@
   <rosparam param="/followme/sim/wait_for_services">[/followme/calibrate]</rosparam>
   <rosparam param="/followme/sim/camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
   <rosparam param="/followme/sim/abort_goals_at" subst_value="true">$(arg abort_goals_at)</rosparam>
+  <param name="/followme/sim/hold_until" value="calibrating"/>
+  <param name="/followme/sim/hold_at" value="$(arg calibrate_at)"/>
 
   <group ns="followme">
     <node pkg="followme" type="perception_node" name="perception" output="$(arg output)"
@@ -73,6 +77,7 @@
 
     <node pkg="followme" type="scenario_director" name="director" output="screen">
       <param name="calibration_samples" value="$(arg calibration_samples)"/>
+      <param name="calibrate_at" value="$(arg calibrate_at)"/>
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
       <rosparam param="events" subst_value="true">$(arg events)</rosparam>
     </node>

@@ -5,7 +5,8 @@ A scenario gesture (:class:`followme.sim.scenario.GestureEvent`) starts at a tim
 script cannot race the pipeline ("show follow 1 s after the calibration succeeded", however long
 the calibration took). Conditions are what the scenario's graph announces while it runs:
 
-``calibrated``            the scenario director's calibrate call succeeded (``sim/events``)
+``calibrating``           the scenario director sent its calibrate call (``sim/events``)
+``calibrated``            the director's calibrate call succeeded
 ``calibration_failed``    the director's calibrate call failed
 ``kill_perception``       the director killed perception (a fault injection)
 ``perception_restarted``  after a kill, the respawned perception published its first status
@@ -23,7 +24,7 @@ import math
 from typing import List, Optional, Tuple
 
 #: conditions announced by the scenario director on sim/events (the first word of the message)
-DIRECTOR_EVENTS = ("calibrated", "calibration_failed", "kill_perception", "perception_restarted")
+DIRECTOR_EVENTS = ("calibrating", "calibrated", "calibration_failed", "kill_perception", "perception_restarted")
 #: the follower's states as it publishes them on ``state`` (test_sim_conditions checks them against
 #: followme.core.follower.fsm; not imported from there, so the simulator does not depend on it)
 FOLLOWER_STATES = ("Follow", "Search", "Steady", "Wait")

@@ -4,7 +4,10 @@ At scenario time ``~calibrate_at`` (the simulator starts its world once percepti
 ``calibrate``; in lock-step its clock passes the first frame only once every consumer answered
 it, so no re-sent start-up frame is a calibration sample) it calls perception's real
 ``calibrate`` service with ``~calibration_samples`` frames, while the scenario keeps the target
-alone in front of the robot. Then it carries out ``~events`` at their
+alone in front of the robot, and announces ``calibrating`` ``~call_grace`` wall seconds after
+sending the call. scenario.launch holds the simulator's clock at ``~calibrate_at`` until that
+announcement (sim_node's start gate), so the calibration's first frame is the same in every run
+however long the call takes to reach perception. Then it carries out ``~events`` at their
 simulated times. Everything it does is announced on ``sim/events``, for the monitor and for the
 simulator's gestures that wait for a condition (:mod:`followme.sim.conditions`: the first word
 of an announcement is its condition).
@@ -20,7 +23,7 @@ ROS interface
 Subscribed:
     target_status (followme/TargetStatus): only to see a killed perception come back.
 Published:
-    sim/events (std_msgs/String): "calibrated lambda=... samples=... skipped=...",
+    sim/events (std_msgs/String): "calibrating", "calibrated lambda=... samples=... skipped=...",
         "calibration_failed: ...", "kill_perception", "profile_missing: ..." (before a kill),
         "perception_restarted calibrated=true|false"; no latched history (the monitor records).
 Services called:
@@ -47,6 +50,8 @@ GONE_TIMEOUT_S = 30.0       # wall s for a killed perception's connection to clo
 PARAMETERS = (
     Param("calibration_samples", 20, int, "frames of the target alone for the calibrate call", low=3),
     Param("calibrate_at", 0.5, doc="s of simulated time at which the calibrate call starts", low=0.0),
+    Param("call_grace", 0.5, doc="wall s between sending the calibrate call and announcing calibrating",
+          low=0.0, high=10.0),
     Param("perception_node", "/followme/perception", str, "the node kill_perception kills"),
     Param("profile_path", "", str, "perception's profile; checked to exist before a kill", allow_empty=True),
     Param("events", [], list, "scripted faults [{t, action}], t in simulated s; actions: " + ", ".join(ACTIONS)),
@@ -75,6 +80,7 @@ class ScenarioDirector:
 
     def __init__(self, params):
         self.samples, self.calibrate_at = params["calibration_samples"], params["calibrate_at"]
+        self.call_grace = params["call_grace"]
         self.perception = params["perception_node"]
         self.profile_path = params["profile_path"]
         self.events = parse_events(params["events"])
@@ -93,10 +99,27 @@ class ScenarioDirector:
 
     def calibrate(self):
         rospy.wait_for_service("calibrate")
-        while not rospy.is_shutdown() and rospy.get_time() < max(self.calibrate_at, 1e-3):   # the world runs
-            rospy.sleep(0.02)
-        response = rospy.ServiceProxy("calibrate", Calibrate)(samples=self.samples, duration=0.0)
-        if response.success:
+        # wall-time polling: the simulator may hold its clock right at calibrate_at (a sleep in
+        # simulated time that ends past it would never wake)
+        while not rospy.is_shutdown() and rospy.get_time() < max(self.calibrate_at, 1e-3):
+            time.sleep(0.01)
+        result = {}
+
+        def call():
+            try:
+                result["response"] = rospy.ServiceProxy("calibrate", Calibrate)(samples=self.samples, duration=0.0)
+            except (rospy.ServiceException, rospy.ROSInterruptException) as exc:
+                result["error"] = exc
+
+        caller = threading.Thread(target=call, daemon=True)
+        caller.start()
+        time.sleep(self.call_grace)
+        self.announce("calibrating")
+        caller.join()
+        response = result.get("response")
+        if response is None:
+            self.announce(f"calibration_failed: {result.get('error')!r}")
+        elif response.success:
             self.announce(f"calibrated lambda={response.threshold:.3f} samples={response.samples} "
                           f"skipped={response.skipped}")
         else:

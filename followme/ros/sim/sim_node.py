@@ -133,6 +133,11 @@ PARAMETERS = (
     Param("events_topic", "sim/events", str, "director announcements: gesture conditions ('' = none)",
           allow_empty=True),
     Param("state_topic", "state", str, "follower state: gesture conditions state:<S> ('' = none)", allow_empty=True),
+    Param("hold_until", "", str, "a start gate: at ~hold_at the clock stops until this director announcement "
+          "(e.g. calibrating: the calibration's first frame is the same in every run); '' = none", allow_empty=True),
+    Param("hold_at", 0.0, doc="s of simulated time of the start gate (the step after the frame at or after it)",
+          low=0.0),
+    Param("hold_timeout", 30.0, doc="wall s the start gate waits before the world goes on anyway", positive=True),
     Param("lockstep", False, bool, "hold the clock after each frame until ~lockstep_consumers answered it"),
     Param("lockstep_consumers", [], list, "answer topics (a Header first), e.g. [target_status, gestures/processed]"),
     Param("lockstep_timeout", 5.0, doc="wall s a live consumer has to answer one frame", positive=True),
@@ -217,6 +222,7 @@ class SimNode:
         self.wall_start = time.time()       # reset when spin() starts
         self.spin_start = None
         self.handshake = None
+        self.gate_open, self.gate_passed = threading.Event(), not p["hold_until"]
         self.frame_tf, self.last_tf = [], []      # tf sent at the last frame's step and at the last step
 
     # -- time ------------------------------------------------------------------------------------
@@ -260,6 +266,8 @@ class SimNode:
             self.twist, self.twist_time = (msg.linear.x, msg.angular.z), self.world.t
 
     def notify(self, condition):
+        if condition == self.params["hold_until"]:
+            self.gate_open.set()
         with self.lock:
             self.world.notify(condition)
             t = self.world.t
@@ -380,6 +388,8 @@ class SimNode:
             if awaiting is not None:        # the clock is one step past the frame: wait for its answers
                 self.handshake.wait(self.resend)
             awaiting = frame if self.handshake is not None else None
+            if not self.gate_passed and awaiting is None and self.world.t >= self.params["hold_at"] - 1e-9:
+                self.hold()
             lag = time.monotonic() - (pace_start + (self.world.t - pace_t) / self.real_time_factor)
             if lag < 0:
                 time.sleep(-lag)
@@ -390,6 +400,19 @@ class SimNode:
                     rospy.logwarn("sim_node: %.1f s behind the requested real-time factor %.2f (rendering too slow "
                                   "for this size / period); the world still steps by %.3f s", lag,
                                   self.real_time_factor, self.dt)
+
+
+    def hold(self):
+        """The start gate: the clock stops here (the frame before it answered) until ~hold_until is
+        announced, at most ~hold_timeout wall s."""
+        self.gate_passed = True
+        until, timeout = self.params["hold_until"], self.params["hold_timeout"]
+        rospy.loginfo("sim_node: t %.2f s: holding the clock until %s (at most %g s)", self.world.t, until, timeout)
+        deadline = time.monotonic() + timeout
+        while not rospy.is_shutdown() and not self.gate_open.wait(0.01):
+            if time.monotonic() > deadline:
+                rospy.logwarn("sim_node: no %s within %g s of the start gate: the world goes on", until, timeout)
+                break
 
 
 def main():
