@@ -18,6 +18,7 @@ from std_msgs.msg import Float32MultiArray, MultiArrayDimension, String
 from followme.core.gestures.dataset import classes_of, load_keypoint_csv
 from followme.core.gestures.recognition import GestureClassifier
 from followme.package_data import share_path
+from followme.ros.gesture_node import PARAMETERS
 
 DATA = share_path("data", "gestures")
 BOX = (200, 80, 240, 380)         # the target's box in a 640 x 480 image
@@ -45,7 +46,9 @@ def message(rows, wrist):
 class GestureNodeTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.xi = rospy.get_param("~xi")
+        # the xi the node runs with: its parameter when a launch file sets one, else its table default
+        default_xi = next(p.default for p in PARAMETERS if p.name == "xi")
+        cls.xi = rospy.get_param("/followme/gestures/xi", default_xi)
         cls.rows = {name: confident_rows(name, 12) for name in ("follow", "wait")}
         cls.received = []
         rospy.Subscriber("/followme/gesture", String, lambda m: cls.received.append(m.data))
