@@ -3,16 +3,22 @@
 The evidence is the paper's per-frame distance, as the ratio r = d / lambda of a track's Re-ID
 feature (r <= 1: the paper would accept it). Each track keeps a vote per *clean* judged frame
 (its detection's box covered by no other visible person's box by more than ``max_overlap``, so its
-masked crop is its own) over the last ``window`` such frames.
+masked crop is its own) over the last ``window`` such frames. A vote weighs
+
+    w(r) = clip((1 - r) / (1 - r0), -1, 1),    r0 = mu_d / lambda
+
+(mu_d: the calibration's mean target distance): a frame at the target's typical distance counts 1,
+one at lambda 0, one beyond lambda against; a track's *evidence* is the sum of its window's weights.
+So a look-alike hovering just under lambda gathers little evidence, the target much.
 
 States (:data:`STATES`):
 
 * ``searching``: no target, no track with an agreeing vote.
-* ``confirming``: no target yet; ``candidate`` is the track with most agreeing votes. A confirmed
-  track (past the tracker's births) becomes the target when it has >= ``confirm_votes`` agreeing
-  votes in its window, this frame's vote agrees, no other person is close to it (below), and no
-  other track meets the same test unless it is beaten by ``switch_margin`` on the median ratio
-  (two look-alikes that both pass: nobody is adopted).
+* ``confirming``: no target yet; ``candidate`` is the track with the most evidence (> 0). A
+  confirmed track (past the tracker's births) becomes the target when its evidence is >=
+  ``confirm_evidence``, this frame's vote agrees (r <= 1), no other person is close to it (below),
+  and every other track whose median ratio is <= 1 has a median at least ``switch_margin`` higher
+  (two look-alikes: nobody is adopted).
 * ``tracking``: the target track was matched this frame and nobody is close to it: its detection
   is the target's (feed the target filter with it; ``detection`` is its index). It stays the target
   however its d drifts (at range, from behind): the tracker's gated association carries identity.
@@ -33,8 +39,8 @@ when it comes back it is a new track that must be confirmed again.
 
 Re-ID scheduling (:meth:`TargetIdentity.reid_requests`): features every frame for the target, for
 tracks near it (``near_radius`` m, or any box overlap), for the tracks involved in a re-judgement,
-and for every track that is still undecided (fewer than ``confirm_votes`` votes, or, without a
-target, any agreeing vote or a window not yet full); every other track every ``reid_period``
+and for every track that is still undecided (fewer than ``confirm_evidence`` votes, or, without a
+target, positive evidence or a window not yet full); every other track every ``reid_period``
 frames, staggered by id so the work spreads over frames.
 """
 import collections
@@ -58,8 +64,9 @@ STATES = (SEARCHING, CONFIRMING, TRACKING, HELD)
 class IdentityParams:
     """TargetIdentity parameters (see the module docstring for how each is used).
 
-    window: clean judged frames a track's vote is taken over.
-    confirm_votes: agreeing frames (d <= lambda) in the window before a track becomes the target.
+    window: clean judged frames a track's evidence is summed over.
+    confirm_evidence: the evidence (sum of vote weights, <= window) a track needs to become the target.
+    typical_ratio: r0 when the caller gives no mu_d (mu_d / lambda = 1 / (1 + k sigma_d / mu_d)).
     rejudge_votes: clean frames of each involved track before a re-judgement.
     switch_margin: lower median d / lambda another track needs to take the target over.
     rejudge_tolerance: relative rise of the target's median d / lambda still accepted after a hold.
@@ -73,7 +80,8 @@ class IdentityParams:
     """
 
     window: int = 8
-    confirm_votes: int = 6
+    confirm_evidence: float = 5.0
+    typical_ratio: float = 0.7
     rejudge_votes: int = 3
     switch_margin: float = 0.2
     rejudge_tolerance: float = 0.3
@@ -86,8 +94,10 @@ class IdentityParams:
 
     def __post_init__(self):
         object.__setattr__(self, "window", check_int("window", self.window, low=1, high=1000))
-        object.__setattr__(self, "confirm_votes", check_int("confirm_votes", self.confirm_votes, low=1,
-                                                            high=self.window))
+        object.__setattr__(self, "confirm_evidence", check_number("confirm_evidence", self.confirm_evidence,
+                                                                  low=0.1, high=self.window))
+        object.__setattr__(self, "typical_ratio", check_number("typical_ratio", self.typical_ratio,
+                                                               low=0.0, high=0.99))
         object.__setattr__(self, "rejudge_votes", check_int("rejudge_votes", self.rejudge_votes, low=1,
                                                             high=self.window))
         object.__setattr__(self, "reid_period", check_int("reid_period", self.reid_period, low=1, high=1000))
@@ -105,16 +115,16 @@ class IdentityResult:
     ``state``: one of :data:`STATES`; ``track_id``: the target track (also while held), None
     without one; ``detection``: this frame's detection index of the target, only when tracking
     (the one measurement to give the target filter); ``candidate``: while confirming, the leading
-    track; ``evidence``: agreeing votes in the window of the target (or candidate);
-    ``confidence``: evidence / window; ``ratio``: d / lambda of its detection this frame, or None
-    when it got no feature.
+    track; ``evidence``: the evidence of the target (or candidate), in frames' worth of typical
+    target votes; ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its
+    detection this frame, or None when it got no feature.
     """
 
     state: str
     track_id: Optional[int] = None
     detection: Optional[int] = None
     candidate: Optional[int] = None
-    evidence: int = 0
+    evidence: float = 0.0
     confidence: float = 0.0
     ratio: Optional[float] = None
 
@@ -128,9 +138,12 @@ class _Evidence:
         self.last_vote_frame = -1
         self.judged = 0
 
-    @property
-    def agree(self) -> int:
-        return int(sum(r <= 1.0 for r in self.ratios))
+    def evidence(self, typical: float) -> float:
+        """Sum of the window's vote weights w(r) (module docstring) for r0 = ``typical``."""
+        if not self.ratios:
+            return 0.0
+        w = (1.0 - np.asarray(self.ratios)) / (1.0 - typical)
+        return float(np.clip(w, -1.0, 1.0).sum())
 
     @property
     def median(self) -> float:
@@ -157,6 +170,7 @@ class TargetIdentity:
         self._rejudge = False
         self._involved: Set[int] = set()
         self._reference = 1.0
+        self._typical = self.params.typical_ratio
         self.last = IdentityResult(SEARCHING)
 
     # -- Re-ID scheduling ----------------------------------------------------------------------------
@@ -173,7 +187,8 @@ class TargetIdentity:
             tid = track.track_id
             ev = self._evidence.get(tid)
             votes = 0 if ev is None else len(ev.ratios)
-            undecided = votes < p.confirm_votes or (self.target is None and (votes < p.window or ev.agree > 0))
+            undecided = votes < p.confirm_evidence or \
+                (self.target is None and (votes < p.window or ev.evidence(self._typical) > 0))
             if tid == self.target or tid in near or tid in self._involved or undecided \
                     or (frame + tid) % p.reid_period == 0:
                 wanted.add(tid)
@@ -181,10 +196,16 @@ class TargetIdentity:
 
     # -- per frame -----------------------------------------------------------------------------------
     def update(self, tracks: Sequence[Track], distances: Mapping[int, float], threshold: float,
-               stamp: float) -> IdentityResult:
+               stamp: float, mu_d: Optional[float] = None) -> IdentityResult:
         """This frame's decision from the tracker's ``tracks`` and ``distances`` (track id -> Re-ID
-        distance d, for the tracks that got a feature), with the model's lambda ``threshold``."""
+        distance d, for the tracks that got a feature), with the model's lambda ``threshold`` and
+        mean target distance ``mu_d`` (None: ``typical_ratio`` * lambda)."""
         threshold = check_positive("threshold", threshold)
+        if mu_d is not None:
+            mu_d = check_number("mu_d", mu_d, low=0.0)
+            self._typical = min(mu_d / threshold, 0.99)
+        else:
+            self._typical = self.params.typical_ratio
         stamp = check_number("stamp", stamp)
         self._frame += 1
         live = {t.track_id: t for t in tracks}
@@ -221,26 +242,26 @@ class TargetIdentity:
             ev = self._evidence.get(tid)
             if ev is None or not track.confirmed or not track.matched or ev.last_vote_frame != self._frame:
                 continue
-            if ev.agree >= p.confirm_votes and ev.ratios[-1] <= 1.0 and not self._close(track, live.values()):
+            if ev.evidence(self._typical) >= p.confirm_evidence and ev.ratios[-1] <= 1.0 \
+                    and not self._close(track, live.values()):
                 passing.append(tid)
         if passing:
             best = min(passing, key=lambda tid: self._evidence[tid].median)
             # every other track that looks like the target too (median d <= lambda) must be beaten
             rivals = [ev.median for tid, ev in self._evidence.items() if tid != best and ev.median <= 1.0]
             if all(self._evidence[best].median + p.switch_margin <= m for m in rivals):
-                log.info("track %d confirmed as the target (%d of %d votes agree)", best,
-                         self._evidence[best].agree, len(self._evidence[best].ratios))
+                log.info("track %d confirmed as the target (evidence %.1f over %d frames)", best,
+                         self._evidence[best].evidence(self._typical), len(self._evidence[best].ratios))
                 self.target = best
                 self._reference = self._evidence[best].median
                 return self._result(TRACKING, best, live[best].detection, ratios)
-        leading = max(((ev.agree, -ev.median, tid) for tid, ev in self._evidence.items() if ev.agree > 0),
-                      default=None)
+        scored = [(ev.evidence(self._typical), tid) for tid, ev in self._evidence.items()]
+        leading = max((e for e in scored if e[0] > 0), default=None)
         if leading is None:
             return IdentityResult(SEARCHING)
-        tid = leading[2]
-        ev = self._evidence[tid]
-        return IdentityResult(CONFIRMING, candidate=tid, evidence=ev.agree,
-                              confidence=ev.agree / float(p.window), ratio=ratios.get(tid))
+        evidence, tid = leading
+        return IdentityResult(CONFIRMING, candidate=tid, evidence=round(evidence, 3),
+                              confidence=min(evidence / float(p.window), 1.0), ratio=ratios.get(tid))
 
     def _follow(self, live: Dict[int, Track], ratios: Dict[int, float], stamp: float) -> IdentityResult:
         p = self.params
@@ -306,9 +327,10 @@ class TargetIdentity:
 
     def _result(self, state: str, tid: int, detection: Optional[int], ratios) -> IdentityResult:
         ev = self._evidence.get(tid)
-        agree = 0 if ev is None else ev.agree
-        return IdentityResult(state, track_id=tid, detection=detection, evidence=agree,
-                              confidence=agree / float(self.params.window), ratio=ratios.get(tid))
+        evidence = 0.0 if ev is None else ev.evidence(self._typical)
+        return IdentityResult(state, track_id=tid, detection=detection, evidence=round(evidence, 3),
+                              confidence=min(max(evidence, 0.0) / float(self.params.window), 1.0),
+                              ratio=ratios.get(tid))
 
     # -- geometry ------------------------------------------------------------------------------------
     def _close(self, track: Track, others, radius: Optional[float] = None,
