@@ -33,6 +33,7 @@
   <arg name="abort_goals_at" default="[]" doc="sim: [t, ...] s at which the active goal is aborted"/>
   <arg name="false_follow_tolerance" default="0.75" doc="m, see followme.sim.metrics"/>
   <arg name="output" default="log" doc="node output: screen or log"/>
+  <arg name="sim_launch_prefix" default="" doc="sim_node's launch-prefix (profiling: python3 -m cProfile -o FILE)"/>
 
   <include file="$(find followme)/launch/sim.launch">
     <arg name="scenario" value="$(arg scenario)"/>
@@ -41,6 +42,7 @@
     <arg name="lockstep_consumers" value="[target_status, gestures/processed]"/>
     <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="launch_prefix" value="$(arg sim_launch_prefix)"/>
   </include>
   <!-- sim_node: start the world once perception serves calibrate (scenario t = 0: pipeline up) -->
   <rosparam param="/followme/sim/wait_for_services">[/followme/calibrate]</rosparam>

@@ -14,9 +14,11 @@
   <arg name="height" default="240"/>
   <arg name="keypoints" default="$(find followme)/data/gestures/keypoint.csv"/>
   <arg name="output" default="screen"/>
+  <arg name="launch_prefix" default="" doc="sim_node's launch-prefix, e.g. 'python3 -m cProfile -o /tmp/sim.prof'"/>
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <group ns="followme">
-    <node pkg="followme" type="sim_node" name="sim" output="$(arg output)" required="true">
+    <node pkg="followme" type="sim_node" name="sim" output="$(arg output)" required="true"
+          launch-prefix="$(arg launch_prefix)">
       <rosparam command="load" file="$(find followme)/config/sim.yaml"/>
       <param name="scenario" value="$(arg scenario)"/>
       <param name="real_time_factor" value="$(arg real_time_factor)"/>

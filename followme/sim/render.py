@@ -126,6 +126,7 @@ class Renderer:
         self.background = np.asarray(background, np.uint8)
         self.floor_colors = np.asarray(floor_colors, np.float32)
         self.a_u = ((np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx).astype(np.float64)
+        self.cull = True          # skip primitives whose bounding circle is outside the view (same image)
         self.b_v = ((np.arange(intrinsics.height) - intrinsics.cy) / intrinsics.fy).astype(np.float64)
 
     # -- camera ----------------------------------------------------------------------------------
@@ -161,6 +162,8 @@ class Renderer:
         instance = np.zeros((k.height, k.width), np.uint16)
         self._floor(origin, cam_z, dirs, depth, rgb)
         for primitive in primitives:
+            if self.cull and not self._may_be_seen(primitive, origin, forward, right):
+                continue
             if isinstance(primitive, Sphere):
                 self._sphere(primitive, origin, cam_z, dirs, depth, rgb, instance)
             elif isinstance(primitive, (Prism, Cylinder)):
@@ -169,6 +172,28 @@ class Renderer:
                 raise ValueError(f"primitives: unknown primitive {primitive!r}")
         depth[~(depth <= self.max_range)] = 0.0     # out of range: colour, but no depth (like a D415)
         return RenderedFrame(rgb, depth.astype(np.float32), instance)
+
+    def _may_be_seen(self, primitive, origin, forward, right):
+        """False when the primitive's bounding circle (floor plane) lies wholly behind the near plane
+        or beside the horizontal field of view: no column's ray can reach it."""
+        if isinstance(primitive, Prism):
+            poly = np.asarray(primitive.polygon, np.float64)
+            centre = poly.mean(axis=0)
+            radius = float(np.sqrt(((poly - centre) ** 2).sum(axis=1).max()))
+        elif isinstance(primitive, Cylinder):
+            centre, radius = np.asarray(primitive.center, np.float64), max(primitive.a, primitive.b)
+        elif isinstance(primitive, Sphere):
+            centre, radius = np.asarray(primitive.center[:2], np.float64), primitive.radius
+        else:
+            return True
+        rel = centre - origin
+        d, lateral = float(rel @ forward), float(rel @ right)
+        if d + radius <= self.near:
+            return False
+        a_lo, a_hi = float(self.a_u[0]), float(self.a_u[-1])
+        margin = radius * 1.001 + 1e-6
+        return ((lateral - a_hi * d) <= margin * math.hypot(1.0, a_hi)
+                and (a_lo * d - lateral) <= margin * math.hypot(1.0, a_lo))
 
     def _floor(self, origin, cam_z, dirs, depth, rgb):
         rows = np.nonzero(self.b_v > 0)[0]

@@ -116,3 +116,19 @@ def test_g_intrinsics_and_renderer_validate():
     u, v, depth = r.project(CAMERA, (3.0, 0.0, 1.2))
     assert (u, v, depth) == pytest.approx((K.cx, K.cy, 3.0))
     assert r.project(CAMERA, (-1.0, 0.0, 1.0)) is None
+
+
+def test_culling_what_is_out_of_view_changes_no_pixel():
+    rng = np.random.default_rng(3)
+    scene = [Prism(rectangle((x, y), (0.8, 0.5), yaw), 0.0, 1.0, GREY)
+             for x, y, yaw in rng.uniform(-6, 6, (12, 3))]
+    scene += [Cylinder((x, y), 0.3, 0.2, 0.12, 0.0, 1.5, GREY, k + 1)
+              for k, (x, y) in enumerate(rng.uniform(-6, 6, (8, 2)))]
+    scene += [Sphere((x, y, 1.6), 0.11, GREY, 0.0, 20 + k) for k, (x, y) in enumerate(rng.uniform(-6, 6, (8, 2)))]
+    culled, full = Renderer(K), Renderer(K)
+    full.cull = False
+    for yaw in np.linspace(-math.pi, math.pi, 9):
+        pose = (0.3, -0.2, 1.2, yaw)
+        a, b = culled.render(pose, scene), full.render(pose, scene)
+        for name in ("rgb", "depth", "instance"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), (yaw, name)
