@@ -52,7 +52,8 @@ stop_hogs() {
   fi
   STRESS_PID=""
 }
-trap stop_hogs EXIT INT TERM
+trap stop_hogs EXIT
+trap 'echo "[load] interrupted"; exit 130' INT TERM      # the EXIT trap then stops the hogs
 
 if [ "$MODE" = loaded ]; then
   command -v stress-ng >/dev/null || { echo "run_loaded.sh: stress-ng missing: apt-get install -y stress-ng" >&2; exit 2; }
