@@ -50,8 +50,12 @@ class ScenarioTest(unittest.TestCase):
             self.skipTest(f"{name} not asked for in ~checks")
         return self.checks[name]
 
+    def calibrations(self):
+        """The director's calibration results (not its "calibrating" announcement)."""
+        return [e for e in self.record.events if e[1].split()[0].rstrip(":") in ("calibrated", "calibration_failed")]
+
     def test_calibrated_at_start(self):
-        events = [e for e in self.record.events if e[1].startswith("calibrat")]
+        events = self.calibrations()
         self.assertTrue(events and events[0][1].startswith("calibrated"), events)
 
     def test_lockstep(self):
@@ -149,7 +153,7 @@ class ScenarioTest(unittest.TestCase):
         self.assertTrue(status[0][3], "the restarted perception has no profile")
         self.assertTrue([p for p in self.record.poses if kill + 0.5 < p[0] <= kill + c["within"]],
                         "no target_pose within {:.1f} s of the kill".format(c["within"]))
-        self.assertEqual(len([e for e in self.record.events if e[1].startswith("calibrat")]), 1)
+        self.assertEqual(len(self.calibrations()), 1)
 
 
 if __name__ == "__main__":
