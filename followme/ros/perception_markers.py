@@ -1,12 +1,13 @@
-"""rviz markers of the people perception_node sees: a cylinder and a "d=..." label per person."""
+"""rviz markers of the people perception_node sees: a cylinder and a "#<track> d=..." label per person."""
 from visualization_msgs.msg import Marker, MarkerArray
 
 PERSON_HEIGHT = 1.7
 PERSON_RADIUS = 0.25
 
 
-def person_markers(result, positions, frame_id, stamp, threshold=None, lifetime=0.5):
-    """MarkerArray for one frame: ``positions`` are map-frame centroids (None = not localised)."""
+def person_markers(result, positions, frame_id, stamp, threshold=None, lifetime=0.5, track_ids=None):
+    """MarkerArray for one frame: ``positions`` are map-frame centroids (None = not localised),
+    ``track_ids`` each person's track id (None: untracked; the list None without a tracker)."""
     import rospy
 
     markers = MarkerArray()
@@ -38,7 +39,8 @@ def person_markers(result, positions, frame_id, stamp, threshold=None, lifetime=
         text = f"d={person.distance:.2f}" if person.distance is not None else "?"
         if threshold is not None:
             text += f" / {threshold:.2f}"
-        label.text = ("TARGET " if is_target else "") + text
+        track = None if track_ids is None else track_ids[i]
+        label.text = ("TARGET " if is_target else "") + ("" if track is None else f"#{track} ") + text
         label.lifetime = body.lifetime
         markers.markers.append(label)
     return markers

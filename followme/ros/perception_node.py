@@ -1,10 +1,10 @@
 """perception_node: finds the calibrated person in each RGB-D frame and publishes their map pose.
 
-Per frame: segmentation -> Re-ID -> every person's masked centroid in the camera optical frame
-(followme.core.perception.pipeline) -> tf2 to the map frame at the image stamp -> identification,
-TargetFilter update (Kalman, expires after t_exp) and prediction (followme.core.target.state, which
-also owns the target model, the adaptation and the calibration) -> ``target_pose``. The node does
-the I/O: messages, tf, publishing, services, diagnostics, dynamic_reconfigure, the worker thread.
+Per frame: segmentation -> masked centroids -> tf2 to the map frame at the image stamp -> people
+tracker -> Re-ID only where the identity needs it (pipeline with TargetState.plan as selector) ->
+track-level identity (~identity paper: the per-frame rule), TargetFilter update (fed only by the
+target track while unambiguous) and prediction (followme.core.target.state) -> ``target_pose``.
+The node does the I/O: messages, tf, publishing, services, diagnostics, reconfigure, the worker.
 Frames it cannot keep up with are dropped (the latest frame wins) and counted. Bad input (an
 unsupported encoding, depth of another size than colour, no camera_info, no valid depth, a failed
 tf lookup) skips the frame with a throttled warning and shows on diagnostics; no target is
@@ -23,20 +23,22 @@ Published:
     target_pose (geometry_msgs/PoseStamped, ~map_frame): the filtered target position on the
         floor plane, heading = bearing from the camera; only while the filter is valid
     target_roi (sensor_msgs/RegionOfInterest): the target's box in the colour image, when seen
-    target_status (followme/TargetStatus): seen / tracking, distance d, lambda, gap to the runner-up, persons
-    persons (visualization_msgs/MarkerArray): every person's position and d, target in green
-    ~debug_image (sensor_msgs/Image rgb8): masks, boxes, d per person, lambda (only when subscribed)
+    target_status (followme/TargetStatus): seen / tracking, d, lambda, gap to the runner-up, persons,
+        identity state (searching / confirming / tracking / held), track id, evidence, Re-ID calls
+    persons (visualization_msgs/MarkerArray): every person's position, track id and d, target in green
+    ~debug_image (sensor_msgs/Image rgb8): masks, boxes, track id, d, lambda, identity (when subscribed)
     /diagnostics (diagnostic_msgs/DiagnosticArray): input, rates, stage times, profile, tf
 Services:
-    calibrate (followme/Calibrate): collect frames with the person alone in view, build and save
-        the profile
+    calibrate (followme/Calibrate): frames of the person nearest in front (one track; frames with
+        someone close to them skipped) -> the profile, saved
     save_profile, load_profile (followme/Profile): empty path = ~profile_path; a failed load keeps
         the current profile
     reset_target (std_srvs/Trigger): forget the filtered position (the profile stays)
 Parameters: :data:`PARAMETERS` below (name, default, type, limits, meaning), the single source of
     the defaults; config/perception.yaml and launch files only override. Read once at start.
-Dynamic reconfigure (cfg/Perception.cfg): threshold_k, t_exp, and detection_score (the
-    segmenter's minimum score; starts at the backend's own value from ~segmenter_params).
+Dynamic reconfigure (cfg/Perception.cfg): threshold_k, t_exp, detection_score (the segmenter's
+    minimum score; starts at the backend's own value from ~segmenter_params), and the identity's
+    confirm_evidence, ambiguity_radius, max_overlap, reid_period.
 """
 import math
 import os
@@ -65,7 +67,7 @@ from followme.core.target.model import ProfileError, calibration_request
 from followme.core.target.state import TargetState
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
-from followme.ros import conversions
+from followme.ros import conversions, perception_status
 from followme.ros.node_start import configured, start_node
 from followme.ros.params import Param, read_params
 from followme.ros.perception_diagnostics import FrameStats, diagnose_input, diagnose_target
@@ -115,7 +117,7 @@ PARAMETERS = (
     Param("adapt", False, bool, doc="online adaptation of the target model (opt-in)"),
     Param("adapt_params", {}, dict,
           doc="followme.core.target.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}"),
-)
+) + perception_status.IDENTITY_PARAMETERS
 
 
 def read_parameters():
@@ -146,7 +148,9 @@ class PerceptionNode:
                                   t_exp=p["t_exp"], process_noise=p["process_noise"],
                                   measurement_noise=p["measurement_noise"], dims=3, adapt=p["adapt"],
                                   adapt_params=p["adapt_params"],
-                                  calibration_max_distance=p["calibration_max_distance"])
+                                  calibration_max_distance=p["calibration_max_distance"],
+                                  identity=p["identity"], tracker_params=perception_status.tracker_params(p),
+                                  identity_params=perception_status.identity_params(p))
         self.bridge = CvBridge()
         self.stats = FrameStats()
         self.frame_ready = threading.Condition()
@@ -252,11 +256,15 @@ class PerceptionNode:
         if jump is not None:
             self._on_clock_jump(jump)
         stamp = colour_msg.header.stamp
-        result = self.pipeline.process(frame)
         to_map = self._lookup_to_map(colour_msg.header.frame_id, stamp)
-        positions = [None if (to_map is None or person.centroid_camera is None)
-                     else conversions.apply_transform(to_map, person.centroid_camera)
-                     for person in result.persons]
+        positions = []
+
+        def select(persons):          # after localisation, before Re-ID: track, say who needs a feature
+            positions[:] = [None if (to_map is None or person.centroid_camera is None)
+                            else conversions.apply_transform(to_map, person.centroid_camera) for person in persons]
+            return self.target.plan(persons, positions, frame.stamp)
+
+        result = self.pipeline.process(frame, select=select)
         update = self.target.step(result, positions, frame.stamp)
         result = self.last_result = update.result
         self.stats.mark_processed(result.stage_ms)
@@ -269,12 +277,14 @@ class PerceptionNode:
         if target is not None:
             self.pub_roi.publish(conversions.roi_from_box(target.instance.box, frame.camera.width,
                                                           frame.camera.height))
-        self._publish_status(stamp, result, update.model, tracking=update.position is not None)
+        self._publish_status(stamp, result, update.model, tracking=update.position is not None, update=update)
         if self.pub_persons.get_num_connections() > 0:
             self.pub_persons.publish(person_markers(result, positions, self.params["map_frame"], stamp,
-                                                    update.threshold))
+                                                    update.threshold, track_ids=update.track_ids))
         if self.pub_debug.get_num_connections() > 0:
-            image = debug_image(frame.rgb, result, update.threshold, calibrating=update.calibrating)
+            image = debug_image(frame.rgb, result, update.threshold, calibrating=update.calibrating,
+                                track_ids=update.track_ids,
+                                identity=None if update.identity is None else update.identity.state)
             msg = self.bridge.cv2_to_imgmsg(image, encoding="rgb8")
             msg.header = colour_msg.header
             self.pub_debug.publish(msg)
@@ -299,24 +309,9 @@ class PerceptionNode:
         self.tf_ok = True
         return conversions.transform_matrix(transform)
 
-    def _publish_status(self, stamp, result, model, tracking=False):
-        msg = TargetStatus()
-        msg.header.stamp = stamp
-        msg.header.frame_id = self.params["map_frame"]
-        msg.calibrated = model is not None
-        msg.seen = bool(result is not None and result.target_index is not None)
-        msg.tracking = bool(tracking)
-        msg.persons = len(result.persons) if result is not None else 0
-        msg.target_index = -1 if result is None or result.target_index is None else int(result.target_index)
-        ident = result.identification if result is not None else None
-        msg.threshold = model.threshold if model is not None else NAN
-        if ident is not None and len(ident.distances):
-            ordered = np.sort(ident.distances)
-            msg.distance = float(ordered[0])
-            msg.gap_to_next = float(ordered[1] - ordered[0]) if len(ordered) > 1 else NAN
-        else:
-            msg.distance = msg.gap_to_next = NAN
-        self.pub_status.publish(msg)
+    def _publish_status(self, stamp, result, model, tracking=False, update=None):
+        self.pub_status.publish(perception_status.target_status(
+            stamp, self.params["map_frame"], result, model, tracking, self.target.tracked is not None, update))
 
     # -- profile and calibration ------------------------------------------------------------------
     def _load_profile_at_start(self):
@@ -427,13 +422,14 @@ class PerceptionNode:
 
     # -- live parameters and diagnostics ----------------------------------------------------------
     def _reconfigure(self, config, _level):
-        """threshold_k, t_exp and the segmenter's detection score, applied live.
+        """threshold_k, t_exp, the segmenter's detection score and the live identity parameters.
 
         The first call (at start) reports the segmenter's own score threshold (from
         ~segmenter_params) instead of imposing the .cfg default on it.
         """
         self.target.set_threshold_k(config.threshold_k)
         self.target.set_t_exp(config.t_exp)
+        perception_status.apply_live_identity(self.target.tracked, config)
         current = self.segmenter.score_threshold_value
         if not self._reconfigured and current is not None:
             config.detection_score = current

@@ -17,6 +17,7 @@ many it found, ``matched`` how many of them hit a ground-truth box (IoU >= 0.5).
 is calibrated on the person of the bag frames (flipped and shifted crops) before timing.
 """
 import argparse
+import dataclasses
 import glob
 import json
 import logging
@@ -243,10 +244,14 @@ def calibrate_target(extractor: FeatureExtractor, scenes: Sequence[Scene]):
 
 
 def benchmark(pipeline: PerceptionPipeline, scenes_by_count: Dict[int, List[Scene]],
-              repeats: int) -> List[dict]:
+              repeats: int, state_factory=None, warmup: int = 12) -> List[dict]:
     """Time ``pipeline`` on every scene ``repeats`` times; one row (medians) per person count.
 
-    ``pipeline.segmenter`` must be a :class:`TopUpSegmenter`.
+    ``pipeline.segmenter`` must be a :class:`TopUpSegmenter`. With ``state_factory`` (a callable
+    returning a :class:`~followme.core.target.state.TargetState` with ``identity="track"``), each
+    scene is a clip of people standing still at 10 Hz: a fresh state, ``warmup`` untimed frames (the
+    tracks are born and settle, the target is confirmed), then ``repeats`` timed frames, each one
+    plan (the ``tracking`` stage) -> Re-ID of the people it asks for -> step (``identification``).
     """
     topup = pipeline.segmenter
     rows = []
@@ -254,21 +259,36 @@ def benchmark(pipeline: PerceptionPipeline, scenes_by_count: Dict[int, List[Scen
         topup.truth = scenes[0].truth
         pipeline.process(scenes[0].frame)           # warm-up: first batch of this size
         stage_ms = {stage: [] for stage in STAGES}
-        totals, detected, matched = [], [], []
-        for _ in range(repeats):
-            for scene in scenes:
-                topup.truth = scene.truth
+        totals, detected, matched, calls = [], [], [], []
+        for scene in scenes:
+            topup.truth = scene.truth
+            state = None if state_factory is None else state_factory()
+            for k in range(repeats + (0 if state is None else warmup)):
+                frame = dataclasses.replace(scene.frame, stamp=0.1 * k)
                 start = time.perf_counter()
-                result = pipeline.process(scene.frame)
-                totals.append((time.perf_counter() - start) * 1000.0)
+                if state is None:
+                    result = pipeline.process(frame)
+                else:
+                    positions = []
+
+                    def select(persons, state=state, frame=frame, positions=positions):
+                        positions[:] = [p.centroid_camera for p in persons]
+                        return state.plan(persons, positions, frame.stamp)
+
+                    result = state.step(pipeline.process(frame, select=select), positions, frame.stamp).result
+                elapsed = (time.perf_counter() - start) * 1000.0
+                if state is not None and k < warmup:
+                    continue
+                totals.append(elapsed)
                 for stage in STAGES:
                     stage_ms[stage].append(result.stage_ms[stage])
                 detected.append(topup.detected)
                 matched.append(topup.matched)
+                calls.append(result.reid_calls)
         total = float(np.median(totals))
         rows.append({"persons": count, "frames": len(scenes), "detected": float(np.mean(detected)),
                      "matched": float(np.mean(matched)), "hz": round(1000.0 / total, 2),
-                     "total_ms": round(total, 2),
+                     "total_ms": round(total, 2), "reid_calls": round(float(np.mean(calls)), 2),
                      "stages_ms": {s: round(float(np.median(v)), 2) for s, v in stage_ms.items()}})
     return rows
 
@@ -280,11 +300,12 @@ def format_table(rows: List[dict], header: str) -> str:
              "with ground-truth boxes (or cut to its N best); 'detected' = what it found by itself,",
              "'matched' = how many of those hit a ground-truth person (IoU >= 0.5). Medians in ms.",
              f"{'persons':>7} {'frames':>6} {'detected':>8} {'matched':>7} {'segmentation':>13} {'reid':>7} "
-             f"{'identification':>14} {'localisation':>12} {'total':>8} {'Hz':>6}"]
+             f"{'reid calls':>10} {'tracking':>8} {'identification':>14} {'localisation':>12} {'total':>8} {'Hz':>6}"]
     for r in rows:
         s = r["stages_ms"]
         lines.append(f"{r['persons']:7d} {r['frames']:6d} {r['detected']:8.1f} {r['matched']:7.1f} "
-                     f"{s['segmentation']:13.1f} {s['reid']:7.1f} {s['identification']:14.2f} "
+                     f"{s['segmentation']:13.1f} {s['reid']:7.1f} {r['reid_calls']:10.2f} {s['tracking']:8.2f} "
+                     f"{s['identification']:14.2f} "
                      f"{s['localisation']:12.2f} {r['total_ms']:8.1f} {r['hz']:6.1f}")
     return "\n".join(lines)
 
@@ -309,6 +330,9 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
                         help="folder of RGB-D bags with one person in view, for the 1-person row "
                              "(default: the real bags in test/data/rgbd)")
     parser.add_argument("--no-bags", action="store_true", help="leave out the real bag frames")
+    parser.add_argument("--identity", choices=("paper", "track"), default="track",
+                        help="track: tracker + Re-ID only where the identity asks (steady state of a clip of "
+                             "standing people); paper: every person's feature every frame (default %(default)s)")
     parser.add_argument("--json", action="store_true", help="print one JSON list instead of the table")
     args = parser.parse_args(argv)
     for name in ("scenes", "repeats", "threads"):
@@ -358,13 +382,23 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
         return 2
     one_person = bags or scenes_by_count.get(1) or mot_scenes(args.data, 1, args.scenes)
     target_model = calibrate_target(extractor, one_person)
+    state_factory = None
+    if args.identity == "track":
+        from followme.core.target.state import TargetState
+
+        def state_factory():
+            state = TargetState(extractor.name, extractor.dim, identity="track")
+            state.set_model(target_model)
+            return state
     with TopUpSegmenter(segmenter) as topup:
-        rows = benchmark(PerceptionPipeline(topup, extractor, target_model), scenes_by_count, args.repeats)
+        pipeline = PerceptionPipeline(topup, extractor, None if state_factory else target_model)
+        rows = benchmark(pipeline, scenes_by_count, args.repeats, state_factory)
     for row in rows:
-        row["threads"] = args.threads
+        row["threads"], row["identity"] = args.threads, args.identity
     if args.json:
         print(json.dumps(rows))
     else:
         print(format_table(rows, f"benchmark_perception: {segmenter.name} + {extractor.name}, {args.threads} "
-                                 f"threads, {args.repeats} repeats, frames {SIZE[0]}x{SIZE[1]}"))
+                                 f"threads, {args.repeats} repeats, identity {args.identity}, "
+                                 f"frames {SIZE[0]}x{SIZE[1]}"))
     return 0

@@ -1,9 +1,11 @@
-"""The perception debug image: masks, boxes, Re-ID distance d per person, lambda, the target.
+"""The perception debug image: masks, boxes, track id and Re-ID distance d per person, lambda, the target.
 
 Pure OpenCV drawing on a copy of the RGB frame, so the node only converts and publishes it.
-The target is green, rejected people are red; each label is "d=<distance>" (and "TARGET").
+The target is green, rejected people are red, people without a feature this frame yellow; each
+label is "T<track>" (or "#<index>" without a tracker) and "d=<distance>" (and "TARGET"); the
+footer has lambda, the identity state and the Re-ID calls of the frame.
 """
-from typing import Optional
+from typing import Optional, Sequence
 
 import cv2
 import numpy as np
@@ -17,11 +19,13 @@ UNKNOWN_RGB = (240, 200, 0)
 
 
 def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float] = None,
-                calibrating: bool = False, mask_alpha: float = 0.4) -> np.ndarray:
+                calibrating: bool = False, mask_alpha: float = 0.4,
+                track_ids: Optional[Sequence[Optional[int]]] = None, identity: Optional[str] = None) -> np.ndarray:
     """Draw a :class:`~followme.core.perception.pipeline.FrameResult` on ``rgb``; returns a new HxWx3 uint8.
 
     ``threshold``: the Re-ID threshold lambda in use (None: not calibrated); ``mask_alpha``: the
-    opacity of the mask colours in [0, 1].
+    opacity of the mask colours in [0, 1]; ``track_ids``: each person's track id (None: untracked);
+    ``identity``: the track-level identity's state.
     """
     mask_alpha = check_number("mask_alpha", mask_alpha, 0.0, 1.0)
     image = np.ascontiguousarray(rgb, dtype=np.uint8).copy()
@@ -35,7 +39,9 @@ def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float]
         is_target = i == result.target_index
         x0, y0, x1, y1 = (int(round(v)) for v in person.instance.box)
         cv2.rectangle(image, (x0, y0), (x1 - 1, y1 - 1), colour, 2)
-        label = f"#{i}" if person.distance is None else f"#{i} d={person.distance:.2f}"
+        track = None if track_ids is None else track_ids[i]
+        name = f"#{i}" if track_ids is None else ("T?" if track is None else f"T{track}")
+        label = name if person.distance is None else f"{name} d={person.distance:.2f}"
         if is_target:
             label += " TARGET"
         if person.centroid_camera is not None:
@@ -44,7 +50,9 @@ def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float]
                     cv2.LINE_AA)
     header = ("CALIBRATING" if calibrating else
               f"lambda={threshold:.2f}" if threshold is not None else "not calibrated")
-    header += f"  persons={len(result.persons)}"
+    header += f"  persons={len(result.persons)}  reid={getattr(result, 'reid_calls', len(result.persons))}"
+    if identity is not None and not calibrating:
+        header += f"  {identity}"
     cv2.putText(image, header, (6, image.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
                 cv2.LINE_AA)
     return image

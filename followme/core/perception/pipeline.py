@@ -1,14 +1,20 @@
-"""The per-frame perception pipeline: segment -> crop -> extract -> identify -> localise.
+"""The per-frame perception pipeline: segment -> localise -> (select) -> crop -> extract -> identify.
 
 A composition of small stages with injected collaborators (a :class:`Segmenter`, a
 :class:`FeatureExtractor`, optionally a calibrated :class:`TargetModel`), the frame's stamp passed
 along, and each stage timed. It stops at the camera frame: the ROS node transforms the target's
 centroid to the map with tf2 at ``Frame.stamp`` and feeds :class:`followme.core.target.filter.TargetFilter`.
+
+Re-ID where it is needed: ``process(frame, select=...)`` calls ``select(persons)`` after
+localisation with the frame's persons (no features yet) and extracts features only for the indices
+it returns (one batch); the others keep ``feature = None``. The people tracker's Re-ID scheduling
+(:meth:`followme.core.tracking.identity.TargetIdentity.reid_requests`) is such a selector; its time
+is the ``tracking`` stage.
 """
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -19,7 +25,7 @@ from followme.core.target.model import Identification, TargetModel
 
 log = logging.getLogger(__name__)
 
-STAGES = ("segmentation", "reid", "identification", "localisation")
+STAGES = ("segmentation", "localisation", "tracking", "reid", "identification")
 
 
 @dataclass(frozen=True)
@@ -37,12 +43,13 @@ class Frame:
 
 @dataclass
 class PersonObservation:
-    """One person in a frame: the segmenter's instance, its Re-ID feature, its distance to the
-    target model (None without a model) and its robust 3D centroid in the camera optical frame
-    (None when it was not localised or had too few valid depth points)."""
+    """One person in a frame: the segmenter's instance, its Re-ID feature (None when a selector left
+    it out this frame), its distance to the target model (None without a model or a feature) and
+    its robust 3D centroid in the camera optical frame (None when it was not localised or had too
+    few valid depth points)."""
 
     instance: PersonInstance
-    feature: np.ndarray
+    feature: Optional[np.ndarray]
     distance: Optional[float] = None
     centroid_camera: Optional[np.ndarray] = None
 
@@ -50,13 +57,15 @@ class PersonObservation:
 @dataclass
 class FrameResult:
     """What one frame gave: the persons, which of them is the target (index or None), the
-    model's :class:`Identification` (None without a model or persons), and ms per stage."""
+    model's :class:`Identification` (None without a model or persons), ms per stage and the
+    number of Re-ID features extracted."""
 
     stamp: float
     persons: List[PersonObservation]
     target_index: Optional[int]
     identification: Optional[Identification]
     stage_ms: Dict[str, float] = field(default_factory=dict)
+    reid_calls: int = 0
 
     @property
     def target(self) -> Optional[PersonObservation]:
@@ -68,8 +77,8 @@ class PerceptionPipeline:
     """Runs the perception stages on a :class:`Frame` and times each one (time.perf_counter).
 
     ``target_model`` may be None (before calibration) or replaced at any time; without it no
-    one is the target. ``localise_all`` localises every person (for the ``persons`` markers),
-    otherwise only the target. The remaining parameters go to
+    one is the target. ``localise_all`` localises every person (for the ``persons`` markers and
+    the tracker), otherwise only the target (without a selector). The remaining parameters go to
     :func:`followme.core.perception.camera.masked_centroid`.
     """
 
@@ -90,8 +99,10 @@ class PerceptionPipeline:
         masked_centroid(np.full((1, 1), np.nan, np.float32), np.ones((1, 1), bool),
                         PinholeCamera(1.0, 1.0, 0.0, 0.0, 1, 1), **self.centroid_params)
 
-    def process(self, frame: Frame) -> FrameResult:
-        """Segment, crop and extract (batched), identify, localise; times in ``stage_ms``."""
+    def process(self, frame: Frame,
+                select: Optional[Callable[[Sequence[PersonObservation]], Sequence[int]]] = None) -> FrameResult:
+        """Segment, localise, extract (batched; with ``select`` only for the indices it returns),
+        identify; times in ``stage_ms``."""
         if not isinstance(frame, Frame):
             raise ValueError(f"frame must be a Frame, got {type(frame).__name__!r}")
         if not np.isfinite(frame.stamp):
@@ -104,27 +115,41 @@ class PerceptionPipeline:
             instances = self.segmenter.segment(frame.rgb, instance_ids=frame.instance_ids)
         t = self._lap(ms, "segmentation", t)
 
-        features = (self.extractor.extract([masked_crop(frame.rgb, p.mask, p.box) for p in instances])
-                    if instances else np.zeros((0, 0), np.float32))
+        localise = self.localise_all or select is not None
+        persons = [PersonObservation(instance, None, None,
+                                     masked_centroid(frame.depth_m, instance.mask, frame.camera, **self.centroid_params)
+                                     if localise else None)
+                   for instance in instances]
+        t = self._lap(ms, "localisation", t)
+
+        wanted = list(range(len(persons)))
+        ms["tracking"] = 0.0
+        if select is not None:
+            wanted = sorted({int(i) for i in select(persons)})
+            if any(not 0 <= i < len(persons) for i in wanted):
+                raise ValueError(f"select returned {wanted}, not indices of the frame's {len(persons)} persons")
+            t = self._lap(ms, "tracking", t)
+        if wanted:
+            features = self.extractor.extract([masked_crop(frame.rgb, persons[i].instance.mask, persons[i].instance.box)
+                                               for i in wanted])
+            for i, feature in zip(wanted, features):
+                persons[i].feature = feature
         t = self._lap(ms, "reid", t)
 
         identification = None
-        if self.target_model is not None and instances:
-            identification = self.target_model.identify(features)
+        if self.target_model is not None and persons and len(wanted) == len(persons):
+            identification = self.target_model.identify(np.stack([p.feature for p in persons]))
+            for person, distance in zip(persons, identification.distances):
+                person.distance = float(distance)
         target_index = None if identification is None else identification.index
-        t = self._lap(ms, "identification", t)
-
-        persons = []
-        for i, instance in enumerate(instances):
-            centroid = None
-            if self.localise_all or i == target_index:
-                centroid = masked_centroid(frame.depth_m, instance.mask, frame.camera, **self.centroid_params)
-            distance = None if identification is None else float(identification.distances[i])
-            persons.append(PersonObservation(instance, features[i], distance, centroid))
-        self._lap(ms, "localisation", t)
-        log.debug("frame %.3f: %d persons, target %s, %s", frame.stamp, len(persons), target_index,
-                  ", ".join("{} {:.1f} ms".format(*kv) for kv in ms.items()))
-        return FrameResult(frame.stamp, persons, target_index, identification, ms)
+        if target_index is not None and persons[target_index].centroid_camera is None and not localise:
+            target = persons[target_index]
+            target.centroid_camera = masked_centroid(frame.depth_m, target.instance.mask, frame.camera,
+                                                     **self.centroid_params)
+        self._lap(ms, "identification", t)
+        log.debug("frame %.3f: %d persons, %d features, target %s, %s", frame.stamp, len(persons), len(wanted),
+                  target_index, ", ".join("{} {:.1f} ms".format(*kv) for kv in ms.items()))
+        return FrameResult(frame.stamp, persons, target_index, identification, ms, reid_calls=len(wanted))
 
     @staticmethod
     def _lap(ms: Dict[str, float], stage: str, start: float) -> float:

@@ -28,9 +28,16 @@ The result is read, never modified: ``result.persons[i].feature`` and ``.centroi
 ``followme.core.perception.pipeline.FrameResult`` (perception imports target, not the reverse, so
 this module relies on those attributes only and rebuilds the result with ``dataclasses.replace``).
 
-Extending (a people tracker, issue 12): the decision is :meth:`TargetState._decide`, one method
-with the frame's features, positions and stamp; per-person track ids would come in as one more
-argument of :meth:`~TargetState.step` next to ``positions`` and reach ``_decide`` the same way.
+Track-level identity (issue 12, ``identity="track"``): :meth:`TargetState.plan` runs first, after
+localisation and before Re-ID, with the frame's persons and map positions: the people tracker
+associates them and it returns who needs a Re-ID feature (the pipeline's ``select``). Then
+:meth:`~TargetState.step` decides with :class:`~followme.core.target.tracked.TrackedIdentity`: the
+target is a confirmed track, the filter is fed only while the identity is *tracking* (held: no
+measurement; the position given is the last measured one, not extrapolated: no new goal while
+identity is unsure), and the calibration follows one track
+(:class:`~followme.core.tracking.calibration.CalibrationTrack`: frames with someone close to the
+calibration person count as "skipped with several", frames without them as "with no person").
+``identity="paper"`` keeps the paper's per-frame rule (every person's feature every frame).
 
 Thread safety: every public method holds the instance's lock, so a node's worker thread
 (:meth:`~TargetState.step`) and its service / reconfigure threads (calibration, profiles, reset,
@@ -48,6 +55,9 @@ from followme.core.checks import check_int, check_number, check_positive
 from followme.core.target.adaptation import AdaptiveIdentifier
 from followme.core.target.filter import T_EXP_DEFAULT, TargetFilter
 from followme.core.target.model import CalibrationCollector, CalibrationError, Identification, TargetModel
+from followme.core.target.tracked import TrackedIdentity
+from followme.core.tracking.calibration import CLOSE, USED
+from followme.core.tracking.identity import HELD
 
 
 @dataclass(frozen=True)
@@ -59,7 +69,9 @@ class TargetUpdate:
     added to ``stage_ms["identification"]``); ``position``: the filtered map-frame position at the stamp, None when the
     filter is not valid; ``model``: the target model after the frame (the adapted one with
     ``adapt``), None before calibration; ``calibrating``: the frame went to the calibration;
-    ``measured``: the target's position corrected the filter.
+    ``measured``: the target's position corrected the filter; ``identity``: with
+    ``identity="track"`` the frame's :class:`~followme.core.tracking.identity.IdentityResult` (state,
+    target track, evidence), else None; ``track_ids``: each person's track id (None: untracked).
     """
 
     result: Any
@@ -67,6 +79,8 @@ class TargetUpdate:
     model: Optional[TargetModel]
     calibrating: bool
     measured: bool
+    identity: Any = None
+    track_ids: Optional[Sequence[Optional[int]]] = None
 
     @property
     def identification(self) -> Optional[Identification]:
@@ -146,13 +160,18 @@ class TargetState:
     mu_d + k sigma_d for every model held; ``t_exp``, ``process_noise``, ``measurement_noise``,
     ``dims``: the :class:`TargetFilter`; ``adapt`` / ``adapt_params``: online adaptation
     (:class:`AdaptiveIdentifier` keyword arguments, checked here); ``calibration_max_distance``:
-    metres from the camera beyond which a person does not spoil "alone in view".
+    metres from the camera beyond which a person does not spoil "alone in view" (with
+    ``identity="track"``: the farthest the calibration person may stand); ``identity``: "paper"
+    (per-frame rule) or "track" (track-level, with ``tracker_params`` / ``identity_params``, the
+    fields of :class:`~followme.core.tracking.tracker.TrackerParams` /
+    :class:`~followme.core.tracking.identity.IdentityParams`).
     """
 
     def __init__(self, extractor_name: str, feature_dim: Optional[int] = None, threshold_k: float = 2.0,
                  t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5, measurement_noise: float = 0.1,
                  dims: int = 3, adapt: bool = False, adapt_params: Optional[Dict[str, Any]] = None,
-                 calibration_max_distance: float = 3.5):
+                 calibration_max_distance: float = 3.5, identity: str = "paper",
+                 tracker_params: Optional[Dict[str, Any]] = None, identity_params: Optional[Dict[str, Any]] = None):
         if not isinstance(extractor_name, str) or not extractor_name:
             raise ValueError(f"extractor_name must be a non-empty string, got {extractor_name!r}")
         self.extractor_name = extractor_name
@@ -169,6 +188,10 @@ class TargetState:
         self._adapter: Optional[AdaptiveIdentifier] = None
         self._collector: Optional[CalibrationCollector] = None
         self._calibration_goal = 0
+        if identity not in ("paper", "track"):
+            raise ValueError(f"identity must be 'paper' or 'track', got {identity!r}")
+        self._tracked = None if identity == "paper" else TrackedIdentity(
+            tracker_params, identity_params, self.calibration_max_distance)
 
     # -- what it holds --------------------------------------------------------------------------------
     @property
@@ -209,7 +232,22 @@ class TargetState:
         with self._lock:
             return self._filter.predict(stamp)
 
+    @property
+    def tracked(self) -> Optional[TrackedIdentity]:
+        """The tracker and track-level identity with ``identity="track"``, else None."""
+        return self._tracked
+
     # -- per frame ------------------------------------------------------------------------------------
+    def plan(self, persons: Sequence, positions: Sequence[Optional[Sequence[float]]], stamp: float):
+        """The indices of ``persons`` (before Re-ID: boxes and camera centroids) that need a feature
+        this frame: all of them with ``identity="paper"``, else the tracker's choice (all with ``adapt``)."""
+        stamp = check_number("stamp", stamp)
+        with self._lock:
+            if self._tracked is None:
+                return list(range(len(persons)))
+            return self._tracked.plan(persons, list(positions), stamp,
+                                      all_features=self._adapter is not None and self._collector is None)
+
     def step(self, result, positions: Optional[Sequence[Optional[Sequence[float]]]], stamp: float) -> TargetUpdate:
         """One frame: calibrate or identify -> update the filter from the target -> predict.
 
@@ -225,8 +263,13 @@ class TargetState:
             start = time.perf_counter()
             calibrating = self._collector is not None
             identification = None
+            tracked = self._tracked
+            if tracked is not None and (tracked.frame is None or tracked.frame.stamp != stamp):
+                tracked.plan(persons, positions, stamp)         # step() without plan(): track here
             if calibrating:
                 self._collect(persons)
+            elif self.model is not None and persons and tracked is not None:
+                identification = self._decide_tracked(persons, positions, stamp)
             elif self.model is not None and persons:
                 identification = self._decide(np.stack([p.feature for p in persons]), positions, stamp)
             elapsed_ms = (time.perf_counter() - start) * 1000.0
@@ -235,9 +278,22 @@ class TargetState:
             if measured:
                 self._filter.update(positions[index], stamp)
             position = self._filter.predict(stamp)
+            if position is not None and tracked is not None and not calibrating and tracked.last is not None \
+                    and tracked.last.state == HELD:
+                # held: where the target was last measured, not extrapolated (no new goal while unsure)
+                position = self._filter.predict(self._filter.last_update)
             model = self.model
+            identity = None if tracked is None or calibrating else tracked.last
+            track_ids = None if tracked is None else list(tracked.frame.track_ids)
         return TargetUpdate(_with_identification(result, persons, identification, elapsed_ms), position, model,
-                            calibrating, measured)
+                            calibrating, measured, identity, track_ids)
+
+    def _decide_tracked(self, persons, positions, stamp: float) -> Identification:
+        """The track-level decision; with ``adapt`` the adapter scores (and learns from) every person first."""
+        distances = None
+        if self._adapter is not None and all(p.feature is not None for p in persons):
+            distances = self._decide(np.stack([p.feature for p in persons]), positions, stamp).distances
+        return self._tracked.decide(persons, self.model, stamp, distances)
 
     def _decide(self, features: np.ndarray, positions, stamp: float) -> Identification:
         """Who of the frame's people is the target: the adapter's decision (it learns from the frame)
@@ -249,6 +305,15 @@ class TargetState:
 
     def _collect(self, persons) -> None:
         if self._calibration_goal and self._collector.used >= self._calibration_goal:
+            return
+        if self._tracked is not None:
+            decision = self._tracked.calibration_decision
+            person = None if decision is None or decision.outcome != USED else persons[decision.detection]
+            if person is not None and person.feature is not None:
+                self._collector.add_frame(person.feature[None, :])
+            else:       # the collector's counts: someone close = "several", lost / nobody = "no person"
+                rows = 2 if decision is not None and decision.outcome == CLOSE else 0
+                self._collector.add_frame(np.zeros((rows, 1), np.float32))
             return
         near = [p.feature for p in persons if self._counts_for_calibration(p)]
         self._collector.add_frame(np.stack(near) if near else np.zeros((0, 1), np.float32))
@@ -268,6 +333,8 @@ class TargetState:
                 return False
             self._collector = CalibrationCollector(extractor_name=self.extractor_name)
             self._calibration_goal = samples
+            if self._tracked is not None:
+                self._tracked.start_calibration()
         return True
 
     def calibration_progress(self) -> Optional[CalibrationProgress]:
@@ -282,6 +349,8 @@ class TargetState:
         """Stop a running calibration without building a model (the current one stays); False if none runs."""
         with self._lock:
             running, self._collector = self._collector is not None, None
+            if running and self._tracked is not None:
+                self._tracked.stop_calibration()
         return running
 
     def finish_calibration(self) -> CalibrationOutcome:
@@ -291,6 +360,8 @@ class TargetState:
             collector, self._collector = self._collector, None
             if collector is None:
                 raise RuntimeError("finish_calibration: no calibration is running")
+            if self._tracked is not None:
+                self._tracked.stop_calibration()
             k = self._threshold_k
         skipped = collector.skipped_none + collector.skipped_many
         try:
@@ -317,6 +388,8 @@ class TargetState:
             self._calibration_features = None if model is None else calibration_features
             self._adapter = self._new_adapter()
             self._filter.reset()
+            if self._tracked is not None:
+                self._tracked.reset()
 
     def load_profile(self, path: str) -> TargetModel:
         """Load the profile at ``path`` and use it (:meth:`set_model`); ProfileError (the current model
@@ -338,6 +411,8 @@ class TargetState:
             self._filter.reset()
             if self._adapter is not None:
                 self._adapter.reset()
+            if self._tracked is not None:
+                self._tracked.reset()
             return self._adapter is not None
 
     def set_threshold_k(self, k: float) -> None:
@@ -364,7 +439,8 @@ def _with_identification(result, persons, identification: Optional[Identificatio
     the identification time added to ``stage_ms``."""
     stage_ms = dict(result.stage_ms)
     stage_ms["identification"] = stage_ms.get("identification", 0.0) + elapsed_ms
-    distances = [None] * len(persons) if identification is None else [float(d) for d in identification.distances]
+    distances = [None] * len(persons) if identification is None else \
+        [float(d) if np.isfinite(d) else None for d in identification.distances]   # NaN: no feature this frame
     return dataclasses.replace(
         result, persons=[dataclasses.replace(p, distance=d) for p, d in zip(persons, distances)],
         target_index=None if identification is None else identification.index,

@@ -1,0 +1,100 @@
+"""perception_node's track-level identity parameters and its TargetStatus message (issue 12).
+
+:data:`IDENTITY_PARAMETERS` joins perception_node's PARAMETERS table (same convention:
+followme.ros.params.Param); :func:`tracker_params` / :func:`identity_params` turn them into the
+core's :class:`~followme.core.tracking.tracker.TrackerParams` / :class:`~followme.core.tracking.
+identity.IdentityParams` fields, :func:`apply_live_identity` applies the live ones
+(cfg/Perception.cfg), :func:`target_status` fills one followme/TargetStatus.
+"""
+import dataclasses
+
+import numpy as np
+
+from followme.msg import TargetStatus
+from followme.ros.params import Param
+
+NAN = float("nan")
+
+IDENTITY_PARAMETERS = (
+    Param("identity", "track", str, choices=("track", "paper"),
+          doc="track: the target is a confirmed track, kept through d > lambda while unambiguous, held "
+              "where people cross; paper: the per-frame rule (least d <= lambda)"),
+    Param("confirm_evidence", 5.0, low=0.1, high=100.0,
+          doc="evidence a track needs to become the target (frames at the typical target distance; <= "
+              "identity_window); live"),
+    Param("identity_window", 8, int, low=1, high=100, doc="judged frames a track's evidence is summed over"),
+    Param("ambiguity_radius", 1.0, low=0.05, high=10.0,
+          doc="m: another person this close to the target holds it (no new measurement); live"),
+    Param("max_overlap", 0.3, low=0.0, high=1.0,
+          doc="fraction of a person's box another's may cover before it is held / its frame not judged; live"),
+    Param("max_hold", 10.0, low=0.1, high=600.0, doc="s the target may be held before it is dropped"),
+    Param("reid_period", 5, int, low=1, high=100,
+          doc="frames between Re-ID features of settled people (new, candidate, target and nearby people: "
+              "every frame); live"),
+    Param("track_gate", 1.0, low=0.05, high=10.0, doc="m: the farthest a person may be from its track's prediction"),
+    Param("track_min_iou", 0.1, low=0.0, high=0.99,
+          doc="least box IoU with a track's prediction for people without a position"),
+    Param("track_min_hits", 3, int, low=1, high=100, doc="detections before a new track is confirmed"),
+    Param("track_max_age", 1.5, low=0.05, high=60.0, doc="s a track lives without a detection"),
+)
+
+#: live identity parameters: PARAMETERS / .cfg name -> IdentityParams field
+LIVE_IDENTITY = {"confirm_evidence": "confirm_evidence", "ambiguity_radius": "ambiguity_radius",
+                 "max_overlap": "max_overlap", "reid_period": "reid_period"}
+
+
+def tracker_params(p):
+    """The PeopleTracker's parameters from the node's."""
+    return {"position_gate": p["track_gate"], "min_iou": p["track_min_iou"], "min_hits": p["track_min_hits"],
+            "max_age": p["track_max_age"]}
+
+
+def identity_params(p):
+    """The TargetIdentity's parameters from the node's (ValueError when they disagree)."""
+    if p["confirm_evidence"] > p["identity_window"]:
+        raise ValueError(f"~confirm_evidence ({p['confirm_evidence']!r}) must be <= ~identity_window "
+                         f"({p['identity_window']!r})")
+    return {"confirm_evidence": p["confirm_evidence"], "window": p["identity_window"],
+            "ambiguity_radius": p["ambiguity_radius"], "max_overlap": p["max_overlap"], "max_hold": p["max_hold"],
+            "reid_period": p["reid_period"]}
+
+
+def apply_live_identity(tracked, config) -> None:
+    """The live identity parameters of a dynamic_reconfigure ``config`` into ``tracked`` (a
+    TrackedIdentity, or None with ~identity paper); confirm_evidence is capped at the window."""
+    if tracked is None:
+        return
+    window = tracked.identity.params.window
+    if config.confirm_evidence > window:      # the window is fixed at start
+        config.confirm_evidence = float(window)
+    live = {field: getattr(config, name) for name, field in LIVE_IDENTITY.items()}
+    tracked.identity.params = dataclasses.replace(tracked.identity.params, **live)
+
+
+def target_status(stamp, frame_id, result, model, tracking=False, tracked=False, update=None) -> TargetStatus:
+    """One TargetStatus: ``result`` a FrameResult (None: a skipped frame), ``model`` the target model
+    (None: not calibrated), ``tracked`` whether the identity is track-level, ``update`` the frame's
+    TargetUpdate (its ``identity``)."""
+    msg = TargetStatus()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.calibrated = model is not None
+    msg.seen = bool(result is not None and result.target_index is not None)
+    msg.tracking = bool(tracking)
+    msg.persons = len(result.persons) if result is not None else 0
+    msg.target_index = -1 if result is None or result.target_index is None else int(result.target_index)
+    ident = result.identification if result is not None else None
+    msg.threshold = model.threshold if model is not None else NAN
+    distances = np.sort(np.asarray([] if ident is None else ident.distances, float))
+    distances = distances[np.isfinite(distances)]          # people without a feature this frame: NaN
+    msg.distance = float(distances[0]) if len(distances) else NAN
+    msg.gap_to_next = float(distances[1] - distances[0]) if len(distances) > 1 else NAN
+    identity = None if update is None else update.identity
+    msg.state = "paper" if not tracked else (identity.state if identity is not None else "searching")
+    msg.track_id = -1 if identity is None or identity.track_id is None else int(identity.track_id)
+    if identity is not None:
+        msg.evidence, msg.confidence = float(identity.evidence), float(identity.confidence)
+    else:
+        msg.evidence = msg.confidence = 0.0 if tracked else NAN
+    msg.reid_calls = int(getattr(result, "reid_calls", 0)) if result is not None else 0
+    return msg

@@ -1,0 +1,125 @@
+"""TargetState(identity="track"): the tracker and track-level identity inside the per-target state
+(real norfair tracker, real TargetModel, real filter): calibration in a crowd, Re-ID only where
+asked, confirmation, drift above lambda, a hold when someone comes close, the paper mode untouched."""
+import numpy as np
+
+from followme.core.perception.pipeline import FrameResult, PersonObservation
+from followme.core.perception.segmentation.base import PersonInstance
+from followme.core.target.model import TargetModel
+from followme.core.target.state import TargetState
+from followme.core.tracking.identity import CONFIRMING, HELD, TRACKING
+
+D = 16
+RNG = np.random.default_rng(0)
+TARGET_MU = RNG.normal(size=D)
+OTHER_MU = TARGET_MU + 6.0
+
+
+class Person:
+    """A scripted person: map floor position (x, y) seen by a camera at the origin looking along +x."""
+
+    def __init__(self, x, y, mu, localised=True):
+        self.x, self.y, self.mu, self.localised = x, y, mu, localised
+
+    def observe(self, rng, feature=True):
+        u, half = 320 - 500 * self.y / self.x, 125 / self.x
+        instance = PersonInstance(np.zeros((1, 1), bool), (u - half, 240 - 250 / self.x, u + half, 240 + 600 / self.x),
+                                  1.0)
+        centroid = np.array([-self.y, 0.0, self.x]) if self.localised else None
+        return PersonObservation(instance, self.mu + rng.normal(scale=0.3, size=D) if feature else None, None, centroid)
+
+
+def run_frame(state, people, stamp, rng):
+    """One frame as perception_node runs it: plan (before Re-ID), features only where asked, step."""
+    persons = [p.observe(rng, feature=False) for p in people]
+    positions = [None if not p.localised else (p.x, p.y, 1.0) for p in people]
+    wanted = state.plan(persons, positions, stamp)
+    for i in wanted:
+        persons[i].feature = people[i].mu + rng.normal(scale=0.3, size=D)
+    update = state.step(FrameResult(stamp, persons, None, None, {}), positions, stamp)
+    return wanted, update
+
+
+def calibrated_state():
+    state = TargetState("synthetic", D, identity="track")
+    rng = np.random.default_rng(1)
+    state.set_model(TargetModel.calibrate(TARGET_MU + rng.normal(scale=0.3, size=(40, D)), extractor="synthetic"))
+    return state
+
+
+def test_calibration_follows_the_person_in_front_whatever_the_bystanders():
+    state = TargetState("synthetic", D, identity="track")
+    rng = np.random.default_rng(2)
+    people = [Person(2.0, 0.1, TARGET_MU), Person(9.5, 2.5, OTHER_MU, localised=False),   # beyond depth
+              Person(6.0, -3.0, OTHER_MU + 3.0)]
+    assert state.start_calibration(20)
+    requested = []
+    for k in range(25):
+        wanted, update = run_frame(state, people, 0.1 * k, rng)
+        requested.append(wanted)
+        assert update.calibrating and update.result.target_index is None
+    assert all(w == [0] for w in requested)                 # Re-ID for the calibration person only
+    outcome = state.finish_calibration()
+    assert outcome.success and outcome.used == 20 and outcome.skipped == 0
+    assert outcome.model.distance(TARGET_MU)[0] < outcome.model.threshold
+
+
+def test_a_second_person_close_to_the_calibration_person_is_skipped():
+    state = TargetState("synthetic", D, identity="track")
+    rng = np.random.default_rng(3)
+    target, visitor = Person(2.5, 0.0, TARGET_MU), Person(6.0, -3.0, OTHER_MU)
+    state.start_calibration(0)
+    for k in range(30):
+        visitor.x, visitor.y = (2.6, -0.5) if 10 <= k < 20 else (6.0, -3.0)
+        run_frame(state, [target, visitor], 0.1 * k, rng)
+    progress = state.calibration_progress()
+    assert progress.skipped_many == 10 and progress.used == 20
+    assert state.finish_calibration().success
+
+
+def test_the_target_is_confirmed_then_tracked_through_drift_and_held_when_someone_is_close():
+    state = calibrated_state()
+    rng = np.random.default_rng(4)
+    target, other = Person(3.0, 0.5, TARGET_MU), Person(4.0, -1.5, OTHER_MU)
+    states, measured, calls, held_at = [], [], [], []
+    for k in range(60):
+        t = 0.1 * k
+        if k >= 20:
+            target.mu = TARGET_MU + 2.0                     # viewpoint / range drift: d far above lambda
+        if 40 <= k < 46:
+            other.x, other.y = 3.2, 0.2                     # walks up to 0.36 m of the target
+        elif k >= 46:
+            other.x, other.y = 4.0, -1.5
+        wanted, update = run_frame(state, [target, other], t, rng)
+        states.append(update.identity.state)
+        measured.append(update.measured)
+        calls.append(len(wanted))
+        if update.identity.state == HELD:
+            held_at.append(update.position)
+        if update.identity.state == TRACKING:
+            assert update.result.target_index == 0 and update.track_ids[0] == update.identity.track_id
+            assert update.result.persons[0].distance is not None
+    first = states.index(TRACKING)
+    assert 3 <= first <= 8 and CONFIRMING in states[:first] and not any(measured[:first])
+    assert all(s == TRACKING for s in states[first:40]) and all(measured[first:40])   # drift: kept
+    assert all(s == HELD for s in states[40:46]) and not any(measured[40:46])          # close: held
+    assert states[-1] == HELD or states[-1] == TRACKING
+    assert held_at and all(p is not None and np.allclose(p, held_at[0]) for p in held_at)   # not extrapolated
+    assert min(calls[30:40]) == 1                          # settled: the other person not every frame
+
+
+def test_step_without_plan_still_tracks():
+    state = calibrated_state()
+    rng = np.random.default_rng(5)
+    people = [Person(3.0, 0.5, TARGET_MU)]
+    for k in range(10):
+        persons = [p.observe(rng) for p in people]
+        update = state.step(FrameResult(0.1 * k, persons, None, None, {}), [(3.0, 0.5, 1.0)], 0.1 * k)
+    assert update.identity.state == TRACKING and update.measured
+
+
+def test_the_paper_mode_gives_no_identity_and_asks_for_everybody():
+    state = TargetState("synthetic", D)
+    persons = [Person(3.0, 0.5, TARGET_MU).observe(RNG), Person(4.0, -1.5, OTHER_MU).observe(RNG)]
+    assert state.plan(persons, [None, None], 0.0) == [0, 1]
+    assert state.tracked is None
