@@ -60,7 +60,8 @@ class DetectorParams:
     cluster_distance / min_points: the clustering (the model's training values by default).
     max_range: points beyond are ignored. max_leg_width: wider clusters are never legs.
     leg_threshold: least leg probability of a leg (0.7: on leg_tracker's held-out bags it halves the
-        confirmed tracks in empty rooms against 0.5, 2.75 -> 1.22 per scan, for 0.95 -> 0.91 of the people).
+        confirmed tracks in an empty room against 0.5, 2.75 -> 1.22 per scan, for 0.89 -> 0.85 of the
+        labelled people matched; data/laser/README.md).
     max_pair_distance: farthest two legs of one person.
     """
 
