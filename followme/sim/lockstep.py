@@ -7,7 +7,10 @@ gets the same number of processed frames however busy the machine is. An answer 
 with a std_msgs/Header whose stamp lies in the frame's window (T - period + dt, T + dt]:
 perception's ``target_status`` (stamped with the image stamp, or with the ROS time on a frame it
 rejects) and the gesture node's ``~processed`` (stamped with the ROS time it processed the
-landmarks, which the held clock keeps inside the window).
+landmarks, which the held clock keeps inside the window). A consumer *in step* -- its last answer
+was in its frame's window, and no frame was re-sent or timed out since -- has each frame's first
+answer taken whatever its stamp (up to T + dt): it answers one message per frame in order, and a
+node whose clock thread lags a few steps behind under load stamps it a little early.
 
 Every wait is bounded; :class:`LockStep` says when to stop waiting and keeps the counts that the
 scenario reports. A consumer is in one of four states:
@@ -49,6 +52,7 @@ class Consumer:
     lost: int = 0                     # times it was down or starting for longer than restart_timeout
     max_wait_s: float = 0.0           # longest wall wait for one of its answers
     live_at: float = 0.0              # wall time it last became live (its timeout counts from then at most)
+    in_step: bool = False             # its last answer was in its window, nothing re-sent or timed out since
 
     def counts(self) -> Dict[str, object]:
         return {"state": self.state, "answered": self.answered, "stale": self.stale, "unwaited": self.unwaited,
@@ -109,12 +113,16 @@ class LockStep:
         starting or respawning one keeps getting the frame re-sent until it really answers it.
         """
         c = self.consumers[name]
-        if name in self.pending and self.in_window(stamp):
+        window = self.in_window(stamp)
+        in_step = c.in_step and self.stamp is not None and stamp <= self.stamp + self.step + EPS
+        if name in self.pending and (window or in_step):
             self.pending.discard(name)
+            c.in_step = True
             c.answered += 1
             c.max_wait_s = max(c.max_wait_s, now - self.published_at)
         else:
             c.stale += 1
+            c.in_step = False
             if c.state != OFF:
                 return None
         previous, c.state, c.since, c.live_at = c.state, LIVE, None, now
@@ -131,6 +139,8 @@ class LockStep:
         """Whether ``name``'s publisher is connected now; returns a line to log when it went away."""
         c = self.consumers[name]
         was, c.connected = c.connected, connected
+        if was and not connected:
+            c.in_step = False                   # a new process starts out of step
         if was and not connected and c.state == LIVE:
             c.state, c.since = DOWN, now
             return (f"{name} went away: the clock waits up to {self.restart_timeout:g} s for it to come back "
@@ -144,6 +154,7 @@ class LockStep:
             c = self.consumers[name]
             if c.state == LIVE and now - max(self.published_at, c.live_at) > self.timeout:
                 c.timeouts += 1
+                c.in_step = False
                 c.state = OFF
                 self.pending.discard(name)
                 lines.append(f"{name} did not answer the frame at t = {self.stamp:.2f} s within {self.timeout:g} s: "
@@ -156,6 +167,11 @@ class LockStep:
                 lines.append(f"{name}: no answer {what} within {self.restart_timeout:g} s: the simulation goes on "
                              "without waiting for it until it answers")
         return not self.pending, lines
+
+    def resent(self) -> None:
+        """The frame was published again: duplicate answers may follow, match by window only."""
+        for c in self.consumers.values():
+            c.in_step = False
 
     def needs_resend(self) -> bool:
         """Whether a pending consumer may have missed the frame (starting or down): re-send it."""

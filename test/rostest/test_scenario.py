@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """rostest node for the closed-loop scenarios: waits for scenario_monitor's metrics, then checks.
 
-``~checks`` (a dict, from the .test file) says what to check; each key present is one test:
+``~checks`` (a dict, from the .test file) says what to check; each key present is one test (an
+empty dict never reaches the parameter server: give a check at least one key):
     final_distance_max (m), min_distance_min (m), collisions_max, false_follow_max_s,
     false_goals_max, goals_inside_safety_max, states_in_order [names]: the follower visits them in
     this order, search_toward_bearing (true): every Search turns first toward the last bearing,

@@ -35,13 +35,40 @@ def test_frame_is_done_when_every_consumer_answered():
     b.frame(0.2, 1.0)
     assert b.check(1.01) == (False, [])
     b.answer("perception", 0.2, 1.05)
-    b.answer("gestures", 0.1, 1.05)                                 # late answer to the previous frame
     assert b.pending == {"gestures"}
-    b.answer("gestures", 0.2, 1.06)
+    b.answer("gestures", 0.2 + STEP, 1.06)
     assert b.check(1.06) == (True, [])
     counts = b.summary()["consumers"]
-    assert counts["perception"]["answered"] == 2 and counts["gestures"]["stale"] == 1
-    assert counts["perception"]["max_wait_s"] == pytest.approx(0.05)
+    assert counts["perception"]["answered"] == 2 and counts["perception"]["max_wait_s"] == pytest.approx(0.05)
+
+
+def test_an_in_step_consumer_whose_clock_lags_is_matched_by_order():
+    b = started(book())
+    b.frame(0.2, 1.0)
+    b.answer("perception", 0.2, 1.0)
+    b.answer("gestures", 0.11, 1.0)            # its clock thread is 4.5 steps behind: outside the window
+    assert b.check(1.0) == (True, [])
+    assert b.consumers["gestures"].answered == 2 and b.consumers["gestures"].stale == 0
+    b.answer("gestures", 0.2 + STEP, 1.01)     # a second answer to one frame breaks the step
+    assert b.consumers["gestures"].stale == 1 and not b.consumers["gestures"].in_step
+
+
+def test_after_a_resend_or_a_timeout_only_the_window_counts():
+    b = started(book())
+    b.frame(0.2, 1.0)
+    b.resent()                                  # duplicates of the frame may come
+    b.answer("perception", 0.2, 1.1)
+    b.answer("gestures", 0.11, 1.1)
+    assert b.pending == {"gestures"} and b.consumers["gestures"].stale == 1
+    b.answer("gestures", 0.2, 1.2)
+    assert b.check(1.2) == (True, [])
+    b.frame(0.3, 2.0)
+    b.answer("gestures", 0.3, 2.0)
+    b.check(7.5)                                # perception timed out
+    b.answer("perception", 0.2, 7.6)            # its answer to an older frame revives it, not in step
+    b.frame(0.4, 7.7)
+    b.answer("perception", 0.3, 7.8)            # late answer to the frame it timed out on: stale
+    assert "perception" in b.pending and b.consumers["perception"].stale == 2
 
 
 def test_a_live_consumer_that_does_not_answer_times_out_and_is_not_waited_for_until_it_answers():

@@ -75,6 +75,7 @@ class LockStepHandshake:
                     break
                 if self.book.needs_resend() and now - last_resend >= self.resend_period:
                     last_resend = now
+                    self.book.resent()
                     resend(self.book.respawning())
                 self.cond.wait(POLL_S)
             self.book.wait_s += time.monotonic() - start
