@@ -9,6 +9,7 @@ README's "What the nodes do with bad input" table is the promise these checks ke
 import math
 import os
 import stat
+import subprocess
 import threading
 import time
 import unittest
@@ -44,6 +45,16 @@ TARGET = (4.0, 0.0)             # the good target; the robot stands at the map o
 STANDOFF = (2.5, 0.0, 0.0)      # its goal: follow_distance 1.5 m before it
 BOX = (200, 80, 240, 380)       # the gesture target's box (x, y, w, h)
 CASES = []                      # (node, input, what happened) for the report
+#: (node type, parameters, what the one FATAL line must say): each must exit with status 2
+BAD_STARTS = [
+    ("follower_node", ["_rate:=1.0e-9"], "~rate must be in [1.0, 100.0], got 1e-09"),
+    ("follower_node", ["_server_wait:=1.0e+12"], "~server_wait must be in [-inf, 60.0]"),
+    ("follower_node", ["_v_max:=3.0"], "~v_max must be in [0.05, 2.0], got 3.0"),
+    ("gesture_node", ["_xi:=abc"], "~xi must be an integer, got 'abc'"),
+    ("perception_node", ["_segmenter:=yolo_onnx"], "~segmenter_params: model_path: no ONNX model at None"),
+    ("perception_node", ["_segmenter_params:={working_widht: 320}"],
+     "~segmenter_params: hog_selfie's parameters: unknown parameter 'working_widht'"),
+]
 
 
 def confident_rows(name, count):
@@ -130,7 +141,7 @@ class FuzzNodesTest(unittest.TestCase):
 
     # -- perception (its cases run in a thread, beside the follower's and the gestures') -------------
     def test_10_perception_calibrates_on_the_real_frames_and_tracks(self):
-        response = self.calibrate(samples=8, duration=0.0)
+        response = self.calibrate(samples=12, duration=0.0)
         self.assertTrue(response.success, response.message)
         start = time.monotonic()
         wait_until(lambda: self.rec.since(self.rec.poses, start), 20, "target_pose after calibration")
@@ -156,6 +167,19 @@ class FuzzNodesTest(unittest.TestCase):
             time.sleep(0.6)
         finally:
             self.camera.running = resume
+
+    def test_38_bad_parameters_are_one_fatal_line_and_exit_2(self):
+        self.bad_start_thread.join(120.0)
+        self.assertEqual(len(self.bad_starts), len(BAD_STARTS))
+        for node, args, expected, returncode, output in self.bad_starts:
+            with self.subTest(f"{node} {' '.join(args)}"):
+                fatal = [line for line in output.splitlines() if "[FATAL]" in line]
+                self.assertEqual(returncode, 2, output[-2000:])
+                self.assertEqual(len(fatal), 1, output[-2000:])
+                self.assertIn(expected, fatal[0])
+                self.assertNotIn("Traceback", output)
+                line = fatal[0][fatal[0].index("]: ") + 3:]
+                CASES.append(("all", f"{node} {' '.join(args)}", f"exit 2, one FATAL line: \"{line[:110]}\""))
 
     def test_39_every_perception_case_passed(self):
         self.perception_thread.join(120.0)
@@ -187,14 +211,19 @@ class FuzzNodesTest(unittest.TestCase):
     def perception_rejects(self, what, build, reason, tracked=False):
         """Bad frames (the stream paused): skipped with ``reason`` on diagnostics, no target_pose, the
         node alive; then a good frame is handled again."""
-        start = time.monotonic()
+        start, start_sim, bad_stamps = time.monotonic(), rospy.get_time(), set()
         for _ in range(2):
-            self.camera.send(*build())
+            frame = build()
+            bad_stamps.add(frame[0].header.stamp)
+            self.camera.send(*frame)
             time.sleep(0.2)
         status = self.rec.wait_status(
             "perception: input", start, lambda s, v: reason in v.get("last error", "") or reason in s.message, 5,
             f"perception diagnostics naming '{reason}' for {what}")
-        self.assertEqual(self.rec.since(self.rec.poses, start), [], f"target_pose from {what}")
+        # (a good frame still in flight, stamped before this case, may give one)
+        from_bad = [p for p in self.rec.since(self.rec.poses, start)
+                    if p.header.stamp in bad_stamps or p.header.stamp.to_sec() >= start_sim]
+        self.assertEqual(from_bad, [], f"target_pose from {what}")
         self.assertTrue(alive(NS + "perception"), what)
         self.good_frame_handled(what, tracked)
         message = dict((kv.key, kv.value) for kv in status.values).get("last error", status.message)
@@ -311,6 +340,19 @@ class FuzzNodesTest(unittest.TestCase):
 
     # -- follower ------------------------------------------------------------------------------------
     def test_20_follower_follows_the_good_target(self):
+        # bad parameters: the nodes started one after the other beside these tests (checked in test_38)
+        cls = type(self)
+        cls.bad_starts = []
+
+        def start_them():
+            for k, (node, args, expected) in enumerate(BAD_STARTS):
+                process = subprocess.run(
+                    ["rosrun", "followme", node, f"__name:=bad_start_{k}", "__ns:=/fuzz_bad_start", *args],
+                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=90)
+                cls.bad_starts.append((node, args, expected, process.returncode, process.stdout))
+
+        cls.bad_start_thread = threading.Thread(target=start_them, daemon=True)
+        cls.bad_start_thread.start()
         self.follow_good_target()
 
     def test_21_follower_rejects_bad_target_poses(self):
