@@ -4,7 +4,9 @@ A test-harness feature of the simulator, not part of the robot's graph. In lock-
 simulator publishes a camera frame at simulated time T, steps the world once more (T + dt) and
 then holds its clock until every *consumer* has answered that frame, so each simulated second
 gets the same number of processed frames however busy the machine is. An answer is a message
-with a std_msgs/Header whose stamp lies in the frame's window (T - period + dt, T + dt]:
+with a std_msgs/Header whose stamp lies in the frame's window (T - period + dt, T + 1.5 dt] (the
+half step: while it waits the simulator may nudge the clock by a millisecond at a time, see
+followme.ros.sim.lockstep):
 perception's ``target_status`` (stamped with the image stamp, or with the ROS time on a frame it
 rejects) and the gesture node's ``~processed`` (stamped with the ROS time it processed the
 landmarks, which the held clock keeps inside the window). A consumer *in step* -- its last answer
@@ -75,6 +77,7 @@ class LockStep:
     pending: set = field(default_factory=set)
     frames: int = 0
     wait_s: float = 0.0               # wall s spent waiting, all frames
+    nudges: int = 0                   # clock nudges while waiting (followme.ros.sim.lockstep)
 
     def __post_init__(self):
         if not self.period > self.step > 0:
@@ -90,7 +93,7 @@ class LockStep:
         """Whether ``stamp`` answers the current frame."""
         if self.stamp is None:
             return False
-        return self.stamp - self.period + self.step + EPS < stamp <= self.stamp + self.step + EPS
+        return self.stamp - self.period + self.step + EPS < stamp <= self.stamp + 1.5 * self.step + EPS
 
     def frame(self, stamp: float, now: float) -> None:
         """A frame stamped ``stamp`` is about to be published (call before publishing it)."""
@@ -114,7 +117,7 @@ class LockStep:
         """
         c = self.consumers[name]
         window = self.in_window(stamp)
-        in_step = c.in_step and self.stamp is not None and stamp <= self.stamp + self.step + EPS
+        in_step = c.in_step and self.stamp is not None and stamp <= self.stamp + 1.5 * self.step + EPS
         if name in self.pending and (window or in_step):
             self.pending.discard(name)
             c.in_step = True
@@ -187,5 +190,5 @@ class LockStep:
 
     def summary(self) -> Dict[str, object]:
         """JSON-ready counts: frames, wall s waited, per consumer (see :class:`Consumer`)."""
-        return {"mode": "lockstep", "frames": self.frames, "wait_s": round(self.wait_s, 2),
+        return {"mode": "lockstep", "frames": self.frames, "wait_s": round(self.wait_s, 2), "nudges": self.nudges,
                 "consumers": {name: c.counts() for name, c in self.consumers.items()}}

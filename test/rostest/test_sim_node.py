@@ -37,6 +37,7 @@ class Answerer:
 
     def __init__(self):
         self.paused = threading.Event()
+        self.sleep_once = threading.Event()     # answer after a 1 ms sleep in simulated time (tf2's polling)
         self.last_frame = None
         self.clock, self.clock_wall = None, None
         self.pub = rospy.Publisher(ANSWER_TOPIC, Header, queue_size=10)
@@ -45,6 +46,9 @@ class Answerer:
 
     def on_image(self, msg):
         self.last_frame = msg.header.stamp
+        if self.sleep_once.is_set():            # until just past the held clock: only a nudge ends it
+            rospy.sleep(msg.header.stamp + rospy.Duration(DT + 0.0005) - rospy.Time.now())
+            self.sleep_once.clear()
         if not self.paused.is_set():
             self.pub.publish(Header(stamp=msg.header.stamp))
 
@@ -176,13 +180,16 @@ class SimNodeTest(unittest.TestCase):
         ANSWERER.paused.set()
         time.sleep(1.5)                                       # wall time: the ROS clock is held
         held, frame = ANSWERER.clock, ANSWERER.last_frame
-        self.assertGreater(time.monotonic() - ANSWERER.clock_wall, 1.0, "the clock should be held, not ticking")
-        self.assertAlmostEqual((held - frame).to_sec(), DT, delta=1e-6)   # one step past the frame, no more
+        # one step past the frame, plus at most half a step of nudges (1 ms each, from 1 s on)
+        self.assertGreaterEqual((held - frame).to_sec(), DT - 1e-6)
+        self.assertLessEqual((held - frame).to_sec(), 1.5 * DT + 1e-6)
         ANSWERER.resume()
         time.sleep(0.5)
         self.assertGreater(ANSWERER.clock, held + rospy.Duration(0.1))
-        counts = truth()["lockstep"]["consumers"][ANSWER_TOPIC]
+        lockstep = truth()["lockstep"]
+        counts = lockstep["consumers"][ANSWER_TOPIC]
         self.assertEqual((counts["state"], counts["timeouts"]), ("live", 0), counts)
+        self.assertGreater(lockstep["nudges"], 0)
 
     def test_j_a_consumer_that_stops_answering_is_left_behind_and_reported(self):
         diagnostics = []
@@ -200,6 +207,16 @@ class SimNodeTest(unittest.TestCase):
         ANSWERER.resume()
         time.sleep(0.5)
         self.assertEqual(truth()["lockstep"]["consumers"][ANSWER_TOPIC]["state"], "live")
+
+    def test_k_a_consumer_sleeping_in_simulated_time_is_woken_by_a_nudge(self):
+        before = truth()["lockstep"]
+        ANSWERER.sleep_once.set()
+        time.sleep(LOCKSTEP_TIMEOUT + 1.0)
+        self.assertFalse(ANSWERER.sleep_once.is_set(), "the sleep in simulated time never returned")
+        after = truth()["lockstep"]
+        counts = after["consumers"][ANSWER_TOPIC]
+        self.assertEqual((counts["state"], counts["timeouts"]), ("live", 1), counts)   # only test_j's
+        self.assertGreater(after["nudges"], before["nudges"])
 
 
 if __name__ == "__main__":

@@ -4,6 +4,11 @@ The ROS side of :class:`followme.sim.lockstep.LockStep`: one ``rospy.AnyMsg`` su
 answer topic (any message type whose first field is a std_msgs/Header, or a Header itself; the
 type is read from the connection), the connection state of each from the subscriber's connection
 count, and a bounded wait that re-sends the frame while a consumer is starting or respawning.
+A consumer that sleeps in simulated time while the clock is held would sleep for ever: tf2's
+lookup at the image stamp polls with ``rospy.sleep`` when the image overtook its transform on the
+way (perception localises first thing). So when an answer is ``NUDGE_AFTER_S`` late the clock is
+nudged forward by ``NUDGE_S`` every ``NUDGE_PERIOD_S``, at most half a world step in all: the
+sleeper wakes, finds the transform and answers; the world itself does not move.
 What happens is logged on rosout (a consumer that times out, goes away, comes back) and counted
 for the ground truth and /diagnostics. Not part of the robot's graph: only sim_node uses it.
 """
@@ -17,6 +22,9 @@ from roslib.message import get_message_class
 from followme.sim.lockstep import LockStep
 
 POLL_S = 0.005          # wall s between checks of timeouts and connections while waiting
+NUDGE_AFTER_S = 1.0     # wall s without every answer before the first clock nudge
+NUDGE_PERIOD_S = 0.25   # wall s between nudges
+NUDGE_S = 0.001         # simulated s per nudge (tf2's can_transform polls every timeout / 100)
 
 
 class LockStepHandshake:
@@ -59,10 +67,12 @@ class LockStepHandshake:
         with self.cond:
             self.book.frame(stamp.to_sec(), time.monotonic())
 
-    def wait(self, resend):
+    def wait(self, resend, nudge):
         """Block until every consumer answered the frame or its bound passed; ``resend(respawning)``
-        re-publishes the frame while a consumer is starting or (``respawning`` true) respawning."""
-        start = last_resend = time.monotonic()
+        re-publishes the frame while a consumer is starting or (``respawning`` true) respawning;
+        ``nudge(seconds)`` moves the clock that far past the step (at most half a step)."""
+        start = last_resend = last_nudge = time.monotonic()
+        nudged = 0.0
         with self.cond:
             while not rospy.is_shutdown():
                 now = time.monotonic()
@@ -73,6 +83,11 @@ class LockStepHandshake:
                     rospy.logwarn(f"sim_node: lock-step: {line}")
                 if done:
                     break
+                if (now - start >= NUDGE_AFTER_S and now - last_nudge >= NUDGE_PERIOD_S
+                        and nudged + NUDGE_S <= 0.5 * self.book.step + 1e-9):
+                    last_nudge, nudged = now, nudged + NUDGE_S
+                    self.book.nudges += 1
+                    nudge(nudged)
                 if self.book.needs_resend() and now - last_resend >= self.resend_period:
                     last_resend = now
                     self.book.resent()

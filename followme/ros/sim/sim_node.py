@@ -23,7 +23,9 @@ stamped in (T - camera_period + dt, T + dt]: perception's ``target_status``, the
 busy the machine is. Bounded: a consumer that does not answer within ``~lockstep_timeout`` (wall
 s) is not waited for until it answers again; one that goes away (killed, respawning) is waited
 for up to ``~lockstep_restart_timeout`` while the frame is re-sent every ``~lockstep_resend_period``
-(so a respawn costs no simulated time), then the simulation goes on without it. All of it is
+(so a respawn costs no simulated time), then the simulation goes on without it. A consumer that
+sleeps in simulated time meanwhile (tf2's lookup polling for a transform the image overtook) is
+woken by 1 ms nudges of the clock after 1 s (at most half a step; the world stays put). All of it is
 logged, on /diagnostics, and counted in the ground truth's ``lockstep`` (see
 :mod:`followme.sim.lockstep`). Without it (free-running, interactive use with rviz) the clock
 never waits and a busy pipeline drops frames.
@@ -224,6 +226,7 @@ class SimNode:
         self.handshake = None
         self.gate_open, self.gate_passed = threading.Event(), not p["hold_until"]
         self.frame_tf, self.last_tf = [], []      # tf sent at the last frame's step and at the last step
+        self.nudged = 0.0                         # s the clock is past the world while waiting
 
     # -- time ------------------------------------------------------------------------------------
     def stamp(self):
@@ -328,13 +331,18 @@ class SimNode:
         self.odom_pub.publish(odom)
         return transforms
 
+    def nudge(self, seconds):
+        """The clock ``seconds`` past the world's time (less than a step; the world stays put)."""
+        self.nudged = seconds
+        self.clock_pub.publish(Clock(clock=self.stamp() + rospy.Duration.from_sec(seconds)))
+
     def resend(self, respawning):
         """The frame being waited for again, for a consumer that starts or respawns: the clock (a new
         node's time is 0 until it hears it), with ``respawning`` tf at the frame and now (a new
         process looks the camera up at the image stamp; the other listeners warn of the repeated
         stamps, so only then), and the camera topics."""
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=self.stamp()))
+            self.clock_pub.publish(Clock(clock=self.stamp() + rospy.Duration.from_sec(self.nudged)))
         if respawning:
             self.tf.sendTransform(self.frame_tf + self.last_tf)
         self.camera.republish()
@@ -386,7 +394,8 @@ class SimNode:
             index += 1
             frame = self.step(index)
             if awaiting is not None:        # the clock is one step past the frame: wait for its answers
-                self.handshake.wait(self.resend)
+                self.nudged = 0.0
+                self.handshake.wait(self.resend, self.nudge)
             awaiting = frame if self.handshake is not None else None
             if not self.gate_passed and awaiting is None and self.world.t >= self.params["hold_at"] - 1e-9:
                 self.hold()
