@@ -11,9 +11,14 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from followme.package_data import share_path
+from followme.ros import gesture_node
 from followme.srv import Calibrate, Profile
 
 NODES = ("/followme/perception", "/followme/gestures", "/followme/follower")
+
+
+def default_of(table, name):
+    return next(p.default for p in table if p.name == name)
 
 
 class FollowmeLaunchTest(unittest.TestCase):
@@ -39,7 +44,8 @@ class FollowmeLaunchTest(unittest.TestCase):
         self.assertEqual(state.data, "Steady")
         self.assertEqual(rospy.get_param("/followme/perception/segmenter"), "hog_selfie")
         self.assertEqual(rospy.get_param("/followme/follower/move_base_action"), "/move_base")
-        self.assertEqual(rospy.get_param("/followme/gestures/xi"), 5)
+        # dynamic_reconfigure writes the node's start value (its table default) to the server
+        self.assertEqual(rospy.get_param("/followme/gestures/xi"), default_of(gesture_node.PARAMETERS, "xi"))
         # followme.launch's one t_exp arg (2.5 in the .test) reaches both nodes
         self.assertEqual(rospy.get_param("/followme/perception/t_exp"), 2.5)
         self.assertEqual(rospy.get_param("/followme/follower/t_exp"), 2.5)
