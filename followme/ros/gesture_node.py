@@ -50,13 +50,15 @@ from followme.ros.bad_input import InputRejections, summarise
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 
-DEFAULT_MODEL = share_path("data", "gestures", "gesture_svm.joblib")
+#: the shipped model, used when ~model is empty (resolved at run time: install space or source tree)
+SHIPPED_MODEL = ("data", "gestures", "gesture_svm.joblib")
 ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
 
 #: Every ``~param`` of the node: the single source of defaults (config/gestures.yaml only overrides).
 #: The live ones (cfg/Gestures.cfg) have the .cfg's limits, so a start value is never clamped silently.
 PARAMETERS = (
-    Param("model", DEFAULT_MODEL, str, "the trained classifier (scripts/train_gestures); ~ is expanded"),
+    Param("model", "", str, "the trained classifier (scripts/train_gestures); ~ is expanded; empty: the "
+          "package's data/gestures/gesture_svm.joblib", allow_empty=True),
     Param("xi", 4, int, "equal consecutive frames before a command (paper: 5; 4 from data/gestures/README.md)",
           low=1, high=50),
     Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side", low=0.0, high=2.0),
@@ -82,7 +84,7 @@ class GestureNode:
     """Wires images / landmarks and target_roi to a GestureRecognizer; publishes commands."""
 
     def __init__(self, params):
-        model_path = os.path.expanduser(params["model"])
+        model_path = os.path.expanduser(params["model"]) if params["model"] else share_path(*SHIPPED_MODEL)
         xi, margin, min_confidence = params["xi"], params["margin"], params["min_confidence"]
         self.roi_timeout = rospy.Duration(params["roi_timeout"])
         self.image_size = (params["image_width"], params["image_height"])
