@@ -12,20 +12,20 @@ position, gated at ``gate`` m.
 Births: a track is *confirmed* after ``min_hits`` matched scans (norfair's initialization_delay);
 deaths: a track not matched for more than ``max_age`` s is removed. (The camera tracker of
 :mod:`followme.core.tracking` tracks boxes and positions together; a laser track has only a
-position, so this is the same norfair recipe with one point.)
+position: the same norfair recipe and the same timed filter,
+:mod:`followme.core.tracking.timed_filter`, with one point.)
 """
 import math
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 from norfair import Detection, Tracker
-from norfair.filter import FilterFactory
 
 from followme.core.checks import check_int, check_number, check_positive
 from followme.core.laser.detector import LegDetector, PersonCandidate, ScanDetections
 from followme.core.laser.scan import Scan
+from followme.core.tracking.timed_filter import FrameClock, TimedFilterFactory
 
 Transform2D = Tuple[float, float, float]
 
@@ -78,41 +78,6 @@ def to_frame(positions: np.ndarray, transform: Optional[Transform2D]) -> np.ndar
     return positions @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
-class _Clock:
-    def __init__(self):
-        self.dt = 0.0
-
-
-class _TimedFilter(KalmanFilter):
-    """Constant-velocity filter of one (x, y) whose predict() uses the shared clock's dt."""
-
-    def __init__(self, clock: _Clock, params: LaserTrackerParams, position: np.ndarray):
-        super().__init__(dim_x=4, dim_z=2)
-        self._clock, self._q = clock, params.process_noise
-        self.H = np.hstack([np.eye(2), np.zeros((2, 2))])
-        self.R = np.eye(2) * params.position_noise ** 2
-        self.x = np.concatenate([position, np.zeros(2)]).reshape(-1, 1)
-        self.P = np.diag([params.position_noise ** 2] * 2 + [params.initial_velocity_std ** 2] * 2)
-
-    def predict(self, u=None, B=None, F=None, Q=None):
-        dt, q = self._clock.dt, self._q
-        F = np.eye(4)
-        F[0, 2] = F[1, 3] = dt
-        Q = np.zeros((4, 4))
-        Q[[0, 1], [0, 1]] = q * dt ** 3 / 3.0
-        Q[[0, 1, 2, 3], [2, 3, 0, 1]] = q * dt ** 2 / 2.0
-        Q[[2, 3], [2, 3]] = q * dt
-        super().predict(F=F, Q=Q)
-
-
-class _Factory(FilterFactory):
-    def __init__(self, clock: _Clock, params: LaserTrackerParams):
-        self.clock, self.params = clock, params
-
-    def create_filter(self, initial_detection: np.ndarray) -> KalmanFilter:
-        return _TimedFilter(self.clock, self.params, initial_detection.reshape(-1).astype(float))
-
-
 @dataclass
 class _Meta:
     first_seen: float
@@ -134,10 +99,12 @@ class LaserPeopleTracker:
 
     def reset(self) -> None:
         """Forget every track (e.g. after a jump back in time)."""
-        self._clock = _Clock()
+        self._clock = FrameClock()
         self._norfair = Tracker(distance_function="euclidean", distance_threshold=self.params.gate,
                                 hit_counter_max=1_000_000, initialization_delay=self.params.min_hits - 1,
-                                filter_factory=_Factory(self._clock, self.params), past_detections_length=0)
+                                filter_factory=TimedFilterFactory(
+                                    self._clock, r=[self.params.position_noise] * 2, q=[self.params.process_noise] * 2,
+                                    v_std=[self.params.initial_velocity_std] * 2), past_detections_length=0)
         self._meta: Dict[int, _Meta] = {}
         self._stamp: Optional[float] = None
         self.tracks: List[LaserTrack] = []

@@ -29,13 +29,12 @@ from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 from norfair import Detection, Tracker
 from norfair.distances import Distance
-from norfair.filter import FilterFactory
 
 from followme.core.checks import check_int, check_number, check_positive
 from followme.core.tracking.boxes import as_boxes, iou_matrix
+from followme.core.tracking.timed_filter import FrameClock, TimedFilterFactory
 
 log = logging.getLogger(__name__)
 
@@ -119,50 +118,13 @@ class TrackerParams:
         object.__setattr__(self, "min_hits", check_int("min_hits", self.min_hits, low=1, high=100))
 
 
-class _Clock:
-    """The time step of the frame being processed, shared by every track's filter."""
-
-    def __init__(self):
-        self.dt = 0.0
-
-
-class _TimedKalmanFilter(KalmanFilter):
-    """filterpy's KalmanFilter whose predict() uses the shared clock's dt (constant velocity)."""
-
-    def __init__(self, clock: _Clock, q: np.ndarray, r: np.ndarray, x0: np.ndarray, v_std: np.ndarray):
-        n = x0.size
-        super().__init__(dim_x=2 * n, dim_z=n)
-        self._clock = clock
-        self._q = q
-        self.H = np.hstack([np.eye(n), np.zeros((n, n))])
-        self.R = np.diag(r ** 2)
-        self.x = np.concatenate([x0, np.zeros(n)]).reshape(-1, 1)
-        self.P = np.diag(np.concatenate([r ** 2, v_std ** 2]))
-
-    def predict(self, u=None, B=None, F=None, Q=None):
-        n, dt = self._q.size, self._clock.dt
-        F = np.eye(2 * n)
-        F[:n, n:] = dt * np.eye(n)
-        Q = np.zeros((2 * n, 2 * n))
-        idx = np.arange(n)
-        Q[idx, idx] = self._q * dt ** 3 / 3.0
-        Q[idx, idx + n] = Q[idx + n, idx] = self._q * dt ** 2 / 2.0
-        Q[idx + n, idx + n] = self._q * dt
-        super().predict(F=F, Q=Q)
-
-
-class _FilterFactory(FilterFactory):
-    def __init__(self, clock: _Clock, params: TrackerParams):
-        self.clock = clock
-        per_point = [(params.box_noise, params.box_process_noise)] * _BOX_POINTS + \
-                    [(params.position_noise, params.position_process_noise)]
-        self.r = np.repeat([r for r, _ in per_point], _DIM).astype(float)
-        self.q = np.repeat([q for _, q in per_point], _DIM).astype(float)
-        self.v_std = self.r / params.position_noise * params.initial_velocity_std
-
-    def create_filter(self, initial_detection: np.ndarray) -> KalmanFilter:
-        return _TimedKalmanFilter(self.clock, self.q, self.r, initial_detection.reshape(-1).astype(float),
-                                  self.v_std)
+def _filter_factory(clock: FrameClock, params: TrackerParams) -> TimedFilterFactory:
+    """Box corners (px) then the floor position (m), each with its own noise."""
+    per_point = [(params.box_noise, params.box_process_noise)] * _BOX_POINTS + \
+                [(params.position_noise, params.position_process_noise)]
+    r = np.repeat([r for r, _ in per_point], _DIM).astype(float)
+    q = np.repeat([q for _, q in per_point], _DIM).astype(float)
+    return TimedFilterFactory(clock, r, q, r / params.position_noise * params.initial_velocity_std)
 
 
 class _AssociationDistance(Distance):
@@ -216,10 +178,10 @@ class PeopleTracker:
 
     def reset(self) -> None:
         """Forget every track (e.g. after a jump back in time)."""
-        self._clock = _Clock()
+        self._clock = FrameClock()
         self._norfair = Tracker(distance_function="euclidean", distance_threshold=1.0,
                                 hit_counter_max=1_000_000, initialization_delay=self.params.min_hits - 1,
-                                filter_factory=_FilterFactory(self._clock, self.params),
+                                filter_factory=_filter_factory(self._clock, self.params),
                                 past_detections_length=0)
         # norfair takes a name or a scalar callable; its Distance interface is the vectorised way in
         self._norfair.distance_function = _AssociationDistance(self)
