@@ -9,11 +9,12 @@ import os
 import numpy as np
 import pytest
 
-from followme.core.laser.classifier import LegClassifier, LegModelError, metadata_path
+from followme.core.laser.classifier import LegClassifier, LegModelError
 from followme.core.laser.detector import DetectorParams, LegDetector, pair_legs
 from followme.core.laser.features import FEATURE_NAMES, MAX_RADIUS, cluster_features, scan_features
 from followme.core.laser.scan import Scan, cluster_points
 from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, to_frame
+from followme.core.model_file import metadata_path
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SHIPPED = os.path.join(REPO, "data", "laser", "leg_detector.joblib")

@@ -12,8 +12,8 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped
 from sensor_msgs.msg import LaserScan
 from test_laser import ROOM, cast, person
 
-from followme.core.laser.classifier import metadata_path
 from followme.core.laser.detector import DetectorParams
+from followme.core.model_file import metadata_path
 from followme.tools.laser import evaluation, training
 from followme.tools.laser.bags import ground_truth_of, read_scans
 from followme.tools.laser.dataset import load_negative, load_positive

@@ -48,13 +48,14 @@ GENERATED = ("followme.msg", "followme.srv", "followme.cfg")   # catkin's, in th
 #: the core concerns each core concern may import (besides itself), as their package docstrings say
 CORE_DEPENDENCIES = {
     "checks": set(),
+    "model_file": set(),
     "time_sanity": {"checks"},
     "tracking": {"checks"},
     "target": {"checks", "tracking"},
     "perception": {"checks", "target", "tracking"},
     "follower": {"checks", "target"},
-    "gestures": {"checks"},
-    "laser": {"checks"},
+    "gestures": {"checks", "model_file"},
+    "laser": {"checks", "model_file", "tracking"},
 }
 #: product nodes' allowed imports of offline tools: the install check's dependency table
 TOOL_IMPORT_EXCEPTIONS = {"followme.ros.setup_check_node": {"followme.tools.dependencies"}}

@@ -10,19 +10,16 @@
 * :class:`GestureRecognizer`: the three composed for one frame.
 """
 import hashlib
-import json
 import logging
-import os
 
-import joblib
 import numpy as np
-import sklearn
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from followme.core.gestures.features import LAYOUTS, check_layout, feature_matrix
 from followme.core.gestures.vocabulary import CLASSES, COMMANDS
+from followme.core.model_file import load_model, save_model
 
 LOG = logging.getLogger(__name__)
 FORMAT_VERSION = 1
@@ -30,16 +27,6 @@ FORMAT_VERSION = 1
 
 class GestureModelError(ValueError):
     """A gesture model file is missing, corrupt, or made by an incompatible scikit-learn."""
-
-
-def metadata_path(model_path):
-    """The JSON metadata file that goes with ``model_path`` (same name, ``.json``)."""
-    return os.path.splitext(model_path)[0] + ".json"
-
-
-def _sha256(path):
-    with open(path, "rb") as handle:
-        return hashlib.sha256(handle.read()).hexdigest()
 
 
 def content_digest(pipeline):
@@ -118,47 +105,21 @@ class GestureClassifier:
 
     def save(self, path, **metadata):
         """Write the joblib model and its JSON metadata (``metadata`` adds fields to it)."""
-        joblib.dump(self.pipeline, path)
-        info = dict(metadata, format_version=FORMAT_VERSION, sklearn_version=sklearn.__version__,
-                    layout=self.layout, feature_size=len(self.pipeline.named_steps["scale"].mean_),
-                    classes=list(self.classes), sha256=_sha256(path), content_sha256=content_digest(self.pipeline))
-        with open(metadata_path(path), "w") as handle:
-            json.dump(info, handle, indent=2, sort_keys=True)
-            handle.write("\n")
-        self.metadata = info
+        self.metadata = save_model(path, self.pipeline, **metadata, format_version=FORMAT_VERSION,
+                                   layout=self.layout, feature_size=len(self.pipeline.named_steps["scale"].mean_),
+                                   classes=list(self.classes), content_sha256=content_digest(self.pipeline))
 
     @classmethod
     def load(cls, path):
         """Load a model saved by :meth:`save`; :class:`GestureModelError` says what is wrong."""
-        meta_file = metadata_path(path)
         retrain = "retrain it with scripts/train_gestures (see data/gestures/README.md)"
-        for needed in (path, meta_file):
-            if not os.path.isfile(needed):
-                raise GestureModelError(f"gesture model: no file at {needed}; {retrain}")
-        try:
-            with open(meta_file) as handle:
-                meta = json.load(handle)
-            saved_version, layout = meta["sklearn_version"], meta["layout"]
-        except (ValueError, KeyError) as exc:
-            raise GestureModelError(f"gesture model: unreadable metadata {meta_file} ({exc}); {retrain}") from exc
+        pipeline, meta = load_model(path, GestureModelError, "gesture model", retrain, required=("layout",))
+        layout = meta["layout"]
         if layout not in LAYOUTS or meta.get("feature_size", LAYOUTS[layout]) != LAYOUTS[layout]:
             raise GestureModelError(f"gesture model {path}: feature layout {layout!r} with {meta.get('feature_size')} "
                                     f"values is not one this code computes ({LAYOUTS}); {retrain}")
-        if saved_version.split(".")[:2] != sklearn.__version__.split(".")[:2]:
-            raise GestureModelError(f"gesture model {path} was made with scikit-learn {saved_version}, "
-                                    f"this is {sklearn.__version__}: {retrain}")
-        if saved_version != sklearn.__version__:
-            LOG.warning("gesture model %s was made with scikit-learn %s, this is %s",
-                        path, saved_version, sklearn.__version__)
-        if meta.get("sha256") != _sha256(path):
-            raise GestureModelError(f"gesture model {path} does not match the checksum in {meta_file} "
-                                    f"(corrupt or replaced); {retrain}")
-        try:
-            pipeline = joblib.load(path)
-        except Exception as exc:   # any unpickling failure means the same thing here
-            raise GestureModelError(f"gesture model {path} cannot be loaded ({exc}); {retrain}") from exc
-        if tuple(pipeline.classes_) != tuple(sorted(CLASSES)):
-            raise GestureModelError(f"gesture model {path} has classes {list(pipeline.classes_)}, "
+        if tuple(getattr(pipeline, "classes_", ())) != tuple(sorted(CLASSES)):
+            raise GestureModelError(f"gesture model {path} has classes {list(getattr(pipeline, 'classes_', []))}, "
                                     f"expected {sorted(CLASSES)}; {retrain}")
         return cls(layout=layout, pipeline=pipeline, metadata=meta)
 

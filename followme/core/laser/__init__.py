@@ -14,7 +14,7 @@
   frame whose transform the caller supplies.
 
 It may import numpy, scipy, scikit-learn, joblib, norfair (and filterpy) and
-:mod:`followme.core.checks`; nothing from ROS, :mod:`followme.ros`, :mod:`followme.sim` or
-:mod:`followme.tools`, and no other core subpackage. A ROS message is read by attribute
+:mod:`followme.core.checks`, :mod:`followme.core.model_file` and :mod:`followme.core.tracking` (the timed track filter);
+nothing from ROS, :mod:`followme.ros`, :mod:`followme.sim` or :mod:`followme.tools`. A ROS message is read by attribute
 (:meth:`Scan.from_message`), never imported.
 """

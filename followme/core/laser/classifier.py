@@ -6,18 +6,14 @@ deterministic. Saved as joblib plus a JSON file (format, scikit-learn version, k
 the clustering it was trained with, training command, checksum) that is checked before unpickling:
 a model must be loaded by the scikit-learn major.minor that made it.
 """
-import hashlib
-import json
 import logging
-import os
 from typing import Optional, Sequence
 
-import joblib
 import numpy as np
-import sklearn
 from sklearn.ensemble import GradientBoostingClassifier, RandomForestClassifier
 
 from followme.core.laser.features import FEATURE_NAMES
+from followme.core.model_file import load_model, save_model
 
 LOG = logging.getLogger(__name__)
 FORMAT_VERSION = 1
@@ -27,16 +23,6 @@ RETRAIN = "retrain it with scripts/train_leg_detector (see data/laser/README.md)
 
 class LegModelError(ValueError):
     """A leg model file is missing, corrupt, or made by an incompatible scikit-learn."""
-
-
-def metadata_path(model_path: str) -> str:
-    """The JSON metadata file that goes with ``model_path`` (same name, ``.json``)."""
-    return os.path.splitext(model_path)[0] + ".json"
-
-
-def _sha256(path: str) -> str:
-    with open(path, "rb") as handle:
-        return hashlib.sha256(handle.read()).hexdigest()
 
 
 def make_estimator(kind: str, seed: int = 0, trees: int = 100):
@@ -90,39 +76,15 @@ class LegClassifier:
 
     def save(self, path: str, **metadata) -> None:
         """Write the joblib model and its JSON metadata (``metadata`` adds fields to it)."""
-        joblib.dump(self.estimator, path)
-        info = dict(metadata, format_version=FORMAT_VERSION, sklearn_version=sklearn.__version__, kind=self.kind,
-                    features=list(FEATURE_NAMES), sha256=_sha256(path))
-        with open(metadata_path(path), "w") as handle:
-            json.dump(info, handle, indent=2, sort_keys=True)
-            handle.write("\n")
-        self.metadata = info
+        self.metadata = save_model(path, self.estimator, **metadata, format_version=FORMAT_VERSION, kind=self.kind,
+                                   features=list(FEATURE_NAMES))
 
     @classmethod
     def load(cls, path: str) -> "LegClassifier":
         """Load a model saved by :meth:`save`; :class:`LegModelError` says what is wrong."""
-        meta_file = metadata_path(path)
-        for needed in (path, meta_file):
-            if not os.path.isfile(needed):
-                raise LegModelError(f"leg model: no file at {needed}; {RETRAIN}")
-        try:
-            with open(meta_file) as handle:
-                meta = json.load(handle)
-            saved_version, kind, features = meta["sklearn_version"], meta["kind"], meta["features"]
-        except (ValueError, KeyError) as exc:
-            raise LegModelError(f"leg model: unreadable metadata {meta_file} ({exc}); {RETRAIN}") from exc
-        if saved_version.split(".")[:2] != sklearn.__version__.split(".")[:2]:
-            raise LegModelError(f"leg model {path} was made with scikit-learn {saved_version}, "
-                                f"this is {sklearn.__version__}: {RETRAIN}")
-        if tuple(features) != FEATURE_NAMES or meta.get("format_version") != FORMAT_VERSION:
+        estimator, meta = load_model(path, LegModelError, "leg model", RETRAIN, required=("kind", "features"))
+        if tuple(meta["features"]) != FEATURE_NAMES or meta.get("format_version") != FORMAT_VERSION:
             raise LegModelError(f"leg model {path} has other features or format than this code; {RETRAIN}")
-        if meta.get("sha256") != _sha256(path):
-            raise LegModelError(f"leg model {path} does not match the checksum in {meta_file} "
-                                f"(corrupt or replaced); {RETRAIN}")
-        try:
-            estimator = joblib.load(path)
-        except Exception as exc:   # any unpickling failure means the same thing here
-            raise LegModelError(f"leg model {path} cannot be loaded ({exc}); {RETRAIN}") from exc
         if list(getattr(estimator, "classes_", [])) != [0, 1]:
             raise LegModelError(f"leg model {path} is not a leg / not-leg classifier; {RETRAIN}")
-        return cls(kind=kind, estimator=estimator, metadata=meta)
+        return cls(kind=meta["kind"], estimator=estimator, metadata=meta)
