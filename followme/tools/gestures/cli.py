@@ -24,7 +24,6 @@ import numpy as np
 from followme.core.gestures.dataset import load_golden_csv
 from followme.core.gestures.features import LAYOUTS
 from followme.core.gestures.recognition import GestureClassifier
-from followme.core.gestures.vocabulary import OTHER
 from followme.package_data import share_path
 from followme.tools.gestures.evaluation import (
     confusion_counts,
@@ -55,23 +54,17 @@ FLOORS = np.round(np.arange(-1.0, 3.01, 0.05), 2)
 def image_predictions(model, root):
     """(paths, true classes, predicted names, confidences, found) for the photos under ``root``."""
     from followme.core.gestures.landmarks import HandLandmarker
-    from followme.tools.gestures.photos import labelled_photos, read_rgb
+    from followme.tools.gestures.photos import classify_photo, labelled_photos, read_rgb
 
     photos = labelled_photos(root)
     landmarker = HandLandmarker(max_hands=1, static_image_mode=True, model_complexity=1)
     names, confidence, found = [], [], []
     try:
         for path, _, _ in photos:
-            rgb = read_rgb(path)
-            hands = landmarker.detect_photo(rgb)[0] if rgb is not None else []
-            found.append(bool(hands))
-            if hands:
-                name, conf = model.predict([hands[0].landmarks])
-                names.append(str(name[0]))
-                confidence.append(float(conf[0]))
-            else:
-                names.append(OTHER)
-                confidence.append(-np.inf)
+            name, conf, hand = classify_photo(landmarker, model, read_rgb(path))
+            names.append(name)
+            confidence.append(conf)
+            found.append(hand)
     finally:
         landmarker.close()
     return ([p for p, _, _ in photos], [c for _, c, _ in photos], np.array(names), np.array(confidence),

@@ -26,7 +26,7 @@ import numpy as np
 
 from followme.core.gestures.dataset import PHOTO_COLUMNS
 from followme.core.gestures.landmarks import PHOTO_FRAMINGS, PhotoFraming
-from followme.core.gestures.vocabulary import CLASSES, SIGN_DIGIT_CLASSES
+from followme.core.gestures.vocabulary import CLASSES, OTHER, SIGN_DIGIT_CLASSES
 
 LOG = logging.getLogger(__name__)
 IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png", ".bmp")
@@ -132,6 +132,16 @@ def read_rgb(path):
 
     bgr = cv2.imread(path, cv2.IMREAD_COLOR)
     return None if bgr is None else cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def classify_photo(landmarker, model, rgb):
+    """(class, confidence, hand found) of the first hand MediaPipe finds in ``rgb`` (None: an
+    unreadable photo); no hand -> ``other`` with confidence -inf."""
+    hands = landmarker.detect_photo(rgb)[0] if rgb is not None else []
+    if not hands:
+        return OTHER, -np.inf, False
+    names, confidence = model.predict([hands[0].landmarks])
+    return str(names[0]), float(confidence[0]), True
 
 
 def jitter(rgb, rng, max_turn_deg=10.0, max_zoom=0.1, max_shift=0.05, max_gain=0.15, noise=3.0):

@@ -232,7 +232,7 @@ def keypoint_windows(data, names, confidence, floor, xi, accept=10, held=50):
 def jittered_shapes(model, photos, count, seed=0):
     """[(true class, names, confidences)] of ``count`` jittered frames of every photo."""
     from followme.core.gestures.landmarks import HandLandmarker
-    from followme.tools.gestures.photos import jitter, read_rgb
+    from followme.tools.gestures.photos import classify_photo, jitter, read_rgb
 
     rng = np.random.default_rng(seed)
     landmarker = HandLandmarker(max_hands=1, static_image_mode=True, model_complexity=1)
@@ -242,14 +242,9 @@ def jittered_shapes(model, photos, count, seed=0):
             rgb = read_rgb(path)
             names, confidence = [], []
             for _ in range(count):
-                hands, _ = landmarker.detect_photo(jitter(rgb, rng))
-                if hands:
-                    name, conf = model.predict([hands[0].landmarks])
-                    names.append(str(name[0]))
-                    confidence.append(float(conf[0]))
-                else:
-                    names.append(OTHER)
-                    confidence.append(-np.inf)
+                name, conf, _found = classify_photo(landmarker, model, jitter(rgb, rng))
+                names.append(name)
+                confidence.append(conf)
             shapes.append((true, np.array(names), np.array(confidence)))
     finally:
         landmarker.close()
