@@ -28,6 +28,8 @@
        calibration frames near duplicates, so sigma_d underestimates new views (paper k = 2 on a camera)"/>
   <arg name="adapt" default="" doc="perception ~adapt (true / false: online adaptation of the target
        model, issue 8); empty = config/perception.yaml's value"/>
+  <arg name="identity" default="" doc="perception ~identity (paper / track); empty = config/perception.yaml's value"/>
+  <arg name="moving_search" default="" doc="follower ~moving_search (true / false); empty = config/follower.yaml's value"/>
   <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
   <arg name="camera_outages" default="[]" doc="sim: [[start, end], ...] s without camera topics"/>
   <arg name="abort_goals_at" default="[]" doc="sim: [t, ...] s at which the active goal is aborted"/>
@@ -61,6 +63,7 @@
       <param name="calibration_plot" value="$(arg calibration_plot)"/>
       <param name="threshold_k" value="$(arg threshold_k)"/>
       <param unless="$(eval arg('adapt') == '')" name="adapt" value="$(arg adapt)"/>
+      <param unless="$(eval arg('identity') == '')" name="identity" value="$(arg identity)"/>
     </node>
 
     <node pkg="followme" type="gesture_node" name="gestures" output="$(arg output)">
@@ -75,6 +78,8 @@
       <param name="move_base_action" value="/followme/move_base"/>
       <param name="map_frame" value="map"/>
       <param name="base_frame" value="base_link"/>
+      <param name="map_topic" value="/followme/map"/>
+      <param unless="$(eval arg('moving_search') == '')" name="moving_search" value="$(arg moving_search)"/>
     </node>
 
     <node pkg="followme" type="scenario_director" name="director" output="screen">
