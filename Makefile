@@ -14,7 +14,8 @@ WS          := $(REPO)/.ws
 SYS_PYTHON  := /usr/bin/python3
 ROS_DISTRO_SETUP := /opt/ros/noetic/setup.bash
 
-# Debian 12's own ROS 1 packages (used when /opt/ros/noetic is absent).
+# Debian 12's own ROS 1 packages (used when /opt/ros/noetic is absent); rviz + xvfb: the debugging console
+# and the demo's rviz screenshots (rviz under Xvfb when there is no display).
 DEBIAN_ROS_PACKAGES := \
   catkin ros-message-generation ros-message-runtime librostest-dev rosbash \
   python3-rospy python3-rostest python3-roslaunch python3-rosmaster python3-rosbag \
@@ -27,7 +28,8 @@ DEBIAN_ROS_PACKAGES := \
   ros-std-msgs ros-std-srvs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs \
   ros-diagnostic-msgs ros-actionlib-msgs ros-move-base-msgs \
   libstd-msgs-dev libgeometry-msgs-dev libsensor-msgs-dev \
-  python3-venv python3-dev g++ cmake make
+  python3-venv python3-dev g++ cmake make \
+  rviz xvfb
 
 # Sources every recipe line that needs ROS + the venv + the workspace.
 ROS_ENV = { [ -f $(ROS_DISTRO_SETUP) ] && source $(ROS_DISTRO_SETUP) || true; }
