@@ -29,8 +29,9 @@ Subscribed:
     gesture (std_msgs/String): "follow" or "wait" (case and surrounding blanks ignored); anything
         else is rejected the same way.
     tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
-    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map) and persons
-        (visualization_msgs/MarkerArray): the moving search's map and people (followme.ros.follower_search).
+    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map), persons
+        (visualization_msgs/MarkerArray) and target_status (followme/TargetStatus): the moving search's
+        map, people and sightings (the target_pose of a frame with ``seen``; followme.ros.follower_search).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
     safety_circle (visualization_msgs/Marker): a line strip of radius d_safe around the robot in
@@ -46,9 +47,9 @@ Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~n
     at start, a bad value is fatal. config/follower.yaml holds only deployment overrides. ``~t_exp``
     is perception's target expiration (default :data:`followme.core.target.filter.T_EXP_DEFAULT`):
     launch/followme.launch passes one value to both nodes.
-Search (core.follower.search_states): with a map, to where the target was last seen, then to a look-out
-    with line of sight to its predicted position, turning to look; then the sweep (without a map, only
-    the sweep: /diagnostics says so), then Steady; a re-identification cancels it at once.
+Search (core.follower.search_states): with a map, to where the target was last seen (re-identified,
+    not extrapolated), then to a look-out with line of sight to its predicted position, turning to
+    look; then the sweep (without a map, only the sweep: /diagnostics says so), then Steady; a re-identification cancels it at once.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """
@@ -181,9 +182,9 @@ class FollowerNode:
         self.client = MoveBaseClient(params["move_base_action"], self.map_frame,
                                      params["retry_backoff_initial"], params["retry_backoff_max"])
         self._publish_state()
+        self.search = follower_search.SearchInputs(params, self.map_frame, self.rejections)
         rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
         rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
-        self.search = follower_search.SearchInputs(params, self.map_frame)
         rospy.loginfo("follower: d_safe %.2f m, follow distance %.2f m, waiting up to %.1f s for "
                       "move_base", self.config.d_safe, self.config.follow_distance,
                       params["server_wait"])
@@ -240,6 +241,8 @@ class FollowerNode:
                 self._target = (msg.pose.position.x, msg.pose.position.y, stamp)
         except ValueError as exc:      # StampError included
             self.rejections.reject("target_pose", str(exc))
+            return
+        self.search.add_pose(msg.pose.position.x, msg.pose.position.y, stamp)
 
     def on_gesture(self, msg):
         gesture = msg.data.strip().lower() if isinstance(msg.data, str) else None
@@ -268,9 +271,11 @@ class FollowerNode:
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
         valid = target is not None and self._fresh(target[2], now)
+        sightings, sighting = self.search.sighting()
         return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
                                      robot_pose=self._robot, gesture=gesture, people=self.search.people(now),
-                                     target_stamp=None if target is None else target[2])
+                                     target_stamp=None if target is None else target[2],
+                                     sightings=sightings, sighting=sighting)
 
     def _fresh(self, stamp, now):
         """Whether a stored target stamp is fresh at ``now`` (time_sanity: not stale, not in the future)."""
@@ -332,6 +337,7 @@ class FollowerNode:
             self._target = self._gesture = None
             self.stamps.reset()
             self.machine = fsm.FollowerStateMachine(self.config)
+        self.search.reset()
 
     def execute(self, action, now):
         """Carry out one action of the state machine."""

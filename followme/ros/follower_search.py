@@ -1,11 +1,17 @@
-"""follower_node's moving-search inputs: the map and the people it keeps d_safe from, and their ~params.
+"""follower_node's moving-search inputs: the map, the people it keeps d_safe from, the sightings; ~params.
 
-:class:`SearchInputs` subscribes to ``~map_topic`` (nav_msgs/OccupancyGrid, latched) and to
+:class:`SearchInputs` subscribes to ``~map_topic`` (nav_msgs/OccupancyGrid, latched), to
 ``persons`` (perception's visualization_msgs/MarkerArray: one CYLINDER per person seen, in the
-map frame) and hands them to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
-:class:`~followme.core.follower.occupancy.OccupancyGrid` and a tuple of positions. Without a map the
-search is the in-place sweep, and :meth:`SearchInputs.report` says so on /diagnostics.
-:data:`PARAMETERS` is the search's part of follower_node's PARAMETERS table.
+map frame) and to ``target_status`` (followme/TargetStatus, one per processed frame) and hands them
+to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
+:class:`~followme.core.follower.occupancy.OccupancyGrid`, a tuple of positions and the latest
+sighting: the ``target_pose`` of a frame whose status says ``seen``
+(:class:`followme.core.follower.sightings.SightingMatcher`), so the last seen spot and the motion
+prediction never come from the filter's extrapolation. A ``target_status`` with a zero, future,
+stale (older than ``~target_timeout``) or out-of-order stamp is rejected (counted, named on
+/diagnostics). Until the first status arrives every target_pose counts as seen (perception without
+``target_status``). Without a map the search is the in-place sweep, and :meth:`SearchInputs.report`
+says so on /diagnostics. :data:`PARAMETERS` is the search's part of follower_node's PARAMETERS table.
 """
 import math
 import threading
@@ -15,13 +21,16 @@ from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from visualization_msgs.msg import Marker, MarkerArray
 
 from followme.core.follower.occupancy import OccupancyGrid
+from followme.core.follower.sightings import SightingMatcher
+from followme.core.time_sanity import StampGuard
+from followme.msg import TargetStatus
 from followme.ros.conversions import quaternion_yaw
 from followme.ros.params import Param
 
 #: the moving search's ~params (follower_node appends them to its table)
 PARAMETERS = (
-    Param("moving_search", False, bool, "with a map: search at the last seen spot and a look-out first (opt-in: "
-          "the last seen spot is still perception's extrapolation, see README)"),
+    Param("moving_search", True, bool, "with a map: search at the last seen spot and a look-out first "
+          "(false: the in-place sweep only)"),
     Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
     Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
     Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
@@ -77,8 +86,12 @@ def people_from_markers(msg, map_frame):
 class SearchInputs:
     """The latest map and people for the search (thread-safe; callbacks run in rospy's threads)."""
 
-    def __init__(self, params, map_frame):
+    def __init__(self, params, map_frame, rejections):
         self.map_frame = map_frame
+        self.rejections = rejections
+        self.sightings = SightingMatcher()
+        self.status_stamps = StampGuard(params["stamp_tolerance"], max_age=params["target_timeout"],
+                                        what="target_status stamp")
         self.topic = rospy.resolve_name(params["map_topic"])
         self.people_timeout = params["people_timeout"]
         self.moving = params["moving_search"]
@@ -88,6 +101,7 @@ class SearchInputs:
         self._people = ((), None)    # (positions, receive time)
         rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
         rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
+        rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=5)
 
     def on_map(self, msg):
         try:
@@ -106,6 +120,35 @@ class SearchInputs:
         with self._lock:
             self._people = (people, rospy.get_time())
 
+    def on_status(self, msg):
+        """A target_status that passes the stamp rule gives its frame's ``seen`` to the matcher."""
+        try:
+            if msg.header.stamp.is_zero():
+                raise ValueError("no stamp (0)")
+            stamp = msg.header.stamp.to_sec()
+            with self._lock:
+                self.status_stamps.check(stamp, rospy.get_time())
+                self.sightings.add_status(bool(msg.seen), stamp)
+        except ValueError as exc:      # StampError included
+            self.rejections.reject("target_status", str(exc))
+
+    def add_pose(self, x, y, stamp):
+        """An accepted target_pose (map frame): a sighting when its frame's status said seen."""
+        with self._lock:
+            self.sightings.add_pose(x, y, stamp)
+
+    def sighting(self):
+        """``(reported, latest)``: whether target_status arrives (then only ``latest``, the newest
+        sighting or None, feeds the last seen spot), as the Observation's sightings / sighting."""
+        with self._lock:
+            return self.sightings.has_status, self.sightings.latest
+
+    def reset(self):
+        """Forget the sightings (the follower restarts its state machine)."""
+        with self._lock:
+            self.sightings.reset()
+            self.status_stamps.reset()
+
     def people(self, now):
         """The people seen no more than ``~people_timeout`` before ``now``."""
         with self._lock:
@@ -116,3 +159,7 @@ class SearchInputs:
         """Add the search's lines to a diagnostic status."""
         stat.add("search map", self._grid_info if self.moving else "moving search off (~moving_search)")
         stat.add("search step", machine.substate or "-")
+        reported, latest = self.sighting()
+        stat.add("last sighting", "none" if latest is None else
+                 f"({latest[0]:.2f}, {latest[1]:.2f}) {rospy.get_time() - latest[2]:.2f} s ago")
+        stat.add("sightings from", "target_status seen" if reported else "target_pose (no target_status yet)")

@@ -172,8 +172,10 @@ TRANSITIONS: Dict[Tuple[str, str], str] = {
 class FollowerStateMachine(StateMachine):
     """The paper's follower machine (see the module docstring), starting in Steady.
 
-    :meth:`step` also feeds the target's motion prediction (``userdata.predictor``) with every
-    re-identified position; :meth:`set_map` gives the moving search its map (None: in place only).
+    :meth:`step` also feeds the last seen spot and the target's motion prediction
+    (``userdata.predictor``) with every re-identified position (the observation's ``sighting``
+    when it reports sightings, else every alpha position); :meth:`set_map` gives the moving search
+    its map (None: in place only).
     """
 
     def __init__(self, config: FollowerConfig) -> None:
@@ -197,9 +199,18 @@ class FollowerStateMachine(StateMachine):
 
     def step(self, observation: Observation, now: float) -> List[Action]:
         """Run the current state once on ``observation`` at ``now``; returns the actions."""
-        if observation.alpha:
-            self.userdata.last_target = (float(observation.target[0]), float(observation.target[1]))
-            stamp = now if observation.target_stamp is None else observation.target_stamp
-            self.userdata.last_seen_time = stamp
-            self.userdata.predictor.update(observation.target, stamp)
+        if observation.sightings:
+            if observation.sighting is not None:
+                self._seen(observation.sighting[:2], observation.sighting[2])
+        elif observation.alpha:
+            self._seen(observation.target, now if observation.target_stamp is None else observation.target_stamp)
         return self.run(observation, now)
+
+    def _seen(self, position, stamp: float) -> None:
+        """The target was seen at ``position`` at ``stamp``: the last seen spot and the prediction
+        (an older or repeated stamp changes nothing)."""
+        if self.userdata.last_seen_time is not None and stamp <= self.userdata.last_seen_time:
+            return
+        self.userdata.last_target = (float(position[0]), float(position[1]))
+        self.userdata.last_seen_time = float(stamp)
+        self.userdata.predictor.update(self.userdata.last_target, stamp)

@@ -28,6 +28,12 @@ class Observation:
     step's ``now``); ``robot_pose``: ``(x, y, yaw)`` in the map frame, or None when tf has none;
     ``gesture``: ``"follow"``, ``"wait"`` or None; ``people``: map positions ``(x, y)`` of the
     other tracked persons (every search goal keeps d_safe from them).
+
+    ``sightings``: whether the observer tells real sightings apart (perception's ``target_status``
+    arrives): then only ``sighting``, the latest ``(x, y, stamp)`` at which the target was
+    re-identified (:mod:`followme.core.follower.sightings`; None: none yet), feeds the last seen
+    spot and the motion prediction, never the filter's extrapolation after it. Without
+    (``sightings`` False), every alpha position does.
     """
 
     target: Optional[Tuple[float, float]] = None
@@ -36,6 +42,8 @@ class Observation:
     gesture: Optional[str] = None
     target_stamp: Optional[float] = None
     people: Tuple[Tuple[float, float], ...] = ()
+    sightings: bool = False
+    sighting: Optional[Tuple[float, float, float]] = None
 
     def __post_init__(self):
         if self.gesture is not None and self.gesture not in GESTURES:
@@ -48,6 +56,10 @@ class Observation:
             check_number("target_stamp", self.target_stamp)
         for person in self.people:
             check_point("people (x, y)", person, 2)
+        if not isinstance(self.sightings, bool):
+            raise ValueError(f"sightings must be a bool, got {self.sightings!r}")
+        if self.sighting is not None:
+            check_point("sighting (x, y, stamp)", self.sighting, 3)
 
     @property
     def alpha(self) -> bool:
