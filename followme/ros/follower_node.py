@@ -49,7 +49,8 @@ Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~n
     launch/followme.launch passes one value to both nodes.
 Search (core.follower.search_states): with a map, to where the target was last seen (re-identified,
     not extrapolated), then to a look-out with line of sight to its predicted position, turning to
-    look; then the sweep (without a map, only the sweep: /diagnostics says so), then Steady; a re-identification cancels it at once.
+    look; then the sweep (without a map, only the sweep: /diagnostics says so), then Steady; a
+    re-identification cancels it at once.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """

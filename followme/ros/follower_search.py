@@ -29,8 +29,8 @@ from followme.ros.params import Param
 
 #: the moving search's ~params (follower_node appends them to its table)
 PARAMETERS = (
-    Param("moving_search", True, bool, "with a map: search at the last seen spot and a look-out first "
-          "(false: the in-place sweep only)"),
+    Param("moving_search", False, bool, "with a map: search at the last seen spot and a look-out first (opt-in: "
+          "the last seen spot is still perception's extrapolation, see README)"),
     Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
     Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
     Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
