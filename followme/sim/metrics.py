@@ -18,6 +18,10 @@ the move_base goals and results. :meth:`ScenarioRecord.metrics` turns them into 
 ``time_in_state_s``     follower state -> seconds (the first state holds from the first sample).
 ``perception_hz``       target_status messages per simulated second (one per processed frame).
 ``goals``, ``aborted_goals``: counts.
+``loss_to_reconfirm_s`` per Search episode, in order: seconds from the loss (the last
+                        ``target_status`` with ``seen`` before the episode began) to the
+                        re-confirmation (the follower back in Follow); None when the episode ended
+                        otherwise (Steady, Wait) or the run ended first.
 With ``after`` (s; the monitor passes the start of the scenario's first appearance or lighting
 change, :func:`followme.sim.appearance.first_change`), also:
 ``seen_fraction_after``   of the ``target_status`` samples from ``after`` on at which the true
@@ -199,6 +203,17 @@ class ScenarioRecord:
             out.append((start, end, bearing, turned))
         return out
 
+    def loss_to_reconfirm(self):
+        """Per Search episode: seconds from the last ``seen`` status before it to the next Follow, or None."""
+        out = []
+        t_end = self.truth[-1]["t"] if self.truth else 0.0
+        seen = [s[0] for s in self.status if s[1]]
+        for start, end in self.episodes("Search", t_end):
+            i = bisect.bisect_right(seen, start) - 1
+            reconfirmed = self.state_at(end) == "Follow" and end < t_end
+            out.append(round(end - seen[i], 3) if reconfirmed and i >= 0 else None)
+        return out
+
     # -- results -----------------------------------------------------------------------------------
     def metrics(self, d_safe, tolerance=0.75, max_gap=0.5, after=None):
         """The metrics dict of the module docstring."""
@@ -237,6 +252,7 @@ class ScenarioRecord:
             "goals": len(self.goals),
             "aborted_goals": sum(1 for r in self.results if r[1] == ABORTED),
             "goals_inside_safety": inside,
+            "loss_to_reconfirm_s": self.loss_to_reconfirm(),
             "time_in_state_s": {k: round(v, 2) for k, v in self.time_in_state(last["t"]).items()},
             "perception_hz": round(n_status / span, 2) if span > 0 else 0.0,
             "d_safe_m": round(d_safe, 3),
