@@ -15,7 +15,7 @@ seconds of simulated time, colours as [r, g, b] 0-255)::
       wall_height: 2.5
       walls: [{from: [4, -1], to: [4, 2], thickness: 0.1, color: [200, 200, 190]}]
       boxes: [{center: [2, 1], size: [0.6, 0.4], yaw: 0.0, height: 0.8, color: [140, 90, 50]}]
-    robot: {pose: [0, 0, 0], radius: 0.25, v_max: 0.5, w_max: 1.5}
+    robot: {pose: [0, 0, 0], radius: 0.25, v_max: 0.5, w_max: 1.5}   # laser: {...} (followme.sim.laser_spec)
     people:
       - name: target
         target: true                 # exactly one person is the target
@@ -62,6 +62,7 @@ from typing import Optional, Tuple
 import yaml
 
 from followme.sim.conditions import check_condition
+from followme.sim.laser_spec import LaserSpec, parse_laser
 
 PATTERNS = ("solid", "hstripes", "vstripes", "checks", "logo")
 GESTURES = ("follow", "wait", "other")
@@ -143,12 +144,13 @@ class MapSpec:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The robot's start pose (x, y, yaw), footprint radius and unicycle limits."""
+    """The robot's start pose (x, y, yaw), footprint radius, unicycle limits and 2D laser scanner."""
 
     pose: Tuple[float, float, float]
     radius: float
     v_max: float
     w_max: float
+    laser: LaserSpec = LaserSpec()
 
 
 @dataclass(frozen=True)
@@ -315,11 +317,12 @@ def _map(value, where):
 
 
 def _robot(value, where):
-    spec = _mapping(value, where, ("pose", "radius", "v_max", "w_max"), ("pose",))
+    spec = _mapping(value, where, ("pose", "radius", "v_max", "w_max", "laser"), ("pose",))
     return RobotSpec(_vector(spec["pose"], where + ".pose", 3),
                      _number(spec.get("radius", 0.25), where + ".radius", 0.05, 1.0),
                      _number(spec.get("v_max", 0.5), where + ".v_max", 0.0, low_open=True),
-                     _number(spec.get("w_max", 1.5), where + ".w_max", 0.0, low_open=True))
+                     _number(spec.get("w_max", 1.5), where + ".w_max", 0.0, low_open=True),
+                     parse_laser(spec.get("laser"), where + ".laser"))
 
 
 def _gesture(value, where):

@@ -52,7 +52,10 @@ Published:
     sim/target_roi (sensor_msgs/RegionOfInterest): the target's box in the image (all 0 if unseen).
     hand_landmarks (std_msgs/Float32MultiArray [hands][21][2]): pixel landmarks of every visible
         hand showing a scripted gesture (real keypoint rows), one message per camera frame.
-    tf: map -> odom -> base_link (dynamic), base_link -> camera_link -> optical frame (static).
+    scan (sensor_msgs/LaserScan, ``~laser_frame``): the 2D laser of the scenario's robot.laser
+        (default 270 deg, 0.33 deg, 10 m, 15 Hz of simulated time; followme.ros.sim.laser).
+    tf: map -> odom -> base_link (dynamic), base_link -> camera_link -> optical frame and
+        base_link -> ``~laser_frame`` (static).
     /diagnostics (diagnostic_msgs/DiagnosticArray): "followme sim: lock-step" (OK / WARN).
 Actions:
     move_base (move_base_msgs/MoveBaseAction): see followme.ros.sim.move_base.
@@ -78,6 +81,7 @@ from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 from followme.ros.sim import messages as msgs
 from followme.ros.sim.camera import SimCamera
+from followme.ros.sim.laser import SimLaser
 from followme.ros.sim.lockstep import LockStepHandshake
 from followme.ros.sim.move_base import MoveBaseStandIn
 from followme.sim.conditions import DIRECTOR_EVENTS, event_condition, state_condition
@@ -128,6 +132,7 @@ PARAMETERS = (
     Param("base_frame", "base_link", str, "tf frame"),
     Param("camera_frame", "camera_link", str, "tf frame"),
     Param("optical_frame", "camera_color_optical_frame", str, "tf frame of the images"),
+    Param("laser_frame", "laser", str, "tf frame of scan (the scenario's robot.laser)"),
     Param("wait_for_services", [], list, "the world does not start (no /clock, no camera) until these "
           "services exist, e.g. perception's calibrate: scenario time 0 = the pipeline is up"),
     Param("camera_outages", [], list, "[[start, end], ...] s: no camera topics while start <= t < end"),
@@ -237,6 +242,7 @@ class SimNode:
         p, f, m = self.params, self.frames, self.mount
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.sim_time else None
         self.camera = SimCamera(self.renderer, self.intrinsics, m, self.bank, f["optical_frame"])
+        self.laser = SimLaser(self.scenario.robot.laser, self.world.static, f["base_frame"], p["laser_frame"])
         self.map_pub = rospy.Publisher("map", OccupancyGrid, queue_size=1, latch=True)
         self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
         self.truth_pub = rospy.Publisher("sim/ground_truth", String, queue_size=10)
@@ -259,7 +265,8 @@ class SimNode:
         stamp = self.stamp()
         self.static_tf.sendTransform([
             msgs.transform(f["base_frame"], f["camera_frame"], stamp, m.x, m.y, m.z, msgs.yaw_quaternion(m.yaw)),
-            msgs.transform(f["camera_frame"], f["optical_frame"], stamp, 0.0, 0.0, 0.0, msgs.OPTICAL_ROTATION)])
+            msgs.transform(f["camera_frame"], f["optical_frame"], stamp, 0.0, 0.0, 0.0, msgs.OPTICAL_ROTATION),
+            self.laser.mount(stamp)])
         self.map_pub.publish(msgs.occupancy_grid(self.world.occupied, self.world.origin, self.world.resolution,
                                                  stamp, f["map_frame"]))
         self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"], abort_at=p["abort_goals_at"])
@@ -304,6 +311,7 @@ class SimNode:
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
         self.last_tf = self.publish_tf(stamp)
+        self.laser.step(world, people, stamp)
         frame = None
         if index % self.camera_every == 0 and not any(a <= world.t < b for a, b in self.params["camera_outages"]):
             if self.handshake is not None:
