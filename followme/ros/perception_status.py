@@ -21,8 +21,10 @@ IDENTITY_PARAMETERS = (
               "re-confirmed in the lost_found / faults scenarios): the target is a confirmed track, kept "
               "through d > lambda while unambiguous, held where people cross"),
     Param("confirm_evidence", 5.0, low=0.1, high=100.0,
-          doc="evidence a track needs to become the target (frames at the typical target distance; <= "
-              "identity_window); live"),
+          doc="evidence a track needs to become the target (full votes: frames with d at least "
+              "~agree_margin under lambda; <= identity_window); live"),
+    Param("agree_margin", 0.15, low=0.01, high=1.0,
+          doc="fraction of lambda a frame's d must be under lambda for a full vote (at lambda: 0; beyond: against)"),
     Param("identity_window", 8, int, low=1, high=100, doc="judged frames a track's evidence is summed over"),
     Param("ambiguity_radius", 1.0, low=0.05, high=10.0,
           doc="m: another person this close to the target holds it (no new measurement); live"),
@@ -40,8 +42,8 @@ IDENTITY_PARAMETERS = (
 )
 
 #: live identity parameters: PARAMETERS / .cfg name -> IdentityParams field
-LIVE_IDENTITY = {"confirm_evidence": "confirm_evidence", "ambiguity_radius": "ambiguity_radius",
-                 "max_overlap": "max_overlap", "reid_period": "reid_period"}
+LIVE_IDENTITY = {"confirm_evidence": "confirm_evidence", "agree_margin": "agree_margin",
+                 "ambiguity_radius": "ambiguity_radius", "max_overlap": "max_overlap", "reid_period": "reid_period"}
 
 
 def tracker_params(p):
@@ -57,7 +59,7 @@ def identity_params(p):
                          f"({p['identity_window']!r})")
     return {"confirm_evidence": p["confirm_evidence"], "window": p["identity_window"],
             "ambiguity_radius": p["ambiguity_radius"], "max_overlap": p["max_overlap"], "max_hold": p["max_hold"],
-            "reid_period": p["reid_period"]}
+            "reid_period": p["reid_period"], "agree_margin": p["agree_margin"]}
 
 
 def apply_live_identity(tracked, config) -> None:

@@ -114,7 +114,7 @@ def run(people, duration, seed=0, model=None, identity=None, all_features=False,
         wanted = {t_.track_id for t_ in tracks if t_.matched} if all_features else identity.reid_requests(tracks)
         distances = {tr.track_id: float(model.distance(frame.features[tr.detection])[0])
                      for tr in tracks if tr.track_id in wanted}
-        result = identity.update(tracks, distances, model.threshold, t, mu_d=model.mu_d)
+        result = identity.update(tracks, distances, model.threshold, t)
         out.results.append(result)
         out.chosen.append(frame.names[result.detection] if result.detection is not None else None)
         ident = model.identify(frame.features) if len(frame.names) else None
@@ -251,7 +251,7 @@ def track(tid, box, position=None, detection=0, t=0.0):
 def test_a_swap_during_a_crossing_is_undone_by_appearance():
     """The tracker swapped ids while two people were close: after they separate, the track that
     now carries the target's appearance becomes the target."""
-    identity = TargetIdentity(typical_ratio=0.8)
+    identity = TargetIdentity(agree_margin=0.2)
     a_box, b_box = (100, 100, 180, 300), (400, 100, 480, 300)
     t = 0.0
     for _ in range(6):                                     # a is the target, b is someone else
@@ -275,7 +275,7 @@ def test_a_swap_during_a_crossing_is_undone_by_appearance():
 
 
 def test_after_a_crossing_with_a_twin_the_track_continuity_decides():
-    identity = TargetIdentity(typical_ratio=0.8)
+    identity = TargetIdentity(agree_margin=0.2)
     a_box, b_box = (100, 100, 180, 300), (400, 100, 480, 300)
     t = 0.0
     for step in range(16):
@@ -289,7 +289,7 @@ def test_after_a_crossing_with_a_twin_the_track_continuity_decides():
 
 
 def test_a_target_whose_appearance_is_gone_after_a_crossing_is_dropped():
-    identity = TargetIdentity(typical_ratio=0.8)
+    identity = TargetIdentity(agree_margin=0.2)
     a_box, b_box = (100, 100, 180, 300), (400, 100, 480, 300)
     t = 0.0
     for step in range(14):
@@ -302,7 +302,7 @@ def test_a_target_whose_appearance_is_gone_after_a_crossing_is_dropped():
 
 
 def test_a_hold_longer_than_max_hold_drops_the_target():
-    identity = TargetIdentity(max_hold=1.0, typical_ratio=0.8)
+    identity = TargetIdentity(max_hold=1.0, agree_margin=0.2)
     t = 0.0
     for _ in range(6):
         identity.update([track(1, (100, 100, 180, 300), (3, 1), 0, t)], {1: 0.5}, 1.0, t)

@@ -107,8 +107,7 @@ class TrackedIdentity:
                                   for p in persons])
         by_track: Dict[int, float] = {tid: float(distances[i]) for i, tid in enumerate(self.frame.track_ids)
                                       if tid is not None and np.isfinite(distances[i])}
-        result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold, stamp,
-                                                  mu_d=model.mu_d)
+        result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold, stamp)
         index = result.detection if result.state == TRACKING else None
         finite = np.where(np.isfinite(distances), distances, np.inf)
         best = int(np.argmin(finite)) if finite.size and np.isfinite(finite.min()) else None

@@ -5,11 +5,13 @@ feature (r <= 1: the paper would accept it). Each track keeps a vote per *clean*
 (its detection's box covered by no other visible person's box by more than ``max_overlap``, so its
 masked crop is its own) over the last ``window`` such frames. A vote weighs
 
-    w(r) = clip((1 - r) / (1 - r0), -1, 1),    r0 = mu_d / lambda
+    w(r) = clip((1 - r) / agree_margin, -1, 1)
 
-(mu_d: the calibration's mean target distance): a frame at the target's typical distance counts 1,
-one at lambda 0, one beyond lambda against; a track's *evidence* is the sum of its window's weights.
-So a look-alike hovering just under lambda gathers little evidence, the target much.
+a frame at least ``agree_margin`` under lambda counts 1, one at lambda 0, one beyond lambda
+against; a track's *evidence* is the sum of its window's weights. So a look-alike hovering just
+under lambda gathers little evidence, a person clearly under lambda in most frames much. (An
+earlier weight scaled by r0 = mu_d / lambda asked for the calibration's own typical distance, which
+a new view of the target rarely reaches: noise-free renders never confirmed the target at k = 2.)
 
 States (:data:`STATES`):
 
@@ -66,7 +68,7 @@ class IdentityParams:
 
     window: clean judged frames a track's evidence is summed over.
     confirm_evidence: the evidence (sum of vote weights, <= window) a track needs to become the target.
-    typical_ratio: r0 when the caller gives no mu_d (mu_d / lambda = 1 / (1 + k sigma_d / mu_d)).
+    agree_margin: how far under lambda (as a fraction of it) a frame's d must be to count a full vote.
     rejudge_votes: clean frames of each involved track before a re-judgement.
     switch_margin: lower median d / lambda another track needs to take the target over.
     rejudge_tolerance: relative rise of the target's median d / lambda still accepted after a hold.
@@ -81,7 +83,7 @@ class IdentityParams:
 
     window: int = 8
     confirm_evidence: float = 5.0
-    typical_ratio: float = 0.7
+    agree_margin: float = 0.15
     rejudge_votes: int = 3
     switch_margin: float = 0.2
     rejudge_tolerance: float = 0.3
@@ -96,8 +98,8 @@ class IdentityParams:
         object.__setattr__(self, "window", check_int("window", self.window, low=1, high=1000))
         object.__setattr__(self, "confirm_evidence", check_number("confirm_evidence", self.confirm_evidence,
                                                                   low=0.1, high=self.window))
-        object.__setattr__(self, "typical_ratio", check_number("typical_ratio", self.typical_ratio,
-                                                               low=0.0, high=0.99))
+        object.__setattr__(self, "agree_margin", check_number("agree_margin", self.agree_margin,
+                                                              low=0.01, high=1.0))
         object.__setattr__(self, "rejudge_votes", check_int("rejudge_votes", self.rejudge_votes, low=1,
                                                             high=self.window))
         object.__setattr__(self, "reid_period", check_int("reid_period", self.reid_period, low=1, high=1000))
@@ -115,8 +117,8 @@ class IdentityResult:
     ``state``: one of :data:`STATES`; ``track_id``: the target track (also while held), None
     without one; ``detection``: this frame's detection index of the target, only when tracking
     (the one measurement to give the target filter); ``candidate``: while confirming, the leading
-    track; ``evidence``: the evidence of the target (or candidate), in frames' worth of typical
-    target votes; ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its
+    track; ``evidence``: the evidence of the target (or candidate), in frames' worth of full
+    votes; ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its
     detection this frame, or None when it got no feature.
     """
 
@@ -138,11 +140,11 @@ class _Evidence:
         self.last_vote_frame = -1
         self.judged = 0
 
-    def evidence(self, typical: float) -> float:
-        """Sum of the window's vote weights w(r) (module docstring) for r0 = ``typical``."""
+    def evidence(self, margin: float) -> float:
+        """Sum of the window's vote weights w(r) (module docstring) for ``agree_margin`` = ``margin``."""
         if not self.ratios:
             return 0.0
-        w = (1.0 - np.asarray(self.ratios)) / (1.0 - typical)
+        w = (1.0 - np.asarray(self.ratios)) / margin
         return float(np.clip(w, -1.0, 1.0).sum())
 
     @property
@@ -170,7 +172,6 @@ class TargetIdentity:
         self._rejudge = False
         self._involved: Set[int] = set()
         self._reference = 1.0
-        self._typical = self.params.typical_ratio
         self.last = IdentityResult(SEARCHING)
 
     # -- Re-ID scheduling ----------------------------------------------------------------------------
@@ -188,7 +189,7 @@ class TargetIdentity:
             ev = self._evidence.get(tid)
             votes = 0 if ev is None else len(ev.ratios)
             undecided = votes < p.confirm_evidence or \
-                (self.target is None and (votes < p.window or ev.evidence(self._typical) > 0))
+                (self.target is None and (votes < p.window or ev.evidence(self.params.agree_margin) > 0))
             if tid == self.target or tid in near or tid in self._involved or undecided \
                     or (frame + tid) % p.reid_period == 0:
                 wanted.add(tid)
@@ -196,16 +197,10 @@ class TargetIdentity:
 
     # -- per frame -----------------------------------------------------------------------------------
     def update(self, tracks: Sequence[Track], distances: Mapping[int, float], threshold: float,
-               stamp: float, mu_d: Optional[float] = None) -> IdentityResult:
+               stamp: float) -> IdentityResult:
         """This frame's decision from the tracker's ``tracks`` and ``distances`` (track id -> Re-ID
-        distance d, for the tracks that got a feature), with the model's lambda ``threshold`` and
-        mean target distance ``mu_d`` (None: ``typical_ratio`` * lambda)."""
+        distance d, for the tracks that got a feature), with the model's lambda ``threshold``."""
         threshold = check_positive("threshold", threshold)
-        if mu_d is not None:
-            mu_d = check_number("mu_d", mu_d, low=0.0)
-            self._typical = min(mu_d / threshold, 0.99)
-        else:
-            self._typical = self.params.typical_ratio
         stamp = check_number("stamp", stamp)
         self._frame += 1
         live = {t.track_id: t for t in tracks}
@@ -242,7 +237,7 @@ class TargetIdentity:
             ev = self._evidence.get(tid)
             if ev is None or not track.confirmed or not track.matched or ev.last_vote_frame != self._frame:
                 continue
-            if ev.evidence(self._typical) >= p.confirm_evidence and ev.ratios[-1] <= 1.0 \
+            if ev.evidence(self.params.agree_margin) >= p.confirm_evidence and ev.ratios[-1] <= 1.0 \
                     and not self._close(track, live.values()):
                 passing.append(tid)
         if passing:
@@ -251,11 +246,11 @@ class TargetIdentity:
             rivals = [ev.median for tid, ev in self._evidence.items() if tid != best and ev.median <= 1.0]
             if all(self._evidence[best].median + p.switch_margin <= m for m in rivals):
                 log.info("track %d confirmed as the target (evidence %.1f over %d frames)", best,
-                         self._evidence[best].evidence(self._typical), len(self._evidence[best].ratios))
+                         self._evidence[best].evidence(self.params.agree_margin), len(self._evidence[best].ratios))
                 self.target = best
                 self._reference = self._evidence[best].median
                 return self._result(TRACKING, best, live[best].detection, ratios)
-        scored = [(ev.evidence(self._typical), tid) for tid, ev in self._evidence.items()]
+        scored = [(ev.evidence(self.params.agree_margin), tid) for tid, ev in self._evidence.items()]
         leading = max((e for e in scored if e[0] > 0), default=None)
         if leading is None:
             return IdentityResult(SEARCHING)
@@ -327,7 +322,7 @@ class TargetIdentity:
 
     def _result(self, state: str, tid: int, detection: Optional[int], ratios) -> IdentityResult:
         ev = self._evidence.get(tid)
-        evidence = 0.0 if ev is None else ev.evidence(self._typical)
+        evidence = 0.0 if ev is None else ev.evidence(self.params.agree_margin)
         return IdentityResult(state, track_id=tid, detection=detection, evidence=round(evidence, 3),
                               confidence=min(max(evidence, 0.0) / float(self.params.window), 1.0),
                               ratio=ratios.get(tid))
