@@ -13,6 +13,9 @@ pursuit.
 * No path (goal in a wall or a person, or enclosed), at once or for ``blocked_timeout`` while
   driving: ABORTED with the planner's reason.
 * Feedback: the base pose in the map frame, once per ``feedback_every`` steps.
+* Like move_base, it publishes ``<name>/current_goal`` (geometry_msgs/PoseStamped, latched: each
+  accepted goal) and its global plan on ``<name>/NavfnROS/plan`` (nav_msgs/Path, navfn's topic:
+  each new plan; an empty path when the goal ends), so rviz shows the same displays as on a robot.
 * Fault injection (scenario tests): for each time of ``abort_at``, the first goal active at or
   after it is ABORTED ("injected fault").
 
@@ -21,8 +24,10 @@ goal handling is deterministic in simulated time.
 """
 
 import actionlib
+import rospy
 from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
+from nav_msgs.msg import Path
 
 from followme.ros.conversions import quaternion_yaw, yaw_quaternion
 from followme.sim.navigator import ABORTED, SUCCEEDED
@@ -39,6 +44,9 @@ class MoveBaseStandIn:
         self.steps = 0
         self.abort_at = sorted(abort_at)  # injected faults still to come
         self.server = actionlib.SimpleActionServer(name, MoveBaseAction, auto_start=False)
+        self.goal_pub = rospy.Publisher(name + "/current_goal", PoseStamped, queue_size=1, latch=True)
+        self.plan_pub = rospy.Publisher(name + "/NavfnROS/plan", Path, queue_size=1, latch=True)
+        self._plan = None                 # the navigator's path last published
         self.server.start()
 
     def step(self, t, pose, people, stamp):
@@ -51,6 +59,7 @@ class MoveBaseStandIn:
             self.goal = None
             self.server.set_preempted(MoveBaseResult(), "goal cancelled")
             return 0.0, 0.0
+        self._publish_plan(stamp)
         if self.goal is None or not self.server.is_active():
             return None
         if self.abort_at and t >= self.abort_at[0]:
@@ -76,6 +85,22 @@ class MoveBaseStandIn:
             self.server.publish_feedback(feedback)
         return v, w
 
+    def _publish_plan(self, stamp):
+        """The navigator's path when it changed (a new plan, a replan, or none: an empty Path)."""
+        path = self.navigator.path if self.goal is not None else None
+        if path is self._plan:
+            return
+        self._plan = path
+        msg = Path()
+        msg.header.stamp, msg.header.frame_id = stamp, self.map_frame
+        for x, y in ([] if path is None else path):
+            pose = PoseStamped()
+            pose.header = msg.header
+            pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+            pose.pose.orientation.w = 1.0
+            msg.poses.append(pose)
+        self.plan_pub.publish(msg)
+
     def _accept(self, t, pose, people):
         goal = self.server.accept_new_goal()
         self.goal = None
@@ -85,6 +110,7 @@ class MoveBaseStandIn:
             self.server.set_aborted(MoveBaseResult(), f"goal frame {frame!r} is not the map frame {self.map_frame!r}: "
                                     f"the move_base stand-in takes goals in {self.map_frame!r} only")
             return
+        self.goal_pub.publish(goal.target_pose)
         p = goal.target_pose.pose
         xyyaw = (p.position.x, p.position.y, quaternion_yaw(p.orientation))
         reason = self.navigator.start(xyyaw, t, pose, people)
