@@ -62,6 +62,19 @@
     <arg name="t_exp" value="$(arg t_exp)"/>
   </include>
 
+  <!-- what rviz shows to debug following: status text (state, identity, calibration, gesture, what is
+       missing), footprint, target track + prediction, camera field of view -->
+  <node pkg="followme" type="status_node" name="status" ns="$(arg ns)">
+    <param name="map_frame" value="$(arg map_frame)"/>
+    <param name="base_frame" value="$(arg base_frame)"/>
+    <remap from="camera/color/camera_info" to="$(arg info_topic)"/>
+  </node>
+
+  <!-- config/followme.rviz names move_base's topics as /move_base/...: they follow the move_base arg
+       (the plan of navfn, move_base's default global planner; GlobalPlanner: .../GlobalPlanner/plan) -->
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="followme_rviz"
-        args="-d $(find followme)/config/followme.rviz"/>
+        args="-d $(find followme)/config/followme.rviz">
+    <remap from="/move_base/current_goal" to="$(arg move_base)/current_goal"/>
+    <remap from="/move_base/NavfnROS/plan" to="$(arg move_base)/NavfnROS/plan"/>
+  </node>
 </launch>
