@@ -12,6 +12,9 @@
 * :mod:`~followme.core.laser.tracker`: :class:`LaserPeopleTracker`, person candidates tracked
   across scans (norfair, time-based constant-velocity filter) in the scan's frame or in a fixed
   frame whose transform the caller supplies.
+* :mod:`~followme.core.laser.fusion`: :class:`TargetFusion`, the camera's identified target
+  associated to a laser track: the laser's position while the camera sees it, the laser track
+  alone while it is out of view and the association unambiguous.
 
 It may import numpy, scipy, scikit-learn, joblib, norfair (and filterpy) and
 :mod:`followme.core.checks`, :mod:`followme.core.model_file` and :mod:`followme.core.tracking` (the timed track filter);
