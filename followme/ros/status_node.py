@@ -57,10 +57,11 @@ PARAMETERS = (
     Param("history_s", 20.0, positive=True, high=600.0, doc="s of target positions drawn as its track"),
     Param("prediction_s", 2.0, positive=True, high=30.0, doc="s ahead the target's prediction is drawn"),
     Param("fov_range", 4.0, positive=True, high=30.0, doc="m, length of the field-of-view wedge"),
-    Param("text_height", 0.22, positive=True, high=2.0, doc="m, status text size in rviz"),
+    Param("text_height", 0.2, positive=True, high=2.0, doc="m, status text size in rviz"),
+    Param("text_offset", 2.2, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
 )
 
-GREEN, CYAN, WHITE = ColorRGBA(0.2, 0.9, 0.3, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0), ColorRGBA(1.0, 1.0, 1.0, 1.0)
+FOOTPRINT, CYAN, WHITE = ColorRGBA(0.9, 0.9, 1.0, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0), ColorRGBA(1.0, 1.0, 1.0, 1.0)
 
 
 class StatusNode:
@@ -179,7 +180,7 @@ class StatusNode:
 
     def footprint_marker(self):
         r = self.params["robot_radius"]
-        m = self._marker(self.params["base_frame"], "footprint", Marker.LINE_STRIP, GREEN, 0.03)
+        m = self._marker(self.params["base_frame"], "footprint", Marker.LINE_STRIP, FOOTPRINT, 0.03)
         m.points = [Point(r * math.cos(a), r * math.sin(a), 0.02) for a in (2 * math.pi * k / 36 for k in range(37))]
         m.points += [Point(0.0, 0.0, 0.02), Point(r, 0.0, 0.02)]     # heading
         return m
@@ -189,8 +190,9 @@ class StatusNode:
         self.pub_status.publish(String(data=text))
         m = self._marker(self.params["base_frame"], "status", Marker.TEXT_VIEW_FACING, WHITE)
         m.scale.z = self.params["text_height"]
-        m.pose.position.z = 1.0 + 0.6 * self.params["text_height"] * (text.count("\n") + 1)
-        m.pose.position.y = 0.0
+        # beside the robot (its left), clear of the field of view and the target ahead
+        m.pose.position.z = 0.6 + 0.6 * self.params["text_height"] * (text.count("\n") + 1)
+        m.pose.position.y = self.params["text_offset"]
         if self.missing():
             m.color = ColorRGBA(1.0, 0.7, 0.3, 1.0)
         m.text = text

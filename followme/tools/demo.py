@@ -11,6 +11,12 @@ lines of the director, the monitor and the lock-step handshake are printed; the 
 scenario's metrics with its ``launch_wall_s``); a one-screen summary closes the run. Exit status 1
 when a scenario gave no metrics or missed its pass criteria.
 
+Each scenario also runs rviz (config/followme.rviz) on a private Xvfb display and saves
+``<output>/<scenario>_rviz.png`` while following (:mod:`followme.tools.rviz_screenshot`; the
+line "rviz screenshot: ..." says how much of the 3D view is not background). Without Xvfb or rviz
+(or with ``--no-screenshot``) the screenshot is skipped with a line saying why; ``--rviz`` opens
+rviz on your own display instead.
+
 ``--repeat N`` runs each scenario N times (``<output>/<scenario>``, ``<scenario>_run2``, ...) and
 checks that every run agrees with the first within :mod:`followme.sim.repeatability`'s
 tolerances (exit status 1 otherwise): ``scripts/run_demo --scenarios follow_l --repeat 2``.
@@ -28,6 +34,7 @@ from followme.sim import repeatability
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.plots import path_chart, timeline_chart
 from followme.sim.scenario import load_scenario
+from followme.tools import rviz_screenshot
 
 PACKAGE_DIR = package_root()
 SCENARIOS = ("follow_l", "distractors")
@@ -56,8 +63,33 @@ def criteria(metrics):
     return failed
 
 
-def run_scenario(name, folder, args):
-    """roslaunch one scenario to its end, into ``folder``; returns its wall time (s)."""
+def start_display(args):
+    """The Xvfb display for the screenshots, or None (a line says why)."""
+    if args.rviz or args.no_screenshot:
+        return None
+    why = rviz_screenshot.unavailable()
+    if not why:
+        try:
+            return rviz_screenshot.VirtualDisplay()
+        except OSError as exc:
+            why = str(exc)
+    print(f"rviz screenshots skipped: {why}", flush=True)
+    return None
+
+
+def take_screenshot(display, path):
+    """Grab ``display`` into ``path`` and print one line about it."""
+    content = rviz_screenshot.grab(display.name, path)
+    if content is None:
+        print(f"   rviz screenshot failed: no image from {display.name}", flush=True)
+    else:
+        verdict = "looks blank" if content < rviz_screenshot.MIN_CONTENT else "ok"
+        print(f"   rviz screenshot: {path} ({content:.0%} of the 3D view not background: {verdict})", flush=True)
+
+
+def run_scenario(name, folder, args, display=None):
+    """roslaunch one scenario to its end, into ``folder``; returns its wall time (s). With ``display``
+    (a VirtualDisplay) rviz runs on it and one screenshot is saved next to ``folder``."""
     os.makedirs(folder, exist_ok=True)
     # a fresh run: no metrics and no calibration profile of an earlier one (the profile and its
     # calibration plot of this run are written to <folder>/profile)
@@ -69,12 +101,16 @@ def run_scenario(name, folder, args):
         "followme", "scenario.launch", "name:=" + name, "exit_when_done:=true",
         f"real_time_factor:={args.real_time_factor:g}", "output_dir:=" + folder,
         "profile_dir:=" + os.path.join(folder, "profile"), "calibration_plot:=true",
-        "lockstep:=" + ("false" if args.free_run else "true"), "rviz:=" + ("true" if args.rviz else "false")]
+        "lockstep:=" + ("false" if args.free_run else "true"),
+        "rviz:=" + ("true" if args.rviz or display is not None else "false")]
     mode = "free-running" if args.free_run else "lock-step"
     print(f"== {name}: {scenario.duration:.0f} s of simulated time, {mode}, at most {args.real_time_factor:g}x "
           f"real time (log: {folder}/roslaunch.log)", flush=True)
     limit = scenario.duration / SLOWEST_FACTOR + START_S
-    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{args.port}") if args.port else None
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{args.port}") if args.port else dict(os.environ)
+    if display is not None:
+        env["DISPLAY"] = display.name
+    shot = None if display is None else os.path.join(os.path.dirname(folder), f"{os.path.basename(folder)}_rviz.png")
     start = time.monotonic()
     with open(os.path.join(folder, "roslaunch.log"), "w") as log:
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -84,6 +120,9 @@ def run_scenario(name, folder, args):
             match = PROGRESS.search(ANSI.sub("", line))
             if match:
                 print("   " + match.group(0).strip(), flush=True)
+            if shot is not None and rviz_screenshot.wanted(ANSI.sub("", line)):
+                take_screenshot(display, shot)
+                shot = None
             if time.monotonic() - start > limit:
                 print(f"   timed out after {limit:.0f} s", flush=True)
                 process.terminate()
@@ -172,7 +211,9 @@ def main(argv=None):
     parser.add_argument("--real-time-factor", type=float, default=2.0, help="the most simulated s per wall s")
     parser.add_argument("--free-run", action="store_true",
                         help="no lock-step: the clock does not wait for the pipeline")
-    parser.add_argument("--rviz", action="store_true", help="open config/followme.rviz during each run")
+    parser.add_argument("--rviz", action="store_true", help="open config/followme.rviz on your display during each run")
+    parser.add_argument("--no-screenshot", action="store_true",
+                        help="no rviz screenshots (default: rviz on a private Xvfb, <output>/<scenario>_rviz.png)")
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
     parser.add_argument("--repeat", type=int, default=1, help="runs per scenario; > 1 checks their repeatability")
     parser.add_argument("--port", type=int, default=0, help="ROS master port of the runs (0: ROS_MASTER_URI's)")
@@ -182,10 +223,15 @@ def main(argv=None):
     output_dir = os.path.abspath(args.output)
     os.makedirs(output_dir, exist_ok=True)
     start, walls = time.monotonic(), {}
-    for name in args.scenarios:
-        for k in range(1, args.repeat + 1):
-            key = name if k == 1 else f"{name}_run{k}"
-            walls[key] = run_scenario(name, os.path.join(output_dir, key), args)
+    display = start_display(args)
+    try:
+        for name in args.scenarios:
+            for k in range(1, args.repeat + 1):
+                key = name if k == 1 else f"{name}_run{k}"
+                walls[key] = run_scenario(name, os.path.join(output_dir, key), args, display if k == 1 else None)
+    finally:
+        if display is not None:
+            display.close()
     results = report(args.scenarios, output_dir, walls)
     ok = summary(results, output_dir, time.monotonic() - start)
     if args.repeat > 1:
