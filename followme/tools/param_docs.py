@@ -14,6 +14,7 @@ NODES = (
     ("follower", "followme.ros.follower_node", "config/follower.yaml"),
     ("record_gestures", "followme.ros.gesture_recorder", ""),
     ("setup_check", "followme.ros.setup_check_node", ""),
+    ("status", "followme.ros.status_node", ""),
     ("sim (test harness)", "followme.ros.sim.sim_node", "config/sim.yaml"),
     ("scenario_director (test harness)", "followme.ros.sim.scenario_director", ""),
     ("scenario_monitor (test harness)", "followme.ros.sim.scenario_monitor", ""),

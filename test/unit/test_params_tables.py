@@ -25,7 +25,8 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 #: the product's nodes: each must declare a table
 PRODUCT_NODES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node",
-                 "followme.ros.gesture_recorder", "followme.ros.setup_check_node")
+                 "followme.ros.gesture_recorder", "followme.ros.setup_check_node",
+                 "followme.ros.status_node")
 #: the simulator's nodes: checked like the product's once they declare a table (being converted)
 SIM_NODES = ("followme.ros.sim.sim_node", "followme.ros.sim.scenario_director", "followme.ros.sim.scenario_monitor")
 #: config/<file> -> the node module whose private namespace the launch files load it into
