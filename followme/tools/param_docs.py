@@ -12,6 +12,7 @@ NODES = (
     ("perception", "followme.ros.perception_node", "config/perception.yaml"),
     ("gestures", "followme.ros.gesture_node", "config/gestures.yaml"),
     ("follower", "followme.ros.follower_node", "config/follower.yaml"),
+    ("laser", "followme.ros.laser_node", "config/laser.yaml"),
     ("record_gestures", "followme.ros.gesture_recorder", ""),
     ("setup_check", "followme.ros.setup_check_node", ""),
     ("status", "followme.ros.status_node", ""),

@@ -26,12 +26,13 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 #: the product's nodes: each must declare a table
 PRODUCT_NODES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node",
                  "followme.ros.gesture_recorder", "followme.ros.setup_check_node",
-                 "followme.ros.status_node")
+                 "followme.ros.status_node", "followme.ros.laser_node")
 #: the simulator's nodes: checked like the product's once they declare a table (being converted)
 SIM_NODES = ("followme.ros.sim.sim_node", "followme.ros.sim.scenario_director", "followme.ros.sim.scenario_monitor")
 #: config/<file> -> the node module whose private namespace the launch files load it into
 CONFIG_FILES = {"perception.yaml": "followme.ros.perception_node", "follower.yaml": "followme.ros.follower_node",
-                "gestures.yaml": "followme.ros.gesture_node", "sim.yaml": "followme.ros.sim.sim_node"}
+                "gestures.yaml": "followme.ros.gesture_node", "sim.yaml": "followme.ros.sim.sim_node",
+                "laser.yaml": "followme.ros.laser_node"}
 #: live parameters whose reconfigure server starts from the backend's own value, not the .cfg default
 BACKEND_STARTED = {("followme.ros.perception_node", "detection_score")}
 CFG_KINDS = {"double_t": float, "int_t": int, "bool_t": bool, "str_t": str}

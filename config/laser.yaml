@@ -1,0 +1,5 @@
+# laser_node parameters (loaded into the node's private namespace by launch/laser.launch); only
+# deployment overrides: every default is in followme.ros.laser_node.PARAMETERS.
+fixed_frame: map
+base_frame: base_link
+leg_threshold: 0.7          # least leg probability (data/laser/README.md: 0.7 halves empty-room false tracks)
