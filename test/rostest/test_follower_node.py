@@ -4,7 +4,8 @@
 The robot stands still at (1, 1, yaw 0.3) in map (a static tf map -> base_link published here);
 map -> odom is a pure (1, 0) shift. The defaults of follower_node.PARAMETERS (config/follower.yaml
 overrides none): d_safe 1.26 m, follow distance 1.5 m, t_exp 3 s; the launch file shortens the
-search step period to 0.5 s (8 steps of 45 deg). No /map until test_6 publishes one (latched).
+search step period to 0.5 s (8 steps of 45 deg). No /map until test_6 publishes one (latched), and
+no target_status until test_6 (before it, every target_pose counts as a sighting).
 """
 import math
 import threading
@@ -23,6 +24,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
 from followme.core.follower import navigation
+from followme.msg import TargetStatus
 from followme.ros.conversions import quaternion_yaw, yaw_quaternion
 
 ROBOT = (1.0, 1.0, 0.3)
@@ -63,11 +65,13 @@ class World:
         self.state = None
         self.follower_status = None
         self.target = None       # (x, y, frame) published at 10 Hz, or None
+        self.seen = None         # with each target_pose a target_status of the same stamp saying this; None: none
         self.tf = tf2_ros.StaticTransformBroadcaster()
         self.tf.sendTransform([static_transform("map", "base_link", *ROBOT),
                                static_transform("map", "odom", ODOM_IN_MAP[0], ODOM_IN_MAP[1], 0)])
         self.target_pub = rospy.Publisher("target_pose", PoseStamped, queue_size=1)
         self.gesture_pub = rospy.Publisher("gesture", String, queue_size=1)
+        self.status_pub = rospy.Publisher("target_status", TargetStatus, queue_size=5)
         rospy.Subscriber("fake_move_base/received", PoseStamped, self.on_goal)
         rospy.Subscriber("move_base/cancel", GoalID, self.on_cancel)
         rospy.Subscriber("state", String, self.on_state)
@@ -106,6 +110,13 @@ class World:
         msg.pose.position.x, msg.pose.position.y = target[0], target[1]
         msg.pose.orientation.w = 1.0
         self.target_pub.publish(msg)
+        if self.seen is not None:
+            self.publish_status(msg.header.stamp, self.seen)
+
+    def publish_status(self, stamp, seen):
+        status = TargetStatus(calibrated=True, seen=seen, tracking=True)
+        status.header.stamp, status.header.frame_id = stamp, "map"
+        self.status_pub.publish(status)
 
     def goals_since(self, start):
         with self.lock:
@@ -229,15 +240,22 @@ class FollowerNodeTest(unittest.TestCase):
         map_pub = rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
         map_pub.publish(grid)
         wait_until(lambda: "240 x 200 cells" in w.values().get("search map", ""), 10, "the map taken")
+        # perception's target_status from now on: seen, with the same stamp as each target_pose
+        w.seen = True
         w.target = (5.0, 4.0, "map")
         start = time.monotonic()
         while w.state != "Follow" and time.monotonic() - start < 10:
             w.gesture_pub.publish(String(data="follow"))
             time.sleep(0.2)
         self.assertEqual(w.state, "Follow")
-        for k in range(1, 21):                  # the target walks +x at 0.5 m/s for 2 s, then is lost
+        wait_until(lambda: w.values().get("sightings from") == "target_status seen", 5, "sightings from target_status")
+        # a target_status 10 s in the future is rejected and named on /diagnostics
+        w.publish_status(rospy.Time.now() + rospy.Duration(10.0), True)
+        wait_until(lambda: "target_status" in w.values().get("rejected inputs", ""), 5, "the future status rejected")
+        for k in range(1, 21):                  # the target walks +x at 0.5 m/s for 2 s, then is lost ...
+            w.seen = k <= 10                    # ... re-identified up to (5.5, 4), then perception's extrapolation
             w.target = (5.0 + 0.05 * k, 4.0, "map")
-            time.sleep(0.1)
+            time.sleep(0.3 if k == 10 else 0.1)   # (5.5, 4) goes out seen at least twice
         w.target = None
         lost = time.monotonic()
         wait_until(lambda: w.state == "Search", TARGET_TIMEOUT + 3, "Search after target_timeout")
@@ -245,11 +263,14 @@ class FollowerNodeTest(unittest.TestCase):
         goal = w.goals_since(lost + TARGET_TIMEOUT - 0.3)[0]
         (_, (x, y, yaw), frame) = goal
         self.assertEqual(frame, "map")
-        self.assertLess(math.hypot(x - 6.0, y - 4.0), 0.2, f"search goal {goal[1]} is not the last seen spot")
+        # the last sighting, not the last (extrapolated) pose at (6, 4)
+        self.assertLess(math.hypot(x - 5.5, y - 4.0), 0.2, f"search goal {goal[1]} is not the last seen spot")
+        self.assertTrue(w.values().get("last sighting", "").startswith("(5.50, 4.00)"), w.values())
         self.assertLess(angle_diff(yaw, 0.0), 0.3, "the goal does not face the way the target went")
         wait_until(lambda: w.values().get("search step") == "LastSeen", 3, "search step LastSeen on diagnostics")
         # re-identified: the search goal is cancelled at once and following resumes
         found = time.monotonic()
+        w.seen = True
         w.target = (6.5, 4.0, "map")
         wait_until(lambda: w.state == "Follow", 3, "Follow on re-identification")
         self.assertTrue([t for t in w.cancels if t >= found], "no cancel on re-identification")
