@@ -19,7 +19,8 @@ Subscribed:
     /rosout_agg (rosgraph_msgs/Log): perception_node's calibration progress lines
 Published (every ~period and on a state change):
     status (std_msgs/String, latched): the text (FSM state, identity, calibration, gesture, missing)
-    status_text (visualization_msgs/Marker, ~base_frame): the same text above the robot
+    status_text (visualization_msgs/Marker, ~base_frame): the same text beside the robot (at the
+        ~map_frame origin while tf ~map_frame -> ~base_frame fails, so rviz can still show it)
     footprint (visualization_msgs/Marker, ~base_frame): the robot's outline (~robot_radius) and heading
     target_track (visualization_msgs/MarkerArray, ~map_frame): ns "history" the target's last
         ~history_s of positions, ns "prediction" its constant-velocity extrapolation ~prediction_s ahead
@@ -58,7 +59,7 @@ PARAMETERS = (
     Param("prediction_s", 2.0, positive=True, high=30.0, doc="s ahead the target's prediction is drawn"),
     Param("fov_range", 4.0, positive=True, high=30.0, doc="m, length of the field-of-view wedge"),
     Param("text_height", 0.2, positive=True, high=2.0, doc="m, status text size in rviz"),
-    Param("text_offset", 2.2, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
+    Param("text_offset", 1.5, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
 )
 
 FOOTPRINT, CYAN, WHITE = ColorRGBA(0.9, 0.9, 1.0, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0), ColorRGBA(1.0, 1.0, 1.0, 1.0)
@@ -79,6 +80,7 @@ class StatusNode:
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.tf_problem = ""
+        self.localised = True              # tf map -> base works: the text rides on the robot
         self.started = time.monotonic()
         self.pub_status = rospy.Publisher("status", String, queue_size=1, latch=True)
         self.pub_text = rospy.Publisher("status_text", Marker, queue_size=1, latch=True)
@@ -155,9 +157,11 @@ class StatusNode:
         if stale("camera_info"):
             out.append(f"no camera: no camera_info on {self.info_topic}")
         if stale("target_status"):
-            out.append("no perception: no target_status")
+            out.append(f"no target_status for {timeout:.0f} s (perception down, or no frames)")
         if self.state is None:
             out.append("no follower: no state")
+        if not self.localised:
+            out.append(f"no tf {self.params['map_frame']} -> {self.params['base_frame']} (no localisation?)")
         if self.tf_problem:
             out.append(self.tf_problem)
         if stale("diagnostics"):
@@ -188,11 +192,14 @@ class StatusNode:
     def _publish_text_locked(self):
         text = self.text()
         self.pub_status.publish(String(data=text))
-        m = self._marker(self.params["base_frame"], "status", Marker.TEXT_VIEW_FACING, WHITE)
+        # without tf map -> base rviz cannot place a base-frame marker: the text goes to the map origin
+        frame = self.params["base_frame"] if self.localised else self.params["map_frame"]
+        m = self._marker(frame, "status", Marker.TEXT_VIEW_FACING, WHITE)
         m.scale.z = self.params["text_height"]
         # beside the robot (its left), clear of the field of view and the target ahead
         m.pose.position.z = 0.6 + 0.6 * self.params["text_height"] * (text.count("\n") + 1)
-        m.pose.position.y = self.params["text_offset"]
+        m.pose.position.y = self.params["text_offset"] if self.localised else 0.0
+        m.pose.position.x = 0.0 if self.localised else 3.0     # ahead of the view's default focus
         if self.missing():
             m.color = ColorRGBA(1.0, 0.7, 0.3, 1.0)
         m.text = text
@@ -238,7 +245,9 @@ class StatusNode:
 
     def publish(self):
         """One round: text, track, FOV (and the footprint again for late rviz subscribers of no latch)."""
+        localised = self.tf_buffer.can_transform(self.params["map_frame"], self.params["base_frame"], rospy.Time(0))
         with self.lock:
+            self.localised = localised
             fov = self.fov_marker()
             self._publish_text_locked()
             track = self.track_markers()

@@ -13,6 +13,7 @@ import numpy as np
 #: perception_node's calibration progress lines on rosout ("calibration  40%: ...")
 CALIBRATION_PERCENT = re.compile(r"calibration\s+(\d+)%")
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+LINE_MAX = 72           # characters of one "missing" line in the text (rviz draws it large)
 
 
 def _finite(value) -> bool:
@@ -22,7 +23,7 @@ def _finite(value) -> bool:
 def identity_line(status) -> str:
     """One line from a followme/TargetStatus (None: none received): seen / d / lambda, track identity."""
     if status is None:
-        return "identity: no target_status (perception not running?)"
+        return "identity: no target_status yet (no frame processed)"
     if not status.calibrated:
         return f"identity: NOT CALIBRATED (call calibrate)  persons {status.persons}"
     seen = "SEEN" if status.seen else "not seen"
@@ -85,7 +86,7 @@ def compose(state: Optional[str], status, gesture: Optional[Tuple[str, float]], 
     lines.append("gesture: none yet" if gesture is None else f"gesture: {gesture[0]} ({gesture[1]:.0f} s ago)")
     if missing:
         lines.append("MISSING / PROBLEMS:")
-        lines.extend("  " + m for m in missing)
+        lines.extend("  " + (m if len(m) <= LINE_MAX else m[:LINE_MAX - 3] + "...") for m in missing)
     else:
         lines.append("inputs: all OK")
     return "\n".join(lines)

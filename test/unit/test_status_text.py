@@ -24,7 +24,7 @@ def test_identity_line_paper_and_track():
     line = status_text.identity_line(target_status(state="held", track_id=3, confidence=0.625, tracking=False))
     assert "held T3 conf 0.62" in line and "(filter expired)" in line
     assert "NOT CALIBRATED" in status_text.identity_line(target_status(calibrated=False))
-    assert "no target_status" in status_text.identity_line(None)
+    assert "no target_status yet" in status_text.identity_line(None)
     assert "d=?" in status_text.identity_line(target_status(seen=False, distance=NAN))
 
 
