@@ -5,7 +5,8 @@
 empty dict never reaches the parameter server: give a check at least one key):
     final_distance_max (m), min_distance_min (m), collisions_max, false_follow_max_s,
     false_goals_max, goals_inside_safety_max, states_in_order [names]: the follower visits them in
-    this order, search_toward_bearing (true): every Search turns first toward the last bearing,
+    this order, states_exclude_after {after, states}: once in ``after``, none of ``states`` is
+    visited afterwards, search_toward_bearing (true): every Search turns first toward the last bearing,
     wait_stop {t, within, until}: Wait and |v| < 0.05 m/s from t + within to until,
     resume {t, within}: Follow and moving within ``within`` s after t,
     outage {start, end, stop_within, recover_within}: stopped, only in-place goals, then Follow,
@@ -99,6 +100,13 @@ class ScenarioTest(unittest.TestCase):
         visited = [s for _t, s in self.record.states]
         it = iter(visited)
         self.assertTrue(all(state in it for state in wanted), f"wanted {wanted} in order, visited {visited}")
+
+    def test_states_exclude_after(self):
+        c = self.check("states_exclude_after")
+        visited = [s for _t, s in self.record.states]
+        self.assertIn(c["after"], visited, f"never in {c['after']}: {self.record.states}")
+        later = visited[visited.index(c["after"]):]
+        self.assertFalse(set(later) & set(c["states"]), f"{c['states']} after {c['after']}: {self.record.states}")
 
     def test_search_toward_bearing(self):
         self.check("search_toward_bearing")
