@@ -5,8 +5,9 @@
 map frame) and to ``target_status`` (followme/TargetStatus, one per processed frame) and hands them
 to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
 :class:`~followme.core.follower.occupancy.OccupancyGrid`, a tuple of positions and the latest
-sighting: the ``target_pose`` of a frame whose status says ``seen``
-(:class:`followme.core.follower.sightings.SightingMatcher`), so the last seen spot and the motion
+sighting: the ``target_pose`` of a frame whose status says ``seen`` (a pose with no status of its
+own stamp, e.g. laser_node's ``fused_target_pose``: one within 0.1 s of a seen frame;
+:class:`followme.core.follower.sightings.SightingMatcher`), so the last seen spot and the motion
 prediction never come from the filter's extrapolation. A ``target_status`` with a zero, future,
 stale (older than ``~target_timeout``) or out-of-order stamp is rejected (counted, named on
 /diagnostics). Until the first status arrives every target_pose counts as seen (perception without

@@ -43,11 +43,34 @@ def test_a_pose_of_a_frame_not_seen_is_no_sighting_either_way_round():
     assert m.latest is None and m.has_status
 
 
-def test_poses_of_other_stamps_never_match():
+def test_a_pose_far_from_any_seen_status_is_no_sighting():
     m = SightingMatcher()
     m.add_status(True, 10.0)
-    assert m.add_pose(1.0, 2.0, 10.05) is None
-    assert m.latest is None
+    m.add_pose(1.0, 2.0, 10.5)
+    assert m.add_status(True, 10.7) is None and m.latest is None
+
+
+def test_a_pose_without_a_status_of_its_stamp_is_judged_by_seen_statuses_within_the_tolerance():
+    # laser_node's fused_target_pose: the laser track, stamped with the scan, between camera frames
+    m = SightingMatcher(tolerance=0.1)
+    m.add_status(True, 10.0)
+    assert m.add_pose(1.0, 2.0, 10.04) is None            # not judged before the statuses pass 10.14
+    assert m.add_status(False, 10.1) is None
+    assert m.add_pose(1.2, 2.0, 10.14) is None
+    assert m.add_status(False, 10.2) == (1.0, 2.0, 10.04)  # 10.04 settled; 10.14 is 0.14 s from the seen frame
+    assert m.add_status(False, 10.3) is None
+    assert m.latest == (1.0, 2.0, 10.04)
+
+
+def test_a_pose_with_a_status_of_its_own_stamp_goes_by_that_status_only():
+    # perception's extrapolation one frame after the last sighting: its own status says not seen
+    m = SightingMatcher(tolerance=0.1)
+    m.add_pose(1.0, 2.0, 10.0)
+    m.add_status(True, 10.0)
+    m.add_pose(1.1, 2.0, 10.067)
+    m.add_status(False, 10.067)
+    m.add_status(False, 10.5)
+    assert m.latest == (1.0, 2.0, 10.0)
 
 
 def test_a_sighting_never_goes_back_in_time():
