@@ -7,6 +7,8 @@ empty dict never reaches the parameter server: give a check at least one key):
     false_goals_max, goals_inside_safety_max, states_in_order [names]: the follower visits them in
     this order, states_exclude_after {after, states}: once in ``after``, none of ``states`` is
     visited afterwards, search_toward_bearing (true): every Search turns first toward the last bearing,
+    loss_to_reconfirm_max (s): every Search is re-confirmed (Follow again) within this long of the
+        last sighting before it (metrics.loss_to_reconfirm_s, simulated seconds),
     wait_stop {t, within, until}: Wait and |v| < 0.05 m/s from t + within to until,
     resume {t, within}: Follow and moving within ``within`` s after t,
     outage {start, end, stop_within, recover_within}: stopped, only in-place goals, then Follow,
@@ -116,6 +118,14 @@ class ScenarioTest(unittest.TestCase):
             self.assertIsNotNone(bearing, f"no estimate before the search at {start:.1f} s")
             self.assertGreater(bearing * turned, 0.0,
                                f"search at {start:.1f} s: last bearing {bearing:.2f} rad, turned {turned:.2f} rad")
+
+    def test_loss_to_reconfirm(self):
+        limit = self.check("loss_to_reconfirm_max")
+        times = self.metrics.get("loss_to_reconfirm_s")
+        self.assertTrue(times, f"no Search episode: {self.metrics}")
+        for i, t in enumerate(times):
+            self.assertIsNotNone(t, f"Search {i + 1} never re-confirmed the target: {times}")
+            self.assertLessEqual(t, limit, f"Search {i + 1}: {t:.1f} s from the loss to re-confirmation")
 
     def test_wait_stop(self):
         c = self.check("wait_stop")
