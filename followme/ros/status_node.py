@@ -58,8 +58,8 @@ PARAMETERS = (
     Param("history_s", 20.0, positive=True, high=600.0, doc="s of target positions drawn as its track"),
     Param("prediction_s", 2.0, positive=True, high=30.0, doc="s ahead the target's prediction is drawn"),
     Param("fov_range", 4.0, positive=True, high=30.0, doc="m, length of the field-of-view wedge"),
-    Param("text_height", 0.2, positive=True, high=2.0, doc="m, status text size in rviz"),
-    Param("text_offset", 1.5, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
+    Param("text_height", 0.16, positive=True, high=2.0, doc="m, status text size in rviz"),
+    Param("text_offset", 1.3, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
 )
 
 FOOTPRINT, CYAN, WHITE = ColorRGBA(0.9, 0.9, 1.0, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0), ColorRGBA(1.0, 1.0, 1.0, 1.0)
