@@ -53,11 +53,17 @@ class LaserRenderer:
         """(beams,) float32 ranges (m; inf = no return) seen from the base at ``base_pose`` among the
         static geometry and ``primitives`` (the people's; only vertical cylinders crossing the scan
         plane are hit)."""
+        return self.cast(base_pose, primitives)[0]
+
+    def cast(self, base_pose, primitives=()):
+        """(ranges, instance): :meth:`ranges` and, per beam, the ``instance`` of the cylinder it hit
+        (0: a wall, a box or nothing; before noise and the range limit)."""
         ox, oy, yaw = self.pose(base_pose)
         origin = np.array([ox, oy])
         c, s = math.cos(yaw), math.sin(yaw)
         directions = self.local_directions @ np.array([[c, s], [-s, c]])
         best = np.full(len(directions), np.inf)
+        instance = np.zeros(len(directions), dtype=np.int64)
         if len(self.seg_start):
             denominator = _cross(directions[:, None, :], self.seg_edge[None, :, :])       # (n, m)
             offset = self.seg_start - origin                                            # (m, 2)
@@ -86,9 +92,13 @@ class LaserRenderer:
             with np.errstate(invalid="ignore"):
                 t = (-b - np.sqrt(disc)) / (2.0 * a)
             t = np.where((disc >= 0.0) & (t > 0.0), t, np.inf)
-            best = np.minimum(best, t.min(axis=1))
+            nearest = t.argmin(axis=1)
+            t_leg = t[np.arange(len(t)), nearest]
+            ids = np.array([p.instance for p in legs], dtype=np.int64)
+            instance = np.where(t_leg < best, ids[nearest], 0)
+            best = np.minimum(best, t_leg)
         spec = self.spec
         if spec.noise > 0.0:
             best = best + self.rng.normal(0.0, spec.noise, best.shape)
         best = np.where(best > spec.max_range, np.inf, np.maximum(best, spec.min_range))
-        return best.astype(np.float32)
+        return best.astype(np.float32), instance

@@ -117,3 +117,14 @@ def test_scenario_robot_laser_overrides_and_errors():
                        ({"seed": 1.5}, "robot.laser.seed"), ([1, 2], "robot.laser")):
         with pytest.raises(ValueError, match=where.replace(".", r"\.")):
             parse_scenario(dict(base, robot={"pose": [0, 0, 0], "laser": bad}))
+
+
+def test_cast_names_the_person_each_beam_hit():
+    wall = Prism(rectangle((4.0, 0.0), (0.2, 10.0), 0.0), 0.0, 2.5, GREY)
+    near = Cylinder((2.0, 0.0), 0.0, 0.1, 0.1, 0.0, 1.0, GREY, 3)
+    far = Cylinder((3.0, 0.0), 0.0, 0.3, 0.3, 0.0, 1.0, GREY, 5)        # half hidden by the near one
+    ranges, instance = LaserRenderer(EXACT, [wall]).cast((0.0, 0.0, 0.0), [near, far])
+    centre = beam(EXACT, 0.0)
+    assert instance[centre] == 3 and ranges[centre] == pytest.approx(1.9, abs=1e-3)
+    assert instance[beam(EXACT, 0.08)] == 5 and instance[beam(EXACT, 0.5)] == 0
+    assert set(np.unique(instance)) == {0, 3, 5}
