@@ -26,6 +26,11 @@
   <arg name="gestures_config" default="$(find followme)/config/gestures.yaml" doc="gesture parameters"/>
   <arg name="follower_config" default="$(find followme)/config/follower.yaml" doc="follower parameters"/>
   <arg name="rviz" default="false" doc="open config/followme.rviz"/>
+  <!-- 2D laser (issue 14) -->
+  <arg name="scan" default="" doc="sensor_msgs/LaserScan topic of a 2D laser ('' = none: the camera alone). With
+       one, laser_node (launch/laser.launch) tracks leg people and the follower follows its fused_target_pose"/>
+  <arg name="laser_config" default="$(find followme)/config/laser.yaml" doc="laser_node parameters"/>
+  <arg name="laser_map_topic" default="/map" doc="laser_node's map filter: the occupancy grid ('' = none)"/>
 
   <include if="$(arg start_camera)" file="$(find realsense2_camera)/launch/rs_camera.launch">
     <arg name="camera" value="$(arg camera)"/>
