@@ -65,6 +65,16 @@
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>
     <arg name="t_exp" value="$(arg t_exp)"/>
+    <arg name="target_pose" value="$(eval 'target_pose' if arg('scan') == '' else 'fused_target_pose')"/>
+  </include>
+
+  <include unless="$(eval arg('scan') == '')" file="$(find followme)/launch/laser.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="scan" value="$(arg scan)"/>
+    <arg name="config" value="$(arg laser_config)"/>
+    <arg name="map_frame" value="$(arg map_frame)"/>
+    <arg name="base_frame" value="$(arg base_frame)"/>
+    <arg name="map_topic" value="$(arg laser_map_topic)"/>
   </include>
 
   <!-- what rviz shows to debug following: status text (state, identity, calibration, gesture, what is
