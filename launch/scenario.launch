@@ -82,6 +82,11 @@
       <param unless="$(eval arg('moving_search') == '')" name="moving_search" value="$(arg moving_search)"/>
     </node>
 
+    <!-- rviz's status text and debugging markers (followme.ros.status_node); the simulated robot's radius -->
+    <node pkg="followme" type="status_node" name="status" output="$(arg output)">
+      <param name="robot_radius" value="0.25"/>
+    </node>
+
     <node pkg="followme" type="scenario_director" name="director" output="screen">
       <param name="calibration_samples" value="$(arg calibration_samples)"/>
       <param name="calibrate_at" value="$(arg calibrate_at)"/>
@@ -103,5 +108,6 @@
         args="-d $(find followme)/config/followme.rviz">
     <remap from="/map" to="/followme/map"/>
     <remap from="/move_base/current_goal" to="/followme/move_base/current_goal"/>
+    <remap from="/move_base/NavfnROS/plan" to="/followme/move_base/NavfnROS/plan"/>
   </node>
 </launch>
