@@ -272,11 +272,11 @@ class FollowerNode:
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
         valid = target is not None and self._fresh(target[2], now)
-        sightings, sighting = self.search.sighting()
+        sightings, sighting, perceiving = self.search.sighting(now)
         return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
                                      robot_pose=self._robot, gesture=gesture, people=self.search.people(now),
                                      target_stamp=None if target is None else target[2],
-                                     sightings=sightings, sighting=sighting)
+                                     sightings=sightings, sighting=sighting, perceiving=perceiving)
 
     def _fresh(self, stamp, now):
         """Whether a stored target stamp is fresh at ``now`` (time_sanity: not stale, not in the future)."""

@@ -11,8 +11,10 @@ own stamp, e.g. laser_node's ``fused_target_pose``: one within 0.1 s of a seen f
 prediction never come from the filter's extrapolation. A ``target_status`` with a zero, future,
 stale (older than ``~target_timeout``) or out-of-order stamp is rejected (counted, named on
 /diagnostics). Until the first status arrives every target_pose counts as seen (perception without
-``target_status``). Without a map the search is the in-place sweep, and :meth:`SearchInputs.report`
-says so on /diagnostics. :data:`PARAMETERS` is the search's part of follower_node's PARAMETERS table.
+``target_status``); after it, no status for ``~target_timeout`` means perception is silent (camera
+outage, node down) and the search does not drive, it only turns in place. Without a map the
+search is the in-place sweep, and :meth:`SearchInputs.report` says so on /diagnostics.
+:data:`PARAMETERS` is the search's part of follower_node's PARAMETERS table.
 """
 import math
 import threading
@@ -93,6 +95,8 @@ class SearchInputs:
         self.sightings = SightingMatcher()
         self.status_stamps = StampGuard(params["stamp_tolerance"], max_age=params["target_timeout"],
                                         what="target_status stamp")
+        self.target_timeout = params["target_timeout"]
+        self._status_stamp = None    # the last accepted target_status stamp
         self.topic = rospy.resolve_name(params["map_topic"])
         self.people_timeout = params["people_timeout"]
         self.moving = params["moving_search"]
@@ -130,6 +134,7 @@ class SearchInputs:
             with self._lock:
                 self.status_stamps.check(stamp, rospy.get_time())
                 self.sightings.add_status(bool(msg.seen), stamp)
+                self._status_stamp = stamp
         except ValueError as exc:      # StampError included
             self.rejections.reject("target_status", str(exc))
 
@@ -138,17 +143,21 @@ class SearchInputs:
         with self._lock:
             self.sightings.add_pose(x, y, stamp)
 
-    def sighting(self):
-        """``(reported, latest)``: whether target_status arrives (then only ``latest``, the newest
-        sighting or None, feeds the last seen spot), as the Observation's sightings / sighting."""
+    def sighting(self, now):
+        """``(reported, latest, perceiving)`` at ``now``, the Observation's sightings / sighting /
+        perceiving: whether target_status arrives (then only ``latest``, the newest sighting or None,
+        feeds the last seen spot), and whether perception is reporting: its last status no older
+        than ``~target_timeout`` (True before any status: perception without target_status)."""
         with self._lock:
-            return self.sightings.has_status, self.sightings.latest
+            reported, latest, stamp = self.sightings.has_status, self.sightings.latest, self._status_stamp
+        return reported, latest, not reported or (stamp is not None and now - stamp <= self.target_timeout)
 
     def reset(self):
         """Forget the sightings (the follower restarts its state machine)."""
         with self._lock:
             self.sightings.reset()
             self.status_stamps.reset()
+            self._status_stamp = None
 
     def people(self, now):
         """The people seen no more than ``~people_timeout`` before ``now``."""
@@ -160,7 +169,9 @@ class SearchInputs:
         """Add the search's lines to a diagnostic status."""
         stat.add("search map", self._grid_info if self.moving else "moving search off (~moving_search)")
         stat.add("search step", machine.substate or "-")
-        reported, latest = self.sighting()
+        now = rospy.get_time()
+        reported, latest, perceiving = self.sighting(now)
         stat.add("last sighting", "none" if latest is None else
-                 f"({latest[0]:.2f}, {latest[1]:.2f}) {rospy.get_time() - latest[2]:.2f} s ago")
+                 f"({latest[0]:.2f}, {latest[1]:.2f}) {now - latest[2]:.2f} s ago")
         stat.add("sightings from", "target_status seen" if reported else "target_pose (no target_status yet)")
+        stat.add("perception reporting", "yes" if perceiving else "no: the search turns in place only")

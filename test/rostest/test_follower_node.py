@@ -65,7 +65,8 @@ class World:
         self.state = None
         self.follower_status = None
         self.target = None       # (x, y, frame) published at 10 Hz, or None
-        self.seen = None         # with each target_pose a target_status of the same stamp saying this; None: none
+        self.seen = None         # with each target_pose a target_status of the same stamp saying this (without
+        #                          a target: not seen); None: no target_status
         self.tf = tf2_ros.StaticTransformBroadcaster()
         self.tf.sendTransform([static_transform("map", "base_link", *ROBOT),
                                static_transform("map", "odom", ODOM_IN_MAP[0], ODOM_IN_MAP[1], 0)])
@@ -101,11 +102,13 @@ class World:
         return {} if status is None else {kv.key: kv.value for kv in status.values}
 
     def publish_target(self, _event):
-        target = self.target
+        target, stamp = self.target, rospy.Time.now()
         if target is None:
+            if self.seen is not None:           # perception goes on reporting frames without the target
+                self.publish_status(stamp, False)
             return
         msg = PoseStamped()
-        msg.header.stamp = rospy.Time.now()
+        msg.header.stamp = stamp
         msg.header.frame_id = target[2]
         msg.pose.position.x, msg.pose.position.y = target[0], target[1]
         msg.pose.orientation.w = 1.0
@@ -278,6 +281,25 @@ class FollowerNodeTest(unittest.TestCase):
         self.assertGoal(w.goals_since(found)[0], standoff((6.5, 4.0)))
         rospy.loginfo("moving search: goal %s %.2f s after the loss; Follow %.2f s after re-identification",
                       goal[1], goal[0] - lost, time.monotonic() - found)
+
+    def test_7_with_perception_silent_the_search_only_turns_in_place(self):
+        w = self.world
+        wait_until(lambda: w.state == "Follow", 5, "Follow (test_6's end)")
+        w.seen = None                           # perception stops reporting (camera outage): no target_status ...
+        w.target = None                         # ... and no target_pose
+        lost = time.monotonic()
+        wait_until(lambda: w.state == "Search", TARGET_TIMEOUT + 3, "Search after target_timeout")
+        wait_until(lambda: any(self._at_robot(g) for g in w.goals_since(lost)), 3, "a rotation goal")
+        wait_until(lambda: w.values().get("perception reporting", "").startswith("no"), 3, "diagnostics: silent")
+        time.sleep(1.0)
+        for goal in w.goals_since(lost):        # rotations in place, or test_6's stand-off goal re-sent
+            self.assertTrue(self._at_robot(goal) or math.dist(goal[1][:2], standoff((6.5, 4.0))[:2]) < 1e-3,
+                            f"a drive goal {goal[1]} with perception silent")
+        self.assertNotEqual(w.values().get("search step"), "LastSeen")
+
+    @staticmethod
+    def _at_robot(goal):
+        return math.dist(goal[1][:2], ROBOT[:2]) < 1e-3
 
 
 if __name__ == "__main__":

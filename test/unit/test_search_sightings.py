@@ -181,3 +181,38 @@ def test_a_repeated_or_older_sighting_changes_nothing():
     before = (machine.userdata.last_target, machine.userdata.last_seen_time)
     machine.step(Observation(robot_pose=ROBOT, sightings=True, sighting=(9.0, 9.0, 100.5)), 103.0)
     assert (machine.userdata.last_target, machine.userdata.last_seen_time) == before
+
+
+# -- perception silent: the search never drives --------------------------------------------------
+def test_lost_while_perception_is_silent_the_search_only_turns_in_place(caplog):
+    machine = machine_with_map()
+    now = 100.0
+    for i in range(21):
+        now += 0.1
+        machine.step(Observation(target=(2.0 + 0.1 * i, 0.8), target_valid=True, robot_pose=ROBOT,
+                                 gesture="follow" if i == 0 else None, sightings=True,
+                                 sighting=(2.0 + 0.1 * i, 0.8, now)), now)
+    with caplog.at_level("INFO", logger="followme.core.follower.fsm"):
+        actions = machine.step(Observation(robot_pose=ROBOT, sightings=True, sighting=(4.0, 0.8, now),
+                                           perceiving=False), now + 2.0)
+    assert machine.substate == "Sweep"
+    assert not any(isinstance(a, SendGoal) for a in actions)
+    assert "Search/LastSeen -> Lookout on skip: perception silent" in caplog.text
+    assert "Search/Lookout -> Sweep on skip: perception silent" in caplog.text
+
+
+def test_perception_going_silent_during_a_search_goal_cancels_it_and_sweeps(caplog):
+    machine = machine_with_map()
+    walk_and_lose(machine, seen_until=3.0)
+    assert machine.substate == "LastSeen"
+    with caplog.at_level("INFO", logger="followme.core.follower.fsm"):
+        actions = machine.step(Observation(robot_pose=ROBOT, sightings=True, sighting=(3.0, 0.8, 101.1),
+                                           perceiving=False), 103.1)
+    assert actions[0] == interface.CancelGoal() and machine.substate == "Sweep"
+    assert not any(isinstance(a, SendGoal) for a in actions)
+    assert "Search/LastSeen -> Lookout on skip: perception silent" in caplog.text
+
+
+def test_observation_checks_perceiving():
+    with pytest.raises(ValueError, match="perceiving"):
+        Observation(perceiving=None)

@@ -40,9 +40,11 @@ declines on entry and the next row applies in the same step; without a map or wi
     LastSeen  on entry: a free pose near the last    -        -        SendGoal(there, facing the
               seen spot, d_safe from people                            prediction)
     LastSeen  declined (no map / pose / last seen,   skip     Lookout  -
-              already there, nothing free)
+              already there, nothing free,
+              perception silent)
     LastSeen  robot within tolerance of the goal     arrived  Lookout  -
-    LastSeen  goal timeout or search time used up    skip     Lookout  CancelGoal
+    LastSeen  goal timeout, search time used up or   skip     Lookout  CancelGoal
+              perception silent (no target_status)
     LastSeen  a person within d_safe of the goal     -        -        SendGoal(re-planned goal)
               (no other goal: skip)                                    (or CancelGoal, skip)
     Lookout   on entry: the nearest pose with line   -        -        SendGoal(there, facing the

@@ -33,7 +33,9 @@ class Observation:
     arrives): then only ``sighting``, the latest ``(x, y, stamp)`` at which the target was
     re-identified (:mod:`followme.core.follower.sightings`; None: none yet), feeds the last seen
     spot and the motion prediction, never the filter's extrapolation after it. Without
-    (``sightings`` False), every alpha position does.
+    (``sightings`` False), every alpha position does. ``perceiving``: perception reports frames
+    (a fresh ``target_status``); False while it is silent (camera outage, node down): the search
+    then never drives (its moving steps decline or give their goal up), it only turns in place.
     """
 
     target: Optional[Tuple[float, float]] = None
@@ -44,6 +46,7 @@ class Observation:
     people: Tuple[Tuple[float, float], ...] = ()
     sightings: bool = False
     sighting: Optional[Tuple[float, float, float]] = None
+    perceiving: bool = True
 
     def __post_init__(self):
         if self.gesture is not None and self.gesture not in GESTURES:
@@ -56,8 +59,9 @@ class Observation:
             check_number("target_stamp", self.target_stamp)
         for person in self.people:
             check_point("people (x, y)", person, 2)
-        if not isinstance(self.sightings, bool):
-            raise ValueError(f"sightings must be a bool, got {self.sightings!r}")
+        for name in ("sightings", "perceiving"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
         if self.sighting is not None:
             check_point("sighting (x, y, stamp)", self.sighting, 3)
 

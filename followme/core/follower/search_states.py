@@ -21,6 +21,7 @@ from followme.core.follower.prediction import MotionPrediction
 
 LOG = logging.getLogger("followme.core.follower.fsm")
 ANGLE_TOLERANCE = 0.05     # rad: a look turn smaller than this is not sent
+SILENT = "perception silent (no fresh target_status): no drive on stale data"
 
 
 @dataclass
@@ -65,6 +66,8 @@ class GoTo(State):
             return "no map"
         if observation.robot_pose is None:
             return "no robot pose"
+        if not observation.perceiving:
+            return SILENT
         if now - self.context.start_time >= config.search_max_time:
             return "search time used up"
         return None
@@ -91,6 +94,8 @@ class GoTo(State):
             return Outcome("skip", f"{self.what} not reached in {config.search_goal_timeout:.1f} s"), [CancelGoal()]
         if now - self.context.start_time >= config.search_max_time:
             return Outcome("skip", "search time used up"), [CancelGoal()]
+        if not observation.perceiving:
+            return Outcome("skip", SILENT), [CancelGoal()]
         if not search.clear_of_people(self.goal[:2], observation.people, config.d_safe):
             goal, reason = (self.plan(userdata, observation, now) if observation.robot_pose is not None
                             else (None, "no robot pose"))
