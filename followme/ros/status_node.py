@@ -16,7 +16,7 @@ Subscribed:
     gesture (std_msgs/String): the last command
     camera/color/camera_info (sensor_msgs/CameraInfo): the field of view
     /diagnostics (diagnostic_msgs/DiagnosticArray): statuses named "<namespace>/..." (its own)
-    /rosout_agg (rosgraph_msgs/Log): perception_node's calibration progress lines
+    /rosout (rosgraph_msgs/Log): perception_node's calibration progress lines (straight from the node)
 Published (every ~period and on a state change):
     status (std_msgs/String, latched): the text (FSM state, identity, calibration, gesture, missing)
     status_text (visualization_msgs/Marker, ~base_frame): the same text beside the robot (at the
@@ -97,7 +97,7 @@ class StatusNode:
                          queue_size=1)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self._guard("diagnostics", self.on_diagnostics),
                          queue_size=20)
-        rospy.Subscriber("/rosout_agg", Log, self._guard("rosout", self.on_log), queue_size=50)
+        rospy.Subscriber("/rosout", Log, self._guard("rosout", self.on_log), queue_size=50)   # not _agg: no rosout node needed
         self.pub_footprint.publish(self.footprint_marker())
         self._timer = threading.Thread(target=self._loop, daemon=True)   # wall time: a held clock is visible
         self._timer.start()
