@@ -12,6 +12,9 @@ one-to-one (Hungarian, on distance) within ``MATCH_DISTANCE`` m. Scores:
 * ``tracks_per_scan``: confirmed tracks per scan (the number to look at without gt);
 * ``hz``: scans per second of the detector + tracker alone (bag reading excluded).
 
+``--static-time S`` leaves out confirmed tracks that stood still (within 0.3 m) from their start for at least
+S s (laser_node's static filter, :class:`~followme.core.laser.static_filter.StaticTracks`).
+
 ``--gt-merge D`` first merges the gt positions of one message closer than D m into their mean (leg
 labels -> one position per person).
 """
@@ -28,6 +31,7 @@ from scipy.sparse.csgraph import connected_components
 
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.detector import DetectorParams, LegDetector
+from followme.core.laser.static_filter import StaticTracks
 from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker
 from followme.package_data import share_path
 from followme.tools.laser.bags import read_scans
@@ -57,18 +61,21 @@ def stamps_of(scans, bag_times: np.ndarray) -> np.ndarray:
 
 def evaluate(path: str, scan_topic: str, gt_topic: str = None, model: str = DEFAULT_MODEL,
              gt_merge: float = 0.0, gt_complete: bool = False, detector_params: DetectorParams = None,
-             tracker: LaserPeopleTracker = None) -> dict:
+             tracker: LaserPeopleTracker = None, static_time: float = 0.0) -> dict:
     """The scores of the module doc for one bag."""
     data = read_scans(path, scan_topic, gt_topic)
     people = LaserPeople(LegDetector(LegClassifier.load(model), detector_params), tracker)
     stamps = stamps_of(data.scans, data.bag_times)
     tracks: List[np.ndarray] = []
+    static = StaticTracks(static_time) if static_time > 0 else None
     started = time.perf_counter()
     for scan, stamp in zip(data.scans, stamps):
         if scan.stamp != stamp:
             scan = type(scan)(scan.ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max,
                               float(stamp), scan.frame_id)
-        confirmed = [t.position for t in people.update(scan) if t.confirmed]
+        live = people.update(scan)
+        still = static.update(live, float(stamp)) if static is not None else {}
+        confirmed = [t.position for t in live if t.confirmed and not still.get(t.track_id)]
         tracks.append(np.array(confirmed).reshape(-1, 2))
     elapsed = time.perf_counter() - started
     gt_count = matched = 0
@@ -114,10 +121,12 @@ def main(argv=None) -> int:
                         help="merge gt positions of one message closer than D m (leg labels -> people)")
     parser.add_argument("--gt-complete", action="store_true", help="the gt covers everyone: count false tracks")
     parser.add_argument("--leg-threshold", type=float, default=DetectorParams().leg_threshold)
+    parser.add_argument("--static-time", type=float, default=0.0, metavar="S",
+                        help="leave out tracks standing still from their start for S s (0: keep all)")
     args = parser.parse_args(argv)
     try:
         result = evaluate(args.bag, args.scan_topic, args.gt_topic, args.model, args.gt_merge, args.gt_complete,
-                          DetectorParams(leg_threshold=args.leg_threshold))
+                          DetectorParams(leg_threshold=args.leg_threshold), static_time=args.static_time)
     except (OSError, ValueError) as exc:
         print(f"evaluate_leg_tracking: {exc}", file=sys.stderr)
         return 2
