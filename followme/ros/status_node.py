@@ -97,7 +97,8 @@ class StatusNode:
                          queue_size=1)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self._guard("diagnostics", self.on_diagnostics),
                          queue_size=20)
-        rospy.Subscriber("/rosout", Log, self._guard("rosout", self.on_log), queue_size=50)   # not _agg: no rosout node needed
+        # /rosout, not /rosout_agg: the nodes' own lines, with or without a rosout node
+        rospy.Subscriber("/rosout", Log, self._guard("rosout", self.on_log), queue_size=50)
         self.pub_footprint.publish(self.footprint_marker())
         self._timer = threading.Thread(target=self._loop, daemon=True)   # wall time: a held clock is visible
         self._timer.start()
