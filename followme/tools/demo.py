@@ -40,6 +40,9 @@ PACKAGE_DIR = package_root()
 SCENARIOS = ("follow_l", "distractors")
 PROGRESS = re.compile(r"(scenario_(?:monitor|director): .*)|(sim_node: lock-step: .*)|(\[(?:FATAL|ERROR)\].*)")
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
+# rviz under Mesa (Xvfb) reports a harmless shader-link warning at start ("active samplers with a
+# different type refer to the same texture image unit"): kept in the log, not echoed as an error
+HARMLESS = re.compile(r"rviz/glsl\d+/")
 FALSE_FOLLOW_BUDGET_S = 1.0
 SLOWEST_FACTOR = 0.2     # a run gets duration / this + START_S of wall time before it is stopped
 START_S = 120.0
@@ -118,7 +121,7 @@ def run_scenario(name, folder, args, display=None):
         for line in process.stdout:
             log.write(line)
             match = PROGRESS.search(ANSI.sub("", line))
-            if match:
+            if match and not HARMLESS.search(line):
                 print("   " + match.group(0).strip(), flush=True)
             if shot is not None and rviz_screenshot.wanted(ANSI.sub("", line)):
                 take_screenshot(display, shot)

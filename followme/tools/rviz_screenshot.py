@@ -4,7 +4,7 @@
 Debian's ``xvfb`` package, installed by ``make setup`` with ``rviz``) and grabs the screen once, at
 a chosen moment of the scenario (:func:`wanted`: the first monitor progress line past
 :data:`SHOT_FRACTION` of the scenario while following, else the first past
-:data:`LATE_FRACTION`). The grab is Pillow's ``ImageGrab.grab(xdisplay=...)`` (its X11 support
+:data:`LATE_FRACTION`; :data:`SHOT_TIMES` for scenarios whose point is elsewhere). The grab is Pillow's ``ImageGrab.grab(xdisplay=...)`` (its X11 support
 comes with the pip wheel). Without Xvfb or rviz the demo runs as before and says the screenshot
 was skipped; it never fails because of a display.
 """
@@ -20,7 +20,9 @@ SCREEN = (1600, 1000)
 SHOT_FRACTION = 0.5     # of the scenario's duration: the earliest moment for the screenshot
 LATE_FRACTION = 0.8     # ... taken then whatever the state
 MIN_CONTENT = 0.05      # least fraction of the 3D view's pixels that are not its background
-PROGRESS = re.compile(r"scenario_monitor: \[[^\]]+\] t\s+([\d.]+) / ([\d.]+) s\s+(\S+)")
+PROGRESS = re.compile(r"scenario_monitor: \[([^\]]+)\] t\s+([\d.]+) / ([\d.]+) s\s+(\S+)")
+#: scenario -> simulated s of its screenshot, where the default moment misses what it is about
+SHOT_TIMES = {"distractors": 30.0}   # the crosser passes near the target, the lookalike in view
 
 
 def unavailable() -> str:
@@ -34,7 +36,9 @@ def wanted(line: str) -> bool:
     match = PROGRESS.search(line)
     if not match:
         return False
-    t, duration, state = float(match.group(1)), float(match.group(2)), match.group(3)
+    name, t, duration, state = match.group(1), float(match.group(2)), float(match.group(3)), match.group(4)
+    if name in SHOT_TIMES:
+        return t >= SHOT_TIMES[name]
     return t >= LATE_FRACTION * duration or (t >= SHOT_FRACTION * duration and state == "Follow")
 
 

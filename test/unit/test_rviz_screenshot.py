@@ -14,6 +14,9 @@ def test_the_moment_is_following_past_half_or_late():
     assert not rviz_screenshot.wanted(line.replace("t  25.0", "t  20.0"))
     assert rviz_screenshot.wanted(line.replace("t  25.0", "t  40.0").replace("Follow", "Search"))
     assert not rviz_screenshot.wanted("scenario_director: t 25.00 s: follow")
+    crossing = "scenario_monitor: [distractors] t  25.0 / 50 s  Follow robot-target 2.2 m  collisions 0"
+    assert not rviz_screenshot.wanted(crossing)                        # its moment: the crosser, at 30 s
+    assert rviz_screenshot.wanted(crossing.replace("t  25.0", "t  30.0"))
 
 
 def test_content_fraction():
