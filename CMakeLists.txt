@@ -23,6 +23,7 @@ generate_dynamic_reconfigure_options(
   cfg/Perception.cfg
   cfg/Follower.cfg
   cfg/Gestures.cfg
+  cfg/Laser.cfg
 )
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs dynamic_reconfigure)

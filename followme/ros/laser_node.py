@@ -42,21 +42,27 @@ Published:
     /diagnostics (diagnostic_msgs/DiagnosticArray): "followme: laser" with scans processed and
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
+Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, fusion_gate, ambiguity_radius, max_hold,
+    camera_timeout, view_timeout, camera_weight, camera_fov, applied from the next scan.
 """
 import math
 import threading
 import time
 from collections import OrderedDict
 
+import dataclasses
+
 import diagnostic_updater
 import numpy as np
 import rospy
 import tf2_ros
+from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import PoseArray, PoseStamped
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import MarkerArray
 
+from followme.cfg import LaserConfig
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.detector import DetectorParams, LegDetector
 from followme.core.laser.fusion import FusionParams, TargetFusion, in_camera_view
@@ -158,9 +164,30 @@ class LaserNode:
         if p["fusion"]:
             rospy.Subscriber("target_pose", PoseStamped, self.on_target_pose, queue_size=10)
             rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=10)
+        self.good_config = None
+        self.reconfigure = ReconfigureServer(LaserConfig, self.on_reconfigure)
         rospy.Subscriber("scan", LaserScan, self.on_scan, queue_size=1, buff_size=2 ** 20)
         rospy.loginfo("laser: model %s, %s, fusion %s", model, "map filter on " + p["map_topic"] if p["map_topic"]
                       else "no map filter", "on" if p["fusion"] else "off")
+
+    def on_reconfigure(self, config, _level):
+        """dynamic_reconfigure: the leg threshold and the fusion's parameters, from the next scan."""
+        try:
+            if not config.camera_fov > 0:
+                raise ValueError(f"camera_fov must be > 0, got {config.camera_fov!r}")
+            detector = dataclasses.replace(self.detector.params, leg_threshold=config.leg_threshold)
+            fusion = dataclasses.replace(
+                self.fusion.params, gate=config.fusion_gate, ambiguity_radius=config.ambiguity_radius,
+                max_hold=config.max_hold, camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
+                camera_weight=config.camera_weight)
+        except ValueError as exc:        # a 0 where the value must be > 0: keep the last good values
+            rospy.logwarn("laser: reconfigure refused: %s", exc)
+            return self.good_config
+        with self.lock:
+            self.detector.params, self.fusion.params = detector, fusion
+            self.params = dict(self.params, leg_threshold=config.leg_threshold, camera_fov=config.camera_fov)
+        self.good_config = config
+        return config
 
     # -- inputs ----------------------------------------------------------------------------------
     def on_map(self, msg):
@@ -261,8 +288,8 @@ class LaserNode:
             static = self.static.update(tracks, scan.stamp)
             target = None
             if p["fusion"]:
-                target = self.fusion.update(tracks, scan.stamp, in_camera_view(robot, p["camera_fov"],
-                                                                               p["camera_range"]))
+                fov = self.params["camera_fov"]
+                target = self.fusion.update(tracks, scan.stamp, in_camera_view(robot, fov, p["camera_range"]))
             publish = target is not None and scan.stamp > self.last_published
             if publish:
                 self.last_published = scan.stamp
