@@ -45,12 +45,11 @@ Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
 Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, fusion_gate, ambiguity_radius, max_hold,
     camera_timeout, view_timeout, camera_weight, camera_fov, applied from the next scan.
 """
+import dataclasses
 import math
 import threading
 import time
 from collections import OrderedDict
-
-import dataclasses
 
 import diagnostic_updater
 import numpy as np
