@@ -24,10 +24,11 @@
   <arg name="calibrate_at" default="0.5" doc="s: the director's calibrate call; the simulator's clock holds
        there until the director announces it sent the call (the same first calibration frame every run)"/>
   <arg name="calibration_plot" default="false" doc="write the calibration plot PNG next to the profile"/>
-  <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d: noise-free renders make consecutive
-       calibration frames near duplicates, so sigma_d underestimates new views (paper k = 2 on a camera)"/>
   <arg name="adapt" default="" doc="perception ~adapt (true / false: online adaptation of the target
        model, issue 8); empty = config/perception.yaml's value"/>
+  <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d. Renders are noise-free: consecutive
+       calibration frames are near duplicates, so sigma_d underestimates new views, and a target re-found at
+       range after a loss has d ~1.8 lambda at the shipped k = 2 (faults, lost_found: measured); the robot ships k = 2"/>
   <arg name="identity" default="" doc="perception ~identity (paper / track); empty = config/perception.yaml's value"/>
   <arg name="moving_search" default="" doc="follower ~moving_search (true / false); empty = config/follower.yaml's value"/>
   <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
@@ -61,8 +62,8 @@
       <param name="extractor" value="mobilenetv2_imagenet"/>
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
       <param name="calibration_plot" value="$(arg calibration_plot)"/>
-      <param name="threshold_k" value="$(arg threshold_k)"/>
       <param unless="$(eval arg('adapt') == '')" name="adapt" value="$(arg adapt)"/>
+      <param name="threshold_k" value="$(arg threshold_k)"/>
       <param unless="$(eval arg('identity') == '')" name="identity" value="$(arg identity)"/>
     </node>
 

@@ -149,8 +149,7 @@ class PerceptionNode:
                                   measurement_noise=p["measurement_noise"], dims=3, adapt=p["adapt"],
                                   adapt_params=p["adapt_params"],
                                   calibration_max_distance=p["calibration_max_distance"],
-                                  identity=p["identity"], tracker_params=perception_status.tracker_params(p),
-                                  identity_params=perception_status.identity_params(p))
+                                  identity=p["identity"], **perception_status.track_identity_kwargs(p))
         self.bridge = CvBridge()
         self.stats = FrameStats()
         self.frame_ready = threading.Condition()

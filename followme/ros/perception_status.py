@@ -16,10 +16,9 @@ from followme.ros.params import Param
 NAN = float("nan")
 
 IDENTITY_PARAMETERS = (
-    Param("identity", "paper", str, choices=("paper", "track"),
-          doc="paper: the per-frame rule (least d <= lambda); track (opt-in until a re-entering target is "
-              "re-confirmed in the lost_found / faults scenarios): the target is a confirmed track, kept "
-              "through d > lambda while unambiguous, held where people cross"),
+    Param("identity", "track", str, choices=("paper", "track"),
+          doc="track: the target is a confirmed track, kept through d > lambda while unambiguous, held "
+              "where people cross; paper: the per-frame rule (least d <= lambda)"),
     Param("confirm_evidence", 5.0, low=0.1, high=100.0,
           doc="evidence a track needs to become the target (full votes: frames with d at least "
               "~agree_margin under lambda; <= identity_window); live"),
@@ -50,6 +49,11 @@ def tracker_params(p):
     """The PeopleTracker's parameters from the node's."""
     return {"position_gate": p["track_gate"], "min_iou": p["track_min_iou"], "min_hits": p["track_min_hits"],
             "max_age": p["track_max_age"]}
+
+
+def track_identity_kwargs(p):
+    """TargetState's tracker_params / identity_params from the node's (ValueError when they disagree)."""
+    return {"tracker_params": tracker_params(p), "identity_params": identity_params(p)}
 
 
 def identity_params(p):

@@ -1,7 +1,8 @@
 """``scripts/evaluate_following``: the whole identity chain on a recording, RGB only, scored per frame.
 
 Segmenter -> people tracker (association by image box: no depth) -> Re-ID where the identity asks
-for it -> track-level target identity (:mod:`followme.core.tracking`), after a calibration on the
+for it -> track-level target identity -- the product's own
+:class:`~followme.core.target.tracked.TrackedIdentity`, as perception_node runs it --, after a calibration on the
 first ``--calibration-frames`` frames, each frame's calibration sample being the detection that
 best overlaps the labelled target box (IoU >= 0.3). ``--rule paper`` scores the paper's per-frame
 rule instead (every person's feature every frame, the least d <= lambda is the target); ``--rule
@@ -34,9 +35,9 @@ from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.reid.base import masked_crop
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.target.model import TargetModel, minimum_samples
+from followme.core.target.tracked import TrackedIdentity
 from followme.core.tracking.boxes import iou_matrix
-from followme.core.tracking.identity import TRACKING, IdentityParams, TargetIdentity
-from followme.core.tracking.tracker import PeopleTracker, PersonDetection, TrackerParams
+from followme.core.tracking.identity import TRACKING
 from followme.tools.cli_args import key_value
 
 log = logging.getLogger(__name__)
@@ -162,17 +163,25 @@ def summarise(scores: List[FrameScore], fps: float, seconds: float) -> Dict[str,
             "hz": round(len(scores) / seconds, 2) if seconds > 0 else None}
 
 
+class _Person:
+    """One detection as TrackedIdentity sees a person: its instance, no depth, its feature once computed."""
+
+    def __init__(self, instance):
+        self.instance = instance
+        self.centroid_camera = None
+        self.feature: Optional[np.ndarray] = None
+
+
 class Evaluation:
     """Runs the chain frame by frame (see the module docstring); :meth:`run` returns the scores."""
 
     def __init__(self, segmenter, extractor, fps: float, calibration_frames: int, threshold_k: float = 2.0,
-                 rules=("track",), tracker_params: Optional[TrackerParams] = None,
-                 identity_params: Optional[IdentityParams] = None):
+                 rules=("track",), tracker_params: Optional[dict] = None,
+                 identity_params: Optional[dict] = None):
         self.segmenter, self.extractor = segmenter, extractor
         self.fps, self.calibration_frames, self.threshold_k = float(fps), int(calibration_frames), float(threshold_k)
         self.rules = tuple(rules)
-        self.tracker = PeopleTracker(tracker_params)
-        self.identity = TargetIdentity(identity_params)
+        self.tracked = TrackedIdentity(tracker_params, identity_params)
         self.model: Optional[TargetModel] = None
         self.calibration_used = 0
         self.scores: Dict[str, List[FrameScore]] = {rule: [] for rule in self.rules}
@@ -185,7 +194,8 @@ class Evaluation:
                 self._calibrate(samples)
             start = time.perf_counter()
             instances = self.segmenter.segment(rgb) if ids is None else self.segmenter.segment(rgb, instance_ids=ids)
-            tracks = self.tracker.update([PersonDetection(p.box) for p in instances], index / self.fps)
+            persons = [_Person(p) for p in instances]
+            wanted = self.tracked.plan(persons, [None] * len(persons), index / self.fps)
             shared = time.perf_counter() - start
             if index < self.calibration_frames:
                 feature = self._calibration_sample(rgb, instances, labels.get(index))
@@ -194,7 +204,7 @@ class Evaluation:
                 continue
             if index not in labels:
                 continue
-            self._score(index, rgb, instances, tracks, labels[index], shared)
+            self._score(index, rgb, persons, wanted, labels[index], shared)
         if self.model is None:
             self._calibrate(samples)
 
@@ -222,25 +232,25 @@ class Evaluation:
         feats = self.extractor.extract([masked_crop(rgb, instances[i].mask, instances[i].box) for i in indices])
         return dict(zip(indices, feats))
 
-    def _score(self, index, rgb, instances, tracks, label, shared) -> None:
+    def _score(self, index, rgb, persons, wanted, label, shared) -> None:
+        instances = [p.instance for p in persons]
         features: Dict[int, np.ndarray] = {}
         shared_reid = 0.0
-        track_of = {t.detection: t.track_id for t in tracks if t.matched}
+        track_of = {t.detection: t.track_id for t in self.tracked.frame.tracks if t.matched}
         if "track" in self.rules:
             start = time.perf_counter()
-            wanted = self.identity.reid_requests(tracks)
-            by_track = {t.track_id: t.detection for t in tracks if t.track_id in wanted}
-            extract_start = time.perf_counter()
-            features.update(self._features(rgb, instances, sorted(by_track.values())))
-            shared_reid = time.perf_counter() - extract_start   # the paper rule needs these features too
-            distances = {tid: float(self.model.distance(features[det])[0]) for tid, det in by_track.items()}
-            result = self.identity.update(tracks, distances, self.model.threshold, index / self.fps)
+            features.update(self._features(rgb, instances, sorted(wanted)))
+            shared_reid = time.perf_counter() - start   # the paper rule needs these features too
+            for i, feature in features.items():
+                persons[i].feature = feature
+            self.tracked.decide(persons, self.model, index / self.fps)
+            result = self.tracked.last
             self.seconds["track"] += shared + time.perf_counter() - start
             box = instances[result.detection].box if result.state == TRACKING else None
             outcome, overlap = judge(label, box)
             self.scores["track"].append(FrameScore(index, label is not None, outcome, result.track_id if box else None,
                                                    box, overlap, result.ratio, result.state, result.confidence,
-                                                   len(by_track)))
+                                                   len(wanted)))
         if "paper" in self.rules:
             start = time.perf_counter()
             rest = [i for i in range(len(instances)) if i not in features]
@@ -334,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--extractor-param", type=key_value, action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--threshold-k", type=float, default=2.0, help="lambda = mu_d + k sigma_d (default 2)")
     parser.add_argument("--tracker-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
-                        help="a followme.core.tracking.tracker.TrackerParams field")
+                        help="a followme.core.tracking.tracker.TrackerParams field (a bad one is an error)")
     parser.add_argument("--identity-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                         help="a followme.core.tracking.identity.IdentityParams field")
     return parser
@@ -356,7 +366,7 @@ def main(argv=None) -> int:
         evaluation = Evaluation(make_segmenter(args.segmenter, **dict(args.segmenter_param)),
                                 make_extractor(args.extractor, **dict(args.extractor_param)), fps,
                                 args.calibration_frames, args.threshold_k, rules,
-                                TrackerParams(**dict(args.tracker_param)), IdentityParams(**dict(args.identity_param)))
+                                dict(args.tracker_param), dict(args.identity_param))
         evaluation.run(read_frames(args.video, args.instances), labels)
     except (ValueError, OSError, TypeError) as exc:
         print(f"evaluate_following: {exc}", file=sys.stderr)

@@ -123,3 +123,17 @@ def test_the_paper_mode_gives_no_identity_and_asks_for_everybody():
     persons = [Person(3.0, 0.5, TARGET_MU).observe(RNG), Person(4.0, -1.5, OTHER_MU).observe(RNG)]
     assert state.plan(persons, [None, None], 0.0) == [0, 1]
     assert state.tracked is None
+
+
+
+def test_a_frame_with_nobody_is_a_miss_of_the_target_not_a_stale_tracking_state():
+    state = calibrated_state()
+    rng = np.random.default_rng(4)
+    target = Person(3.0, 0.5, TARGET_MU)
+    for k in range(20):
+        _, update = run_frame(state, [target], 0.1 * k, rng)
+    assert update.identity.state == TRACKING
+    _, update = run_frame(state, [], 2.0, rng)             # nobody in view (left, camera covered)
+    assert update.identity.state == HELD and not update.measured
+    states = [run_frame(state, [], 2.1 + 0.1 * k, rng)[1].identity.state for k in range(30)]
+    assert TRACKING not in states and states[-1] != HELD   # the track ended: the target is dropped

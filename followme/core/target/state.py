@@ -268,7 +268,7 @@ class TargetState:
                 tracked.plan(persons, positions, stamp)         # step() without plan(): track here
             if calibrating:
                 self._collect(persons)
-            elif self.model is not None and persons and tracked is not None:
+            elif self.model is not None and tracked is not None:     # also with nobody: the target is missed
                 identification = self._decide_tracked(persons, positions, stamp)
             elif self.model is not None and persons:
                 identification = self._decide(np.stack([p.feature for p in persons]), positions, stamp)
@@ -291,7 +291,7 @@ class TargetState:
     def _decide_tracked(self, persons, positions, stamp: float) -> Identification:
         """The track-level decision; with ``adapt`` the adapter scores (and learns from) every person first."""
         distances = None
-        if self._adapter is not None and all(p.feature is not None for p in persons):
+        if self._adapter is not None and persons and all(p.feature is not None for p in persons):
             distances = self._decide(np.stack([p.feature for p in persons]), positions, stamp).distances
         return self._tracked.decide(persons, self.model, stamp, distances)
 

@@ -60,7 +60,7 @@ class TrackedIdentity:
 
     def stop_calibration(self) -> Optional[CalibrationTrack]:
         calibration, self.calibration = self.calibration, None
-        self.identity.reset()
+        self.reset()
         return calibration
 
     def reset(self) -> None:
