@@ -110,5 +110,6 @@
     <remap from="/map" to="/followme/map"/>
     <remap from="/move_base/current_goal" to="/followme/move_base/current_goal"/>
     <remap from="/move_base/NavfnROS/plan" to="/followme/move_base/NavfnROS/plan"/>
+    <remap from="/scan" to="/followme/scan"/>
   </node>
 </launch>
