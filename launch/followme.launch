@@ -91,5 +91,6 @@
         args="-d $(find followme)/config/followme.rviz">
     <remap from="/move_base/current_goal" to="$(arg move_base)/current_goal"/>
     <remap from="/move_base/NavfnROS/plan" to="$(arg move_base)/NavfnROS/plan"/>
+    <remap unless="$(eval arg('scan') == '')" from="/scan" to="$(arg scan)"/>
   </node>
 </launch>
