@@ -5,6 +5,7 @@ extrapolation); only the poses of frames whose target_status says ``seen`` are s
 they feed the follower's last seen spot and the motion prediction. The map is the L corridor of
 test_search_prediction (the moving search's LastSeen goal is the last seen spot, facing on).
 """
+import dataclasses
 import math
 
 import pytest
@@ -216,3 +217,20 @@ def test_perception_going_silent_during_a_search_goal_cancels_it_and_sweeps(capl
 def test_observation_checks_perceiving():
     with pytest.raises(ValueError, match="perceiving"):
         Observation(perceiving=None)
+
+
+def test_the_in_place_sweep_turns_toward_the_last_estimate_not_the_last_sighting():
+    # lost_found: the last sighting lies a little right of the robot's heading, perception's
+    # extrapolation (the target walking on) to the left: the paper's search turns left, toward it
+    machine = fsm.FollowerStateMachine(dataclasses.replace(CONFIG, moving_search=False))
+    now, robot = 100.0, (0.0, 0.0, 0.0)
+    for i in range(11):
+        now += 0.1
+        seen = (3.0, -0.5 + 0.1 * i, now) if i <= 2 else None   # sighted at (3, -0.3), then extrapolated
+        machine.step(Observation(target=(3.0, -0.5 + 0.1 * i), target_valid=True, robot_pose=robot,
+                                 gesture="follow" if i == 0 else None, sightings=True,
+                                 sighting=seen or (3.0, -0.3, 100.3)), now)
+    actions = machine.step(Observation(robot_pose=robot, sightings=True, sighting=(3.0, -0.3, 100.3)), now + 2.0)
+    assert machine.userdata.last_target == (3.0, -0.3) and machine.userdata.last_estimate == (3.0, 0.5)
+    rotation = [a for a in actions if isinstance(a, interface.Rotate)][0]
+    assert rotation.angle > 0

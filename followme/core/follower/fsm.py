@@ -55,7 +55,8 @@ declines on entry and the next row applies in the same step; without a map or wi
     Look      on entry                               -        -        Rotate(to the prediction)
     Look      look time (+ the turn's time) passed   done     Sweep    -
     Sweep     on entry                               -        -        Rotate(first step toward the
-                                                                       prediction / last bearing)
+                                                                       prediction (moving search) /
+                                                                       the last estimate's bearing)
     Sweep     step period elapsed, steps left        -        -        Rotate(next step)
     Sweep     step period elapsed, full turn done    done     (Search give_up)  CancelGoal, Stop
 
@@ -201,6 +202,8 @@ class FollowerStateMachine(StateMachine):
 
     def step(self, observation: Observation, now: float) -> List[Action]:
         """Run the current state once on ``observation`` at ``now``; returns the actions."""
+        if observation.alpha:
+            self.userdata.last_estimate = (float(observation.target[0]), float(observation.target[1]))
         if observation.sightings:
             if observation.sighting is not None:
                 self._seen(observation.sighting[:2], observation.sighting[2])

@@ -164,10 +164,13 @@ class FollowerConfig:
 @dataclass
 class UserData:
     """Data shared by the states (SMACH's userdata): the config, the last seen target (position
-    and time), the target's motion ``predictor`` and the occupancy ``grid`` (None: no map)."""
+    and time: the last sighting), the last alpha position ``last_estimate`` (perception's filter,
+    extrapolated up to t_exp after the sighting), the target's motion ``predictor`` and the
+    occupancy ``grid`` (None: no map)."""
 
     config: FollowerConfig
     last_target: Optional[Tuple[float, float]] = None
+    last_estimate: Optional[Tuple[float, float]] = None
     last_seen_time: Optional[float] = None
     predictor: TargetPredictor = field(default_factory=TargetPredictor)
     grid: Optional[OccupancyGrid] = None

@@ -188,7 +188,9 @@ class Sweep(State):
         self._start_yaw: Optional[float] = None
 
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
-        robot, focus = observation.robot_pose, userdata.last_target
+        # the in-place search turns toward the last estimate (the paper's last bearing: its motion
+        # carries on in perception's extrapolation), the moving one toward the prediction
+        robot, focus = observation.robot_pose, userdata.last_estimate or userdata.last_target
         if userdata.grid is not None and userdata.config.moving_search:
             prediction = _prediction(userdata, now)
             focus = prediction.position if prediction is not None else focus
