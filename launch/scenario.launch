@@ -36,6 +36,9 @@
   <arg name="abort_goals_at" default="[]" doc="sim: [t, ...] s at which the active goal is aborted"/>
   <arg name="false_follow_tolerance" default="0.75" doc="m, see followme.sim.metrics"/>
   <arg name="output" default="log" doc="node output: screen or log"/>
+  <arg name="laser" default="false" doc="run laser_node on the simulator's scan and give the follower its
+       fused_target_pose (issue 14). Off by default: with it scenario_faults' camera-outage check fails (the
+       laser keeps the target ~view_timeout longer); follow, lost_found, distractors, drift, gestures pass"/>
   <arg name="sim_launch_prefix" default="" doc="sim_node's launch-prefix (profiling: python3 -m cProfile -o FILE)"/>
 
   <include file="$(find followme)/launch/sim.launch">
@@ -81,6 +84,7 @@
       <param name="base_frame" value="base_link"/>
       <param name="map_topic" value="/followme/map"/>
       <param unless="$(eval arg('moving_search') == '')" name="moving_search" value="$(arg moving_search)"/>
+      <remap if="$(arg laser)" from="target_pose" to="fused_target_pose"/>
     </node>
 
     <!-- rviz's status text and debugging markers (followme.ros.status_node); the simulated robot's radius -->
@@ -104,6 +108,12 @@
       <rosparam command="load" file="$(find followme)/config/follower.yaml" ns="follower"/>
     </node>
   </group>
+
+  <include if="$(arg laser)" file="$(find followme)/launch/laser.launch">
+    <arg name="scan" value="scan"/>
+    <arg name="map_topic" value="/followme/map"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="followme_rviz"
         args="-d $(find followme)/config/followme.rviz">
