@@ -11,7 +11,9 @@ associated to a laser track and fused (:class:`followme.core.laser.fusion.Target
 
 * the associated track's position, stamped with the scan, after each scan while the camera has
   confirmed the target within ``~camera_timeout`` s, or while the association is unambiguous
-  after that (out of the camera's view, hidden), up to ``~max_hold`` s;
+  after that (out of the camera's view, hidden), up to ``~max_hold`` s, and not for more than
+  ``~view_timeout`` s where the camera should see it (within ``~camera_fov`` and ``~camera_range``
+  and, with a map, no wall or box between the robot and the track) without confirming it;
 * perception's own ``target_pose``, passed through unchanged, while no track is associated (the
   system then behaves as without a laser).
 
@@ -287,8 +289,7 @@ class LaserNode:
             static = self.static.update(tracks, scan.stamp)
             target = None
             if p["fusion"]:
-                fov = self.params["camera_fov"]
-                target = self.fusion.update(tracks, scan.stamp, in_camera_view(robot, fov, p["camera_range"]))
+                target = self.fusion.update(tracks, scan.stamp, self.in_view(robot))
             publish = target is not None and scan.stamp > self.last_published
             if publish:
                 self.last_published = scan.stamp
@@ -305,6 +306,14 @@ class LaserNode:
         if self.markers_pub.get_num_connections() > 0:
             self.markers_pub.publish(laser_markers(candidates, tracks, static, target, self.frame, ros_stamp))
         self.updater.update()
+
+    def in_view(self, robot):
+        """``in_view(x, y)`` of the fusion: in the camera's fov and range and, with a map, in sight."""
+        in_fov = in_camera_view(robot, self.params["camera_fov"], self.params["camera_range"])
+        mask = self.mask
+        if mask is None:
+            return in_fov
+        return lambda x, y: in_fov(x, y) and mask.line_of_sight(robot[:2], (x, y))
 
     def diagnose(self, stat):
         with self.lock:

@@ -32,3 +32,14 @@ def test_static_tracks():
     assert static.update([track(1, 1.1, 0.0), track(2, 3.0, 0.0)], 3.0) == {1: True, 2: False}    # once moved, never
     assert static.update([track(1, 2.0, 0.0)], 4.0) == {1: False}                                 # 1 walks off
     assert static.update([track(2, 3.0, 0.0)], 5.0) == {2: False}          # a new track 2 (the old one ended)
+
+
+def test_line_of_sight_across_a_wall():
+    grid = np.zeros((40, 60), bool)
+    grid[10:30, 30] = True                   # a wall at x = 0.5, from y = -0.5 to 0.5
+    mask = MapMask(grid, (-1.0, -1.0), 0.05)
+    assert not mask.line_of_sight((0.0, 0.0), (1.5, 0.0))
+    assert mask.line_of_sight((0.0, 0.8), (1.5, 0.8))           # past the wall's end
+    assert mask.line_of_sight((0.0, 0.0), (0.3, 0.0))           # short of it
+    assert mask.line_of_sight((0.0, 0.0), (0.0, 0.0))
+    assert not mask.line_of_sight((-3.0, 0.0), (3.0, 0.0))      # from off the map, through it

@@ -7,7 +7,9 @@ door frames, corners of boxes):
   as a distance field; :meth:`MapMask.near_obstacle` is True for points within ``clearance`` m
   of an occupied cell (and outside the map), so candidates there are dropped before tracking. A
   person leaning on a wall is dropped too: keep ``clearance`` small (default 0.15 m: a leg's
-  centre is at least its radius off the wall).
+  centre is at least its radius off the wall). :meth:`MapMask.line_of_sight` says whether a
+  straight line between two points crosses no occupied cell (laser_node: a held track behind a
+  wall is not "in the camera's view").
 * :class:`StaticTracks`: a confirmed track at least ``duration`` s old that has never been more
   than ``distance`` m from where it was first seen is *static*: published as such, not as a
   person (it stops being static once it moves). A person who stands still from the moment they
@@ -48,6 +50,20 @@ class MapMask:
         near = np.ones(len(points), dtype=bool)
         near[inside] = self.distance[rows[inside], cols[inside]] <= clearance
         return near
+
+
+    def line_of_sight(self, start: Sequence[float], end: Sequence[float]) -> bool:
+        """True when the segment ``start`` -> ``end`` (map points) crosses no occupied cell (sampled
+        every half cell; the end cells themselves are not tested, off the map counts as free)."""
+        (x0, y0), (x1, y1) = (float(start[0]), float(start[1])), (float(end[0]), float(end[1]))
+        steps = int(math.ceil(math.hypot(x1 - x0, y1 - y0) / (self.resolution / 2.0)))
+        if steps < 2:
+            return True
+        f = np.linspace(0.0, 1.0, steps + 1)[1:-1]
+        cols = np.floor((x0 + f * (x1 - x0) - self.origin[0]) / self.resolution).astype(np.int64)
+        rows = np.floor((y0 + f * (y1 - y0) - self.origin[1]) / self.resolution).astype(np.int64)
+        inside = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        return not bool((self.distance[rows[inside], cols[inside]] == 0.0).any())
 
 
 class StaticTracks:
