@@ -148,6 +148,7 @@ class LaserNode:
         self.seen = OrderedDict()        # camera stamp -> True for frames with the target re-identified
         self.last_yaw = 0.0
         self.last_published = -math.inf
+        self.last_source = None
         self.counts = {"scans": 0, "skipped": 0, "fused": 0, "laser": 0, "camera": 0}
         self.tracks, self.target, self.scan_ms = [], None, float("nan")
         self.rejections = InputRejections("laser", WARN_PERIOD)
@@ -297,6 +298,9 @@ class LaserNode:
             self.counts["scans"] += 1
             self.tracks, self.target = tracks, target
             yaw = self.last_yaw
+            change = self.source_change(target, scan.stamp)
+        if change:
+            rospy.loginfo("laser: %s", change)
         if publish:
             track = next(t for t in tracks if t.track_id == target.track_id)
             if math.hypot(*track.velocity) > 0.2:
@@ -306,6 +310,19 @@ class LaserNode:
         if self.markers_pub.get_num_connections() > 0:
             self.markers_pub.publish(laser_markers(candidates, tracks, static, target, self.frame, ros_stamp))
         self.updater.update()
+
+    def source_change(self, target, stamp):
+        """A line for rosout when the fused target's source changed (None: no change)."""
+        now = (target.source, target.track_id) if target is not None else None
+        if now == self.last_source:
+            return None
+        self.last_source = now
+        if target is None:
+            return f"t {stamp:.2f}: target not associated ({self.fusion.released or 'no confirmation yet'})"
+        if target.source == "laser":
+            return (f"t {stamp:.2f}: target L{target.track_id} held by the laser alone (camera "
+                    f"{target.camera_age:.1f} s ago)")
+        return f"t {stamp:.2f}: target L{target.track_id} confirmed by the camera"
 
     def in_view(self, robot):
         """``in_view(x, y)`` of the fusion: in the camera's fov and range and, with a map, in sight."""
