@@ -274,18 +274,51 @@ def test_a_swap_during_a_crossing_is_undone_by_appearance():
     assert states[2] == (TRACKING, 2) and result.detection == 1
 
 
-def test_after_a_crossing_with_a_twin_the_track_continuity_decides():
+def test_a_twin_that_looks_like_the_target_holds_it_until_it_leaves_then_continuity_decides():
     identity = TargetIdentity(agree_margin=0.2)
     a_box, b_box = (100, 100, 180, 300), (400, 100, 480, 300)
     t = 0.0
+    states = []
     for step in range(16):
         apart = step < 6 or step >= 10
         pa, pb = ((3, 1), (3, -1)) if apart else ((3, 0.2), (3, -0.2))
         twin = 3.0 if step < 6 else 0.85          # the twin came from behind, then turned
         result = identity.update([track(1, a_box, pa, 0, t), track(2, b_box, pb, 1, t)],
                                  {1: 0.8, 2: twin}, 1.0, t)
+        states.append(result.state)
+        t += 0.1
+    assert states[5] == TRACKING                  # confirmed on its own appearance first
+    assert result.state == HELD and result.track_id == 1 and result.detection is None   # ambiguous: no guess
+    for _ in range(4):                            # the twin walked out of view
+        result = identity.update([track(1, a_box, (3, 1), 0, t)], {1: 0.8}, 1.0, t)
         t += 0.1
     assert result.state == TRACKING and result.track_id == 1
+
+
+def test_a_rival_anywhere_in_view_that_looks_as_much_like_the_target_holds_it():
+    identity = TargetIdentity(agree_margin=0.2)
+    a_box, b_box = (100, 100, 180, 300), (400, 100, 480, 300)
+    t = 0.0
+    for _ in range(8):                            # the target alone, confirmed
+        result = identity.update([track(1, a_box, (3, 1), 0, t)], {1: 0.7}, 1.0, t)
+        t += 0.1
+    assert result.state == TRACKING
+    states = []
+    for _ in range(12):                           # far from it, someone who looks as much like it
+        result = identity.update([track(1, a_box, (3, 1), 0, t), track(2, b_box, (3, -2), 1, t)],
+                                 {1: 0.7, 2: 0.65}, 1.0, t)
+        states.append(result.state)
+        t += 0.1
+    assert states[0] == TRACKING and states[-1] == HELD   # held once the rival's evidence is complete
+    identity = TargetIdentity(agree_margin=0.2)
+    for _ in range(8):
+        identity.update([track(1, a_box, (3, 1), 0, t)], {1: 0.5}, 1.0, t)
+        t += 0.1
+    for _ in range(12):                           # a weaker look-alike (d clearly higher): no hold
+        result = identity.update([track(1, a_box, (3, 1), 0, t), track(2, b_box, (3, -2), 1, t)],
+                                 {1: 0.5, 2: 0.75}, 1.0, t)
+        assert result.state == TRACKING
+        t += 0.1
 
 
 def test_a_target_whose_appearance_is_gone_after_a_crossing_is_dropped():

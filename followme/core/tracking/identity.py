@@ -26,7 +26,10 @@ States (:data:`STATES`):
   however its d drifts (at range, from behind): the tracker's gated association carries identity.
 * ``held``: the target track exists but gives no trusted measurement this frame: it was missed
   (occluded, not detected), or another person is *close*: within ``ambiguity_radius`` m in the map
-  when both are localised, or covering more than ``max_overlap`` of its box. Prediction only, no
+  when both are localised, or covering more than ``max_overlap`` of its box, or a *rival* is in
+  view anywhere: another confirmed track whose evidence would confirm it as the target on its own
+  and whose median d / lambda is not ``switch_margin`` above the target track's (a twin, or the
+  real target coming back while a look-alike was taken for it). Prediction only, no
   new measurement. After a closeness (a crossing, an occlusion) or a miss longer than
   ``rejudge_after_miss`` s, identity is re-judged from appearance once the target is clear again,
   on ``rejudge_votes`` clean frames of the target track and of every track that was close to it:
@@ -268,7 +271,11 @@ class TargetIdentity:
             self._rejudge = True
         if missed and stamp - track.last_seen > p.rejudge_after_miss:
             self._rejudge = True
-        if close or missed:
+        rivals = self._rivals(live)
+        if rivals:
+            self._involved |= set(rivals)
+            self._rejudge = True
+        if close or missed or rivals:
             return self._hold(live, ratios, stamp)
         if self._rejudge:
             target_ev = self._evidence.get(self.target)
@@ -296,6 +303,22 @@ class TargetIdentity:
         if ev is not None and ev.ratios and not self._rejudge:
             self._reference = ev.median
         return self._result(TRACKING, self.target, track.detection, ratios)
+
+    def _rivals(self, live: Dict[int, Track]) -> List[int]:
+        """Other confirmed tracks that would be confirmed as the target themselves (evidence >=
+        ``confirm_evidence``) and that the target track does not clearly out-look (its median d /
+        lambda is not ``switch_margin`` below theirs): the target is ambiguous anywhere in view."""
+        p = self.params
+        own = self._evidence.get(self.target)
+        own_median = own.median if own is not None and own.ratios else float("inf")
+        rivals = []
+        for tid, ev in self._evidence.items():
+            track = live.get(tid)
+            if tid == self.target or track is None or not track.confirmed or not ev.ratios:
+                continue
+            if ev.evidence(p.agree_margin) >= p.confirm_evidence and not own_median + p.switch_margin <= ev.median:
+                rivals.append(tid)
+        return rivals
 
     def _hold(self, live, ratios, stamp: float, clear_post: bool = True) -> IdentityResult:
         if self._hold_start is None:
