@@ -4,9 +4,10 @@
 Debian's ``xvfb`` package, installed by ``make setup`` with ``rviz``) and grabs the screen once, at
 a chosen moment of the scenario (:func:`wanted`: the first monitor progress line past
 :data:`SHOT_FRACTION` of the scenario while following, else the first past
-:data:`LATE_FRACTION`; :data:`SHOT_TIMES` for scenarios whose point is elsewhere). The grab is Pillow's ``ImageGrab.grab(xdisplay=...)`` (its X11 support
-comes with the pip wheel). Without Xvfb or rviz the demo runs as before and says the screenshot
-was skipped; it never fails because of a display.
+:data:`LATE_FRACTION`; :data:`SHOT_TIMES` for scenarios whose point is elsewhere). The grab is
+Pillow's ``ImageGrab.grab(xdisplay=...)`` (its X11 support comes with the pip wheel). Without Xvfb
+or rviz the demo runs as before and says the screenshot was skipped; it never fails because of a
+display.
 """
 import os
 import re
