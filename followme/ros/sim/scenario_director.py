@@ -4,13 +4,15 @@ At scenario time ``~calibrate_at`` (the simulator starts its world once percepti
 ``calibrate``; in lock-step its clock passes the first frame only once every consumer answered
 it, so no re-sent start-up frame is a calibration sample) it calls perception's real
 ``calibrate`` service with ``~calibration_samples`` frames, while the scenario keeps the target
-alone in front of the robot, and announces ``calibrating`` ``~call_grace`` wall seconds after
-sending the call. scenario.launch holds the simulator's clock at ``~calibrate_at`` until that
-announcement (sim_node's start gate), so the calibration's first frame is the same in every run
-however long the call takes to reach perception. Then it carries out ``~events`` at their
-simulated times. Everything it does is announced on ``sim/events``, for the monitor and for the
-simulator's gestures that wait for a condition (:mod:`followme.sim.conditions`: the first word
-of an announcement is its condition).
+alone in front of the robot, and announces ``calibrating`` once perception says on /rosout that
+it started collecting (its "perception_node: calibrating (" line; at most ``~calibrating_timeout``
+wall seconds after sending the call, then with a warning). scenario.launch holds the simulator's
+clock at ``~calibrate_at`` until that announcement (sim_node's start gate), so the calibration's
+first frame is the same in every run however long the call takes to reach perception (a fixed
+wall-time grace did not: under load the first frame moved and lambda with it, 1.62 vs 1.81).
+Then it carries out ``~events`` at their simulated times. Everything it does is announced on
+``sim/events``, for the monitor and for the simulator's gestures that wait for a condition
+(:mod:`followme.sim.conditions`: the first word of an announcement is its condition).
 
 Events (``~events``, a list of dicts, times in simulated seconds):
     {t: 30.0, action: kill_perception}: ``rosnode kill`` of ``~perception_node``; roslaunch
@@ -22,6 +24,7 @@ ROS interface
 -------------
 Subscribed:
     target_status (followme/TargetStatus): only to see a killed perception come back.
+    /rosout (rosgraph_msgs/Log): only for perception's "calibrating" line.
 Published:
     sim/events (std_msgs/String): "calibrating", "calibrated lambda=... samples=... skipped=...",
         "calibration_failed: ...", "kill_perception", "profile_missing: ..." (before a kill),
@@ -36,6 +39,7 @@ import time
 
 import rosnode
 import rospy
+from rosgraph_msgs.msg import Log
 from std_msgs.msg import String
 
 from followme.msg import TargetStatus
@@ -45,13 +49,14 @@ from followme.srv import Calibrate
 
 ACTIONS = ("kill_perception",)
 GONE_TIMEOUT_S = 30.0       # wall s for a killed perception's connection to close
+CALIBRATING_LINE = "perception_node: calibrating ("   # perception_node logs it once collecting started
 
 #: Every ``~param`` of the node: the single source of defaults.
 PARAMETERS = (
     Param("calibration_samples", 20, int, "frames of the target alone for the calibrate call", low=3),
     Param("calibrate_at", 0.5, doc="s of simulated time at which the calibrate call starts", low=0.0),
-    Param("call_grace", 0.5, doc="wall s between sending the calibrate call and announcing calibrating",
-          low=0.0, high=10.0),
+    Param("calibrating_timeout", 30.0, doc="wall s to wait for perception's 'calibrating' log line after the "
+          "calibrate call before announcing calibrating anyway", positive=True, high=600.0),
     Param("perception_node", "/followme/perception", str, "the node kill_perception kills"),
     Param("profile_path", "", str, "perception's profile; checked to exist before a kill", allow_empty=True),
     Param("events", [], list, "scripted faults [{t, action}], t in simulated s; actions: " + ", ".join(ACTIONS)),
@@ -80,17 +85,23 @@ class ScenarioDirector:
 
     def __init__(self, params):
         self.samples, self.calibrate_at = params["calibration_samples"], params["calibrate_at"]
-        self.call_grace = params["call_grace"]
+        self.calibrating_timeout = params["calibrating_timeout"]
+        self.collecting = threading.Event()
         self.perception = params["perception_node"]
         self.profile_path = params["profile_path"]
         self.events = parse_events(params["events"])
         self.pub = rospy.Publisher("sim/events", String, queue_size=10)
         self.restart_pending = threading.Event()
         self.status_sub = rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=1)
+        self.log_sub = rospy.Subscriber("/rosout", Log, self.on_log, queue_size=50)
 
     def announce(self, text):
         rospy.loginfo("scenario_director: t %.2f s: %s", rospy.get_time(), text)
         self.pub.publish(String(data=text))
+
+    def on_log(self, msg):
+        if msg.msg.startswith(CALIBRATING_LINE):
+            self.collecting.set()
 
     def on_status(self, msg):
         if self.restart_pending.is_set():
@@ -113,7 +124,9 @@ class ScenarioDirector:
 
         caller = threading.Thread(target=call, daemon=True)
         caller.start()
-        time.sleep(self.call_grace)
+        if not self.collecting.wait(self.calibrating_timeout):
+            rospy.logwarn("scenario_director: no 'calibrating' line from perception %.0f s after the calibrate "
+                          "call; announcing calibrating anyway", self.calibrating_timeout)
         self.announce("calibrating")
         caller.join()
         response = result.get("response")
