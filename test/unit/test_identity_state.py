@@ -95,6 +95,7 @@ def test_the_target_is_confirmed_then_tracked_through_drift_and_held_when_someon
         measured.append(update.measured)
         calls.append(len(wanted))
         if update.identity.state == HELD:
+            assert update.identity.ambiguous               # someone close: frozen, not extrapolated
             held_at.append(update.position)
         if update.identity.state == TRACKING:
             assert update.result.target_index == 0 and update.track_ids[0] == update.identity.track_id
@@ -135,5 +136,6 @@ def test_a_frame_with_nobody_is_a_miss_of_the_target_not_a_stale_tracking_state(
     assert update.identity.state == TRACKING
     _, update = run_frame(state, [], 2.0, rng)             # nobody in view (left, camera covered)
     assert update.identity.state == HELD and not update.measured
+    assert not update.identity.ambiguous                   # merely missed: the filter extrapolates
     states = [run_frame(state, [], 2.1 + 0.1 * k, rng)[1].identity.state for k in range(30)]
     assert TRACKING not in states and states[-1] != HELD   # the track ended: the target is dropped

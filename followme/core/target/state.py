@@ -279,8 +279,9 @@ class TargetState:
                 self._filter.update(positions[index], stamp)
             position = self._filter.predict(stamp)
             if position is not None and tracked is not None and not calibrating and tracked.last is not None \
-                    and tracked.last.state == HELD:
-                # held: where the target was last measured, not extrapolated (no new goal while unsure)
+                    and tracked.last.state == HELD and tracked.last.ambiguous:
+                # held for someone close or a rival: where the target was last measured, not extrapolated
+                # (no new goal while unsure); merely missed (walked out of view): extrapolated as the paper
                 position = self._filter.predict(self._filter.last_update)
             model = self.model
             identity = None if tracked is None or calibrating else tracked.last

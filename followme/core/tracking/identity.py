@@ -122,7 +122,9 @@ class IdentityResult:
     (the one measurement to give the target filter); ``candidate``: while confirming, the leading
     track; ``evidence``: the evidence of the target (or candidate), in frames' worth of full
     votes; ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its
-    detection this frame, or None when it got no feature.
+    detection this frame, or None when it got no feature; ``ambiguous``: held because someone is
+    close to the target or a rival is in view (or the re-judgement after that is pending), not only
+    because the target was missed -- its position must then not be extrapolated.
     """
 
     state: str
@@ -132,6 +134,7 @@ class IdentityResult:
     evidence: float = 0.0
     confidence: float = 0.0
     ratio: Optional[float] = None
+    ambiguous: bool = False
 
 
 class _Evidence:
@@ -174,6 +177,7 @@ class TargetIdentity:
         self._hold_start: Optional[float] = None
         self._rejudge = False
         self._involved: Set[int] = set()
+        self._ambiguous = False
         self._reference = 1.0
         self.last = IdentityResult(SEARCHING)
 
@@ -275,14 +279,16 @@ class TargetIdentity:
         if rivals:
             self._involved |= set(rivals)
             self._rejudge = True
+        if close or rivals or (missed and self._close(track, live.values(), p.near_radius, 0.0)):
+            self._ambiguous = True          # (a miss with someone near: an occlusion)
         if close or missed or rivals:
-            return self._hold(live, ratios, stamp)
+            return self._hold(live, ratios, stamp, ambiguous=self._ambiguous)
         if self._rejudge:
             target_ev = self._evidence.get(self.target)
             involved = [tid for tid in self._involved
                         if tid in self._evidence and len(self._evidence[tid].post) >= p.rejudge_votes]
             if target_ev is None or len(target_ev.post) < p.rejudge_votes:
-                return self._hold(live, ratios, stamp, clear_post=False)
+                return self._hold(live, ratios, stamp, clear_post=False, ambiguous=self._ambiguous)
             own = float(np.median(target_ev.post))
             other = min(involved, key=lambda tid: float(np.median(self._evidence[tid].post)), default=None)
             other_median = float(np.median(self._evidence[other].post)) if other is not None else float("inf")
@@ -320,7 +326,7 @@ class TargetIdentity:
                 rivals.append(tid)
         return rivals
 
-    def _hold(self, live, ratios, stamp: float, clear_post: bool = True) -> IdentityResult:
+    def _hold(self, live, ratios, stamp: float, clear_post: bool = True, ambiguous: bool = True) -> IdentityResult:
         if self._hold_start is None:
             self._hold_start = stamp
         if stamp - self._hold_start > self.params.max_hold:
@@ -332,9 +338,10 @@ class TargetIdentity:
             for tid in self._involved | {self.target}:
                 if tid in self._evidence:
                     self._evidence[tid].post.clear()
-        return self._result(HELD, self.target, None, ratios)
+        return self._result(HELD, self.target, None, ratios, ambiguous)
 
     def _end_hold(self) -> None:
+        self._ambiguous = False
         self._hold_start = None
         self._rejudge = False
         self._involved = set()
@@ -343,12 +350,13 @@ class TargetIdentity:
         self.target = None
         self._end_hold()
 
-    def _result(self, state: str, tid: int, detection: Optional[int], ratios) -> IdentityResult:
+    def _result(self, state: str, tid: int, detection: Optional[int], ratios,
+                ambiguous: bool = False) -> IdentityResult:
         ev = self._evidence.get(tid)
         evidence = 0.0 if ev is None else ev.evidence(self.params.agree_margin)
         return IdentityResult(state, track_id=tid, detection=detection, evidence=round(evidence, 3),
                               confidence=min(max(evidence, 0.0) / float(self.params.window), 1.0),
-                              ratio=ratios.get(tid))
+                              ratio=ratios.get(tid), ambiguous=ambiguous)
 
     # -- geometry ------------------------------------------------------------------------------------
     def _close(self, track: Track, others, radius: Optional[float] = None,
