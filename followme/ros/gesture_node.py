@@ -22,7 +22,8 @@ Bad input (an image of another encoding, empty or stamped more than ~stamp_toler
 Published:
     gesture (std_msgs/String): "follow" or "wait", once per recognised command.
     ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
-        drawn while someone subscribes.
+        drawn while someone subscribes (fed hand_landmarks rows, e.g. by the simulator: on a grey
+        canvas of the landmarks' image size).
     /diagnostics: "gestures": WARN while inputs are being rejected (counts, last reason).
     ~processed (std_msgs/Header): one per processed frame (landmarks or image), stamp = the ROS
         time it was processed; the simulator's lock-step handshake waits for it (test harness).
@@ -36,6 +37,7 @@ import os
 import threading
 
 import diagnostic_updater
+import numpy as np
 import rospy
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from sensor_msgs.msg import Image, RegionOfInterest
@@ -179,9 +181,14 @@ class GestureNode:
         try:
             hands = parse_landmarks(msg.data, [d.size for d in msg.layout.dim], self.normalised,
                                     *self.image_size)
-            self.process(hands)             # NaN landmarks: ValueError from the features
+            box, name, confidence = self.process(hands)     # NaN landmarks: ValueError from the features
         except ValueError as exc:
             self.rejections.reject("hand_landmarks", str(exc))
+            return
+        if self.debug_pub.get_num_connections() > 0:      # no camera image here: drawn on a grey canvas
+            width, height = self.image_size
+            canvas = np.full((int(height), int(width), 3), 96, np.uint8)
+            self.publish_debug(Header(stamp=rospy.get_rostime()), canvas, hands, box, name, confidence)
 
     def on_image(self, msg):
         with self.lock:
@@ -221,9 +228,9 @@ class GestureNode:
         hands = [hand.landmarks for hand in self.landmarker.detect(rgb)]
         box, name, confidence = self.process(hands)
         if self.debug_pub.get_num_connections() > 0:
-            self.publish_debug(msg, rgb, hands, box, name, confidence)
+            self.publish_debug(msg.header, rgb, hands, box, name, confidence)
 
-    def publish_debug(self, msg, rgb, hands, box, name, confidence):
+    def publish_debug(self, header, rgb, hands, box, name, confidence):
         import cv2
         from cv_bridge import CvBridge
 
@@ -237,7 +244,7 @@ class GestureNode:
         label = "no target hand" if name is None else f"{name} {confidence:.2f}"
         cv2.putText(image, label, (10, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (0, 0, 255), 2)
         out = CvBridge().cv2_to_imgmsg(image, encoding="bgr8")
-        out.header = msg.header
+        out.header = header
         self.debug_pub.publish(out)
 
 

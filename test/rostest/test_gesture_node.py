@@ -104,6 +104,24 @@ class GestureNodeTest(unittest.TestCase):
         self.lose_hand()
         self.assertEqual(self.send("follow", 3 * self.xi), [])
 
+    def test_landmark_rows_alone_give_a_debug_image(self):
+        """Fed only hand_landmarks (the simulator), the debug image is the landmarks on a canvas."""
+        debug = []
+        sub = rospy.Subscriber("/followme/gestures/debug_image", Image, debug.append)
+        deadline = time.time() + 30.0
+        while sub.get_num_connections() == 0 and time.time() < deadline:
+            rospy.sleep(0.1)
+        self.send("wait", 3)
+        deadline = time.time() + 30.0
+        while not debug and time.time() < deadline:
+            self.send("wait", 1)
+        sub.unregister()
+        self.lose_hand()
+        self.assertTrue(debug, "no debug_image from landmark rows")
+        image = np.frombuffer(debug[-1].data, np.uint8).reshape(debug[-1].height, debug[-1].width, 3)
+        self.assertEqual(debug[-1].encoding, "bgr8")
+        self.assertTrue((image[:, :, 1] == 255).any(), "no landmark drawn")   # green landmark dots
+
     def test_images_of_a_real_frame_give_a_debug_image_and_no_command(self):
         import sys
         sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
