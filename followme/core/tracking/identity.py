@@ -84,7 +84,7 @@ class IdentityParams:
     reid_period: frames between features of settled tracks (1 = every track every frame).
     """
 
-    window: int = 8
+    window: int = 12
     confirm_evidence: float = 5.0
     agree_margin: float = 0.15
     rejudge_votes: int = 3
