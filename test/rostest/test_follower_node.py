@@ -215,8 +215,10 @@ class FollowerNodeTest(unittest.TestCase):
         wait_until(lambda: w.state == "Search", TARGET_TIMEOUT + 3, "Search after target_timeout")
         waited = time.monotonic() - lost
         self.assertGreater(waited, TARGET_TIMEOUT - 0.3)
-        cancels = [t for t in w.cancels if t >= lost + TARGET_TIMEOUT - 0.3]
-        self.assertTrue(cancels, "no cancel on expiry")
+        # the cancel and the state are separate topics: under load the state can arrive first
+        expired = lost + TARGET_TIMEOUT - 0.3
+        wait_until(lambda: any(t >= expired for t in w.cancels), 5, "a cancel on expiry")
+        cancels = [t for t in w.cancels if t >= expired]
         wait_until(lambda: w.state == "Steady", 10, "Steady after a full turn")
         rotations = w.goals_since(cancels[0])
         # the target was last seen on the left (bearing 0.34 rad): face it, then +45 deg steps,
