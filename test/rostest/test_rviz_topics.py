@@ -11,6 +11,7 @@ topic nobody publishes -- fails. ``~timeout`` (wall s): how long to wait for all
 a loaded machine is slower, never different).
 """
 import os
+import re
 import threading
 import time
 import unittest
@@ -42,7 +43,8 @@ def persons_ok(msg):
     bodies = added(msg, "persons", Marker.CYLINDER)
     labels = added(msg, "person_labels", Marker.TEXT_VIEW_FACING)
     return (bool(bodies) and all(m.header.frame_id == "map" for m in bodies) and len(labels) == len(bodies)
-            and any(t.text.startswith("TARGET T") and "d=" in t.text and "lambda=" in t.text for t in labels))
+            and any(re.match(r"TARGET (T\d+|#\d+)\n", t.text) and "d=" in t.text and "lambda=" in t.text
+                    for t in labels))   # T<track> with ~identity track, #<index> with the paper's rule
 
 
 #: the displays' topics (after rviz's remaps) -> what a message must carry
