@@ -81,6 +81,16 @@ def test_mobilenet_loads_the_shipped_weights_strictly(mobilenet, tmp_path):
         MobileNetV2ImageNetExtractor(weights=str(broken), num_threads=1, device="cpu")
 
 
+def test_mobilenet_runs_in_onnxruntime_on_the_cpu_with_torch_s_features(mobilenet, rgbd_frames):
+    assert mobilenet.runtime == "onnxruntime"          # 'auto' on the CPU: the exported network
+    eager = MobileNetV2ImageNetExtractor(num_threads=1, device="cpu", runtime="torch")
+    assert eager.runtime == "torch"
+    crops = [_person_crop(rgbd_frames[0]), _person_crop(rgbd_frames[3])]
+    np.testing.assert_allclose(mobilenet.extract(crops), eager.extract(crops), rtol=1e-4, atol=1e-4)
+    with pytest.raises(ValueError, match="runtime must be one of"):
+        MobileNetV2ImageNetExtractor(num_threads=1, device="cpu", runtime="tensorrt")
+
+
 def test_input_size_and_normalisation_checks():
     assert check_input_size([256, 128.0]) == (256, 128)
     for bad in ((256,), (256, 0), (256, 12.5), ("256", "128"), None):

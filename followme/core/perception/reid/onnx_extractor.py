@@ -1,6 +1,6 @@
 """``onnx``: any exported Re-ID network (OSNet, FastReID, ...) run by onnxruntime."""
 import logging
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -21,8 +21,8 @@ log = logging.getLogger(__name__)
 class OnnxExtractor(FeatureExtractor):
     """Any exported Re-ID model (NCHW float input) run by onnxruntime; output flattened to ``[N, D]``.
 
-    ``weights``: the .onnx file; ``input_size`` (H, W), default the model's static size;
-    ``mean`` / ``std`` on [0, 1] pixels; ``bgr``: feed BGR instead of RGB; ``output_name``
+    ``weights``: the .onnx file (or a serialised model as ``bytes``); ``input_size`` (H, W), default
+    the model's static size; ``mean`` / ``std`` on [0, 1] pixels; ``bgr``: feed BGR instead of RGB; ``output_name``
     (default the first output); ``device`` 'cpu' | 'cuda' | 'auto' (CUDA provider when
     onnxruntime has it); ``num_threads``: intra-op threads. D is read from the model. A model
     exported with a fixed batch size is fed in chunks of that size (the last one zero-padded).
@@ -30,14 +30,17 @@ class OnnxExtractor(FeatureExtractor):
 
     name = "onnx"
 
-    def __init__(self, weights: Optional[str] = None, input_size: Optional[Tuple[int, int]] = None,
+    def __init__(self, weights: Union[str, bytes, None] = None, input_size: Optional[Tuple[int, int]] = None,
                  mean: Sequence[float] = IMAGENET_MEAN, std: Sequence[float] = IMAGENET_STD, bgr: bool = False,
                  output_name: Optional[str] = None, device: str = "auto", num_threads: Optional[int] = None):
         import onnxruntime as ort
 
-        path = check_weights_file(weights, "Export one yourself, e.g. OSNet from torchreid "
-                                       "(torchreid.utils.FeatureExtractor(...).model -> "
-                                       "torch.onnx.export) or FastReID's tools/deploy/onnx_export.py.")
+        if isinstance(weights, bytes):
+            path = "<in-memory model>"
+        else:
+            path = check_weights_file(weights, "Export one yourself, e.g. OSNet from torchreid "
+                                      "(torchreid.utils.FeatureExtractor(...).model -> "
+                                      "torch.onnx.export) or FastReID's tools/deploy/onnx_export.py.")
         options = ort.SessionOptions()
         if num_threads is not None:
             num_threads = check_int("num_threads (>= 1 or None)", num_threads, low=1)
@@ -51,7 +54,8 @@ class OnnxExtractor(FeatureExtractor):
         if device != "cpu" and "CUDAExecutionProvider" in available:
             providers.insert(0, "CUDAExecutionProvider")
         try:
-            self.session = ort.InferenceSession(path, options, providers=providers)
+            self.session = ort.InferenceSession(weights if isinstance(weights, bytes) else path, options,
+                                                providers=providers)
         except Exception as exc:  # onnxruntime raises its own exception types
             raise ValueError(f"cannot load ONNX model {path!r}: {exc}") from exc
         model_input = self.session.get_inputs()[0]
