@@ -14,6 +14,10 @@ associated to a laser track and fused (:class:`followme.core.laser.fusion.Target
   after that (out of the camera's view, hidden), up to ``~max_hold`` s, and not for more than
   ``~view_timeout`` s where the camera should see it (within ``~camera_fov`` and ``~camera_range``
   and, with a map, no wall or box between the robot and the track) without confirming it;
+  all of it only while perception is alive: a ``target_status`` (target seen or not) stamped
+  within ``~perception_timeout`` s of the scan, and perception's own /diagnostics (hardware id
+  ``~perception_hardware_id``) not in error; a silent or failing perception (killed, its camera
+  out) ends the association and the fused target stops;
 * perception's own ``target_pose``, passed through unchanged, while no track is associated (the
   system then behaves as without a laser).
 
@@ -35,6 +39,7 @@ Subscribed:
     target_pose (geometry_msgs/PoseStamped, ~fixed_frame), target_status (followme/TargetStatus):
         perception's target and whether it was re-identified in that frame.
     ``~map_topic`` (nav_msgs/OccupancyGrid, latched; '' = no map filter).
+    /diagnostics (diagnostic_msgs/DiagnosticArray): perception's (``~perception_hardware_id``).
     tf: the scan's frame and ``~base_frame`` in ``~fixed_frame`` at the scan's stamp.
 Published:
     fused_target_pose (geometry_msgs/PoseStamped, ~fixed_frame): the target for the follower.
@@ -45,7 +50,7 @@ Published:
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
 Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, fusion_gate, ambiguity_radius, max_hold,
-    camera_timeout, view_timeout, camera_weight, camera_fov, applied from the next scan.
+    camera_timeout, view_timeout, camera_weight, camera_fov, perception_timeout, applied from the next scan.
 """
 import dataclasses
 import math
@@ -57,6 +62,7 @@ import diagnostic_updater
 import numpy as np
 import rospy
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import PoseArray, PoseStamped
 from nav_msgs.msg import OccupancyGrid
@@ -120,6 +126,10 @@ PARAMETERS = (
     Param("camera_fov", math.radians(60.0), doc="rad, the camera's horizontal view (a bit under the lens's)",
           positive=True, high=2 * math.pi),
     Param("camera_range", 6.0, doc="m, the camera identifies people up to this far", positive=True, high=50.0),
+    Param("perception_timeout", FusionParams.perception_timeout, doc="s without a target_status (perception "
+          "silent) that end the fusion", positive=True, high=10.0),
+    Param("perception_hardware_id", "followme perception", str, "hardware id of perception's /diagnostics: an "
+          "error there ends the fusion ('' = not watched)", allow_empty=True),
 )
 
 
@@ -139,7 +149,8 @@ class LaserNode:
         self.tracker = LaserPeopleTracker(gate=p["track_gate"], min_hits=p["min_hits"], max_age=p["max_age"])
         self.fusion = TargetFusion(gate=p["fusion_gate"], ambiguity_radius=p["ambiguity_radius"],
                                    max_hold=p["max_hold"], camera_timeout=p["camera_timeout"],
-                                   view_timeout=p["view_timeout"], camera_weight=p["camera_weight"])
+                                   view_timeout=p["view_timeout"], camera_weight=p["camera_weight"],
+                                   perception_timeout=p["perception_timeout"])
         self.static = StaticTracks(p["static_time"], p["static_distance"])
         self.frame = p["fixed_frame"]
         self.lock = threading.Lock()
@@ -166,6 +177,8 @@ class LaserNode:
         if p["fusion"]:
             rospy.Subscriber("target_pose", PoseStamped, self.on_target_pose, queue_size=10)
             rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=10)
+            if p["perception_hardware_id"]:
+                rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diagnostics, queue_size=10)
         self.good_config = None
         self.reconfigure = ReconfigureServer(LaserConfig, self.on_reconfigure)
         rospy.Subscriber("scan", LaserScan, self.on_scan, queue_size=1, buff_size=2 ** 20)
@@ -181,7 +194,7 @@ class LaserNode:
             fusion = dataclasses.replace(
                 self.fusion.params, gate=config.fusion_gate, ambiguity_radius=config.ambiguity_radius,
                 max_hold=config.max_hold, camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
-                camera_weight=config.camera_weight)
+                camera_weight=config.camera_weight, perception_timeout=config.perception_timeout)
         except ValueError as exc:        # a 0 where the value must be > 0: keep the last good values
             rospy.logwarn("laser: reconfigure refused: %s", exc)
             return self.good_config
@@ -226,10 +239,27 @@ class LaserNode:
             self.fused_pub.publish(msg)
 
     def on_status(self, msg):
-        if msg.seen:
-            with self.lock:
-                self.seen[_stamp(msg)] = True
-                self._pair(_stamp(msg))
+        stamp = _stamp(msg)
+        if msg.header.stamp.is_zero() or not math.isfinite(stamp):
+            self.rejections.reject("target_status", "no stamp (0)")
+            return
+        with self.lock:
+            self.fusion.perception_alive(stamp)       # a frame processed, target seen or not
+            if msg.seen:
+                self.seen[stamp] = True
+                self._pair(stamp)
+
+    def on_diagnostics(self, msg):
+        """Perception's own statuses: the first in error (or stale) ends the fusion while it lasts."""
+        mine = [s for s in msg.status if s.hardware_id == self.params["perception_hardware_id"]]
+        if not mine:
+            return
+        bad = next((s for s in mine if s.level >= DiagnosticStatus.ERROR), None)
+        reason = f"{bad.name}: {bad.message}" if bad is not None else None
+        with self.lock:
+            if reason != self.fusion.fault:
+                rospy.loginfo("laser: perception %s", f"in error: {reason}" if reason else "no longer in error")
+            self.fusion.perception_error(reason)
 
     def _pair(self, stamp):
         """A camera confirmation once both target_pose and a seen target_status of ``stamp`` arrived."""

@@ -8,10 +8,15 @@ in the laser's 270 deg, never in the camera's 60 deg) at 0.4 m/s; the scans are 
 from where the person is at the stamp. In order:
 1. laser_people has a pose near the person (map frame);
 2. target_pose + target_status seen (same stamps, the person's position) -> fused_target_pose
-   near the person; then the confirmations stop and fused_target_pose goes on following the
-   person for more than ~camera_timeout (the laser alone keeps the target);
+   near the person; then the confirmations stop while perception runs on (target_status, not
+   seen, at 10 Hz) and fused_target_pose goes on following the person for more than
+   ~camera_timeout (the laser alone keeps the target);
 3. bad scans (zero stamp, a frame without tf, NaN angles, no ranges) and a NaN target_pose:
-   named on /diagnostics, and the node still tracks (laser_people near the person again).
+   named on /diagnostics, and the node still tracks (laser_people near the person again);
+4. perception goes silent (no target_status: killed, camera out): the hold ends, no
+   fused_target_pose stamped more than ~perception_timeout after its last frame;
+5. re-confirmed, then perception's own diagnostics in error: the association ends and the laser
+   holds nothing while statuses still come; well again and a confirmation: fused again.
 """
 import math
 import threading
@@ -21,7 +26,7 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseArray, PoseStamped, TransformStamped
 from sensor_msgs.msg import LaserScan
 
@@ -35,6 +40,7 @@ from followme.sim.scenario import Clothing, Material, PersonSpec
 ROBOT = (1.0, 0.5, 0.0)
 SPEED = 0.4
 NEAR = 0.25            # m: a pose this close to the person is the person
+PERCEPTION_TIMEOUT = 0.5   # s, laser_node's default ~perception_timeout
 SPEC = PersonSpec("p", True, 1.75, 0.0, 0.0, (), ((0.0, 0.0),), (0.0,),
                   Clothing(Material((200, 30, 30)), Material((30, 30, 120))))
 
@@ -55,6 +61,8 @@ class Scene:
         self.renderer = LaserRenderer(LaserSpec(x=0.0), [])
         self.start = rospy.get_time()
         self.bad = None                  # a function that spoils the next scan, or None
+        self.alive = False               # perception "running": unseen target_status at 10 Hz
+        self.last_status = None          # stamp (s) of the last target_status published
         self.lock = threading.RLock()
         self.people, self.fused, self.diagnostics = [], [], []
         self.scan_pub = rospy.Publisher("/followme/scan", LaserScan, queue_size=5)
@@ -63,7 +71,27 @@ class Scene:
         rospy.Subscriber("/followme/laser_people", PoseArray, lambda m: self._add(self.people, m))
         rospy.Subscriber("/followme/fused_target_pose", PoseStamped, lambda m: self._add(self.fused, m))
         rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: self._add(self.diagnostics, m))
+        self.diagnostics_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
         self.timer = rospy.Timer(rospy.Duration(1.0 / 15.0), self.publish_scan)
+        self.status_timer = rospy.Timer(rospy.Duration(0.1), self.publish_status)
+
+    def publish_status(self, _event):
+        """perception processing a frame in which it does not see the target."""
+        with self.lock:
+            if not self.alive:
+                return
+            status = TargetStatus(calibrated=True, seen=False, tracking=False)
+            status.header.stamp, status.header.frame_id = rospy.Time.now(), "map"
+            self.status_pub.publish(status)
+            self.last_status = status.header.stamp.to_sec()
+
+    def perception_diagnostics(self, level, message):
+        """perception's own diagnostics (its hardware id, laser_node's default ~perception_hardware_id)."""
+        array = DiagnosticArray()
+        array.header.stamp = rospy.Time.now()
+        array.status = [DiagnosticStatus(level=level, name="perception: target", message=message,
+                                         hardware_id="followme perception")]
+        self.diagnostics_pub.publish(array)
 
     def _add(self, where, msg):
         with self.lock:
@@ -102,8 +130,10 @@ class Scene:
         pose.pose.position.x, pose.pose.position.y, pose.pose.orientation.w = x, y, 1.0
         status = TargetStatus(calibrated=True, seen=True, tracking=True)
         status.header.stamp, status.header.frame_id = stamp, "map"
-        self.pose_pub.publish(pose)
-        self.status_pub.publish(status)
+        with self.lock:
+            self.pose_pub.publish(pose)
+            self.status_pub.publish(status)
+            self.last_status = stamp.to_sec()
 
     def near(self, msg):
         """The distance of a pose (PoseStamped) or the nearest of a PoseArray to the person at its stamp."""
@@ -120,13 +150,42 @@ class Scene:
             rospy.sleep(0.05)
         return False
 
-    def laser_message(self):
+    def laser_status(self, index=-1):
+        """laser_node's diagnostics status, the ``index``-th of those received (None: none yet)."""
         with self.lock:
-            for _t, array in reversed(self.diagnostics):
-                for status in array.status:
-                    if status.name.endswith("followme: laser"):
-                        return status.message
-        return ""
+            mine = [s for _t, a in self.diagnostics for s in a.status if s.name.endswith("followme: laser")]
+        return mine[index] if len(mine) >= abs(index) else None
+
+    def laser_message(self):
+        status = self.laser_status()
+        return status.message if status is not None else ""
+
+    def laser_values(self, status):
+        return {v.key: v.value for v in status.values}
+
+    def laser_statuses(self):
+        with self.lock:
+            return [s for _t, a in self.diagnostics for s in a.status if s.name.endswith("followme: laser")]
+
+    def laser_holds_nothing(self, released):
+        """None when the node released the target (``released`` in its 'last release') and, over the
+        next five of its diagnostics, published no target ('fused' and 'laser' counts still) while it
+        processed scans; else what went wrong."""
+        def last_release():
+            statuses = self.laser_statuses()
+            return statuses and released in self.laser_values(statuses[-1]).get("last release", "")
+
+        if not self.wait(last_release):
+            return f"never released for {released!r}: {self.laser_message()!r}"
+        first = len(self.laser_statuses())
+        if not self.wait(lambda: len(self.laser_statuses()) >= first + 5):
+            return "no more diagnostics"
+        statuses = self.laser_statuses()
+        before, after = self.laser_values(statuses[first - 1]), self.laser_values(statuses[first + 4])
+        if int(after["scans"]) <= int(before["scans"]):
+            return f"no scans processed: {before} -> {after}"
+        moved = {k: (before[k], after[k]) for k in ("fused", "laser") if before[k] != after[k]}
+        return f"targets still published after the release: {moved}" if moved else None
 
 
 class LaserNodeTest(unittest.TestCase):
@@ -144,6 +203,8 @@ class LaserNodeTest(unittest.TestCase):
 
     def test_2_fused_target_confirmed_then_held_by_the_laser(self):
         scene = self.scene
+        with scene.lock:
+            scene.alive = True
         for _ in range(10):
             scene.confirm()
             rospy.sleep(0.1)
@@ -187,6 +248,49 @@ class LaserNodeTest(unittest.TestCase):
         since = rospy.get_time()
         self.assertTrue(scene.wait(lambda: sum(scene.near(m) < NEAR for t, m in scene.people if t > since) >= 5),
                         "no laser_people near the person after the bad input")
+
+
+    def test_4_a_silent_perception_ends_the_hold(self):
+        scene = self.scene
+        self._confirm_and_hold()
+        with scene.lock:
+            scene.alive = False                  # perception killed / its camera out: no target_status
+            last = scene.last_status
+        problem = scene.laser_holds_nothing("silent")
+        self.assertIsNone(problem, problem)
+        with scene.lock:
+            late = [m.header.stamp.to_sec() - last for _t, m in scene.fused
+                    if m.header.stamp.to_sec() > last + PERCEPTION_TIMEOUT + 1e-6]
+        self.assertEqual(late, [], "fused_target_pose stamped this long after perception's last frame")
+
+    def test_5_perception_in_error_ends_the_association(self):
+        scene = self.scene
+        self._confirm_and_hold()
+        scene.perception_diagnostics(DiagnosticStatus.ERROR, "tf to map failing")
+        problem = scene.laser_holds_nothing("tf to map failing")      # statuses still arriving
+        self.assertIsNone(problem, problem)
+        scene.perception_diagnostics(DiagnosticStatus.OK, "profile loaded")
+        rospy.sleep(0.3)
+        since = rospy.get_time()
+        for _ in range(5):
+            scene.confirm()
+            rospy.sleep(0.1)
+        self.assertTrue(scene.wait(lambda: any(t > since and scene.near(m) < NEAR for t, m in scene.fused)),
+                        f"not fused again once perception is well: {scene.laser_message()!r}")
+        self.assertIn(scene.laser_values(scene.laser_status())["last release"], ("none", "tf to map failing"),
+                      "a release after the re-confirmation")
+
+    def _confirm_and_hold(self):
+        """Confirmed, then held by the laser alone (camera_timeout 0.5 s) with perception alive."""
+        scene = self.scene
+        with scene.lock:
+            scene.alive = True
+        for _ in range(10):
+            scene.confirm()
+            rospy.sleep(0.1)
+        last_confirmation = rospy.get_time()
+        self.assertTrue(scene.wait(lambda: any(t > last_confirmation + 1.5 and scene.near(m) < NEAR
+                                               for t, m in scene.fused)), f"not held: {scene.laser_message()!r}")
 
 
 if __name__ == "__main__":

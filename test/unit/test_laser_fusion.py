@@ -16,6 +16,12 @@ def track(track_id, x, y, vx=0.0, vy=0.0, confirmed=True, t=0.0):
     return LaserTrack(track_id, (x, y), (vx, vy), 0, confirmed, 5, t - 1.0, t)
 
 
+def alive(fusion, start, end, period=0.1):
+    """perception processed frames (target_status) from ``start`` to ``end`` s."""
+    for k in range(int(round((end - start) / period)) + 1):
+        fusion.perception_alive(start + k * period)
+
+
 def test_no_camera_confirmation_no_target():
     fusion = TargetFusion()
     assert fusion.update([track(1, 2.0, 0.0)], 1.0) is None
@@ -53,6 +59,7 @@ def test_out_of_view_the_laser_track_keeps_the_target_until_max_hold():
     fusion = TargetFusion(camera_timeout=0.5, max_hold=5.0)
     fusion.confirm((2.0, 0.0), 1.0)
     fusion.update([track(1, 2.0, 0.0)], 1.0)
+    alive(fusion, 1.0, 6.2)                         # perception runs on, without the target in view
     out = fusion.update([track(1, 0.0, 2.0)], 3.0)  # walked past, out of the camera's view
     assert out.source == "laser" and out.position == (0.0, 2.0) and out.camera_age == pytest.approx(2.0)
     assert fusion.update([track(1, -1.0, 2.0)], 5.9).source == "laser"
@@ -64,6 +71,7 @@ def test_another_track_within_the_ambiguity_radius_ends_the_hold():
     fusion = TargetFusion(ambiguity_radius=0.6)
     fusion.confirm((2.0, 0.0), 1.0)
     fusion.update([track(1, 2.0, 0.0)], 1.0)
+    alive(fusion, 1.0, 2.2)
     assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 2.7), track(3, 0.3, 2.3, confirmed=False)],
                          2.0).source == "laser"
     assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 2.5)], 2.1) is None
@@ -90,10 +98,46 @@ def test_standing_in_view_without_a_confirmation_ends_the_hold():
     fusion = TargetFusion(view_timeout=1.0, camera_timeout=0.5)
     fusion.confirm((2.0, 0.0), 1.0)
     fusion.update([track(1, 2.0, 0.0)], 1.0)
+    alive(fusion, 1.0, 2.7)
     view = in_camera_view((0.0, 0.0, 0.0), math.radians(60.0), 8.0)
     assert fusion.update([track(1, 2.0, 0.0)], 1.6, view).source == "laser"      # in view since 1.6
     assert fusion.update([track(1, 2.0, 0.0)], 2.5, view).source == "laser"
     assert fusion.update([track(1, 2.0, 0.0)], 2.7, view) is None and "view" in fusion.released
+
+
+def test_perception_silent_ends_the_hold_until_the_camera_confirms_again():
+    """perception killed, or its camera out: no target_status; the laser does not hold the target on its own."""
+    fusion = TargetFusion(camera_timeout=0.5, perception_timeout=0.5)
+    fusion.confirm((2.0, 0.0), 1.0)
+    assert fusion.update([track(1, 2.0, 0.0)], 1.0).source == "fused"
+    alive(fusion, 1.0, 3.0)                          # the target out of view, perception alive
+    assert fusion.update([track(1, 0.0, 2.0)], 3.0).source == "laser"
+    assert fusion.update([track(1, 0.0, 2.0)], 3.5).source == "laser"    # 0.5 s of silence
+    assert fusion.update([track(1, 0.0, 2.0)], 3.6) is None and "silent" in fusion.released
+    alive(fusion, 3.7, 4.0)                          # back, but it has not seen the target since
+    assert fusion.update([track(1, 0.0, 2.0)], 4.0) is None
+    fusion.confirm((0.1, 2.0), 4.1)
+    assert fusion.update([track(1, 0.0, 2.0)], 4.1).source == "fused"
+
+
+def test_a_silent_perception_stops_the_fused_target_too():
+    fusion = TargetFusion(camera_timeout=2.0, perception_timeout=0.5)
+    fusion.confirm((2.0, 0.0), 1.0)
+    assert fusion.update([track(1, 2.0, 0.0)], 1.4).source == "fused"
+    assert fusion.update([track(1, 2.0, 0.0)], 1.6) is None and "silent" in fusion.released
+
+
+def test_perception_in_error_ends_the_association_until_it_is_well_and_confirms_again():
+    fusion = TargetFusion()
+    fusion.confirm((2.0, 0.0), 1.0)
+    fusion.perception_error("perception: target: tf to map failing")
+    assert fusion.update([track(1, 2.0, 0.0)], 1.1) is None and "tf to map failing" in fusion.released
+    fusion.confirm((2.0, 0.0), 1.2)
+    assert fusion.update([track(1, 2.0, 0.0)], 1.2) is None             # still in error
+    fusion.perception_error(None)
+    assert fusion.update([track(1, 2.0, 0.0)], 1.3) is None             # released: needs a confirmation
+    fusion.confirm((2.0, 0.0), 1.4)
+    assert fusion.update([track(1, 2.0, 0.0)], 1.4).source == "fused"
 
 
 def test_in_camera_view():
@@ -111,6 +155,8 @@ def test_an_older_confirmation_is_ignored_and_bad_values_are_refused():
         fusion.confirm((math.nan, 0.0), 3.0)
     with pytest.raises(ValueError, match="gate"):
         FusionParams(gate=0.0)
+    with pytest.raises(ValueError, match="perception_timeout"):
+        FusionParams(perception_timeout=-1.0)
     with pytest.raises(ValueError, match="camera_weight"):
         TargetFusion(camera_weight=1.5)
 
@@ -140,8 +186,10 @@ def test_end_to_end_a_target_walking_past_the_robot_is_kept_by_the_laser():
         scan = renderer.ranges((0.0, 0.0, 0.0), parts)
         s = renderer.spec
         tracks = people.update(Scan(scan, s.angle_min, s.angle_increment, s.min_range, s.max_range, stamp=t))
-        if view(x, y) and k % 2 == 0:                # the camera at 7.5 Hz while it sees the target
-            fusion.confirm((x, y), t)
+        if k % 2 == 0:                               # perception at 7.5 Hz, confirming while it sees the target
+            fusion.perception_alive(t)
+            if view(x, y):
+                fusion.confirm((x, y), t)
         out = fusion.update(tracks, t, view)
         if t > 1.0:
             assert out is not None, f"lost at t = {t:.2f} s ({fusion.released})"

@@ -20,6 +20,14 @@ Each laser update (the tracks of one scan, in the map frame) then gives the fuse
   camera's view (the caller's ``in_view`` test) for more than ``view_timeout`` s without the camera
   confirming it. Any of these ends the association until the camera confirms the target again.
 
+Perception must be alive for either: the laser never keeps a target on its own while the camera
+side is silent (perception dead, its camera out) or says it is broken. Every frame perception
+processed (each ``target_status``, target seen or not: :meth:`TargetFusion.perception_alive`,
+and every confirmation) is a heartbeat; a scan more than ``perception_timeout`` s after the last
+heartbeat, or while perception's own diagnostics are in error (:meth:`TargetFusion.perception_error`),
+ends the association: no fused target, the robot stops as it does without a laser, until the camera
+re-confirms the target.
+
 Stamps are seconds; the caller feeds camera confirmations and laser updates in their own time
 order (a camera confirmation may be older than the last scan: perception is slower). A jump back
 in time: :meth:`TargetFusion.reset`.
@@ -37,7 +45,8 @@ SOURCES = ("fused", "laser")
 @dataclass(frozen=True)
 class FusionParams:
     """TargetFusion parameters (see the module doc): gate m, ambiguity_radius m, max_hold s,
-    camera_timeout s, view_timeout s, camera_weight in [0, 1]."""
+    camera_timeout s, view_timeout s, camera_weight in [0, 1], perception_timeout s (longer than
+    perception's frame period plus its latency, well under the follower's target_timeout)."""
 
     gate: float = 0.6
     ambiguity_radius: float = 0.6
@@ -45,9 +54,10 @@ class FusionParams:
     camera_timeout: float = 0.5
     view_timeout: float = 2.0
     camera_weight: float = 0.0
+    perception_timeout: float = 0.5
 
     def __post_init__(self):
-        for name in ("gate", "ambiguity_radius", "max_hold", "camera_timeout", "view_timeout"):
+        for name in ("gate", "ambiguity_radius", "max_hold", "camera_timeout", "view_timeout", "perception_timeout"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         object.__setattr__(self, "camera_weight", check_number("camera_weight", self.camera_weight, 0.0, 1.0))
 
@@ -83,6 +93,17 @@ class TargetFusion:
         self._pending: Optional[Tuple[Tuple[float, float], float]] = None  # not yet associated
         self.in_view_since: Optional[float] = None
         self.released: Optional[str] = None     # why the last association ended
+        self.heartbeat: Optional[float] = None  # stamp of the last frame perception processed
+        self.fault: Optional[str] = None        # perception's own error, while it lasts
+
+    def perception_alive(self, stamp: float) -> None:
+        """Perception processed its camera frame of ``stamp`` s (a target_status, target seen or not)."""
+        stamp = check_number("stamp", stamp)
+        self.heartbeat = stamp if self.heartbeat is None else max(self.heartbeat, stamp)
+
+    def perception_error(self, reason: Optional[str]) -> None:
+        """Perception's diagnostics are in error (``reason``), or no longer (None)."""
+        self.fault = str(reason) if reason else None
 
     def confirm(self, position: Sequence[float], stamp: float) -> None:
         """The camera re-identified the target at map ``position`` in its frame of ``stamp`` s;
@@ -93,6 +114,7 @@ class TargetFusion:
             return                                  # an older confirmation than one already used
         self._pending = ((x, y), stamp)
         self.camera = self._pending
+        self.perception_alive(stamp)
 
     def _release(self, why: str) -> None:
         self.track_id, self.in_view_since, self.released = None, None, why
@@ -129,6 +151,12 @@ class TargetFusion:
         track = next((t for t in tracks if t.track_id == self.track_id), None)
         if track is None:
             self._release("the laser track ended")
+            return None
+        if self.fault is not None:
+            self._release(f"perception reports an error ({self.fault})")
+            return None
+        if stamp - self.heartbeat > p.perception_timeout:
+            self._release(f"perception silent for more than {p.perception_timeout:g} s")
             return None
         (cx, cy), t_camera = self.camera
         age = stamp - t_camera
