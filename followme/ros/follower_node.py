@@ -1,7 +1,9 @@
 """follower_node: target pose + gestures + robot pose -> state machine -> move_base goals.
 
-Runs :class:`followme.core.follower.fsm.FollowerStateMachine` in a timer and carries out its actions with
-a :class:`followme.ros.move_base_client.MoveBaseClient`. The robot never drives on stale data:
+Runs :class:`followme.core.follower.fsm.FollowerStateMachine` once per perception frame (each
+``target_status``, with that frame's target_pose and persons: followme.ros.follower_frames; the timer
+is the watchdog while no frame comes) and carries out its actions with a
+:class:`followme.ros.move_base_client.MoveBaseClient`. The robot never drives on stale data:
 perception_node publishes ``target_pose`` only while its filter is valid (``t_exp`` after the last
 re-identification), stamped with the frame it comes from; a pose older than ``~target_timeout``
 (perception stopped, or lost the target) counts as no target.
@@ -34,6 +36,8 @@ Subscribed:
         map, people and sightings (the target_pose of a frame with ``seen``; followme.ros.follower_search).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
+    ``~processed`` (std_msgs/Header): the stamp of each frame once its step's goals are sent (the
+        simulator's lock-step waits for it; on a robot nobody needs it).
     safety_circle (visualization_msgs/Marker): a line strip of radius d_safe around the robot in
         ``~map_frame``, red while the target is inside it.
     ``~cmd_vel_topic`` (geometry_msgs/Twist): only with ``~stop_with_zero_twist`` (a zero twist
@@ -62,8 +66,8 @@ import rospy
 import tf2_geometry_msgs  # noqa: F401 (registers PoseStamped with tf2's transform)
 import tf2_ros
 from dynamic_reconfigure.server import Server as ReconfigureServer
-from geometry_msgs.msg import Point, PoseStamped, Twist
-from std_msgs.msg import ColorRGBA, String
+from geometry_msgs.msg import PoseStamped, Twist
+from std_msgs.msg import String
 from visualization_msgs.msg import Marker
 
 from followme.cfg import FollowerConfig as FollowerConfigCfg
@@ -71,7 +75,7 @@ from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, interface, navigation
 from followme.core.target.filter import T_EXP_DEFAULT
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, StampGuard, check_stamp
-from followme.ros import follower_search
+from followme.ros import follower_config, follower_frames, follower_search
 from followme.ros.bad_input import InputRejections, StepFaults, quote, summarise
 from followme.ros.conversions import finite_pose, quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
@@ -79,12 +83,12 @@ from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 
 WARN_PERIOD = 5.0
-CIRCLE_POINTS = 48
 
 #: Every ``~param`` of the node: the single source of defaults (config/follower.yaml only overrides).
 #: The live ones (cfg/Follower.cfg) have the .cfg's limits, so a start value is never clamped silently.
 PARAMETERS = (
-    Param("rate", 10.0, doc="Hz, state machine period", low=1.0, high=100.0),
+    Param("rate", 10.0, doc="Hz, the timer: the control step while no frame comes (watchdog), cmd_vel "
+          "rotation, diagnostics", low=1.0, high=100.0),
     Param("map_frame", "map", str, "goals, target and safety circle are in this frame"),
     Param("base_frame", "base_link", str, "robot pose = tf map_frame -> base_frame"),
     Param("tf_timeout", 0.05, doc="s, per tf lookup / transform (blocks the timer)", positive=True, high=1.0),
@@ -120,33 +124,7 @@ PARAMETERS = (
     Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True, high=600.0),
     Param("diagnostic_period", 1.0, doc="s, /diagnostics period (read by diagnostic_updater itself)",
           positive=True, high=60.0),
-) + follower_search.PARAMETERS
-
-
-def check_relations(params):
-    """``params`` when the values agree with each other; ValueError naming the pair otherwise."""
-    if params["retry_backoff_max"] < params["retry_backoff_initial"]:
-        raise ValueError(f"~retry_backoff_max ({params['retry_backoff_max']!r}) must be >= "
-                         f"~retry_backoff_initial ({params['retry_backoff_initial']!r})")
-    step = params["search_step_angle"] / params["search_angular_speed"]
-    if params["search_with_cmd_vel"] and params["search_step_period"] < step:
-        raise ValueError(f"~search_step_period ({params['search_step_period']!r} s) is shorter than one step "
-                         f"at ~search_angular_speed ({step!r} s)")
-    return params
-
-
-def machine_config(params):
-    """The :class:`interface.FollowerConfig` for ``params`` (ValueError names a bad value)."""
-    d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
-    try:
-        return interface.FollowerConfig(
-            d_safe=d_safe, follow_distance=params["follow_distance"],
-            goal_min_displacement=params["goal_min_displacement"],
-            goal_min_period=params["goal_min_period"],
-            search_step_angle=params["search_step_angle"],
-            search_step_period=params["search_step_period"], **follower_search.config_fields(params))
-    except ValueError as exc:
-        raise ValueError(f"~{exc}") from None
+) + follower_search.PARAMETERS + follower_frames.PARAMETERS
 
 
 class FollowerNode:
@@ -154,10 +132,13 @@ class FollowerNode:
 
     def __init__(self, params):
         self.params = params
-        self.config = machine_config(params)
+        self.config = follower_config.machine_config(params)
         self.machine = fsm.FollowerStateMachine(self.config)
         self.map_frame = params["map_frame"]
         self._lock = threading.Lock()
+        self._step_lock = threading.Lock()   # one control step at a time (frame callbacks and the timer)
+        self._last_now = None        # the last step's time: steps never go back in time
+        self._running = False        # frames step once the node is fully up
         self._target = None          # (x, y, stamp seconds) in the map frame
         self._gesture = None
         self._robot = None
@@ -183,7 +164,9 @@ class FollowerNode:
         self.client = MoveBaseClient(params["move_base_action"], self.map_frame,
                                      params["retry_backoff_initial"], params["retry_backoff_max"])
         self._publish_state()
-        self.search = follower_search.SearchInputs(params, self.map_frame, self.rejections)
+        self.frames = follower_frames.FrameSync(params, self.map_frame)
+        self.search = follower_search.SearchInputs(params, self.map_frame, self.rejections,
+                                                   on_frame=self.on_frame, on_persons=self.frames.persons)
         rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
         rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
         rospy.loginfo("follower: d_safe %.2f m, follow distance %.2f m, waiting up to %.1f s for "
@@ -195,6 +178,7 @@ class FollowerNode:
         self.reconfigure = ReconfigureServer(FollowerConfigCfg, self.on_reconfigure)
         # reset=True: the timer survives a jump back of the ROS clock (by default its thread dies)
         self.timer = rospy.Timer(rospy.Duration(1.0 / params["rate"]), self.tick, reset=True)
+        self._running = True
 
     def on_reconfigure(self, config, _level):
         """dynamic_reconfigure: v_max / t_exp (d_safe recomputed), follow distance, goal throttle.
@@ -211,7 +195,7 @@ class FollowerNode:
                           params["follow_distance"], d_safe)
             params["follow_distance"] = config.follow_distance = d_safe
         try:
-            new = machine_config(params)
+            new = follower_config.machine_config(params)
         except ValueError as exc:
             rospy.logerr("follower: reconfigure rejected: %s", exc)
             for name in ("v_max", "t_exp", "follow_distance", "goal_min_displacement", "goal_min_period"):
@@ -244,6 +228,7 @@ class FollowerNode:
             self.rejections.reject("target_pose", str(exc))
             return
         self.search.add_pose(msg.pose.position.x, msg.pose.position.y, stamp)
+        self.frames.pose(stamp)
 
     def on_gesture(self, msg):
         gesture = msg.data.strip().lower() if isinstance(msg.data, str) else None
@@ -254,12 +239,17 @@ class FollowerNode:
         with self._lock:
             self._gesture = gesture
 
-    def lookup_robot_pose(self):
-        """``(x, y, yaw)`` of the base in the map frame from tf, or None (throttled warning)."""
+    def lookup_robot_pose(self, stamp=None):
+        """``(x, y, yaw)`` of the base in the map frame from tf (at ``stamp`` when tf has it, without
+        waiting: a frame's own pose; else the latest), or None (throttled warning)."""
+        base = self.params["base_frame"]
         try:
-            t = self.tf_buffer.lookup_transform(self.map_frame, self.params["base_frame"],
-                                                rospy.Time(0),
-                                                rospy.Duration(self.params["tf_timeout"]))
+            at = rospy.Time.from_sec(stamp) if stamp is not None else None
+            if at is not None and self.tf_buffer.can_transform(self.map_frame, base, at):
+                t = self.tf_buffer.lookup_transform(self.map_frame, base, at)
+            else:
+                t = self.tf_buffer.lookup_transform(self.map_frame, base, rospy.Time(0),
+                                                    rospy.Duration(self.params["tf_timeout"]))
         except tf2_ros.TransformException as exc:
             rospy.logwarn_throttle(WARN_PERIOD, f"follower: no robot pose ({self.map_frame} -> "
                                    f"{self.params['base_frame']}), no goal is sent: {exc}")
@@ -267,14 +257,15 @@ class FollowerNode:
         translation = t.transform.translation
         return (translation.x, translation.y, quaternion_yaw(t.transform.rotation))
 
-    def observe(self, now):
-        """The state machine's :class:`interface.Observation` at ``now`` (takes the pending gesture)."""
+    def observe(self, now, people=None):
+        """The :class:`interface.Observation` at ``now`` (takes the pending gesture; ``people`` None: the latest)."""
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
         valid = target is not None and self._fresh(target[2], now)
         sightings, sighting, perceiving = self.search.sighting(now)
         return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
-                                     robot_pose=self._robot, gesture=gesture, people=self.search.people(now),
+                                     robot_pose=self._robot, gesture=gesture,
+                                     people=self.search.people(now) if people is None else people,
                                      target_stamp=None if target is None else target[2],
                                      sightings=sightings, sighting=sighting, perceiving=perceiving)
 
@@ -287,39 +278,61 @@ class FollowerNode:
         return True
 
     def tick(self, _event=None):
-        """One control step. It cannot die: any exception stops the robot (see the module docstring)."""
-        now = rospy.get_time()
-        try:
-            jump = self.clock.update(now)
-            if jump is not None:
-                rospy.logwarn(f"follower: the ROS clock jumped back by {jump:.3f} s: goal cancelled, target "
-                              "forgotten, state machine restarted in Steady")
-                self._restart()
-                self.updater.force_update()   # its next-update time is in the future now
-            self._step(now)
-        except Exception as exc:  # noqa: BLE001 -- the control loop must survive any fault
-            self.faults.record(exc, "goal cancelled, base stopped, state machine restarted in Steady")
-            self._restart()
-        try:
-            self.updater.update()
-        except Exception as exc:  # noqa: BLE001
-            rospy.logerr_throttle(WARN_PERIOD, f"follower: diagnostics failed: {exc!r}")
+        """The timer: the control step only after ``~frame_timeout`` without a frame; rotation, diagnostics."""
+        self._control(rospy.get_time(), None)
 
-    def _step(self, now):
-        self._robot = self.lookup_robot_pose()
+    def on_frame(self, msg):
+        """An accepted target_status: the control step of its frame, then the frame's ``~processed``."""
+        stamp = msg.header.stamp.to_sec()
+        missing = self.frames.wait_for(stamp, bool(msg.tracking), int(msg.persons))
+        if not self._running:         # a status during start-up: the simulator re-sends the frame
+            return
+        self._control(rospy.get_time(), (stamp, () if msg.persons == 0 else None, stamp))
+        self.frames.stepped(stamp, rospy.get_time(), missing)
+
+    def _control(self, ros_now, frame):
+        """One step (``frame``: (stamp, people), None: the timer). It cannot die (see the module docstring)."""
+        with self._step_lock:
+            try:
+                jump = self.clock.update(ros_now)
+                if jump is not None:
+                    rospy.logwarn(f"follower: the ROS clock jumped back by {jump:.3f} s: goal cancelled, target "
+                                  "forgotten, state machine restarted in Steady")
+                    self._restart()
+                    self.frames.reset()
+                    self.updater.force_update()   # its next-update time is in the future now
+                if frame is not None or self.frames.watchdog_due(ros_now):
+                    now = frame[0] if frame is not None else ros_now
+                    now = now if self._last_now is None else max(now, self._last_now)
+                    self._last_now = now
+                    self._step(now, *(frame[1:] if frame is not None else ()))
+                else:
+                    self.client.poll(ros_now)
+                if frame is None:
+                    self._drive_rotation()
+            except Exception as exc:  # noqa: BLE001 -- the control loop must survive any fault
+                self.faults.record(exc, "goal cancelled, base stopped, state machine restarted in Steady")
+                self._restart()
+            try:
+                self.updater.update()
+            except Exception as exc:  # noqa: BLE001
+                rospy.logerr_throttle(WARN_PERIOD, f"follower: diagnostics failed: {exc!r}")
+
+    def _step(self, now, people=None, stamp=None):
+        self._robot = self.lookup_robot_pose(stamp)
         self._tf_ok = self._robot is not None
-        self.machine.set_map(self.search.grid)   # every tick: a restarted machine gets it too
-        observation = self.observe(now)
+        self.machine.set_map(self.search.grid)   # every step: a restarted machine gets it too
+        observation = self.observe(now, people)
         for action in self.machine.step(observation, now):
             self.execute(action, now)
         self.client.poll(now)
-        self._drive_rotation()
         self._publish_state()
         self._publish_circle(observation)
 
     def _restart(self):
         """Stop the robot and start over: cancel the goal, a zero Twist (when configured), forget the
         target and any pending gesture, a new state machine in Steady. Never raises."""
+        self._last_now = None
         steps = (("cancel the goal", self.client.cancel), ("stop the base", self._stop_base),
                  ("restart the state machine", self._reset_machine), ("publish the state", self._publish_state))
         for what, step in steps:
@@ -391,20 +404,10 @@ class FollowerNode:
     def _publish_circle(self, observation):
         if self._robot is None:
             return
-        x, y, _ = self._robot
         inside = observation.alpha and navigation.inside_safety_circle(
             self._robot, observation.target, self.config.d_safe)
-        marker = Marker(type=Marker.LINE_STRIP, action=Marker.ADD, ns="safety_circle", id=0)
-        marker.header.frame_id = self.map_frame
-        marker.header.stamp = rospy.Time.now()
-        marker.pose.orientation.w = 1.0
-        marker.scale.x = 0.03
-        marker.color = ColorRGBA(1.0, 0.1, 0.1, 1.0) if inside else ColorRGBA(0.1, 0.8, 0.2, 1.0)
-        r = self.config.d_safe
-        marker.points = [Point(x + r * math.cos(a), y + r * math.sin(a), 0.02)
-                         for a in (2 * math.pi * i / CIRCLE_POINTS
-                                   for i in range(CIRCLE_POINTS + 1))]
-        self.marker_pub.publish(marker)
+        self.marker_pub.publish(follower_config.safety_circle(self._robot, self.config.d_safe, inside,
+                                                              self.map_frame, rospy.Time.now()))
 
     def diagnose(self, stat):
         """diagnostic_updater task: ERROR after a tick fault, WARN without move_base or tf or after a
@@ -431,6 +434,7 @@ class FollowerNode:
                  f"{rospy.get_time() - target[2]:.2f} s")
         stat.add("d_safe", f"{self.config.d_safe:.2f} m")
         self.search.report(stat, self.machine)
+        self.frames.report(stat)
         self.rejections.report(stat)
         self.faults.report(stat)
         stat.add("clock jumps back", str(self.clock.jumps))
@@ -438,6 +442,6 @@ class FollowerNode:
 
 
 def main():
-    node = start_node("follower", lambda: FollowerNode(check_relations(read_params(PARAMETERS))))
+    node = start_node("follower", lambda: FollowerNode(follower_config.check_relations(read_params(PARAMETERS))))
     rospy.spin()
     node.timer.shutdown()

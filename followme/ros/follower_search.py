@@ -89,8 +89,10 @@ def people_from_markers(msg, map_frame):
 class SearchInputs:
     """The latest map and people for the search (thread-safe; callbacks run in rospy's threads)."""
 
-    def __init__(self, params, map_frame, rejections):
+    def __init__(self, params, map_frame, rejections, on_frame=None, on_persons=None):
         self.map_frame = map_frame
+        self.frame_hook = on_frame   # called with each accepted target_status (follower_node's frame step)
+        self.persons_hook = on_persons  # called with the stamp of each persons array (None: no stamped marker)
         self.rejections = rejections
         self.sightings = SightingMatcher()
         self.status_stamps = StampGuard(params["stamp_tolerance"], max_age=params["target_timeout"],
@@ -122,8 +124,12 @@ class SearchInputs:
 
     def on_persons(self, msg):
         people = people_from_markers(msg, self.map_frame)
+        stamps = [m.header.stamp.to_sec() for m in msg.markers
+                  if m.action == Marker.ADD and not m.header.stamp.is_zero()]
         with self._lock:
             self._people = (people, rospy.get_time())
+        if self.persons_hook is not None:
+            self.persons_hook(max(stamps) if stamps else None)
 
     def on_status(self, msg):
         """A target_status that passes the stamp rule gives its frame's ``seen`` to the matcher."""
@@ -137,6 +143,9 @@ class SearchInputs:
                 self._status_stamp = stamp
         except ValueError as exc:      # StampError included
             self.rejections.reject("target_status", str(exc))
+            return
+        if self.frame_hook is not None:
+            self.frame_hook(msg)
 
     def add_pose(self, x, y, stamp):
         """An accepted target_pose (map frame): a sighting when its frame's status said seen."""

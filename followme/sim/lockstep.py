@@ -22,6 +22,9 @@ scenario reports. A consumer is in one of four states:
               while the connection is made).
 ``live``      answers frames: each frame is waited for up to ``timeout``. A frame it does not
               answer in time is a *timeout*: the simulation goes on and the consumer turns ``off``.
+              That time does not run while another consumer of the frame is starting or down: a
+              consumer may answer only after another (follower_node after perception's
+              ``target_status``), so a perception respawn is no follower timeout.
 ``down``      its publisher went away (the process ended: killed, crashed, respawning): waited for
               up to ``restart_timeout`` while the frame is re-sent, so a respawn costs no simulated
               time; it is *lost* (and ``off``) if it is not back by then.
@@ -78,6 +81,7 @@ class LockStep:
     frames: int = 0
     wait_s: float = 0.0               # wall s spent waiting, all frames
     nudges: int = 0                   # clock nudges while waiting (followme.ros.sim.lockstep)
+    blocked_at: float = 0.0           # wall time a pending consumer was last starting or down
 
     def __post_init__(self):
         if not self.period > self.step > 0:
@@ -129,6 +133,8 @@ class LockStep:
             if c.state != OFF:
                 return None
         previous, c.state, c.since, c.live_at = c.state, LIVE, None, now
+        if previous in (STARTING, DOWN):
+            self.blocked_at = now         # the others' time for this frame runs from its return
         if previous == DOWN:
             c.restarts += 1
             return f"{name} is back: lock-step again"
@@ -153,9 +159,11 @@ class LockStep:
     def check(self, now: float) -> Tuple[bool, List[str]]:
         """(whether nobody is pending any more, lines to log) after applying the timeouts at ``now``."""
         lines = []
+        if self.needs_resend():               # the live ones' timeouts wait for the starting / down ones
+            self.blocked_at = now
         for name in sorted(self.pending):
             c = self.consumers[name]
-            if c.state == LIVE and now - max(self.published_at, c.live_at) > self.timeout:
+            if c.state == LIVE and now - max(self.published_at, c.live_at, self.blocked_at) > self.timeout:
                 c.timeouts += 1
                 c.in_step = False
                 c.state = OFF

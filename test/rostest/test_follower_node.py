@@ -5,7 +5,8 @@ The robot stands still at (1, 1, yaw 0.3) in map (a static tf map -> base_link p
 map -> odom is a pure (1, 0) shift. The defaults of follower_node.PARAMETERS (config/follower.yaml
 overrides none): d_safe 1.26 m, follow distance 1.5 m, t_exp 3 s; the launch file shortens the
 search step period to 0.5 s (8 steps of 45 deg). No /map until test_6 publishes one (latched), and
-no target_status until test_6 (before it, every target_pose counts as a sighting).
+no target_status until test_6 (before it, every target_pose counts as a sighting). test_8 publishes the
+frames itself: each target_status is one control step, answered on follower/processed.
 """
 import math
 import threading
@@ -19,7 +20,7 @@ from actionlib_msgs.msg import GoalID
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import OccupancyGrid
-from std_msgs.msg import String
+from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
@@ -105,7 +106,7 @@ class World:
         target, stamp = self.target, rospy.Time.now()
         if target is None:
             if self.seen is not None:           # perception goes on reporting frames without the target
-                self.publish_status(stamp, False)
+                self.publish_status(stamp, False, tracking=False)
             return
         msg = PoseStamped()
         msg.header.stamp = stamp
@@ -116,8 +117,8 @@ class World:
         if self.seen is not None:
             self.publish_status(msg.header.stamp, self.seen)
 
-    def publish_status(self, stamp, seen):
-        status = TargetStatus(calibrated=True, seen=seen, tracking=True)
+    def publish_status(self, stamp, seen, tracking=True):
+        status = TargetStatus(calibrated=True, seen=seen, tracking=tracking)
         status.header.stamp, status.header.frame_id = stamp, "map"
         self.status_pub.publish(status)
 
@@ -298,6 +299,62 @@ class FollowerNodeTest(unittest.TestCase):
             self.assertTrue(self._at_robot(goal) or math.dist(goal[1][:2], standoff((6.5, 4.0))[:2]) < 1e-3,
                             f"a drive goal {goal[1]} with perception silent")
         self.assertNotEqual(w.values().get("search step"), "LastSeen")
+
+    def test_8_each_target_status_is_stepped_with_its_own_pose_and_answered_on_processed(self):
+        w = self.world
+        w.seen = w.target = None                # the test publishes the frames itself from here on
+        answers = []                            # (receive time, stamp) of follower/processed
+        rospy.Subscriber("follower/processed", Header, lambda m: answers.append((time.monotonic(), m.stamp)))
+
+        def answered(stamp):
+            return [t for t, s in list(answers) if s == stamp]
+
+        def frame(x, y):
+            stamp = rospy.Time.now()
+            w.target_pub.publish(self._pose(x, y, stamp))
+            w.publish_status(stamp, True)
+            return stamp
+
+        start = time.monotonic()
+        while w.state != "Follow" and time.monotonic() - start < 10:
+            frame(5.0, 4.0)
+            w.gesture_pub.publish(String(data="follow"))
+            time.sleep(0.1)
+        self.assertEqual(w.state, "Follow")
+        stamp = frame(5.0, 4.0)
+        wait_until(lambda: answered(stamp), 5, "the answer to a frame")
+        self.assertEqual(w.values().get("control steps", "").split(" (")[0], "per frame", w.values())
+        # the status before its own pose: the step waits for the pose, then answers the frame
+        stamp = rospy.Time.now()
+        w.publish_status(stamp, True)
+        time.sleep(0.2)
+        self.assertFalse(answered(stamp), "answered before the frame's target_pose came")
+        pose_sent = time.monotonic()
+        w.target_pub.publish(self._pose(6.5, 4.0, stamp))
+        wait_until(lambda: answered(stamp), 5, "the answer once the pose came")
+        self.assertGreater(answered(stamp)[0], pose_sent)
+        wait_until(lambda: w.goals_since(pose_sent), 3, "the goal of that frame")
+        self.assertGoal(w.goals_since(pose_sent)[0], standoff((6.5, 4.0)))
+        # a frame whose pose never comes is stepped with what the node has after ~frame_wait, and answered
+        before = self._incomplete()
+        stamp = rospy.Time.now()
+        w.publish_status(stamp, True)
+        wait_until(lambda: answered(stamp), 5, "the answer to a frame without its pose")
+        wait_until(lambda: self._incomplete() == before + 1, 3, "diagnostics: one more incomplete frame")
+        self.assertEqual(w.state, "Follow")
+
+    def _incomplete(self):
+        """The frames stepped without their pose / persons, from /diagnostics' "control steps"."""
+        line = self.world.values().get("control steps", "")
+        return int(line.split(" without")[0].rsplit(" ", 1)[1]) if " without" in line else None
+
+    @staticmethod
+    def _pose(x, y, stamp):
+        msg = PoseStamped()
+        msg.header.stamp, msg.header.frame_id = stamp, "map"
+        msg.pose.position.x, msg.pose.position.y = x, y
+        msg.pose.orientation.w = 1.0
+        return msg
 
     @staticmethod
     def _at_robot(goal):

@@ -104,6 +104,19 @@ def test_a_consumer_that_goes_away_is_waited_for_with_resends_until_it_is_back()
     assert b.consumers["perception"].restarts == 1 and b.healthy()
 
 
+def test_a_live_consumer_does_not_time_out_while_another_one_of_the_frame_is_down():
+    b = started(book(timeout=5.0, restart_timeout=60.0))     # gestures stands for the follower here
+    b.frame(0.2, 1.0)                                        # perception goes away before answering ...
+    b.connection("perception", False, 1.1)
+    assert b.check(20.0) == (False, [])                      # ... the follower waits for it, no timeout
+    b.connection("perception", True, 25.0)
+    b.answer("perception", 0.2, 26.0)                        # back: the follower's time runs from here
+    assert b.check(30.9) == (False, [])
+    done, lines = b.check(31.1)
+    assert done and "gestures did not answer" in lines[0]
+    assert b.consumers["gestures"].timeouts == 1
+
+
 def test_a_consumer_that_does_not_come_back_is_lost():
     b = started(book(restart_timeout=10.0))
     b.frame(0.2, 1.0)

@@ -1,0 +1,98 @@
+"""follower_node's per-frame control step: one step per perception frame, answered on ``~processed``.
+
+Each accepted ``target_status`` (one per camera frame perception processed) runs the control step
+for that frame: :class:`FrameSync` first waits, at most ``~frame_wait`` wall seconds, for the
+frame's ``target_pose`` (when the status says ``tracking``) and ``persons`` markers (when it counts
+people), which travel on other connections (:class:`followme.core.follower.frames.FrameInputs`);
+the node then steps at the frame's stamp and publishes ``~processed`` (std_msgs/Header, the
+frame's stamp, ``~map_frame``) once the step's goals and cancels are sent. The simulator's
+lock-step waits for that answer (README "Lock-step": the clock does not run on while the follower
+is still deciding), so a loaded machine makes the same decisions at the same simulated times as an
+idle one. On a robot ``~processed`` is extra output nobody needs to read.
+
+The node's timer is the watchdog: it runs the control step itself only while no frame stepped for
+``~frame_timeout`` (perception silent, camera outage, no target_status at all), so an expiring
+target still ends Follow. :data:`PARAMETERS` is this part of follower_node's table.
+"""
+import threading
+import time
+
+import rospy
+from std_msgs.msg import Header
+
+from followme.core.follower.frames import FrameInputs
+from followme.ros.params import Param
+
+#: the per-frame step's ~params (follower_node appends them to its table)
+PARAMETERS = (
+    Param("frame_timeout", 0.5, doc="s without a target_status frame after which the timer runs the control "
+          "step (the watchdog; perception silent or absent)", positive=True, high=10.0),
+    Param("frame_wait", 0.5, doc="wall s a frame's step waits for that frame's target_pose and persons "
+          "(then steps with what it has)", low=0.0, high=5.0),
+)
+
+
+class FrameSync:
+    """The frame bookkeeping of follower_node (thread-safe): what came in, the wait, the answer."""
+
+    def __init__(self, params, map_frame):
+        self.map_frame = map_frame
+        self.frame_timeout = params["frame_timeout"]
+        self.frame_wait = params["frame_wait"]
+        self.inputs = FrameInputs()
+        self.cond = threading.Condition()
+        self.last_step = None        # ROS time (s) of the last frame step
+        self.last_stamp = None       # its frame stamp
+        self.frames = 0              # frames stepped
+        self.incomplete = 0          # of them, stepped without their pose / persons after ~frame_wait
+        self.pub = rospy.Publisher("~processed", Header, queue_size=10)
+
+    def pose(self, stamp):
+        with self.cond:
+            self.inputs.pose(stamp)
+            self.cond.notify_all()
+
+    def persons(self, stamp):
+        with self.cond:
+            self.inputs.persons(stamp)
+            self.cond.notify_all()
+
+    def wait_for(self, stamp, tracking, persons):
+        """Block until the frame's pose and persons came (at most ~frame_wait wall s); returns
+        what is still missing (a list of topic names, empty when complete)."""
+        deadline = time.monotonic() + self.frame_wait
+        with self.cond:
+            missing = self.inputs.missing(stamp, tracking, persons)
+            while missing and not rospy.is_shutdown():
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                self.cond.wait(min(left, 0.05))
+                missing = self.inputs.missing(stamp, tracking, persons)
+        return missing
+
+    def stepped(self, stamp, ros_now, missing):
+        """Record the step of the frame ``stamp`` (at ROS time ``ros_now``) and answer it."""
+        with self.cond:
+            self.last_step, self.last_stamp = ros_now, stamp
+            self.frames += 1
+            self.incomplete += bool(missing)
+        header = Header(frame_id=self.map_frame)
+        header.stamp = rospy.Time.from_sec(stamp)
+        self.pub.publish(header)
+
+    def watchdog_due(self, ros_now):
+        """Whether the timer runs the control step: no frame step for ``~frame_timeout``."""
+        with self.cond:
+            return self.last_step is None or not 0.0 <= ros_now - self.last_step < self.frame_timeout
+
+    def reset(self):
+        """The clock jumped back or the machine restarted: frames start over."""
+        with self.cond:
+            self.inputs.reset()
+            self.last_step = self.last_stamp = None
+
+    def report(self, stat):
+        with self.cond:
+            stat.add("control steps", f"per frame ({self.frames} frames, {self.incomplete} without their "
+                     "pose / persons)" if self.last_step is not None else "timer (no target_status frame)")
