@@ -5,15 +5,15 @@
        calibrates the target through perception's calibrate service and injects scripted faults,
        and a monitor that writes metrics.json + timeline.json to output_dir when the scenario ends.
        Lock-step (on by default, a test-harness feature): the simulator's clock waits after each
-       camera frame until perception (target_status) and the gesture node (gestures/processed)
-       answered it, so the outcome does not depend on how busy the machine is; lockstep:=false
+       camera frame until perception (target_status), the gesture node (gestures/processed) and the
+       follower (follower/processed, after its step of that frame) answered it, so the outcome does not depend on how busy the machine is; lockstep:=false
        runs free (interactive use, rviz; a busy pipeline then drops frames).
        Example: roslaunch followme scenario.launch name:=follow_l rviz:=true
        Used by test/rostest/scenario_*.test and scripts/run_demo. -->
   <arg name="name" default="follow_l" doc="scenario name: test/scenarios/NAME.yaml"/>
   <arg name="scenario" default="$(find followme)/test/scenarios/$(arg name).yaml" doc="scenario YAML"/>
   <arg name="real_time_factor" default="1.0" doc="the most simulated seconds per wall second"/>
-  <arg name="lockstep" default="true" doc="the clock waits for perception and gestures after each frame"/>
+  <arg name="lockstep" default="true" doc="the clock waits for perception, gestures and the follower after each frame"/>
   <arg name="lockstep_timeout" default="5.0" doc="wall s a consumer has to answer one frame (then the
        simulation goes on without it until it answers again; metrics.json lockstep counts it)"/>
   <arg name="rviz" default="false" doc="open config/followme.rviz"/>
@@ -45,7 +45,7 @@
     <arg name="scenario" value="$(arg scenario)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
-    <arg name="lockstep_consumers" value="[target_status, gestures/processed]"/>
+    <arg name="lockstep_consumers" value="[target_status, gestures/processed, follower/processed]"/>
     <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="launch_prefix" value="$(arg sim_launch_prefix)"/>
