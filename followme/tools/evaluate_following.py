@@ -2,11 +2,14 @@
 
 Segmenter -> people tracker (association by image box: no depth) -> Re-ID where the identity asks
 for it -> track-level target identity -- the product's own
-:class:`~followme.core.target.tracked.TrackedIdentity`, as perception_node runs it --, after a calibration on the
-first ``--calibration-frames`` frames, each frame's calibration sample being the detection that
-best overlaps the labelled target box (IoU >= 0.3). ``--rule paper`` scores the paper's per-frame
-rule instead (every person's feature every frame, the least d <= lambda is the target); ``--rule
-both`` scores the track rule and adds the paper's numbers under the extra key ``"paper"``.
+:class:`~followme.core.target.state.TargetState` with ``identity="track"``, as perception_node runs
+it --, after a calibration on the first ``--calibration-frames`` frames, each frame's calibration
+sample being the detection that best overlaps the labelled target box (IoU >= 0.3). ``--rule paper``
+scores the paper's per-frame rule instead (every person's feature every frame, the least d <= lambda
+is the target); ``--rule both`` scores the track rule and adds the paper's numbers under the extra
+key ``"paper"``. ``--adapt`` turns on the online adaptation (perception's ``~adapt``,
+:class:`~followme.core.target.adaptation.AdaptiveIdentifier`) for every rule run. Every frame after
+the calibration goes through the chain (labelled or not); the labelled ones are scored.
 
 Labels: one line per frame, ``frame x y w h`` in pixels (frame 0-based; ``0 0 0 0``: the target
 is out of view); frames without a line are not scored; ``#`` starts a comment. Scoring, after the
@@ -20,6 +23,7 @@ Re-ID, identity; not decoding).
 """
 import argparse
 import csv
+import dataclasses
 import json
 import logging
 import os
@@ -31,13 +35,14 @@ from typing import Dict, Iterator, List, Optional, Tuple
 import cv2
 import numpy as np
 
+from followme.core.perception.pipeline import FrameResult, PersonObservation
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.reid.base import masked_crop
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.target.model import TargetModel, minimum_samples
-from followme.core.target.tracked import TrackedIdentity
+from followme.core.target.state import TargetState
 from followme.core.tracking.boxes import iou_matrix
-from followme.core.tracking.identity import TRACKING
+from followme.core.tracking.tracker import PeopleTracker, PersonDetection, TrackerParams
 from followme.tools.cli_args import key_value
 
 log = logging.getLogger(__name__)
@@ -163,25 +168,26 @@ def summarise(scores: List[FrameScore], fps: float, seconds: float) -> Dict[str,
             "hz": round(len(scores) / seconds, 2) if seconds > 0 else None}
 
 
-class _Person:
-    """One detection as TrackedIdentity sees a person: its instance, no depth, its feature once computed."""
-
-    def __init__(self, instance):
-        self.instance = instance
-        self.centroid_camera = None
-        self.feature: Optional[np.ndarray] = None
-
-
 class Evaluation:
-    """Runs the chain frame by frame (see the module docstring); :meth:`run` returns the scores."""
+    """Runs the chain frame by frame (see the module docstring); :meth:`run` fills :attr:`scores`.
+
+    One :class:`~followme.core.target.state.TargetState` per rule, as perception_node builds it
+    (``identity`` = the rule, ``adapt`` / ``adapt_params`` its online adaptation), set to the model
+    calibrated from the labelled frames; each rule computes the features it asks for itself, so its
+    ``hz`` and Re-ID calls are its own. Track ids of the paper's choices come from a tracker run
+    beside it (not timed).
+    """
 
     def __init__(self, segmenter, extractor, fps: float, calibration_frames: int, threshold_k: float = 2.0,
                  rules=("track",), tracker_params: Optional[dict] = None,
-                 identity_params: Optional[dict] = None):
+                 identity_params: Optional[dict] = None, adapt: bool = False, adapt_params: Optional[dict] = None):
         self.segmenter, self.extractor = segmenter, extractor
         self.fps, self.calibration_frames, self.threshold_k = float(fps), int(calibration_frames), float(threshold_k)
         self.rules = tuple(rules)
-        self.tracked = TrackedIdentity(tracker_params, identity_params)
+        self.states = {rule: TargetState(extractor.name, threshold_k=threshold_k, adapt=adapt,
+                                         adapt_params=adapt_params, identity=rule, tracker_params=tracker_params,
+                                         identity_params=identity_params) for rule in self.rules}
+        self.ids = PeopleTracker(TrackerParams(**(tracker_params or {})))
         self.model: Optional[TargetModel] = None
         self.calibration_used = 0
         self.scores: Dict[str, List[FrameScore]] = {rule: [] for rule in self.rules}
@@ -192,19 +198,25 @@ class Evaluation:
         for index, rgb, ids in frames:
             if index == self.calibration_frames:
                 self._calibrate(samples)
+            stamp = index / self.fps
             start = time.perf_counter()
             instances = self.segmenter.segment(rgb) if ids is None else self.segmenter.segment(rgb, instance_ids=ids)
-            persons = [_Person(p) for p in instances]
-            wanted = self.tracked.plan(persons, [None] * len(persons), index / self.fps)
-            shared = time.perf_counter() - start
+            segmentation = time.perf_counter() - start
+            persons = [PersonObservation(instance, None) for instance in instances]
+            tracks = self.ids.update([PersonDetection(p.box, None) for p in instances], stamp)
+            track_of = {t.detection: t.track_id for t in tracks if t.matched}
             if index < self.calibration_frames:
+                for state in self.states.values():
+                    state.plan(persons, [None] * len(persons), stamp)     # the tracker sees every frame
                 feature = self._calibration_sample(rgb, instances, labels.get(index))
                 if feature is not None:
                     samples.append(feature)
                 continue
-            if index not in labels:
-                continue
-            self._score(index, rgb, persons, wanted, labels[index], shared)
+            for rule in self.rules:
+                score = self._step(rule, index, stamp, rgb, persons, labels.get(index), track_of)
+                self.seconds[rule] += segmentation
+                if index in labels:
+                    self.scores[rule].append(score)
         if self.model is None:
             self._calibrate(samples)
 
@@ -225,46 +237,34 @@ class Evaluation:
             raise ValueError(f"only {len(samples)} of the first {self.calibration_frames} frames have a labelled "
                              f"target the segmenter found (IoU >= {CALIBRATION_MIN_IOU}); need >= {minimum_samples()}")
         self.model = TargetModel.calibrate(np.stack(samples), k=self.threshold_k, extractor=self.extractor.name)
+        for state in self.states.values():
+            state.set_model(self.model, calibration_features=np.stack(samples))
 
-    def _features(self, rgb, instances, indices) -> Dict[int, np.ndarray]:
-        if not indices:
-            return {}
-        feats = self.extractor.extract([masked_crop(rgb, instances[i].mask, instances[i].box) for i in indices])
-        return dict(zip(indices, feats))
-
-    def _score(self, index, rgb, persons, wanted, label, shared) -> None:
-        instances = [p.instance for p in persons]
-        features: Dict[int, np.ndarray] = {}
-        shared_reid = 0.0
-        track_of = {t.detection: t.track_id for t in self.tracked.frame.tracks if t.matched}
-        if "track" in self.rules:
-            start = time.perf_counter()
-            features.update(self._features(rgb, instances, sorted(wanted)))
-            shared_reid = time.perf_counter() - start   # the paper rule needs these features too
-            for i, feature in features.items():
-                persons[i].feature = feature
-            self.tracked.decide(persons, self.model, index / self.fps)
-            result = self.tracked.last
-            self.seconds["track"] += shared + time.perf_counter() - start
-            box = instances[result.detection].box if result.state == TRACKING else None
-            outcome, overlap = judge(label, box)
-            self.scores["track"].append(FrameScore(index, label is not None, outcome, result.track_id if box else None,
-                                                   box, overlap, result.ratio, result.state, result.confidence,
-                                                   len(wanted)))
-        if "paper" in self.rules:
-            start = time.perf_counter()
-            rest = [i for i in range(len(instances)) if i not in features]
-            features.update(self._features(rgb, instances, rest))
-            chosen, ratio = None, None
-            if instances:
-                ident = self.model.identify(np.stack([features[i] for i in range(len(instances))]))
-                chosen = ident.index
-                ratio = float(ident.distances[ident.best]) / self.model.threshold if ident.best is not None else None
-            self.seconds["paper"] += shared + shared_reid + time.perf_counter() - start
-            box = instances[chosen].box if chosen is not None else None
-            outcome, overlap = judge(label, box)
-            self.scores["paper"].append(FrameScore(index, label is not None, outcome, track_of.get(chosen),
-                                                   box, overlap, ratio, "paper", 0.0, len(instances)))
+    def _step(self, rule, index, stamp, rgb, persons, label, track_of) -> FrameScore:
+        state = self.states[rule]
+        start = time.perf_counter()
+        wanted = sorted(state.plan(persons, [None] * len(persons), stamp))
+        featured = list(persons)
+        if wanted:
+            features = self.extractor.extract([masked_crop(rgb, persons[i].instance.mask, persons[i].instance.box)
+                                               for i in wanted])
+            for i, feature in zip(wanted, features):
+                featured[i] = dataclasses.replace(persons[i], feature=feature)
+        update = state.step(FrameResult(stamp, featured, None, None), None, stamp)
+        self.seconds[rule] += time.perf_counter() - start
+        chosen = update.result.target_index
+        box = persons[chosen].instance.box if chosen is not None else None
+        outcome, overlap = judge(label, box)
+        identity = update.identity
+        if identity is not None:
+            return FrameScore(index, label is not None, outcome, identity.track_id if box else None, box, overlap,
+                              identity.ratio, identity.state, identity.confidence, len(wanted))
+        ident = update.result.identification
+        ratio = None
+        if ident is not None and ident.best is not None:
+            ratio = float(ident.distances[ident.best]) / update.model.threshold
+        return FrameScore(index, label is not None, outcome, track_of.get(chosen), box, overlap, ratio, rule, 0.0,
+                          len(wanted))
 
     def summary(self, rule: str) -> Dict[str, object]:
         return summarise(self.scores[rule], self.fps, self.seconds[rule])
@@ -347,6 +347,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="a followme.core.tracking.tracker.TrackerParams field (a bad one is an error)")
     parser.add_argument("--identity-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                         help="a followme.core.tracking.identity.IdentityParams field")
+    parser.add_argument("--adapt", action="store_true",
+                        help="online adaptation of the target model, as perception's ~adapt (every rule run)")
+    parser.add_argument("--adapt-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
+                        help="a followme.core.target.adaptation.AdaptiveIdentifier argument (with --adapt)")
     return parser
 
 
@@ -366,7 +370,8 @@ def main(argv=None) -> int:
         evaluation = Evaluation(make_segmenter(args.segmenter, **dict(args.segmenter_param)),
                                 make_extractor(args.extractor, **dict(args.extractor_param)), fps,
                                 args.calibration_frames, args.threshold_k, rules,
-                                dict(args.tracker_param), dict(args.identity_param))
+                                dict(args.tracker_param), dict(args.identity_param), args.adapt,
+                                dict(args.adapt_param))
         evaluation.run(read_frames(args.video, args.instances), labels)
     except (ValueError, OSError, TypeError) as exc:
         print(f"evaluate_following: {exc}", file=sys.stderr)

@@ -49,6 +49,19 @@ def test_evaluate_following_json_both_rules(recording, capsys):
     assert os.path.getsize(os.path.join(recording, "out", "timeline.png")) > 10000
 
 
+def test_adapt_runs_perceptions_adaptation_in_both_rules(recording, capsys):
+    args = [os.path.join(recording, "frames"), "--labels", os.path.join(recording, "labels.txt"),
+            "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS), "--segmenter", "ground_truth",
+            "--instances", os.path.join(recording, "instances"), "--rule", "both", "--json", "--adapt",
+            "--adapt-param", "damping=0.1"]
+    assert ef.main(args) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["frames"] == result["paper"]["frames"] == int(DURATION * FPS) - int(7 * FPS)
+    assert result["recall"] > 0.3 and result["paper"]["recall"] > 0.3
+    assert ef.main(args[:-2] + ["--adapt-param", "dampening=0.1"]) == 2        # a wrong name is an error
+    assert "dampening" in capsys.readouterr().err
+
+
 def test_labels_are_parsed_and_bad_lines_named(tmp_path):
     path = tmp_path / "labels.txt"
     path.write_text("# comment\n0 10 20 30 40\n\n2 0 0 0 0\n")

@@ -139,3 +139,23 @@ def test_a_frame_with_nobody_is_a_miss_of_the_target_not_a_stale_tracking_state(
     assert not update.identity.ambiguous                   # merely missed: the filter extrapolates
     states = [run_frame(state, [], 2.1 + 0.1 * k, rng)[1].identity.state for k in range(30)]
     assert TRACKING not in states and states[-1] != HELD   # the track ended: the target is dropped
+
+
+def test_with_adapt_the_adapter_learns_only_from_the_confirmed_target_track():
+    state = TargetState("synthetic", D, identity="track", adapt=True, adapt_params={"min_change": 0.0})
+    rng = np.random.default_rng(1)
+    calibration = TARGET_MU + rng.normal(scale=0.3, size=(40, D))
+    state.set_model(TargetModel.calibrate(calibration, extractor="synthetic"), calibration_features=calibration)
+    target, other = Person(2.5, 0.0, TARGET_MU), Person(4.0, -2.0, OTHER_MU)
+    rng = np.random.default_rng(7)
+    states, updates = [], []
+    for k in range(20):
+        wanted, update = run_frame(state, [target, other], 0.1 * k, rng)
+        assert sorted(wanted) == [0, 1]                       # the adapter sees everybody
+        states.append(update.identity.state)
+        updates.append(state.adapter.updates)
+    first_tracking = states.index(TRACKING)
+    assert first_tracking > 0 and set(states[:first_tracking]) == {CONFIRMING}
+    assert updates[first_tracking - 1] == 0                   # clear frames, but not yet the target: nothing learnt
+    assert updates[-1] > 0 and len(state.adapter.discriminator.negatives) > 0
+    assert update.result.target_index == 0

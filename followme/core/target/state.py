@@ -290,11 +290,18 @@ class TargetState:
                             calibrating, measured, identity, track_ids)
 
     def _decide_tracked(self, persons, positions, stamp: float) -> Identification:
-        """The track-level decision; with ``adapt`` the adapter scores (and learns from) every person first."""
-        distances = None
-        if self._adapter is not None and persons and all(p.feature is not None for p in persons):
-            distances = self._decide(np.stack([p.feature for p in persons]), positions, stamp).distances
-        return self._tracked.decide(persons, self.model, stamp, distances)
+        """The track-level decision; with ``adapt`` the distances are the adapted model's, and the
+        adapter then learns from the frame with the *track identity's* decision (the confirmed
+        target track's person, nobody while confirming / held / searching), not its own pick."""
+        adapter = self._adapter
+        if adapter is None or not persons or any(p.feature is None for p in persons):
+            return self._tracked.decide(persons, self.model, stamp)
+        features = np.stack([p.feature for p in persons])
+        identification = self._tracked.decide(persons, self.model, stamp, adapter.model.distance(features))
+        if identification.index is not None:
+            adapter.observe(features, identification, predicted_position=self._filter.predict(stamp),
+                            positions=positions, stamp=stamp)
+        return identification
 
     def _decide(self, features: np.ndarray, positions, stamp: float) -> Identification:
         """Who of the frame's people is the target: the adapter's decision (it learns from the frame)
