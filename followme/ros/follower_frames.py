@@ -3,7 +3,9 @@
 Each accepted ``target_status`` (one per camera frame perception processed) runs the control step
 for that frame: :class:`FrameSync` first waits, at most ``~frame_wait`` wall seconds, for the
 frame's ``target_pose`` (when the status says ``tracking``) and ``persons`` markers (when it counts
-people), which travel on other connections (:class:`followme.core.follower.frames.FrameInputs`);
+people), which travel on other connections (:class:`followme.core.follower.frames.FrameInputs`),
+and with ``~gesture_answers`` (the simulator: the gesture node's ``~processed``) for the gesture
+node's answer to the frame, so a gesture is acted on in its own frame's step;
 the node then steps at the frame's stamp and publishes ``~processed`` (std_msgs/Header, the
 frame's stamp, ``~map_frame``) once the step's goals and cancels are sent. The simulator's
 lock-step waits for that answer (README "Lock-step": the clock does not run on while the follower
@@ -29,6 +31,9 @@ PARAMETERS = (
           "step (the watchdog; perception silent or absent)", positive=True, high=10.0),
     Param("frame_wait", 0.5, doc="wall s a frame's step waits for that frame's target_pose and persons "
           "(then steps with what it has)", low=0.0, high=5.0),
+    Param("gesture_answers", "", str, "std_msgs/Header topic of the gesture node's answer to each frame (its "
+          "~processed): each frame's step waits for it too; '' = not waited for (a robot: the gesture node "
+          "skips frames); scenario.launch sets it"),
 )
 
 
@@ -46,6 +51,14 @@ class FrameSync:
         self.frames = 0              # frames stepped
         self.incomplete = 0          # of them, stepped without their pose / persons after ~frame_wait
         self.pub = rospy.Publisher("~processed", Header, queue_size=10)
+        self.gesture_answers = bool(params["gesture_answers"])
+        if self.gesture_answers:
+            rospy.Subscriber(params["gesture_answers"], Header, self._on_gestures, queue_size=10)
+
+    def _on_gestures(self, msg):
+        with self.cond:
+            self.inputs.gestures(msg.stamp.to_sec())
+            self.cond.notify_all()
 
     def pose(self, stamp):
         with self.cond:
@@ -62,13 +75,14 @@ class FrameSync:
         what is still missing (a list of topic names, empty when complete)."""
         deadline = time.monotonic() + self.frame_wait
         with self.cond:
-            missing = self.inputs.missing(stamp, tracking, persons)
+            previous = self.last_stamp if self.gesture_answers else None
+            missing = self.inputs.missing(stamp, tracking, persons, previous)
             while missing and not rospy.is_shutdown():
                 left = deadline - time.monotonic()
                 if left <= 0:
                     break
                 self.cond.wait(min(left, 0.05))
-                missing = self.inputs.missing(stamp, tracking, persons)
+                missing = self.inputs.missing(stamp, tracking, persons, previous)
         return missing
 
     def stepped(self, stamp, ros_now, missing):

@@ -36,3 +36,14 @@ def test_a_later_pose_counts_and_stamps_never_go_back():
 def test_bad_stamps_are_rejected(bad):
     with pytest.raises(ValueError):
         FrameInputs().pose(bad)
+
+
+def test_with_the_previous_frame_given_the_gesture_answer_to_this_frame_is_needed_too():
+    inputs = FrameInputs()
+    assert inputs.missing(1.0, tracking=False, persons=0) == []          # gesture answers not waited for
+    assert inputs.missing(1.0, tracking=False, persons=0, previous=0.9) == ["gestures"]
+    inputs.gestures(0.92)                                                # the previous frame's answer (0.9 + dt)
+    assert inputs.missing(1.0, tracking=False, persons=0, previous=0.9) == ["gestures"]
+    inputs.gestures(0.98)                                                # this frame's, from a lagging clock
+    assert inputs.missing(1.0, tracking=False, persons=0, previous=0.9) == []
+    assert inputs.missing(1.0, tracking=False, persons=0, previous=1.0) == []   # a repeated frame: no wait

@@ -1,10 +1,12 @@
 """followme.core.follower.search: last-seen and look-out goals on a real grid, d_safe from people."""
 import math
 
+import numpy as np
 import pytest
 from test_search_prediction import l_corridor
 
 from followme.core.follower import search
+from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.follower.prediction import MotionPrediction
 
 LIMITS = search.SearchLimits(d_safe=1.0, clearance=0.3, max_distance=8.0, view_range=4.0)
@@ -92,3 +94,54 @@ def test_limits_are_checked_by_name():
         search.SearchLimits(d_safe=2.0, view_range=1.5)
     with pytest.raises(ValueError, match="clearance"):
         search.SearchLimits(d_safe=1.0, clearance=0.0)
+
+
+def cabinet_room():
+    """lost_found's room: 10 m x 8 m from (-2, -3), walls on the border, the cabinet x 3.6..4.8, y 1.1..1.9."""
+    res = 0.05
+    occupied = np.zeros((int(8 / res), int(10 / res)), dtype=bool)
+    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
+    occupied[int(round(4.1 / res)):int(round(4.9 / res)), int(round(5.6 / res)):int(round(6.8 / res))] = True
+    return OccupancyGrid.from_array(occupied, res, (-2.0, -3.0, 0.0))
+
+
+def test_free_standoff_keeps_a_free_goal_and_moves_one_in_the_cabinet_to_a_free_pose_that_sees_the_target():
+    grid = cabinet_room()
+    target = (2.0, 1.4)                                   # in front of the cabinet's left end
+    free = (3.0, 0.0, 2.0)
+    assert search.free_standoff(grid, free, target, 1.26, 0.3) == free
+    inside = (3.5, 1.1, 2.95)                             # the robot's stand-off point, past the cabinet's corner
+    assert grid.clearance(inside[:2]) < 0.3
+    goal = search.free_standoff(grid, inside, target, 1.26, 0.3)
+    assert grid.clearance(goal[:2]) >= 0.3 and grid.line_of_sight(goal[:2], target)
+    assert 1.26 < math.dist(goal[:2], target) and math.dist(goal[:2], inside[:2]) <= 1.0
+    assert goal[2] == pytest.approx(math.atan2(target[1] - goal[1], target[0] - goal[0]), abs=1e-6)
+    # keeps d_safe from the people too; nothing free within the radius: None (the caller keeps its goal)
+    person = (goal[0], goal[1] - 0.3)
+    other = search.free_standoff(grid, inside, target, 1.26, 0.3, people=[person])
+    assert math.dist(other[:2], person) > 1.26
+    assert search.free_standoff(grid, (4.2, 1.5, 0.0), target, 1.26, 0.3, radius=0.2) is None
+
+
+def test_hidden_lookout_sees_where_the_target_walked_round_the_cabinet_or_behind_it():
+    grid = cabinet_room()
+    limits = search.SearchLimits(d_safe=1.26, clearance=0.3, max_distance=8.0, view_range=4.0)
+    robot, last_seen = (5.26, 0.93, 1.3), (5.2, 1.5)     # lost_found: the target vanished up the cabinet's right side
+    # 6 s later it can have walked round the cabinet back to its near side, hidden from the robot at (2.0, 1.4)
+    assert not grid.line_of_sight(robot[:2], (2.0, 1.4))
+    goal, places = search.hidden_lookout(grid, last_seen, 6.0, robot, robot[:2], limits)
+    assert grid.line_of_sight(goal[:2], (2.0, 1.4)) and grid.clearance(goal[:2]) >= limits.clearance
+    assert not grid.sees(robot[:2], places, limits.view_range).any()           # hidden from the robot ...
+    assert grid.sees(goal[:2], places, limits.view_range).all()                # ... in view from the look-out
+    # once those are looked at, the next look-out is for other places; after 1.5 s only behind the cabinet
+    _, more = search.hidden_lookout(grid, last_seen, 6.0, goal, robot[:2], limits, looked=places)
+    assert min(math.dist(p, q) for p in more for q in places) > search.HIDDEN_SPACING / 2
+    goal, places = search.hidden_lookout(grid, last_seen, 1.5, robot, robot[:2], limits)
+    assert all(p[1] > 1.9 for p in places)                 # beyond the cabinet's top, walked round its corner
+    # the walk goes round the cabinet: to its far side farther than straight through it
+    lattice = search._lattice(grid, last_seen, 4.0, search.PERSON_CLEARANCE, search.HIDDEN_SPACING)
+    walk = search.walking_distances(grid, lattice, last_seen)
+    far_side = int(np.argmin(np.hypot(*(lattice - (3.3, 1.5)).T)))
+    assert np.isfinite(walk).all() and walk[far_side] > math.dist(lattice[far_side], last_seen) + 0.5
+    # nothing hidden within reach: no look-out
+    assert search.hidden_lookout(grid, (6.5, 0.0), 0.5, (6.0, 0.0, 0.0), (6.0, 0.0), limits) is None

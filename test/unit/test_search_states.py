@@ -11,7 +11,7 @@ import math
 import pytest
 from test_search_prediction import l_corridor
 
-from followme.core.follower import fsm, interface
+from followme.core.follower import fsm, interface, search_states
 from followme.core.follower.interface import CancelGoal, Observation, Rotate, SendGoal, Stop
 from followme.core.follower.search_states import SEARCH_TRANSITIONS
 
@@ -21,8 +21,9 @@ CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5, search_step_a
 ROBOT = (1.0, 0.8, 0.0)
 LOGGER = "followme.core.follower.fsm"
 #: the edges the two runs below take: together, every row of SEARCH_TRANSITIONS
-MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Lookout", "arrived"), ("Look", "done"), ("Sweep", "done")}
-NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Lookout", "skip")}
+MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Lookout", "arrived"), ("Look", "done"), ("Hidden", "arrived"),
+                    ("Peek", "done"), ("Hidden", "skip"), ("Sweep", "done")}
+NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Lookout", "skip"), ("Hidden", "skip")}
 
 
 class FakeClock:
@@ -102,15 +103,29 @@ def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_
         prediction = machine.userdata.predictor.predict(clock.now, machine.userdata.grid)
         bearing = math.atan2(prediction.position[1] - there[1], prediction.position[0] - there[0])
         assert actions[0].yaw == pytest.approx(bearing, abs=1e-6)
-        # looking: the look time plus the turn's time, then the sweep starts
+        # looking: the look time plus the turn's time, then a look-out over the places hidden from it
         looked = there[:2] + (bearing,)
         assert machine.step(unseen(looked), clock.tick(0.5)) == []
         actions = []
         for _ in range(40):
             actions = machine.step(unseen(looked), clock.tick(0.1))
-            if machine.substate == "Sweep":
+            if machine.substate != "Look":
                 break
-        assert machine.substate == "Sweep" and len(actions) == 1 and isinstance(actions[0], Rotate)
+        assert machine.substate == "Hidden" and len(actions) == 1 and isinstance(actions[0], SendGoal)
+        lookouts = 0
+        while machine.substate == "Hidden":               # each look-out: arrive, peek, the next one
+            lookouts += 1
+            goal = actions[-1]
+            assert isinstance(goal, SendGoal) and machine.userdata.grid.clearance((goal.x, goal.y)) >= 0.3
+            actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
+            assert machine.substate == "Peek"
+            for _ in range(100):
+                actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick(0.2))
+                if machine.substate != "Peek":
+                    break
+        assert 1 <= lookouts <= search_states.HIDDEN_LOOKOUTS
+        assert machine.substate == "Sweep" and isinstance(actions[-1], Rotate)
+        looked = (goal.x, goal.y, goal.yaw)
         # the sweep: a full turn, then Steady
         for _ in range(100):
             actions = machine.step(unseen(looked), clock.tick(0.5))
@@ -129,7 +144,8 @@ def test_without_a_map_the_search_is_the_in_place_sweep_on_the_same_step(clock, 
     assert machine.substate == "Sweep"
     assert actions[:2] == [CancelGoal(), Stop()] and len(actions) == 3 and isinstance(actions[2], Rotate)
     assert "Search/LastSeen -> Lookout on skip: no map" in caplog.text
-    assert "Search/Lookout -> Sweep on skip: no map" in caplog.text
+    assert "Search/Lookout -> Hidden on skip: no map" in caplog.text
+    assert "Search/Hidden -> Sweep on skip: no map" in caplog.text
 
 
 def test_moving_search_off_is_the_in_place_sweep_even_with_a_map(clock):
@@ -191,8 +207,8 @@ def test_a_goal_not_reached_in_time_is_cancelled_and_the_next_step_taken(clock, 
     follow_and_lose(machine, clock)
     with caplog.at_level(logging.INFO, logger=LOGGER):
         actions = machine.step(unseen(), clock.tick(20.0))
-    assert machine.substate == "Sweep" and actions[0] == CancelGoal()
-    assert "Search/Lookout -> Sweep on skip: prediction too uncertain" in caplog.text
+    assert machine.substate in ("Hidden", "Sweep") and actions[0] == CancelGoal()
+    assert "Search/Lookout -> Hidden on skip: prediction too uncertain" in caplog.text
 
 
 def test_the_search_time_limit_ends_the_moving_part(clock, caplog):
@@ -202,7 +218,8 @@ def test_the_search_time_limit_ends_the_moving_part(clock, caplog):
         actions = machine.step(unseen(), clock.tick(3.0))
     assert machine.substate == "Sweep"
     assert actions[0] == CancelGoal() and isinstance(actions[-1], Rotate)
-    assert "Search/Lookout -> Sweep on skip: search time used up" in caplog.text
+    assert "Search/Lookout -> Hidden on skip: search time used up" in caplog.text
+    assert "Search/Hidden -> Sweep on skip: search time used up" in caplog.text
 
 
 def test_a_person_near_the_goal_moves_the_goal_away_from_them(clock, caplog):
@@ -239,10 +256,40 @@ def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, ca
         machine.step(Observation(target=(4.0, 0.8), target_valid=True, robot_pose=ROBOT, target_stamp=t), t)
     with caplog.at_level(logging.INFO, logger=LOGGER):
         goal = machine.step(unseen(), clock.tick())[-1]
-        actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
-    assert machine.substate == "Sweep" and isinstance(actions[-1], Rotate)
-    assert "Search/Lookout -> Sweep on skip: no look-out pose" in caplog.text
+        machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
+    assert "Search/Lookout -> Hidden on skip: no look-out pose" in caplog.text
+    assert machine.substate in ("Hidden", "Sweep")
 
 
 def test_the_two_runs_take_every_search_edge():
     assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES == set(SEARCH_TRANSITIONS)
+
+
+def test_a_hidden_lookout_is_cancelled_the_moment_the_target_is_re_identified(clock, caplog):
+    machine = machine_for(dataclasses.replace(CONFIG, search_max_uncertainty=0.01))   # no look-out: Hidden next
+    goal = follow_and_lose(machine, clock)[-1]
+    actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick(2.0))
+    assert machine.substate == "Hidden" and isinstance(actions[-1], SendGoal)
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(Observation(target=(5.0, 3.0), target_valid=True, robot_pose=ROBOT), clock.tick())
+    assert machine.current == "Follow" and actions[:2] == [CancelGoal(), Stop()]
+
+
+def test_hidden_skips_to_the_sweep_when_nothing_within_reach_is_hidden(clock, caplog):
+    machine = machine_for()
+    # the target stands still in corridor A, in view from everywhere there: nothing hidden within its reach
+    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT, gesture="follow",
+                             target_stamp=clock.now), clock.tick())
+    for _ in range(20):
+        t = clock.tick()
+        machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT, target_stamp=t), t)
+    robot = ROBOT
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        for _ in range(20):                               # the robot is where each goal sends it at the next step
+            for action in machine.step(unseen(robot), clock.tick(0.1)):
+                if isinstance(action, SendGoal):
+                    robot = (action.x, action.y, action.yaw)
+            if machine.substate == "Sweep":
+                break
+    assert machine.substate == "Sweep"
+    assert "Search/Hidden -> Sweep on skip: no place within" in caplog.text

@@ -22,7 +22,9 @@ Transition table (first matching row of a state wins; the code follows it one-to
     Follow  not alpha (expired)         lost      Search  CancelGoal, Stop (Search on entry, below)
     Follow  alpha and beta              -         Follow  CancelGoal, Stop, once on entering circle
     Follow  alpha and not beta          -         Follow  SendGoal(stand-off point), when throttled
-                                                          goal is due (at once after a stop)
+                                                          goal is due (at once after a stop); with a
+                                                          map, a point in a wall or furniture moves
+                                                          to the nearest free one that sees the target
     Follow  gamma = follow              -         Follow  - (already following)
     Search  gamma = wait                wait      Wait    CancelGoal, Stop
     Search  alpha                       found     Follow  CancelGoal, Stop (Follow on entry: SendGoal)
@@ -49,11 +51,21 @@ declines on entry and the next row applies in the same step; without a map or wi
               (no other goal: skip)                                    (or CancelGoal, skip)
     Lookout   on entry: the nearest pose with line   -        -        SendGoal(there, facing the
               of sight to the prediction at arrival                    prediction)
-    Lookout   declined (as LastSeen; prediction in   skip     Sweep    -
+    Lookout   declined (as LastSeen; prediction in   skip     Hidden   -
               view already or too uncertain)
-    Lookout   arrived / timeout / people             as LastSeen, next Look on arrived, else Sweep
+    Lookout   arrived / timeout / people             as LastSeen, next Look on arrived, else Hidden
     Look      on entry                               -        -        Rotate(to the prediction)
-    Look      look time (+ the turn's time) passed   done     Sweep    -
+    Look      look time (+ the turn's time) passed   done     Hidden   -
+    Hidden    on entry: the nearest pose that sees   -        -        SendGoal(there, facing those
+              at least half the best (walk-weighted)                   places)
+              of the places the target can have
+              walked to since, hidden from the robot
+    Hidden    declined (as LastSeen; nothing hidden  skip     Sweep    -
+              within reach, or 3 look-outs done)
+    Hidden    arrived / timeout / people             as LastSeen, next Peek on arrived, else Sweep
+    Peek      on entry, then each look time          -        -        Rotate(across those places,
+                                                                       one view per ~0.9 rad)
+    Peek      the last view's look time passed       done     Hidden   - (those places: looked at)
     Sweep     on entry                               -        -        Rotate(first step toward the
                                                                        prediction (moving search) /
                                                                        the last estimate's bearing)
@@ -70,7 +82,7 @@ the predicted position is never taken for the target on position alone.
 import logging
 from typing import Dict, List, Optional, Tuple
 
-from followme.core.follower import navigation
+from followme.core.follower import navigation, search
 from followme.core.follower.interface import (
     FOLLOW,
     WAIT,
@@ -147,7 +159,11 @@ class Follow(State):
         if not self._throttle.due(target, now):
             return []
         self._throttle.sent(target, now)
-        return [SendGoal(*navigation.standoff_goal(robot, target, config.follow_distance))]
+        goal = navigation.standoff_goal(robot, target, config.follow_distance)
+        if userdata.grid is not None:     # a stand-off point in a wall or furniture: the nearest free one
+            goal = search.free_standoff(userdata.grid, goal, target, config.d_safe, config.search_clearance,
+                                        people=observation.people) or goal
+        return [SendGoal(*goal)]
 
 
 class Wait(State):

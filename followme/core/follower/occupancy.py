@@ -57,6 +57,7 @@ class OccupancyGrid:
         self.free_cells = (values >= 0) & (values < free_threshold)
         self._cos, self._sin = math.cos(self.origin[2]), math.sin(self.origin[2])
         self._clearance: Optional[np.ndarray] = None
+        self._blocking = {}          # margin -> cells within it of an occupied one (sight lines, :meth:`sees`)
 
     @classmethod
     def from_array(cls, occupied: np.ndarray, resolution: float,
@@ -125,6 +126,30 @@ class OccupancyGrid:
         samples = max(2, int(math.ceil(np.hypot(*(b - a)) / (self.resolution / 4.0))) + 1)
         t = np.linspace(0.0, 1.0, samples)[:, None]
         return not self._lookup(self.occupied_cells, a + t * (b - a), False).any()
+
+    def _blocking_cells(self, margin: float) -> np.ndarray:
+        if margin not in self._blocking:
+            distance = ndimage.distance_transform_edt(~self.occupied_cells) * self.resolution
+            self._blocking[margin] = distance < margin if margin > 0 else self.occupied_cells
+        return self._blocking[margin]
+
+    def sees(self, origin: Sequence[float], points: np.ndarray, max_range: float, margin: float = 0.0) -> np.ndarray:
+        """[N] bool: each of ``points`` [N, 2] is within ``max_range`` of ``origin`` (x, y) and in its
+        line of sight (as :meth:`line_of_sight`, sampled every cell), passing ``margin`` metres
+        clear of occupied cells (a sight line that grazes a corner is not counted on)."""
+        o = check_point("origin", origin, 2)
+        blocking = self._blocking_cells(check_number("margin", margin, low=0.0))
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        d = np.hypot(p[:, 0] - o[0], p[:, 1] - o[1])
+        out = d <= check_number("max_range", max_range, low=0.0)
+        index = np.flatnonzero(out)
+        if index.size:
+            n = max(2, int(math.ceil(d[index].max() / self.resolution)) + 1)
+            t = np.linspace(0.0, 1.0, n)[None, :, None]
+            samples = o + t * (p[index] - o)[:, None, :]
+            blocked = self._lookup(blocking, samples.reshape(-1, 2), False).reshape(index.size, n)
+            out[index[blocked.any(axis=1)]] = False
+        return out
 
     def free_run(self, start: Sequence[float], heading: float, length: float, step: Optional[float] = None) -> float:
         """How far (metres, up to ``length``) one can go from ``start`` along ``heading`` in non-occupied cells."""

@@ -2,7 +2,10 @@
 
 Sub-states (table in :data:`SEARCH_TRANSITIONS`, documented in :mod:`followme.core.follower.fsm`):
 ``LastSeen`` (a goal at the last seen position), ``Lookout`` (a goal with line of sight to the
-predicted position), ``Look`` (turn to the prediction and watch), ``Sweep`` (the in-place turn,
+predicted position), ``Look`` (turn to the prediction and watch), ``Hidden`` (the prediction was
+wrong: a goal that sees most of the places within the target's reach hidden from the robot, e.g.
+behind the furniture it went round or back on the robot's side, not looked at yet), ``Peek``
+(turn to those places and watch; then the next ``Hidden``, at most ``HIDDEN_LOOKOUTS``), ``Sweep`` (the in-place turn,
 at most one full turn). The moving sub-steps need a map and ``moving_search``; without either they
 decline at once (:meth:`State.skip`) and the search is today's in-place sweep, on the same step.
 The container itself checks first, on every step, for a ``wait`` gesture and for the target's
@@ -10,7 +13,7 @@ re-identification (alpha): either ends the search at once and cancels any search
 """
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
 from followme.core.checks import wrap_angle
@@ -21,6 +24,9 @@ from followme.core.follower.prediction import MotionPrediction
 
 LOG = logging.getLogger("followme.core.follower.fsm")
 ANGLE_TOLERANCE = 0.05     # rad: a look turn smaller than this is not sent
+WALK_SPEED = 1.0           # m/s: the target's reach grows at least this fast (a brisk walk)
+HIDDEN_LOOKOUTS = 3        # look-outs over hidden places per search at most
+PEEK_VIEW = 0.9            # rad between two views across hidden places (about the camera's field of view)
 SILENT = "perception silent (no fresh target_status): no drive on stale data"
 
 
@@ -30,6 +36,9 @@ class SearchContext:
 
     start: Tuple[float, float] = (0.0, 0.0)
     start_time: float = 0.0
+    looked: List[Tuple[float, float]] = field(default_factory=list)   # hidden places looked at
+    places: Tuple[Tuple[float, float], ...] = ()    # those the current Hidden look-out is for
+    lookouts: int = 0                               # Hidden look-outs so far
 
 
 def _limits(userdata: UserData) -> search.SearchLimits:
@@ -148,21 +157,57 @@ class Lookout(GoTo):
         return goal, "no look-out pose (the prediction is in view, or none is free and near enough)"
 
 
+class Hidden(GoTo):
+    """Goes to the pose that sees most of the places where the target could be hidden from the robot
+    now (within its reach of the last seen spot: :func:`search.hidden_lookout`), facing them."""
+
+    what = "look-out over the hidden places"
+
+    def plan(self, userdata, observation, now):
+        last, seen_at = userdata.last_target, userdata.last_seen_time
+        if last is None or seen_at is None:
+            return None, "the target was never seen"
+        if self.context.lookouts >= HIDDEN_LOOKOUTS:
+            return None, f"{HIDDEN_LOOKOUTS} look-outs over hidden places done"
+        prediction = _prediction(userdata, now)
+        speed = max(WALK_SPEED, prediction.speed if prediction is not None else 0.0)
+        limits = _limits(userdata)
+        reach = min(speed * max(0.0, now - seen_at), 2 * limits.view_range)
+        found = search.hidden_lookout(userdata.grid, last, reach, observation.robot_pose, self.context.start,
+                                      limits, observation.people, self.context.looked)
+        if found is not None:
+            self.context.places = tuple(map(tuple, found[1]))
+            return found[0], ""
+        return None, (f"no place within {reach:.1f} m of the last sighting both hidden from the robot and in view "
+                      "of a free pose")
+
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        self.context.lookouts += 1
+        return super().enter(userdata, observation, now)
+
+
 class Look(State):
     """At the look-out: turns to the predicted position and watches for ``search_look_time``."""
 
     outcomes = ("done",)
+    what = "the prediction"
 
     def __init__(self) -> None:
         self._until = 0.0
 
+    def focus(self, userdata: UserData, now: float) -> Optional[Tuple[float, float]]:
+        """The point to turn to (None: none)."""
+        prediction = _prediction(userdata, now)
+        return None if prediction is None else prediction.position
+
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         config, robot = userdata.config, observation.robot_pose
-        prediction = _prediction(userdata, now)
+        focus = self.focus(userdata, now)
         turn = 0.0
         actions: List[Action] = []
-        if robot is not None and prediction is not None and navigation.distance(robot, prediction.position) > 0:
-            turn = navigation.relative_bearing(robot, prediction.position)
+        if robot is not None and focus is not None and navigation.distance(robot, focus) > 0:
+            turn = navigation.relative_bearing(robot, focus)
             if abs(turn) > ANGLE_TOLERANCE:
                 actions.append(Rotate(turn, wrap_angle(robot[2] + turn)))
         # the turn takes about a step period per step angle
@@ -171,8 +216,60 @@ class Look(State):
 
     def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
         if now >= self._until:
-            return Outcome("done", "looked toward the prediction"), []
+            return Outcome("done", f"looked toward {self.what}"), []
         return None, []
+
+
+class Peek(State):
+    """At a Hidden look-out: looks across the hidden places it was chosen for -- one view at their
+    centre, or views ``PEEK_VIEW`` apart from one edge of their bearings to the other when they span
+    more (the camera sees about that much) -- watching ``search_look_time`` at each, and counts them
+    as looked at (the next Hidden look-out is for others)."""
+
+    outcomes = ("done",)
+
+    def __init__(self, context: SearchContext) -> None:
+        self.context = context
+        self._views: List[float] = []
+        self._until = 0.0
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        places, robot = self.context.places, observation.robot_pose
+        self.context.looked.extend(places)
+        self.context.places = ()
+        self._views = []
+        if robot is not None and places:
+            bearings = [math.atan2(p[1] - robot[1], p[0] - robot[0]) for p in places]
+            centre = math.atan2(sum(math.sin(b) for b in bearings), sum(math.cos(b) for b in bearings))
+            offsets = [wrap_angle(b - centre) for b in bearings]
+            lo, hi = min(offsets), max(offsets)
+            count = max(1, math.ceil((hi - lo) / PEEK_VIEW))
+            if count == 1:
+                self._views = [centre]
+            else:
+                first, last = lo + PEEK_VIEW / 2, hi - PEEK_VIEW / 2
+                self._views = [wrap_angle(centre + first + (last - first) * i / (count - 1)) for i in range(count)]
+                if abs(wrap_angle(self._views[-1] - robot[2])) < abs(wrap_angle(self._views[0] - robot[2])):
+                    self._views.reverse()          # start at the edge nearer to where the robot faces
+        return self._next(userdata, robot, now)
+
+    def _next(self, userdata: UserData, robot, now: float) -> List[Action]:
+        config = userdata.config
+        if not self._views or robot is None:
+            self._until = now + config.search_look_time
+            self._views = []
+            return []
+        yaw = self._views.pop(0)
+        turn = wrap_angle(yaw - robot[2])
+        self._until = now + config.search_look_time + config.search_step_period * abs(turn) / config.search_step_angle
+        return [Rotate(turn, yaw)] if abs(turn) > ANGLE_TOLERANCE else []
+
+    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
+        if now < self._until:
+            return None, []
+        if not self._views:
+            return Outcome("done", "looked across the hidden places"), []
+        return None, self._next(userdata, observation.robot_pose, now)
 
 
 class Sweep(State):
@@ -227,8 +324,11 @@ SEARCH_TRANSITIONS = {
     ("LastSeen", "arrived"): "Lookout",
     ("LastSeen", "skip"): "Lookout",
     ("Lookout", "arrived"): "Look",
-    ("Lookout", "skip"): "Sweep",
-    ("Look", "done"): "Sweep",
+    ("Lookout", "skip"): "Hidden",
+    ("Look", "done"): "Hidden",
+    ("Hidden", "arrived"): "Peek",
+    ("Peek", "done"): "Hidden",
+    ("Hidden", "skip"): "Sweep",
     ("Sweep", "done"): "give_up",
 }
 
@@ -240,13 +340,15 @@ class Search(Container):
     def __init__(self) -> None:
         self.context = SearchContext()
         super().__init__("Search", {"LastSeen": LastSeen(self.context), "Lookout": Lookout(self.context),
-                                    "Look": Look(), "Sweep": Sweep()},
+                                    "Look": Look(), "Hidden": Hidden(self.context), "Peek": Peek(self.context),
+                                    "Sweep": Sweep()},
                          SEARCH_TRANSITIONS, "LastSeen", ("found", "wait", "give_up"))
 
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         robot = observation.robot_pose
         self.context.start = (robot[0], robot[1]) if robot is not None else (0.0, 0.0)
         self.context.start_time = now
+        self.context.looked, self.context.places, self.context.lookouts = [], (), 0
         return super().enter(userdata, observation, now)
 
     def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:

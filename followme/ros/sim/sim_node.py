@@ -29,6 +29,8 @@ woken by 1 ms nudges of the clock after 1 s (at most half a step; the world stay
 logged, on /diagnostics, and counted in the ground truth's ``lockstep`` (see
 :mod:`followme.sim.lockstep`). Without it (free-running, interactive use with rviz) the clock
 never waits and a busy pipeline drops frames.
+Gates (:mod:`followme.ros.sim.gates`): the clock also stops at the start (``~hold_until``) and
+after the calibration's frames (``~hold_again_until``) until the director's announcement.
 
 ROS interface
 -------------
@@ -81,6 +83,7 @@ from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 from followme.ros.sim import messages as msgs
 from followme.ros.sim.camera import SimCamera
+from followme.ros.sim.gates import ClockGates
 from followme.ros.sim.laser import SimLaser
 from followme.ros.sim.lockstep import LockStepHandshake
 from followme.ros.sim.move_base import MoveBaseStandIn
@@ -144,7 +147,14 @@ PARAMETERS = (
           "(e.g. calibrating: the calibration's first frame is the same in every run); '' = none", allow_empty=True),
     Param("hold_at", 0.0, doc="s of simulated time of the start gate (the step after the frame at or after it)",
           low=0.0),
-    Param("hold_timeout", 30.0, doc="wall s the start gate waits before the world goes on anyway", positive=True),
+    Param("hold_again_until", [], list, "a second gate (followme.ros.sim.gates): after ~hold_again_frames frames "
+          "past the start gate the clock stops until one of these announcements, e.g. [calibrated, "
+          "calibration_failed]; [] = none"),
+    Param("hold_again_frames", 0, int, "frames after the start gate of the second gate (the calibration's samples "
+          "less one)", low=0),
+    Param("hold_again_wait", 3.0, doc="wall s the second gate waits between two frames before it lets one through",
+          positive=True),
+    Param("hold_timeout", 30.0, doc="wall s a gate waits before the world goes on anyway", positive=True),
     Param("lockstep", False, bool, "hold the clock after each frame until ~lockstep_consumers answered it"),
     Param("lockstep_consumers", [], list, "answer topics (a Header first), e.g. [target_status, gestures/processed]"),
     Param("lockstep_timeout", 5.0, doc="wall s a live consumer has to answer one frame", positive=True),
@@ -229,7 +239,7 @@ class SimNode:
         self.wall_start = time.time()       # reset when spin() starts
         self.spin_start = None
         self.handshake = None
-        self.gate_open, self.gate_passed = threading.Event(), not p["hold_until"]
+        self.gates = ClockGates(p)
         self.frame_tf, self.last_tf = [], []      # tf sent at the last frame's step and at the last step
         self.nudged = 0.0                         # s the clock is past the world while waiting
 
@@ -276,8 +286,7 @@ class SimNode:
             self.twist, self.twist_time = (msg.linear.x, msg.angular.z), self.world.t
 
     def notify(self, condition):
-        if condition == self.params["hold_until"]:
-            self.gate_open.set()
+        self.gates.notify(condition)
         with self.lock:
             self.world.notify(condition)
             t = self.world.t
@@ -405,8 +414,10 @@ class SimNode:
                 self.nudged = 0.0
                 self.handshake.wait(self.resend, self.nudge)
             awaiting = frame if self.handshake is not None else None
-            if not self.gate_passed and awaiting is None and self.world.t >= self.params["hold_at"] - 1e-9:
-                self.hold()
+            if frame is not None:
+                self.gates.frame()
+            if awaiting is None:
+                self.gates.between_frames(self.world.t)
             lag = time.monotonic() - (pace_start + (self.world.t - pace_t) / self.real_time_factor)
             if lag < 0:
                 time.sleep(-lag)
@@ -417,19 +428,6 @@ class SimNode:
                     rospy.logwarn("sim_node: %.1f s behind the requested real-time factor %.2f (rendering too slow "
                                   "for this size / period); the world still steps by %.3f s", lag,
                                   self.real_time_factor, self.dt)
-
-
-    def hold(self):
-        """The start gate: the clock stops here (the frame before it answered) until ~hold_until is
-        announced, at most ~hold_timeout wall s."""
-        self.gate_passed = True
-        until, timeout = self.params["hold_until"], self.params["hold_timeout"]
-        rospy.loginfo("sim_node: t %.2f s: holding the clock until %s (at most %g s)", self.world.t, until, timeout)
-        deadline = time.monotonic() + timeout
-        while not rospy.is_shutdown() and not self.gate_open.wait(0.01):
-            if time.monotonic() > deadline:
-                rospy.logwarn("sim_node: no %s within %g s of the start gate: the world goes on", until, timeout)
-                break
 
 
 def main():
