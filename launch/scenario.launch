@@ -56,6 +56,10 @@
   <rosparam param="/followme/sim/abort_goals_at" subst_value="true">$(arg abort_goals_at)</rosparam>
   <param name="/followme/sim/hold_until" value="calibrating"/>
   <param name="/followme/sim/hold_at" value="$(arg calibrate_at)"/>
+  <!-- and again after the calibration's frames (the first is perception's already at the start gate) until the
+       director announces the result: what is scripted after "calibrated" starts at the same time every run -->
+  <rosparam param="/followme/sim/hold_again_until">[calibrated, calibration_failed]</rosparam>
+  <param name="/followme/sim/hold_again_frames" value="$(eval arg('calibration_samples') - 1)"/>
 
   <group ns="followme">
     <node pkg="followme" type="perception_node" name="perception" output="$(arg output)"
@@ -83,6 +87,8 @@
       <param name="map_frame" value="map"/>
       <param name="base_frame" value="base_link"/>
       <param name="map_topic" value="/followme/map"/>
+      <!-- each frame's step waits for the gesture node's answer too (lock-step: a gesture acts in its own frame) -->
+      <param name="gesture_answers" value="gestures/processed"/>
       <param unless="$(eval arg('moving_search') == '')" name="moving_search" value="$(arg moving_search)"/>
       <remap if="$(arg laser)" from="target_pose" to="fused_target_pose"/>
     </node>
