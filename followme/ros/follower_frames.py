@@ -33,7 +33,7 @@ PARAMETERS = (
           "(then steps with what it has)", low=0.0, high=5.0),
     Param("gesture_answers", "", str, "std_msgs/Header topic of the gesture node's answer to each frame (its "
           "~processed): each frame's step waits for it too; '' = not waited for (a robot: the gesture node "
-          "skips frames); scenario.launch sets it"),
+          "skips frames); scenario.launch sets it", allow_empty=True),
 )
 
 
