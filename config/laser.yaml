@@ -2,4 +2,3 @@
 # deployment overrides: every default is in followme.ros.laser_node.PARAMETERS.
 fixed_frame: map
 base_frame: base_link
-leg_threshold: 0.7          # least leg probability (data/laser/README.md: 0.7 halves empty-room false tracks)

@@ -49,7 +49,7 @@ Published:
     /diagnostics (diagnostic_msgs/DiagnosticArray): "followme: laser" with scans processed and
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
-Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, fusion_gate, ambiguity_radius, max_hold,
+Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, birth_confidence, fusion_gate, ambiguity_radius, max_hold,
     camera_timeout, view_timeout, camera_weight, camera_fov, perception_timeout, applied from the next scan.
 """
 import dataclasses
@@ -97,6 +97,8 @@ PARAMETERS = (
           positive=True, high=2.0),
     Param("track_gate", LaserTrackerParams.gate, doc="m, scan-to-scan association gate", positive=True, high=5.0),
     Param("min_hits", LaserTrackerParams.min_hits, int, "scans matched before a track is confirmed", low=1, high=100),
+    Param("birth_confidence", LaserTrackerParams.birth_confidence, doc="least mean leg probability of a person "
+          "candidate that starts a track (weaker ones only continue one)", low=0.0, high=1.0),
     Param("max_age", LaserTrackerParams.max_age, doc="s a track lives unmatched", positive=True, high=30.0),
     Param("fixed_frame", "map", str, "tracking frame (and of target_pose / fused_target_pose)"),
     Param("base_frame", "base_link", str, "robot base (the camera's view for ~view_timeout)"),
@@ -146,7 +148,8 @@ class LaserNode:
         classifier = configured("model", LegClassifier.load, model)
         self.detector = configured("leg_threshold", LegDetector, classifier, DetectorParams(
             leg_threshold=p["leg_threshold"], max_range=p["max_range"], max_pair_distance=p["max_pair_distance"]))
-        self.tracker = LaserPeopleTracker(gate=p["track_gate"], min_hits=p["min_hits"], max_age=p["max_age"])
+        self.tracker = LaserPeopleTracker(gate=p["track_gate"], min_hits=p["min_hits"], max_age=p["max_age"],
+                                          birth_confidence=p["birth_confidence"])
         self.fusion = TargetFusion(gate=p["fusion_gate"], ambiguity_radius=p["ambiguity_radius"],
                                    max_hold=p["max_hold"], camera_timeout=p["camera_timeout"],
                                    view_timeout=p["view_timeout"], camera_weight=p["camera_weight"],
@@ -191,6 +194,7 @@ class LaserNode:
             if not config.camera_fov > 0:
                 raise ValueError(f"camera_fov must be > 0, got {config.camera_fov!r}")
             detector = dataclasses.replace(self.detector.params, leg_threshold=config.leg_threshold)
+            tracker = dataclasses.replace(self.tracker.params, birth_confidence=config.birth_confidence)
             fusion = dataclasses.replace(
                 self.fusion.params, gate=config.fusion_gate, ambiguity_radius=config.ambiguity_radius,
                 max_hold=config.max_hold, camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
@@ -199,8 +203,9 @@ class LaserNode:
             rospy.logwarn("laser: reconfigure refused: %s", exc)
             return self.good_config
         with self.lock:
-            self.detector.params, self.fusion.params = detector, fusion
-            self.params = dict(self.params, leg_threshold=config.leg_threshold, camera_fov=config.camera_fov)
+            self.detector.params, self.fusion.params, self.tracker.params = detector, fusion, tracker
+            self.params = dict(self.params, leg_threshold=config.leg_threshold,
+                               birth_confidence=config.birth_confidence, camera_fov=config.camera_fov)
         self.good_config = config
         return config
 
@@ -312,11 +317,13 @@ class LaserNode:
     def process(self, scan, scan_pose, robot, ros_stamp):
         detections = self.detector.detect(scan)
         candidates = to_frame(np.array([c.position for c in detections.people]).reshape(-1, 2), scan_pose)
+        confidences = np.array([c.confidence for c in detections.people])
         p = self.params
         with self.lock:
             if self.mask is not None and len(candidates):
-                candidates = candidates[~self.mask.near_obstacle(candidates, p["map_clearance"])]
-            tracks = self.tracker.update(candidates, scan.stamp)
+                free = ~self.mask.near_obstacle(candidates, p["map_clearance"])
+                candidates, confidences = candidates[free], confidences[free]
+            tracks = self.tracker.update(candidates, scan.stamp, confidences)
             static = self.static.update(tracks, scan.stamp)
             target = None
             if p["fusion"]:

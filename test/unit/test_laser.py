@@ -11,7 +11,7 @@ import pytest
 
 from followme.core.laser.classifier import LegClassifier, LegModelError
 from followme.core.laser.detector import DetectorParams, LegDetector, pair_legs
-from followme.core.laser.features import FEATURE_NAMES, MAX_RADIUS, cluster_features, scan_features
+from followme.core.laser.features import FEATURE_NAMES, MAX_GAP, MAX_RADIUS, cluster_features, scan_features
 from followme.core.laser.scan import Scan, cluster_points
 from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, to_frame
 from followme.core.model_file import metadata_path
@@ -167,6 +167,28 @@ def test_occlusion_features_say_which_neighbour_is_nearer():
     far = max(range(len(clusters)), key=lambda k: np.linalg.norm(points.xy[clusters[k]].mean(axis=0)))
     f = dict(zip(FEATURE_NAMES, scan_features(points, clusters, scan.ranges)[far]))
     assert (f["occluded_before"], f["occluded_after"]) == (1.0, 0.0)
+    assert f["jump_before"] < 0.0 and f["jump_after"] == MAX_GAP      # nothing behind on its left
+
+
+def test_surroundings_features_the_background_jump_and_the_nearest_other_cluster():
+    # a person's two legs 0.25 m apart and a lone leg 2 m away from them, nothing behind them
+    legs = [(2.0, 0.125, LEG_RADIUS), (2.0, -0.125, LEG_RADIUS), (2.0, -2.0, LEG_RADIUS)]
+    scan = cast(legs, noise=0.0)
+    points = scan.points()
+    clusters = cluster_points(points)
+    rows = {round(float(points.xy[c].mean(axis=0)[1]), 1): dict(zip(FEATURE_NAMES, row))
+            for c, row in zip(clusters, scan_features(points, clusters, scan.ranges))}
+    assert sorted(rows) == [-2.0, -0.1, 0.1]
+    assert rows[0.1]["nearest_cluster"] == pytest.approx(0.25, abs=0.02)
+    assert rows[-2.0]["nearest_cluster"] == pytest.approx(1.87, abs=0.03)
+    assert all(f["jump_before"] == f["jump_after"] == MAX_GAP for f in rows.values())
+    assert scan_features(points, clusters[:1], scan.ranges)[0][FEATURE_NAMES.index("nearest_cluster")] == MAX_GAP
+    # one leg 1.2 m in front of a wall: the background is ~1.2 m behind both its edges
+    scan = cast([(2.0, 0.0, LEG_RADIUS)], [(3.2, -4.0, 3.2, 4.0)], noise=0.0)
+    points = scan.points()
+    (leg,) = [c for c in cluster_points(points) if np.ptp(points.xy[c], axis=0).max() <= 0.5]
+    f = dict(zip(FEATURE_NAMES, scan_features(points, [leg], scan.ranges)[0]))
+    assert 1.1 < f["jump_before"] < 1.3 and 1.1 < f["jump_after"] < 1.3
 
 
 # --- classifier ---------------------------------------------------------------------------------
@@ -243,6 +265,20 @@ def test_tracker_confirms_follows_and_drops_a_walker():
     assert tracker.update([], stamp=2.5) == []            # > max_age unmatched
     with pytest.raises(ValueError):
         tracker.update([], stamp=1.0)
+
+
+def test_a_weak_candidate_continues_a_track_but_never_starts_one():
+    tracker = LaserPeopleTracker(min_hits=2, birth_confidence=0.6)
+    for k in range(5):                    # clutter that scores low: never a track
+        assert tracker.update([[3.0, 1.0]], stamp=0.1 * k, confidences=[0.4]) == []
+    tracks = tracker.update([[1.0, 0.0], [3.0, 1.0]], stamp=0.5, confidences=[0.8, 0.4])
+    assert [t.position for t in tracks] == [(1.0, 0.0)] and not tracks[0].confirmed
+    for k in range(6, 12):                # the person's legs score lower for a while: still tracked
+        (track,) = tracker.update([[1.0, 0.0]], stamp=0.1 * k, confidences=[0.35])
+        assert track.confirmed and track.candidate == 0
+    assert track.hits == 7
+    with pytest.raises(ValueError, match="confidences"):
+        tracker.update([[1.0, 0.0]], stamp=1.3, confidences=[0.5, 0.5])
 
 
 def test_to_frame_applies_the_callers_transform():

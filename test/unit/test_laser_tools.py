@@ -122,11 +122,11 @@ def test_training_is_deterministic_and_records_its_command(bags, tmp_path, capsy
     with open(metadata_path(model)) as handle:
         meta = json.load(handle)
     assert meta["training_command"].startswith("scripts/train_leg_detector --pos")
-    assert meta["groups"] == ["pos1:/scan", "pos2:/scan", "room:/scan"] and meta["kind"] == "gradient_boosting"
+    assert meta["groups"] == ["pos1:/scan", "pos2:/scan", "room:/scan"] and meta["kind"] == "hist_gradient_boosting"
     assert training.main(args + ["--cv"]) == 2
     assert "needs at least two groups of negative clusters" in capsys.readouterr().err
     assert training.main(args + ["--neg", bags["room2"], "/scan", "--cv"]) == 0
-    assert "cv gradient_boosting threshold 0.50: precision" in capsys.readouterr().out
+    assert "cv hist_gradient_boosting threshold 0.50: precision" in capsys.readouterr().out
 
 
 def test_evaluate_leg_tracking_scores_a_walk(bags, tmp_path, capsys):
@@ -143,7 +143,7 @@ def test_evaluate_leg_tracking_scores_a_walk(bags, tmp_path, capsys):
     assert result["mean_error_m"] < 0.1 and result["false_tracks_per_scan"] == 0.0
     no_gt = evaluation.evaluate(bags["walk"], "/scan", model=model)
     assert no_gt["matched_fraction"] is None and no_gt["false_tracks_per_scan"] is None
-    assert no_gt["tracks_per_scan"] == pytest.approx(38 / 40)
+    assert no_gt["tracks_per_scan"] == pytest.approx(39 / 40)     # all but the first min_hits - 1 = 1 scan
     assert evaluation.main([bags["walk"], "--scan-topic", "/missing", "--model", model]) == 2
 
 

@@ -1,23 +1,25 @@
 """LegClassifier: leg / not-leg probability of laser clusters from their geometric features.
 
 A scikit-learn ensemble over :data:`~followme.core.laser.features.FEATURE_NAMES`: a random forest
-(``random_forest``) or gradient-boosted trees (``gradient_boosting``), fixed seeds, so training is
-deterministic. Saved as joblib plus a JSON file (format, scikit-learn version, kind, feature names,
-the clustering it was trained with, training command, checksum) that is checked before unpickling:
-a model must be loaded by the scikit-learn major.minor that made it.
+(``random_forest``), gradient-boosted trees (``gradient_boosting``) or histogram gradient boosting
+(``hist_gradient_boosting``: ``trees`` boosting iterations at most, early stopping on a seeded 10 %
+validation split), fixed seeds, so training is deterministic. Saved as joblib plus a JSON file
+(format, scikit-learn version, kind, feature names, the clustering it was trained with, training
+command, checksum) that is checked before unpickling: a model must be loaded by the scikit-learn
+major.minor that made it.
 """
 import logging
 from typing import Optional, Sequence
 
 import numpy as np
-from sklearn.ensemble import GradientBoostingClassifier, RandomForestClassifier
+from sklearn.ensemble import GradientBoostingClassifier, HistGradientBoostingClassifier, RandomForestClassifier
 
 from followme.core.laser.features import FEATURE_NAMES
 from followme.core.model_file import load_model, save_model
 
 LOG = logging.getLogger(__name__)
 FORMAT_VERSION = 1
-KINDS = ("random_forest", "gradient_boosting")
+KINDS = ("random_forest", "gradient_boosting", "hist_gradient_boosting")
 RETRAIN = "retrain it with scripts/train_leg_detector (see data/laser/README.md)"
 
 
@@ -34,6 +36,10 @@ def make_estimator(kind: str, seed: int = 0, trees: int = 100):
     if kind == "gradient_boosting":
         return GradientBoostingClassifier(n_estimators=trees, max_depth=4, learning_rate=0.1, subsample=0.8,
                                           random_state=seed)
+    if kind == "hist_gradient_boosting":
+        return HistGradientBoostingClassifier(max_iter=trees, learning_rate=0.05, max_leaf_nodes=31,
+                                              l2_regularization=1.0, early_stopping=True, validation_fraction=0.1,
+                                              n_iter_no_change=10, random_state=seed)
     raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
 
 

@@ -59,9 +59,9 @@ class DetectorParams:
 
     cluster_distance / min_points: the clustering (the model's training values by default).
     max_range: points beyond are ignored. max_leg_width: wider clusters are never legs.
-    leg_threshold: least leg probability of a leg (0.7: on leg_tracker's held-out bags it halves the
-        confirmed tracks in an empty room against 0.5, 2.75 -> 1.22 per scan, for 0.89 -> 0.85 of the
-        labelled people matched; data/laser/README.md).
+    leg_threshold: least leg probability of a leg (0.3: low, because a candidate must reach the
+        tracker's ``birth_confidence``, 0.6, to start a track; weaker legs only keep a person tracked,
+        data/laser/README.md).
     max_pair_distance: farthest two legs of one person.
     """
 
@@ -69,7 +69,7 @@ class DetectorParams:
     min_points: int = DEFAULT_MIN_POINTS
     max_range: float = 8.0
     max_leg_width: float = 0.5
-    leg_threshold: float = 0.7
+    leg_threshold: float = 0.3
     max_pair_distance: float = 0.7
 
     def __post_init__(self):

@@ -15,7 +15,14 @@ mean_angle_difference (mean turning angle of consecutive triples); inscribed_ang
 inscribed_angle_std (mean and std of the angle first-point / point / last-point); distance (of the
 median point from the scanner); distance_per_point; occluded_before / occluded_after (1 when the
 neighbouring beam outside the cluster returned nearer, i.e. something in front may hide part of
-the cluster).
+the cluster); and three of the cluster's surroundings, added here: jump_before / jump_after (the
+range of that neighbouring beam minus the range of the cluster's end point: how far behind the
+cluster the background is, negative when something is in front; :data:`MAX_GAP` when the beam
+returned nothing, capped at +-:data:`MAX_GAP`) and nearest_cluster (the distance from the cluster's
+mean to the mean of the nearest other candidate cluster of the scan, capped at :data:`MAX_GAP`: a
+leg usually has its partner within 0.5 m, a chair or table leg its siblings, a wall fragment its
+wall). On leg_tracker's bags, grouped by bag, they raise the precision at 0.5 from 0.27 to 0.47 at
+the same recall (data/laser/README.md).
 
 Points must be in beam order. Degenerate clusters (collinear points: no circle) get
 radius = :data:`MAX_RADIUS` and circularity from that capped fit, never NaN or inf.
@@ -30,9 +37,11 @@ from followme.core.laser.scan import ScanPoints
 FEATURE_NAMES = ("points", "std", "median_deviation", "width", "length", "linearity", "circularity", "radius",
                  "boundary_length", "boundary_regularity", "mean_curvature", "mean_angle_difference",
                  "inscribed_angle", "inscribed_angle_std", "distance", "distance_per_point",
-                 "occluded_before", "occluded_after")
+                 "occluded_before", "occluded_after", "jump_before", "jump_after", "nearest_cluster")
 #: m, the radius given to (nearly) straight clusters
 MAX_RADIUS = 10.0
+#: m, the cap of the jumps and of nearest_cluster (and their value when there is nothing)
+MAX_GAP = 3.0
 
 
 def _angles_at(mid: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -42,10 +51,16 @@ def _angles_at(mid: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.where(angle < 0.0, angle + 2.0 * math.pi, angle)
 
 
-def cluster_features(xy: np.ndarray, before: float = math.nan, after: float = math.nan) -> np.ndarray:
+def _jump(neighbour: float, end: float) -> float:
+    return min(max(neighbour - end, -MAX_GAP), MAX_GAP) if math.isfinite(neighbour) else MAX_GAP
+
+
+def cluster_features(xy: np.ndarray, before: float = math.nan, after: float = math.nan,
+                     nearest: float = math.inf) -> np.ndarray:
     """The :data:`FEATURE_NAMES` of one cluster: ``xy`` (k >= 3, 2) points in beam order (m, scan
     frame); ``before`` / ``after``: the range of the beam just before the first / after the last
-    point (NaN when that beam returned nothing or is outside the scan)."""
+    point (NaN when that beam returned nothing or is outside the scan); ``nearest``: m to the
+    nearest other candidate cluster's mean (inf: none)."""
     xy = np.asarray(xy, dtype=np.float64)
     k = len(xy)
     if xy.ndim != 2 or xy.shape[1] != 2 or k < 3:
@@ -96,18 +111,26 @@ def cluster_features(xy: np.ndarray, before: float = math.nan, after: float = ma
     occluded_after = float(math.isfinite(after) and after < last_range)
     return np.array([k, std, median_deviation, width, length, linearity, circularity, radius, boundary_length,
                      boundary_regularity, mean_curvature, mean_angle_difference, inscribed_angle,
-                     inscribed_angle_std, distance, distance / k, occluded_before, occluded_after])
+                     inscribed_angle_std, distance, distance / k, occluded_before, occluded_after,
+                     _jump(before, first_range), _jump(after, last_range), min(float(nearest), MAX_GAP)])
 
 
 def scan_features(points: ScanPoints, clusters: Sequence[np.ndarray], ranges: np.ndarray) -> np.ndarray:
-    """(len(clusters), len(FEATURE_NAMES)) features of ``clusters`` (indices into ``points``) of a
-    scan whose raw ``ranges`` give the neighbouring beams (invalid ones count as no return)."""
+    """(len(clusters), len(FEATURE_NAMES)) features of ``clusters`` (indices into ``points``: every
+    candidate cluster of the scan, nearest_cluster is taken among them) of a scan whose raw
+    ``ranges`` give the neighbouring beams (invalid ones count as no return)."""
     valid = np.zeros(points.beams, dtype=bool)
     valid[points.index] = True
     rows = np.zeros((len(clusters), len(FEATURE_NAMES)))
+    nearest = np.full(len(clusters), np.inf)
+    if len(clusters) > 1:
+        means = np.array([points.xy[c].mean(axis=0) for c in clusters])
+        gaps = np.linalg.norm(means[:, None] - means[None], axis=2)
+        np.fill_diagonal(gaps, np.inf)
+        nearest = gaps.min(axis=1)
     for row, cluster in enumerate(clusters):
         first, last = int(points.index[cluster[0]]), int(points.index[cluster[-1]])
         before = float(ranges[first - 1]) if first > 0 and valid[first - 1] else math.nan
         after = float(ranges[last + 1]) if last + 1 < points.beams and valid[last + 1] else math.nan
-        rows[row] = cluster_features(points.xy[cluster], before, after)
+        rows[row] = cluster_features(points.xy[cluster], before, after, float(nearest[row]))
     return rows

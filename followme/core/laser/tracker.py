@@ -9,8 +9,11 @@ process noise ``process_noise`` m^2/s^3), so a dropped scan or a 7.5 / 15 / 40 H
 retuning. norfair's association is greedy nearest-first on the metric distance to the predicted
 position, gated at ``gate`` m.
 
-Births: a track is *confirmed* after ``min_hits`` matched scans (norfair's initialization_delay);
-deaths: a track not matched for more than ``max_age`` s is removed. (The camera tracker of
+Births: only a candidate of at least ``birth_confidence`` (its mean leg probability) starts a
+track; weaker candidates (down to the detector's ``leg_threshold``) only continue tracks, so a
+person whose legs score lower for a few scans (far, one leg hidden) stays tracked while clutter
+that scores low is never born. A track is *confirmed* after ``min_hits`` matched scans (norfair's
+initialization_delay); deaths: a track not matched for more than ``max_age`` s is removed. (The camera tracker of
 :mod:`followme.core.tracking` tracks boxes and positions together; a laser track has only a
 position: the same norfair recipe and the same timed filter,
 :mod:`followme.core.tracking.timed_filter`, with one point.)
@@ -49,20 +52,27 @@ class LaserTrack:
 @dataclass(frozen=True)
 class LaserTrackerParams:
     """LaserPeopleTracker parameters (see the module doc): gate m, min_hits scans, max_age s,
-    position_noise m (measurement std), process_noise m^2/s^3, initial_velocity_std m/s."""
+    position_noise m (measurement std), process_noise m^2/s^3, initial_velocity_std m/s,
+    birth_confidence (least candidate confidence that starts a track; weaker ones only continue one).
+
+    min_hits 2 and birth_confidence 0.6 with the detector's leg_threshold 0.3: on leg_tracker's
+    held-out bags 0.924 of the labelled people matched against 0.848 with min_hits 3 and every
+    candidate at or above 0.7 (data/laser/README.md)."""
 
     gate: float = 0.5
-    min_hits: int = 3
+    min_hits: int = 2
     max_age: float = 1.0
     position_noise: float = 0.05
     process_noise: float = 2.0
     initial_velocity_std: float = 1.0
+    birth_confidence: float = 0.6
 
     def __post_init__(self):
         for name in ("gate", "max_age", "position_noise", "initial_velocity_std"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         object.__setattr__(self, "process_noise", check_number("process_noise", self.process_noise, low=0.0))
         object.__setattr__(self, "min_hits", check_int("min_hits", self.min_hits, low=1, high=100))
+        object.__setattr__(self, "birth_confidence", check_number("birth_confidence", self.birth_confidence, 0.0, 1.0))
 
 
 def to_frame(positions: np.ndarray, transform: Optional[Transform2D]) -> np.ndarray:
@@ -109,8 +119,10 @@ class LaserPeopleTracker:
         self._stamp: Optional[float] = None
         self.tracks: List[LaserTrack] = []
 
-    def update(self, positions: Sequence[Sequence[float]], stamp: float) -> List[LaserTrack]:
-        """Associate this scan's candidate ``positions`` (n, 2, tracking frame) at ``stamp`` s."""
+    def update(self, positions: Sequence[Sequence[float]], stamp: float,
+               confidences: Optional[Sequence[float]] = None) -> List[LaserTrack]:
+        """Associate this scan's candidate ``positions`` (n, 2, tracking frame) at ``stamp`` s;
+        ``confidences`` (n,): a candidate below ``birth_confidence`` continues a track, never starts one."""
         stamp = check_number("stamp", stamp)
         if self._stamp is not None and stamp < self._stamp:
             raise ValueError(f"stamp {stamp!r} is before the previous scan's {self._stamp!r}: "
@@ -118,6 +130,11 @@ class LaserPeopleTracker:
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         if not np.all(np.isfinite(positions)):
             raise ValueError("positions must be finite")
+        if confidences is None:
+            confidences = np.ones(len(positions))
+        confidences = np.asarray(confidences, dtype=np.float64).reshape(-1)
+        if confidences.size != len(positions):
+            raise ValueError(f"{confidences.size} confidences for {len(positions)} positions")
         detections = [Detection(p.reshape(1, 2), data=i) for i, p in enumerate(positions)]
         self._clock.dt = 0.0 if self._stamp is None else stamp - self._stamp
         self._stamp = stamp
@@ -126,6 +143,11 @@ class LaserPeopleTracker:
         self._meta = {o.initializing_id: self._meta[o.initializing_id] for o in self._norfair.tracked_objects}
         self._norfair.update(detections or None)
         matched = {id(d): d.data for d in detections}
+        weak = confidences < self.params.birth_confidence
+        if weak.any():          # no track is born of a weak candidate
+            self._norfair.tracked_objects = [
+                o for o in self._norfair.tracked_objects
+                if o.initializing_id in self._meta or not weak[matched[id(o.last_detection)]]]
         tracks = []
         for obj in self._norfair.tracked_objects:
             if obj.hit_counter < 0:
@@ -160,4 +182,4 @@ class LaserPeople:
         self.detections = self.detector.detect(scan)
         people: List[PersonCandidate] = [p for p in self.detections.people if p.confidence >= self.min_confidence]
         positions = to_frame(np.array([p.position for p in people]).reshape(-1, 2), transform)
-        return self.tracker.update(positions, scan.stamp)
+        return self.tracker.update(positions, scan.stamp, [p.confidence for p in people])

@@ -34,7 +34,7 @@ def run(scans, stamps, detector: LegDetector, passes: int) -> dict:
             keep = np.flatnonzero(probability >= detector.params.leg_threshold)
             positions = np.array([points.xy[clusters[k]].mean(axis=0) for k in keep]).reshape(-1, 2)
             candidates = pair_legs(positions, probability[keep], detector.params.max_pair_distance)
-            tracker.update([c.position for c in candidates], stamp)
+            tracker.update([c.position for c in candidates], stamp, [c.confidence for c in candidates])
             t3 = time.perf_counter()
             stages["clusters_features_ms"] += t1 - t0
             stages["classify_ms"] += t2 - t1

@@ -82,8 +82,8 @@ def load_positive(path: str, topic: str, params: DetectorParams,
         gaps = np.linalg.norm(positions[:, None, :] - means[None, :, :], axis=2)
         chosen = sorted({int(np.argmin(g)) for g in gaps if g.min() <= tolerance})
         matched += len(chosen)
-        if chosen:
-            rows.append(scan_features(points, [clusters[c] for c in chosen], scan.ranges))
+        if chosen:      # features of every candidate (nearest_cluster looks at the others), rows of the legs
+            rows.append(scan_features(points, clusters, scan.ranges)[chosen])
             scans.extend([k] * len(chosen))
     features = np.concatenate(rows) if rows else np.zeros((0, len(FEATURE_NAMES)))
     return ClusterSet(features, np.ones(len(features), bool), np.full(len(features), group_name(path, topic)),

@@ -32,7 +32,7 @@ from scipy.sparse.csgraph import connected_components
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.detector import DetectorParams, LegDetector
 from followme.core.laser.static_filter import StaticTracks
-from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker
+from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, LaserTrackerParams
 from followme.package_data import share_path
 from followme.tools.laser.bags import read_scans
 
@@ -121,12 +121,18 @@ def main(argv=None) -> int:
                         help="merge gt positions of one message closer than D m (leg labels -> people)")
     parser.add_argument("--gt-complete", action="store_true", help="the gt covers everyone: count false tracks")
     parser.add_argument("--leg-threshold", type=float, default=DetectorParams().leg_threshold)
+    parser.add_argument("--birth-confidence", type=float, default=LaserTrackerParams().birth_confidence,
+                        help="least candidate confidence that starts a track")
+    parser.add_argument("--min-hits", type=int, default=LaserTrackerParams().min_hits,
+                        help="scans matched before a track is confirmed")
     parser.add_argument("--static-time", type=float, default=0.0, metavar="S",
                         help="leave out tracks standing still from their start for S s (0: keep all)")
     args = parser.parse_args(argv)
     try:
         result = evaluate(args.bag, args.scan_topic, args.gt_topic, args.model, args.gt_merge, args.gt_complete,
-                          DetectorParams(leg_threshold=args.leg_threshold), static_time=args.static_time)
+                          DetectorParams(leg_threshold=args.leg_threshold),
+                          LaserPeopleTracker(birth_confidence=args.birth_confidence, min_hits=args.min_hits),
+                          static_time=args.static_time)
     except (OSError, ValueError) as exc:
         print(f"evaluate_leg_tracking: {exc}", file=sys.stderr)
         return 2

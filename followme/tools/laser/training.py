@@ -61,8 +61,9 @@ def parse_args(argv=None):
     parser.add_argument("--neg", nargs=2, action="append", default=[], metavar=("BAG", "TOPIC"),
                         help="a bag of scans with nobody in them and its scan topic")
     parser.add_argument("--output", help="model file to write (.joblib; its .json goes beside it)")
-    parser.add_argument("--kind", choices=KINDS, default="gradient_boosting")
-    parser.add_argument("--trees", type=int, default=100)
+    parser.add_argument("--kind", choices=KINDS, default="hist_gradient_boosting")
+    parser.add_argument("--trees", type=int, help="trees (boosting iterations at most for hist_gradient_boosting); "
+                        "default 300 for hist_gradient_boosting, 100 for the others")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--hold-out", action="append", default=[], metavar="NAME",
                         help="leave the groups whose name (bag base name:topic) contains NAME out of training")
@@ -71,6 +72,8 @@ def parse_args(argv=None):
                         help="leg probability threshold the scores are reported at")
     parser.add_argument("--label-tolerance", type=float, default=DEFAULT_LABEL_TOLERANCE)
     args = parser.parse_args(argv)
+    if args.trees is None:
+        args.trees = 300 if args.kind == "hist_gradient_boosting" else 100
     if not args.pos or not args.neg:
         parser.error("give at least one --pos and one --neg bag")
     if not args.output and not args.cv:
