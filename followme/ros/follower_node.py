@@ -240,12 +240,13 @@ class FollowerNode:
             self._gesture = gesture
 
     def lookup_robot_pose(self, stamp=None):
-        """``(x, y, yaw)`` of the base in the map frame from tf (at ``stamp`` when tf has it, without
-        waiting: a frame's own pose; else the latest), or None (throttled warning)."""
-        base = self.params["base_frame"]
+        """``(x, y, yaw)`` of the base in the map frame from tf (at ``stamp`` when tf has it within
+        ``~tf_timeout`` wall s: a frame's own pose; else the latest), or None (throttled warning)."""
+        base, timeout = self.params["base_frame"], self.params["tf_timeout"]
         try:
             at = rospy.Time.from_sec(stamp) if stamp is not None else None
-            if at is not None and self.tf_buffer.can_transform(self.map_frame, base, at):
+            if at is not None and self.frames.wait_until(
+                    lambda: self.tf_buffer.can_transform(self.map_frame, base, at), timeout):
                 t = self.tf_buffer.lookup_transform(self.map_frame, base, at)
             else:
                 t = self.tf_buffer.lookup_transform(self.map_frame, base, rospy.Time(0),
@@ -306,8 +307,6 @@ class FollowerNode:
                     now = now if self._last_now is None else max(now, self._last_now)
                     self._last_now = now
                     self._step(now, *(frame[1:] if frame is not None else ()))
-                else:
-                    self.client.poll(ros_now)
                 if frame is None:
                     self._drive_rotation()
             except Exception as exc:  # noqa: BLE001 -- the control loop must survive any fault
