@@ -333,6 +333,8 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--identity", choices=("paper", "track"), default="track",
                         help="track: tracker + Re-ID only where the identity asks (steady state of a clip of "
                              "standing people); paper: every person's feature every frame (default %(default)s)")
+    parser.add_argument("--reid-runtime", choices=("auto", "torch", "onnxruntime"), default="auto",
+                        help="runtime of the torch Re-ID backends (auto: onnxruntime on the CPU; default %(default)s)")
     parser.add_argument("--json", action="store_true", help="print one JSON list instead of the table")
     args = parser.parse_args(argv)
     for name in ("scenes", "repeats", "threads"):
@@ -368,6 +370,8 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
         segmenter = make_segmenter(args.segmenter, **params)
     if extractor is None:
         params = {"weights": args.extractor_weights} if args.extractor_weights else {}
+        if args.extractor != "onnx":
+            params["runtime"] = args.reid_runtime
         extractor = make_extractor(args.extractor, device=args.device, num_threads=args.threads, **params)
     bags = [] if args.no_bags or bag_reader is None else bag_scenes(read_bags(bag_reader, args.bags))
     scenes_by_count = {}
@@ -395,10 +399,11 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
         rows = benchmark(pipeline, scenes_by_count, args.repeats, state_factory)
     for row in rows:
         row["threads"], row["identity"] = args.threads, args.identity
+        row["reid_runtime"] = getattr(extractor, "runtime", args.extractor)
     if args.json:
         print(json.dumps(rows))
     else:
         print(format_table(rows, f"benchmark_perception: {segmenter.name} + {extractor.name}, {args.threads} "
-                                 f"threads, {args.repeats} repeats, identity {args.identity}, "
-                                 f"frames {SIZE[0]}x{SIZE[1]}"))
+                                 f"threads, {args.repeats} repeats, identity {args.identity}, Re-ID runtime "
+                                 f"{getattr(extractor, 'runtime', extractor.name)}, frames {SIZE[0]}x{SIZE[1]}"))
     return 0
