@@ -6,3 +6,6 @@
 #
 # e.g. the base's speed limit (d_safe = safety_factor * v_max * t_exp; match move_base's max_vel_x):
 # v_max: 0.3
+#
+# the paper's in-place search only (no drive while searching; the moving search needs a map on ~map_topic):
+# moving_search: false

@@ -51,10 +51,11 @@ Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~n
     at start, a bad value is fatal. config/follower.yaml holds only deployment overrides. ``~t_exp``
     is perception's target expiration (default :data:`followme.core.target.filter.T_EXP_DEFAULT`):
     launch/followme.launch passes one value to both nodes.
-Search (core.follower.search_states): with a map, to where the target was last seen (re-identified,
-    not extrapolated), then to a look-out with line of sight to its predicted position, turning to
-    look; then the sweep (without a map, only the sweep: /diagnostics says so), then Steady; a
-    re-identification cancels it at once.
+Search (core.follower.search_states; ~moving_search, default true): with a map, to where the target was
+    last seen (re-identified, not extrapolated), then to a look-out with line of sight to its predicted
+    position, turning to look, then to look-outs over the places it can have walked to unseen; then the
+    sweep (without a map, only the sweep: /diagnostics says so), then Steady; a re-identification
+    cancels it at once.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """

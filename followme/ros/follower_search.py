@@ -32,8 +32,8 @@ from followme.ros.params import Param
 
 #: the moving search's ~params (follower_node appends them to its table)
 PARAMETERS = (
-    Param("moving_search", False, bool, "with a map: search at the last seen spot and a look-out first (opt-in: "
-          "a target that doubles back, as in the lost_found scenario, is then not found, see README)"),
+    Param("moving_search", True, bool, "with a map: search at the last seen spot, a look-out on the prediction "
+          "and look-outs over the places the target can be hidden in, then the sweep (false: the sweep only)"),
     Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
     Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
     Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
