@@ -167,10 +167,9 @@ def test_occlusion_features_say_which_neighbour_is_nearer():
     far = max(range(len(clusters)), key=lambda k: np.linalg.norm(points.xy[clusters[k]].mean(axis=0)))
     f = dict(zip(FEATURE_NAMES, scan_features(points, clusters, scan.ranges)[far]))
     assert (f["occluded_before"], f["occluded_after"]) == (1.0, 0.0)
-    assert f["jump_before"] < 0.0 and f["jump_after"] == MAX_GAP      # nothing behind on its left
 
 
-def test_surroundings_features_the_background_jump_and_the_nearest_other_cluster():
+def test_nearest_cluster_is_the_distance_to_the_nearest_other_candidate():
     # a person's two legs 0.25 m apart and a lone leg 2 m away from them, nothing behind them
     legs = [(2.0, 0.125, LEG_RADIUS), (2.0, -0.125, LEG_RADIUS), (2.0, -2.0, LEG_RADIUS)]
     scan = cast(legs, noise=0.0)
@@ -181,14 +180,7 @@ def test_surroundings_features_the_background_jump_and_the_nearest_other_cluster
     assert sorted(rows) == [-2.0, -0.1, 0.1]
     assert rows[0.1]["nearest_cluster"] == pytest.approx(0.25, abs=0.02)
     assert rows[-2.0]["nearest_cluster"] == pytest.approx(1.87, abs=0.03)
-    assert all(f["jump_before"] == f["jump_after"] == MAX_GAP for f in rows.values())
     assert scan_features(points, clusters[:1], scan.ranges)[0][FEATURE_NAMES.index("nearest_cluster")] == MAX_GAP
-    # one leg 1.2 m in front of a wall: the background is ~1.2 m behind both its edges
-    scan = cast([(2.0, 0.0, LEG_RADIUS)], [(3.2, -4.0, 3.2, 4.0)], noise=0.0)
-    points = scan.points()
-    (leg,) = [c for c in cluster_points(points) if np.ptp(points.xy[c], axis=0).max() <= 0.5]
-    f = dict(zip(FEATURE_NAMES, scan_features(points, [leg], scan.ranges)[0]))
-    assert 1.1 < f["jump_before"] < 1.3 and 1.1 < f["jump_after"] < 1.3
 
 
 # --- classifier ---------------------------------------------------------------------------------

@@ -59,8 +59,8 @@ class DetectorParams:
 
     cluster_distance / min_points: the clustering (the model's training values by default).
     max_range: points beyond are ignored. max_leg_width: wider clusters are never legs.
-    leg_threshold: least leg probability of a leg (0.3: low, because a candidate must reach the
-        tracker's ``birth_confidence``, 0.6, to start a track; weaker legs only keep a person tracked,
+    leg_threshold: least leg probability of a leg (0.5: below the tracker's ``birth_confidence``,
+        0.7, that a candidate needs to start a track; weaker legs only keep a person tracked,
         data/laser/README.md).
     max_pair_distance: farthest two legs of one person.
     """
@@ -69,7 +69,7 @@ class DetectorParams:
     min_points: int = DEFAULT_MIN_POINTS
     max_range: float = 8.0
     max_leg_width: float = 0.5
-    leg_threshold: float = 0.3
+    leg_threshold: float = 0.5
     max_pair_distance: float = 0.7
 
     def __post_init__(self):

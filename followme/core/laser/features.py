@@ -15,14 +15,12 @@ mean_angle_difference (mean turning angle of consecutive triples); inscribed_ang
 inscribed_angle_std (mean and std of the angle first-point / point / last-point); distance (of the
 median point from the scanner); distance_per_point; occluded_before / occluded_after (1 when the
 neighbouring beam outside the cluster returned nearer, i.e. something in front may hide part of
-the cluster); and three of the cluster's surroundings, added here: jump_before / jump_after (the
-range of that neighbouring beam minus the range of the cluster's end point: how far behind the
-cluster the background is, negative when something is in front; :data:`MAX_GAP` when the beam
-returned nothing, capped at +-:data:`MAX_GAP`) and nearest_cluster (the distance from the cluster's
-mean to the mean of the nearest other candidate cluster of the scan, capped at :data:`MAX_GAP`: a
-leg usually has its partner within 0.5 m, a chair or table leg its siblings, a wall fragment its
-wall). On leg_tracker's bags, grouped by bag, they raise the precision at 0.5 from 0.27 to 0.47 at
-the same recall (data/laser/README.md).
+the cluster); and one of the cluster's surroundings, added here: nearest_cluster (the distance
+from the cluster's mean to the mean of the nearest other candidate cluster of the scan, capped at
+:data:`MAX_GAP`: a leg usually has its partner within 0.5 m, a chair or table leg its siblings, a
+wall fragment its wall). On leg_tracker's bags, grouped by bag, it raises the precision at 0.5 from
+0.27 to 0.42 at the same recall (data/laser/README.md). (Continuous background jumps before / after
+the cluster raised it to 0.47 there but lost standing people in the simulator: left out.)
 
 Points must be in beam order. Degenerate clusters (collinear points: no circle) get
 radius = :data:`MAX_RADIUS` and circularity from that capped fit, never NaN or inf.
@@ -37,10 +35,10 @@ from followme.core.laser.scan import ScanPoints
 FEATURE_NAMES = ("points", "std", "median_deviation", "width", "length", "linearity", "circularity", "radius",
                  "boundary_length", "boundary_regularity", "mean_curvature", "mean_angle_difference",
                  "inscribed_angle", "inscribed_angle_std", "distance", "distance_per_point",
-                 "occluded_before", "occluded_after", "jump_before", "jump_after", "nearest_cluster")
+                 "occluded_before", "occluded_after", "nearest_cluster")
 #: m, the radius given to (nearly) straight clusters
 MAX_RADIUS = 10.0
-#: m, the cap of the jumps and of nearest_cluster (and their value when there is nothing)
+#: m, the cap of nearest_cluster (and its value when there is no other cluster)
 MAX_GAP = 3.0
 
 
@@ -49,10 +47,6 @@ def _angles_at(mid: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     u, v = a - mid, b - mid
     angle = np.arctan2(v[:, 0] * u[:, 1] - v[:, 1] * u[:, 0], (u * v).sum(axis=1))
     return np.where(angle < 0.0, angle + 2.0 * math.pi, angle)
-
-
-def _jump(neighbour: float, end: float) -> float:
-    return min(max(neighbour - end, -MAX_GAP), MAX_GAP) if math.isfinite(neighbour) else MAX_GAP
 
 
 def cluster_features(xy: np.ndarray, before: float = math.nan, after: float = math.nan,
@@ -112,7 +106,7 @@ def cluster_features(xy: np.ndarray, before: float = math.nan, after: float = ma
     return np.array([k, std, median_deviation, width, length, linearity, circularity, radius, boundary_length,
                      boundary_regularity, mean_curvature, mean_angle_difference, inscribed_angle,
                      inscribed_angle_std, distance, distance / k, occluded_before, occluded_after,
-                     _jump(before, first_range), _jump(after, last_range), min(float(nearest), MAX_GAP)])
+                     min(float(nearest), MAX_GAP)])
 
 
 def scan_features(points: ScanPoints, clusters: Sequence[np.ndarray], ranges: np.ndarray) -> np.ndarray:

@@ -55,8 +55,8 @@ class LaserTrackerParams:
     position_noise m (measurement std), process_noise m^2/s^3, initial_velocity_std m/s,
     birth_confidence (least candidate confidence that starts a track; weaker ones only continue one).
 
-    min_hits 2 and birth_confidence 0.6 with the detector's leg_threshold 0.3: on leg_tracker's
-    held-out bags 0.924 of the labelled people matched against 0.848 with min_hits 3 and every
+    min_hits 2 and birth_confidence 0.7 with the detector's leg_threshold 0.5: on leg_tracker's
+    held-out bags 0.915 of the labelled people matched against 0.848 with min_hits 3 and every
     candidate at or above 0.7 (data/laser/README.md)."""
 
     gate: float = 0.5
@@ -65,7 +65,7 @@ class LaserTrackerParams:
     position_noise: float = 0.05
     process_noise: float = 2.0
     initial_velocity_std: float = 1.0
-    birth_confidence: float = 0.6
+    birth_confidence: float = 0.7
 
     def __post_init__(self):
         for name in ("gate", "max_age", "position_noise", "initial_velocity_std"):
