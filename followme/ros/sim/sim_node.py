@@ -152,7 +152,7 @@ PARAMETERS = (
           "calibration_failed]; [] = none"),
     Param("hold_again_frames", 0, int, "frames after the start gate of the second gate (the calibration's samples "
           "less one)", low=0),
-    Param("hold_again_wait", 3.0, doc="wall s the second gate waits between two frames before it lets one through",
+    Param("hold_again_wait", 10.0, doc="wall s the second gate waits between two frames before it lets one through",
           positive=True),
     Param("hold_timeout", 30.0, doc="wall s a gate waits before the world goes on anyway", positive=True),
     Param("lockstep", False, bool, "hold the clock after each frame until ~lockstep_consumers answered it"),
