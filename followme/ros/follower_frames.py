@@ -10,7 +10,10 @@ the node then steps at the frame's stamp and publishes ``~processed`` (std_msgs/
 frame's stamp, ``~map_frame``) once the step's goals and cancels are sent. The simulator's
 lock-step waits for that answer (README "Lock-step": the clock does not run on while the follower
 is still deciding), so a loaded machine makes the same decisions at the same simulated times as an
-idle one. On a robot ``~processed`` is extra output nobody needs to read.
+idle one. Its Header.seq counts the move_base goal and cancel messages the node has published so
+far (rospy's count per topic): the simulator takes the answer only once its move_base stand-in has
+them too, since they travel on other connections. On a robot ``~processed`` is extra output nobody
+needs to read.
 
 The node's timer is the watchdog: it runs the control step itself only while no frame stepped for
 ``~frame_timeout`` (perception silent, camera outage, no target_status at all), so an expiring
@@ -20,6 +23,7 @@ import threading
 import time
 
 import rospy
+from rospy.impl.registration import get_topic_manager
 from std_msgs.msg import Header
 
 from followme.core.follower.frames import FrameInputs
@@ -42,6 +46,8 @@ class FrameSync:
 
     def __init__(self, params, map_frame):
         self.map_frame = map_frame
+        action = rospy.resolve_name(params["move_base_action"])
+        self.goal_topics = (action + "/goal", action + "/cancel")
         self.frame_timeout = params["frame_timeout"]
         self.frame_wait = params["frame_wait"]
         self.inputs = FrameInputs()
@@ -101,9 +107,14 @@ class FrameSync:
             self.last_step, self.last_stamp = ros_now, stamp
             self.frames += 1
             self.incomplete += bool(missing)
-        header = Header(frame_id=self.map_frame)
+        header = Header(frame_id=self.map_frame, seq=self.goal_messages())
         header.stamp = rospy.Time.from_sec(stamp)
         self.pub.publish(header)
+
+    def goal_messages(self):
+        """How many goal and cancel messages this node has published to move_base (rospy's publisher count)."""
+        manager = get_topic_manager()
+        return sum(getattr(manager.get_publisher_impl(topic), "seq", 0) for topic in self.goal_topics)
 
     def watchdog_due(self, ros_now):
         """Whether the timer runs the control step: no frame step for ``~frame_timeout``."""

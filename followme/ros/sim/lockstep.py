@@ -9,6 +9,11 @@ lookup at the image stamp polls with ``rospy.sleep`` when the image overtook its
 way (perception localises first thing). So when an answer is ``NUDGE_AFTER_S`` late the clock is
 nudged forward by ``NUDGE_S`` every ``NUDGE_PERIOD_S``, at most half a world step in all: the
 sleeper wakes, finds the transform and answers; the world itself does not move.
+A *goal sender* (``goal_senders``: follower_node's ``follower/processed``) puts in its answer's
+Header.seq how many move_base goal and cancel messages it has sent; they travel on other
+connections than the answer, so the answer counts only once the move_base stand-in has taken in
+that many from its node (``received``): the goals of a frame's step act at the same world step in
+every run.
 What happens is logged on rosout (a consumer that times out, goes away, comes back) and counted
 for the ground truth and /diagnostics. Not part of the robot's graph: only sim_node uses it.
 """
@@ -30,8 +35,12 @@ NUDGE_S = 0.001         # simulated s per nudge (tf2's can_transform polls every
 class LockStepHandshake:
     """Answers on ``topics`` (resolved in the caller's namespace) gate the simulator's clock."""
 
-    def __init__(self, topics, period, step, timeout, restart_timeout, resend_period):
+    def __init__(self, topics, period, step, timeout, restart_timeout, resend_period, goal_senders=(),
+                 received=None):
         self.topics = [rospy.resolve_name(t) for t in topics]
+        self.goal_senders = {rospy.resolve_name(t) for t in goal_senders}
+        self.received = received          # caller id -> goal / cancel messages the stand-in took in
+        self.deferred = []                # (topic, stamp, caller, messages) answers waiting for their goals
         self.book = LockStep(tuple(self.topics), period, step, timeout, restart_timeout)
         self.resend_period = float(resend_period)
         self.cond = threading.Condition()
@@ -57,10 +66,29 @@ class LockStepHandshake:
         if header is None:
             return
         with self.cond:
-            line = self.book.answer(topic, header.stamp.to_sec(), time.monotonic())
+            if topic in self.goal_senders and self.received is not None and header.seq > 0:
+                self.deferred.append((topic, header.stamp.to_sec(), raw._connection_header.get("callerid", ""),
+                                      header.seq))
+                self._take_deferred()
+            else:
+                self._take(topic, header.stamp.to_sec())
             self.cond.notify_all()
+
+    def _take(self, topic, stamp):
+        line = self.book.answer(topic, stamp, time.monotonic())
         if line:
             rospy.loginfo(f"sim_node: lock-step: {line}")
+
+    def _take_deferred(self):
+        """Book the deferred answers whose goal and cancel messages have all arrived (under cond)."""
+        waiting = []
+        for entry in self.deferred:
+            topic, stamp, caller, messages = entry
+            if self.received(caller) >= messages:
+                self._take(topic, stamp)
+            else:
+                waiting.append(entry)
+        self.deferred = waiting
 
     def frame(self, stamp):
         """Call before publishing the frame stamped ``stamp`` (a rospy.Time)."""
@@ -76,6 +104,8 @@ class LockStepHandshake:
         with self.cond:
             while not rospy.is_shutdown():
                 now = time.monotonic()
+                if self.deferred:
+                    self._take_deferred()
                 lines = [self.book.connection(t, s.get_num_connections() > 0, now)
                          for t, s in self.subscribers.items()]
                 done, more = self.book.check(now)

@@ -162,6 +162,8 @@ PARAMETERS = (
           "it went away (0: never wait for a restart)", low=0.0),
     Param("lockstep_resend_period", 1.0, doc="wall s between re-sends of the frame to a starting / respawning "
           "consumer", positive=True),
+    Param("lockstep_goal_senders", [], list, "answer topics whose Header.seq counts their node's move_base goal and "
+          "cancel messages: answered once the stand-in took them in (e.g. [follower/processed])"),
 )
 
 
@@ -268,7 +270,8 @@ class SimNode:
         if p["lockstep"]:
             self.handshake = LockStepHandshake(p["lockstep_consumers"], p["camera_period"], self.dt,
                                                p["lockstep_timeout"], p["lockstep_restart_timeout"],
-                                               p["lockstep_resend_period"])
+                                               p["lockstep_resend_period"], p["lockstep_goal_senders"],
+                                               lambda caller: self.move_base.received(caller))
         self.updater = diagnostic_updater.Updater()
         self.updater.setHardwareID("followme simulator")
         self.updater.add("followme sim: lock-step", self.diagnose)
