@@ -58,6 +58,8 @@
   <param name="/followme/sim/hold_at" value="$(arg calibrate_at)"/>
   <!-- and again after the calibration's frames (the first is perception's already at the start gate) until the
        director announces the result: what is scripted after "calibrated" starts at the same time every run -->
+  <!-- the follower's answer to a frame counts once the goals of its step reached the move_base stand-in -->
+  <rosparam param="/followme/sim/lockstep_goal_senders">[follower/processed]</rosparam>
   <rosparam param="/followme/sim/hold_again_until">[calibrated, calibration_failed]</rosparam>
   <param name="/followme/sim/hold_again_frames" value="$(eval arg('calibration_samples') - 1)"/>
 
