@@ -303,11 +303,15 @@ class FollowerNodeTest(unittest.TestCase):
     def test_8_each_target_status_is_stepped_with_its_own_pose_and_answered_on_processed(self):
         w = self.world
         w.seen = w.target = None                # the test publishes the frames itself from here on
-        answers = []                            # (receive time, stamp) of follower/processed
-        rospy.Subscriber("follower/processed", Header, lambda m: answers.append((time.monotonic(), m.stamp)))
+        answers = []                            # (receive time, stamp, seq) of follower/processed
+        rospy.Subscriber("follower/processed", Header,
+                         lambda m: answers.append((time.monotonic(), m.stamp, m.seq)))
 
         def answered(stamp):
-            return [t for t, s in list(answers) if s == stamp]
+            return [t for t, s, _ in list(answers) if s == stamp]
+
+        def sent(stamp):                        # the answer's count of goal and cancel messages sent so far
+            return [n for _, s, n in list(answers) if s == stamp][0]
 
         def frame(x, y):
             stamp = rospy.Time.now()
@@ -323,6 +327,8 @@ class FollowerNodeTest(unittest.TestCase):
         self.assertEqual(w.state, "Follow")
         stamp = frame(5.0, 4.0)
         wait_until(lambda: answered(stamp), 5, "the answer to a frame")
+        before = sent(stamp)
+        self.assertGreater(before, 0, "the answer does not count the goals sent (test_2..7 sent some)")
         self.assertEqual(w.values().get("control steps", "").split(" (")[0], "per frame", w.values())
         # the status before its own pose: the step waits for the pose, then answers the frame
         stamp = rospy.Time.now()
@@ -335,6 +341,7 @@ class FollowerNodeTest(unittest.TestCase):
         self.assertGreater(answered(stamp)[0], pose_sent)
         wait_until(lambda: w.goals_since(pose_sent), 3, "the goal of that frame")
         self.assertGoal(w.goals_since(pose_sent)[0], standoff((6.5, 4.0)))
+        self.assertGreater(sent(stamp), before, "the answer of the frame that sent a goal does not count it")
         # a frame whose pose never comes is stepped with what the node has after ~frame_wait, and answered
         before = self._incomplete()
         stamp = rospy.Time.now()
