@@ -32,6 +32,9 @@ IDENTITY_PARAMETERS = (
     Param("max_overlap", 0.3, low=0.0, high=1.0,
           doc="fraction of a person's box another's may cover before it is held / its frame not judged; live"),
     Param("max_hold", 10.0, low=0.1, high=600.0, doc="s the target may be held before it is dropped"),
+    Param("outlier_tolerance", 0.3, low=0.0, high=10.0,
+          doc="a tracked target's frame with d / lambda > 1 and > (1 + this) x its median is seen but its "
+              "position not measured (a half-hidden view: biased centroid)"),
     Param("reid_period", 5, int, low=1, high=100,
           doc="frames between Re-ID features of settled people (new, candidate, target and nearby people: "
               "every frame); live"),
@@ -65,7 +68,8 @@ def identity_params(p):
                          f"({p['identity_window']!r})")
     return {"confirm_evidence": p["confirm_evidence"], "window": p["identity_window"],
             "ambiguity_radius": p["ambiguity_radius"], "max_overlap": p["max_overlap"], "max_hold": p["max_hold"],
-            "reid_period": p["reid_period"], "agree_margin": p["agree_margin"]}
+            "reid_period": p["reid_period"], "agree_margin": p["agree_margin"],
+            "outlier_tolerance": p["outlier_tolerance"]}
 
 
 def apply_live_identity(tracked, config) -> None:

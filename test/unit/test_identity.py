@@ -172,6 +172,38 @@ def test_a_person_crossing_in_front_holds_the_target_and_identity_comes_back():
     assert len(tracked_ids) == 1                            # the same track before and after
 
 
+def test_a_target_re_detected_off_its_gate_is_a_plain_miss_not_an_ambiguous_hold():
+    """The target's detection jumps 1.5 m (beyond the tracker's gate: a half-hidden person's depth)
+    and is born as a new track: while that track is unconfirmed the hold is a plain miss (the
+    position extrapolated), not an occlusion by someone else (frozen); a confirmed person near the
+    missed target is."""
+    people = [Person("target", lambda t: (3.0, 0.0) if t < 3.0 else (3.0, 1.5), constant(TARGET_LOOK))]
+    r = run(people, 3.3)
+    jump = int(3.0 * FPS)
+    assert r.results[jump - 1].state == TRACKING
+    assert r.results[jump].state == HELD and r.results[jump].track_id == r.results[jump - 1].track_id
+    assert not any(res.ambiguous for res in r.results[jump:jump + 2])
+    people = [Person("target", lambda t: (3.0, 0.0) if t < 3.0 else None, constant(TARGET_LOOK)),
+              Person("other", standing(3.5, 1.0), constant(OTHER_LOOK))]
+    r = run(people, 3.3)
+    assert r.results[jump].state == HELD and r.results[jump].ambiguous      # someone known is near
+
+
+def test_a_tracked_target_frame_that_looks_unlike_it_is_kept_but_flagged_as_an_outlier():
+    """One frame of the target looks unlike it (half behind furniture, a bad crop): still the target
+    (no hold, no switch) but flagged, so its biased position is not measured; drift is not."""
+    people = [Person("target", standing(3.0, 0.0),
+                     lambda t: OTHER_LOOK if 3.0 <= t < 3.15 else TARGET_LOOK)]
+    r = run(people, 4.0)
+    odd = [i for i in range(len(r.results)) if 3.0 <= i / FPS < 3.15]
+    assert odd and all(r.results[i].state == TRACKING and r.results[i].outlier for i in odd)
+    assert r.results[odd[0]].ratio > 1.0
+    assert not any(res.outlier for i, res in enumerate(r.results) if i not in odd)
+    assert r.results[-1].state == TRACKING and r.chosen[-1] == "target"
+    with pytest.raises(ValueError, match="outlier_tolerance"):
+        IdentityParams(outlier_tolerance=-0.1)
+
+
 def test_a_look_alike_crossing_never_gets_chosen_while_the_paper_rule_does():
     people = [Person("target", standing(3.5, 0.4), constant(TARGET_LOOK)),
               Person("lookalike", walking((2.2, 3.0), (2.2, -3.0), 3.0, 10.0), constant(LOOKALIKE_LOOK))]

@@ -102,7 +102,10 @@ def test_the_target_is_confirmed_then_tracked_through_drift_and_held_when_someon
             assert update.result.persons[0].distance is not None
     first = states.index(TRACKING)
     assert 3 <= first <= 8 and CONFIRMING in states[:first] and not any(measured[:first])
-    assert all(s == TRACKING for s in states[first:40]) and all(measured[first:40])   # drift: kept
+    assert all(s == TRACKING for s in states[first:40]) and all(measured[first:20])   # drift: kept
+    # the step at k = 20 makes the next frames outliers against the track's median (not measured,
+    # the position predicted) until the median has caught up: then measured again
+    assert 1 <= sum(not m for m in measured[20:30]) <= 7 and all(measured[30:40])
     assert all(s == HELD for s in states[40:46]) and not any(measured[40:46])          # close: held
     assert states[-1] == HELD or states[-1] == TRACKING
     assert held_at and all(p is not None and np.allclose(p, held_at[0]) for p in held_at)   # not extrapolated
@@ -159,3 +162,19 @@ def test_with_adapt_the_adapter_learns_only_from_the_confirmed_target_track():
     assert updates[first_tracking - 1] == 0                   # clear frames, but not yet the target: nothing learnt
     assert updates[-1] > 0 and len(state.adapter.discriminator.negatives) > 0
     assert update.result.target_index == 0
+
+
+def test_an_outlier_frame_of_the_tracked_target_is_seen_but_not_measured():
+    state = calibrated_state()
+    target = Person(2.5, 0.0, TARGET_MU)
+    rng = np.random.default_rng(8)
+    for k in range(15):
+        _, update = run_frame(state, [target], 0.1 * k, rng)
+    assert update.identity.state == TRACKING and update.measured
+    target.mu = OTHER_MU                                     # one frame unlike the target (a partial view)
+    _, update = run_frame(state, [target], 1.5, rng)
+    assert update.identity.state == TRACKING and update.identity.outlier
+    assert update.result.target_index == 0 and not update.measured
+    target.mu = TARGET_MU
+    _, update = run_frame(state, [target], 1.6, rng)
+    assert update.measured and not update.identity.outlier

@@ -274,7 +274,8 @@ class TargetState:
                 identification = self._decide(np.stack([p.feature for p in persons]), positions, stamp)
             elapsed_ms = (time.perf_counter() - start) * 1000.0
             index = None if identification is None else identification.index
-            measured = index is not None and positions[index] is not None
+            outlier = tracked is not None and tracked.last is not None and tracked.last.outlier
+            measured = index is not None and positions[index] is not None and not outlier
             if measured:
                 self._filter.update(positions[index], stamp)
             position = self._filter.predict(stamp)

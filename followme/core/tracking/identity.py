@@ -24,6 +24,10 @@ States (:data:`STATES`):
 * ``tracking``: the target track was matched this frame and nobody is close to it: its detection
   is the target's (feed the target filter with it; ``detection`` is its index). It stays the target
   however its d drifts (at range, from behind): the tracker's gated association carries identity.
+  A frame whose d / lambda is above 1 and above (1 + ``outlier_tolerance``) times the track's median
+  is flagged ``outlier`` (a half-hidden view: its position is biased and is not to be measured).
+  A missed target track with only tracks born since its last match nearby (unconfirmed: most often
+  the target itself re-detected off the gate) is a plain miss, not an ambiguous hold.
 * ``held``: the target track exists but gives no trusted measurement this frame: it was missed
   (occluded, not detected), or another person is *close*: within ``ambiguity_radius`` m in the map
   when both are localised, or covering more than ``max_overlap`` of its box, or a *rival* is in
@@ -82,6 +86,8 @@ class IdentityParams:
     max_hold: s, the longest the target is held before it is dropped.
     near_radius: m, tracks this close to the target get features every frame.
     reid_period: frames between features of settled tracks (1 = every track every frame).
+    outlier_tolerance: a tracked target's frame with d / lambda above 1 and above (1 + this) times
+        the track's median is an outlier: identity kept, position not measured.
     """
 
     window: int = 12
@@ -96,6 +102,7 @@ class IdentityParams:
     max_hold: float = 10.0
     near_radius: float = 2.0
     reid_period: int = 5
+    outlier_tolerance: float = 0.3
 
     def __post_init__(self):
         object.__setattr__(self, "window", check_int("window", self.window, low=1, high=1000))
@@ -106,7 +113,7 @@ class IdentityParams:
         object.__setattr__(self, "rejudge_votes", check_int("rejudge_votes", self.rejudge_votes, low=1,
                                                             high=self.window))
         object.__setattr__(self, "reid_period", check_int("reid_period", self.reid_period, low=1, high=1000))
-        for name in ("switch_margin", "rejudge_tolerance", "rejudge_after_miss"):
+        for name in ("switch_margin", "rejudge_tolerance", "rejudge_after_miss", "outlier_tolerance"):
             object.__setattr__(self, name, check_number(name, getattr(self, name), low=0.0))
         for name in ("ambiguity_radius", "max_hold", "near_radius"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
@@ -124,7 +131,10 @@ class IdentityResult:
     votes; ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its
     detection this frame, or None when it got no feature; ``ambiguous``: held because someone is
     close to the target or a rival is in view (or the re-judgement after that is pending), not only
-    because the target was missed -- its position must then not be extrapolated.
+    because the target was missed -- its position must then not be extrapolated; ``outlier``
+    (tracking only): this frame's d / lambda is above 1 and more than ``outlier_tolerance`` above the
+    track's median -- a partial view (half behind furniture) or a bad crop, whose position is biased:
+    the target stays the target but its position is not measured this frame.
     """
 
     state: str
@@ -135,6 +145,7 @@ class IdentityResult:
     confidence: float = 0.0
     ratio: Optional[float] = None
     ambiguous: bool = False
+    outlier: bool = False
 
 
 class _Evidence:
@@ -268,8 +279,12 @@ class TargetIdentity:
     def _follow(self, live: Dict[int, Track], ratios: Dict[int, float], stamp: float) -> IdentityResult:
         p = self.params
         track = live[self.target]
-        close = self._close(track, live.values())
         missed = not track.matched
+        others = list(live.values())
+        if missed:      # a track born since the target's last match and not yet confirmed is no one else for
+            # sure: most often the target itself, re-detected off its gate (a half-hidden person's centroid)
+            others = [o for o in others if o.confirmed or o.first_seen <= track.last_seen]
+        close = self._close(track, others)
         if close:
             self._involved |= set(close)
             self._rejudge = True
@@ -279,7 +294,7 @@ class TargetIdentity:
         if rivals:
             self._involved |= set(rivals)
             self._rejudge = True
-        if close or rivals or (missed and self._close(track, live.values(), p.near_radius, 0.0)):
+        if close or rivals or (missed and self._close(track, others, p.near_radius, 0.0)):
             self._ambiguous = True          # (a miss with someone near: an occlusion)
         if close or missed or rivals:
             return self._hold(live, ratios, stamp, ambiguous=self._ambiguous)
@@ -308,7 +323,10 @@ class TargetIdentity:
         ev = self._evidence.get(self.target)
         if ev is not None and ev.ratios and not self._rejudge:
             self._reference = ev.median
-        return self._result(TRACKING, self.target, track.detection, ratios)
+        ratio = ratios.get(self.target)
+        outlier = (ratio is not None and ev is not None and ev.ratios and ratio > 1.0
+                   and ratio > (1.0 + p.outlier_tolerance) * ev.median)
+        return self._result(TRACKING, self.target, track.detection, ratios, outlier=bool(outlier))
 
     def _rivals(self, live: Dict[int, Track]) -> List[int]:
         """Other confirmed tracks that would be confirmed as the target themselves (evidence >=
@@ -351,12 +369,12 @@ class TargetIdentity:
         self._end_hold()
 
     def _result(self, state: str, tid: int, detection: Optional[int], ratios,
-                ambiguous: bool = False) -> IdentityResult:
+                ambiguous: bool = False, outlier: bool = False) -> IdentityResult:
         ev = self._evidence.get(tid)
         evidence = 0.0 if ev is None else ev.evidence(self.params.agree_margin)
         return IdentityResult(state, track_id=tid, detection=detection, evidence=round(evidence, 3),
                               confidence=min(max(evidence, 0.0) / float(self.params.window), 1.0),
-                              ratio=ratios.get(tid), ambiguous=ambiguous)
+                              ratio=ratios.get(tid), ambiguous=ambiguous, outlier=outlier)
 
     # -- geometry ------------------------------------------------------------------------------------
     def _close(self, track: Track, others, radius: Optional[float] = None,
