@@ -55,13 +55,14 @@
   <rosparam param="/followme/sim/camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
   <rosparam param="/followme/sim/abort_goals_at" subst_value="true">$(arg abort_goals_at)</rosparam>
   <param name="/followme/sim/hold_until" value="calibrating"/>
-  <param name="/followme/sim/hold_at" value="$(arg calibrate_at)"/>
-  <!-- and again after the calibration's frames (the first is perception's already at the start gate) until the
+  <!-- just before the frame at calibrate_at: the call is in before that frame, which is the calibration's first -->
+  <param name="/followme/sim/hold_at" value="$(eval max(0.0, arg('calibrate_at') - 0.04))"/>
+  <!-- and again after the calibration's frames until the
        director announces the result: what is scripted after "calibrated" starts at the same time every run -->
   <!-- the follower's answer to a frame counts once the goals of its step reached the move_base stand-in -->
   <rosparam param="/followme/sim/lockstep_goal_senders">[follower/processed]</rosparam>
   <rosparam param="/followme/sim/hold_again_until">[calibrated, calibration_failed]</rosparam>
-  <param name="/followme/sim/hold_again_frames" value="$(eval arg('calibration_samples') - 1)"/>
+  <param name="/followme/sim/hold_again_frames" value="$(arg calibration_samples)"/>
 
   <group ns="followme">
     <node pkg="followme" type="perception_node" name="perception" output="$(arg output)"
@@ -102,7 +103,7 @@
 
     <node pkg="followme" type="scenario_director" name="director" output="screen">
       <param name="calibration_samples" value="$(arg calibration_samples)"/>
-      <param name="calibrate_at" value="$(arg calibrate_at)"/>
+      <param name="calibrate_at" value="$(eval max(0.0, arg('calibrate_at') - 0.05))"/>
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
       <rosparam param="events" subst_value="true">$(arg events)</rosparam>
     </node>
