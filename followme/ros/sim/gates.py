@@ -4,12 +4,13 @@ A test-harness feature (sim_node only). The director's announcements come from c
 duration depends on how busy the machine is; a gate makes them happen at the same simulated time
 in every run:
 
-* the start gate (``~hold_until`` at ``~hold_at``): the clock stops at ``hold_at`` (0.5 s in
-  scenario.launch) until the director says ``calibrating`` (its calibrate call reached perception),
-  so the calibration's first frame is the same in every run;
+* the start gate (``~hold_until`` at ``~hold_at``): the clock stops at ``hold_at`` (0.46 s in
+  scenario.launch, between two frames, just after the director's calibrate call at 0.45 s) until
+  the director says ``calibrating`` (its call reached perception), so the calibration's first frame
+  is the next one (0.5 s) in every run;
 * the second gate (``~hold_again_until`` after ``~hold_again_frames``): once that many frames were
-  published after the start gate (scenario.launch: the calibration's samples less the one frame
-  perception already has when the start gate opens), the clock stops between frames until one of
+  published after the start gate (scenario.launch: the calibration's samples), the clock stops
+  between frames until one of
   these announcements (``calibrated``, ``calibration_failed``): perception computes the profile and
   the director announces it while no simulated time passes, so what is scripted ``after:
   calibrated`` (the follow gesture) starts at the same simulated time in every run. It waits at

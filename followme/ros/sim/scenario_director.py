@@ -7,9 +7,10 @@ it, so no re-sent start-up frame is a calibration sample) it calls perception's 
 alone in front of the robot, and announces ``calibrating`` once perception says on /rosout that
 it started collecting (its "perception_node: calibrating (" line; at most ``~calibrating_timeout``
 wall seconds after sending the call, then with a warning). scenario.launch holds the simulator's
-clock at ``~calibrate_at`` until that announcement (sim_node's start gate), so the calibration's
-first frame is the same in every run however long the call takes to reach perception (a fixed
-wall-time grace did not: under load the first frame moved and lambda with it, 1.62 vs 1.81).
+clock just after ``~calibrate_at``, before the next frame, until that announcement (sim_node's start
+gate, followme.ros.sim.gates), so the calibration's first frame is the same in every run however
+long the call takes to reach perception (a fixed wall-time grace did not, nor a gate at the frame's
+own time, which the call raced: under load the first frame moved and lambda with it, 1.62 vs 1.81).
 Then it carries out ``~events`` at their simulated times. Everything it does is announced on
 ``sim/events``, for the monitor and for the simulator's gestures that wait for a condition
 (:mod:`followme.sim.conditions`: the first word of an announcement is its condition).
