@@ -42,6 +42,7 @@ from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.target.model import TargetModel, minimum_samples
 from followme.core.target.state import TargetState
 from followme.core.tracking.boxes import iou_matrix
+from followme.core.tracking.identity import TRACKING
 from followme.core.tracking.tracker import PeopleTracker, PersonDetection, TrackerParams
 from followme.tools.cli_args import key_value
 
@@ -252,10 +253,12 @@ class Evaluation:
                 featured[i] = dataclasses.replace(persons[i], feature=feature)
         update = state.step(FrameResult(stamp, featured, None, None), None, stamp)
         self.seconds[rule] += time.perf_counter() - start
+        identity = update.identity
         chosen = update.result.target_index
+        if identity is not None and identity.state == TRACKING:
+            chosen = identity.detection          # identity is scored: also its outlier frames (seen, not measured)
         box = persons[chosen].instance.box if chosen is not None else None
         outcome, overlap = judge(label, box)
-        identity = update.identity
         if identity is not None:
             return FrameScore(index, label is not None, outcome, identity.track_id if box else None, box, overlap,
                               identity.ratio, identity.state, identity.confidence, len(wanted))

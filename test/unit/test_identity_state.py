@@ -98,7 +98,8 @@ def test_the_target_is_confirmed_then_tracked_through_drift_and_held_when_someon
             assert update.identity.ambiguous               # someone close: frozen, not extrapolated
             held_at.append(update.position)
         if update.identity.state == TRACKING:
-            assert update.result.target_index == 0 and update.track_ids[0] == update.identity.track_id
+            assert update.result.target_index == (None if update.identity.outlier else 0)
+            assert update.track_ids[0] == update.identity.track_id
             assert update.result.persons[0].distance is not None
     first = states.index(TRACKING)
     assert 3 <= first <= 8 and CONFIRMING in states[:first] and not any(measured[:first])
@@ -164,7 +165,7 @@ def test_with_adapt_the_adapter_learns_only_from_the_confirmed_target_track():
     assert update.result.target_index == 0
 
 
-def test_an_outlier_frame_of_the_tracked_target_is_seen_but_not_measured():
+def test_an_outlier_frame_of_the_tracked_target_is_kept_but_neither_seen_nor_measured():
     state = calibrated_state()
     target = Person(2.5, 0.0, TARGET_MU)
     rng = np.random.default_rng(8)
@@ -174,7 +175,8 @@ def test_an_outlier_frame_of_the_tracked_target_is_seen_but_not_measured():
     target.mu = OTHER_MU                                     # one frame unlike the target (a partial view)
     _, update = run_frame(state, [target], 1.5, rng)
     assert update.identity.state == TRACKING and update.identity.outlier
-    assert update.result.target_index == 0 and not update.measured
+    assert update.result.target_index is None and not update.measured          # kept, but not seen
+    assert update.identity.detection == 0
     target.mu = TARGET_MU
     _, update = run_frame(state, [target], 1.6, rng)
     assert update.measured and not update.identity.outlier

@@ -274,8 +274,7 @@ class TargetState:
                 identification = self._decide(np.stack([p.feature for p in persons]), positions, stamp)
             elapsed_ms = (time.perf_counter() - start) * 1000.0
             index = None if identification is None else identification.index
-            outlier = tracked is not None and tracked.last is not None and tracked.last.outlier
-            measured = index is not None and positions[index] is not None and not outlier
+            measured = index is not None and positions[index] is not None
             if measured:
                 self._filter.update(positions[index], stamp)
             position = self._filter.predict(stamp)

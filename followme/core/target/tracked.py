@@ -108,7 +108,9 @@ class TrackedIdentity:
         by_track: Dict[int, float] = {tid: float(distances[i]) for i, tid in enumerate(self.frame.track_ids)
                                       if tid is not None and np.isfinite(distances[i])}
         result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold, stamp)
-        index = result.detection if result.state == TRACKING else None
+        # the target's detection, when tracking and not an outlier (a half-hidden view: identity kept, but
+        # neither 'seen' nor measured -- its biased position would steer the filter and the last sighting)
+        index = result.detection if result.state == TRACKING and not result.outlier else None
         finite = np.where(np.isfinite(distances), distances, np.inf)
         best = int(np.argmin(finite)) if finite.size and np.isfinite(finite.min()) else None
         chosen = index if index is not None else best
