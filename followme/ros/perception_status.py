@@ -33,8 +33,8 @@ IDENTITY_PARAMETERS = (
           doc="fraction of a person's box another's may cover before it is held / its frame not judged; live"),
     Param("max_hold", 10.0, low=0.1, high=600.0, doc="s the target may be held before it is dropped"),
     Param("outlier_tolerance", 0.3, low=0.0, high=10.0,
-          doc="a tracked target's frame with d / lambda > 1 and > (1 + this) x its median is kept but neither seen nor its "
-              "position not measured (a half-hidden view: biased centroid)"),
+          doc="a tracked target's frame with d / lambda > 1 and > (1 + this) x its median stays the target's "
+              "but is neither seen nor measured (a half-hidden view: biased centroid)"),
     Param("reid_period", 5, int, low=1, high=100,
           doc="frames between Re-ID features of settled people (new, candidate, target and nearby people: "
               "every frame); live"),
