@@ -119,7 +119,8 @@ class FrameSync:
     def watchdog_due(self, ros_now):
         """Whether the timer runs the control step: no frame step for ``~frame_timeout``."""
         with self.cond:
-            return self.last_step is None or not 0.0 <= ros_now - self.last_step < self.frame_timeout
+            # a step newer than ros_now (the timer read its time before a frame step took the lock) is recent
+            return self.last_step is None or ros_now - self.last_step >= self.frame_timeout
 
     def reset(self):
         """The clock jumped back or the machine restarted: frames start over."""

@@ -281,7 +281,7 @@ class FollowerNode:
 
     def tick(self, _event=None):
         """The timer: the control step only after ``~frame_timeout`` without a frame; rotation, diagnostics."""
-        self._control(rospy.get_time(), None)
+        self._control(None, None)
 
     def on_frame(self, msg):
         """An accepted target_status: the control step of its frame, then the frame's ``~processed``."""
@@ -295,6 +295,7 @@ class FollowerNode:
     def _control(self, ros_now, frame):
         """One step (``frame``: (stamp, people), None: the timer). It cannot die (see the module docstring)."""
         with self._step_lock:
+            ros_now = rospy.get_time() if ros_now is None else ros_now   # the timer's: read under the lock
             try:
                 jump = self.clock.update(ros_now)
                 if jump is not None:
