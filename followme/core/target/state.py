@@ -28,16 +28,12 @@ The result is read, never modified: ``result.persons[i].feature`` and ``.centroi
 ``followme.core.perception.pipeline.FrameResult`` (perception imports target, not the reverse, so
 this module relies on those attributes only and rebuilds the result with ``dataclasses.replace``).
 
-Track-level identity (issue 12, ``identity="track"``): :meth:`TargetState.plan` runs first, after
-localisation and before Re-ID, with the frame's persons and map positions: the people tracker
-associates them and it returns who needs a Re-ID feature (the pipeline's ``select``). Then
-:meth:`~TargetState.step` decides with :class:`~followme.core.target.tracked.TrackedIdentity`: the
-target is a confirmed track, the filter is fed only while the identity is *tracking* (held: no
-measurement; the position given is the last measured one, not extrapolated: no new goal while
-identity is unsure), and the calibration follows one track
-(:class:`~followme.core.tracking.calibration.CalibrationTrack`: frames with someone close to the
-calibration person count as "skipped with several", frames without them as "with no person").
-``identity="paper"`` keeps the paper's per-frame rule (every person's feature every frame).
+Track-level identity (issue 12, ``identity="track"``): :meth:`TargetState.plan` runs first (after
+localisation, before Re-ID): the people tracker associates the persons and says who needs a
+feature. :meth:`~TargetState.step` then decides with :class:`~followme.core.target.tracked.
+TrackedIdentity`: the target is a confirmed track and feeds the filter only while *tracking*; held
+for someone close or a rival, the position stays where last measured (no new goal while unsure).
+The calibration follows one track (:class:`~followme.core.tracking.calibration.CalibrationTrack`).
 
 Thread safety: every public method holds the instance's lock, so a node's worker thread
 (:meth:`~TargetState.step`) and its service / reconfigure threads (calibration, profiles, reset,
@@ -290,18 +286,16 @@ class TargetState:
                             calibrating, measured, identity, track_ids)
 
     def _decide_tracked(self, persons, positions, stamp: float) -> Identification:
-        """The track-level decision; with ``adapt`` the distances are the adapted model's, and the
-        adapter then learns from the frame with the *track identity's* decision (the confirmed
-        target track's person, nobody while confirming / held / searching), not its own pick."""
+        """The track-level decision; with ``adapt`` on the adapted model's distances, after which the
+        adapter learns from the track identity's decision (the target track's person), not its own."""
         adapter = self._adapter
         if adapter is None or not persons or any(p.feature is None for p in persons):
             return self._tracked.decide(persons, self.model, stamp)
         features = np.stack([p.feature for p in persons])
-        identification = self._tracked.decide(persons, self.model, stamp, adapter.model.distance(features))
-        if identification.index is not None:
-            adapter.observe(features, identification, predicted_position=self._filter.predict(stamp),
-                            positions=positions, stamp=stamp)
-        return identification
+        ident = self._tracked.decide(persons, self.model, stamp, adapter.model.distance(features))
+        if ident.index is not None:
+            adapter.observe(features, ident, self._filter.predict(stamp), positions, stamp)
+        return ident
 
     def _decide(self, features: np.ndarray, positions, stamp: float) -> Identification:
         """Who of the frame's people is the target: the adapter's decision (it learns from the frame)
