@@ -18,8 +18,8 @@ NAN = float("nan")
 IDENTITY_PARAMETERS = (
     Param("identity", "paper", str, choices=("paper", "track"),
           doc="paper: the per-frame rule (least d <= lambda); track (opt-in: re-confirming a target back "
-              "at range is borderline in lost_found / corner, README): the target is a confirmed track, kept "
-              "through d > lambda while unambiguous, held where people cross"),
+              "at d near lambda takes 5 votes, lost_found_hidden fails with it, README): the target is a "
+              "confirmed track, kept through d > lambda while unambiguous, held where people cross"),
     Param("confirm_evidence", 5.0, low=0.1, high=100.0,
           doc="evidence a track needs to become the target (full votes: frames with d at least "
               "~agree_margin under lambda; <= identity_window); live"),
