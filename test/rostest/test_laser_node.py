@@ -203,11 +203,7 @@ class LaserNodeTest(unittest.TestCase):
 
     def test_2_fused_target_confirmed_then_held_by_the_laser(self):
         scene = self.scene
-        with scene.lock:
-            scene.alive = True
-        for _ in range(10):
-            scene.confirm()
-            rospy.sleep(0.1)
+        self._confirm()
         self.assertTrue(scene.wait(lambda: scene.fused and scene.near(scene.fused[-1][1]) < NEAR),
                         "no fused_target_pose at the person")
         last_confirmation = rospy.get_time()
@@ -280,14 +276,18 @@ class LaserNodeTest(unittest.TestCase):
         self.assertIn(scene.laser_values(scene.laser_status())["last release"], ("none", "tf to map failing"),
                       "a release after the re-confirmation")
 
+    def _confirm(self):
+        """Perception alive, and the camera confirms the target for 1 s."""
+        with self.scene.lock:
+            self.scene.alive = True
+        for _ in range(10):
+            self.scene.confirm()
+            rospy.sleep(0.1)
+
     def _confirm_and_hold(self):
         """Confirmed, then held by the laser alone (camera_timeout 0.5 s) with perception alive."""
         scene = self.scene
-        with scene.lock:
-            scene.alive = True
-        for _ in range(10):
-            scene.confirm()
-            rospy.sleep(0.1)
+        self._confirm()
         last_confirmation = rospy.get_time()
         self.assertTrue(scene.wait(lambda: any(t > last_confirmation + 1.5 and scene.near(m) < NEAR
                                                for t, m in scene.fused)), f"not held: {scene.laser_message()!r}")
