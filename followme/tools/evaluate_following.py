@@ -188,7 +188,8 @@ class Evaluation:
         self.states = {rule: TargetState(extractor.name, threshold_k=threshold_k, adapt=adapt,
                                          adapt_params=adapt_params, identity=rule, tracker_params=tracker_params,
                                          identity_params=identity_params) for rule in self.rules}
-        self.ids = PeopleTracker(TrackerParams(**(tracker_params or {})))
+        # track ids for the paper's choices only (the track rule's TargetState has its own tracker)
+        self.ids = PeopleTracker(TrackerParams(**(tracker_params or {}))) if "paper" in self.rules else None
         self.model: Optional[TargetModel] = None
         self.calibration_used = 0
         self.scores: Dict[str, List[FrameScore]] = {rule: [] for rule in self.rules}
@@ -204,8 +205,10 @@ class Evaluation:
             instances = self.segmenter.segment(rgb) if ids is None else self.segmenter.segment(rgb, instance_ids=ids)
             segmentation = time.perf_counter() - start
             persons = [PersonObservation(instance, None) for instance in instances]
-            tracks = self.ids.update([PersonDetection(p.box, None) for p in instances], stamp)
-            track_of = {t.detection: t.track_id for t in tracks if t.matched}
+            track_of = {}
+            if self.ids is not None:
+                tracks = self.ids.update([PersonDetection(p.box, None) for p in instances], stamp)
+                track_of = {t.detection: t.track_id for t in tracks if t.matched}
             if index < self.calibration_frames:
                 for state in self.states.values():
                     state.plan(persons, [None] * len(persons), stamp)     # the tracker sees every frame

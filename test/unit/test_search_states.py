@@ -246,14 +246,19 @@ def test_people_everywhere_near_the_goal_skip_it(clock, caplog):
     assert "Search/LastSeen -> Lookout on skip: a person within d_safe of the last seen position" in caplog.text
 
 
-def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, caplog):
-    machine = machine_for()
-    # a target standing still at (4, 0.8): the prediction stays there, seen from anywhere in corridor A
-    machine.step(Observation(target=(4.0, 0.8), target_valid=True, robot_pose=ROBOT, gesture="follow",
+def follow_a_standing_target(machine, clock, at):
+    """'follow', then 2 s of a target seen standing still at ``at`` (the prediction stays there)."""
+    machine.step(Observation(target=at, target_valid=True, robot_pose=ROBOT, gesture="follow",
                              target_stamp=clock.now), clock.tick())
     for _ in range(20):
         t = clock.tick()
-        machine.step(Observation(target=(4.0, 0.8), target_valid=True, robot_pose=ROBOT, target_stamp=t), t)
+        machine.step(Observation(target=at, target_valid=True, robot_pose=ROBOT, target_stamp=t), t)
+
+
+def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, caplog):
+    machine = machine_for()
+    # a target standing still at (4, 0.8): the prediction stays there, seen from anywhere in corridor A
+    follow_a_standing_target(machine, clock, (4.0, 0.8))
     with caplog.at_level(logging.INFO, logger=LOGGER):
         goal = machine.step(unseen(), clock.tick())[-1]
         machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
@@ -278,11 +283,7 @@ def test_a_hidden_lookout_is_cancelled_the_moment_the_target_is_re_identified(cl
 def test_hidden_skips_to_the_sweep_when_nothing_within_reach_is_hidden(clock, caplog):
     machine = machine_for()
     # the target stands still in corridor A, in view from everywhere there: nothing hidden within its reach
-    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT, gesture="follow",
-                             target_stamp=clock.now), clock.tick())
-    for _ in range(20):
-        t = clock.tick()
-        machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT, target_stamp=t), t)
+    follow_a_standing_target(machine, clock, (2.0, 0.8))
     robot = ROBOT
     with caplog.at_level(logging.INFO, logger=LOGGER):
         for _ in range(20):                               # the robot is where each goal sends it at the next step

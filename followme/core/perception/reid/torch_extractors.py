@@ -85,7 +85,7 @@ class _TorchExtractor(FeatureExtractor):
 
     def _extract(self, crops):
         if self._onnx is not None:
-            return self._onnx._extract(crops)
+            return self._onnx.extract(crops)
         import torch
 
         batch = torch.from_numpy(preprocess(crops, self.input_size, self.mean, self.std))
