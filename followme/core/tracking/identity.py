@@ -281,8 +281,8 @@ class TargetIdentity:
         track = live[self.target]
         missed = not track.matched
         others = list(live.values())
-        if missed:      # a track born since the target's last match and not yet confirmed is no one else for
-            # sure: most often the target itself, re-detected off its gate (a half-hidden person's centroid)
+        if missed:      # a track born since the target's last match, not yet confirmed, is not surely someone
+            # else: most often the target itself, re-detected off its gate (a half-hidden person's centroid)
             others = [o for o in others if o.confirmed or o.first_seen <= track.last_seen]
         close = self._close(track, others)
         if close:
