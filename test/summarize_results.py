@@ -13,6 +13,16 @@ import sys
 import xml.etree.ElementTree as ET
 
 
+def failure_message(case, limit=400):
+    """The first lines of a failed test case's message: CI shows only the log's tail."""
+    for child in case:
+        if child.tag in ("failure", "error"):
+            text = " ".join((child.get("message") or child.text or "").split())
+            text = text.split(' File "')[0]  # rosunit appends the traceback to the message
+            return text[:limit] + ("..." if len(text) > limit else "")
+    return ""
+
+
 def count_cases(path):
     """Return (passed, failed, skipped, failed test names) of one JUnit XML file."""
     root = ET.parse(path).getroot()
@@ -20,10 +30,10 @@ def count_cases(path):
     names = []
     for case in root.iter("testcase"):
         outcome = {child.tag for child in case}
-        name = f"{case.get('classname', '')}.{case.get('name', '')}"
+        name = f"{os.path.basename(path)}: {case.get('classname', '')}.{case.get('name', '')}"
         if outcome & {"failure", "error"}:
             failed += 1
-            names.append(name)
+            names.append(f"{name}: {failure_message(case)}")
         elif "skipped" in outcome:
             skipped += 1
         else:
