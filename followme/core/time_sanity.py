@@ -13,6 +13,10 @@ one future stamp ignores every later measurement as older):
   meaningless: :meth:`ClockWatch.update` reports the jump and the caller resets, as
   tf2_ros's TransformListener clears its buffer on "jump back in time".
 
+Under simulated time a node's clock is its own /clock subscription, which lags under load; a
+stamp ahead of it is then no skew, so :class:`ClockCatchUp` lets the node's clock catch up
+(wall-bounded) before the stamp is judged.
+
 A stream of stamps (:class:`StampGuard`) adds two rules of its own: a stamp older than
 ``max_age`` seconds before ``now`` is stale, and a stamp older than the last one accepted is out
 of order; both are rejected. After a clock jump the guard forgets its last stamp, so the new
@@ -23,6 +27,7 @@ a roscore. Imports followme.core.checks only.
 """
 import math
 import numbers
+import time
 from typing import Optional
 
 from followme.core.checks import check_number
@@ -116,3 +121,53 @@ class StampGuard:
     def reset(self) -> None:
         """Forget the last stamp (the next one starts a new stream)."""
         self.last_stamp = None
+
+
+#: Wall seconds a node under simulated time waits for its clock to reach a stamp (:class:`ClockCatchUp`).
+CATCH_UP_TIMEOUT_S = 0.5
+
+
+class ClockCatchUp:
+    """Under simulated time, the clock ``now`` to judge a stamp by, once the node's clock caught up.
+
+    With /use_sim_time a node's clock is the last /clock message its own subscription delivered.
+    Under load that thread can lag the publisher by a few hundred milliseconds, so a message
+    stamped by the clock's source arrives "in the future" of the receiving node. That is not skew
+    between machines (there is one clock), so before a stamp is judged :meth:`now_for` waits up to
+    ``timeout`` wall seconds for ``get_time()`` to come within ``tolerance`` of it. A clock that
+    did not catch up is not waited for again until a stamp is within tolerance without waiting
+    (a bag with truly skewed stamps costs one wait, not one per message). On wall time it never waits.
+
+    ``get_time``: the node's clock (``rospy.get_time``); ``on_wait(ahead, waited, caught_up)``: told
+    of each wait (s the stamp was ahead, wall s waited); ``sleep`` / ``monotonic``: wall time
+    (injected for tests).
+    """
+
+    def __init__(self, get_time, sim_time: bool, tolerance: float = FUTURE_TOLERANCE_DEFAULT,
+                 timeout: float = CATCH_UP_TIMEOUT_S, on_wait=None, sleep=None, monotonic=None,
+                 poll: float = 0.002):
+        self.get_time, self.sim_time, self.on_wait = get_time, bool(sim_time), on_wait
+        self.tolerance = check_number("tolerance", tolerance, low=0.0)
+        self.timeout = check_number("timeout", timeout, low=0.0)
+        self.sleep, self.monotonic = sleep or time.sleep, monotonic or time.monotonic
+        self.poll = poll
+        self.behind = False           # the last wait timed out: do not wait again until one passes
+        self.waits = 0                # stamps waited for (each caught up or timed out)
+
+    def now_for(self, stamp: float) -> float:
+        """The node's clock (s) for judging ``stamp``, after waiting for it under simulated time."""
+        now = self.get_time()
+        if not isinstance(stamp, numbers.Real) or not math.isfinite(stamp) or stamp - now <= self.tolerance:
+            self.behind = False
+            return now
+        if not self.sim_time or self.behind:
+            return now
+        self.waits += 1
+        ahead, start = stamp - now, self.monotonic()
+        while stamp - now > self.tolerance and self.monotonic() < start + self.timeout:
+            self.sleep(self.poll)
+            now = self.get_time()
+        self.behind = stamp - now > self.tolerance
+        if self.on_wait is not None:
+            self.on_wait(ahead, self.monotonic() - start, not self.behind)
+        return now

@@ -56,6 +56,7 @@ class FrameSync:
         self.last_stamp = None       # its frame stamp
         self.frames = 0              # frames stepped
         self.incomplete = 0          # of them, stepped without their pose / persons after ~frame_wait
+        self.latest_poses = 0        # of them, with the latest robot pose (tf had not the frame's in ~tf_timeout)
         self.pub = rospy.Publisher("~processed", Header, queue_size=10)
         self.gesture_answers = bool(params["gesture_answers"])
         if self.gesture_answers:
@@ -131,4 +132,5 @@ class FrameSync:
     def report(self, stat):
         with self.cond:
             stat.add("control steps", f"per frame ({self.frames} frames, {self.incomplete} without their "
-                     "pose / persons)" if self.last_step is not None else "timer (no target_status frame)")
+                     f"pose / persons, {self.latest_poses} with the latest robot pose, not the frame's)"
+                     if self.last_step is not None else "timer (no target_status frame)")

@@ -80,7 +80,7 @@ from followme.ros import follower_config, follower_frames, follower_search
 from followme.ros.bad_input import InputRejections, StepFaults, quote, summarise
 from followme.ros.conversions import finite_pose, quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
-from followme.ros.node_start import start_node
+from followme.ros.node_start import clock_catch_up, start_node
 from followme.ros.params import Param, read_params
 
 WARN_PERIOD = 5.0
@@ -150,7 +150,7 @@ class FollowerNode:
         self.faults = StepFaults("follower", "control tick", WARN_PERIOD)
         self.stamps = StampGuard(params["stamp_tolerance"], max_age=params["target_timeout"],
                                  what="target_pose stamp")
-        self.clock = ClockWatch()
+        self.clock, self.clock_catch_up = ClockWatch(), clock_catch_up(params["stamp_tolerance"])
 
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
@@ -222,8 +222,9 @@ class FollowerNode:
                     raise ValueError(f"in '{msg.header.frame_id}', no transform to '{self.map_frame}': {exc}") from None
                 finite_pose(msg.pose)
             stamp = msg.header.stamp.to_sec()
+            now = self.clock_catch_up.now_for(stamp)   # outside the lock: it may wait for /clock
             with self._lock:
-                self.stamps.check(stamp, rospy.get_time())
+                self.stamps.check(stamp, now)
                 self._target = (msg.pose.position.x, msg.pose.position.y, stamp)
         except ValueError as exc:      # StampError included
             self.rejections.reject("target_pose", str(exc))
@@ -250,6 +251,7 @@ class FollowerNode:
                     lambda: self.tf_buffer.can_transform(self.map_frame, base, at), timeout):
                 t = self.tf_buffer.lookup_transform(self.map_frame, base, at)
             else:
+                self.frames.latest_poses += at is not None
                 t = self.tf_buffer.lookup_transform(self.map_frame, base, rospy.Time(0),
                                                     rospy.Duration(self.params["tf_timeout"]))
         except tf2_ros.TransformException as exc:

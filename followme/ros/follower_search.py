@@ -28,6 +28,7 @@ from followme.core.follower.sightings import SightingMatcher
 from followme.core.time_sanity import StampGuard
 from followme.msg import TargetStatus
 from followme.ros.conversions import quaternion_yaw
+from followme.ros.node_start import clock_catch_up
 from followme.ros.params import Param
 
 #: the moving search's ~params (follower_node appends them to its table)
@@ -95,6 +96,7 @@ class SearchInputs:
         self.persons_hook = on_persons  # called with the stamp of each persons array (None: no stamped marker)
         self.rejections = rejections
         self.sightings = SightingMatcher()
+        self.clock_catch_up = clock_catch_up(params["stamp_tolerance"])
         self.status_stamps = StampGuard(params["stamp_tolerance"], max_age=params["target_timeout"],
                                         what="target_status stamp")
         self.target_timeout = params["target_timeout"]
@@ -137,8 +139,9 @@ class SearchInputs:
             if msg.header.stamp.is_zero():
                 raise ValueError("no stamp (0)")
             stamp = msg.header.stamp.to_sec()
+            now = self.clock_catch_up.now_for(stamp)
             with self._lock:
-                self.status_stamps.check(stamp, rospy.get_time())
+                self.status_stamps.check(stamp, now)
                 self.sightings.add_status(bool(msg.seen), stamp)
                 self._status_stamp = stamp
         except ValueError as exc:      # StampError included

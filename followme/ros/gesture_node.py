@@ -49,7 +49,7 @@ from followme.core.gestures.recognition import Debouncer, GestureClassifier, Ges
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, check_stamp
 from followme.package_data import share_path
 from followme.ros.bad_input import InputRejections, summarise
-from followme.ros.node_start import start_node
+from followme.ros.node_start import clock_catch_up, start_node
 from followme.ros.params import Param, read_params
 
 #: the shipped model, used when ~model is empty (resolved at run time: install space or source tree)
@@ -105,6 +105,7 @@ class GestureNode:
         self.roi, self.roi_stamp = None, rospy.Time(0)
         self.last_image = rospy.Time(0)
         self.stamp_tolerance = params["stamp_tolerance"]
+        self.clock_catch_up = clock_catch_up(self.stamp_tolerance)
         self.rejections = InputRejections("gesture_node")
         self.clock = ClockWatch()
         self.updater = diagnostic_updater.Updater()
@@ -210,7 +211,9 @@ class GestureNode:
             raise ValueError(f"empty image ({msg.width}x{msg.height})")
         if not msg.header.stamp.is_zero():
             try:
-                check_stamp(msg.header.stamp.to_sec(), now.to_sec(), self.stamp_tolerance, what="image stamp")
+                stamp = msg.header.stamp.to_sec()
+                check_stamp(stamp, max(now.to_sec(), self.clock_catch_up.now_for(stamp)), self.stamp_tolerance,
+                            what="image stamp")
             except StampError as exc:
                 raise ValueError(str(exc)) from None
         from cv_bridge import CvBridge

@@ -82,7 +82,7 @@ from followme.package_data import share_path
 from followme.ros.bad_input import InputRejections, summarise
 from followme.ros.conversions import finite_pose, pose_stamped, quaternion_yaw
 from followme.ros.laser_markers import laser_markers, laser_people
-from followme.ros.node_start import configured, start_node
+from followme.ros.node_start import clock_catch_up, configured, start_node
 from followme.ros.params import Param, read_params
 
 WARN_PERIOD = 5.0
@@ -167,6 +167,7 @@ class LaserNode:
         self.tracks, self.target, self.scan_ms = [], None, float("nan")
         self.rejections = InputRejections("laser", WARN_PERIOD)
         self.scan_stamps = StampGuard(p["stamp_tolerance"], max_age=p["scan_max_age"], what="scan stamp")
+        self.clock_catch_up = clock_catch_up(p["stamp_tolerance"])
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.fused_pub = rospy.Publisher("fused_target_pose", PoseStamped, queue_size=5)
@@ -287,7 +288,7 @@ class LaserNode:
             scan = Scan.from_message(msg)
             if not msg.header.frame_id:
                 raise ValueError("no frame_id")
-            jump = self.scan_stamps.check(scan.stamp, rospy.get_time())
+            jump = self.scan_stamps.check(scan.stamp, self.clock_catch_up.now_for(scan.stamp))
             if jump is not None:
                 rospy.logwarn("laser: the clock jumped back %.1f s: tracks and fusion reset", jump)
                 with self.lock:

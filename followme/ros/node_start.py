@@ -13,6 +13,7 @@ import sys
 
 import rospy
 
+from followme.core.time_sanity import ClockCatchUp
 from followme.ros.rosout_logging import route_core_logging
 
 #: what a node constructor raises for bad configuration (not for bugs: those keep their traceback)
@@ -38,3 +39,13 @@ def configured(param, factory, *args, **kwargs):
         return factory(*args, **kwargs)
     except CONFIGURATION_ERRORS as exc:
         raise ValueError(f"~{param}: {exc}") from exc
+
+
+def clock_catch_up(tolerance):
+    """A :class:`~followme.core.time_sanity.ClockCatchUp` on this node's ROS clock: under
+    /use_sim_time it waits (wall-bounded) for the node's own /clock subscription to reach a stamp."""
+    def said(ahead, waited, caught_up):
+        rospy.loginfo_throttle(10.0, f"{rospy.get_name()}: a stamp {ahead:.3f} s ahead of this node's /clock: "
+                               + (f"the clock caught up in {waited:.3f} s" if caught_up else
+                                  f"not caught up within {waited:.3f} s (judged as it is)"))
+    return ClockCatchUp(rospy.get_time, bool(rospy.get_param("/use_sim_time", False)), tolerance, on_wait=said)

@@ -68,7 +68,7 @@ from followme.core.target.state import TargetState
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
 from followme.ros import conversions, perception_status
-from followme.ros.node_start import configured, start_node
+from followme.ros.node_start import clock_catch_up, configured, start_node
 from followme.ros.params import Param, read_params
 from followme.ros.perception_diagnostics import FrameStats, diagnose_input, diagnose_target
 from followme.ros.perception_markers import person_markers
@@ -139,6 +139,7 @@ class PerceptionNode:
         self.segmenter = configured("segmenter_params", make_segmenter, p["segmenter"], **p["segmenter_params"])
         self.extractor = configured("extractor_params", make_extractor, p["extractor"], **p["extractor_params"])
         self.stamps = StampGuard(p["stamp_tolerance"], max_age=p["max_frame_age"], what="frame stamp")
+        self.clock, self.status_stamp = clock_catch_up(p["stamp_tolerance"]), rospy.Time(0)
         self.ground_truth = p["segmenter"] == "ground_truth"
         # no target model in the pipeline: TargetState identifies (the paper's rule or the adapter)
         self.pipeline = PerceptionPipeline(self.segmenter, self.extractor, None, localise_all=True,
@@ -227,7 +228,9 @@ class PerceptionNode:
     def _reject(self, message):
         self.stats.reject(message)
         rospy.logwarn_throttle(5.0, f"perception_node: frame skipped: {message}")
-        self._publish_status(rospy.Time.now(), None, self.target.model)
+        now = rospy.Time.now()   # never before the last status (a lagging sim clock): the follower drops those
+        late = now < self.status_stamp <= now + rospy.Duration.from_sec(self.params["stamp_tolerance"])
+        self._publish_status(self.status_stamp if late else now, None, self.target.model)
 
     def _frame_from(self, colour_msg, depth_msg, ids_msg=None):
         if self.camera_info is None:
@@ -251,7 +254,7 @@ class PerceptionNode:
     def process(self, colour_msg, depth_msg, ids_msg=None):
         """Run the pipeline and the target state on one synchronised frame and publish what they give."""
         frame = self._frame_from(colour_msg, depth_msg, ids_msg)
-        jump = self.stamps.check(frame.stamp, rospy.get_time())   # StampError (ValueError): frame skipped
+        jump = self.stamps.check(frame.stamp, self.clock.now_for(frame.stamp))   # StampError: frame skipped
         if jump is not None:
             self._on_clock_jump(jump)
         stamp = colour_msg.header.stamp
@@ -309,6 +312,7 @@ class PerceptionNode:
         return conversions.transform_matrix(transform)
 
     def _publish_status(self, stamp, result, model, tracking=False, update=None):
+        self.status_stamp = stamp
         self.pub_status.publish(perception_status.target_status(
             stamp, self.params["map_frame"], result, model, tracking, self.target.tracked is not None, update))
 
@@ -421,11 +425,8 @@ class PerceptionNode:
 
     # -- live parameters and diagnostics ----------------------------------------------------------
     def _reconfigure(self, config, _level):
-        """threshold_k, t_exp, the segmenter's detection score and the live identity parameters.
-
-        The first call (at start) reports the segmenter's own score threshold (from
-        ~segmenter_params) instead of imposing the .cfg default on it.
-        """
+        """threshold_k, t_exp, the segmenter's score (the first call reports the backend's own, from
+        ~segmenter_params, instead of imposing the .cfg default) and the live identity parameters."""
         self.target.set_threshold_k(config.threshold_k)
         self.target.set_t_exp(config.t_exp)
         perception_status.apply_live_identity(self.target.tracked, config)

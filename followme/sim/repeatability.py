@@ -1,9 +1,10 @@
 """Repeatability of closed-loop runs: do two runs of one scenario agree within stated tolerances?
 
 In lock-step (:mod:`followme.sim.lockstep`) every simulated second gets the same frames however
-busy the machine is, so what is left between two runs is the small jitter of the nodes outside
-the handshake (when the follower's goal reaches the move_base stand-in, when an announcement
-reaches the simulator: a few world steps). Two runs are *repeatable* when:
+busy the machine is, and a frame's goals act at the same world step (the stand-in takes none in
+the step before the hold), so what is left between two runs is the small jitter of the nodes
+outside the handshake (when an announcement reaches the simulator, the stamps nodes take from
+their own lagging clocks: a few world steps). Two runs are *repeatable* when:
 
 * the follower visits the same states in the same order (consecutive repeats collapsed), each
   change within :data:`TOLERANCES` ``state_change_s`` of the other run's;

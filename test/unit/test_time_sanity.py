@@ -4,7 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, StampGuard, check_stamp
+from followme.core.time_sanity import (
+    FUTURE_TOLERANCE_DEFAULT,
+    ClockCatchUp,
+    ClockWatch,
+    StampError,
+    StampGuard,
+    check_stamp,
+)
 
 NOW = 1_700_000_000.0
 
@@ -102,3 +109,58 @@ def test_a_rejected_stamp_still_records_the_clock():
 def test_guard_arguments_are_checked(kwargs):
     with pytest.raises(ValueError):
         StampGuard(**kwargs)
+
+
+class FakeClocks:
+    """A node's ROS clock that lags: it reaches ``catch_up_to`` after ``lag`` wall seconds."""
+
+    def __init__(self, start, catch_up_to, lag):
+        self.wall, self.start, self.target, self.lag = 0.0, start, catch_up_to, lag
+
+    def get_time(self):
+        return self.target if self.wall >= self.lag else self.start
+
+    def sleep(self, seconds):
+        self.wall += seconds
+
+    def monotonic(self):
+        return self.wall
+
+
+def catch_up(clocks, sim_time=True, timeout=0.5, on_wait=None):
+    return ClockCatchUp(clocks.get_time, sim_time, tolerance=0.5, timeout=timeout, on_wait=on_wait,
+                        sleep=clocks.sleep, monotonic=clocks.monotonic)
+
+
+def test_clock_catch_up_waits_for_a_lagging_sim_clock():
+    # the node's /clock is 0.58 s behind the frame's stamp (seen in a loaded lock-step run): the
+    # frame is judged once the clock caught up, 0.2 wall s later, not rejected as "in the future"
+    clocks = FakeClocks(start=46.22, catch_up_to=46.81, lag=0.2)
+    told = []
+    guard = catch_up(clocks, on_wait=lambda *args: told.append(args))
+    now = guard.now_for(46.80)
+    assert now == 46.81 and check_stamp(46.80, now) == 46.80
+    assert 0.2 <= clocks.wall < 0.21 and guard.waits == 1 and not guard.behind
+    (ahead, waited, caught_up), = told
+    assert ahead == pytest.approx(0.58) and waited == pytest.approx(clocks.wall) and caught_up
+
+
+def test_clock_catch_up_gives_up_after_its_timeout_and_then_does_not_wait_again():
+    clocks = FakeClocks(start=10.0, catch_up_to=10.0, lag=0.0)     # the clock never reaches 20 s
+    guard = catch_up(clocks)
+    now = guard.now_for(20.0)
+    assert now == 10.0 and 0.5 <= clocks.wall < 0.51 and guard.behind
+    with pytest.raises(StampError, match="in the future"):
+        check_stamp(20.0, now)
+    wall = clocks.wall
+    assert guard.now_for(20.1) == 10.0 and clocks.wall == wall          # skewed stamps: one wait, not one each
+    assert guard.now_for(10.2) == 10.0 and not guard.behind             # a stamp within tolerance: waits again
+    assert guard.now_for(20.2) == 10.0 and clocks.wall > wall
+
+
+def test_clock_catch_up_never_waits_on_wall_time_or_for_a_stamp_within_tolerance():
+    clocks = FakeClocks(start=10.0, catch_up_to=11.0, lag=0.1)
+    assert catch_up(clocks, sim_time=False).now_for(11.0) == 10.0 and clocks.wall == 0.0   # real skew: rejected
+    guard = catch_up(clocks)
+    assert guard.now_for(10.4) == 10.0 and guard.now_for(float("nan")) == 10.0 and clocks.wall == 0.0
+    assert guard.waits == 0

@@ -23,7 +23,10 @@ pursuit.
   server's topics, called after the server's own in rospy's receive thread.
 
 There is no execute thread: :meth:`step` is called by the simulator once per world step, so
-goal handling is deterministic in simulated time.
+goal handling is deterministic in simulated time. In lock-step the step right after a camera
+frame (before the clock holds for its answers) takes no new goal or cancel (``intake`` false):
+a fast consumer's goals for that frame would otherwise act one step earlier than a slow one's,
+and a loaded machine would run the scenario differently.
 """
 
 import threading
@@ -69,12 +72,12 @@ class MoveBaseStandIn:
         with self._count_lock:
             return self._received.get(caller, 0)
 
-    def step(self, t, pose, people, stamp):
-        """One world step: take new goals / cancels, drive; returns (v, w), or None when idle."""
+    def step(self, t, pose, people, stamp, intake=True):
+        """One world step: take new goals / cancels (with ``intake``), drive; returns (v, w), or None when idle."""
         self.steps += 1
-        if self.server.is_new_goal_available():
+        if intake and self.server.is_new_goal_available():
             self._accept(t, pose, people)
-        elif self.server.is_active() and self.server.is_preempt_requested():
+        elif intake and self.server.is_active() and self.server.is_preempt_requested():
             self.navigator.cancel()
             self.goal = None
             self.server.set_preempted(MoveBaseResult(), "goal cancelled")

@@ -16,9 +16,10 @@ the achieved factor, never changes the step). Without sim time it runs at real t
 stamps = start wall time + scenario time.
 
 Lock-step (``~lockstep``, needs sim time; a test-harness feature, not part of the robot's graph):
-after publishing a camera frame stamped T the world steps once more (T + dt) and the clock then
-waits until every topic of ``~lockstep_consumers`` answered that frame (a message with a Header
-stamped in (T - camera_period + dt, T + dt]: perception's ``target_status``, the gesture node's
+after publishing a camera frame stamped T the world steps once more (T + dt; move_base takes no
+new goal in that step, however fast the consumers answered) and the clock then waits until
+every topic of ``~lockstep_consumers`` answered that frame (a message with a Header stamped
+in (T - camera_period + dt, T + dt]: perception's ``target_status``, the gesture node's
 ``gestures/processed``), so each simulated second gets the same number of processed frames however
 busy the machine is. Bounded: a consumer that does not answer within ``~lockstep_timeout`` (wall
 s) is not waited for until it answers again; one that goes away (killed, respawning) is waited
@@ -306,15 +307,15 @@ class SimNode:
             self.notify(state_condition(msg.data))
 
     # -- one step --------------------------------------------------------------------------------
-    def step(self, index):
-        """One world step and what it publishes; returns the stamp of the camera frame it
-        published (None: no frame this step)."""
+    def step(self, index, intake=True):
+        """One world step and what it publishes (``intake`` false: move_base takes no new goal, see
+        MoveBaseStandIn); returns the stamp of the camera frame it published (None: no frame this step)."""
         world = self.world
         people = world.people()
         obstacles = [(person.x, person.y) for person in people]
         stamp = self.stamp()
         with self.lock:
-            command = self.move_base.step(world.t, world.base.pose, obstacles, stamp)
+            command = self.move_base.step(world.t, world.base.pose, obstacles, stamp, intake)
             if command is None:
                 fresh = world.t - self.twist_time <= self.params["cmd_vel_timeout"]
                 command = self.twist if fresh else (0.0, 0.0)
@@ -412,7 +413,7 @@ class SimNode:
         pace_t, index, awaiting, behind_warned = self.world.t, 0, None, False
         while not rospy.is_shutdown():
             index += 1
-            frame = self.step(index)
+            frame = self.step(index, intake=awaiting is None)   # the frame's goals act after its answers
             if awaiting is not None:        # the clock is one step past the frame: wait for its answers
                 self.nudged = 0.0
                 self.handshake.wait(self.resend, self.nudge)
