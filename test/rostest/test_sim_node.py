@@ -38,6 +38,8 @@ class Answerer:
     def __init__(self):
         self.paused = threading.Event()
         self.sleep_once = threading.Event()     # answer after a 1 ms sleep in simulated time (tf2's polling)
+        self.goal_first = None                  # (client, goal): sent on the next frame before its answer
+        self.goal_frame = None                  # the stamp of that frame
         self.last_frame = None
         self.clock, self.clock_wall = None, None
         self.pub = rospy.Publisher(ANSWER_TOPIC, Header, queue_size=10)
@@ -46,6 +48,11 @@ class Answerer:
 
     def on_image(self, msg):
         self.last_frame = msg.header.stamp
+        if self.goal_first is not None:         # a follower as fast as can be: its goal leaves at once,
+            client, g = self.goal_first          # its answer a little later (the goal is in by then)
+            self.goal_first, self.goal_frame = None, msg.header.stamp
+            client.send_goal(g)
+            time.sleep(0.1)
         if self.sleep_once.is_set():            # until just past the held clock: only a nudge ends it
             rospy.sleep(msg.header.stamp + rospy.Duration(DT + 0.0005) - rospy.Time.now())
             self.sleep_once.clear()
@@ -207,6 +214,26 @@ class SimNodeTest(unittest.TestCase):
         ANSWERER.resume()
         time.sleep(0.5)
         self.assertEqual(truth()["lockstep"]["consumers"][ANSWER_TOPIC]["state"], "live")
+
+    def test_l_a_goal_sent_on_a_frame_acts_after_its_answers_however_fast_it_came(self):
+        # the step between a frame (T) and the clock's hold takes no goal: a consumer's goal for frame T
+        # acts at the step from T + dt, whether it reached the simulator before that step or during the
+        # hold (before, a fast consumer's goal acted one step early: runs differed by the machine's load)
+        start = truth()["robot"]
+        for _ in range(3):
+            g = goal(start["x"] + 0.5 * math.cos(start["yaw"]), start["y"] + 0.5 * math.sin(start["yaw"]), start["yaw"])
+            ANSWERER.goal_frame, ANSWERER.goal_first = None, (self.client, g)
+            deadline = time.monotonic() + 10.0
+            while ANSWERER.goal_frame is None and time.monotonic() < deadline:
+                time.sleep(0.01)
+            self.assertIsNotNone(ANSWERER.goal_frame, "no camera frame")
+            frame = ANSWERER.goal_frame.to_sec()
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline and (truth().get("goal_taken_at") or 0.0) < frame - 1e-6:
+                time.sleep(0.05)
+            self.assertAlmostEqual(truth()["goal_taken_at"], round(frame + DT, 6), places=5)
+            self.client.cancel_goal()
+            self.client.wait_for_result(rospy.Duration(5))
 
     def test_k_a_consumer_sleeping_in_simulated_time_is_woken_by_a_nudge(self):
         before = truth()["lockstep"]

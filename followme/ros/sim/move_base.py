@@ -50,6 +50,7 @@ class MoveBaseStandIn:
         self.map_frame = map_frame
         self.feedback_every = int(feedback_every)
         self.goal = None                  # (x, y, yaw) of the active goal
+        self.taken_at = None              # world t of the step that took the last goal (ground truth)
         self.steps = 0
         self.abort_at = sorted(abort_at)  # injected faults still to come
         self.server = actionlib.SimpleActionServer(name, MoveBaseAction, auto_start=False)
@@ -126,6 +127,7 @@ class MoveBaseStandIn:
 
     def _accept(self, t, pose, people):
         goal = self.server.accept_new_goal()
+        self.taken_at = round(t, 6)
         self.goal = None
         self.navigator.cancel()
         frame = goal.target_pose.header.frame_id.lstrip("/")

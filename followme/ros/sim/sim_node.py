@@ -46,10 +46,11 @@ Published:
         0 = no depth), camera/color/camera_info, camera/instance_mask (16UC1: 0 background, k =
         person k of the scenario, 1-based): all in ``~optical_frame``, same stamp.
     map (nav_msgs/OccupancyGrid, latched), odom (nav_msgs/Odometry: the noisy wheel odometry).
-    sim/ground_truth (std_msgs/String, JSON, map frame): {scenario, duration, t, robot {x, y, yaw,
-        v, w}, target_id, people [{id, name, x, y, yaw, moving, gesture, visible}], collisions (count
-        of contacts begun), in_contact, goal {x, y, yaw} or null, gestures_waiting [{person, index,
-        after}], lockstep {mode, frames, wait_s, wall_s, real_time_factor, consumers {topic: counts}}}.
+    sim/ground_truth (std_msgs/String, JSON, map frame): {scenario, duration, t, robot {x, y, yaw, v, w},
+        target_id, people [{id, name, x, y, yaw, moving, gesture, visible}], collisions (count of contacts
+        begun), in_contact, goal {x, y, yaw} or null, goal_taken_at (t of the step that took the last goal),
+        gestures_waiting [{person, index, after}], lockstep {mode, frames, wait_s, wall_s, real_time_factor,
+        consumers {topic: counts}}}.
     sim/people (geometry_msgs/PoseArray, scenario order), sim/markers (visualization_msgs/MarkerArray,
         only while subscribed).
     sim/target_roi (sensor_msgs/RegionOfInterest): the target's box in the image (all 0 if unseen).
@@ -377,12 +378,12 @@ class SimNode:
 
     def publish_truth(self, people, visible, stamp):
         f = self.frames["map_frame"]
-        waiting = [{"person": spec.name, "index": i, "after": after}
-                   for spec, timeline in zip(self.scenario.people, self.world.timelines)
-                   for i, after in timeline.unresolved()]
+        extra = {"gestures_waiting": [{"person": spec.name, "index": i, "after": after}
+                                      for spec, timeline in zip(self.scenario.people, self.world.timelines)
+                                      for i, after in timeline.unresolved()],
+                 "lockstep": self.lockstep_summary(), "goal_taken_at": self.move_base.taken_at}
         self.truth_pub.publish(String(data=msgs.ground_truth_json(
-            self.world.t, self.world, people, self.scenario.target_index, visible, self.move_base.goal,
-            extra={"gestures_waiting": waiting, "lockstep": self.lockstep_summary()})))
+            self.world.t, self.world, people, self.scenario.target_index, visible, self.move_base.goal, extra=extra)))
         self.people_pub.publish(msgs.people_poses(people, stamp, f))
         if self.markers_pub.get_num_connections() > 0:
             self.markers_pub.publish(msgs.markers(self.world, people, self.scenario.target_index, stamp, f))
