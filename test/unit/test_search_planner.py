@@ -105,6 +105,24 @@ def cabinet_room():
     return OccupancyGrid.from_array(occupied, res, (-2.0, -3.0, 0.0))
 
 
+def test_a_place_seen_only_past_a_corner_counts_as_hidden_and_its_lookout_sees_it_clearly():
+    # lost_found_hidden with the laser: the search stood east of the cabinet at (5.58, 1.33); the
+    # target stood at (4.2, 2.5), whose sight line passes the cabinet's corner by under 0.1 m. Counted
+    # as seen from there, it was never looked for (the look-outs went round to the cabinet's far
+    # side) and the search ended in Steady; a look-out does not count on such a view, so neither does
+    # the robot: the place is hidden, and the look-out over it sees it past the corner by the margin.
+    grid = cabinet_room()
+    limits = search.SearchLimits(d_safe=1.26, clearance=0.3, max_distance=8.0, view_range=4.0)
+    robot, last_seen, spot = (5.58, 1.33, 1.24), (5.4, 2.0), (4.175, 2.575)
+    assert grid.line_of_sight(robot[:2], spot)
+    assert not grid.sees(robot[:2], np.array([spot]), 4.0, search.SIGHT_MARGIN)[0]
+    hidden, _ = search.hidden_places(grid, last_seen, 3.0, robot[:2], limits.view_range)
+    assert min(math.dist(p, spot) for p in hidden) < 1e-6
+    goal, places = search.hidden_lookout(grid, last_seen, 3.0, robot, robot[:2], limits)
+    assert min(math.dist(p, spot) for p in places) < 1e-6
+    assert grid.sees(goal[:2], np.array([spot]), 4.0, search.SIGHT_MARGIN)[0]
+
+
 def test_free_standoff_keeps_a_free_goal_and_moves_one_in_the_cabinet_to_a_free_pose_that_sees_the_target():
     grid = cabinet_room()
     target = (2.0, 1.4)                                   # in front of the cabinet's left end
@@ -131,7 +149,7 @@ def test_hidden_lookout_sees_where_the_target_walked_round_the_cabinet_or_behind
     assert not grid.line_of_sight(robot[:2], (2.0, 1.4))
     goal, places = search.hidden_lookout(grid, last_seen, 6.0, robot, robot[:2], limits)
     assert grid.line_of_sight(goal[:2], (2.0, 1.4)) and grid.clearance(goal[:2]) >= limits.clearance
-    assert not grid.sees(robot[:2], places, limits.view_range).any()           # hidden from the robot ...
+    assert not grid.sees(robot[:2], places, limits.view_range, search.SIGHT_MARGIN).any()   # hidden ...
     assert grid.sees(goal[:2], places, limits.view_range).all()                # ... in view from the look-out
     # once those are looked at, the next look-out is for other places; after 1.5 s only behind the cabinet
     _, more = search.hidden_lookout(grid, last_seen, 6.0, goal, robot[:2], limits, looked=places)

@@ -182,13 +182,15 @@ def hidden_places(grid: OccupancyGrid, last_seen: Sequence[float], reach: float,
                   view_range: float) -> Tuple[np.ndarray, np.ndarray]:
     """``(places, walk)``: places [N, 2] (a ``HIDDEN_SPACING`` lattice) a person fits in and walks to
     within ``reach`` metres of ``last_seen`` (:func:`walking_distances`, ``walk`` [N]), that
-    ``robot`` (x, y) does not see: out of its line of sight or farther than ``view_range``."""
+    ``robot`` (x, y) does not surely see: out of its line of sight, or seen only past a corner
+    closer than ``SIGHT_MARGIN`` (as a look-out does not count on such a view, the robot here does
+    not either), or farther than ``view_range``."""
     last_seen = check_point("last_seen", last_seen, 2)
     places = _lattice(grid, last_seen, check_number("reach", reach, low=0.0), PERSON_CLEARANCE, HIDDEN_SPACING)
     if places.size == 0:
         return places, np.zeros(0)
     walk = walking_distances(grid, places, last_seen)
-    keep = (walk <= reach) & ~grid.sees(check_point("robot", robot, 2), places, view_range)
+    keep = (walk <= reach) & ~grid.sees(check_point("robot", robot, 2), places, view_range, SIGHT_MARGIN)
     return places[keep], walk[keep]
 
 
