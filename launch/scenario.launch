@@ -37,9 +37,9 @@
   <arg name="false_follow_tolerance" default="0.75" doc="m, see followme.sim.metrics"/>
   <arg name="output" default="log" doc="node output: screen or log"/>
   <arg name="laser" default="false" doc="run laser_node on the simulator's scan and give the follower its
-       fused_target_pose (issue 14). Off by default: with it lost_found_hidden fails (the moving search
-       plans from the laser track's last pose and does not find the target, 2 of 2 runs) and drift failed
-       1 of 2; walk_past, faults, follow, distractors, corner, gestures, lost_found, twin_crossing pass"/>
+       fused_target_pose (issue 14). Off by default: with it lost_found_hidden fails (the first look-out
+       over the hidden places goes to the cabinet's far side, README known limits); walk_past, lost_found,
+       corner, twin_crossing, drift pass, faults passed 1 of 2 (one lock-step timeout at the perception kill)"/>
   <arg name="sim_launch_prefix" default="" doc="sim_node's launch-prefix (profiling: python3 -m cProfile -o FILE)"/>
 
   <include file="$(find followme)/launch/sim.launch">
