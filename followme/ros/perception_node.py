@@ -139,7 +139,7 @@ class PerceptionNode:
         self.segmenter = configured("segmenter_params", make_segmenter, p["segmenter"], **p["segmenter_params"])
         self.extractor = configured("extractor_params", make_extractor, p["extractor"], **p["extractor_params"])
         self.stamps = StampGuard(p["stamp_tolerance"], max_age=p["max_frame_age"], what="frame stamp")
-        self.clock, self.status_stamp = clock_catch_up(p["stamp_tolerance"]), rospy.Time(0)
+        self.clock_catch_up, self.status_stamp = clock_catch_up(p["stamp_tolerance"]), rospy.Time(0)
         self.ground_truth = p["segmenter"] == "ground_truth"
         # no target model in the pipeline: TargetState identifies (the paper's rule or the adapter)
         self.pipeline = PerceptionPipeline(self.segmenter, self.extractor, None, localise_all=True,
@@ -254,7 +254,7 @@ class PerceptionNode:
     def process(self, colour_msg, depth_msg, ids_msg=None):
         """Run the pipeline and the target state on one synchronised frame and publish what they give."""
         frame = self._frame_from(colour_msg, depth_msg, ids_msg)
-        jump = self.stamps.check(frame.stamp, self.clock.now_for(frame.stamp))   # StampError: frame skipped
+        jump = self.stamps.check(frame.stamp, self.clock_catch_up.now_for(frame.stamp))   # StampError: skipped
         if jump is not None:
             self._on_clock_jump(jump)
         stamp = colour_msg.header.stamp
