@@ -198,12 +198,12 @@ class GestureNode:
                 return
             self.last_image = now
         try:
-            rgb = self._image(msg, now)
+            rgb = self._image(msg)
             self._landmarks_of(msg, rgb)
         except ValueError as exc:
             self.rejections.reject("image", str(exc))
 
-    def _image(self, msg, now):
+    def _image(self, msg):
         """The image as HxWx3 RGB; ValueError (the image is skipped) for what cannot be used."""
         if msg.encoding not in ENCODINGS:
             raise ValueError(f"encoding {msg.encoding!r} not in {', '.join(ENCODINGS)}")
@@ -212,8 +212,7 @@ class GestureNode:
         if not msg.header.stamp.is_zero():
             try:
                 stamp = msg.header.stamp.to_sec()
-                check_stamp(stamp, max(now.to_sec(), self.clock_catch_up.now_for(stamp)), self.stamp_tolerance,
-                            what="image stamp")
+                check_stamp(stamp, self.clock_catch_up.now_for(stamp), self.stamp_tolerance, what="image stamp")
             except StampError as exc:
                 raise ValueError(str(exc)) from None
         from cv_bridge import CvBridge
