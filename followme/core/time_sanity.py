@@ -171,3 +171,17 @@ class ClockCatchUp:
         if self.on_wait is not None:
             self.on_wait(ahead, self.monotonic() - start, not self.behind)
         return now
+
+
+def transform_deadline(stamp: float, now: float, timeout: float) -> float:
+    """The ROS time (s) until which a lookup at ``stamp`` waits for its transform: ``timeout`` past
+    the later of ``now`` and ``stamp``.
+
+    tf2's own wait runs ``timeout`` from ``now``. Under simulated time a node whose /clock lags the
+    data (the image overtook /clock and /tf on the way) would then give up the moment its clock
+    reaches the time the simulator holds, on a transform that is on its way: whether the frame is
+    localised would depend on which message thread ran first. Counted from the stamp, the wait ends
+    only when the transform came or the clock really moved on. On wall time a stamp lies in the
+    past, and this is tf2's ``now + timeout``.
+    """
+    return max(check_number("now", now), check_number("stamp", stamp)) + check_number("timeout", timeout, low=0.0)

@@ -92,16 +92,6 @@ class FrameSync:
                 missing = self.inputs.missing(stamp, tracking, persons, previous)
         return missing
 
-    def wait_until(self, predicate, timeout):
-        """Poll ``predicate`` every 5 ms wall for at most ``timeout`` wall s (a held simulated clock would
-        never end a wait in simulated time); returns whether it came true."""
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() >= deadline or rospy.is_shutdown():
-                return False
-            time.sleep(0.005)
-        return True
-
     def stepped(self, stamp, ros_now, missing):
         """Record the step of the frame ``stamp`` (at ROS time ``ros_now``) and answer it."""
         with self.cond:

@@ -82,6 +82,7 @@ from followme.ros.conversions import finite_pose, quaternion_yaw
 from followme.ros.move_base_client import MoveBaseClient
 from followme.ros.node_start import clock_catch_up, start_node
 from followme.ros.params import Param, read_params
+from followme.ros.tf_wait import wait_for_transform
 
 WARN_PERIOD = 5.0
 
@@ -92,7 +93,7 @@ PARAMETERS = (
           "rotation, diagnostics", low=1.0, high=100.0),
     Param("map_frame", "map", str, "goals, target and safety circle are in this frame"),
     Param("base_frame", "base_link", str, "robot pose = tf map_frame -> base_frame"),
-    Param("tf_timeout", 0.05, doc="s, per tf lookup / transform (blocks the timer)", positive=True, high=1.0),
+    Param("tf_timeout", 0.05, doc="s past a stamp (or now) a lookup at it waits", positive=True, high=1.0),
     Param("t_exp", T_EXP_DEFAULT, doc="s, perception's target expiration (for d_safe); followme.launch "
           "passes one value to both nodes", low=0.1, high=30.0),
     Param("target_timeout", 1.0, doc="s, a target_pose older than this counts as no target (then Search)",
@@ -118,8 +119,7 @@ PARAMETERS = (
     Param("stop_with_zero_twist", False, bool, "publish a zero Twist on ~cmd_vel_topic at every stop"),
     Param("cmd_vel_topic", "cmd_vel", str, "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
     Param("move_base_action", "move_base", str, "move_base action namespace"),
-    Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then keeps trying)",
-          positive=True, high=60.0),
+    Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then retries)", positive=True, high=60.0),
     Param("retry_backoff_initial", 0.5, doc="s, first retry after an aborted / rejected goal, doubling...",
           positive=True, high=60.0),
     Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True, high=600.0),
@@ -217,7 +217,9 @@ class FollowerNode:
                 raise ValueError("no stamp (0)")
             if msg.header.frame_id != self.map_frame:
                 try:
-                    msg = self.tf_buffer.transform(msg, self.map_frame, rospy.Duration(self.params["tf_timeout"]))
+                    frame, stamp, timeout = msg.header.frame_id, msg.header.stamp, self.params["tf_timeout"]
+                    wait_for_transform(self.tf_buffer, self.map_frame, frame, stamp, timeout)
+                    msg = self.tf_buffer.transform(msg, self.map_frame)
                 except tf2_ros.TransformException as exc:
                     raise ValueError(f"in '{msg.header.frame_id}', no transform to '{self.map_frame}': {exc}") from None
                 finite_pose(msg.pose)
@@ -243,17 +245,15 @@ class FollowerNode:
 
     def lookup_robot_pose(self, stamp=None):
         """``(x, y, yaw)`` of the base in the map frame from tf (at ``stamp`` when tf has it within
-        ``~tf_timeout`` wall s: a frame's own pose; else the latest), or None (throttled warning)."""
+        ``~tf_timeout`` past it, followme.ros.tf_wait: a frame's own pose; else the latest), or None."""
         base, timeout = self.params["base_frame"], self.params["tf_timeout"]
         try:
             at = rospy.Time.from_sec(stamp) if stamp is not None else None
-            if at is not None and self.frames.wait_until(
-                    lambda: self.tf_buffer.can_transform(self.map_frame, base, at), timeout):
+            if at is not None and wait_for_transform(self.tf_buffer, self.map_frame, base, at, timeout):
                 t = self.tf_buffer.lookup_transform(self.map_frame, base, at)
             else:
                 self.frames.latest_poses += at is not None
-                t = self.tf_buffer.lookup_transform(self.map_frame, base, rospy.Time(0),
-                                                    rospy.Duration(self.params["tf_timeout"]))
+                t = self.tf_buffer.lookup_transform(self.map_frame, base, rospy.Time(0))
         except tf2_ros.TransformException as exc:
             rospy.logwarn_throttle(WARN_PERIOD, f"follower: no robot pose ({self.map_frame} -> "
                                    f"{self.params['base_frame']}), no goal is sent: {exc}")

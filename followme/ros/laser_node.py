@@ -84,6 +84,7 @@ from followme.ros.conversions import finite_pose, pose_stamped, quaternion_yaw
 from followme.ros.laser_markers import laser_markers, laser_people
 from followme.ros.node_start import clock_catch_up, configured, start_node
 from followme.ros.params import Param, read_params
+from followme.ros.tf_wait import wait_for_transform
 
 WARN_PERIOD = 5.0
 PAIRING = 20            # camera frames kept for pairing target_pose with target_status
@@ -102,7 +103,7 @@ PARAMETERS = (
     Param("max_age", LaserTrackerParams.max_age, doc="s a track lives unmatched", positive=True, high=30.0),
     Param("fixed_frame", "map", str, "tracking frame (and of target_pose / fused_target_pose)"),
     Param("base_frame", "base_link", str, "robot base (the camera's view for ~view_timeout)"),
-    Param("tf_timeout", 0.1, doc="s to wait for the scan's transform", positive=True, high=2.0),
+    Param("tf_timeout", 0.1, doc="s past the scan stamp (or now) to wait for its transform", positive=True, high=2.0),
     Param("scan_max_age", 1.0, doc="s, an older scan is stale and skipped", positive=True, high=30.0),
     Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s a stamp may be ahead of this node's clock",
           low=0.0, high=10.0),
@@ -278,7 +279,8 @@ class LaserNode:
                 table.popitem(last=False)
 
     def _lookup(self, child, stamp):
-        t = self.tf_buffer.lookup_transform(self.frame, child, stamp, rospy.Duration(self.params["tf_timeout"]))
+        wait_for_transform(self.tf_buffer, self.frame, child, stamp, self.params["tf_timeout"])
+        t = self.tf_buffer.lookup_transform(self.frame, child, stamp)
         q = t.transform.rotation
         return t.transform.translation.x, t.transform.translation.y, quaternion_yaw(q)
 

@@ -67,7 +67,7 @@ from followme.core.target.model import ProfileError, calibration_request
 from followme.core.target.state import TargetState
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
-from followme.ros import conversions, perception_status
+from followme.ros import conversions, perception_status, tf_wait
 from followme.ros.node_start import clock_catch_up, configured, start_node
 from followme.ros.params import Param, read_params
 from followme.ros.perception_diagnostics import FrameStats, diagnose_input, diagnose_target
@@ -89,7 +89,7 @@ PARAMETERS = (
     Param("profile_path", "~/.ros/followme/target.npz", str,
           doc="target profile: loaded at start when present, written by calibrate"),
     Param("map_frame", "map", str, doc="fixed frame of target_pose, persons and the filter"),
-    Param("tf_timeout", 0.1, positive=True, high=1.0, doc="s to wait for camera -> map_frame at the image stamp"),
+    Param("tf_timeout", 0.1, positive=True, high=1.0, doc="s past the image stamp (or now) camera -> map waits"),
     Param("sync_queue_size", 5, int, low=1, high=100, doc="colour / depth synchroniser queue"),
     Param("sync_slop", 0.05, positive=True, high=1.0, doc="s allowed between colour and depth stamps"),
     Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, low=0.0, high=10.0,
@@ -301,8 +301,8 @@ class PerceptionNode:
         """4x4 camera -> map at the image stamp, or None (throttled warning) when tf fails."""
         map_frame = self.params["map_frame"]
         try:
-            transform = self.tf_buffer.lookup_transform(map_frame, camera_frame, stamp,
-                                                        rospy.Duration(self.params["tf_timeout"]))
+            tf_wait.wait_for_transform(self.tf_buffer, map_frame, camera_frame, stamp, self.params["tf_timeout"])
+            transform = self.tf_buffer.lookup_transform(map_frame, camera_frame, stamp)   # the reason, if not
         except tf2_ros.TransformException as exc:   # Lookup, Connectivity, Extrapolation
             self.tf_ok = False
             self.stats.last_error = f"tf {camera_frame} -> {map_frame} failed: {exc}"

@@ -11,6 +11,7 @@ from followme.core.time_sanity import (
     StampError,
     StampGuard,
     check_stamp,
+    transform_deadline,
 )
 
 NOW = 1_700_000_000.0
@@ -164,3 +165,17 @@ def test_clock_catch_up_never_waits_on_wall_time_or_for_a_stamp_within_tolerance
     guard = catch_up(clocks)
     assert guard.now_for(10.4) == 10.0 and guard.now_for(float("nan")) == 10.0 and clocks.wall == 0.0
     assert guard.waits == 0
+
+
+def test_a_transform_wait_counts_from_the_stamp_when_the_clock_lags_it():
+    # the image (20.6) overtook /clock (20.52): tf2 would give up at 20.62, the held lock-step time
+    assert transform_deadline(20.6, 20.52, 0.1) == pytest.approx(20.7)
+    # on wall time the stamp lies in the past: tf2's now + timeout
+    assert transform_deadline(NOW - 0.05, NOW, 0.1) == pytest.approx(NOW + 0.1)
+    assert transform_deadline(5.0, 5.0, 0.0) == 5.0
+
+
+@pytest.mark.parametrize("args", [(math.nan, 1.0, 0.1), (1.0, math.inf, 0.1), (1.0, 1.0, -0.1), ("1", 1.0, 0.1)])
+def test_a_transform_deadline_of_bad_numbers_is_an_argument_error(args):
+    with pytest.raises(ValueError):
+        transform_deadline(*args)
