@@ -40,7 +40,8 @@ def test_last_seen_goal_keeps_d_safe_from_people():
     grid = l_corridor()
     person = (4.2, 0.8)
     goal = search.last_seen_goal(grid, (4.0, 0.8), None, ROBOT, START, LIMITS, [person])
-    assert math.dist(goal[:2], person) > LIMITS.d_safe
+    # a measured position lies in front of the person's centre: planned with a margin
+    assert math.dist(goal[:2], person) > LIMITS.d_safe + search.PERSON_DEPTH_MARGIN
     # people all around the last seen spot: no goal
     crowd = [(4.0 + dx, 0.8 + dy) for dx in (-0.8, 0.0, 0.8) for dy in (-0.5, 0.5)]
     assert search.last_seen_goal(grid, (4.0, 0.8), None, ROBOT, START, LIMITS, crowd) is None
@@ -70,7 +71,7 @@ def test_lookout_keeps_d_safe_from_people_and_the_target():
     target = (5.2, 4.0)
     free = search.lookout_goal(grid, predicted(target), ROBOT, START, LIMITS)
     goal = search.lookout_goal(grid, predicted(target), ROBOT, START, LIMITS, [free[:2]])
-    assert math.dist(goal[:2], free[:2]) > LIMITS.d_safe
+    assert math.dist(goal[:2], free[:2]) > LIMITS.d_safe + search.PERSON_DEPTH_MARGIN
     assert grid.line_of_sight(goal[:2], target)
 
 
@@ -135,9 +136,10 @@ def test_free_standoff_keeps_a_free_goal_and_moves_one_in_the_cabinet_to_a_free_
     assert 1.26 < math.dist(goal[:2], target) and math.dist(goal[:2], inside[:2]) <= 1.0
     assert goal[2] == pytest.approx(math.atan2(target[1] - goal[1], target[0] - goal[0]), abs=1e-6)
     # keeps d_safe from the people too; nothing free within the radius: None (the caller keeps its goal)
-    person = (goal[0], goal[1] - 0.3)
+    person = (goal[0], goal[1] - 0.5)
     other = search.free_standoff(grid, inside, target, 1.26, 0.3, people=[person])
-    assert math.dist(other[:2], person) > 1.26
+    assert math.dist(other[:2], person) > 1.26 + search.PERSON_DEPTH_MARGIN
+    assert search.free_standoff(grid, inside, target, 1.26, 0.3, people=[(goal[0], goal[1] - 0.3)]) is None
     assert search.free_standoff(grid, (4.2, 1.5, 0.0), target, 1.26, 0.3, radius=0.2) is None
 
 

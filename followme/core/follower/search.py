@@ -20,7 +20,8 @@ ROS-free and pure geometry on an :class:`~followme.core.follower.occupancy.Occup
    hidden places it sees.
 4. then the in-place sweep (:func:`followme.core.follower.navigation.search_rotation_plan`).
 
-Every goal keeps ``d_safe`` from every tracked person given (:func:`clear_of_people`), stays
+Every goal keeps ``d_safe`` from every tracked person given (:func:`clear_of_people`; planned with
+``PERSON_DEPTH_MARGIN`` more, as a measured position lies in front of the person's centre), stays
 within ``max_distance`` of where the search started, and has ``clearance`` to the walls.
 
 Follow uses :func:`free_standoff` with the map: a stand-off point in a wall or a piece of furniture
@@ -52,6 +53,9 @@ PERSON_CLEARANCE = 0.2
 #: a look-out counts on seeing a hidden place only past corners by this much (metres): the robot
 #: stops within its goal tolerance, and a sight line that grazes the cabinet's corner is lost then
 SIGHT_MARGIN = 0.2
+#: a person's position is the centroid of the surface the camera sees, up to about half a body's
+#: depth in front of its centre (0.09 m in the simulator): goals keep d_safe plus this from people
+PERSON_DEPTH_MARGIN = 0.15
 
 
 @dataclass(frozen=True)
@@ -107,7 +111,7 @@ def _candidates(grid: OccupancyGrid, centre: Sequence[float], radius: float, lim
     points = _lattice(grid, centre, radius, limits.clearance, spacing)
     keep = np.hypot(*(points - np.asarray(start)).T) <= limits.max_distance
     for person in people:
-        keep &= np.hypot(*(points - np.asarray(person[:2])).T) > limits.d_safe
+        keep &= np.hypot(*(points - np.asarray(person[:2])).T) > limits.d_safe + PERSON_DEPTH_MARGIN
     return points[keep]
 
 
