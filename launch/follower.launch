@@ -6,6 +6,8 @@
   <arg name="config" default="$(find followme)/config/follower.yaml" doc="parameter file"/>
   <arg name="target_pose" default="target_pose" doc="filtered target pose (map frame)"/>
   <arg name="gesture" default="gesture" doc="gesture commands (follow / wait)"/>
+  <arg name="laser_people" default="" doc="a laser's people (PoseArray, laser_node's laser_people; '' = none):
+       the search turns the camera to those near the last sighting"/>
   <arg name="move_base" default="move_base" doc="move_base action namespace"/>
   <arg name="map_frame" default="map" doc="frame of goals and target"/>
   <arg name="base_frame" default="base_link" doc="robot base frame"/>
@@ -18,6 +20,7 @@
       <param name="map_frame" value="$(arg map_frame)"/>
       <param name="base_frame" value="$(arg base_frame)"/>
       <param unless="$(eval arg('t_exp') == '')" name="t_exp" type="double" value="$(arg t_exp)"/>
+      <param name="laser_people_topic" value="$(arg laser_people)"/>
       <remap from="target_pose" to="$(arg target_pose)"/>
       <remap from="gesture" to="$(arg gesture)"/>
     </node>

@@ -66,6 +66,7 @@
     <arg name="base_frame" value="$(arg base_frame)"/>
     <arg name="t_exp" value="$(arg t_exp)"/>
     <arg name="target_pose" value="$(eval 'target_pose' if arg('scan') == '' else 'fused_target_pose')"/>
+    <arg name="laser_people" value="$(eval '' if arg('scan') == '' else 'laser_people')"/>
   </include>
 
   <include unless="$(eval arg('scan') == '')" file="$(find followme)/launch/laser.launch">

@@ -95,6 +95,7 @@
       <param name="gesture_answers" value="gestures/processed"/>
       <param unless="$(eval arg('moving_search') == '')" name="moving_search" value="$(arg moving_search)"/>
       <remap if="$(arg laser)" from="target_pose" to="fused_target_pose"/>
+      <param if="$(arg laser)" name="laser_people_topic" value="laser_people"/>
     </node>
 
     <!-- rviz's status text and debugging markers (followme.ros.status_node); the simulated robot's radius -->

@@ -31,9 +31,9 @@ Subscribed:
     gesture (std_msgs/String): "follow" or "wait" (case and surrounding blanks ignored); anything
         else is rejected the same way.
     tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
-    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map), persons
-        (visualization_msgs/MarkerArray) and target_status (followme/TargetStatus): the moving search's
-        map, people and sightings (the target_pose of a frame with ``seen``; followme.ros.follower_search).
+    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map), persons (MarkerArray),
+        ``~laser_people_topic`` (PoseArray) and target_status (followme/TargetStatus): the moving search's map,
+        people, laser people and sightings (a ``seen`` frame's target_pose; followme.ros.follower_search).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
     ``~processed`` (std_msgs/Header): the stamp of each frame once its step's goals are sent (the
@@ -268,7 +268,7 @@ class FollowerNode:
         valid = target is not None and self._fresh(target[2], now)
         sightings, sighting, perceiving = self.search.sighting(now)
         return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
-                                     robot_pose=self._robot, gesture=gesture,
+                                     robot_pose=self._robot, gesture=gesture, candidates=self.search.people(now, True),
                                      people=self.search.people(now) if people is None else people,
                                      target_stamp=None if target is None else target[2],
                                      sightings=sightings, sighting=sighting, perceiving=perceiving)

@@ -2,7 +2,8 @@
 
 :class:`SearchInputs` subscribes to ``~map_topic`` (nav_msgs/OccupancyGrid, latched), to
 ``persons`` (perception's visualization_msgs/MarkerArray: one CYLINDER per person seen, in the
-map frame) and to ``target_status`` (followme/TargetStatus, one per processed frame) and hands them
+map frame), to ``~laser_people_topic`` (a laser's people, geometry_msgs/PoseArray in the map frame;
+the search's ``Glance``) and to ``target_status`` (followme/TargetStatus, one per processed frame) and hands them
 to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
 :class:`~followme.core.follower.occupancy.OccupancyGrid`, a tuple of positions and the latest
 sighting: the ``target_pose`` of a frame whose status says ``seen`` (a pose with no status of its
@@ -20,6 +21,7 @@ import math
 import threading
 
 import rospy
+from geometry_msgs.msg import PoseArray
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -55,8 +57,11 @@ PARAMETERS = (
           "sighting", low=0.0, high=60.0),
     Param("prediction_keep", 60.0, doc="s, the prediction is kept this long after the last sighting",
           positive=True, high=600.0),
-    Param("people_timeout", 1.0, doc="s, people markers older than this are forgotten", positive=True,
-          high=10.0),
+    Param("people_timeout", 1.0, doc="s, people markers (and laser people) older than this are forgotten",
+          positive=True, high=10.0),
+    Param("laser_people_topic", "", str, "geometry_msgs/PoseArray of the people a laser tracks (laser_node's "
+          "laser_people): the search turns the camera to those near the last sighting out of its view; "
+          "'' = none (followme.launch sets it with a scan)", allow_empty=True),
 )
 #: the ~params that are FollowerConfig fields of the same name
 CONFIG_FIELDS = ("moving_search", "search_goal_tolerance", "search_goal_timeout", "search_max_time",
@@ -108,7 +113,10 @@ class SearchInputs:
         self.grid = None             # the OccupancyGrid; None: the in-place search only
         self._grid_info = f"none on {self.topic}: in-place search only"
         self._people = ((), None)    # (positions, receive time)
+        self._candidates = ((), None)   # laser people: (positions, receive time)
         rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
+        if params["laser_people_topic"]:
+            rospy.Subscriber(params["laser_people_topic"], PoseArray, self.on_laser_people, queue_size=1)
         rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
         rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=5)
 
@@ -132,6 +140,17 @@ class SearchInputs:
             self._people = (people, rospy.get_time())
         if self.persons_hook is not None:
             self.persons_hook(max(stamps) if stamps else None)
+
+    def on_laser_people(self, msg):
+        frame = msg.header.frame_id.lstrip("/")
+        people = tuple((p.position.x, p.position.y) for p in msg.poses
+                       if math.isfinite(p.position.x) and math.isfinite(p.position.y))
+        if frame != self.map_frame or len(people) != len(msg.poses):
+            self.rejections.reject("laser_people", f"in frame '{frame}' (not '{self.map_frame}')" if
+                                   frame != self.map_frame else "a non-finite position")
+            return
+        with self._lock:
+            self._candidates = (people, rospy.get_time())
 
     def on_status(self, msg):
         """A target_status that passes the stamp rule gives its frame's ``seen`` to the matcher."""
@@ -171,10 +190,10 @@ class SearchInputs:
             self.status_stamps.reset()
             self._status_stamp = None
 
-    def people(self, now):
-        """The people seen no more than ``~people_timeout`` before ``now``."""
+    def people(self, now, laser=False):
+        """The people seen (``laser``: the laser's people) no more than ``~people_timeout`` before ``now``."""
         with self._lock:
-            people, seen = self._people
+            people, seen = self._candidates if laser else self._people
         return people if seen is not None and now - seen <= self.people_timeout else ()
 
     def report(self, stat, machine):

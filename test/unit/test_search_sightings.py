@@ -198,7 +198,7 @@ def test_lost_while_perception_is_silent_the_search_only_turns_in_place(caplog):
                                            perceiving=False), now + 2.0)
     assert machine.substate == "Sweep"
     assert not any(isinstance(a, SendGoal) for a in actions)
-    assert "Search/LastSeen -> Lookout on skip: perception silent" in caplog.text
+    assert "Search/LastSeen -> Glance on skip: perception silent" in caplog.text
     assert "Search/Lookout -> Hidden on skip: perception silent" in caplog.text
     assert "Search/Hidden -> Sweep on skip: perception silent" in caplog.text
 
@@ -212,7 +212,7 @@ def test_perception_going_silent_during_a_search_goal_cancels_it_and_sweeps(capl
                                            perceiving=False), 103.1)
     assert actions[0] == interface.CancelGoal() and machine.substate == "Sweep"
     assert not any(isinstance(a, SendGoal) for a in actions)
-    assert "Search/LastSeen -> Lookout on skip: perception silent" in caplog.text
+    assert "Search/LastSeen -> Glance on skip: perception silent" in caplog.text
 
 
 def test_observation_checks_perceiving():

@@ -21,9 +21,10 @@ CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5, search_step_a
 ROBOT = (1.0, 0.8, 0.0)
 LOGGER = "followme.core.follower.fsm"
 #: the edges the two runs below take: together, every row of SEARCH_TRANSITIONS
-MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Lookout", "arrived"), ("Look", "done"), ("Hidden", "arrived"),
-                    ("Peek", "done"), ("Hidden", "skip"), ("Sweep", "done")}
-NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Lookout", "skip"), ("Hidden", "skip")}
+MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "skip"), ("Lookout", "arrived"), ("Look", "done"),
+                    ("Hidden", "arrived"), ("Peek", "done"), ("Hidden", "skip"), ("Sweep", "done")}
+NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Glance", "skip"), ("Lookout", "skip"), ("Hidden", "skip")}
+GLANCE_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "done"), ("Glance", "skip")}
 
 
 class FakeClock:
@@ -46,9 +47,9 @@ def machine_for(config=CONFIG, grid=True):
     return machine
 
 
-def unseen(robot=ROBOT, people=(), gesture=None):
+def unseen(robot=ROBOT, people=(), gesture=None, candidates=()):
     return Observation(target=(4.0, 0.8), target_valid=False, robot_pose=robot, people=tuple(people),
-                       gesture=gesture)
+                       gesture=gesture, candidates=tuple(candidates))
 
 
 def follow_and_lose(machine, clock, robot=ROBOT):
@@ -64,7 +65,7 @@ def follow_and_lose(machine, clock, robot=ROBOT):
 
 
 def edges(caplog):
-    """The (sub-step, outcome) edges logged, e.g. "Search/LastSeen -> Lookout on skip: no map"."""
+    """The (sub-step, outcome) edges logged, e.g. "Search/LastSeen -> Glance on skip: no map"."""
     found = set()
     for message in caplog.messages:
         if message.startswith("Search/") and " -> " in message:
@@ -143,7 +144,8 @@ def test_without_a_map_the_search_is_the_in_place_sweep_on_the_same_step(clock, 
     assert edges(caplog) == NO_MAP_RUN_EDGES
     assert machine.substate == "Sweep"
     assert actions[:2] == [CancelGoal(), Stop()] and len(actions) == 3 and isinstance(actions[2], Rotate)
-    assert "Search/LastSeen -> Lookout on skip: no map" in caplog.text
+    assert "Search/LastSeen -> Glance on skip: no map" in caplog.text
+    assert "Search/Glance -> Lookout on skip: no laser person near the last sighting" in caplog.text
     assert "Search/Lookout -> Hidden on skip: no map" in caplog.text
     assert "Search/Hidden -> Sweep on skip: no map" in caplog.text
 
@@ -201,7 +203,7 @@ def test_a_goal_not_reached_in_time_is_cancelled_and_the_next_step_taken(clock, 
         actions = machine.step(unseen(), clock.tick(0.1))
     assert machine.substate == "Lookout"
     assert actions[0] == CancelGoal() and isinstance(actions[1], SendGoal)
-    assert "Search/LastSeen -> Lookout on skip: last seen position not reached in 2.0 s" in caplog.text
+    assert "Search/LastSeen -> Glance on skip: last seen position not reached in 2.0 s" in caplog.text
     # ... and a prediction grown too uncertain gives no look-out: the sweep
     machine = machine_for(dataclasses.replace(CONFIG, search_goal_timeout=20.0))
     follow_and_lose(machine, clock)
@@ -243,7 +245,7 @@ def test_people_everywhere_near_the_goal_skip_it(clock, caplog):
         actions = machine.step(unseen(people=crowd), clock.tick())
     assert actions[0] == CancelGoal()
     assert machine.substate in ("Lookout", "Sweep")
-    assert "Search/LastSeen -> Lookout on skip: a person within d_safe of the last seen position" in caplog.text
+    assert "Search/LastSeen -> Glance on skip: a person within d_safe of the last seen position" in caplog.text
 
 
 def follow_a_standing_target(machine, clock, at):
@@ -266,8 +268,47 @@ def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, ca
     assert machine.substate in ("Hidden", "Sweep")
 
 
-def test_the_two_runs_take_every_search_edge():
-    assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES == set(SEARCH_TRANSITIONS)
+def test_the_three_runs_take_every_search_edge():
+    assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES | GLANCE_RUN_EDGES == set(SEARCH_TRANSITIONS)
+
+
+def test_glance_turns_to_laser_people_near_the_last_sighting_out_of_the_cameras_view_nearest_first(clock, caplog):
+    machine = machine_for()
+    goal = follow_and_lose(machine, clock)[-1]
+    here = (goal.x, goal.y, goal.yaw)                     # arrived at the last seen spot, facing corridor B
+    ahead = (here[0] + 0.6 * math.cos(here[2]), here[1] + 0.6 * math.sin(here[2]))   # in the camera view
+    round_corner, behind, beyond_reach = (4.6, 2.5), (1.5, 0.8), (0.0, 0.8)
+    people = (ahead, round_corner, behind, beyond_reach)
+    turns = []
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        robot, actions = here, machine.step(unseen(here, candidates=people), clock.tick())
+        for _ in range(60):
+            for action in actions:
+                if isinstance(action, Rotate):
+                    turns.append(action.yaw)
+                    robot = (robot[0], robot[1], action.yaw)   # the turn is done by the next step
+            if machine.substate != "Glance":
+                break
+            actions = machine.step(unseen(robot, candidates=people), clock.tick(0.2))
+    bearing = [math.atan2(p[1] - here[1], p[0] - here[0]) for p in (round_corner, behind)]
+    assert turns == pytest.approx(bearing, abs=1e-6)      # round the corner first (nearer the last sighting)
+    assert machine.substate == "Lookout" and isinstance(actions[-1], SendGoal)
+    context = machine.states["Search"].context
+    # no turn to the one in view; the one beyond reach came in view behind the second as the reach grew
+    assert context.glances == 2 and context.glanced[:3] == [ahead, round_corner, behind]
+    assert "Search/Glance: turning to a laser person at (4.60, 2.50)" in caplog.text
+    assert "Search/Glance -> Glance on done: looked toward a laser person" in caplog.text
+    assert edges(caplog) >= GLANCE_RUN_EDGES
+
+
+def test_glance_declines_while_perception_is_silent_and_with_the_moving_search_off(clock, caplog):
+    for config, observation in ((CONFIG, dataclasses.replace(unseen(), perceiving=False)),
+                                (dataclasses.replace(CONFIG, moving_search=False), unseen())):
+        machine = machine_for(config)
+        follow_and_lose(machine, clock)
+        glance = machine.states["Search"].states["Glance"]
+        observation = dataclasses.replace(observation, candidates=((4.6, 2.5),))
+        assert glance.skip(machine.userdata, observation, clock.tick()).label == "skip"
 
 
 def test_a_hidden_lookout_is_cancelled_the_moment_the_target_is_re_identified(clock, caplog):

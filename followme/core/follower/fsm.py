@@ -41,14 +41,20 @@ declines on entry and the next row applies in the same step; without a map or wi
     --------  -------------------------------------  -------  -------  ---------------------------
     LastSeen  on entry: a free pose near the last    -        -        SendGoal(there, facing the
               seen spot, d_safe from people                            prediction)
-    LastSeen  declined (no map / pose / last seen,   skip     Lookout  -
+    LastSeen  declined (no map / pose / last seen,   skip     Glance   -
               already there, nothing free,
               perception silent)
-    LastSeen  robot within tolerance of the goal     arrived  Lookout  -
-    LastSeen  goal timeout, search time used up or   skip     Lookout  CancelGoal
+    LastSeen  robot within tolerance of the goal     arrived  Glance   -
+    LastSeen  goal timeout, search time used up or   skip     Glance   CancelGoal
               perception silent (no target_status)
     LastSeen  a person within d_safe of the goal     -        -        SendGoal(re-planned goal)
               (no other goal: skip)                                    (or CancelGoal, skip)
+    Glance    on entry: a laser person within the    -        -        Rotate(to it)
+              target's reach of the last sighting,
+              out of the camera's view
+    Glance    look time (+ the turn's time) passed   done     Glance   - (it: glanced at)
+    Glance    declined (no such laser person, no     skip     Lookout  -
+              laser, 3 glances done, silent)
     Lookout   on entry: the nearest pose with line   -        -        SendGoal(there, facing the
               of sight to the prediction at arrival                    prediction)
     Lookout   declined (as LastSeen; prediction in   skip     Hidden   -

@@ -36,6 +36,9 @@ class Observation:
     (``sightings`` False), every alpha position does. ``perceiving``: perception reports frames
     (a fresh ``target_status``); False while it is silent (camera outage, node down): the search
     then never drives (its moving steps decline or give their goal up), it only turns in place.
+    ``candidates``: map positions ``(x, y)`` of the people a laser tracks (laser_node's
+    ``laser_people``), identified or not: the search turns the camera to those near the last
+    sighting that the camera does not see (``Glance``).
     """
 
     target: Optional[Tuple[float, float]] = None
@@ -47,6 +50,7 @@ class Observation:
     sightings: bool = False
     sighting: Optional[Tuple[float, float, float]] = None
     perceiving: bool = True
+    candidates: Tuple[Tuple[float, float], ...] = ()
 
     def __post_init__(self):
         if self.gesture is not None and self.gesture not in GESTURES:
@@ -59,6 +63,8 @@ class Observation:
             check_number("target_stamp", self.target_stamp)
         for person in self.people:
             check_point("people (x, y)", person, 2)
+        for person in self.candidates:
+            check_point("candidates (x, y)", person, 2)
         for name in ("sightings", "perceiving"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")

@@ -1,7 +1,9 @@
 """The Search state: a nested container of sub-steps that go where the target was going.
 
 Sub-states (table in :data:`SEARCH_TRANSITIONS`, documented in :mod:`followme.core.follower.fsm`):
-``LastSeen`` (a goal at the last seen position), ``Lookout`` (a goal with line of sight to the
+``LastSeen`` (a goal at the last seen position), ``Glance`` (turn the camera to a person the laser
+tracks near the last sighting and out of the camera's view, then the next, at most ``GLANCES``),
+``Lookout`` (a goal with line of sight to the
 predicted position), ``Look`` (turn to the prediction and watch), ``Hidden`` (the prediction was
 wrong: a goal that sees most of the places within the target's reach hidden from the robot, e.g.
 behind the furniture it went round or back on the robot's side, not looked at yet), ``Peek``
@@ -27,6 +29,8 @@ ANGLE_TOLERANCE = 0.05     # rad: a look turn smaller than this is not sent
 WALK_SPEED = 1.0           # m/s: the target's reach grows at least this fast (a brisk walk)
 HIDDEN_LOOKOUTS = 3        # look-outs over hidden places per search at most
 PEEK_VIEW = 0.9            # rad between two views across hidden places (about the camera's field of view)
+GLANCES = 3                # laser people glanced at per search at most
+GLANCE_RADIUS = 0.5        # m: a laser person this near one glanced at is that one; the reach's slack
 SILENT = "perception silent (no fresh target_status): no drive on stale data"
 
 
@@ -39,6 +43,8 @@ class SearchContext:
     looked: List[Tuple[float, float]] = field(default_factory=list)   # hidden places looked at
     places: Tuple[Tuple[float, float], ...] = ()    # those the current Hidden look-out is for
     lookouts: int = 0                               # Hidden look-outs so far
+    glanced: List[Tuple[float, float]] = field(default_factory=list)  # laser people glanced at or in view
+    glances: int = 0                                # Glance turns so far
 
 
 def _limits(userdata: UserData) -> search.SearchLimits:
@@ -220,6 +226,68 @@ class Look(State):
         return None, []
 
 
+class Glance(Look):
+    """Turns the camera to the person the laser tracks nearest to the last sighting, within the
+    target's reach of it (walking speed times the time since), that the camera does not see now
+    (outside half its view, ``PEEK_VIEW`` / 2, beyond ``search_view_range`` or, with a map, out of
+    line of sight) and that was neither glanced at nor in the camera's view during this search, and
+    watches for ``search_look_time``: the camera re-identifies the target there or it was someone
+    else. ``skip`` when there is none (no laser), after ``GLANCES``, or while perception is silent."""
+
+    outcomes = ("done", "skip")
+    what = "a laser person"
+
+    def __init__(self, context: SearchContext) -> None:
+        super().__init__()
+        self.context = context
+        self._focus: Optional[Tuple[float, float]] = None
+
+    def candidate(self, userdata: UserData, observation: Observation, now: float) -> Optional[Tuple[float, float]]:
+        """The laser person to turn to now, or None."""
+        last, seen_at, robot = userdata.last_target, userdata.last_seen_time, observation.robot_pose
+        if last is None or seen_at is None or robot is None or self.context.glances >= GLANCES:
+            return None
+        prediction = _prediction(userdata, now)
+        reach = max(WALK_SPEED, prediction.speed if prediction is not None else 0.0) * max(0.0, now - seen_at)
+        options = []
+        for person in observation.candidates:
+            if math.dist(person, last) > reach + GLANCE_RADIUS or \
+                    any(math.dist(person, g) <= GLANCE_RADIUS for g in self.context.glanced):
+                continue
+            if self._in_view(userdata, robot, person):
+                self.context.glanced.append(tuple(person))     # the camera has it in view: no turn for it
+            else:
+                options.append(tuple(person))
+        return min(options, key=lambda c: math.dist(c, last)) if options else None
+
+    @staticmethod
+    def _in_view(userdata: UserData, robot, person) -> bool:
+        grid = userdata.grid
+        return (abs(navigation.relative_bearing(robot, person)) <= PEEK_VIEW / 2
+                and navigation.distance(robot, person) <= userdata.config.search_view_range
+                and (grid is None or grid.line_of_sight(robot[:2], person)))
+
+    def skip(self, userdata: UserData, observation: Observation, now: float) -> Optional[Outcome]:
+        if not userdata.config.moving_search:
+            return Outcome("skip", "moving search off")
+        if not observation.perceiving:
+            return Outcome("skip", SILENT)
+        self._focus = self.candidate(userdata, observation, now)
+        if self._focus is None:
+            return Outcome("skip", "no laser person near the last sighting out of the camera's view")
+        return None
+
+    def focus(self, userdata: UserData, now: float) -> Optional[Tuple[float, float]]:
+        return self._focus
+
+    def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
+        self.context.glanced.append(self._focus)
+        self.context.glances += 1
+        LOG.info("Search/Glance: turning to a laser person at (%.2f, %.2f), %.1f m from the last sighting",
+                 self._focus[0], self._focus[1], math.dist(self._focus, userdata.last_target))
+        return super().enter(userdata, observation, now)
+
+
 class Peek(State):
     """At a Hidden look-out: looks across the hidden places it was chosen for -- one view at their
     centre, or views ``PEEK_VIEW`` apart from one edge of their bearings to the other when they span
@@ -321,8 +389,10 @@ class Sweep(State):
 
 
 SEARCH_TRANSITIONS = {
-    ("LastSeen", "arrived"): "Lookout",
-    ("LastSeen", "skip"): "Lookout",
+    ("LastSeen", "arrived"): "Glance",
+    ("LastSeen", "skip"): "Glance",
+    ("Glance", "done"): "Glance",
+    ("Glance", "skip"): "Lookout",
     ("Lookout", "arrived"): "Look",
     ("Lookout", "skip"): "Hidden",
     ("Look", "done"): "Hidden",
@@ -339,7 +409,8 @@ class Search(Container):
 
     def __init__(self) -> None:
         self.context = SearchContext()
-        super().__init__("Search", {"LastSeen": LastSeen(self.context), "Lookout": Lookout(self.context),
+        super().__init__("Search", {"LastSeen": LastSeen(self.context), "Glance": Glance(self.context),
+                                    "Lookout": Lookout(self.context),
                                     "Look": Look(), "Hidden": Hidden(self.context), "Peek": Peek(self.context),
                                     "Sweep": Sweep()},
                          SEARCH_TRANSITIONS, "LastSeen", ("found", "wait", "give_up"))
@@ -349,6 +420,7 @@ class Search(Container):
         self.context.start = (robot[0], robot[1]) if robot is not None else (0.0, 0.0)
         self.context.start_time = now
         self.context.looked, self.context.places, self.context.lookouts = [], (), 0
+        self.context.glanced, self.context.glances = [], 0
         return super().enter(userdata, observation, now)
 
     def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
