@@ -37,9 +37,8 @@
   <arg name="false_follow_tolerance" default="0.75" doc="m, see followme.sim.metrics"/>
   <arg name="output" default="log" doc="node output: screen or log"/>
   <arg name="laser" default="false" doc="run laser_node on the simulator's scan and give the follower its
-       fused_target_pose (issue 14). Off by default: with it lost_found_hidden fails (the first look-out
-       over the hidden places goes to the cabinet's far side, README known limits); walk_past, lost_found,
-       corner, twin_crossing, drift pass, faults passed 1 of 2 (one lock-step timeout at the perception kill)"/>
+       fused_target_pose and laser_people (issue 14; the search's Glance). Off by default (the scenario tests
+       are the camera-only system); with it every search scenario passes (README known limits)"/>
   <arg name="sim_launch_prefix" default="" doc="sim_node's launch-prefix (profiling: python3 -m cProfile -o FILE)"/>
 
   <include file="$(find followme)/launch/sim.launch">

@@ -22,9 +22,11 @@ ROBOT = (1.0, 0.8, 0.0)
 LOGGER = "followme.core.follower.fsm"
 #: the edges the two runs below take: together, every row of SEARCH_TRANSITIONS
 MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "skip"), ("Lookout", "arrived"), ("Look", "done"),
-                    ("Hidden", "arrived"), ("Peek", "done"), ("Hidden", "skip"), ("Sweep", "done")}
+                    ("Hidden", "arrived"), ("GlanceHidden", "skip"), ("Peek", "done"), ("Hidden", "skip"),
+                    ("Sweep", "done")}
 NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Glance", "skip"), ("Lookout", "skip"), ("Hidden", "skip")}
 GLANCE_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "done"), ("Glance", "skip")}
+GLANCE_HIDDEN_EDGES = {("Hidden", "arrived"), ("GlanceHidden", "done"), ("GlanceHidden", "skip")}
 
 
 class FakeClock:
@@ -268,8 +270,8 @@ def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, ca
     assert machine.substate in ("Hidden", "Sweep")
 
 
-def test_the_three_runs_take_every_search_edge():
-    assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES | GLANCE_RUN_EDGES == set(SEARCH_TRANSITIONS)
+def test_the_runs_take_every_search_edge():
+    assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES | GLANCE_RUN_EDGES | GLANCE_HIDDEN_EDGES == set(SEARCH_TRANSITIONS)
 
 
 def test_glance_turns_to_laser_people_near_the_last_sighting_out_of_the_cameras_view_nearest_first(clock, caplog):
@@ -335,3 +337,35 @@ def test_hidden_skips_to_the_sweep_when_nothing_within_reach_is_hidden(clock, ca
                 break
     assert machine.substate == "Sweep"
     assert "Search/Hidden -> Sweep on skip: no place within" in caplog.text
+
+
+def test_at_a_hidden_lookout_a_laser_person_the_laser_found_on_the_way_is_glanced_at_before_the_peek(clock, caplog):
+    machine = machine_for(dataclasses.replace(CONFIG, search_max_uncertainty=0.01))   # no look-out: Hidden next
+    goal = follow_and_lose(machine, clock)[-1]
+    actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick(2.0))    # nobody near the last sighting
+    assert machine.substate == "Hidden" and isinstance(actions[-1], SendGoal)
+    lookout = actions[-1]
+    here = (lookout.x, lookout.y, lookout.yaw)
+    # on the way the laser found someone behind the look-out (out of the camera's view) within the reach
+    person = (here[0] - 1.5 * math.cos(here[2]), here[1] - 1.5 * math.sin(here[2]))
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        actions = machine.step(unseen(here, candidates=[person]), clock.tick())
+        assert machine.substate == "GlanceHidden" and len(actions) == 1 and isinstance(actions[0], Rotate)
+        assert actions[0].yaw == pytest.approx(math.atan2(person[1] - here[1], person[0] - here[0]), abs=1e-6)
+        turned = (here[0], here[1], actions[0].yaw)
+        for _ in range(60):
+            actions = machine.step(unseen(turned, candidates=[person]), clock.tick(0.2))
+            if machine.substate != "GlanceHidden":
+                break
+    assert machine.substate == "Peek"
+    assert "Search/GlanceHidden: turning to a laser person" in caplog.text
+    assert edges(caplog) >= GLANCE_HIDDEN_EDGES
+
+
+def test_search_goals_keep_d_safe_from_the_lasers_people_too(clock):
+    machine = machine_for()
+    goal = follow_and_lose(machine, clock)[-1]
+    person = (goal.x + 0.3, goal.y)                         # only the laser sees them
+    actions = machine.step(unseen(candidates=[person]), clock.tick())
+    assert len(actions) == 1 and isinstance(actions[0], SendGoal)
+    assert math.dist((actions[0].x, actions[0].y), person) > CONFIG.d_safe

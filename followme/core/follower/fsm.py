@@ -68,7 +68,8 @@ declines on entry and the next row applies in the same step; without a map or wi
               walked to since, hidden from the robot
     Hidden    declined (as LastSeen; nothing hidden  skip     Sweep    -
               within reach, or 3 look-outs done)
-    Hidden    arrived / timeout / people             as LastSeen, next Peek on arrived, else Sweep
+    Hidden    arrived / timeout / people             as LastSeen, next GlanceHidden on arrived, else Sweep
+    GlanceHidden  as Glance (the same 3 turns in all), then Peek
     Peek      on entry, then each look time          -        -        Rotate(across those places,
                                                                        one view per ~0.9 rad)
     Peek      the last view's look time passed       done     Hidden   - (those places: looked at)

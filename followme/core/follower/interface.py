@@ -38,7 +38,7 @@ class Observation:
     then never drives (its moving steps decline or give their goal up), it only turns in place.
     ``candidates``: map positions ``(x, y)`` of the people a laser tracks (laser_node's
     ``laser_people``), identified or not: the search turns the camera to those near the last
-    sighting that the camera does not see (``Glance``).
+    sighting that the camera does not see (``Glance``), and its goals keep d_safe from them too.
     """
 
     target: Optional[Tuple[float, float]] = None
@@ -70,6 +70,11 @@ class Observation:
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
         if self.sighting is not None:
             check_point("sighting (x, y, stamp)", self.sighting, 3)
+
+    @property
+    def everyone(self) -> Tuple[Tuple[float, float], ...]:
+        """``people`` and the laser's ``candidates``: every person a search goal keeps d_safe from."""
+        return tuple(self.people) + tuple(self.candidates)
 
     @property
     def alpha(self) -> bool:

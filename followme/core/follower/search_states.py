@@ -2,7 +2,8 @@
 
 Sub-states (table in :data:`SEARCH_TRANSITIONS`, documented in :mod:`followme.core.follower.fsm`):
 ``LastSeen`` (a goal at the last seen position), ``Glance`` (turn the camera to a person the laser
-tracks near the last sighting and out of the camera's view, then the next, at most ``GLANCES``),
+tracks near the last sighting and out of the camera's view, then the next, at most ``GLANCES`` per
+search; again as ``GlanceHidden`` on arriving at each Hidden look-out, before its Peek),
 ``Lookout`` (a goal with line of sight to the
 predicted position), ``Look`` (turn to the prediction and watch), ``Hidden`` (the prediction was
 wrong: a goal that sees most of the places within the target's reach hidden from the robot, e.g.
@@ -111,7 +112,7 @@ class GoTo(State):
             return Outcome("skip", "search time used up"), [CancelGoal()]
         if not observation.perceiving:
             return Outcome("skip", SILENT), [CancelGoal()]
-        if not search.clear_of_people(self.goal[:2], observation.people, config.d_safe):
+        if not search.clear_of_people(self.goal[:2], observation.everyone, config.d_safe):
             goal, reason = (self.plan(userdata, observation, now) if observation.robot_pose is not None
                             else (None, "no robot pose"))
             if goal is None:
@@ -138,7 +139,7 @@ class LastSeen(GoTo):
         prediction = _prediction(userdata, now + navigation.distance(robot, last) / userdata.config.search_speed)
         facing = None if prediction is None or prediction.position == tuple(last) else prediction.position
         goal = search.last_seen_goal(userdata.grid, last, facing, robot, self.context.start, _limits(userdata),
-                                     observation.people)
+                                     observation.everyone)
         return goal, "no free pose near the last seen position (walls, people or distance)"
 
 
@@ -159,7 +160,7 @@ class Lookout(GoTo):
         eta = navigation.distance(robot, prediction.position) / config.search_speed
         prediction = _prediction(userdata, now + eta) or prediction
         goal = search.lookout_goal(userdata.grid, prediction, robot, self.context.start, _limits(userdata),
-                                   observation.people)
+                                   observation.everyone)
         return goal, "no look-out pose (the prediction is in view, or none is free and near enough)"
 
 
@@ -180,7 +181,7 @@ class Hidden(GoTo):
         limits = _limits(userdata)
         reach = min(speed * max(0.0, now - seen_at), 2 * limits.view_range)
         found = search.hidden_lookout(userdata.grid, last, reach, observation.robot_pose, self.context.start,
-                                      limits, observation.people, self.context.looked)
+                                      limits, observation.everyone, self.context.looked)
         if found is not None:
             self.context.places = tuple(map(tuple, found[1]))
             return found[0], ""
@@ -237,9 +238,9 @@ class Glance(Look):
     outcomes = ("done", "skip")
     what = "a laser person"
 
-    def __init__(self, context: SearchContext) -> None:
+    def __init__(self, context: SearchContext, name: str = "Glance") -> None:
         super().__init__()
-        self.context = context
+        self.context, self.name = context, name
         self._focus: Optional[Tuple[float, float]] = None
 
     def candidate(self, userdata: UserData, observation: Observation, now: float) -> Optional[Tuple[float, float]]:
@@ -283,8 +284,8 @@ class Glance(Look):
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         self.context.glanced.append(self._focus)
         self.context.glances += 1
-        LOG.info("Search/Glance: turning to a laser person at (%.2f, %.2f), %.1f m from the last sighting",
-                 self._focus[0], self._focus[1], math.dist(self._focus, userdata.last_target))
+        LOG.info("Search/%s: turning to a laser person at (%.2f, %.2f), %.1f m from the last sighting",
+                 self.name, self._focus[0], self._focus[1], math.dist(self._focus, userdata.last_target))
         return super().enter(userdata, observation, now)
 
 
@@ -396,7 +397,9 @@ SEARCH_TRANSITIONS = {
     ("Lookout", "arrived"): "Look",
     ("Lookout", "skip"): "Hidden",
     ("Look", "done"): "Hidden",
-    ("Hidden", "arrived"): "Peek",
+    ("Hidden", "arrived"): "GlanceHidden",
+    ("GlanceHidden", "done"): "GlanceHidden",
+    ("GlanceHidden", "skip"): "Peek",
     ("Peek", "done"): "Hidden",
     ("Hidden", "skip"): "Sweep",
     ("Sweep", "done"): "give_up",
@@ -411,7 +414,8 @@ class Search(Container):
         self.context = SearchContext()
         super().__init__("Search", {"LastSeen": LastSeen(self.context), "Glance": Glance(self.context),
                                     "Lookout": Lookout(self.context),
-                                    "Look": Look(), "Hidden": Hidden(self.context), "Peek": Peek(self.context),
+                                    "Look": Look(), "Hidden": Hidden(self.context),
+                                    "GlanceHidden": Glance(self.context, "GlanceHidden"), "Peek": Peek(self.context),
                                     "Sweep": Sweep()},
                          SEARCH_TRANSITIONS, "LastSeen", ("found", "wait", "give_up"))
 
