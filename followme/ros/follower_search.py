@@ -115,7 +115,8 @@ class SearchInputs:
         self._people = ((), None)    # (positions, receive time)
         self._candidates = ((), None)   # laser people: (positions, receive time)
         rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
-        if params["laser_people_topic"]:
+        self.laser_topic = params["laser_people_topic"] and rospy.resolve_name(params["laser_people_topic"])
+        if self.laser_topic:
             rospy.Subscriber(params["laser_people_topic"], PoseArray, self.on_laser_people, queue_size=1)
         rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
         rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=5)
@@ -201,6 +202,8 @@ class SearchInputs:
         stat.add("search map", self._grid_info if self.moving else "moving search off (~moving_search)")
         stat.add("search step", machine.substate or "-")
         now = rospy.get_time()
+        stat.add("laser people", f"{len(self.people(now, laser=True))} on {self.laser_topic}" if self.laser_topic
+                 else "none (~laser_people_topic empty)")
         reported, latest, perceiving = self.sighting(now)
         stat.add("last sighting", "none" if latest is None else
                  f"({latest[0]:.2f}, {latest[1]:.2f}) {now - latest[2]:.2f} s ago")

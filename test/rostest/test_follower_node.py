@@ -18,7 +18,7 @@ import rostest
 import tf2_ros
 from actionlib_msgs.msg import GoalID
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseStamped, TransformStamped
+from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, TransformStamped
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
@@ -258,6 +258,21 @@ class FollowerNodeTest(unittest.TestCase):
         # a target_status 10 s in the future is rejected and named on /diagnostics
         w.publish_status(rospy.Time.now() + rospy.Duration(10.0), True)
         wait_until(lambda: "target_status" in w.values().get("rejected inputs", ""), 5, "the future status rejected")
+        # a laser's people: counted on /diagnostics (the search's Glance and d_safe use them); another frame is
+        # rejected. Far from the target's way, they change none of the goals below.
+        laser_pub = rospy.Publisher("laser_people", PoseArray, queue_size=1)
+        wait_until(lambda: laser_pub.get_num_connections() > 0, 5, "the follower subscribed to laser_people")
+        people = PoseArray(poses=[Pose(position=Point(x=-1.5, y=y)) for y in (-2.5, 2.5)])
+        people.header.frame_id = "odom"
+        laser_pub.publish(people)
+        wait_until(lambda: "laser_people" in w.values().get("rejected inputs", ""), 5, "laser_people in odom rejected")
+        people.header.frame_id = "map"
+        start = time.monotonic()
+        while not w.values().get("laser people", "").startswith("2 on") and time.monotonic() - start < 5:
+            people.header.stamp = rospy.Time.now()
+            laser_pub.publish(people)           # within ~people_timeout of the diagnostics
+            time.sleep(0.1)
+        self.assertTrue(w.values().get("laser people", "").startswith("2 on"), w.values())
         for k in range(1, 21):                  # the target walks +x at 0.5 m/s for 2 s, then is lost ...
             w.seen = k <= 10                    # ... re-identified up to (5.5, 4), then perception's extrapolation
             w.target = (5.0 + 0.05 * k, 4.0, "map")
