@@ -43,14 +43,20 @@ def test_the_wait_ends_when_the_transform_comes_though_the_clock_passed_now_plus
     later.join()
 
 
-def test_the_wait_gives_up_once_the_clock_is_timeout_past_the_stamp(clock, buffer):
-    clock["t"] = 20.62
-    later = threading.Timer(0.1, lambda: clock.update(t=20.75))      # the clock runs on, no transform
-    later.start()
-    started = time.monotonic()
+def test_the_wait_gives_up_once_the_clock_is_timeout_past_the_stamp(clock, buffer, monkeypatch):
+    # wall time stands still (the wall cap can never end the wait); each poll the ROS clock runs on 10 ms
+    polls = []
+
+    def poll(_seconds):
+        polls.append(clock["t"])
+        assert len(polls) < 1000, "the wait did not end on the ROS clock"
+        clock["t"] += 0.01
+
+    monkeypatch.setattr(tf_wait.time, "monotonic", lambda: 0.0)
+    monkeypatch.setattr(tf_wait.time, "sleep", poll)
+    clock["t"] = 20.52                      # 0.08 s behind the image, then it runs past 20.6 + 0.1; no transform
     assert not tf_wait.wait_for_transform(buffer, "map", "camera", rospy.Time.from_sec(20.6), 0.1, wall_cap=5.0)
-    assert time.monotonic() - started < 1.0
-    later.join()
+    assert clock["t"] == pytest.approx(20.70, abs=0.015)   # stamp + timeout, not tf2's now + timeout (20.62)
 
 
 def test_a_held_clock_is_given_up_on_after_the_wall_cap(clock, buffer):

@@ -58,6 +58,13 @@ def _prediction(userdata: UserData, now: float) -> Optional[MotionPrediction]:
     return userdata.predictor.predict(now, userdata.grid)
 
 
+def _reach(userdata: UserData, now: float) -> float:
+    """How far (m) the target can have walked since its last sighting: at ``WALK_SPEED`` or its own speed."""
+    prediction = _prediction(userdata, now)
+    speed = max(WALK_SPEED, prediction.speed if prediction is not None else 0.0)
+    return speed * max(0.0, now - userdata.last_seen_time)
+
+
 class GoTo(State):
     """Drives to one search goal: ``arrived`` within the tolerance, ``skip`` when there is no goal,
     its time is up, or the goal can no longer keep d_safe from the people."""
@@ -176,10 +183,8 @@ class Hidden(GoTo):
             return None, "the target was never seen"
         if self.context.lookouts >= HIDDEN_LOOKOUTS:
             return None, f"{HIDDEN_LOOKOUTS} look-outs over hidden places done"
-        prediction = _prediction(userdata, now)
-        speed = max(WALK_SPEED, prediction.speed if prediction is not None else 0.0)
         limits = _limits(userdata)
-        reach = min(speed * max(0.0, now - seen_at), 2 * limits.view_range)
+        reach = min(_reach(userdata, now), 2 * limits.view_range)
         found = search.hidden_lookout(userdata.grid, last, reach, observation.robot_pose, self.context.start,
                                       limits, observation.everyone, self.context.looked)
         if found is not None:
@@ -248,8 +253,7 @@ class Glance(Look):
         last, seen_at, robot = userdata.last_target, userdata.last_seen_time, observation.robot_pose
         if last is None or seen_at is None or robot is None or self.context.glances >= GLANCES:
             return None
-        prediction = _prediction(userdata, now)
-        reach = max(WALK_SPEED, prediction.speed if prediction is not None else 0.0) * max(0.0, now - seen_at)
+        reach = _reach(userdata, now)
         options = []
         for person in observation.candidates:
             if math.dist(person, last) > reach + GLANCE_RADIUS or \
