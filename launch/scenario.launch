@@ -26,9 +26,10 @@
   <arg name="calibration_plot" default="false" doc="write the calibration plot PNG next to the profile"/>
   <arg name="adapt" default="" doc="perception ~adapt (true / false: online adaptation of the target
        model, issue 8); empty = config/perception.yaml's value"/>
-  <arg name="threshold_k" default="5.0" doc="lambda = mu_d + k sigma_d. Renders are noise-free: consecutive
-       calibration frames are near duplicates, so sigma_d underestimates new views, and a target re-found at
-       range after a loss has d ~1.8 lambda at the shipped k = 2 (faults, lost_found: measured); the robot ships k = 2"/>
+  <arg name="threshold_k" default="" doc="perception ~threshold_k (lambda = mu_d + k sigma_d); empty = the robot's
+       (config/perception.yaml: the node's default, the paper's k = 2). The scenario tests pass at it with the track
+       identity; identity:=paper needs threshold_k:=5 here (the renders' near-duplicate calibration frames make
+       sigma_d small: the target re-found at range has d ~1.8 lambda at k = 2)"/>
   <arg name="identity" default="" doc="perception ~identity (paper / track); empty = config/perception.yaml's value"/>
   <arg name="moving_search" default="" doc="follower ~moving_search (true / false); empty = config/follower.yaml's value"/>
   <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
@@ -73,7 +74,7 @@
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
       <param name="calibration_plot" value="$(arg calibration_plot)"/>
       <param unless="$(eval arg('adapt') == '')" name="adapt" value="$(arg adapt)"/>
-      <param name="threshold_k" value="$(arg threshold_k)"/>
+      <param unless="$(eval arg('threshold_k') == '')" name="threshold_k" value="$(arg threshold_k)"/>
       <param unless="$(eval arg('identity') == '')" name="identity" value="$(arg identity)"/>
     </node>
 

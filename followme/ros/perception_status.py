@@ -7,6 +7,7 @@ identity.IdentityParams` fields, :func:`apply_live_identity` applies the live on
 (cfg/Perception.cfg), :func:`target_status` fills one followme/TargetStatus.
 """
 import dataclasses
+import os
 
 import numpy as np
 
@@ -16,10 +17,10 @@ from followme.ros.params import Param
 NAN = float("nan")
 
 IDENTITY_PARAMETERS = (
-    Param("identity", "paper", str, choices=("paper", "track"),
-          doc="paper: the per-frame rule (least d <= lambda); track (opt-in: re-confirming a target back "
-              "at d near lambda takes 5 votes, lost_found_hidden fails with it, README): the target is a "
-              "confirmed track, kept through d > lambda while unambiguous, held where people cross"),
+    Param("identity", "track", str, choices=("paper", "track"),
+          doc="track: the target is a confirmed track (the calibration's person at once), kept through "
+              "d > lambda while unambiguous, held where people cross, re-acquired where it was lost; "
+              "paper: the paper's per-frame rule (least d <= lambda)"),
     Param("confirm_evidence", 5.0, low=0.1, high=100.0,
           doc="evidence a track needs to become the target (full votes: frames with d at least "
               "~agree_margin under lambda; <= identity_window); live"),
@@ -35,6 +36,13 @@ IDENTITY_PARAMETERS = (
     Param("outlier_tolerance", 0.3, low=0.0, high=10.0,
           doc="a tracked target's frame with d / lambda > 1 and > (1 + this) x its median stays the target's "
               "but is neither seen nor measured (a half-hidden view: biased centroid)"),
+    Param("reacquire_slack", 0.5, low=0.0, high=2.0,
+          doc="for ~reacquire_time s after the target was lost, a new track where it can have walked to is "
+              "confirmed on votes against lambda x (1 + this x m), m its median d / lambda before the loss "
+              "in [1, 2]: the target back at range or from behind (0: off)"),
+    Param("reacquire_time", 30.0, low=0.0, high=600.0, doc="s after a loss the re-acquisition stays open"),
+    Param("reacquire_speed", 1.5, low=0.0, high=10.0,
+          doc="m/s: the re-acquisition gate grows from ~ambiguity_radius around the last sighting at this speed"),
     Param("reid_period", 5, int, low=1, high=100,
           doc="frames between Re-ID features of settled people (new, candidate, target and nearby people: "
               "every frame); live"),
@@ -57,8 +65,15 @@ def tracker_params(p):
 
 
 def track_identity_kwargs(p):
-    """TargetState's tracker_params / identity_params from the node's (ValueError when they disagree)."""
-    return {"tracker_params": tracker_params(p), "identity_params": identity_params(p)}
+    """TargetState's tracker_params / identity_params from the node's (ValueError when they disagree)
+    and the last sighting's file: ``<profile>_sighting.json`` next to ~profile_path."""
+    return {"tracker_params": tracker_params(p), "identity_params": identity_params(p),
+            "sighting_path": sighting_path(p["profile_path"])}
+
+
+def sighting_path(profile_path):
+    """Where the track identity keeps the target's last sighting for a respawned node."""
+    return os.path.splitext(profile_path)[0] + "_sighting.json"
 
 
 def identity_params(p):
@@ -69,7 +84,8 @@ def identity_params(p):
     return {"confirm_evidence": p["confirm_evidence"], "window": p["identity_window"],
             "ambiguity_radius": p["ambiguity_radius"], "max_overlap": p["max_overlap"], "max_hold": p["max_hold"],
             "reid_period": p["reid_period"], "agree_margin": p["agree_margin"],
-            "outlier_tolerance": p["outlier_tolerance"]}
+            "outlier_tolerance": p["outlier_tolerance"], "reacquire_slack": p["reacquire_slack"],
+            "reacquire_time": p["reacquire_time"], "reacquire_speed": p["reacquire_speed"]}
 
 
 def apply_live_identity(tracked, config) -> None:

@@ -192,6 +192,7 @@ class Evaluation:
         self.ids = PeopleTracker(TrackerParams(**(tracker_params or {}))) if "paper" in self.rules else None
         self.model: Optional[TargetModel] = None
         self.calibration_used = 0
+        self._calibration_tracks: Dict[str, Optional[int]] = {}   # rule -> track of the last calibration sample
         self.scores: Dict[str, List[FrameScore]] = {rule: [] for rule in self.rules}
         self.seconds: Dict[str, float] = {rule: 0.0 for rule in self.rules}
 
@@ -212,9 +213,11 @@ class Evaluation:
             if index < self.calibration_frames:
                 for state in self.states.values():
                     state.plan(persons, [None] * len(persons), stamp)     # the tracker sees every frame
-                feature = self._calibration_sample(rgb, instances, labels.get(index))
-                if feature is not None:
-                    samples.append(feature)
+                sample = self._calibration_sample(rgb, instances, labels.get(index))
+                if sample is not None:
+                    samples.append(sample[1])
+                    self._calibration_tracks = {rule: state.tracked.frame.track_ids[sample[0]]
+                                                for rule, state in self.states.items() if state.tracked is not None}
                 continue
             for rule in self.rules:
                 score = self._step(rule, index, stamp, rgb, persons, labels.get(index), track_of)
@@ -225,13 +228,14 @@ class Evaluation:
             self._calibrate(samples)
 
     def _calibration_sample(self, rgb, instances, label):
+        """(index of the detection best overlapping ``label``, its feature), None when none overlaps enough."""
         if label is None or not instances:
             return None
         overlaps = iou_matrix(np.asarray([p.box for p in instances], float), np.asarray([label], float))[:, 0]
         best = int(np.argmax(overlaps))
         if overlaps[best] < CALIBRATION_MIN_IOU:
             return None
-        return self.extractor.extract([masked_crop(rgb, instances[best].mask, instances[best].box)])[0]
+        return best, self.extractor.extract([masked_crop(rgb, instances[best].mask, instances[best].box)])[0]
 
     def _calibrate(self, samples) -> None:
         if self.model is not None:
@@ -241,8 +245,9 @@ class Evaluation:
             raise ValueError(f"only {len(samples)} of the first {self.calibration_frames} frames have a labelled "
                              f"target the segmenter found (IoU >= {CALIBRATION_MIN_IOU}); need >= {minimum_samples()}")
         self.model = TargetModel.calibrate(np.stack(samples), k=self.threshold_k, extractor=self.extractor.name)
-        for state in self.states.values():
-            state.set_model(self.model, calibration_features=np.stack(samples))
+        for rule, state in self.states.items():      # the track rule follows the calibration's person at once
+            state.set_model(self.model, calibration_features=np.stack(samples),
+                            target_track=self._calibration_tracks.get(rule))
 
     def _step(self, rule, index, stamp, rgb, persons, label, track_of) -> FrameScore:
         state = self.states[rule]

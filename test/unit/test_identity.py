@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from followme.core.target.model import TargetModel
-from followme.core.tracking.identity import CONFIRMING, HELD, SEARCHING, TRACKING, IdentityParams, TargetIdentity
+from followme.core.tracking.identity import CONFIRMING, HELD, SEARCHING, TRACKING, TargetIdentity
+from followme.core.tracking.identity_params import IdentityParams
 from followme.core.tracking.tracker import PeopleTracker, PersonDetection, Track
 
 F, CX, CY, WIDTH = 500.0, 320.0, 240.0, 640
@@ -364,6 +365,67 @@ def test_a_target_whose_appearance_is_gone_after_a_crossing_is_dropped():
         result = identity.update([track(1, a_box, pa, 0, t), track(2, b_box, pb, 1, t)], {1: ra, 2: 3.0}, 1.0, t)
         t += 0.1
     assert result.state == SEARCHING and result.track_id is None
+
+
+def test_an_adopted_track_is_tracked_at_once_and_an_adopted_track_that_is_gone_is_dropped():
+    identity = TargetIdentity()
+    identity.adopt(4, reference=0.6)
+    result = identity.update([track(4, (100, 100, 180, 300), (3, 1))], {4: 1.4}, 1.0, 0.0)
+    assert result.state == TRACKING and result.track_id == 4 and result.detection == 0   # d above lambda: kept
+    identity.adopt(9)
+    assert identity.update([track(4, (100, 100, 180, 300), (3, 1))], {4: 0.5}, 1.0, 0.1).state != TRACKING
+    assert identity.target is None
+    with pytest.raises(ValueError):
+        identity.adopt(4, reference=float("nan"))
+
+
+def lose_target_then_show(identity, newcomer_at, ratio, born=2.0, frames=10, start=2.0, before=0.5):
+    """Track 1 is the target at (3, 1) with d / lambda ``before`` until 1.0 s (adopted), then
+    gone; from ``start`` s a track 2 born at ``born`` s stands at ``newcomer_at`` (None:
+    unlocalised) with d / lambda ``ratio``. Its states."""
+    t = 0.0
+    identity.adopt(1)
+    while t < 1.0:
+        assert identity.update([track(1, (100, 100, 180, 300), (3, 1), 0, t)], {1: before}, 1.0, t).state == TRACKING
+        t += 0.1
+    assert identity.target == 1
+    identity.update([], {}, 1.0, 1.5)                        # its track ended: lost
+    assert identity.target is None
+    states = []
+    for k in range(frames):
+        t = start + 0.1 * k
+        newcomer = Track(2, (300, 100, 380, 300), None if newcomer_at is None else np.asarray(newcomer_at, float),
+                         None, 0, True, born, t, 10)
+        states.append(identity.update([newcomer], {2: ratio}, 1.0, t).state)
+    return states
+
+
+def test_the_target_back_where_it_was_lost_at_d_near_lambda_is_re_acquired():
+    states = lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1)
+    assert TRACKING in states and states.index(TRACKING) >= 4    # on agreeing frames, not the first
+    assert TRACKING not in lose_target_then_show(TargetIdentity(reacquire_slack=0.0), (4.0, 1.5), 1.1)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.45)  # too near the limit (1.5)
+
+
+def test_a_target_lost_at_range_is_re_acquired_as_it_left_not_as_calibrated():
+    """It left with d at 1.6 lambda (far, from behind): it may come back at 1.6 (limit 1.8), not at 2.0;
+    a target that left at 0.5 lambda is judged against 1.5."""
+    assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.6, before=1.6)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 2.0, before=1.6)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.6, before=0.5)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 2.1, before=5.0)   # m <= 2
+
+
+def test_re_acquisition_takes_only_a_new_localised_track_where_the_target_can_be_and_only_for_a_while():
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 1.1)    # 7 m away after 1 s
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1, born=0.2)  # beside the target
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), None, 1.1)          # RGB only: no gate
+    assert TRACKING not in lose_target_then_show(TargetIdentity(reacquire_time=5.0), (4.0, 1.5), 1.1,
+                                                 born=8.0, start=8.0)
+    assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1, born=8.0, start=8.0)
+    far_later = lose_target_then_show(TargetIdentity(), (9.0, -3.0), 1.1, born=6.0, start=6.0)
+    assert TRACKING in far_later                             # 5 s later 7 m is within reach
+    assert TRACKING in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 0.7)       # clearly the target
 
 
 def test_a_hold_longer_than_max_hold_drops_the_target():

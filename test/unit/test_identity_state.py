@@ -64,6 +64,37 @@ def test_calibration_follows_the_person_in_front_whatever_the_bystanders():
     assert outcome.model.distance(TARGET_MU)[0] < outcome.model.threshold
 
 
+def test_the_calibration_person_is_the_target_from_the_first_frame_after_it():
+    """No confirmation after a calibration: its track is the target at once, even at d above lambda
+    (turned away); a bystander who looks like the target is not adopted in its place."""
+    state = TargetState("synthetic", D, identity="track")
+    rng = np.random.default_rng(6)
+    target, lookalike = Person(2.0, 0.1, TARGET_MU), Person(4.0, -1.5, TARGET_MU + 0.05)
+    state.start_calibration(15)
+    for k in range(15):
+        run_frame(state, [target, lookalike], 0.1 * k, rng)
+    assert state.finish_calibration().success
+    target.mu = TARGET_MU + 1.5                              # the target turns away: d above lambda
+    _, update = run_frame(state, [target, lookalike], 1.5, rng)
+    assert update.identity.state == TRACKING and update.track_ids[0] == update.identity.track_id
+    assert update.result.persons[0].distance > update.threshold
+
+
+def test_a_calibration_whose_person_is_gone_leaves_the_target_to_be_confirmed():
+    state = TargetState("synthetic", D, identity="track", tracker_params={"max_age": 0.3})
+    rng = np.random.default_rng(7)
+    target = Person(2.0, 0.1, TARGET_MU)
+    state.start_calibration(0)
+    for k in range(15):
+        run_frame(state, [target], 0.1 * k, rng)
+    for k in range(15, 25):                                  # it leaves the view: its track ends
+        run_frame(state, [], 0.1 * k, rng)
+    assert state.finish_calibration().success
+    states = [run_frame(state, [Person(2.2, 0.0, TARGET_MU)], 0.1 * k, rng)[1].identity.state
+              for k in range(25, 35)]
+    assert states[0] != TRACKING and TRACKING in states       # a new track: confirmed first
+
+
 def test_a_second_person_close_to_the_calibration_person_is_skipped():
     state = TargetState("synthetic", D, identity="track")
     rng = np.random.default_rng(3)

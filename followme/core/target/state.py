@@ -49,6 +49,7 @@ import numpy as np
 
 from followme.core.checks import check_int, check_number, check_positive
 from followme.core.target.adaptation import AdaptiveIdentifier
+from followme.core.target.calibration_report import CalibrationOutcome, CalibrationProgress
 from followme.core.target.filter import T_EXP_DEFAULT, TargetFilter
 from followme.core.target.model import CalibrationCollector, CalibrationError, Identification, TargetModel
 from followme.core.target.tracked import TrackedIdentity
@@ -94,46 +95,6 @@ class TargetUpdate:
         return None if self.model is None else self.model.threshold
 
 
-@dataclass(frozen=True)
-class CalibrationProgress:
-    """A running calibration: frames used and skipped so far, and the frames it wants (0: no count,
-    the caller ends it)."""
-
-    used: int
-    skipped_none: int
-    skipped_many: int
-    goal: int
-    summary: str
-
-    @property
-    def done(self) -> bool:
-        """Whether ``goal`` frames were collected (further frames are not added)."""
-        return bool(self.goal) and self.used >= self.goal
-
-    @property
-    def skipped(self) -> int:
-        """Frames skipped with nobody or several people in view."""
-        return self.skipped_none + self.skipped_many
-
-
-@dataclass(frozen=True)
-class CalibrationOutcome:
-    """The end of a calibration: the new model (None when it failed, ``error`` says why), the frames
-    used and skipped, the kept features [used, D] and the calibration split (for the plot)."""
-
-    model: Optional[TargetModel]
-    error: Optional[str]
-    used: int
-    skipped: int
-    features: np.ndarray
-    split: float
-    summary: str
-
-    @property
-    def success(self) -> bool:
-        return self.model is not None
-
-
 def _check_adapt_params(params: Dict[str, Any]) -> Dict[str, Any]:
     """``params`` as AdaptiveIdentifier keyword arguments, checked now (not at the first calibration)."""
     if not isinstance(params, dict):
@@ -160,14 +121,16 @@ class TargetState:
     ``identity="track"``: the farthest the calibration person may stand); ``identity``: "paper"
     (per-frame rule) or "track" (track-level, with ``tracker_params`` / ``identity_params``, the
     fields of :class:`~followme.core.tracking.tracker.TrackerParams` /
-    :class:`~followme.core.tracking.identity.IdentityParams`).
+    :class:`~followme.core.tracking.identity.IdentityParams`); ``sighting_path``: with "track", the
+    file that keeps the target's last sighting for a restarted node (:mod:`followme.core.tracking.sighting`).
     """
 
     def __init__(self, extractor_name: str, feature_dim: Optional[int] = None, threshold_k: float = 2.0,
                  t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5, measurement_noise: float = 0.1,
                  dims: int = 3, adapt: bool = False, adapt_params: Optional[Dict[str, Any]] = None,
                  calibration_max_distance: float = 3.5, identity: str = "paper",
-                 tracker_params: Optional[Dict[str, Any]] = None, identity_params: Optional[Dict[str, Any]] = None):
+                 tracker_params: Optional[Dict[str, Any]] = None, identity_params: Optional[Dict[str, Any]] = None,
+                 sighting_path: Optional[str] = None):
         if not isinstance(extractor_name, str) or not extractor_name:
             raise ValueError(f"extractor_name must be a non-empty string, got {extractor_name!r}")
         self.extractor_name = extractor_name
@@ -187,7 +150,7 @@ class TargetState:
         if identity not in ("paper", "track"):
             raise ValueError(f"identity must be 'paper' or 'track', got {identity!r}")
         self._tracked = None if identity == "paper" else TrackedIdentity(
-            tracker_params, identity_params, self.calibration_max_distance)
+            tracker_params, identity_params, self.calibration_max_distance, sighting_path)
 
     # -- what it holds --------------------------------------------------------------------------------
     @property
@@ -362,8 +325,10 @@ class TargetState:
             collector, self._collector = self._collector, None
             if collector is None:
                 raise RuntimeError("finish_calibration: no calibration is running")
+            calibration_track = None
             if self._tracked is not None:
-                self._tracked.stop_calibration()
+                calibration = self._tracked.stop_calibration()
+                calibration_track = None if calibration is None else calibration.track_id
             k = self._threshold_k
         skipped = collector.skipped_none + collector.skipped_many
         try:
@@ -371,14 +336,17 @@ class TargetState:
         except CalibrationError as exc:
             return CalibrationOutcome(None, str(exc), collector.used, skipped, collector.features,
                                       collector.split, collector.summary())
-        self.set_model(model, calibration_features=collector.features)
+        self.set_model(model, calibration_features=collector.features, target_track=calibration_track)
         return CalibrationOutcome(model, None, collector.used, skipped, collector.features, collector.split,
                                   collector.summary())
 
     # -- models, reset, live parameters ---------------------------------------------------------------
-    def set_model(self, model: Optional[TargetModel], calibration_features: Optional[np.ndarray] = None) -> None:
+    def set_model(self, model: Optional[TargetModel], calibration_features: Optional[np.ndarray] = None,
+                  target_track: Optional[int] = None) -> None:
         """Use ``model`` (None: none) at the current ``threshold_k``; with ``adapt`` a new adapter starts
-        from it (``calibration_features`` are its first positives). The filter is reset."""
+        from it (``calibration_features`` are its first positives). The filter is reset. With
+        ``identity="track"``, ``target_track`` (the calibration's person) is the target at once, if
+        the tracker still has it; else the target must be confirmed."""
         if model is not None and not isinstance(model, TargetModel):
             raise ValueError(f"model must be a TargetModel or None, got {type(model).__name__}")
         if model is not None and self.feature_dim is not None and model.dim != self.feature_dim:
@@ -392,6 +360,8 @@ class TargetState:
             self._filter.reset()
             if self._tracked is not None:
                 self._tracked.reset()
+                if model is not None:
+                    self._tracked.adopt(target_track, model.mu_d / model.threshold)
 
     def load_profile(self, path: str) -> TargetModel:
         """Load the profile at ``path`` and use it (:meth:`set_model`); ProfileError (the current model

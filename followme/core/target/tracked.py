@@ -20,7 +20,9 @@ import numpy as np
 
 from followme.core.target.model import Identification, TargetModel
 from followme.core.tracking.calibration import CalibrationDecision, CalibrationTrack
-from followme.core.tracking.identity import TRACKING, IdentityParams, IdentityResult, TargetIdentity
+from followme.core.tracking.identity import TRACKING, IdentityResult, TargetIdentity
+from followme.core.tracking.identity_params import IdentityParams
+from followme.core.tracking.sighting import Sighting, SightingFile
 from followme.core.tracking.tracker import PeopleTracker, PersonDetection, Track, TrackerParams
 
 
@@ -37,11 +39,13 @@ class TrackedIdentity:
     """Tracker + track-level identity + calibration track (see the module docstring).
 
     ``tracker_params`` / ``identity_params``: :class:`TrackerParams` / :class:`IdentityParams`
-    fields; ``calibration_max_distance``: m, the farthest the calibration person may stand.
+    fields; ``calibration_max_distance``: m, the farthest the calibration person may stand;
+    ``sighting_path``: where the target's last sighting is kept across restarts (None: nowhere;
+    :mod:`followme.core.tracking.sighting`).
     """
 
     def __init__(self, tracker_params: Optional[dict] = None, identity_params: Optional[dict] = None,
-                 calibration_max_distance: float = 3.5):
+                 calibration_max_distance: float = 3.5, sighting_path: Optional[str] = None):
         try:
             self.tracker = PeopleTracker(TrackerParams(**(tracker_params or {})))
             self.identity = TargetIdentity(IdentityParams(**(identity_params or {})))
@@ -52,6 +56,8 @@ class TrackedIdentity:
         self.frame: Optional[TrackFrame] = None
         self._calibration_decision: Optional[CalibrationDecision] = None
         self.last: Optional[IdentityResult] = None
+        self.sightings = SightingFile(sighting_path)
+        self._saved: Optional[Sighting] = self.sightings.load()   # a respawned node: resumed at its first frame
 
     def start_calibration(self) -> None:
         p = self.identity.params
@@ -60,12 +66,22 @@ class TrackedIdentity:
 
     def stop_calibration(self) -> Optional[CalibrationTrack]:
         calibration, self.calibration = self.calibration, None
+        self._saved = None                  # whoever was followed before, the calibration's person is next
+        self.sightings.remove()
         self.reset()
         return calibration
 
     def reset(self) -> None:
         """Forget the target and every track's evidence (the tracks stay)."""
         self.identity.reset()
+
+    def adopt(self, track_id: Optional[int], reference: float = 1.0) -> bool:
+        """After a calibration: its person's track (``track_id``) is the target if the tracker still
+        has it; False (nothing changes) when it is None or gone."""
+        if track_id is None or self.frame is None or all(t.track_id != track_id for t in self.frame.tracks):
+            return False
+        self.identity.adopt(track_id, reference)
+        return True
 
     def plan(self, persons: Sequence, positions: Sequence[Optional[Sequence[float]]], stamp: float,
              all_features: bool = False) -> List[int]:
@@ -107,7 +123,14 @@ class TrackedIdentity:
                                   for p in persons])
         by_track: Dict[int, float] = {tid: float(distances[i]) for i, tid in enumerate(self.frame.track_ids)
                                       if tid is not None and np.isfinite(distances[i])}
+        if self._saved is not None:         # re-acquisition where the target was seen before the restart
+            self.identity.resume(self._saved.position, self._saved.stamp, self._saved.ratio)
+            self._saved = None
         result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold, stamp)
+        sighting = self.identity.sighting
+        if sighting is not None and self.identity.target is not None:
+            position = tuple(float(v) for v in sighting[0][:3]) + (0.0,) * max(0, 3 - len(sighting[0]))
+            self.sightings.save(Sighting(position, sighting[1], sighting[2]))
         # the target's detection, when tracking and not an outlier (a half-hidden view: identity kept, but
         # neither 'seen' nor measured -- its biased position would steer the filter and the last sighting)
         index = result.detection if result.state == TRACKING and not result.outlier else None

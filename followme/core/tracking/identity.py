@@ -43,8 +43,18 @@ States (:data:`STATES`):
   the hold) (the same person, drift allowed); else the target is dropped. Held longer than
   ``max_hold`` s: dropped.
 
+:meth:`TargetIdentity.adopt` makes a track the target without confirmation: the calibration's own
+person, who is the target by definition, is followed from the first frame after the calibration.
+
 A target whose track dies (left the view for longer than the tracker's ``max_age``) is dropped;
-when it comes back it is a new track that must be confirmed again.
+when it comes back it is a new track that must be confirmed again. *Re-acquisition*: for
+``reacquire_time`` s after the loss, a track born since the target's last sighting and localised
+within ``ambiguity_radius + reacquire_speed * (elapsed s)`` m of it (where the target can have
+walked to) is confirmed on votes against a larger lambda: 1 + ``reacquire_slack`` x m times it,
+m the lost track's own median d / lambda clipped to [1, 2] (the target comes back looking as it
+left: at range, from behind, d above lambda), with the same conditions (nobody close, every other track whose median is
+under that limit beaten by ``switch_margin``). A person who was in view beside the
+target, or anyone unlocalised (RGB only), still needs the full evidence.
 
 Re-ID scheduling (:meth:`TargetIdentity.reid_requests`): features every frame for the target, for
 tracks near it (``near_radius`` m, or any box overlap), for the tracks involved in a re-judgement,
@@ -59,65 +69,16 @@ from typing import Deque, Dict, List, Mapping, Optional, Sequence, Set
 
 import numpy as np
 
-from followme.core.checks import check_int, check_number, check_positive
+from followme.core.checks import check_number, check_positive
 from followme.core.tracking.boxes import coverage_matrix
+from followme.core.tracking.identity_params import IdentityParams
+from followme.core.tracking.reacquisition import Reacquisition
 from followme.core.tracking.tracker import Track
 
 log = logging.getLogger(__name__)
 
 SEARCHING, CONFIRMING, TRACKING, HELD = "searching", "confirming", "tracking", "held"
 STATES = (SEARCHING, CONFIRMING, TRACKING, HELD)
-
-
-@dataclass(frozen=True)
-class IdentityParams:
-    """TargetIdentity parameters (see the module docstring for how each is used).
-
-    window: clean judged frames a track's evidence is summed over.
-    confirm_evidence: the evidence (sum of vote weights, <= window) a track needs to become the target.
-    agree_margin: how far under lambda (as a fraction of it) a frame's d must be to count a full vote.
-    rejudge_votes: clean frames of each involved track before a re-judgement.
-    switch_margin: lower median d / lambda another track needs to take the target over.
-    rejudge_tolerance: relative rise of the target's median d / lambda still accepted after a hold.
-    ambiguity_radius: m, another localised person this close holds the target.
-    max_overlap: fraction of a box another visible person's box may cover (more: the target is
-        held and the frame's vote of the covered track is not counted).
-    rejudge_after_miss: s, a miss of the target this long is re-judged like a crossing.
-    max_hold: s, the longest the target is held before it is dropped.
-    near_radius: m, tracks this close to the target get features every frame.
-    reid_period: frames between features of settled tracks (1 = every track every frame).
-    outlier_tolerance: a tracked target's frame with d / lambda above 1 and above (1 + this) times
-        the track's median is an outlier: identity kept, position not measured.
-    """
-
-    window: int = 12
-    confirm_evidence: float = 5.0
-    agree_margin: float = 0.15
-    rejudge_votes: int = 3
-    switch_margin: float = 0.2
-    rejudge_tolerance: float = 0.3
-    ambiguity_radius: float = 1.0
-    max_overlap: float = 0.3
-    rejudge_after_miss: float = 0.5
-    max_hold: float = 10.0
-    near_radius: float = 2.0
-    reid_period: int = 5
-    outlier_tolerance: float = 0.3
-
-    def __post_init__(self):
-        object.__setattr__(self, "window", check_int("window", self.window, low=1, high=1000))
-        object.__setattr__(self, "confirm_evidence", check_number("confirm_evidence", self.confirm_evidence,
-                                                                  low=0.1, high=self.window))
-        object.__setattr__(self, "agree_margin", check_number("agree_margin", self.agree_margin,
-                                                              low=0.01, high=1.0))
-        object.__setattr__(self, "rejudge_votes", check_int("rejudge_votes", self.rejudge_votes, low=1,
-                                                            high=self.window))
-        object.__setattr__(self, "reid_period", check_int("reid_period", self.reid_period, low=1, high=1000))
-        for name in ("switch_margin", "rejudge_tolerance", "rejudge_after_miss", "outlier_tolerance"):
-            object.__setattr__(self, name, check_number(name, getattr(self, name), low=0.0))
-        for name in ("ambiguity_radius", "max_hold", "near_radius"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        object.__setattr__(self, "max_overlap", check_number("max_overlap", self.max_overlap, low=0.0, high=1.0))
 
 
 @dataclass(frozen=True)
@@ -157,11 +118,12 @@ class _Evidence:
         self.last_vote_frame = -1
         self.judged = 0
 
-    def evidence(self, margin: float) -> float:
-        """Sum of the window's vote weights w(r) (module docstring) for ``agree_margin`` = ``margin``."""
+    def evidence(self, margin: float, limit: float = 1.0) -> float:
+        """Sum of the window's vote weights w(r) (module docstring) for ``agree_margin`` = ``margin``,
+        against ``limit`` times lambda (1: lambda itself)."""
         if not self.ratios:
             return 0.0
-        w = (1.0 - np.asarray(self.ratios)) / margin
+        w = (limit - np.asarray(self.ratios)) / margin
         return float(np.clip(w, -1.0, 1.0).sum())
 
     @property
@@ -190,7 +152,31 @@ class TargetIdentity:
         self._involved: Set[int] = set()
         self._ambiguous = False
         self._reference = 1.0
+        self.reacquisition = Reacquisition(lambda: self.params)
         self.last = IdentityResult(SEARCHING)
+
+    def adopt(self, track_id: int, reference: float = 1.0) -> None:
+        """Make ``track_id`` the target now, unconfirmed (the calibration's person); ``reference``: its
+        expected d / lambda (the calibration's mu_d / lambda) for the re-judgement after a hold. A
+        track that is gone at the next :meth:`update` is dropped there like any ended target."""
+        self._end_hold()
+        self.target = int(track_id)
+        self._reference = check_number("reference", reference, low=0.0)
+        self.reacquisition.close()
+        log.info("track %d is the target (the calibration's person)", self.target)
+
+    @property
+    def sighting(self):
+        """(map position, stamp, median d / lambda) of the target's last clean measurement, while it is
+        the target or re-acquisition looks there; None otherwise."""
+        return self.reacquisition.sighting if self.target is not None else self.reacquisition.lost
+
+    def resume(self, position, stamp: float, ratio: float) -> None:
+        """Open re-acquisition at a sighting from before this object existed (a respawned node: the
+        sighting it saved); ignored while there is a target. Closed at the next frames if more than
+        ``reacquire_time`` old (or in the future)."""
+        if self.target is None:
+            self.reacquisition.resume(position, stamp, ratio)
 
     # -- Re-ID scheduling ----------------------------------------------------------------------------
     def reid_requests(self, tracks: Sequence[Track]) -> Set[int]:
@@ -206,8 +192,9 @@ class TargetIdentity:
             tid = track.track_id
             ev = self._evidence.get(tid)
             votes = 0 if ev is None else len(ev.ratios)
+            limit = self.reacquisition.limit()
             undecided = votes < p.confirm_evidence or \
-                (self.target is None and (votes < p.window or ev.evidence(self.params.agree_margin) > 0))
+                (self.target is None and (votes < p.window or ev.evidence(p.agree_margin, limit) > 0))
             if tid == self.target or tid in near or tid in self._involved or undecided \
                     or (frame + tid) % p.reid_period == 0:
                 wanted.add(tid)
@@ -240,32 +227,42 @@ class TargetIdentity:
                 ev.last_vote_frame = self._frame
         if self.target is not None and self.target not in live:
             log.info("target track %d ended (out of view longer than the tracker keeps it)", self.target)
-            self._drop()
+            self._drop(lost=True)
         if self.target is None:
-            result = self._search(live, ratios)
+            result = self._search(live, ratios, stamp)
         else:
             result = self._follow(live, ratios, stamp)
         self.last = result
         return result
 
-    def _search(self, live: Dict[int, Track], ratios: Dict[int, float]) -> IdentityResult:
+    def _search(self, live: Dict[int, Track], ratios: Dict[int, float], stamp: float) -> IdentityResult:
         p = self.params
-        passing = []
-        for tid, track in live.items():
-            ev = self._evidence.get(tid)
-            if ev is None or not track.confirmed or not track.matched or ev.last_vote_frame != self._frame:
+        self.reacquisition.expire(stamp)
+        for loose in (False, True):
+            if loose and not self.reacquisition.open:
                 continue
-            if ev.evidence(self.params.agree_margin) >= p.confirm_evidence and ev.ratios[-1] <= 1.0 \
-                    and not self._close(track, live.values()):
-                passing.append(tid)
-        if passing:
+            limit = self.reacquisition.limit() if loose else 1.0
+            passing = []
+            for tid, track in live.items():
+                ev = self._evidence.get(tid)
+                if ev is None or not track.confirmed or not track.matched or ev.last_vote_frame != self._frame:
+                    continue
+                if loose and not self.reacquisition.reachable(track, stamp):
+                    continue
+                if ev.evidence(p.agree_margin, limit) >= p.confirm_evidence and ev.ratios[-1] <= limit \
+                        and not self._close(track, live.values()):
+                    passing.append(tid)
+            if not passing:
+                continue
             best = min(passing, key=lambda tid: self._evidence[tid].median)
-            # every other track that looks like the target too (median d <= lambda) must be beaten
-            rivals = [ev.median for tid, ev in self._evidence.items() if tid != best and ev.median <= 1.0]
+            # every other track that looks like the target too (median d under the limit) must be beaten
+            rivals = [ev.median for tid, ev in self._evidence.items() if tid != best and ev.median <= limit]
             if all(self._evidence[best].median + p.switch_margin <= m for m in rivals):
-                log.info("track %d confirmed as the target (evidence %.1f over %d frames)", best,
-                         self._evidence[best].evidence(self.params.agree_margin), len(self._evidence[best].ratios))
+                log.info("track %d %s (evidence %.1f over %d frames)", best,
+                         "is the target again, re-acquired where it was lost" if loose else "confirmed as the target",
+                         self._evidence[best].evidence(p.agree_margin, limit), len(self._evidence[best].ratios))
                 self.target = best
+                self.reacquisition.close()
                 self._reference = self._evidence[best].median
                 return self._result(TRACKING, best, live[best].detection, ratios)
         scored = [(ev.evidence(self.params.agree_margin), tid) for tid, ev in self._evidence.items()]
@@ -319,13 +316,15 @@ class TargetIdentity:
                 log.info("target track %d re-judged and rejected (median d/lambda %.2f, %.2f before)",
                          self.target, own, self._reference)
                 self._drop()
-                return self._search(live, ratios)
+                return self._search(live, ratios, stamp)
         ev = self._evidence.get(self.target)
         if ev is not None and ev.ratios and not self._rejudge:
             self._reference = ev.median
         ratio = ratios.get(self.target)
         outlier = (ratio is not None and ev is not None and ev.ratios and ratio > 1.0
                    and ratio > (1.0 + p.outlier_tolerance) * ev.median)
+        if track.position is not None and not outlier:
+            self.reacquisition.seen(track.position, track.last_seen, ev.median)
         return self._result(TRACKING, self.target, track.detection, ratios, outlier=bool(outlier))
 
     def _rivals(self, live: Dict[int, Track]) -> List[int]:
@@ -350,8 +349,8 @@ class TargetIdentity:
         if stamp - self._hold_start > self.params.max_hold:
             log.info("target track %d held for %.1f s without a clear view: dropped", self.target,
                      stamp - self._hold_start)
-            self._drop()
-            return self._search(live, ratios)
+            self._drop(lost=True)
+            return self._search(live, ratios, stamp)
         if clear_post:              # only frames after the separation count for the re-judgement
             for tid in self._involved | {self.target}:
                 if tid in self._evidence:
@@ -364,8 +363,11 @@ class TargetIdentity:
         self._rejudge = False
         self._involved = set()
 
-    def _drop(self) -> None:
+    def _drop(self, lost: bool = False) -> None:
+        """No target; ``lost`` (its track ended, or held too long): re-acquisition looks where it was
+        last seen (not after a re-judgement rejected it: that sighting may be someone else's)."""
         self.target = None
+        self.reacquisition.lose(lost)
         self._end_hold()
 
     def _result(self, state: str, tid: int, detection: Optional[int], ratios,

@@ -1,0 +1,90 @@
+"""Reacquisition: where, for how long and how loosely a lost target may be taken back.
+
+The track identity (:mod:`followme.core.tracking.identity`) records the target's last clean
+sighting (map position, stamp, its track's median d / lambda) every tracked frame. When the target
+is lost (its track ended, or it was held too long) re-acquisition opens there for
+``reacquire_time`` s: a track born after that sighting and localised within ``ambiguity_radius +
+reacquire_speed * (elapsed s)`` m of it may be confirmed on votes against a larger lambda,
+:meth:`Reacquisition.limit` = 1 + ``reacquire_slack`` x m, m the lost track's median clipped to
+[1, 2] (the target comes back looking as it left: at range, from behind). A sighting saved by an
+earlier process (:mod:`followme.core.tracking.sighting`) can open it too (:meth:`resume`).
+"""
+import logging
+from typing import Callable, Optional, Tuple
+
+import numpy as np
+
+from followme.core.checks import check_number
+from followme.core.tracking.tracker import Track
+
+log = logging.getLogger(__name__)
+
+#: (map position, stamp, median d / lambda)
+Sighting = Tuple[np.ndarray, float, float]
+
+
+class Reacquisition:
+    """The last sighting of the target and, once it is lost, the open re-acquisition there.
+
+    ``params``: a callable giving the current :class:`~followme.core.tracking.identity.IdentityParams`
+    (``reacquire_slack``, ``reacquire_time``, ``reacquire_speed``, ``ambiguity_radius``; live
+    reconfiguration replaces them).
+    """
+
+    def __init__(self, params: Callable):
+        self._params = params
+        self.reset()
+
+    @property
+    def params(self):
+        return self._params()
+
+    def reset(self) -> None:
+        self.sighting: Optional[Sighting] = None    # the target's last clean measurement, while it is the target
+        self.lost: Optional[Sighting] = None        # that sighting once lost: where re-acquisition looks
+
+    def seen(self, position, stamp: float, ratio: float) -> None:
+        """The target track's clean, localised measurement of this frame."""
+        self.sighting = (np.asarray(position, float), float(stamp), float(ratio))
+
+    def lose(self, open_here: bool) -> None:
+        """The target is gone: re-acquisition opens at its last sighting when ``open_here`` (its track
+        ended, or it was held too long; not when a re-judgement rejected it: that sighting may be
+        someone else's)."""
+        self.lost = self.sighting if open_here else None
+        self.sighting = None
+
+    def close(self) -> None:
+        """A target is found (confirmed, re-acquired or adopted): nothing to look for."""
+        self.sighting = self.lost = None
+
+    def resume(self, position, stamp: float, ratio: float) -> None:
+        """Open re-acquisition at a sighting saved before this process started."""
+        self.lost = (np.asarray(position, float), check_number("stamp", stamp), check_number("ratio", ratio, low=0.0))
+        log.info("re-acquisition open at the saved sighting (%.2f, %.2f) of t = %.1f",
+                 self.lost[0][0], self.lost[0][1], self.lost[1])
+
+    def expire(self, stamp: float) -> None:
+        """Close it ``reacquire_time`` s after the sighting (or when the clock went back before it)."""
+        if self.lost is not None and not 0.0 <= stamp - self.lost[1] <= self.params.reacquire_time:
+            self.lost = None
+
+    @property
+    def open(self) -> bool:
+        return self.lost is not None
+
+    def limit(self) -> float:
+        """The d / lambda votes are judged against while open (1: lambda itself, when closed)."""
+        if self.lost is None:
+            return 1.0
+        return 1.0 + self.params.reacquire_slack * min(max(1.0, self.lost[2]), 2.0)
+
+    def reachable(self, track: Track, stamp: float) -> bool:
+        """``track`` was born after the lost sighting and is where the target can have walked since."""
+        if self.lost is None or track.position is None:
+            return False
+        position, seen, _ = self.lost
+        if track.first_seen <= seen:
+            return False
+        radius = self.params.ambiguity_radius + self.params.reacquire_speed * max(stamp - seen, 0.0)
+        return float(np.linalg.norm(np.asarray(track.position)[:2] - position[:2])) <= radius
