@@ -63,7 +63,8 @@ def diagnose_input(stat, stats, camera_info_topic, have_camera_info):
 
 def diagnose_target(stat, target, profile_message, tf_ok, map_frame):
     """The "target" task: profile (WARN without one), tf to the map (ERROR when failing), calibrating,
-    tracking, adaptation; ``target`` is the node's :class:`followme.core.target.state.TargetState`."""
+    tracking, the track identity's state and re-acquisition, adaptation; ``target`` is the node's
+    :class:`followme.core.target.state.TargetState`."""
     if target.model is None:
         stat.summary(DiagnosticStatus.WARN, profile_message)
     elif tf_ok is False:
@@ -74,7 +75,29 @@ def diagnose_target(stat, target, profile_message, tf_ok, map_frame):
     stat.add("tf ok", str(tf_ok))
     stat.add("calibrating", str(target.calibrating))
     stat.add("tracking", str(target.last_measurement is not None))
+    tracked = target.tracked
+    if tracked is not None:
+        stat.add("identity", describe_identity(tracked))
+        stat.add("re-acquisition", describe_reacquisition(tracked.identity.reacquisition))
     adapter = target.adapter
     stat.add("adaptation", "off" if not target.adapt else "on: no model yet" if adapter is None
              else f"on: {adapter.updates} updates, {adapter.refused} refused")
     return stat
+
+
+def describe_identity(tracked) -> str:
+    """The track identity's last decision: state and track (``tracked``: a TrackedIdentity)."""
+    last = tracked.last
+    if last is None:
+        return "no frame judged yet"
+    return last.state if last.track_id is None else f"{last.state}, track {last.track_id}"
+
+
+def describe_reacquisition(reacquisition) -> str:
+    """Where a lost target is being looked for, or "closed"."""
+    lost = reacquisition.lost
+    if lost is None:
+        return "closed"
+    position, stamp, _ = lost
+    return (f"open near ({position[0]:.2f}, {position[1]:.2f}), last seen at t = {stamp:.1f}, "
+            f"votes against {reacquisition.limit():.2f} lambda")

@@ -43,6 +43,15 @@ def test_a_malformed_sighting_is_a_value_error_and_no_sighting_on_load(tmp_path,
     assert "not used" in caplog.text
 
 
+def test_an_unwritable_place_is_said_once_and_retried_each_period(tmp_path, caplog):
+    (tmp_path / "file").write_text("x")
+    store = SightingFile(str(tmp_path / "file" / "s.json"), period=1.0)      # its folder is a file
+    with caplog.at_level(logging.WARNING):
+        for k in range(30):
+            store.save(Sighting((0.0, 0.0, 0.0), 0.1 * k, 1.0))
+    assert caplog.text.count("not written") == 1
+
+
 def test_a_directory_or_a_huge_file_is_no_sighting(tmp_path):
     (tmp_path / "dir.json").mkdir()
     assert SightingFile(str(tmp_path / "dir.json")).load() is None

@@ -51,6 +51,7 @@ class SightingFile:
     def __init__(self, path: Optional[str], period: float = 1.0):
         self.path, self.period = path, float(period)
         self._written: Optional[float] = None
+        self._failing = False
 
     def load(self) -> Optional[Sighting]:
         """The sighting on disk, None when there is none or it cannot be used (logged)."""
@@ -66,8 +67,8 @@ class SightingFile:
             return None
 
     def save(self, sighting: Sighting) -> None:
-        """Write ``sighting`` unless one was written less than ``period`` s of stamps before (or the
-        clock went back); an OSError is logged, the file left as it was."""
+        """Write ``sighting`` unless one was written (or tried) less than ``period`` s of stamps before
+        (the clock going back writes at once); an OSError is logged once, the file left as it was."""
         if not self.path or (self._written is not None and 0.0 <= sighting.stamp - self._written < self.period):
             return
         temporary = f"{self.path}.tmp"
@@ -77,9 +78,11 @@ class SightingFile:
                 json.dump({"position": list(sighting.position), "stamp": sighting.stamp, "ratio": sighting.ratio},
                           stream)
             os.replace(temporary, self.path)
-            self._written = sighting.stamp
-        except OSError as exc:
-            log.warning("last sighting not written to %s: %s", self.path, exc)
+            self._failing = False
+        except OSError as exc:         # said once until a write succeeds again; retried every period
+            (log.debug if self._failing else log.warning)("last sighting not written to %s: %s", self.path, exc)
+            self._failing = True
+        self._written = sighting.stamp
 
     def remove(self) -> None:
         """Forget the sighting on disk (a new calibration: a new target)."""
