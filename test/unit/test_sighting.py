@@ -92,3 +92,19 @@ def test_a_restarted_perception_re_acquires_the_target_where_it_was_last_seen(tm
         return states
     assert TRACKING in states_after_restart(path)
     assert TRACKING not in states_after_restart(str(tmp_path / "none.json"))    # no sighting: strict evidence
+
+
+def test_reset_target_forgets_the_sighting_on_disk(tmp_path):
+    path = tmp_path / "target_sighting.json"
+    state = TargetState("synthetic", D, identity="track", sighting_path=str(path))
+    rng = np.random.default_rng(12)
+    target = Person(2.5, 0.2, TARGET_MU)
+    state.start_calibration(10)
+    for k in range(10):
+        run_frame(state, [target], 0.1 * k, rng)
+    assert state.finish_calibration().success
+    for k in range(10, 25):
+        run_frame(state, [target], 0.1 * k, rng)
+    assert path.exists()
+    state.reset()                                                # the reset_target service
+    assert not path.exists()

@@ -377,13 +377,15 @@ class TargetState:
                                   **self.adapt_params)
 
     def reset(self) -> bool:
-        """Forget the filtered position and restart the adaptation from the calibration (the model
-        stays); True when there was an adaptation to restart."""
+        """Forget the filtered position, the target track and its last sighting (also on disk) and
+        restart the adaptation from the calibration (the model stays); True when there was an
+        adaptation to restart."""
         with self._lock:
             self._filter.reset()
             if self._adapter is not None:
                 self._adapter.reset()
             if self._tracked is not None:
+                self._tracked.forget_sighting()
                 self._tracked.reset()
             return self._adapter is not None
 

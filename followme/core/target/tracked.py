@@ -66,14 +66,18 @@ class TrackedIdentity:
 
     def stop_calibration(self) -> Optional[CalibrationTrack]:
         calibration, self.calibration = self.calibration, None
-        self._saved = None                  # whoever was followed before, the calibration's person is next
-        self.sightings.remove()
+        self.forget_sighting()              # whoever was followed before, the calibration's person is next
         self.reset()
         return calibration
 
     def reset(self) -> None:
         """Forget the target and every track's evidence (the tracks stay)."""
         self.identity.reset()
+
+    def forget_sighting(self) -> None:
+        """Drop the saved last sighting, on disk and the one waiting for the first frame."""
+        self._saved = None
+        self.sightings.remove()
 
     def adopt(self, track_id: Optional[int], reference: float = 1.0) -> bool:
         """After a calibration: its person's track (``track_id``) is the target if the tracker still
