@@ -425,7 +425,16 @@ def test_re_acquisition_takes_only_a_new_localised_track_where_the_target_can_be
     assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1, born=8.0, start=8.0)
     far_later = lose_target_then_show(TargetIdentity(), (9.0, -3.0), 1.1, born=6.0, start=6.0)
     assert TRACKING in far_later                             # 5 s later 7 m is within reach
-    assert TRACKING in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 0.7)       # clearly the target
+
+
+def test_while_re_acquisition_is_open_nobody_beyond_reach_is_confirmed_however_alike():
+    """A twin 7 m from where the target left the view 1 s ago is not it; unlocalised it may be;
+    once the window closed, evidence alone decides again."""
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 0.5)
+    assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 0.5)       # within reach
+    assert TRACKING in lose_target_then_show(TargetIdentity(), None, 0.5)             # no position: evidence
+    assert TRACKING in lose_target_then_show(TargetIdentity(reacquire_time=3.0), (9.0, -3.0), 0.5,
+                                             born=5.0, start=5.0)
 
 
 def test_a_hold_longer_than_max_hold_drops_the_target():

@@ -54,7 +54,8 @@ walked to) is confirmed on votes against a larger lambda: 1 + ``reacquire_slack`
 m the lost track's own median d / lambda clipped to [1, 2] (the target comes back looking as it
 left: at range, from behind, d above lambda), with the same conditions (nobody close, every other track whose median is
 under that limit beaten by ``switch_margin``). A person who was in view beside the
-target, or anyone unlocalised (RGB only), still needs the full evidence.
+target, or anyone unlocalised (RGB only), still needs the full evidence; a localised person
+beyond that reach is not confirmed at all while re-acquisition is open (a twin across the room).
 
 Re-ID scheduling (:meth:`TargetIdentity.reid_requests`): features every frame for the target, for
 tracks near it (``near_radius`` m, or any box overlap), for the tracks involved in a re-judgement,
@@ -247,6 +248,8 @@ class TargetIdentity:
                 ev = self._evidence.get(tid)
                 if ev is None or not track.confirmed or not track.matched or ev.last_vote_frame != self._frame:
                     continue
+                if not loose and self.reacquisition.excludes(track, stamp):
+                    continue                # beyond where the lost target can have walked: not it
                 if loose and not self.reacquisition.reachable(track, stamp):
                     continue
                 if ev.evidence(p.agree_margin, limit) >= p.confirm_evidence and ev.ratios[-1] <= limit \

@@ -6,7 +6,9 @@ is lost (its track ended, or it was held too long) re-acquisition opens there fo
 ``reacquire_time`` s: a track born after that sighting and localised within ``ambiguity_radius +
 reacquire_speed * (elapsed s)`` m of it may be confirmed on votes against a larger lambda,
 :meth:`Reacquisition.limit` = 1 + ``reacquire_slack`` x m, m the lost track's median clipped to
-[1, 2] (the target comes back looking as it left: at range, from behind). A sighting saved by an
+[1, 2] (the target comes back looking as it left: at range, from behind). While it is open, a
+localised track beyond that reach is not confirmed at all, on any evidence (:meth:`excludes`: a
+twin across the room is not the target who left the view seconds ago). A sighting saved by an
 earlier process (:mod:`followme.core.tracking.sighting`) can open it too (:meth:`resume`).
 """
 import logging
@@ -81,10 +83,16 @@ class Reacquisition:
 
     def reachable(self, track: Track, stamp: float) -> bool:
         """``track`` was born after the lost sighting and is where the target can have walked since."""
-        if self.lost is None or track.position is None:
+        if self.lost is None or track.position is None or track.first_seen <= self.lost[1]:
             return False
+        return self._within_reach(track, stamp)
+
+    def excludes(self, track: Track, stamp: float) -> bool:
+        """While open, a localised ``track`` farther than the target can have walked since its last
+        sighting cannot be the target, whatever it looks like (a twin across the room)."""
+        return self.lost is not None and track.position is not None and not self._within_reach(track, stamp)
+
+    def _within_reach(self, track: Track, stamp: float) -> bool:
         position, seen, _ = self.lost
-        if track.first_seen <= seen:
-            return False
         radius = self.params.ambiguity_radius + self.params.reacquire_speed * max(stamp - seen, 0.0)
         return float(np.linalg.norm(np.asarray(track.position)[:2] - position[:2])) <= radius
