@@ -65,18 +65,25 @@ def restarted_state(path, model):
     return state
 
 
-def test_a_restarted_perception_re_acquires_the_target_where_it_was_last_seen(tmp_path):
-    path = str(tmp_path / "target_sighting.json")
+def calibrated_and_followed(path, rng, until=4.0):
+    """A perception (track identity, sighting at ``path``) that calibrated on a person standing at
+    (2.5, 0.2) for 1.5 s and tracked them until ``until`` s; (state, person)."""
     state = TargetState("synthetic", D, identity="track", sighting_path=path)
-    rng = np.random.default_rng(11)
     target = Person(2.5, 0.2, TARGET_MU)
     state.start_calibration(15)
     for k in range(15):
         run_frame(state, [target], 0.1 * k, rng)
     assert state.finish_calibration().success
-    model = state.model
-    for k in range(15, 40):                                      # followed for 2.5 s: the sighting is saved
+    for k in range(15, int(round(until * 10))):
         assert run_frame(state, [target], 0.1 * k, rng)[1].identity.state == TRACKING
+    return state, target
+
+
+def test_a_restarted_perception_re_acquires_the_target_where_it_was_last_seen(tmp_path):
+    path = str(tmp_path / "target_sighting.json")
+    rng = np.random.default_rng(11)
+    state, _ = calibrated_and_followed(path, rng)                # followed for 2.5 s: the sighting is saved
+    model = state.model
     saved = SightingFile(path).load()
     assert saved is not None and abs(saved.position[0] - 2.5) < 0.3 and 2.0 <= saved.stamp <= 3.9
     # perception dies at 4 s and comes back at 6 s; the target, now turned away, is at d ~1.3 lambda
@@ -96,15 +103,7 @@ def test_a_restarted_perception_re_acquires_the_target_where_it_was_last_seen(tm
 
 def test_reset_target_forgets_the_sighting_on_disk(tmp_path):
     path = tmp_path / "target_sighting.json"
-    state = TargetState("synthetic", D, identity="track", sighting_path=str(path))
-    rng = np.random.default_rng(12)
-    target = Person(2.5, 0.2, TARGET_MU)
-    state.start_calibration(10)
-    for k in range(10):
-        run_frame(state, [target], 0.1 * k, rng)
-    assert state.finish_calibration().success
-    for k in range(10, 25):
-        run_frame(state, [target], 0.1 * k, rng)
+    state, _ = calibrated_and_followed(str(path), np.random.default_rng(12), until=2.5)
     assert path.exists()
     state.reset()                                                # the reset_target service
     assert not path.exists()
