@@ -98,6 +98,5 @@ def describe_reacquisition(reacquisition) -> str:
     lost = reacquisition.lost
     if lost is None:
         return "closed"
-    position, stamp, _ = lost
-    return (f"open near ({position[0]:.2f}, {position[1]:.2f}), last seen at t = {stamp:.1f}, "
+    return (f"open near ({lost.position[0]:.2f}, {lost.position[1]:.2f}), last seen at t = {lost.stamp:.1f}, "
             f"votes against {reacquisition.limit():.2f} lambda")

@@ -369,14 +369,14 @@ def test_a_target_whose_appearance_is_gone_after_a_crossing_is_dropped():
 
 def test_an_adopted_track_is_tracked_at_once_and_an_adopted_track_that_is_gone_is_dropped():
     identity = TargetIdentity()
-    identity.adopt(4, reference=0.6)
+    identity.adopt(4)
     result = identity.update([track(4, (100, 100, 180, 300), (3, 1))], {4: 1.4}, 1.0, 0.0)
     assert result.state == TRACKING and result.track_id == 4 and result.detection == 0   # d above lambda: kept
     identity.adopt(9)
     assert identity.update([track(4, (100, 100, 180, 300), (3, 1))], {4: 0.5}, 1.0, 0.1).state != TRACKING
     assert identity.target is None
     with pytest.raises(ValueError):
-        identity.adopt(4, reference=float("nan"))
+        identity.adopt("not a track id")
 
 
 def lose_target_then_show(identity, newcomer_at, ratio, born=2.0, frames=10, start=2.0, before=0.5):

@@ -25,11 +25,13 @@ def test_a_sighting_round_trips_and_is_written_at_most_once_a_period(tmp_path):
     assert store.load().stamp == 3.0
     store.remove()
     assert store.load() is None and not path.exists()
+    store.save(Sighting((1.0, 2.0), 20.0, 0.8))                 # a floor position (x, y) round-trips too
+    assert store.load() == Sighting((1.0, 2.0), 20.0, 0.8)
     assert SightingFile(None).load() is None
     SightingFile(None).save(Sighting((0.0, 0.0, 0.0), 0.0, 1.0))   # nowhere: nothing happens
 
 
-@pytest.mark.parametrize("text", ["", "[1, 2]", "{\"position\": [1, 2], \"stamp\": 1, \"ratio\": 1}",
+@pytest.mark.parametrize("text", ["", "[1, 2]", "{\"position\": [1, 2, 3, 4], \"stamp\": 1, \"ratio\": 1}",
                                   "{\"position\": [1, 2, \"x\"], \"stamp\": 1, \"ratio\": 1}",
                                   "{\"position\": [1, 2, 3], \"stamp\": NaN, \"ratio\": 1}",
                                   "{\"position\": [1, 2, 3], \"ratio\": 1}", "\x00\xff garbage"])

@@ -361,7 +361,7 @@ class TargetState:
             if self._tracked is not None:
                 self._tracked.reset()
                 if model is not None:
-                    self._tracked.adopt(target_track, model.mu_d / model.threshold)
+                    self._tracked.adopt(target_track)
 
     def load_profile(self, path: str) -> TargetModel:
         """Load the profile at ``path`` and use it (:meth:`set_model`); ProfileError (the current model

@@ -79,12 +79,12 @@ class TrackedIdentity:
         self._saved = None
         self.sightings.remove()
 
-    def adopt(self, track_id: Optional[int], reference: float = 1.0) -> bool:
+    def adopt(self, track_id: Optional[int]) -> bool:
         """After a calibration: its person's track (``track_id``) is the target if the tracker still
         has it; False (nothing changes) when it is None or gone."""
         if track_id is None or self.frame is None or all(t.track_id != track_id for t in self.frame.tracks):
             return False
-        self.identity.adopt(track_id, reference)
+        self.identity.adopt(track_id)
         return True
 
     def plan(self, persons: Sequence, positions: Sequence[Optional[Sequence[float]]], stamp: float,
@@ -128,13 +128,12 @@ class TrackedIdentity:
         by_track: Dict[int, float] = {tid: float(distances[i]) for i, tid in enumerate(self.frame.track_ids)
                                       if tid is not None and np.isfinite(distances[i])}
         if self._saved is not None:         # re-acquisition where the target was seen before the restart
-            self.identity.resume(self._saved.position, self._saved.stamp, self._saved.ratio)
+            self.identity.resume(self._saved)
             self._saved = None
         result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold, stamp)
-        sighting = self.identity.sighting
-        if sighting is not None and self.identity.target is not None:
-            position = tuple(float(v) for v in sighting[0][:3]) + (0.0,) * max(0, 3 - len(sighting[0]))
-            self.sightings.save(Sighting(position, sighting[1], sighting[2]))
+        sighting = self.identity.reacquisition.sighting          # (only while there is a target)
+        if sighting is not None:
+            self.sightings.save(sighting)
         # the target's detection, when tracking and not an outlier (a half-hidden view: identity kept, but
         # neither 'seen' nor measured -- its biased position would steer the filter and the last sighting)
         index = result.detection if result.state == TRACKING and not result.outlier else None

@@ -156,28 +156,21 @@ class TargetIdentity:
         self.reacquisition = Reacquisition(lambda: self.params)
         self.last = IdentityResult(SEARCHING)
 
-    def adopt(self, track_id: int, reference: float = 1.0) -> None:
-        """Make ``track_id`` the target now, unconfirmed (the calibration's person); ``reference``: its
-        expected d / lambda (the calibration's mu_d / lambda) for the re-judgement after a hold. A
-        track that is gone at the next :meth:`update` is dropped there like any ended target."""
+    def adopt(self, track_id: int) -> None:
+        """Make ``track_id`` the target now, unconfirmed (the calibration's person). A track that is
+        gone at the next :meth:`update` is dropped there like any ended target."""
         self._end_hold()
         self.target = int(track_id)
-        self._reference = check_number("reference", reference, low=0.0)
+        self._reference = 1.0
         self.reacquisition.close()
         log.info("track %d is the target (the calibration's person)", self.target)
 
-    @property
-    def sighting(self):
-        """(map position, stamp, median d / lambda) of the target's last clean measurement, while it is
-        the target or re-acquisition looks there; None otherwise."""
-        return self.reacquisition.sighting if self.target is not None else self.reacquisition.lost
-
-    def resume(self, position, stamp: float, ratio: float) -> None:
-        """Open re-acquisition at a sighting from before this object existed (a respawned node: the
-        sighting it saved); ignored while there is a target. Closed at the next frames if more than
-        ``reacquire_time`` old (or in the future)."""
+    def resume(self, sighting) -> None:
+        """Open re-acquisition at a :class:`~followme.core.tracking.sighting.Sighting` from before this
+        object existed (a respawned node: the one it saved); ignored while there is a target. Closed
+        at the next frames if more than ``reacquire_time`` old (or in the future)."""
         if self.target is None:
-            self.reacquisition.resume(position, stamp, ratio)
+            self.reacquisition.resume(sighting)
 
     # -- Re-ID scheduling ----------------------------------------------------------------------------
     def reid_requests(self, tracks: Sequence[Track]) -> Set[int]:
@@ -186,6 +179,7 @@ class TargetIdentity:
         frame = self._frame + 1
         target = next((t for t in tracks if t.track_id == self.target), None)
         near = set(self._close(target, tracks, p.near_radius, 0.0)) if target is not None else set()
+        limit = self.reacquisition.limit()          # (1 unless re-acquisition is open)
         wanted = set()
         for track in tracks:
             if not track.matched:
@@ -193,7 +187,6 @@ class TargetIdentity:
             tid = track.track_id
             ev = self._evidence.get(tid)
             votes = 0 if ev is None else len(ev.ratios)
-            limit = self.reacquisition.limit()
             undecided = votes < p.confirm_evidence or \
                 (self.target is None and (votes < p.window or ev.evidence(p.agree_margin, limit) > 0))
             if tid == self.target or tid in near or tid in self._involved or undecided \

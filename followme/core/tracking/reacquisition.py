@@ -12,17 +12,14 @@ twin across the room is not the target who left the view seconds ago). A sightin
 earlier process (:mod:`followme.core.tracking.sighting`) can open it too (:meth:`resume`).
 """
 import logging
-from typing import Callable, Optional, Tuple
+from typing import Callable, Optional
 
 import numpy as np
 
-from followme.core.checks import check_number
+from followme.core.tracking.sighting import Sighting
 from followme.core.tracking.tracker import Track
 
 log = logging.getLogger(__name__)
-
-#: (map position, stamp, median d / lambda)
-Sighting = Tuple[np.ndarray, float, float]
 
 
 class Reacquisition:
@@ -47,7 +44,7 @@ class Reacquisition:
 
     def seen(self, position, stamp: float, ratio: float) -> None:
         """The target track's clean, localised measurement of this frame."""
-        self.sighting = (np.asarray(position, float), float(stamp), float(ratio))
+        self.sighting = Sighting(tuple(float(v) for v in position), float(stamp), float(ratio))
 
     def lose(self, open_here: bool) -> None:
         """The target is gone: re-acquisition opens at its last sighting when ``open_here`` (its track
@@ -60,15 +57,15 @@ class Reacquisition:
         """A target is found (confirmed, re-acquired or adopted): nothing to look for."""
         self.sighting = self.lost = None
 
-    def resume(self, position, stamp: float, ratio: float) -> None:
+    def resume(self, sighting: Sighting) -> None:
         """Open re-acquisition at a sighting saved before this process started."""
-        self.lost = (np.asarray(position, float), check_number("stamp", stamp), check_number("ratio", ratio, low=0.0))
+        self.lost = sighting
         log.info("re-acquisition open at the saved sighting (%.2f, %.2f) of t = %.1f",
-                 self.lost[0][0], self.lost[0][1], self.lost[1])
+                 sighting.position[0], sighting.position[1], sighting.stamp)
 
     def expire(self, stamp: float) -> None:
         """Close it ``reacquire_time`` s after the sighting (or when the clock went back before it)."""
-        if self.lost is not None and not 0.0 <= stamp - self.lost[1] <= self.params.reacquire_time:
+        if self.lost is not None and not 0.0 <= stamp - self.lost.stamp <= self.params.reacquire_time:
             self.lost = None
 
     @property
@@ -79,11 +76,11 @@ class Reacquisition:
         """The d / lambda votes are judged against while open (1: lambda itself, when closed)."""
         if self.lost is None:
             return 1.0
-        return 1.0 + self.params.reacquire_slack * min(max(1.0, self.lost[2]), 2.0)
+        return 1.0 + self.params.reacquire_slack * min(max(1.0, self.lost.ratio), 2.0)
 
     def reachable(self, track: Track, stamp: float) -> bool:
         """``track`` was born after the lost sighting and is where the target can have walked since."""
-        if self.lost is None or track.position is None or track.first_seen <= self.lost[1]:
+        if self.lost is None or track.position is None or track.first_seen <= self.lost.stamp:
             return False
         return self._within_reach(track, stamp)
 
@@ -93,6 +90,5 @@ class Reacquisition:
         return self.lost is not None and track.position is not None and not self._within_reach(track, stamp)
 
     def _within_reach(self, track: Track, stamp: float) -> bool:
-        position, seen, _ = self.lost
-        radius = self.params.ambiguity_radius + self.params.reacquire_speed * max(stamp - seen, 0.0)
-        return float(np.linalg.norm(np.asarray(track.position)[:2] - position[:2])) <= radius
+        radius = self.params.ambiguity_radius + self.params.reacquire_speed * max(stamp - self.lost.stamp, 0.0)
+        return float(np.linalg.norm(np.asarray(track.position)[:2] - np.asarray(self.lost.position)[:2])) <= radius

@@ -22,10 +22,10 @@ MAX_SIGHTING_BYTES = 4096
 
 @dataclass(frozen=True)
 class Sighting:
-    """``position`` (map x, y, z), ``stamp`` (s, the clock of the frames) and ``ratio`` (the target
+    """``position`` (map x, y[, z]), ``stamp`` (s, the clock of the frames) and ``ratio`` (the target
     track's median d / lambda then)."""
 
-    position: Tuple[float, float, float]
+    position: Tuple[float, ...]
     stamp: float
     ratio: float
 
@@ -40,8 +40,8 @@ def parse_sighting(text: str) -> Sighting:
         stamp, ratio = float(data["stamp"]), float(data["ratio"])
     except (KeyError, TypeError) as exc:
         raise ValueError(f"missing or non-numeric field: {exc}") from exc
-    if len(position) != 3 or not all(math.isfinite(v) for v in position + (stamp, ratio)) or ratio < 0:
-        raise ValueError("position must be 3 finite numbers, stamp and ratio finite, ratio >= 0")
+    if len(position) not in (2, 3) or not all(math.isfinite(v) for v in position + (stamp, ratio)) or ratio < 0:
+        raise ValueError("position must be 2 or 3 finite numbers, stamp and ratio finite, ratio >= 0")
     return Sighting(position, stamp, ratio)
 
 
