@@ -10,21 +10,26 @@ batched forward:
   but available offline everywhere.
 * ``onnx`` -- any exported Re-ID network (OSNet, FastReID, ...) run by onnxruntime.
 * ``resnet50_ibn`` -- the paper's IBN-ResNet-50 from an MMT checkpoint.
+* ``openvino`` -- Intel Open Model Zoo person Re-ID networks trained for the job (0287, 0277:
+  shipped in ``data/models``, SHA-384 checked), run by the OpenVINO runtime; BGR 0-255 input,
+  L2-normalised 256-d output.
 
-Every backend resizes each crop to ``input_size`` = (height, width) (bilinear, aspect not kept),
+Every backend except ``openvino`` resizes each crop to ``input_size`` = (height, width) (bilinear, aspect not kept),
 scales to [0, 1] and normalises with ``mean`` / ``std`` (ImageNet by default). Weights are file
 paths and never download; a missing file is a FileNotFoundError that says where to get one.
-torch and onnxruntime are imported only by the backends that use them.
+torch, onnxruntime and openvino are imported only by the backends that use them.
 """
 from typing import Any, Dict, Type
 
 from followme.core.checks import check_keywords
 from followme.core.perception.reid.base import FeatureExtractor
 from followme.core.perception.reid.onnx_extractor import OnnxExtractor
+from followme.core.perception.reid.openvino_extractor import OpenVinoExtractor
 from followme.core.perception.reid.torch_extractors import MobileNetV2ImageNetExtractor, ResNet50IbnExtractor
 
 EXTRACTORS: Dict[str, Type[FeatureExtractor]] = {
-    cls.name: cls for cls in (MobileNetV2ImageNetExtractor, OnnxExtractor, ResNet50IbnExtractor)}
+    cls.name: cls for cls in (MobileNetV2ImageNetExtractor, OnnxExtractor, ResNet50IbnExtractor,
+                              OpenVinoExtractor)}
 
 
 def make_extractor(name: str, **params: Any) -> FeatureExtractor:
