@@ -1,6 +1,6 @@
 # follower_node deployment overrides, loaded into its private namespace by launch/follower.launch.
 # The defaults, types and limits of every ~parameter are declared once, in the node's table
-# (followme.ros.follower_node.PARAMETERS): put here only what this robot needs differently. A key
+# (followme.ros.follower.node.PARAMETERS): put here only what this robot needs differently. A key
 # the table does not declare fails test/unit/test_params_tables.py. ~t_exp is set for perception
 # and follower together by launch/followme.launch (arg t_exp), not here.
 #

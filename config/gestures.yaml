@@ -1,6 +1,6 @@
 # gesture_node deployment overrides, loaded into its private namespace by launch/gestures.launch.
 # The defaults, types and limits of every ~parameter are declared once, in the node's table
-# (followme.ros.gesture_node.PARAMETERS): put here only what this robot needs differently. A key
+# (followme.ros.gestures.node.PARAMETERS): put here only what this robot needs differently. A key
 # the table does not declare fails test/unit/test_params_tables.py.
 #
 # e.g. a faster CPU: the full MediaPipe landmark model on every image

@@ -2,7 +2,7 @@
 # launch/perception.launch (and followme.launch, scenario.launch, the perception rostests).
 #
 # The defaults, types, limits and meaning of every ~parameter are declared once, in
-# followme/ros/perception_node.py (PARAMETERS); this file holds only what a deployment changes.
+# followme/ros/perception/node.py (PARAMETERS); this file holds only what a deployment changes.
 # The robot runs on those defaults, so there is nothing here. Examples:
 #   segmenter: yolo_onnx
 #   segmenter_params: {model_path: /path/yolov8n-seg.onnx}

@@ -1,6 +1,6 @@
 <launch>
   <!-- follower_node: FollowMe's decision making (Steady / Follow / Search / Wait) driving
-       move_base. Parameters: followme.ros.follower_node.PARAMETERS (defaults), overridden by
+       move_base. Parameters: followme.ros.follower.node.PARAMETERS (defaults), overridden by
        config/follower.yaml and the args below, in the node's private namespace. -->
   <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
   <arg name="config" default="$(find followme)/config/follower.yaml" doc="parameter file"/>

@@ -1,6 +1,6 @@
 <launch>
   <!-- gesture_node: hand-gesture commands of the target person -> followme/gesture ("follow" / "wait").
-       Parameters: followme.ros.gesture_node.PARAMETERS (defaults), overridden by
+       Parameters: followme.ros.gestures.node.PARAMETERS (defaults), overridden by
        config/gestures.yaml and the args below, in the node's private namespace. -->
   <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
   <arg name="config" default="$(find followme)/config/gestures.yaml" doc="parameter file"/>

@@ -1,8 +1,8 @@
 <launch>
   <!-- laser_node: leg people from a 2D laser, tracked in the map and fused with perception's target
-       (followme.ros.laser_node). Started by followme.launch when its arg `scan` is not empty and by
+       (followme.ros.laser.node). Started by followme.launch when its arg `scan` is not empty and by
        scenario.launch with laser:=true; the follower's target_pose is then remapped to
-       fused_target_pose. Parameters: followme.ros.laser_node.PARAMETERS, overridden by
+       fused_target_pose. Parameters: followme.ros.laser.node.PARAMETERS, overridden by
        config/laser.yaml and the args below, in the node's private namespace. -->
   <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
   <arg name="scan" default="scan" doc="sensor_msgs/LaserScan topic"/>

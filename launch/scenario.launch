@@ -98,7 +98,7 @@
       <param if="$(arg laser)" name="laser_people_topic" value="laser_people"/>
     </node>
 
-    <!-- rviz's status text and debugging markers (followme.ros.status_node); the simulated robot's radius -->
+    <!-- rviz's status text and debugging markers (followme.ros.status.node); the simulated robot's radius -->
     <node pkg="followme" type="status_node" name="status" output="$(arg output)">
       <param name="robot_radius" value="0.25"/>
     </node>

@@ -34,8 +34,8 @@ import xmlrpc.client
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PATH_LISTS = ("PATH", "ROS_PACKAGE_PATH", "CMAKE_PREFIX_PATH", "PYTHONPATH", "LD_LIBRARY_PATH",
               "PKG_CONFIG_PATH", "ROSLISP_PACKAGE_DIRECTORIES")
-NODE_MODULES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node",
-                "followme.ros.gesture_recorder", "followme.ros.setup_check_node")
+NODE_MODULES = ("followme.ros.perception.node", "followme.ros.follower.node", "followme.ros.gestures.node",
+                "followme.ros.gestures.recorder", "followme.ros.setup_check_node")
 FIND = re.compile(r"\$\(find followme\)/([^\"'<>\s]+)")
 TAIL = 3000
 

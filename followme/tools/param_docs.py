@@ -9,13 +9,13 @@ from followme.ros.params import param_table_doc
 
 #: (node name as launched, module, config file or "") in the order the docs list them
 NODES = (
-    ("perception", "followme.ros.perception_node", "config/perception.yaml"),
-    ("gestures", "followme.ros.gesture_node", "config/gestures.yaml"),
-    ("follower", "followme.ros.follower_node", "config/follower.yaml"),
-    ("laser", "followme.ros.laser_node", "config/laser.yaml"),
-    ("record_gestures", "followme.ros.gesture_recorder", ""),
+    ("perception", "followme.ros.perception.node", "config/perception.yaml"),
+    ("gestures", "followme.ros.gestures.node", "config/gestures.yaml"),
+    ("follower", "followme.ros.follower.node", "config/follower.yaml"),
+    ("laser", "followme.ros.laser.node", "config/laser.yaml"),
+    ("record_gestures", "followme.ros.gestures.recorder", ""),
     ("setup_check", "followme.ros.setup_check_node", ""),
-    ("status", "followme.ros.status_node", ""),
+    ("status", "followme.ros.status.node", ""),
     ("sim (test harness)", "followme.ros.sim.sim_node", "config/sim.yaml"),
     ("scenario_director (test harness)", "followme.ros.sim.scenario_director", ""),
     ("scenario_monitor (test harness)", "followme.ros.sim.scenario_monitor", ""),

@@ -11,7 +11,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from followme.package_data import share_path
-from followme.ros import gesture_node
+from followme.ros.gestures import node as gesture_node
 from followme.srv import Calibrate, Profile
 
 NODES = ("/followme/perception", "/followme/gestures", "/followme/follower")

@@ -18,7 +18,7 @@ from std_msgs.msg import Float32MultiArray, MultiArrayDimension, String
 from followme.core.gestures.dataset import classes_of, load_keypoint_csv
 from followme.core.gestures.recognition import GestureClassifier
 from followme.package_data import share_path
-from followme.ros.gesture_node import PARAMETERS
+from followme.ros.gestures.node import PARAMETERS
 
 DATA = share_path("data", "gestures")
 BOX = (200, 80, 240, 380)         # the target's box in a 640 x 480 image

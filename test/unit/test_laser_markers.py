@@ -1,4 +1,4 @@
-"""followme.ros.laser_markers: laser_node's markers and laser_people (message building, no roscore)."""
+"""followme.ros.laser.markers: laser_node's markers and laser_people (message building, no roscore)."""
 import math
 
 import numpy as np
@@ -7,7 +7,7 @@ from visualization_msgs.msg import Marker
 
 from followme.core.laser.fusion import FusedTarget
 from followme.core.laser.tracker import LaserTrack
-from followme.ros.laser_markers import laser_markers, laser_people
+from followme.ros.laser.markers import laser_markers, laser_people
 
 
 def track(track_id, x, y, vx=0.0, confirmed=True):

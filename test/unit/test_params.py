@@ -108,7 +108,7 @@ def test_params_are_frozen_and_documented():
 
 # issue 18 #8: rate 1e-9 or server_wait 1e12 were accepted and the node then never acted. Every
 # number a product node reads has both limits, so an absurd value is a FATAL at start, not a hang.
-NODES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node")
+NODES = ("followme.ros.perception.node", "followme.ros.follower.node", "followme.ros.gestures.node")
 
 
 @pytest.mark.parametrize("module_name", NODES)
@@ -123,12 +123,12 @@ def test_every_number_of_the_nodes_is_bounded_on_both_sides(module_name):
 
 
 @pytest.mark.parametrize("module_name, name, value", [
-    ("followme.ros.follower_node", "rate", 1e-9), ("followme.ros.follower_node", "server_wait", 1e12),
-    ("followme.ros.follower_node", "v_max", 3.0),   # issue 18 #4: was clamped to the .cfg's 2.0
-    ("followme.ros.follower_node", "target_timeout", 1e9),
-    ("followme.ros.perception_node", "calibration_timeout", 1e30),
-    ("followme.ros.perception_node", "sync_queue_size", 10 ** 9),
-    ("followme.ros.gesture_node", "max_rate", 1e12), ("followme.ros.gesture_node", "roi_timeout", math.inf),
+    ("followme.ros.follower.node", "rate", 1e-9), ("followme.ros.follower.node", "server_wait", 1e12),
+    ("followme.ros.follower.node", "v_max", 3.0),   # issue 18 #4: was clamped to the .cfg's 2.0
+    ("followme.ros.follower.node", "target_timeout", 1e9),
+    ("followme.ros.perception.node", "calibration_timeout", 1e30),
+    ("followme.ros.perception.node", "sync_queue_size", 10 ** 9),
+    ("followme.ros.gestures.node", "max_rate", 1e12), ("followme.ros.gestures.node", "roi_timeout", math.inf),
 ])
 def test_absurd_values_are_rejected_naming_the_parameter(server, module_name, name, value):
     import importlib

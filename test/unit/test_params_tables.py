@@ -24,17 +24,17 @@ from followme.ros.params import Param
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 #: the product's nodes: each must declare a table
-PRODUCT_NODES = ("followme.ros.perception_node", "followme.ros.follower_node", "followme.ros.gesture_node",
-                 "followme.ros.gesture_recorder", "followme.ros.setup_check_node",
-                 "followme.ros.status_node", "followme.ros.laser_node")
+PRODUCT_NODES = ("followme.ros.perception.node", "followme.ros.follower.node", "followme.ros.gestures.node",
+                 "followme.ros.gestures.recorder", "followme.ros.setup_check_node",
+                 "followme.ros.status.node", "followme.ros.laser.node")
 #: the simulator's nodes: checked like the product's once they declare a table (being converted)
 SIM_NODES = ("followme.ros.sim.sim_node", "followme.ros.sim.scenario_director", "followme.ros.sim.scenario_monitor")
 #: config/<file> -> the node module whose private namespace the launch files load it into
-CONFIG_FILES = {"perception.yaml": "followme.ros.perception_node", "follower.yaml": "followme.ros.follower_node",
-                "gestures.yaml": "followme.ros.gesture_node", "sim.yaml": "followme.ros.sim.sim_node",
-                "laser.yaml": "followme.ros.laser_node"}
+CONFIG_FILES = {"perception.yaml": "followme.ros.perception.node", "follower.yaml": "followme.ros.follower.node",
+                "gestures.yaml": "followme.ros.gestures.node", "sim.yaml": "followme.ros.sim.sim_node",
+                "laser.yaml": "followme.ros.laser.node"}
 #: live parameters whose reconfigure server starts from the backend's own value, not the .cfg default
-BACKEND_STARTED = {("followme.ros.perception_node", "detection_score")}
+BACKEND_STARTED = {("followme.ros.perception.node", "detection_score")}
 CFG_KINDS = {"double_t": float, "int_t": int, "bool_t": bool, "str_t": str}
 
 
@@ -95,7 +95,7 @@ def test_every_default_passes_its_own_check():
 
 
 def test_t_exp_has_one_default_for_perception_and_follower():
-    for module_name in ("followme.ros.perception_node", "followme.ros.follower_node"):
+    for module_name in ("followme.ros.perception.node", "followme.ros.follower.node"):
         assert declared(module_name)["t_exp"].default == T_EXP_DEFAULT, module_name
 
 
@@ -214,9 +214,12 @@ def run_cfg(path):
             sys.modules[stand_in.__name__] = saved
     (package, node, _name), = generated
     assert package == "followme"
-    return f"followme.ros.{node}", added
+    return CFG_NODE_MODULES.get(node, f"followme.ros.{node}"), added
 
 
+#: the node name a cfg generates for -> the module of that node
+CFG_NODE_MODULES = {"perception_node": "followme.ros.perception.node", "follower_node": "followme.ros.follower.node",
+                    "gesture_node": "followme.ros.gestures.node", "laser_node": "followme.ros.laser.node"}
 CFG_FILES = sorted(os.path.basename(p) for p in glob.glob(os.path.join(REPO, "cfg", "*.cfg")))
 
 

@@ -1,4 +1,4 @@
-"""followme.ros.perception_diagnostics' "target" task on a real TargetState (track identity): the
+"""followme.ros.perception.diagnostics' "target" task on a real TargetState (track identity): the
 identity's state and where a lost target is being re-acquired, as rqt_robot_monitor shows them."""
 import numpy as np
 from diagnostic_updater import DiagnosticStatusWrapper
@@ -6,7 +6,7 @@ from test_identity_state import TARGET_MU, D, Person, run_frame
 
 from followme.core.target.model import TargetModel
 from followme.core.target.state import TargetState
-from followme.ros.perception_diagnostics import diagnose_target
+from followme.ros.perception.diagnostics import diagnose_target
 
 
 def values(stat):

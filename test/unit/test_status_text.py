@@ -1,12 +1,13 @@
-"""status_node's text, track history / prediction and field of view (followme.ros.status_text), and
-perception's person markers (followme.ros.perception_markers): what the rviz displays show."""
+"""status_node's text, track history / prediction and field of view (followme.ros.status.text), and
+perception's person markers (followme.ros.perception.markers): what the rviz displays show."""
 import math
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from followme.ros import perception_markers, status_text
+from followme.ros.perception import markers as perception_markers
+from followme.ros.status import text as status_text
 
 NAN = float("nan")
 

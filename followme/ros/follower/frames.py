@@ -6,14 +6,10 @@ frame's ``target_pose`` (when the status says ``tracking``) and ``persons`` mark
 people), which travel on other connections (:class:`followme.core.follower.frames.FrameInputs`),
 and with ``~gesture_answers`` (the simulator: the gesture node's ``~processed``) for the gesture
 node's answer to the frame, so a gesture is acted on in its own frame's step;
-the node then steps at the frame's stamp and publishes ``~processed`` (std_msgs/Header, the
-frame's stamp, ``~map_frame``) once the step's goals and cancels are sent. The simulator's
-lock-step waits for that answer (README "Lock-step": the clock does not run on while the follower
-is still deciding), so a loaded machine makes the same decisions at the same simulated times as an
-idle one. Its Header.seq counts the move_base goal and cancel messages the node has published so
-far (rospy's count per topic): the simulator takes the answer only once its move_base stand-in has
-them too, since they travel on other connections. On a robot ``~processed`` is extra output nobody
-needs to read.
+the node then steps at the frame's stamp and answers on ``~processed``
+(:mod:`followme.ros.follower.lockstep_answer`). The simulator's lock-step waits for that answer
+(the clock does not run on while the follower is still deciding), so a loaded machine makes the
+same decisions at the same simulated times as an idle one.
 
 The node's timer is the watchdog: it runs the control step itself only while no frame stepped for
 ``~frame_timeout`` (perception silent, camera outage, no target_status at all), so an expiring
@@ -23,10 +19,10 @@ import threading
 import time
 
 import rospy
-from rospy.impl.registration import get_topic_manager
 from std_msgs.msg import Header
 
 from followme.core.follower.frames import FrameInputs
+from followme.ros.follower.lockstep_answer import FrameAnswer
 from followme.ros.params import Param
 
 #: the per-frame step's ~params (follower_node appends them to its table)
@@ -46,8 +42,6 @@ class FrameSync:
 
     def __init__(self, params, map_frame):
         self.map_frame = map_frame
-        action = rospy.resolve_name(params["move_base_action"])
-        self.goal_topics = (action + "/goal", action + "/cancel")
         self.frame_timeout = params["frame_timeout"]
         self.frame_wait = params["frame_wait"]
         self.inputs = FrameInputs()
@@ -57,7 +51,7 @@ class FrameSync:
         self.frames = 0              # frames stepped
         self.incomplete = 0          # of them, stepped without their pose / persons after ~frame_wait
         self.latest_poses = 0        # of them, with the latest robot pose (tf had not the frame's in ~tf_timeout)
-        self.pub = rospy.Publisher("~processed", Header, queue_size=10)
+        self.answer = FrameAnswer(params["move_base_action"], map_frame)
         self.gesture_answers = bool(params["gesture_answers"])
         if self.gesture_answers:
             rospy.Subscriber(params["gesture_answers"], Header, self._on_gestures, queue_size=10)
@@ -98,14 +92,7 @@ class FrameSync:
             self.last_step, self.last_stamp = ros_now, stamp
             self.frames += 1
             self.incomplete += bool(missing)
-        header = Header(frame_id=self.map_frame, seq=self.goal_messages())
-        header.stamp = rospy.Time.from_sec(stamp)
-        self.pub.publish(header)
-
-    def goal_messages(self):
-        """How many goal and cancel messages this node has published to move_base (rospy's publisher count)."""
-        manager = get_topic_manager()
-        return sum(getattr(manager.get_publisher_impl(topic), "seq", 0) for topic in self.goal_topics)
+        self.answer.publish(stamp)
 
     def watchdog_due(self, ros_now):
         """Whether the timer runs the control step: no frame step for ``~frame_timeout``."""

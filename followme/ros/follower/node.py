@@ -1,9 +1,9 @@
 """follower_node: target pose + gestures + robot pose -> state machine -> move_base goals.
 
 Runs :class:`followme.core.follower.fsm.FollowerStateMachine` once per perception frame (each
-``target_status``, with that frame's target_pose and persons: followme.ros.follower_frames; the timer
+``target_status``, with that frame's target_pose and persons: followme.ros.follower.frames; the timer
 is the watchdog while no frame comes) and carries out its actions with a
-:class:`followme.ros.move_base_client.MoveBaseClient`. The robot never drives on stale data:
+:class:`followme.ros.follower.move_base_client.MoveBaseClient`. The robot never drives on stale data:
 perception_node publishes ``target_pose`` only while its filter is valid (``t_exp`` after the last
 re-identification), stamped with the frame it comes from; a pose older than ``~target_timeout``
 (perception stopped, or lost the target) counts as no target.
@@ -33,7 +33,7 @@ Subscribed:
     tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
     ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map), persons (MarkerArray),
         ``~laser_people_topic`` (PoseArray) and target_status (followme/TargetStatus): the moving search's map,
-        people, laser people and sightings (a ``seen`` frame's target_pose; followme.ros.follower_search).
+        people, laser people and sightings (a ``seen`` frame's target_pose; followme.ros.follower.search_inputs).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
     ``~processed`` (std_msgs/Header): the stamp of each frame once its step's goals are sent (the
@@ -76,10 +76,13 @@ from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, interface, navigation
 from followme.core.target.filter import T_EXP_DEFAULT
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, StampGuard, check_stamp
-from followme.ros import follower_config, follower_frames, follower_search
-from followme.ros.bad_input import InputRejections, StepFaults, quote, summarise
+from followme.ros.bad_input import InputRejections, StepFaults, quote
 from followme.ros.conversions import finite_pose, quaternion_yaw
-from followme.ros.move_base_client import MoveBaseClient
+from followme.ros.follower import frames, search_inputs
+from followme.ros.follower.diagnostics import diagnose
+from followme.ros.follower.machine_config import check_relations, machine_config
+from followme.ros.follower.markers import safety_circle
+from followme.ros.follower.move_base_client import MoveBaseClient
 from followme.ros.node_start import clock_catch_up, start_node
 from followme.ros.params import Param, read_params
 from followme.ros.tf_wait import wait_for_transform
@@ -125,7 +128,7 @@ PARAMETERS = (
     Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True, high=600.0),
     Param("diagnostic_period", 1.0, doc="s, /diagnostics period (read by diagnostic_updater itself)",
           positive=True, high=60.0),
-) + follower_search.PARAMETERS + follower_frames.PARAMETERS
+) + search_inputs.PARAMETERS + frames.PARAMETERS
 
 
 class FollowerNode:
@@ -133,7 +136,7 @@ class FollowerNode:
 
     def __init__(self, params):
         self.params = params
-        self.config = follower_config.machine_config(params)
+        self.config = machine_config(params)
         self.machine = fsm.FollowerStateMachine(self.config)
         self.map_frame = params["map_frame"]
         self._lock = threading.Lock()
@@ -165,8 +168,8 @@ class FollowerNode:
         self.client = MoveBaseClient(params["move_base_action"], self.map_frame,
                                      params["retry_backoff_initial"], params["retry_backoff_max"])
         self._publish_state()
-        self.frames = follower_frames.FrameSync(params, self.map_frame)
-        self.search = follower_search.SearchInputs(params, self.map_frame, self.rejections,
+        self.frames = frames.FrameSync(params, self.map_frame)
+        self.search = search_inputs.SearchInputs(params, self.map_frame, self.rejections,
                                                    on_frame=self.on_frame, on_persons=self.frames.persons)
         rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
         rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
@@ -196,7 +199,7 @@ class FollowerNode:
                           params["follow_distance"], d_safe)
             params["follow_distance"] = config.follow_distance = d_safe
         try:
-            new = follower_config.machine_config(params)
+            new = machine_config(params)
         except ValueError as exc:
             rospy.logerr("follower: reconfigure rejected: %s", exc)
             for name in ("v_max", "t_exp", "follow_distance", "goal_min_displacement", "goal_min_period"):
@@ -409,42 +412,16 @@ class FollowerNode:
             return
         inside = observation.alpha and navigation.inside_safety_circle(
             self._robot, observation.target, self.config.d_safe)
-        self.marker_pub.publish(follower_config.safety_circle(self._robot, self.config.d_safe, inside,
-                                                              self.map_frame, rospy.Time.now()))
+        self.marker_pub.publish(safety_circle(self._robot, self.config.d_safe, inside,
+                                              self.map_frame, rospy.Time.now()))
 
     def diagnose(self, stat):
-        """diagnostic_updater task: ERROR after a tick fault, WARN without move_base or tf or after a
-        rejected input, OK otherwise."""
-        problems = []
-        if not self.client.connected:
-            problems.append("move_base not connected")
-        if not self._tf_ok:
-            problems.append(f"no tf {self.map_frame} -> {self.params['base_frame']}")
-        summarise(stat, problems, self.faults, self.rejections, ok_message=self.machine.current)
+        """diagnostic_updater task (:func:`followme.ros.follower.diagnostics.diagnose`)."""
         with self._lock:
             target = self._target
-        stat.add("state", self.machine.current)
-        stat.add("move_base connected", str(self.client.connected))
-        stat.add("last goal", "none" if self.client.last_goal is None else
-                 "({:.2f}, {:.2f}, yaw {:.2f})".format(*self.client.last_goal))
-        stat.add("last result", self.client.last_result)
-        feedback = self.client.last_feedback
-        stat.add("base position (feedback)", "none" if feedback is None else
-                 "({:.2f}, {:.2f})".format(*feedback))
-        stat.add("goal failures", str(self.client.failures))
-        stat.add("tf ok", str(self._tf_ok))
-        stat.add("target age", "none" if target is None else
-                 f"{rospy.get_time() - target[2]:.2f} s")
-        stat.add("d_safe", f"{self.config.d_safe:.2f} m")
-        self.search.report(stat, self.machine)
-        self.frames.report(stat)
-        self.rejections.report(stat)
-        self.faults.report(stat)
-        stat.add("clock jumps back", str(self.clock.jumps))
-        return stat
-
+        return diagnose(stat, self, target, self._tf_ok)
 
 def main():
-    node = start_node("follower", lambda: FollowerNode(follower_config.check_relations(read_params(PARAMETERS))))
+    node = start_node("follower", lambda: FollowerNode(check_relations(read_params(PARAMETERS))))
     rospy.spin()
     node.timer.shutdown()

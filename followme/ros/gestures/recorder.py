@@ -24,7 +24,7 @@ from followme.core.gestures.dataset import append_keypoint_rows
 from followme.core.gestures.landmarks import HandLandmarker
 from followme.core.gestures.recognition import hands_in_box
 from followme.core.gestures.vocabulary import CLASS_LABELS
-from followme.ros.gesture_node import ENCODINGS
+from followme.ros.gestures.node import ENCODINGS
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 

@@ -45,7 +45,7 @@ Published:
     fused_target_pose (geometry_msgs/PoseStamped, ~fixed_frame): the target for the follower.
     laser_people (geometry_msgs/PoseArray, ~fixed_frame): confirmed, non-static laser people.
     laser_persons (visualization_msgs/MarkerArray): candidates, tracks and the fused target
-        (followme.ros.laser_markers).
+        (followme.ros.laser.markers).
     /diagnostics (diagnostic_msgs/DiagnosticArray): "followme: laser" with scans processed and
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
@@ -81,7 +81,7 @@ from followme.msg import TargetStatus
 from followme.package_data import share_path
 from followme.ros.bad_input import InputRejections, summarise
 from followme.ros.conversions import finite_pose, pose_stamped, quaternion_yaw
-from followme.ros.laser_markers import laser_markers, laser_people
+from followme.ros.laser.markers import laser_markers, laser_people
 from followme.ros.node_start import clock_catch_up, configured, start_node
 from followme.ros.params import Param, read_params
 from followme.ros.tf_wait import wait_for_transform

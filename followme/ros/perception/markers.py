@@ -1,6 +1,6 @@
 """rviz markers of the people perception_node sees: a body (CYLINDER, ns "persons") and a label per person.
 
-The contract other nodes rely on (followme.ros.follower_search reads it): one ``Marker.CYLINDER``
+The contract other nodes rely on (followme.ros.follower.search_inputs reads it): one ``Marker.CYLINDER``
 per localised person, ns ``persons``, in the map frame, after a DELETEALL. Labels are
 TEXT_VIEW_FACING markers in ns ``person_labels``, high above the body so that they do not cover
 the target's pose arrow on the floor. Colours and label text are the debug image's

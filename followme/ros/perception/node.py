@@ -40,10 +40,8 @@ Dynamic reconfigure (cfg/Perception.cfg): threshold_k, t_exp, detection_score (t
     minimum score; starts at the backend's own value from ~segmenter_params), and the identity's
     confirm_evidence, ambiguity_radius, max_overlap, reid_period.
 """
-import math
 import os
 import threading
-import time
 
 import diagnostic_updater
 import numpy as np
@@ -54,7 +52,6 @@ from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import PoseStamped
 from message_filters import ApproximateTimeSynchronizer, Subscriber
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
-from std_srvs.srv import Trigger, TriggerResponse
 from visualization_msgs.msg import MarkerArray
 
 from followme.cfg import PerceptionConfig
@@ -63,16 +60,17 @@ from followme.core.perception.pipeline import Frame, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.target.filter import T_EXP_DEFAULT, goal_from_position
-from followme.core.target.model import ProfileError, calibration_request
 from followme.core.target.state import TargetState
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
-from followme.ros import conversions, perception_status, tf_wait
+from followme.ros import conversions, tf_wait
 from followme.ros.node_start import clock_catch_up, configured, start_node
 from followme.ros.params import Param, read_params
-from followme.ros.perception_diagnostics import FrameStats, diagnose_input, diagnose_target
-from followme.ros.perception_markers import person_markers
-from followme.srv import Calibrate, CalibrateResponse, Profile, ProfileResponse
+from followme.ros.perception import identity_params
+from followme.ros.perception.diagnostics import FrameStats, diagnose_input, diagnose_target
+from followme.ros.perception.markers import person_markers
+from followme.ros.perception.services import ProfileServices
+from followme.ros.perception.target_status import target_status
 
 NAN = float("nan")
 INFO_TOPIC = "camera/color/camera_info"
@@ -117,7 +115,7 @@ PARAMETERS = (
     Param("adapt", False, bool, doc="online adaptation of the target model (opt-in)"),
     Param("adapt_params", {}, dict,
           doc="followme.core.target.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}"),
-) + perception_status.IDENTITY_PARAMETERS
+) + identity_params.IDENTITY_PARAMETERS
 
 
 def read_parameters():
@@ -150,13 +148,12 @@ class PerceptionNode:
                                   measurement_noise=p["measurement_noise"], dims=3, adapt=p["adapt"],
                                   adapt_params=p["adapt_params"],
                                   calibration_max_distance=p["calibration_max_distance"],
-                                  identity=p["identity"], **perception_status.track_identity_kwargs(p))
+                                  identity=p["identity"], **identity_params.track_identity_kwargs(p))
         self.bridge = CvBridge()
         self.stats = FrameStats()
         self.frame_ready = threading.Condition()
         self.latest = None                    # the newest synchronised message tuple
         self.camera_info = None
-        self.profile_message = "no profile"
         self.tf_ok = None
         self.last_result = None
 
@@ -169,17 +166,15 @@ class PerceptionNode:
         self.pub_persons = rospy.Publisher("persons", MarkerArray, queue_size=2)
         self.pub_debug = rospy.Publisher("~debug_image", Image, queue_size=1)
 
-        self._load_profile_at_start()
+        self.services = ProfileServices(self.target, p)
+        self.services.load_at_start()
 
         self.updater = diagnostic_updater.Updater()
         self.updater.setHardwareID("followme perception")
         self.updater.add("input", self._diagnose_input)
         self.updater.add("target", self._diagnose_target)
 
-        rospy.Service("calibrate", Calibrate, self._handle_calibrate)
-        rospy.Service("save_profile", Profile, self._handle_save)
-        rospy.Service("load_profile", Profile, self._handle_load)
-        rospy.Service("reset_target", Trigger, self._handle_reset)
+        self.services.advertise()
         self._reconfigured = False
         self.reconfigure = ReconfigureServer(PerceptionConfig, self._reconfigure)
 
@@ -195,7 +190,7 @@ class PerceptionNode:
         self.worker = threading.Thread(target=self._work, name="perception", daemon=True)
         self.worker.start()
         rospy.Timer(rospy.Duration(1.0), lambda _e: self.updater.update(), reset=True)  # survives a clock jump
-        rospy.loginfo("perception_node: %s + %s, %s", p["segmenter"], p["extractor"], self.profile_message)
+        rospy.loginfo("perception_node: %s + %s, %s", p["segmenter"], p["extractor"], self.services.profile_message)
 
     # -- input ------------------------------------------------------------------------------------
     def _on_camera_info(self, msg):
@@ -313,115 +308,8 @@ class PerceptionNode:
 
     def _publish_status(self, stamp, result, model, tracking=False, update=None):
         self.status_stamp = stamp
-        self.pub_status.publish(perception_status.target_status(
+        self.pub_status.publish(target_status(
             stamp, self.params["map_frame"], result, model, tracking, self.target.tracked is not None, update))
-
-    # -- profile and calibration ------------------------------------------------------------------
-    def _load_profile_at_start(self):
-        path = self.params["profile_path"]
-        if not os.path.isfile(path):
-            self.profile_message = f"no profile at {path}: call the calibrate service"
-            rospy.logwarn("perception_node: %s", self.profile_message)
-            return
-        try:
-            self._load(path)
-        except ProfileError as exc:
-            self.profile_message = f"profile not loaded: {exc}"
-            rospy.logerr("perception_node: %s", self.profile_message)
-
-    def _load(self, path):
-        model = self.target.load_profile(path)
-        self.profile_message = (f"profile {path} (lambda {model.threshold:.3f}, "
-                                f"{model.n_calibration + model.n_threshold} samples)")
-        rospy.loginfo("perception_node: loaded %s", self.profile_message)
-
-    def _handle_load(self, req):
-        path = os.path.expanduser(req.path) if req.path else self.params["profile_path"]
-        try:
-            self._load(path)
-        except (ProfileError, OSError) as exc:
-            rospy.logerr("perception_node: load_profile failed, current profile kept: %s", exc)
-            return ProfileResponse(success=False, message=str(exc), path=path)
-        return ProfileResponse(success=True, message=self.profile_message, path=path)
-
-    def _handle_save(self, req):
-        path = os.path.expanduser(req.path) if req.path else self.params["profile_path"]
-        model = self.target.model
-        if model is None:
-            return ProfileResponse(success=False, message="no profile to save: calibrate first", path=path)
-        try:
-            os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-            model.save(path)
-        except (OSError, ValueError) as exc:
-            return ProfileResponse(success=False, message=f"cannot write {path}: {exc}", path=path)
-        return ProfileResponse(success=True, message=f"saved to {path}", path=path)
-
-    def _handle_reset(self, _req):
-        adaptive, cancelled = self.target.reset(), self.target.cancel_calibration()
-        return TriggerResponse(success=True, message="target position forgotten; profile kept"
-                               + ("; adaptation restarted from the calibration" if adaptive else "")
-                               + ("; the running calibration cancelled" if cancelled else ""))
-
-    def _handle_calibrate(self, req):
-        """Bounded by ~calibration_timeout (a longer request is refused); reset_target cancels it."""
-        try:
-            samples, duration = calibration_request(int(req.samples), float(req.duration),
-                                                    self.params["calibration_samples"],
-                                                    self.params["calibration_timeout"])
-        except ValueError as exc:
-            return CalibrateResponse(success=False, message=f"calibrate refused: {exc}", threshold=NAN)
-        if not self.target.start_calibration(samples):
-            return CalibrateResponse(success=False, threshold=NAN,
-                                     message="a calibration is already running (reset_target cancels it)")
-        rospy.loginfo("perception_node: calibrating (%s): the person must be alone in view",
-                      f"{samples} frames" if samples else f"{duration:.1f} s")
-        start = time.monotonic()
-        limit = duration if duration else self.params["calibration_timeout"]
-        next_report = 0.1
-        while not rospy.is_shutdown() and time.monotonic() - start < limit:
-            progress = self.target.calibration_progress()
-            if progress is None:      # cancelled by reset_target
-                break
-            done = progress.used / float(samples) if samples else (time.monotonic() - start) / limit
-            if done >= next_report:
-                rospy.loginfo("perception_node: calibration %3d%%: %s", int(min(done, 1.0) * 100), progress.summary)
-                next_report = math.floor(done * 10 + 1) / 10.0
-            if progress.done:
-                break
-            time.sleep(0.05)
-        try:
-            outcome = self.target.finish_calibration()
-        except RuntimeError:          # cancelled by reset_target
-            rospy.logwarn("perception_node: calibration cancelled by reset_target; profile unchanged")
-            return CalibrateResponse(success=False, message="calibration cancelled by reset_target; profile unchanged",
-                                     threshold=NAN)
-        if not outcome.success:
-            rospy.logerr("perception_node: calibration failed: %s", outcome.error)
-            return CalibrateResponse(success=False, message=outcome.error, threshold=NAN,
-                                     samples=outcome.used, skipped=outcome.skipped)
-        model = outcome.model
-        message = f"calibrated on {outcome.summary}; lambda {model.threshold:.3f}"
-        message += self._save_calibration(outcome)
-        self.profile_message = f"calibrated profile (lambda {model.threshold:.3f}, {outcome.used} samples)"
-        rospy.loginfo("perception_node: %s", message)
-        return CalibrateResponse(success=True, message=message, threshold=model.threshold,
-                                 samples=outcome.used, skipped=outcome.skipped)
-
-    def _save_calibration(self, outcome):
-        """Write the new profile (and its plot) to ~profile_path; the message's tail saying where."""
-        path = self.params["profile_path"]
-        try:
-            os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-            outcome.model.save(path)
-            message = f"; saved to {path}"
-            if self.params["calibration_plot"]:
-                from followme.core.target.calibration_plot import write_calibration_plot
-                plot = os.path.splitext(path)[0] + "_calibration.png"
-                write_calibration_plot(outcome.model, outcome.features, plot, split=outcome.split)
-                message += f" (plot {plot})"
-        except (OSError, ValueError) as exc:
-            return f"; NOT saved: {exc}"
-        return message
 
     # -- live parameters and diagnostics ----------------------------------------------------------
     def _reconfigure(self, config, _level):
@@ -429,7 +317,7 @@ class PerceptionNode:
         ~segmenter_params, instead of imposing the .cfg default) and the live identity parameters."""
         self.target.set_threshold_k(config.threshold_k)
         self.target.set_t_exp(config.t_exp)
-        perception_status.apply_live_identity(self.target.tracked, config)
+        identity_params.apply_live_identity(self.target.tracked, config)
         current = self.segmenter.score_threshold_value
         if not self._reconfigured and current is not None:
             config.detection_score = current
@@ -442,7 +330,7 @@ class PerceptionNode:
         return diagnose_input(stat, self.stats, rospy.resolve_name(INFO_TOPIC), self.camera_info is not None)
 
     def _diagnose_target(self, stat):
-        return diagnose_target(stat, self.target, self.profile_message, self.tf_ok, self.params["map_frame"])
+        return diagnose_target(stat, self.target, self.services.profile_message, self.tf_ok, self.params["map_frame"])
 
 
 def main():

@@ -18,7 +18,7 @@ Published:
     sim/metrics (std_msgs/String JSON, latched): {"metrics": {...}, "output_dir": ...} at the end.
 Parameters: :data:`PARAMETERS` below; ``~follower/v_max``, ``~follower/t_exp`` and
     ``~follower/safety_factor`` are read with the follower's own table
-    (:data:`followme.ros.follower_node.PARAMETERS`), so d_safe is the follower's.
+    (:data:`followme.ros.follower.node.PARAMETERS`), so d_safe is the follower's.
 
 The metrics also get, from the last ground-truth sample, ``lockstep`` (the simulator's handshake
 counts: a consumer's ``timeouts`` or ``lost`` > 0 means the run was not fully in lock-step) and
@@ -35,7 +35,7 @@ from std_msgs.msg import String
 
 from followme.core.follower import navigation
 from followme.msg import TargetStatus
-from followme.ros import follower_node
+from followme.ros.follower import node as follower_node
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 from followme.sim.appearance import first_change

@@ -46,7 +46,7 @@ from followme.msg import TargetStatus
 from followme.ros import conversions
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
-from followme.ros.status_text import CalibrationWatch, TrackHistory, compose, fov_on_floor, problems_from_diagnostics
+from followme.ros.status.text import CalibrationWatch, TrackHistory, compose, fov_on_floor, problems_from_diagnostics
 
 PARAMETERS = (
     Param("map_frame", "map", str, "fixed frame of target_pose and the target track"),

@@ -1,0 +1,1 @@
+"""laser_node and its rviz markers / people poses."""

@@ -1,0 +1,1 @@
+"""perception_node and its helpers: identity parameters, TargetStatus, diagnostics, rviz markers."""

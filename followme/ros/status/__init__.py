@@ -1,0 +1,1 @@
+"""status_node and its ROS-free text helpers."""
