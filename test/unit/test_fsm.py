@@ -203,9 +203,9 @@ def test_every_declared_outcome_has_a_transition():
 
 def test_container_rejects_a_dangling_outcome():
     with pytest.raises(ValueError, match="outcome 'follow' of state 'Steady'"):
-        StateMachine({"Steady": fsm.Steady()}, {}, "Steady", interface.UserData(CONFIG))
+        StateMachine({"Steady": fsm.Stopped()}, {}, "Steady", interface.UserData(CONFIG))
     with pytest.raises(ValueError, match="initial"):
-        StateMachine({"Steady": fsm.Steady()}, {}, "Nowhere", interface.UserData(CONFIG))
+        StateMachine({"Steady": fsm.Stopped()}, {}, "Nowhere", interface.UserData(CONFIG))
 
 
 def test_bad_config_and_observation_are_rejected_by_name():

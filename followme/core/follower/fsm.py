@@ -3,9 +3,9 @@
 ROS-free and pure: :meth:`StateMachine.step` takes an :class:`Observation` and the time ``now``
 (seconds, injected) and returns the actions to carry out (:class:`SendGoal`, :class:`CancelGoal`,
 :class:`Rotate`, :class:`Stop`); the ROS node executes them. SMACH-style
-(:mod:`followme.core.follower.machine`): each state is a small class with declared outcomes, and a
-container maps (state, outcome) to the next state; Search is itself a container of sub-steps
-(:mod:`followme.core.follower.search_states`).
+(:mod:`followme.core.follower.machine`): each state is a small class with declared outcomes (Steady
+and Wait are two :class:`Stopped`), and a container maps (state, outcome) to the next state; Search
+is itself a container of sub-steps (:mod:`followme.core.follower.search_states`).
 
 Events (paper):
     alpha   the target is re-identified: a valid, non-expired filtered position.
@@ -109,8 +109,9 @@ from followme.core.follower.search_states import Search
 LOG = logging.getLogger(__name__)
 
 
-class Steady(State):
-    """Stopped, waiting for a ``follow`` gesture."""
+class Stopped(State):
+    """Stopped until a ``follow`` gesture: the machine's Steady (at the start and after a search
+    given up) and its Wait (after a ``wait`` gesture) are two instances under their two names."""
 
     outcomes = ("follow",)
 
@@ -173,17 +174,6 @@ class Follow(State):
         return [SendGoal(*goal)]
 
 
-class Wait(State):
-    """Stopped by a ``wait`` gesture until a ``follow`` gesture."""
-
-    outcomes = ("follow",)
-
-    def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
-        if observation.gesture == FOLLOW:
-            return Outcome("follow", "follow gesture"), []
-        return None, []
-
-
 TRANSITIONS: Dict[Tuple[str, str], str] = {
     ("Steady", "follow"): "Follow",
     ("Follow", "wait"): "Wait",
@@ -208,8 +198,8 @@ class FollowerStateMachine(StateMachine):
         if not isinstance(config, FollowerConfig):
             raise ValueError(f"config must be a FollowerConfig, got {config!r}")
         predictor = TargetPredictor(keep=config.prediction_keep, horizon=config.prediction_horizon)
-        super().__init__({"Steady": Steady(), "Follow": Follow(), "Search": Search(),
-                          "Wait": Wait()},
+        super().__init__({"Steady": Stopped(), "Follow": Follow(), "Search": Search(),
+                          "Wait": Stopped()},
                          TRANSITIONS, "Steady", UserData(config, predictor=predictor))
 
     def set_map(self, grid: Optional[OccupancyGrid]) -> None:
