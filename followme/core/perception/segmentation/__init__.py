@@ -10,6 +10,9 @@ sorted by descending score) and is built by name with :func:`make_segmenter`:
     still fits the 64x128 detection window); the raw window hits go through NMS. MediaPipe selfie
     segmentation (legacy ``mediapipe.solutions`` API, model shipped in the mediapipe 0.10.21 wheel)
     then runs inside each padded box and its probability map, thresholded, is the mask.
+``yolox`` (CPU, offline; the model ships in data/models)
+    YOLOX-nano person boxes (COCO, Apache-2.0, run by onnxruntime; sha256 checked at load) and
+    MediaPipe selfie segmentation in each box, as ``hog_selfie`` (shared: ``selfie_masks.py``).
 ``yolo_onnx`` (the real-time backend on a robot, onnxruntime on CUDA when present, else CPU)
     A YOLOv8 / YOLO11 instance-segmentation model exported to ONNX by the user (weights are never
     downloaded at run time)::
@@ -29,10 +32,12 @@ from followme.core.perception.segmentation.base import Segmenter
 from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
 from followme.core.perception.segmentation.hog_selfie import HogSelfieSegmenter
 from followme.core.perception.segmentation.yolo_onnx import YoloOnnxSegmenter
+from followme.core.perception.segmentation.yolox import YoloxSegmenter
 
 BACKENDS: Dict[str, Callable[..., Segmenter]] = {
     HogSelfieSegmenter.name: HogSelfieSegmenter,
     YoloOnnxSegmenter.name: YoloOnnxSegmenter,
+    YoloxSegmenter.name: YoloxSegmenter,
     GroundTruthSegmenter.name: GroundTruthSegmenter,
 }
 

@@ -14,6 +14,7 @@ from followme.core.perception.segmentation.base import (
     check_rgb,
     clip_box,
 )
+from followme.core.perception.segmentation.selfie_masks import SelfieMasks
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +65,6 @@ class HogSelfieSegmenter(Segmenter):
                  min_mask_fraction: float = 0.1, model_selection: int = 0):
         if win_stride not in (1, 2, 4, 8) or isinstance(win_stride, bool):
             raise ValueError(f"win_stride must be 1, 2, 4 or 8, got {win_stride!r}")
-        model_selection = check_int("model_selection", model_selection, 0, 1)
         self.working_width = check_int("working_width", working_width, low=64)
         self.border = check_number("border", border, 0.0, 1.0)
         self.win_stride = int(win_stride)
@@ -78,14 +78,11 @@ class HogSelfieSegmenter(Segmenter):
         self.min_mask_fraction = check_number("min_mask_fraction", min_mask_fraction, 0.0, 1.0)
         self._hog = cv2.HOGDescriptor()
         self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
-        from mediapipe.python.solutions import selfie_segmentation
-        self._selfie = selfie_segmentation.SelfieSegmentation(model_selection=model_selection)
+        self._masks = SelfieMasks(model_selection)
 
     def close(self) -> None:
         """Close the MediaPipe graph."""
-        if self._selfie is not None:
-            self._selfie.close()
-            self._selfie = None
+        self._masks.close()
 
     def working_size(self, width: int, height: int) -> Tuple[Tuple[int, int], int, int]:
         """What HOG gets for a ``width`` x ``height`` image: ((w, h) after scaling to ``working_width``,
@@ -155,28 +152,9 @@ class HogSelfieSegmenter(Segmenter):
                 kept.append((box, score))
         return sorted(kept, key=lambda item: -item[1])
 
-    def _mask(self, rgb: np.ndarray, box: Tuple[float, float, float, float]) -> np.ndarray:
-        height, width = rgb.shape[:2]
-        pad_w = (box[2] - box[0]) * self.box_padding
-        pad_h = (box[3] - box[1]) * self.box_padding
-        x0, y0 = int(max(0, math.floor(box[0] - pad_w))), int(max(0, math.floor(box[1] - pad_h)))
-        x1, y1 = int(min(width, math.ceil(box[2] + pad_w))), int(min(height, math.ceil(box[3] + pad_h)))
-        prob = self._selfie.process(np.ascontiguousarray(rgb[y0:y1, x0:x1])).segmentation_mask
-        mask = np.zeros((height, width), dtype=bool)
-        mask[y0:y1, x0:x1] = prob > self.mask_threshold
-        return mask
-
     def segment(self, rgb: np.ndarray) -> List[PersonInstance]:
-        """HOG boxes, then a selfie-segmentation mask inside each padded box."""
-        if self._selfie is None:
+        """HOG boxes, then a selfie-segmentation mask inside each padded box (selfie_masks)."""
+        if self._masks.closed:
             raise RuntimeError("HogSelfieSegmenter is closed")
-        persons = []
-        for box, score in self.detect(rgb):
-            mask = self._mask(rgb, box)
-            area = (box[2] - box[0]) * (box[3] - box[1])
-            if mask.sum() < self.min_mask_fraction * area:
-                log.debug("dropped HOG box %s (score %.2f): mask covers too little", box, score)
-                continue
-            persons.append(PersonInstance(mask=mask, box=box, score=score))
-        log.debug("hog_selfie: %d persons", len(persons))
-        return persons
+        return self._masks.persons(rgb, self.detect(rgb), self.box_padding, self.mask_threshold,
+                                   self.min_mask_fraction, self.name)
