@@ -13,21 +13,23 @@ Births: only a candidate of at least ``birth_confidence`` (its mean leg probabil
 track; weaker candidates (down to the detector's ``leg_threshold``) only continue tracks, so a
 person whose legs score lower for a few scans (far, one leg hidden) stays tracked while clutter
 that scores low is never born. A track is *confirmed* after ``min_hits`` matched scans (norfair's
-initialization_delay); deaths: a track not matched for more than ``max_age`` s is removed. (The camera tracker of
-:mod:`followme.core.tracking` tracks boxes and positions together; a laser track has only a
-position: the same norfair recipe and the same timed filter,
+initialization_delay); deaths: a track not matched for more than ``max_age`` s is removed. (The
+camera tracker of :mod:`followme.core.tracking` tracks boxes and positions together; a laser
+track has only a position: the same norfair wrapper,
+:class:`~followme.core.tracking.norfair_tracker.NorfairTracker`, and the same timed filter,
 :mod:`followme.core.tracking.timed_filter`, with one point.)
 """
 import math
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
-from norfair import Detection, Tracker
+from norfair import Detection
 
 from followme.core.checks import check_int, check_number, check_positive
 from followme.core.laser.detector import LegDetector, PersonCandidate, ScanDetections
 from followme.core.laser.scan import Scan
+from followme.core.tracking.norfair_tracker import NorfairTracker, TrackMeta
 from followme.core.tracking.timed_filter import FrameClock, TimedFilterFactory
 
 Transform2D = Tuple[float, float, float]
@@ -88,45 +90,27 @@ def to_frame(positions: np.ndarray, transform: Optional[Transform2D]) -> np.ndar
     return positions @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
-@dataclass
-class _Meta:
-    first_seen: float
-    last_seen: float
-    hits: int = 1
-
-
-class LaserPeopleTracker:
+class LaserPeopleTracker(NorfairTracker):
     """Person tracks from laser person candidates (see the module doc). Call :meth:`update` once
     per scan in time order (an empty list when nobody was seen); it returns the live tracks."""
 
-    def __init__(self, params: Optional[LaserTrackerParams] = None, **overrides):
-        if params is None:
-            params = LaserTrackerParams(**overrides)
-        elif overrides:
-            params = LaserTrackerParams(**{**params.__dict__, **overrides})
-        self.params = params
-        self.reset()
+    params_type = LaserTrackerParams
+    unit = "scan"
 
-    def reset(self) -> None:
-        """Forget every track (e.g. after a jump back in time)."""
-        self._clock = FrameClock()
-        self._norfair = Tracker(distance_function="euclidean", distance_threshold=self.params.gate,
-                                hit_counter_max=1_000_000, initialization_delay=self.params.min_hits - 1,
-                                filter_factory=TimedFilterFactory(
-                                    self._clock, r=[self.params.position_noise] * 2, q=[self.params.process_noise] * 2,
-                                    v_std=[self.params.initial_velocity_std] * 2), past_detections_length=0)
-        self._meta: Dict[int, _Meta] = {}
-        self._stamp: Optional[float] = None
-        self.tracks: List[LaserTrack] = []
+    @property
+    def _distance_threshold(self) -> float:
+        return self.params.gate
+
+    def _filter_factory(self, clock: FrameClock) -> TimedFilterFactory:
+        p = self.params
+        return TimedFilterFactory(clock, r=[p.position_noise] * 2, q=[p.process_noise] * 2,
+                                  v_std=[p.initial_velocity_std] * 2)
 
     def update(self, positions: Sequence[Sequence[float]], stamp: float,
                confidences: Optional[Sequence[float]] = None) -> List[LaserTrack]:
         """Associate this scan's candidate ``positions`` (n, 2, tracking frame) at ``stamp`` s;
         ``confidences`` (n,): a candidate below ``birth_confidence`` continues a track, never starts one."""
-        stamp = check_number("stamp", stamp)
-        if self._stamp is not None and stamp < self._stamp:
-            raise ValueError(f"stamp {stamp!r} is before the previous scan's {self._stamp!r}: "
-                             "scans must come in time order (reset() after a jump back)")
+        stamp = self._check_stamp(stamp)
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         if not np.all(np.isfinite(positions)):
             raise ValueError("positions must be finite")
@@ -135,36 +119,15 @@ class LaserPeopleTracker:
         confidences = np.asarray(confidences, dtype=np.float64).reshape(-1)
         if confidences.size != len(positions):
             raise ValueError(f"{confidences.size} confidences for {len(positions)} positions")
-        detections = [Detection(p.reshape(1, 2), data=i) for i, p in enumerate(positions)]
-        self._clock.dt = 0.0 if self._stamp is None else stamp - self._stamp
-        self._stamp = stamp
-        self._norfair.tracked_objects = [o for o in self._norfair.tracked_objects
-                                         if stamp - self._meta[o.initializing_id].last_seen <= self.params.max_age]
-        self._meta = {o.initializing_id: self._meta[o.initializing_id] for o in self._norfair.tracked_objects}
-        self._norfair.update(detections or None)
-        matched = {id(d): d.data for d in detections}
         weak = confidences < self.params.birth_confidence
-        if weak.any():          # no track is born of a weak candidate
-            self._norfair.tracked_objects = [
-                o for o in self._norfair.tracked_objects
-                if o.initializing_id in self._meta or not weak[matched[id(o.last_detection)]]]
-        tracks = []
-        for obj in self._norfair.tracked_objects:
-            if obj.hit_counter < 0:
-                continue
-            index = matched.get(id(obj.last_detection)) if obj.last_detection is not None else None
-            meta = self._meta.get(obj.initializing_id)
-            if meta is None:
-                meta = self._meta[obj.initializing_id] = _Meta(first_seen=stamp, last_seen=stamp)
-            elif index is not None:
-                meta.last_seen = stamp
-                meta.hits += 1
-            estimate, velocity = obj.estimate[0], obj.estimate_velocity[0]
-            tracks.append(LaserTrack(int(obj.initializing_id), (float(estimate[0]), float(estimate[1])),
-                                     (float(velocity[0]), float(velocity[1])), index, not obj.is_initializing,
-                                     meta.hits, meta.first_seen, meta.last_seen))
-        self.tracks = sorted(tracks, key=lambda t: t.track_id)
-        return self.tracks
+        return self._track_frame([Detection(p.reshape(1, 2)) for p in positions], stamp,
+                                 born=(lambda i: not weak[i]) if weak.any() else None)
+
+    def _make_track(self, obj, index: Optional[int], meta: TrackMeta) -> LaserTrack:
+        estimate, velocity = obj.estimate[0], obj.estimate_velocity[0]
+        return LaserTrack(int(obj.initializing_id), (float(estimate[0]), float(estimate[1])),
+                          (float(velocity[0]), float(velocity[1])), index, not obj.is_initializing,
+                          meta.hits, meta.first_seen, meta.last_seen)
 
 
 class LaserPeople:

@@ -3,6 +3,8 @@
 * :mod:`~followme.core.tracking.boxes`: image-box overlap measures (IoU, coverage).
 * :mod:`~followme.core.tracking.timed_filter`: the constant-velocity track filter with real time
   steps that every norfair tracker here (camera and laser) uses.
+* :mod:`~followme.core.tracking.norfair_tracker`: :class:`NorfairTracker`, the norfair wrapper
+  of both trackers (overrides, reset, time order, timed deaths, hit counting).
 * :mod:`~followme.core.tracking.tracker`: :class:`PeopleTracker`, tracks with ids across frames
   built on norfair (association by predicted map position when depth gives one, image-box IoU
   when not; a constant-velocity filter per track; births confirmed after a few hits; deaths after

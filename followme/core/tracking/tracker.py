@@ -22,18 +22,21 @@ a tentative track missed twice in a row dies. Deaths: a track not matched for mo
 measured within the last ``position_max_age`` seconds.
 
 Ids are norfair's ``initializing_id``: unique per tracker, given at birth and kept when the track
-is confirmed (so ids are not consecutive: tentative tracks that died used some).
+is confirmed (so ids are not consecutive: tentative tracks that died used some). The norfair
+wrapper (overrides, reset, time order, timed deaths, hit counting) is the laser tracker's too:
+:class:`~followme.core.tracking.norfair_tracker.NorfairTracker`.
 """
 import logging
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
-from norfair import Detection, Tracker
+from norfair import Detection
 from norfair.distances import Distance
 
 from followme.core.checks import check_int, check_number, check_positive
 from followme.core.tracking.boxes import as_boxes, iou_matrix
+from followme.core.tracking.norfair_tracker import NorfairTracker, TrackMeta
 from followme.core.tracking.timed_filter import FrameClock, TimedFilterFactory
 
 log = logging.getLogger(__name__)
@@ -154,40 +157,27 @@ class _AssociationDistance(Distance):
 
 
 @dataclass
-class _Meta:
-    first_seen: float
-    last_seen: float
-    last_position: Optional[float] = None
-    hits: int = 1
+class _Meta(TrackMeta):
+    last_position: Optional[float] = None       # stamp of the last match with a position
 
 
-class PeopleTracker:
+class PeopleTracker(NorfairTracker):
     """Tracks people across frames (norfair + a per-track constant-velocity filter).
 
     Call :meth:`update` once per frame, in time order, with every detection of the frame (an
     empty list for a frame with nobody); it returns the live tracks, tentative ones included.
     """
 
-    def __init__(self, params: Optional[TrackerParams] = None, **overrides):
-        if params is None:
-            params = TrackerParams(**overrides)
-        elif overrides:
-            params = TrackerParams(**{**params.__dict__, **overrides})
-        self.params = params
-        self.reset()
+    params_type = TrackerParams
 
-    def reset(self) -> None:
-        """Forget every track (e.g. after a jump back in time)."""
-        self._clock = FrameClock()
-        self._norfair = Tracker(distance_function="euclidean", distance_threshold=1.0,
-                                hit_counter_max=1_000_000, initialization_delay=self.params.min_hits - 1,
-                                filter_factory=_filter_factory(self._clock, self.params),
-                                past_detections_length=0)
-        # norfair takes a name or a scalar callable; its Distance interface is the vectorised way in
-        self._norfair.distance_function = _AssociationDistance(self)
-        self._meta: Dict[int, _Meta] = {}
-        self._stamp: Optional[float] = None
-        self.tracks: List[Track] = []
+    def _filter_factory(self, clock: FrameClock) -> TimedFilterFactory:
+        return _filter_factory(clock, self.params)
+
+    def _distance(self) -> Distance:
+        return _AssociationDistance(self)
+
+    def _new_meta(self, stamp: float) -> _Meta:
+        return _Meta(first_seen=stamp, last_seen=stamp)
 
     def _position_live(self, obj) -> bool:
         meta = self._meta.get(obj.initializing_id)
@@ -196,35 +186,8 @@ class PeopleTracker:
 
     def update(self, detections: Sequence[PersonDetection], stamp: float) -> List[Track]:
         """Associate this frame's ``detections`` (at ``stamp`` s) with the tracks; the live tracks."""
-        stamp = check_number("stamp", stamp)
-        if self._stamp is not None and stamp < self._stamp:
-            raise ValueError(f"stamp {stamp!r} is before the previous frame's {self._stamp!r}: "
-                             "frames must come in time order (reset() after a jump back)")
-        norfair_detections = [self._to_norfair(i, d) for i, d in enumerate(detections)]
-        self._clock.dt = 0.0 if self._stamp is None else stamp - self._stamp
-        self._stamp = stamp
-        # deaths by time, before association, so that an expired track cannot take a detection
-        self._norfair.tracked_objects = [o for o in self._norfair.tracked_objects
-                                         if stamp - self._meta[o.initializing_id].last_seen <= self.params.max_age]
-        self._meta = {o.initializing_id: self._meta[o.initializing_id] for o in self._norfair.tracked_objects}
-        self._norfair.update(norfair_detections or None)
-        matched = {id(d): i for i, d in enumerate(norfair_detections)}
-        tracks = []
-        for obj in self._norfair.tracked_objects:
-            if obj.hit_counter < 0:
-                continue
-            index = matched.get(id(obj.last_detection)) if obj.last_detection is not None else None
-            meta = self._meta.get(obj.initializing_id)
-            if meta is None:           # born this frame
-                meta = self._meta[obj.initializing_id] = _Meta(first_seen=stamp, last_seen=stamp, hits=1)
-            elif index is not None:
-                meta.last_seen = stamp
-                meta.hits += 1
-            if index is not None and detections[index].position is not None:
-                meta.last_position = stamp
-            tracks.append(self._track(obj, index, meta))
-        self.tracks = sorted(tracks, key=lambda t: t.track_id)
-        return self.tracks
+        stamp = self._check_stamp(stamp)
+        return self._track_frame([self._to_norfair(i, d) for i, d in enumerate(detections)], stamp)
 
     def _to_norfair(self, index: int, detection: PersonDetection) -> Detection:
         if not isinstance(detection, PersonDetection):
@@ -243,7 +206,9 @@ class PeopleTracker:
         scores = np.array([1.0, 1.0, 1.0 if position is not None else 0.0])
         return Detection(points, scores=scores, data={"index": index, "position": position})
 
-    def _track(self, obj, index: Optional[int], meta: _Meta) -> Track:
+    def _make_track(self, obj, index: Optional[int], meta: _Meta) -> Track:
+        if index is not None and obj.last_detection.data["position"] is not None:
+            meta.last_position = self._stamp
         estimate = obj.estimate
         velocity = obj.estimate_velocity
         if index is not None:
@@ -256,8 +221,4 @@ class PeopleTracker:
                      velocity=velocity[_BOX_POINTS].copy() if live else None,
                      detection=index, confirmed=not obj.is_initializing, first_seen=meta.first_seen,
                      last_seen=meta.last_seen, hits=meta.hits)
-
-    def track(self, track_id: int) -> Optional[Track]:
-        """The live track ``track_id`` after the last update, or None."""
-        return next((t for t in self.tracks if t.track_id == track_id), None)
 
