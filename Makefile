@@ -41,7 +41,7 @@ STAMP_WS    := $(WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
                $(wildcard test/rostest/*.test) scripts test/rostest $(REPO)
 
-.PHONY: help setup ros venv workspace lint test unit-test rostest install-check demo repeatability clean
+.PHONY: help setup ros venv workspace lint test unit-test rostest install-check demo repeatability data clean
 
 help:
 	@echo "make demo   run the main job (sets everything up first)"
@@ -50,6 +50,8 @@ help:
 	@echo "make install-check  catkin_make install of a copy, source deleted, nodes run from install/"
 	@echo "make lint   ruff (pinned in requirements.txt, config in ruff.toml); make test runs it first"
 	@echo "make setup  install ROS (Debian 12) / use /opt/ros/noetic, the venv and the catkin workspace"
+	@echo "make data   fetch the external data sets of the offline tools (FOLLOWME_MIRROR=DIR: from a local"
+	@echo "            mirror; FOLLOWME_DATA=DIR: where they go, default ~/.cache/followme/data)"
 	@echo "make clean  remove .venv and .ws"
 
 setup: ros venv workspace
@@ -148,6 +150,10 @@ demo: setup
 # Two lock-step runs of one scenario agree (followme.sim.repeatability: same states, distances within 0.1 m).
 repeatability: setup
 	@$(WS_ENV) && cd $(REPO) && python scripts/run_demo --scenarios follow_l --repeat 2 --output $(REPO)/demo_output/repeatability
+
+# The external data sets (data/external_data.json), checked by content checksum; DATA_SETS="a b" picks.
+data: venv
+	@cd $(REPO) && $(VENV)/bin/python -m followme.tools.fetch_data $(DATA_SETS)
 
 clean:
 	rm -rf $(VENV) $(WS)
