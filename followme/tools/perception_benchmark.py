@@ -2,7 +2,9 @@
 number of people in the frame: the ``scripts/benchmark_perception`` tool.
 
 Frames with N = 1, 2, 5, 10 people are cut from the real crowded MOT17 frames (``--data``, a
-MOT17-style folder: ``<seq>/img1/*.jpg`` and ``<seq>/gt/gt.txt``): in each image, the 4:3
+MOT17-style folder: ``<seq>/img1/*.jpg`` and ``<seq>/gt/gt.txt``; default: the ``mot17-mini`` set
+when ``make data`` fetched it, else ``sim``: the simulator's rendered crowds of
+:mod:`followme.tools.sim_scenes`, which need nothing beside the package): in each image, the 4:3
 window (at least 480 px tall, so never upscaled) that holds exactly N visible pedestrians (ground
 truth), cuts as few others as possible and shows its smallest person the largest is resized to
 640x480, like a RealSense colour frame, with a synthetic depth plane at 3 m; the frames with the
@@ -38,11 +40,14 @@ from followme.core.perception.segmentation import BACKENDS as SEGMENTERS
 from followme.core.perception.segmentation import make_segmenter
 from followme.core.perception.segmentation.base import PersonInstance, Segmenter
 from followme.package_data import share_path
+from followme.sim.render import d415
+from followme.tools.external_data import fetched
+from followme.tools.sim_scenes import crowd_frames
 
 log = logging.getLogger(__name__)
 
 REPO = os.path.dirname(os.path.realpath(share_path("package.xml")))  # the checkout, through a devel space's links
-DEFAULT_DATA = os.path.normpath(os.path.join(REPO, "..", "shared", "data", "mot17-mini"))
+SIM_DATA = "sim"     # --data sim: the simulator's crowds
 DEFAULT_BAGS = os.path.join(REPO, "test", "data", "rgbd")
 SIZE = (640, 480)
 # a RealSense D435 colour camera at 640x480, roughly
@@ -186,6 +191,20 @@ def mot_scenes(data_dir: str, count: int, limit: int) -> List[Scene]:
     return scenes
 
 
+def sim_scenes(_data: str, count: int, limit: int) -> List[Scene]:
+    """``limit`` simulator-rendered scenes of ``count`` people (:mod:`followme.tools.sim_scenes`)."""
+    camera = d415(*SIZE)
+    scenes = []
+    for name, rgb, depth, masks in crowd_frames(count, limit):
+        truth = []
+        for mask in masks:
+            ys, xs = np.nonzero(mask)
+            truth.append(PersonInstance(mask, (float(xs.min()), float(ys.min()), float(xs.max() + 1),
+                                               float(ys.max() + 1)), 0.0))
+        scenes.append(Scene(name, Frame(rgb, depth, camera, 0.0), truth))
+    return scenes
+
+
 def _near_blob(depth: np.ndarray, x0: int = 200, x1: int = 440, near: float = 1.2, far: float = 2.5):
     """The largest connected near-depth blob in a central band: the person of the bag frames."""
     band = np.zeros(depth.shape, np.uint8)
@@ -314,7 +333,9 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="benchmark_perception",
         description="Median ms per perception stage and end-to-end Hz for frames with 1, 2, 5, 10 people.")
-    parser.add_argument("--data", default=DEFAULT_DATA, help="MOT17-style folder (default %(default)s)")
+    parser.add_argument("--data", default=None,
+                        help="MOT17-style folder, or 'sim' for the simulator's crowds (default: the "
+                             "mot17-mini set of `make data` where fetched, else sim)")
     parser.add_argument("--counts", type=int, nargs="+", default=[1, 2, 5, 10], help="people per frame")
     parser.add_argument("--scenes", type=int, default=4, help="MOT17 frames per count (default 4)")
     parser.add_argument("--repeats", type=int, default=5, help="passes over the frames (default 5)")
@@ -359,10 +380,13 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
 
     torch.set_num_threads(args.threads)
     cv2.setNumThreads(args.threads)
-    if not os.path.isdir(args.data):
-        print(f"benchmark_perception: --data {args.data} is not a folder (MOT17-style, "
-              "e.g. ../shared/data/mot17-mini)", file=sys.stderr)
+    if args.data is None:
+        args.data = fetched("mot17-mini") or SIM_DATA
+    if args.data != SIM_DATA and not os.path.isdir(args.data):
+        print(f"benchmark_perception: --data {args.data} is not a folder (MOT17-style, e.g. the "
+              "mot17-mini set of `make data`; or --data sim)", file=sys.stderr)
         return 2
+    scenes_of = sim_scenes if args.data == SIM_DATA else mot_scenes
     if segmenter is None:
         params = {"model_path": args.segmenter_model} if args.segmenter_model else {}
         if args.segmenter == "yolo_onnx":
@@ -376,7 +400,7 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
     bags = [] if args.no_bags or bag_reader is None else bag_scenes(read_bags(bag_reader, args.bags))
     scenes_by_count = {}
     for count in args.counts:
-        scenes = mot_scenes(args.data, count, args.scenes) + (bags if count == 1 else [])
+        scenes = scenes_of(args.data, count, args.scenes) + (bags if count == 1 else [])
         if not scenes:
             log.warning("no frame in %s holds %d people: count left out", args.data, count)
             continue
@@ -384,7 +408,7 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
     if not scenes_by_count:
         print(f"benchmark_perception: no usable frames in {args.data}", file=sys.stderr)
         return 2
-    one_person = bags or scenes_by_count.get(1) or mot_scenes(args.data, 1, args.scenes)
+    one_person = bags or scenes_by_count.get(1) or scenes_of(args.data, 1, args.scenes)
     target_model = calibrate_target(extractor, one_person)
     state_factory = None
     if args.identity == "track":
@@ -399,11 +423,13 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
         rows = benchmark(pipeline, scenes_by_count, args.repeats, state_factory)
     for row in rows:
         row["threads"], row["identity"] = args.threads, args.identity
+        row["data"] = "sim" if args.data == SIM_DATA else os.path.basename(os.path.normpath(args.data))
         row["reid_runtime"] = getattr(extractor, "runtime", args.extractor)
     if args.json:
         print(json.dumps(rows))
     else:
         print(format_table(rows, f"benchmark_perception: {segmenter.name} + {extractor.name}, {args.threads} "
                                  f"threads, {args.repeats} repeats, identity {args.identity}, Re-ID runtime "
-                                 f"{getattr(extractor, 'runtime', extractor.name)}, frames {SIZE[0]}x{SIZE[1]}"))
+                                 f"{getattr(extractor, 'runtime', extractor.name)}, frames {SIZE[0]}x{SIZE[1]}, "
+                                 f"data {args.data}"))
     return 0

@@ -170,6 +170,25 @@ def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
         assert {"segmentation", "reid", "localisation"} <= set(row["stages_ms"])
 
 
+def test_benchmark_without_any_data_runs_on_the_simulators_crowds(tmp_path, monkeypatch, capsys):
+    """A clone with nothing beside it: no --data and no fetched set -> rendered crowds of N people."""
+    monkeypatch.setenv("FOLLOWME_DATA", str(tmp_path / "no-data-here"))
+    argv = ["--counts", "1", "5", "--repeats", "1", "--scenes", "1", "--no-bags", "--json"]
+    assert perception_benchmark.main(argv, segmenter=FixedSegmenter([]), extractor=MeanColourExtractor()) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["persons"], r["frames"], r["data"]) for r in rows] == [(1, 1, "sim"), (5, 1, "sim")]
+    assert all(r["reid_calls"] >= 0 for r in rows)
+
+
+def test_the_simulators_crowds_show_exactly_n_people():
+    from followme.tools.sim_scenes import crowd_frames
+    for count in (1, 2, 10):
+        (name, rgb, depth, masks), = crowd_frames(count, 1)
+        assert rgb.shape == (480, 640, 3) and depth.shape == (480, 640) and len(masks) == count
+        assert all(np.nanmin(depth[m]) > 2.0 for m in masks)          # everyone stands >= 2.5 m away
+        assert np.sum(masks, axis=0).max() == 1                         # one person per pixel
+
+
 def test_ground_truth_instance_ids_reach_the_segmenter(scene):
     from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
 
