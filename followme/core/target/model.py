@@ -26,6 +26,10 @@ of all dimensions and then floored::
 with ``a = sigma_shrinkage`` (default 0.2, so no sigma_j falls below sqrt(a) * s ~= 0.45 s) and
 ``f = sigma_floor`` (default 0.05, the guard left when shrinkage is turned off). Raw sigmas use
 the sample standard deviation (ddof = 1), as do mu_d / sigma_d.
+
+Metric: the above is ``metric="paper"``; ``metric="cosine"`` (:mod:`followme.core.target.metric`):
+d = cosine distance to the nearest calibration ``views``, lambda between the target's spread and
+the nearest negative (:meth:`TargetModel.with_negatives`); mu / sigma are kept but not used in d.
 """
 import contextlib
 import dataclasses
@@ -39,6 +43,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from followme.core.target import metric as metrics
 from followme.core.target.profile_file import InvalidField, NotAProfile, read_profile_file
 
 log = logging.getLogger(__name__)
@@ -47,6 +52,8 @@ FORMAT_VERSION = 1
 DEFAULT_EXTRACTOR = "mobilenetv2_imagenet"
 _PROFILE_KEYS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k", "extractor_name",
                  "dim", "n_calibration", "n_threshold", "created", "sigma_shrinkage", "sigma_floor")
+#: members of profiles with another metric than the paper's (older profiles lack them: paper)
+_METRIC_KEYS = ("metric", "views", "spread", "margin")
 
 
 class CalibrationError(ValueError):
@@ -140,6 +147,11 @@ class TargetModel:
     created: float
     sigma_shrinkage: float
     sigma_floor: float
+    metric: str = "paper"
+    views: Optional[np.ndarray] = None          # cosine: [M, D] unit calibration views
+    spread: float = metrics.DEFAULT_SPREAD      # cosine: how far new views of a person reach
+    margin: float = metrics.DEFAULT_MARGIN      # cosine: lambda at margin x the nearest negative
+    nearest_negative: float = math.inf          # cosine: d of the nearest person known not the target
 
     def __post_init__(self):
         for name in ("mu", "sigma"):
@@ -161,6 +173,15 @@ class TargetModel:
             object.__setattr__(self, name, int(getattr(self, name)))
         if not isinstance(self.extractor_name, str) or not self.extractor_name:
             raise ValueError(f"extractor_name must be a non-empty string, got {self.extractor_name!r}")
+        metrics.check_metric(self.metric)
+        if self.metric == "cosine":
+            metrics.check_cosine_params(self.spread, self.margin)
+            views = np.array(self.views, dtype=np.float32).reshape(-1, self.mu.shape[0]) \
+                if self.views is not None else np.zeros((0, 0), np.float32)
+            if views.shape[0] == 0 or not np.all(np.isfinite(views)):
+                raise ValueError("the cosine metric needs finite calibration views [M, D]")
+            views.setflags(write=False)
+            object.__setattr__(self, "views", views)
 
     @property
     def dim(self) -> int:
@@ -171,8 +192,12 @@ class TargetModel:
     def calibrate(cls, features: np.ndarray, k: float = 2.0, split: float = 2.0 / 3.0,
                   extractor: str = DEFAULT_EXTRACTOR, sigma_shrinkage: float = 0.2,
                   sigma_floor: float = 0.05, min_per_part: int = 2,
-                  created: Optional[float] = None) -> "TargetModel":
-        """Calibrate from ``features`` [N, D] of the target alone (N >= :func:`minimum_samples`)."""
+                  created: Optional[float] = None, metric: str = "paper",
+                  spread: float = metrics.DEFAULT_SPREAD,
+                  margin: float = metrics.DEFAULT_MARGIN) -> "TargetModel":
+        """Calibrate from ``features`` [N, D] of the target alone (N >= :func:`minimum_samples`);
+        ``metric`` "paper" or "cosine" (with its ``spread`` and ``margin``, module docstring)."""
+        metrics.check_metric(metric)
         features = np.asarray(features, dtype=np.float64)
         if features.ndim != 2 or features.shape[1] == 0 or not np.all(np.isfinite(features)):
             raise ValueError(f"features must be a finite [N, D] array, got shape {features.shape}")
@@ -188,20 +213,47 @@ class TargetModel:
         reference = features[calibration]
         mu = reference.mean(axis=0)
         sigma = guard_sigma(reference.std(axis=0, ddof=1), sigma_shrinkage, sigma_floor)
-        d = np.sqrt(np.mean(((features[threshold_set] - mu) / sigma) ** 2, axis=1))
+        views = None
+        if metric == "cosine":
+            metrics.check_cosine_params(spread, margin)
+            views = metrics.unit_rows(reference)
+            d = metrics.nearest_view_distance(features[threshold_set], views)
+        else:
+            d = np.sqrt(np.mean(((features[threshold_set] - mu) / sigma) ** 2, axis=1))
         mu_d, sigma_d = float(d.mean()), float(d.std(ddof=1))
-        model = cls(mu=mu, sigma=sigma, threshold=mu_d + float(k) * sigma_d, mu_d=mu_d, sigma_d=sigma_d,
+        threshold = mu_d + float(k) * sigma_d
+        if metric == "cosine":
+            threshold = metrics.cosine_threshold(threshold, spread, margin)
+        model = cls(mu=mu, sigma=sigma, threshold=threshold, mu_d=mu_d, sigma_d=sigma_d,
                     k=float(k), extractor_name=str(extractor), n_calibration=len(calibration),
                     n_threshold=len(threshold_set), created=time.time() if created is None else created,
-                    sigma_shrinkage=sigma_shrinkage, sigma_floor=sigma_floor)
-        log.info("calibrated %s target model: D=%d, %d + %d samples, mu_d=%.3f sigma_d=%.3f lambda=%.3f",
-                 model.extractor_name, model.dim, model.n_calibration, model.n_threshold,
-                 mu_d, sigma_d, model.threshold)
+                    sigma_shrinkage=sigma_shrinkage, sigma_floor=sigma_floor, metric=metric, views=views,
+                    spread=float(spread), margin=float(margin))
+        log.info("calibrated %s target model (%s metric): D=%d, %d + %d samples, mu_d=%.3f sigma_d=%.3f "
+                 "lambda=%.3f", model.extractor_name, metric, model.dim, model.n_calibration,
+                 model.n_threshold, mu_d, sigma_d, model.threshold)
         return model
 
+    def _threshold(self, k: float, nearest_negative: float) -> float:
+        lambda_cal = self.mu_d + float(k) * self.sigma_d
+        if self.metric == "paper":
+            return lambda_cal
+        return metrics.cosine_threshold(lambda_cal, self.spread, self.margin, nearest_negative)
+
     def with_k(self, k: float) -> "TargetModel":
-        """A copy with lambda = mu_d + k * sigma_d for another ``k`` (e.g. from dynamic_reconfigure)."""
-        return dataclasses.replace(self, k=float(k), threshold=self.mu_d + float(k) * self.sigma_d)
+        """A copy with lambda = mu_d + k * sigma_d for another ``k`` (e.g. from dynamic_reconfigure;
+        with the cosine metric the lowest lambda may go)."""
+        return dataclasses.replace(self, k=float(k), threshold=self._threshold(k, self.nearest_negative))
+
+    def with_negatives(self, distances: Sequence[float]) -> "TargetModel":
+        """With the cosine metric, a copy that knows people at ``distances`` are not the target
+        (lambda moves below the nearest, see :mod:`followme.core.target.metric`); the paper's model
+        and an empty or non-finite ``distances`` give ``self``."""
+        finite = [float(d) for d in distances if math.isfinite(float(d))]
+        if self.metric == "paper" or not finite or min(finite) >= self.nearest_negative:
+            return self
+        nearest = min(finite)
+        return dataclasses.replace(self, nearest_negative=nearest, threshold=self._threshold(self.k, nearest))
 
     def distance(self, features: np.ndarray) -> np.ndarray:
         """d(x) of every row of ``features`` ([N, D] or one [D] vector) -> float64 [N]."""
@@ -211,6 +263,8 @@ class TargetModel:
         if x.ndim != 2 or x.shape[1] != self.dim:
             raise ValueError(f"features must be [N, {self.dim}] or [{self.dim}], got shape "
                              f"{np.shape(features)}")
+        if self.metric == "cosine":
+            return metrics.nearest_view_distance(x, self.views)
         return np.sqrt(np.mean(((x - self.mu) / self.sigma) ** 2, axis=1))
 
     def confidence(self, distance: float) -> float:
@@ -239,6 +293,9 @@ class TargetModel:
         path = os.fspath(path)
         arrays = {name: np.asarray(getattr(self, name)) for name in _PROFILE_KEYS
                   if name not in ("format_version", "dim")}
+        if self.metric != "paper":
+            arrays.update(metric=np.asarray(self.metric), views=self.views.reshape(-1),
+                          spread=np.asarray(self.spread), margin=np.asarray(self.margin))
         arrays.update(format_version=np.asarray(FORMAT_VERSION), dim=np.asarray(self.dim))
         directory = os.path.dirname(os.path.abspath(path))
         fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
@@ -268,7 +325,7 @@ class TargetModel:
         except TypeError:
             raise ProfileError(f"profile path must be a path, got {path!r}") from None
         try:
-            values = read_profile_file(path, _PROFILE_KEYS)
+            values = read_profile_file(path, _PROFILE_KEYS, optional=_METRIC_KEYS)
         except FileNotFoundError as exc:
             raise ProfileError(f"profile {path!r} does not exist") from exc
         except NotAProfile as exc:

@@ -19,8 +19,8 @@ import numpy as np
 MAX_PROFILE_BYTES = 16 * 2 ** 20
 #: numpy dtype kinds of each member (any other member: a number); mu and sigma are vectors.
 FIELD_KINDS = {"format_version": "iu", "dim": "iu", "n_calibration": "iu", "n_threshold": "iu",
-               "extractor_name": "U", "mu": "f", "sigma": "f"}
-VECTOR_FIELDS = ("mu", "sigma")
+               "extractor_name": "U", "mu": "f", "sigma": "f", "metric": "U", "views": "f"}
+VECTOR_FIELDS = ("mu", "sigma", "views")
 NUMBER_KINDS = "iuf"
 
 
@@ -32,9 +32,9 @@ class InvalidField(ValueError):
     """A member of the profile has the wrong dtype kind, shape or value."""
 
 
-def read_profile_file(path: str, keys: Sequence[str]) -> Dict[str, object]:
+def read_profile_file(path: str, keys: Sequence[str], optional: Sequence[str] = ()) -> Dict[str, object]:
     """The members ``keys`` of the profile at ``path``: mu / sigma as float64 vectors, the others as
-    Python scalars (see the module docstring for what is refused)."""
+    Python scalars (see the module docstring for what is refused); of ``optional``, those present."""
     info = os.stat(path)
     if not stat.S_ISREG(info.st_mode):
         raise NotAProfile("is not a regular file")
@@ -52,7 +52,7 @@ def read_profile_file(path: str, keys: Sequence[str]) -> Dict[str, object]:
             if member.file_size > MAX_PROFILE_BYTES:
                 raise NotAProfile(f"has a member {member.filename!r} that unpacks to {member.file_size} bytes: "
                                   "corrupt or not a followme profile")
-        return {key: _field(key, data[key]) for key in keys}
+        return {key: _field(key, data[key]) for key in list(keys) + [k for k in optional if k in data.files]}
 
 
 def _field(key: str, value: np.ndarray):

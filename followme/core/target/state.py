@@ -51,6 +51,7 @@ from followme.core.checks import check_int, check_number, check_positive
 from followme.core.target.adaptation import AdaptiveIdentifier
 from followme.core.target.calibration_report import CalibrationOutcome, CalibrationProgress
 from followme.core.target.filter import T_EXP_DEFAULT, TargetFilter
+from followme.core.target.metric import metric_params_checked
 from followme.core.target.model import CalibrationCollector, CalibrationError, Identification, TargetModel
 from followme.core.target.tracked import TrackedIdentity
 from followme.core.tracking.calibration import CLOSE, USED
@@ -122,7 +123,8 @@ class TargetState:
     (per-frame rule) or "track" (track-level, with ``tracker_params`` / ``identity_params``, the
     fields of :class:`~followme.core.tracking.tracker.TrackerParams` /
     :class:`~followme.core.tracking.identity.IdentityParams`); ``sighting_path``: with "track", the
-    file that keeps the target's last sighting for a restarted node (:mod:`followme.core.tracking.sighting`).
+    file that keeps the target's last sighting for a restarted node (:mod:`followme.core.tracking.sighting`);
+    ``metric`` / ``metric_params``: the target metric and its parameters (:mod:`followme.core.target.metric`).
     """
 
     def __init__(self, extractor_name: str, feature_dim: Optional[int] = None, threshold_k: float = 2.0,
@@ -130,7 +132,8 @@ class TargetState:
                  dims: int = 3, adapt: bool = False, adapt_params: Optional[Dict[str, Any]] = None,
                  calibration_max_distance: float = 3.5, identity: str = "paper",
                  tracker_params: Optional[Dict[str, Any]] = None, identity_params: Optional[Dict[str, Any]] = None,
-                 sighting_path: Optional[str] = None):
+                 sighting_path: Optional[str] = None, metric: str = "paper",
+                 metric_params: Optional[Dict[str, Any]] = None):
         if not isinstance(extractor_name, str) or not extractor_name:
             raise ValueError(f"extractor_name must be a non-empty string, got {extractor_name!r}")
         self.extractor_name = extractor_name
@@ -139,6 +142,9 @@ class TargetState:
         self.calibration_max_distance = check_positive("calibration_max_distance", calibration_max_distance)
         self.adapt = bool(adapt)
         self.adapt_params = _check_adapt_params({} if adapt_params is None else adapt_params)
+        self.metric_params = metric_params_checked(metric, metric_params)
+        if self.adapt and metric != "paper":
+            raise ValueError(f"adapt works with the paper's metric only, not metric {metric!r}")
         self._filter = TargetFilter(t_exp=t_exp, process_noise=process_noise,
                                     measurement_noise=measurement_noise, dims=dims)
         self._lock = threading.RLock()
@@ -233,6 +239,8 @@ class TargetState:
                 identification = self._decide(np.stack([p.feature for p in persons]), positions, stamp)
             elapsed_ms = (time.perf_counter() - start) * 1000.0
             index = None if identification is None else identification.index
+            if index is not None and self._adapter is None:     # cosine: who is beside the target is not it
+                self._calibrated = self._calibrated.with_negatives(_beside(identification))
             measured = index is not None and positions[index] is not None
             if measured:
                 self._filter.update(positions[index], stamp)
@@ -332,7 +340,7 @@ class TargetState:
             k = self._threshold_k
         skipped = collector.skipped_none + collector.skipped_many
         try:
-            model = collector.build(k=k)
+            model = collector.build(k=k, **self.metric_params)
         except CalibrationError as exc:
             return CalibrationOutcome(None, str(exc), collector.used, skipped, collector.features,
                                       collector.split, collector.summary())
@@ -406,6 +414,12 @@ class TargetState:
         t_exp = check_positive("t_exp", t_exp)
         with self._lock:
             self._filter.t_exp = t_exp
+
+
+def _beside(identification: Identification) -> list:
+    """The distances of the people farther than the identified target (negatives for the metric)."""
+    d = identification.distances
+    return [float(x) for i, x in enumerate(d) if i != identification.index and x > d[identification.index]]
 
 
 def _with_identification(result, persons, identification: Optional[Identification], elapsed_ms: float):
