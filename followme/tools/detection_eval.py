@@ -12,8 +12,8 @@ frame, id, x, y, w, h, active, class, visibility:
   them is neither a true nor a false positive, as in the MOTChallenge evaluation;
 * everything else (vehicles, occluders) is not a person: a detection there is a false positive.
 
-MOT15 ground truth (frame, id, x, y, w, h, conf, -1, -1, -1: no class, no visibility; e.g.
-../shared/data/mot15/data/TUD-Campus) counts every row with conf = 1 as a fully visible pedestrian.
+MOT15 ground truth (10 columns: frame, id, x, y, w, h, conf, world x, y, z: no class, no visibility;
+e.g. ../shared/data/mot15/data/TUD-Campus) counts every row with conf = 1 as a visible pedestrian.
 
 MOT17 is CC BY-NC-SA 3.0 (non-commercial): it is read from the path given, never copied here.
 Run ``scripts/evaluate_detection --data ../shared/data/mot17-mini --backend hog_selfie``.
@@ -134,8 +134,8 @@ def load_sequence(seq_dir: str, min_visibility: float = 0.5) -> List[Frame]:
         boxes = np.column_stack([here[:, 2] - 1, here[:, 3] - 1,       # MOT boxes are 1-based
                                  here[:, 2] - 1 + here[:, 4], here[:, 3] - 1 + here[:, 5]])
         classes, visibility = here[:, 7].copy(), here[:, 8].copy()
-        mot15 = (classes == -1) & (visibility == -1)     # MOT15: no class, no visibility (all people)
-        classes[mot15], visibility[mot15] = PEDESTRIAN, 1.0
+        if rows.shape[1] == 10:         # MOT15: conf, then world x, y, z; no class, no visibility
+            classes[:], visibility[:] = PEDESTRIAN, 1.0
         counted = (classes == PEDESTRIAN) & (here[:, 6] == 1) & (visibility >= min_visibility)
         person = np.isin(classes.astype(int), sorted(PERSON_CLASSES))
         frames.append(Frame(path, boxes[counted], boxes[person & ~counted]))

@@ -91,7 +91,7 @@ def test_load_sequence_filters_classes_and_visibility(tmp_path):
 
 def test_load_sequence_reads_mot15_rows_as_visible_pedestrians(tmp_path):
     seq = _write_sequence(tmp_path, "TUD-TEST")
-    (seq / "gt" / "gt.txt").write_text("1,1,11,21,30,60,1,-1,-1,-1\n1,2,101,21,30,60,0,-1,-1,-1\n")
+    (seq / "gt" / "gt.txt").write_text("1,1,11,21,30,60,1,-1,-1,-1\n1,2,101,21,30,60,0,4.4,5.5,0\n")
     frames = load_sequence(str(seq), min_visibility=0.5)
     np.testing.assert_array_equal(frames[0].gt, [[10, 20, 40, 80]])        # conf 1: counted
     np.testing.assert_array_equal(frames[0].ignored, [[100, 20, 130, 80]])  # conf 0: ignored
