@@ -126,7 +126,8 @@ test: setup
 	@$(INSTALL_CHECK) --junit $(RESULTS)/install_check.xml || true
 	@$(WS_ENV) && python test/summarize_results.py --unit $(RESULTS)/unit.xml \
 	    --rostest-dir $(WS)/build/test_results/followme --rostest-files test/rostest/*.test \
-	    --junit $(RESULTS)/lint.xml --junit $(RESULTS)/install_check.xml
+	    --junit $(RESULTS)/lint.xml --junit $(RESULTS)/install_check.xml \
+	    --expected-skips test/expected_skips.txt
 
 unit-test: setup
 	@$(WS_ENV) && cd $(REPO) && python -m pytest test/unit -q -p no:cacheprovider

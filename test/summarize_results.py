@@ -4,13 +4,50 @@
 Used by ``make test``: pytest's file (``--unit``), rostest's folder (``--rostest-dir``) and any
 other step's file (``--junit``, e.g. the install-space check). A rostest file without a result
 file (it did not build or launch), or a named result file that is missing, counts as one
-failure, so a broken step cannot pass silently.
+failure, so a broken step cannot pass silently. A skipped test counts as a failure unless
+``--expected-skips`` (test/expected_skips.txt) allows it: a skip hides a missing dependency.
 """
 import argparse
+import fnmatch
 import glob
 import os
 import sys
 import xml.etree.ElementTree as ET
+
+
+def read_expected_skips(path, environ=None):
+    """The allowed skips of ``path``: [(pattern, reason)] for the entries whose condition holds.
+
+    One entry a line, ``PATTERN | CONDITION | REASON``: PATTERN an fnmatch pattern on the case's
+    ``<result file>: <class>.<name>``; CONDITION ``always`` or ``unset VAR`` (expected only while
+    the environment variable VAR is empty: CI sets it, so there the test must run). ``#`` starts a
+    comment line."""
+    environ = os.environ if environ is None else environ
+    allowed = []
+    with open(path) as stream:
+        for number, line in enumerate(stream, 1):
+            line = line.strip()
+            if not line or line.startswith("#"):
+                continue
+            parts = [p.strip() for p in line.split("|")]
+            if len(parts) != 3 or not all(parts):
+                raise ValueError(f"{path}:{number}: want 'PATTERN | CONDITION | REASON', got {line!r}")
+            pattern, condition, reason = parts
+            if condition == "always":
+                allowed.append((pattern, reason))
+            elif condition.startswith("unset ") and len(condition.split()) == 2:
+                if not environ.get(condition.split()[1]):
+                    allowed.append((pattern, reason))
+            else:
+                raise ValueError(f"{path}:{number}: condition must be 'always' or 'unset VAR', got {condition!r}")
+    return allowed
+
+
+def skip_message(case):
+    for child in case:
+        if child.tag == "skipped":
+            return " ".join((child.get("message") or child.text or "").split())
+    return ""
 
 
 def failure_message(case, limit=400):
@@ -23,8 +60,10 @@ def failure_message(case, limit=400):
     return ""
 
 
-def count_cases(path):
-    """Return (passed, failed, skipped, failed test names) of one JUnit XML file."""
+def count_cases(path, allowed_skips=None):
+    """Return (passed, failed, skipped, failed test names) of one JUnit XML file; with
+    ``allowed_skips`` ([(pattern, reason)], see :func:`read_expected_skips`) a skip that matches
+    none of them is a failure."""
     root = ET.parse(path).getroot()
     passed = failed = skipped = 0
     names = []
@@ -35,7 +74,12 @@ def count_cases(path):
             failed += 1
             names.append(f"{name}: {failure_message(case)}")
         elif "skipped" in outcome:
-            skipped += 1
+            if allowed_skips is not None and not any(fnmatch.fnmatchcase(name, p) for p, _ in allowed_skips):
+                failed += 1
+                names.append(f"{name}: unexpected skip ({skip_message(case)}): fix it, or allow it with a "
+                             "reason in test/expected_skips.txt")
+            else:
+                skipped += 1
         else:
             passed += 1
     # rosunit writes <testsuite errors=1> without a testcase when a test node crashed early.
@@ -55,7 +99,9 @@ def main(argv=None):
                         help="the .test files that must each have produced a result")
     parser.add_argument("--junit", action="append", default=[],
                         help="another step's JUnit XML file that must exist (repeatable)")
+    parser.add_argument("--expected-skips", help="the allowed skips (test/expected_skips.txt); others fail")
     args = parser.parse_args(argv)
+    allowed = read_expected_skips(args.expected_skips) if args.expected_skips else None
 
     passed = failed = skipped = 0
     failures = []
@@ -76,7 +122,7 @@ def main(argv=None):
             failures.append(f"rostest {test_file}: no result (did it build and launch?)")
     for path in files:
         try:
-            p, f, s, names = count_cases(path)
+            p, f, s, names = count_cases(path, allowed)
         except ET.ParseError as exc:
             failed += 1
             failures.append(f"{path}: unreadable result ({exc})")

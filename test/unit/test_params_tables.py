@@ -21,6 +21,8 @@ import yaml
 from followme.core.target.filter import T_EXP_DEFAULT
 from followme.ros.params import Param
 
+pytestmark = pytest.mark.ros   # imports ROS packages
+
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 #: the product's nodes: each must declare a table
@@ -44,39 +46,27 @@ def table(module_name):
 
 
 def tables():
-    """module name -> {name: Param} for every product node and every converted simulator node."""
-    found = {name: table(name) for name in PRODUCT_NODES}
-    found.update({name: table(name) for name in SIM_NODES if table(name) is not None})
+    """module name -> {name: Param} for every product node and every simulator node."""
+    found = {name: table(name) for name in PRODUCT_NODES + SIM_NODES}
     return {name: {p.name: p for p in params} for name, params in found.items() if params is not None}
 
 
 def declared(module_name):
     params = tables().get(module_name)
     if params is None:
-        if module_name in SIM_NODES:
-            pytest.skip(f"{module_name} has no PARAMETERS table yet (the simulator's nodes are being converted)")
         pytest.fail(f"{module_name} declares no PARAMETERS table")
     return params
 
 
 # The tables themselves --------------------------------------------------------------------------
 
-@pytest.mark.parametrize("module_name", PRODUCT_NODES)
-def test_every_product_node_declares_a_table(module_name):
+@pytest.mark.parametrize("module_name", PRODUCT_NODES + SIM_NODES)
+def test_every_node_declares_a_table(module_name):
     params = table(module_name)
     assert isinstance(params, tuple) and params, f"{module_name}.PARAMETERS must be a non-empty tuple of Param"
     assert all(isinstance(p, Param) for p in params)
     names = [p.name for p in params]
     assert len(names) == len(set(names)), f"{module_name}: a parameter is declared twice"
-
-
-@pytest.mark.parametrize("module_name", SIM_NODES)
-def test_simulator_nodes_declare_a_table_once_converted(module_name):
-    params = table(module_name)
-    if params is None:
-        pytest.skip(f"{module_name} has no PARAMETERS table yet (the simulator's nodes are being converted)")
-    assert isinstance(params, tuple) and all(isinstance(p, Param) for p in params)
-    assert len({p.name for p in params}) == len(params)
 
 
 def test_every_default_passes_its_own_check():
