@@ -60,6 +60,7 @@ from followme.core.perception.pipeline import Frame, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.target.filter import T_EXP_DEFAULT, goal_from_position
+from followme.core.target.metric import METRICS
 from followme.core.target.state import TargetState
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
@@ -115,6 +116,9 @@ PARAMETERS = (
     Param("adapt", False, bool, doc="online adaptation of the target model (opt-in)"),
     Param("adapt_params", {}, dict,
           doc="followme.core.target.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}"),
+    Param("metric", "paper", str, choices=METRICS,
+          doc="target metric: paper (d, mu_d + k sigma_d) or cosine (Re-ID embeddings, e.g. openvino)"),
+    Param("metric_params", {}, dict, doc="the metric's arguments (cosine: {spread: 0.65, margin: 0.7})"),
 ) + identity_params.IDENTITY_PARAMETERS
 
 
@@ -124,7 +128,7 @@ def read_parameters():
     if p["max_depth"] <= p["min_depth"]:
         raise ValueError(f"~max_depth ({p['max_depth']!r}) must be > ~min_depth ({p['min_depth']!r})")
     p["profile_path"] = os.path.expanduser(p["profile_path"])
-    for name in ("segmenter_params", "extractor_params", "adapt_params"):
+    for name in ("segmenter_params", "extractor_params", "adapt_params", "metric_params"):
         p[name] = dict(p[name])   # never the table's shared default
     return p
 
@@ -148,7 +152,8 @@ class PerceptionNode:
                                   measurement_noise=p["measurement_noise"], dims=3, adapt=p["adapt"],
                                   adapt_params=p["adapt_params"],
                                   calibration_max_distance=p["calibration_max_distance"],
-                                  identity=p["identity"], **identity_params.track_identity_kwargs(p))
+                                  identity=p["identity"], metric=p["metric"], metric_params=p["metric_params"],
+                                  **identity_params.track_identity_kwargs(p))
         self.bridge = CvBridge()
         self.stats = FrameStats()
         self.frame_ready = threading.Condition()
