@@ -389,14 +389,16 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
     scenes_of = sim_scenes if args.data == SIM_DATA else mot_scenes
     if segmenter is None:
         params = {"model_path": args.segmenter_model} if args.segmenter_model else {}
-        if args.segmenter == "yolo_onnx":
+        if args.segmenter in ("yolo_onnx", "yolox"):
             params["num_threads"] = args.threads
         segmenter = make_segmenter(args.segmenter, **params)
     if extractor is None:
         params = {"weights": args.extractor_weights} if args.extractor_weights else {}
-        if args.extractor != "onnx":
+        if args.extractor not in ("onnx", "openvino"):
             params["runtime"] = args.reid_runtime
-        extractor = make_extractor(args.extractor, device=args.device, num_threads=args.threads, **params)
+        if args.extractor != "openvino":        # the OpenVINO CPU plugin: no device choice here
+            params["device"] = args.device
+        extractor = make_extractor(args.extractor, num_threads=args.threads, **params)
     bags = [] if args.no_bags or bag_reader is None else bag_scenes(read_bags(bag_reader, args.bags))
     scenes_by_count = {}
     for count in args.counts:
