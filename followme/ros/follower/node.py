@@ -91,6 +91,8 @@ WARN_PERIOD = 5.0
 
 #: Every ``~param`` of the node: the single source of defaults (config/follower.yaml only overrides).
 #: The live ones (cfg/Follower.cfg) have the .cfg's limits, so a start value is never clamped silently.
+_CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5)   # its defaults: one source
+
 PARAMETERS = (
     Param("rate", 10.0, doc="Hz, the timer: the control step while no frame comes (watchdog), cmd_vel "
           "rotation, diagnostics", low=1.0, high=100.0),
@@ -110,13 +112,17 @@ PARAMETERS = (
           high=5.0),
     Param("follow_distance", 1.5, doc="m, the goal stands this far before the target (>= d_safe)",
           positive=True, low=0.0, high=10.0),
-    Param("goal_min_displacement", 0.3, doc="m, re-send the goal when the target moved more than this",
+    Param("goal_min_displacement", _CONFIG.goal_min_displacement,
+          doc="m, re-send the goal when the target moved more than this",
           positive=True, low=0.0, high=5.0),
-    Param("goal_min_period", 2.0, doc="s, or when this long passed since the last goal",
+    Param("goal_min_period", _CONFIG.goal_min_period,
+          doc="s, or when this long passed since the last goal",
           positive=True, low=0.0, high=30.0),
-    Param("search_step_angle", math.pi / 4, doc="rad per in-place search step (at most one full turn)",
+    Param("search_step_angle", _CONFIG.search_step_angle,
+          doc="rad per in-place search step (at most one full turn)",
           positive=True, high=2 * math.pi),
-    Param("search_step_period", 2.0, doc="s allowed per search step", positive=True, high=30.0),
+    Param("search_step_period", _CONFIG.search_step_period,
+          doc="s allowed per search step", positive=True, high=30.0),
     Param("search_with_cmd_vel", False, bool, "rotate with a Twist on ~cmd_vel_topic instead of move_base"),
     Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True, high=5.0),
     Param("stop_with_zero_twist", False, bool, "publish a zero Twist on ~cmd_vel_topic at every stop"),

@@ -25,6 +25,7 @@ from geometry_msgs.msg import PoseArray
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from visualization_msgs.msg import Marker, MarkerArray
 
+from followme.core.follower.interface import FollowerConfig
 from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.follower.sightings import SightingMatcher
 from followme.core.time_sanity import StampGuard
@@ -33,29 +34,43 @@ from followme.ros.conversions import quaternion_yaw
 from followme.ros.node_start import clock_catch_up
 from followme.ros.params import Param
 
+#: the defaults of the FollowerConfig fields come from FollowerConfig itself (one source)
+_CONFIG = FollowerConfig(d_safe=1.0, follow_distance=1.5)
+
 #: the moving search's ~params (follower_node appends them to its table)
 PARAMETERS = (
-    Param("moving_search", True, bool, "with a map: search at the last seen spot, a look-out on the prediction "
+    Param("moving_search", _CONFIG.moving_search, bool,
+          "with a map: search at the last seen spot, a look-out on the prediction "
           "and look-outs over the places the target can be hidden in, then the sweep (false: the sweep only)"),
     Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
-    Param("search_goal_tolerance", 0.4, doc="m, a search goal is reached this close", positive=True, high=5.0),
-    Param("search_goal_timeout", 20.0, doc="s, a search goal not reached by then is given up",
+    Param("search_goal_tolerance", _CONFIG.search_goal_tolerance,
+          doc="m, a search goal is reached this close", positive=True, high=5.0),
+    Param("search_goal_timeout", _CONFIG.search_goal_timeout,
+          doc="s, a search goal not reached by then is given up",
           positive=True, high=300.0),
-    Param("search_max_time", 40.0, doc="s, the moving part of a search ends after this (then the sweep)",
+    Param("search_max_time", _CONFIG.search_max_time,
+          doc="s, the moving part of a search ends after this (then the sweep)",
           positive=True, high=600.0),
-    Param("search_max_distance", 8.0, doc="m, no search goal farther than this from where the search started",
+    Param("search_max_distance", _CONFIG.search_max_distance,
+          doc="m, no search goal farther than this from where the search started",
           positive=True, high=100.0),
-    Param("search_view_range", 4.0, doc="m, a look-out sees the predicted position within this (> d_safe)",
+    Param("search_view_range", _CONFIG.search_view_range,
+          doc="m, a look-out sees the predicted position within this (> d_safe)",
           positive=True, high=20.0),
-    Param("search_clearance", 0.3, doc="m, search goals keep this far from walls (about the robot radius)",
+    Param("search_clearance", _CONFIG.search_clearance,
+          doc="m, search goals keep this far from walls (about the robot radius)",
           positive=True, high=2.0),
-    Param("search_look_time", 1.5, doc="s, watching at the look-out, turned to the prediction", low=0.0,
+    Param("search_look_time", _CONFIG.search_look_time,
+          doc="s, watching at the look-out, turned to the prediction", low=0.0,
           high=60.0),
-    Param("search_max_uncertainty", 5.0, doc="m, no look-out when the prediction's std is larger",
+    Param("search_max_uncertainty", _CONFIG.search_max_uncertainty,
+          doc="m, no look-out when the prediction's std is larger",
           positive=True, high=50.0),
-    Param("prediction_horizon", 6.0, doc="s, the predicted target keeps walking this long after the last "
+    Param("prediction_horizon", _CONFIG.prediction_horizon,
+          doc="s, the predicted target keeps walking this long after the last "
           "sighting", low=0.0, high=60.0),
-    Param("prediction_keep", 60.0, doc="s, the prediction is kept this long after the last sighting",
+    Param("prediction_keep", _CONFIG.prediction_keep,
+          doc="s, the prediction is kept this long after the last sighting",
           positive=True, high=600.0),
     Param("people_timeout", 1.0, doc="s, people markers (and laser people) older than this are forgotten",
           positive=True, high=10.0),
