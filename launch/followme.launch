@@ -21,7 +21,7 @@
   <arg name="segmenter" default="hog_selfie" doc="hog_selfie (CPU) | yolo_onnx (real-time, set segmenter_params) | ground_truth (sim)"/>
   <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
   <arg name="profile_path" default="$(env HOME)/.ros/followme/target.npz" doc="target profile (loaded at start, written by calibrate)"/>
-  <arg name="gesture_model" default="$(find followme)/data/gestures/gesture_svm.joblib" doc="gesture classifier"/>
+  <arg name="gesture_model" default="$(find followme)/data/gestures/gesture_svm.onnx" doc="gesture classifier"/>
   <arg name="perception_config" default="$(find followme)/config/perception.yaml" doc="perception parameters"/>
   <arg name="gestures_config" default="$(find followme)/config/gestures.yaml" doc="gesture parameters"/>
   <arg name="follower_config" default="$(find followme)/config/follower.yaml" doc="follower parameters"/>

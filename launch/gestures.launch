@@ -4,7 +4,7 @@
        config/gestures.yaml and the args below, in the node's private namespace. -->
   <arg name="ns" default="followme" doc="namespace of the followme nodes"/>
   <arg name="config" default="$(find followme)/config/gestures.yaml" doc="parameter file"/>
-  <arg name="model" default="$(find followme)/data/gestures/gesture_svm.joblib" doc="trained gesture classifier (scripts/train_gestures)"/>
+  <arg name="model" default="$(find followme)/data/gestures/gesture_svm.onnx" doc="trained gesture classifier (scripts/train_gestures)"/>
   <arg name="image" default="camera/color/image_raw" doc="colour image (relative to ns)"/>
   <arg name="target_roi" default="target_roi" doc="the target's box from perception_node"/>
   <arg name="hand_landmarks" default="hand_landmarks" doc="landmark input instead of images (simulator, tests)"/>

@@ -80,7 +80,7 @@
 
     <node pkg="followme" type="gesture_node" name="gestures" output="$(arg output)">
       <rosparam command="load" file="$(find followme)/config/gestures.yaml"/>
-      <param name="model" value="$(find followme)/data/gestures/gesture_svm.joblib"/>
+      <param name="model" value="$(find followme)/data/gestures/gesture_svm.onnx"/>
       <!-- only the simulator's landmark rows feed it: no MediaPipe on rendered frames -->
       <remap from="camera/color/image_raw" to="sim/no_image"/>
     </node>

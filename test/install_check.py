@@ -145,7 +145,7 @@ def check_setup_check(setup, install, env):
 
 def check_gesture_node(setup, install, env, timeout=90):
     """gesture_node logs its model path once the classifier loaded and its interfaces are up."""
-    model = os.path.join(install, "share", "followme", "data", "gestures", "gesture_svm.joblib")
+    model = os.path.join(install, "share", "followme", "data", "gestures", "gesture_svm.onnx")
     proc = subprocess.Popen(["bash", "-c", f"source {setup} && exec rosrun followme gesture_node"], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=install, start_new_session=True)
     lines, ok, deadline = [], False, time.time() + timeout

@@ -40,7 +40,7 @@ PARAMETERS = (
 
 #: what the nodes read from the package at run time (see launch/*.launch and the node defaults)
 PACKAGE_FILES = ("config/perception.yaml", "config/gestures.yaml", "config/follower.yaml",
-                 "data/gestures/gesture_svm.joblib", "launch/followme.launch")
+                 "data/gestures/gesture_svm.onnx", "launch/followme.launch")
 
 
 def check_generated_modules():

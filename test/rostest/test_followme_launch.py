@@ -51,7 +51,7 @@ class FollowmeLaunchTest(unittest.TestCase):
         self.assertEqual(rospy.get_param("/followme/follower/t_exp"), 2.5)
         # gestures.launch's model arg names the file gesture_node's own default does
         self.assertEqual(rospy.get_param("/followme/gestures/model"),
-                         share_path("data", "gestures", "gesture_svm.joblib"))
+                         share_path("data", "gestures", "gesture_svm.onnx"))
 
     def test_4_live_parameters(self):
         follower = ReconfigureClient("/followme/follower", timeout=60)

@@ -60,7 +60,7 @@ BAD_STARTS = [
 def confident_rows(name, count):
     data = share_path("data", "gestures")
     hands, labels = load_keypoint_csv(os.path.join(data, "keypoint.csv"))
-    model = GestureClassifier.load(os.path.join(data, "gesture_svm.joblib"))
+    model = GestureClassifier.load(os.path.join(data, "gesture_svm.onnx"))
     rows = hands[classes_of(labels) == name][::7]
     predicted, confidence = model.predict(rows)
     return rows[(predicted == name) & (confidence > 1.0)][:count]

@@ -29,7 +29,7 @@ def confident_rows(name, count):
     """Real rows of class ``name`` that the shipped model gets right with a clear margin."""
     hands, labels = load_keypoint_csv(os.path.join(DATA, "keypoint.csv"))
     classes = classes_of(labels)
-    model = GestureClassifier.load(os.path.join(DATA, "gesture_svm.joblib"))
+    model = GestureClassifier.load(os.path.join(DATA, "gesture_svm.onnx"))
     rows = hands[classes == name][::7]
     predicted, confidence = model.predict(rows)
     return rows[(predicted == name) & (confidence > 1.0)][:count]

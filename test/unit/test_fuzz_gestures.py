@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from followme.core.gestures.features import parse_landmarks
-from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureModelError, GestureRecognizer
+from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer
 from followme.package_data import share_path
 
 
@@ -28,10 +28,7 @@ ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=32)
 
 @pytest.fixture(scope="module")
 def classifier():
-    try:
-        return GestureClassifier.load(share_path("data", "gestures", "gesture_svm.joblib"))
-    except GestureModelError as exc:     # e.g. another scikit-learn than the one it was trained with
-        pytest.skip(f"the shipped gesture model does not load here: {exc}")
+    return GestureClassifier.load(share_path("data", "gestures", "gesture_svm.onnx"))
 
 
 def plausible_hands(data, n):

@@ -7,22 +7,25 @@ import shutil
 import numpy as np
 import pytest
 
+from followme.core.gestures import recognition
 from followme.core.gestures.dataset import classes_of, load_golden_csv, load_keypoint_csv, recording_groups
-from followme.core.gestures.features import LAYOUTS, feature_vector, normalise_landmarks
+from followme.core.gestures.features import LAYOUTS, feature_matrix, feature_vector, normalise_landmarks
 from followme.core.gestures.recognition import (
+    DECISION_TOLERANCE,
     Debouncer,
     GestureClassifier,
     GestureModelError,
     GestureRecognizer,
     hands_in_box,
 )
+from followme.core.model_file import agreement
 from followme.tools.gestures import cli as gesture_cli
 from followme.tools.gestures import training as gesture_train
 from followme.tools.gestures.synthesis import compose, synthesise
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(REPO, "data", "gestures")
-MODEL = os.path.join(DATA, "gesture_svm.joblib")
+MODEL = os.path.join(DATA, "gesture_svm.onnx")
 
 
 @pytest.fixture(scope="module")
@@ -125,35 +128,76 @@ def test_shipped_model_metadata_names_the_training_command(shipped):
     assert shipped.metadata["feature_size"] == LAYOUTS[shipped.layout]
 
 
-@pytest.mark.skipif(json.load(open(os.path.join(DATA, "gesture_svm.json")))["sklearn_version"]
-                    != __import__("sklearn").__version__, reason="the model was made by another scikit-learn")
-def test_the_shipped_command_retrains_the_shipped_model_bit_identically(tmp_path, shipped):
+def test_the_shipped_command_retrains_the_shipped_model(tmp_path, shipped):
+    """What must hold on any CPU, Python and scikit-learn (3.11 / 1.9.1, the robot's 3.8 / 1.3.2): the
+    model the shipped command trains now has the shipped file's classes, layout and features, the
+    same class for every real row in the repository, decision values within DECISION_TOLERANCE.
+    (Not bytes or hashes: another CPU rounds differently in the last bits.) The command itself
+    checked its export against its scikit-learn pipeline on the training rows."""
     args = shlex.split(shipped.metadata["training_command"])[1:]
-    output = args.index("--output") + 1
-    args[output] = str(tmp_path / "again.joblib")
+    args[args.index("--output") + 1] = str(tmp_path / "again.onnx")
     cwd = os.getcwd()
     os.chdir(REPO)
     try:
         assert gesture_train.main(args) == 0
     finally:
         os.chdir(cwd)
-    again = json.load(open(str(tmp_path / "again.json")))
-    # the same numbers bit for bit (the file's own bytes also depend on pickle's memo of equal strings)
-    assert again["content_sha256"] == shipped.metadata["content_sha256"]
+    again = GestureClassifier.load(str(tmp_path / "again.onnx"))
+    for key in ("layout", "feature_size", "classes", "format_version"):
+        assert again.metadata[key] == shipped.metadata[key]
+    assert again.metadata["export_check"]["max_difference"] <= DECISION_TOLERANCE
+    assert shipped.metadata["training_files"] == ["data/gestures/keypoint.csv",
+                                                  "data/gestures/sign_digits_landmarks.csv"]
+    real = gesture_train.load_hands([os.path.join(DATA, "keypoint.csv")],
+                                    [os.path.join(DATA, "sign_digits_landmarks.csv")])
+    features = feature_matrix(real.hands[:, :, :2], shipped.layout)
+    check = agreement(*again.decide(features), *shipped.decide(features), DECISION_TOLERANCE)
+    assert check["rows"] == len(real) == 6849
+
+
+def test_saving_checks_the_export_and_writes_nothing_that_disagrees(tmp_path, data, monkeypatch):
+    hands, _, classes = data
+    rows = np.concatenate([np.flatnonzero(classes == c)[:40] for c in ("wait", "follow", "other")])
+    model = GestureClassifier(layout="fingers", C=1.0).fit(hands[rows], classes[rows])
+    with pytest.raises(ValueError, match="must end with .onnx"):
+        model.save(str(tmp_path / "m.joblib"))
+    monkeypatch.setattr(recognition, "DECISION_TOLERANCE", 0.0)     # float32 in onnxruntime: > 0
+    with pytest.raises(ValueError, match="scores differ by up to"):
+        model.save(str(tmp_path / "m.onnx"))
+    assert not os.path.exists(tmp_path / "m.onnx")
+    monkeypatch.undo()
+    model.save(str(tmp_path / "m.onnx"))
+    loaded = GestureClassifier.load(str(tmp_path / "m.onnx"))
+    names, confidence = loaded.predict(hands[::50])
+    expected_names, expected_confidence = model.predict(hands[::50])
+    assert list(names) == list(expected_names)
+    np.testing.assert_allclose(confidence, expected_confidence, atol=DECISION_TOLERANCE)
+    with pytest.raises(ValueError, match="fit first"):
+        loaded.save(str(tmp_path / "again.onnx"))
 
 
 def test_missing_incompatible_and_corrupt_models_fail_clearly(tmp_path):
     with pytest.raises(GestureModelError, match="no file at"):
-        GestureClassifier.load(str(tmp_path / "absent.joblib"))
-    model = str(tmp_path / "m.joblib")
+        GestureClassifier.load(str(tmp_path / "absent.onnx"))
+    with pytest.raises(GestureModelError, match="scikit-learn pickle.*train_gestures"):
+        GestureClassifier.load(str(tmp_path / "gesture_svm.joblib"))
+    model = str(tmp_path / "m.onnx")
     meta = str(tmp_path / "m.json")
     shutil.copy(MODEL, model)
-    info = json.load(open(os.path.join(DATA, "gesture_svm.json")))
-    json.dump(dict(info, sklearn_version="0.24.2"), open(meta, "w"))
-    with pytest.raises(GestureModelError, match="scikit-learn 0.24.2.*train_gestures"):
+    with pytest.raises(GestureModelError, match="no file at .*m.json"):
         GestureClassifier.load(model)
+    open(meta, "w").write("{not json")
+    with pytest.raises(GestureModelError, match="unreadable metadata"):
+        GestureClassifier.load(model)
+    info = json.load(open(os.path.join(DATA, "gesture_svm.json")))
     json.dump(dict(info, layout="polar"), open(meta, "w"))
     with pytest.raises(GestureModelError, match="layout 'polar'"):
+        GestureClassifier.load(model)
+    json.dump(dict(info, layout="xyz", feature_size=63), open(meta, "w"))
+    with pytest.raises(GestureModelError, match="takes 44 features, its metadata says 63"):
+        GestureClassifier.load(model)
+    json.dump(dict(info, classes=["follow", "stop", "wait"]), open(meta, "w"))
+    with pytest.raises(GestureModelError, match="has classes"):
         GestureClassifier.load(model)
     json.dump(info, open(meta, "w"))
     GestureClassifier.load(model)
@@ -162,11 +206,24 @@ def test_missing_incompatible_and_corrupt_models_fail_clearly(tmp_path):
         handle.write(b"garbage")
     with pytest.raises(GestureModelError, match="checksum"):
         GestureClassifier.load(model)
-    open(model, "wb").write(b"not a pickle")
-    json.dump(dict(info, sha256=__import__("hashlib").sha256(b"not a pickle").hexdigest()),
-              open(meta, "w"))
-    with pytest.raises(GestureModelError, match="cannot be loaded"):
+    open(model, "wb").write(b"not a model")
+    json.dump(dict(info, sha256=__import__("hashlib").sha256(b"not a model").hexdigest()), open(meta, "w"))
+    with pytest.raises(GestureModelError, match="cannot be loaded by onnxruntime.*train_gestures"):
         GestureClassifier.load(model)
+
+
+def test_a_model_made_by_another_scikit_learn_loads_and_gives_the_same_answers(tmp_path, shipped, data):
+    """The point of ONNX files: the versions that made a file are recorded, never required."""
+    model = str(tmp_path / "m.onnx")
+    shutil.copy(MODEL, model)
+    info = json.load(open(os.path.join(DATA, "gesture_svm.json")))
+    json.dump(dict(info, made_with=dict(info["made_with"], sklearn="9.0.0", python="3.14.0")),
+              open(str(tmp_path / "m.json"), "w"))
+    hands = data[0][::100]
+    names, confidence = GestureClassifier.load(model).predict(hands)
+    expected_names, expected_confidence = shipped.predict(hands)
+    assert list(names) == list(expected_names)
+    np.testing.assert_array_equal(confidence, expected_confidence)
 
 
 def test_classifier_trained_on_some_recordings_classifies_the_others(data):
@@ -200,7 +257,7 @@ def test_train_and_evaluate_commands(tmp_path, capsys, data):
     csv_path = str(tmp_path / "small.csv")
     np.savetxt(csv_path, np.column_stack([labels[rows], hands[rows].reshape(len(rows), -1)]),
                delimiter=",", fmt="%.6g")
-    model = str(tmp_path / "small.joblib")
+    model = str(tmp_path / "small.onnx")
     assert gesture_train.main([csv_path, "--output", model, "--per-family", "20"]) == 0
     info = json.load(open(str(tmp_path / "small.json")))
     assert info["training_command"] == f"scripts/train_gestures {csv_path} --output {model} --per-family 20"

@@ -8,7 +8,7 @@ from followme.core.gestures.landmarks import HandLandmarker
 from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MODEL = os.path.join(REPO, "data", "gestures", "gesture_svm.joblib")
+MODEL = os.path.join(REPO, "data", "gestures", "gesture_svm.onnx")
 
 
 def test_no_command_from_real_frames_of_a_standing_person(rgbd_frames):

@@ -19,7 +19,7 @@ from followme.tools.gestures.photos import labelled_photos, sign_digit_people
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(REPO, "data", "gestures")
 SAMPLE = os.path.join(DATA, "sign_digits_sample")     # one person's ten digits (Apache-2.0)
-MODEL = os.path.join(DATA, "gesture_svm.joblib")
+MODEL = os.path.join(DATA, "gesture_svm.onnx")
 
 
 @pytest.fixture(scope="module")

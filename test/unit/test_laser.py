@@ -9,15 +9,15 @@ import os
 import numpy as np
 import pytest
 
-from followme.core.laser.classifier import LegClassifier, LegModelError
+from followme.core.laser.classifier import KINDS, PROBABILITY_TOLERANCE, LegClassifier, LegModelError
 from followme.core.laser.detector import DetectorParams, LegDetector, pair_legs
 from followme.core.laser.features import FEATURE_NAMES, MAX_GAP, MAX_RADIUS, cluster_features, scan_features
 from followme.core.laser.scan import Scan, cluster_points
 from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, to_frame
-from followme.core.model_file import metadata_path
+from followme.core.model_file import agreement, metadata_path
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SHIPPED = os.path.join(REPO, "data", "laser", "leg_detector.joblib")
+SHIPPED = os.path.join(REPO, "data", "laser", "leg_detector.onnx")
 BEAMS, ANGLE_MIN, INCREMENT = 768, -2.356194, 0.0061359   # the training scanner (0.35 deg, 270 deg)
 LEG_RADIUS = 0.06
 
@@ -197,30 +197,68 @@ def test_classifier_separates_held_out_geometric_legs(classifier):
 
 
 def test_saved_model_loads_and_refuses_a_changed_file(classifier, tmp_path):
-    path = str(tmp_path / "legs.joblib")
+    path = str(tmp_path / "legs.onnx")
     classifier.save(path, training_command="test")
     loaded = LegClassifier.load(path)
+    assert loaded.metadata["export_check"]["rows"] == len(classifier.fitted_features)
     features, _ = synthetic_clusters(2)
-    np.testing.assert_array_equal(loaded.leg_probability(features), classifier.leg_probability(features))
+    np.testing.assert_allclose(loaded.leg_probability(features), classifier.leg_probability(features),
+                               rtol=0, atol=PROBABILITY_TOLERANCE)
     with open(path, "ab") as handle:
         handle.write(b"x")
     with pytest.raises(LegModelError, match="checksum"):
         LegClassifier.load(path)
     with pytest.raises(LegModelError, match="no file"):
-        LegClassifier.load(str(tmp_path / "none.joblib"))
+        LegClassifier.load(str(tmp_path / "none.onnx"))
+    with pytest.raises(LegModelError, match="scikit-learn pickle"):
+        LegClassifier.load(str(tmp_path / "leg_detector.joblib"))
 
 
-def test_a_model_of_another_scikit_learn_is_refused(classifier, tmp_path):
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_kind_is_exported_with_the_same_labels_and_probabilities(kind, tmp_path):
+    """Forests compare float32 features (as scikit-learn does); histogram gradient boosting float64
+    thresholds, which the export keeps (skl2onnx alone writes float32 ones: leaves flip). 21 trees:
+    an even forest can tie at exactly 0.5, which float32 rounding in the file then breaks."""
+    features, is_leg = synthetic_clusters(0)
+    trained = LegClassifier(kind, trees=21).fit(features, is_leg)
+    trained.save(str(tmp_path / "m.onnx"))
+    test, _ = synthetic_clusters(3)
+    loaded = LegClassifier.load(str(tmp_path / "m.onnx"))
+    agreement(*loaded._decide(test), *trained._decide(test), PROBABILITY_TOLERANCE)
+    assert loaded.kind == kind and loaded.metadata["export_check"]["max_difference"] <= PROBABILITY_TOLERANCE
+
+
+def test_a_model_made_by_another_scikit_learn_loads(classifier, tmp_path):
+    """The point of ONNX files: the versions that made one are recorded, never required."""
     import json
-    path = str(tmp_path / "legs.joblib")
+    path = str(tmp_path / "legs.onnx")
     classifier.save(path)
     with open(metadata_path(path)) as handle:
         meta = json.load(handle)
-    meta["sklearn_version"] = "0.1.0"
+    meta["made_with"]["sklearn"] = "0.1.0"
     with open(metadata_path(path), "w") as handle:
         json.dump(meta, handle)
-    with pytest.raises(LegModelError, match="scikit-learn 0.1.0"):
+    features, _ = synthetic_clusters(2)
+    np.testing.assert_allclose(LegClassifier.load(path).leg_probability(features),
+                               classifier.leg_probability(features), rtol=0, atol=PROBABILITY_TOLERANCE)
+    meta["features"] = meta["features"][:-1]
+    with open(metadata_path(path), "w") as handle:
+        json.dump(meta, handle)
+    with pytest.raises(LegModelError, match="other features"):
         LegClassifier.load(path)
+
+
+def test_the_shipped_model_agrees_with_scikit_learn_on_its_check_set():
+    """The shipped file against the probabilities of the scikit-learn model it was exported from,
+    on 2,757 of its training clusters (every one within 0.25 of leg_threshold 0.5, 600 random legs
+    and non-legs): the same leg / not-leg everywhere, at 0.5 and at birth_confidence 0.7 too."""
+    check = np.load(os.path.splitext(SHIPPED)[0] + ".check.npz")
+    shipped = LegClassifier.load(SHIPPED)
+    labels, probability = shipped._decide(check["features"])
+    agreement(labels, probability, check["probability"] > 0.5, check["probability"], PROBABILITY_TOLERANCE)
+    for threshold in (DetectorParams().leg_threshold, 0.7):
+        assert np.array_equal(probability >= threshold, check["probability"] >= threshold)
+    assert len(probability) > 2000 and check["is_leg"].sum() > 600
 
 
 # --- pairing, detection ------------------------------------------------------------------------

@@ -173,7 +173,7 @@ def test_end_to_end_a_target_walking_past_the_robot_is_kept_by_the_laser():
     spec = PersonSpec("t", True, 1.75, None, 0.0, (), ((0.0, 0.0),), (0.0,),
                       Clothing(Material((200, 30, 30)), Material((30, 30, 120))))
     renderer = LaserRenderer(LaserSpec(x=0.0), [])
-    people = LaserPeople(LegDetector(LegClassifier.load(share_path("data", "laser", "leg_detector.joblib"))))
+    people = LaserPeople(LegDetector(LegClassifier.load(share_path("data", "laser", "leg_detector.onnx"))))
     fusion = TargetFusion()
     view = in_camera_view((0.0, 0.0, 0.0), math.radians(60.0), 8.0)
     errors, sources = [], set()

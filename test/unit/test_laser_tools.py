@@ -1,6 +1,5 @@
 """followme.tools.laser on real bags written here (rosbag) from geometric scans: labelling,
 deterministic training, and evaluate_leg_tracking's scores."""
-import hashlib
 import json
 import math
 
@@ -12,11 +11,14 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped
 from sensor_msgs.msg import LaserScan
 from test_laser import ROOM, cast, person
 
+from followme.core.laser.classifier import PROBABILITY_TOLERANCE, LegClassifier
 from followme.core.laser.detector import DetectorParams
-from followme.core.model_file import metadata_path
+from followme.core.model_file import agreement, metadata_path
 from followme.tools.laser import evaluation, training
 from followme.tools.laser.bags import ground_truth_of, read_scans
-from followme.tools.laser.dataset import load_negative, load_positive
+from followme.tools.laser.dataset import load_negative, load_positive, load_sets
+
+pytestmark = pytest.mark.ros   # imports ROS packages
 
 
 def _scan_msg(scan, stamp):
@@ -110,19 +112,28 @@ def test_labelled_legs_become_positives_and_room_clusters_negatives(bags):
 
 
 def test_training_is_deterministic_and_records_its_command(bags, tmp_path, capsys):
+    """Two trainings give the same model: the same leg / not-leg and leg probabilities within the
+    export tolerance on every training cluster (never compared as bytes or hashes: another CPU may
+    round differently in the last bits); each file agrees with its scikit-learn model's check set."""
     args = ["--pos", bags["pos1"], "/scan", "--pos", bags["pos2"], "/scan", "--neg", bags["room"], "/scan",
             "--trees", "20"]
-    digests = []
+    models = []
     for name in ("a", "b"):
-        model = str(tmp_path / f"{name}.joblib")
+        model = str(tmp_path / f"{name}.onnx")
         assert training.main(args + ["--output", model]) == 0
-        with open(model, "rb") as handle:
-            digests.append(hashlib.sha256(handle.read()).hexdigest())
-    assert digests[0] == digests[1]
+        models.append(LegClassifier.load(model))
+        check = np.load(training.check_set_path(model))
+        agreement(*models[-1]._decide(check["features"]), check["probability"] > 0.5, check["probability"],
+                  PROBABILITY_TOLERANCE)
+    features = load_sets([(bags["pos1"], "/scan"), (bags["pos2"], "/scan")], [(bags["room"], "/scan")],
+                         DetectorParams()).features
+    check = agreement(*models[1]._decide(features), *models[0]._decide(features), PROBABILITY_TOLERANCE)
+    assert check["rows"] == models[0].metadata["legs"] + models[0].metadata["non_legs"]
     with open(metadata_path(model)) as handle:
         meta = json.load(handle)
     assert meta["training_command"].startswith("scripts/train_leg_detector --pos")
     assert meta["groups"] == ["pos1:/scan", "pos2:/scan", "room:/scan"] and meta["kind"] == "hist_gradient_boosting"
+    assert meta["export_check"]["rows"] == check["rows"] and meta["format"] == "onnx"
     assert training.main(args + ["--cv"]) == 2
     assert "needs at least two groups of negative clusters" in capsys.readouterr().err
     assert training.main(args + ["--neg", bags["room2"], "/scan", "--cv"]) == 0
@@ -130,7 +141,7 @@ def test_training_is_deterministic_and_records_its_command(bags, tmp_path, capsy
 
 
 def test_evaluate_leg_tracking_scores_a_walk(bags, tmp_path, capsys):
-    model = str(tmp_path / "legs.joblib")
+    model = str(tmp_path / "legs.onnx")
     assert training.main(["--pos", bags["pos1"], "/scan", "--neg", bags["room"], "/scan", "--trees", "30",
                           "--output", model]) == 0
     capsys.readouterr()

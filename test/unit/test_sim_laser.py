@@ -85,7 +85,7 @@ def walker(x, y, yaw, distance):
 
 
 def test_a_walking_persons_legs_swing_and_the_shipped_leg_detector_finds_them():
-    detector = LegDetector(LegClassifier.load(share_path("data", "laser", "leg_detector.joblib")))
+    detector = LegDetector(LegClassifier.load(share_path("data", "laser", "leg_detector.onnx")))
     renderer, exact = LaserRenderer(LaserSpec(x=0.0), []), LaserRenderer(EXACT, [])
     found, previous = 0, None
     for step in range(10):

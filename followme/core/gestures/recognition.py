@@ -2,14 +2,14 @@
 
 * :class:`GestureClassifier`: StandardScaler + SVC (RBF, one-vs-one, as in the paper) on the
   features of :mod:`followme.core.gestures.features`; its confidence is the winner's smallest
-  one-vs-one decision value (>= 1: outside every pairwise margin). Saved as joblib plus a JSON
-  file (scikit-learn version, layout, classes, training command, checksum) that is checked
-  before unpickling.
+  one-vs-one decision value (>= 1: outside every pairwise margin). Trained with scikit-learn,
+  saved as ONNX (run by onnxruntime on every supported Python and scikit-learn) plus a JSON file
+  (layout, classes, feature size, training command, checksum) checked before the model is run
+  (:mod:`followme.core.model_file`).
 * :func:`hands_in_box`: only hands whose wrist lies inside the target's box count.
 * :class:`Debouncer`: a command is emitted once after ``xi`` equal consecutive outputs.
 * :class:`GestureRecognizer`: the three composed for one frame.
 """
-import hashlib
 import logging
 
 import numpy as np
@@ -19,41 +19,29 @@ from sklearn.svm import SVC
 
 from followme.core.gestures.features import LAYOUTS, check_layout, feature_matrix
 from followme.core.gestures.vocabulary import CLASSES, COMMANDS
-from followme.core.model_file import load_model, save_model
+from followme.core.model_file import OnnxModel, agreement, load_model, save_model, to_onnx
 
 LOG = logging.getLogger(__name__)
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: the ONNX model's one-vs-one decision values agree with scikit-learn's within this (onnxruntime's
+#: SVM computes in float32: 3.5e-6 at most on the shipped model's 7,849 training rows)
+DECISION_TOLERANCE = 1e-4
+OUTPUTS = ("label", "probabilities")   # skl2onnx's names; for this SVC: the one-vs-one decision values
+RETRAIN = "retrain it with scripts/train_gestures (see data/gestures/README.md)"
 
 
 class GestureModelError(ValueError):
-    """A gesture model file is missing, corrupt, or made by an incompatible scikit-learn."""
-
-
-def content_digest(pipeline):
-    """sha256 of what a fitted pipeline computes with: every step's parameters and fitted arrays.
-
-    Unlike the file's checksum it does not depend on how pickle happened to lay the objects out
-    (equal strings that are or are not the same object give different bytes), so two trainings
-    that give the same numbers bit for bit give the same digest.
-    """
-    digest = hashlib.sha256()
-    for name, step in pipeline.steps:
-        digest.update(name.encode())
-        for key, value in sorted(vars(step).items()):
-            digest.update(key.encode())
-            if isinstance(value, np.ndarray):
-                array = np.ascontiguousarray(value)
-                digest.update(f"{array.dtype.str}{array.shape}".encode())
-                digest.update(array.tobytes() if array.dtype != object else repr(array.tolist()).encode())
-            elif key != "_sklearn_version":
-                digest.update(repr(value).encode())
-    return digest.hexdigest()
+    """A gesture model file is missing, corrupt, or not one this code runs."""
 
 
 class GestureClassifier:
-    """An RBF SVC (one-vs-one) with feature scaling over normalised hand landmarks."""
+    """An RBF SVC (one-vs-one) with feature scaling over normalised hand landmarks.
 
-    def __init__(self, layout="xy", C=10.0, gamma="scale", pipeline=None, metadata=None):
+    Trained (:meth:`fit`) it predicts with its scikit-learn pipeline; loaded (:meth:`load`) with the
+    ONNX model file's onnxruntime session (``runtime``).
+    """
+
+    def __init__(self, layout="xy", C=10.0, gamma="scale", pipeline=None, metadata=None, runtime=None):
         check_layout(layout)
         if float(C) <= 0:
             raise ValueError(f"C must be > 0, got {C}")
@@ -62,11 +50,15 @@ class GestureClassifier:
             ("scale", StandardScaler()),
             ("svm", SVC(kernel="rbf", C=float(C), gamma=gamma, decision_function_shape="ovo")),
         ])
+        self.runtime = runtime
         self.metadata = dict(metadata or {})
+        self.fitted_features = None
 
     @property
     def classes(self):
         """Class names in the order of the SVM (sorted)."""
+        if self.runtime is not None:
+            return tuple(self.metadata["classes"])
         return tuple(self.pipeline.classes_)
 
     def fit(self, hands, classes, sample_weight=None):
@@ -76,16 +68,24 @@ class GestureClassifier:
         if missing:
             raise ValueError(f"classes: no training rows for {missing}")
         options = {} if sample_weight is None else {"svm__sample_weight": np.asarray(sample_weight, float)}
-        self.pipeline.fit(feature_matrix(hands, self.layout), classes, **options)
+        features = feature_matrix(hands, self.layout)
+        self.pipeline.fit(features, classes, **options)
+        self.runtime, self.fitted_features = None, features   # the rows :meth:`save` checks the export on
         return self
+
+    def decide(self, features):
+        """(class names (n,), one-vs-one decision values (n, pairs)) of feature rows."""
+        if self.runtime is not None:
+            names, margins = self.runtime.run(features)
+            return np.asarray(names, dtype=object), np.asarray(margins, dtype=np.float64)
+        return self.pipeline.predict(features), np.atleast_2d(self.pipeline.decision_function(features))
 
     def predict(self, hands):
         """(class names (n,), confidences (n,)) for hands (n, 21, 2/3)."""
         features = feature_matrix(hands, self.layout)
         if len(features) == 0:
             return np.array([], dtype=object), np.zeros(0)
-        names = self.pipeline.predict(features)
-        margins = np.atleast_2d(self.pipeline.decision_function(features))
+        names, margins = self.decide(features)
         classes = self.classes
         pairs = [(i, j) for i in range(len(classes)) for j in range(i + 1, len(classes))]
         confidence = np.full(len(names), np.inf)
@@ -103,25 +103,38 @@ class GestureClassifier:
         name = names[0] if confidence[0] >= min_confidence else "other"
         return str(name), float(confidence[0])
 
-    def save(self, path, **metadata):
-        """Write the joblib model and its JSON metadata (``metadata`` adds fields to it)."""
-        self.metadata = save_model(path, self.pipeline, **metadata, format_version=FORMAT_VERSION,
-                                   layout=self.layout, feature_size=len(self.pipeline.named_steps["scale"].mean_),
-                                   classes=list(self.classes), content_sha256=content_digest(self.pipeline))
+    def save(self, path, check_features=None, **metadata):
+        """Export the fitted pipeline to the ONNX file ``path`` (+ its JSON metadata, ``metadata``
+        adds fields); the file is run on the training rows (and ``check_features``) first: every
+        class must equal scikit-learn's and every decision value agree within
+        :data:`DECISION_TOLERANCE`, else ValueError and nothing is written."""
+        rows = [f for f in (self.fitted_features, check_features) if f is not None]
+        if not rows:
+            raise ValueError("save needs rows to check the export on: fit first or give check_features")
+        features = np.concatenate(rows)
+        size = len(self.pipeline.named_steps["scale"].mean_)
+        model = to_onnx(self.pipeline, size).SerializeToString()
+        exported = GestureClassifier(self.layout, runtime=OnnxModel(model),
+                                     metadata={"classes": list(self.classes)})
+        check = agreement(*exported.decide(features), *GestureClassifier.decide(self, features),
+                          DECISION_TOLERANCE)
+        self.metadata = save_model(path, model, **metadata, format_version=FORMAT_VERSION,
+                                   layout=self.layout, feature_size=size, classes=list(self.classes),
+                                   export_check=dict(check, what="one-vs-one decision values"))
 
     @classmethod
     def load(cls, path):
         """Load a model saved by :meth:`save`; :class:`GestureModelError` says what is wrong."""
-        retrain = "retrain it with scripts/train_gestures (see data/gestures/README.md)"
-        pipeline, meta = load_model(path, GestureModelError, "gesture model", retrain, required=("layout",))
+        runtime, meta = load_model(path, GestureModelError, "gesture model", RETRAIN,
+                                   required=("layout", "classes"), outputs=OUTPUTS)
         layout = meta["layout"]
         if layout not in LAYOUTS or meta.get("feature_size", LAYOUTS[layout]) != LAYOUTS[layout]:
             raise GestureModelError(f"gesture model {path}: feature layout {layout!r} with {meta.get('feature_size')} "
-                                    f"values is not one this code computes ({LAYOUTS}); {retrain}")
-        if tuple(getattr(pipeline, "classes_", ())) != tuple(sorted(CLASSES)):
-            raise GestureModelError(f"gesture model {path} has classes {list(getattr(pipeline, 'classes_', []))}, "
-                                    f"expected {sorted(CLASSES)}; {retrain}")
-        return cls(layout=layout, pipeline=pipeline, metadata=meta)
+                                    f"values is not one this code computes ({LAYOUTS}); {RETRAIN}")
+        if tuple(meta["classes"]) != tuple(sorted(CLASSES)):
+            raise GestureModelError(f"gesture model {path} has classes {meta['classes']}, "
+                                    f"expected {sorted(CLASSES)}; {RETRAIN}")
+        return cls(layout=layout, runtime=runtime, metadata=meta)
 
 
 def expand_box(box, margin):

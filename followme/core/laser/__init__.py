@@ -6,7 +6,7 @@
 * :mod:`~followme.core.laser.features`: per-cluster geometric features (points, spread, width,
   length, linearity, circularity, radius, boundary regularity, mean curvature, distance, ...).
 * :mod:`~followme.core.laser.classifier`: :class:`LegClassifier`, a scikit-learn ensemble over
-  those features, saved as joblib with checked JSON metadata.
+  those features, saved as ONNX (run by onnxruntime) with checked JSON metadata.
 * :mod:`~followme.core.laser.detector`: :class:`LegDetector`, one scan -> legs with their leg
   probability -> legs paired into person candidates.
 * :mod:`~followme.core.laser.tracker`: :class:`LaserPeopleTracker`, person candidates tracked
@@ -16,7 +16,7 @@
   associated to a laser track: the laser's position while the camera sees it, the laser track
   alone while it is out of view and the association unambiguous.
 
-It may import numpy, scipy, scikit-learn, joblib, norfair (and filterpy) and
+It may import numpy, scipy, scikit-learn, onnx, norfair (and filterpy) and
 :mod:`followme.core.checks`, :mod:`followme.core.model_file` and :mod:`followme.core.tracking` (the timed track filter);
 nothing from ROS, :mod:`followme.ros`, :mod:`followme.sim` or :mod:`followme.tools`. A ROS message is read by attribute
 (:meth:`Scan.from_message`), never imported.

@@ -53,14 +53,14 @@ from followme.ros.node_start import clock_catch_up, start_node
 from followme.ros.params import Param, read_params
 
 #: the shipped model, used when ~model is empty (resolved at run time: install space or source tree)
-SHIPPED_MODEL = ("data", "gestures", "gesture_svm.joblib")
+SHIPPED_MODEL = ("data", "gestures", "gesture_svm.onnx")
 ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
 
 #: Every ``~param`` of the node: the single source of defaults (config/gestures.yaml only overrides).
 #: The live ones (cfg/Gestures.cfg) have the .cfg's limits, so a start value is never clamped silently.
 PARAMETERS = (
     Param("model", "", str, "the trained classifier (scripts/train_gestures); ~ is expanded; empty: the "
-          "package's data/gestures/gesture_svm.joblib", allow_empty=True),
+          "package's data/gestures/gesture_svm.onnx", allow_empty=True),
     Param("xi", 4, int, "equal consecutive frames before a command (paper: 5; 4 from data/gestures/README.md)",
           low=1, high=50),
     Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side", low=0.0, high=2.0),

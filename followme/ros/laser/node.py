@@ -90,7 +90,7 @@ WARN_PERIOD = 5.0
 PAIRING = 20            # camera frames kept for pairing target_pose with target_status
 
 PARAMETERS = (
-    Param("model", "", str, "leg model (joblib; '' = the package's data/laser/leg_detector.joblib)",
+    Param("model", "", str, "leg model (ONNX; '' = the package's data/laser/leg_detector.onnx)",
           allow_empty=True),
     Param("leg_threshold", DetectorParams.leg_threshold, doc="least leg probability of a leg", low=0.0, high=1.0),
     Param("max_range", DetectorParams.max_range, doc="m, farther points are ignored", positive=True, high=100.0),
@@ -145,7 +145,7 @@ class LaserNode:
 
     def __init__(self, params):
         p = self.params = params
-        model = p["model"] or share_path("data", "laser", "leg_detector.joblib")
+        model = p["model"] or share_path("data", "laser", "leg_detector.onnx")
         classifier = configured("model", LegClassifier.load, model)
         self.detector = configured("leg_threshold", LegDetector, classifier, DetectorParams(
             leg_threshold=p["leg_threshold"], max_range=p["max_range"], max_pair_distance=p["max_pair_distance"]))

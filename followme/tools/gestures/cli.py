@@ -76,7 +76,7 @@ def _parser():
     parser.add_argument("csv", nargs="*", help="labelled keypoint CSV file(s)")
     parser.add_argument("--photos", action="append", default=[], help="photo landmark CSV; repeatable")
     parser.add_argument("--images", help="photo folder: wait/ follow/ other/ (or 0/ ... 9/) sub-folders")
-    parser.add_argument("--model", default=os.path.join(DATA, "gesture_svm.joblib"))
+    parser.add_argument("--model", default=os.path.join(DATA, "gesture_svm.onnx"))
     parser.add_argument("--min-confidence", type=float, default=DEFAULT_MIN_CONFIDENCE)
     parser.add_argument("--output-dir", help="write confusion.png, pr_curves.png, not_found.txt, report.json")
     parser.add_argument("--confusion", help="also write the confusion matrix PNG here")

@@ -167,7 +167,7 @@ def main(argv=None):
     parser.add_argument("--grid", help="restrict the grid, e.g. 'layout=xy,fingers;C=10'")
     parser.add_argument("--jitter", metavar="ROOT", help="operating: the photo folder (Sign Language Digits) "
                         "to jitter the first fold's photos from")
-    parser.add_argument("--before", default=os.path.join(DATA, "gesture_svm.joblib"),
+    parser.add_argument("--before", default=os.path.join(DATA, "gesture_svm.onnx"),
                         help="holdout: the model to compare with")
     args = parser.parse_args(argv)
     data = load_hands([KEYPOINTS], [PHOTOS])

@@ -4,7 +4,8 @@ Real rows: keypoint CSVs (kinivi webcam video frames, grouped by recording) and 
 CSVs (Sign Language Digits photos, grouped by person), plus optional synthetic ``other``
 shapes folded from the training rows themselves (:mod:`followme.tools.gestures.synthesis`),
 so cross-validation folds never see shapes made from their test rows. Deterministic for a
-given seed: the same command gives the same model file (data/gestures/README.md).
+given seed: the same command gives the same model (data/gestures/README.md); another CPU may
+round differently in the last bits, so the tests compare predictions, never bytes or hashes.
 """
 import argparse
 import logging
@@ -116,7 +117,7 @@ def main(argv=None):
     parser.add_argument("csv", nargs="*", help="keypoint CSV file(s) (label id + 42 values a row)")
     parser.add_argument("--photos", action="append", default=[],
                         help="photo landmark CSV (python -m followme.tools.gestures.photos extract); repeatable")
-    parser.add_argument("--output", required=True, help="model file to write (.joblib; a .json "
+    parser.add_argument("--output", required=True, help="model file to write (.onnx; a .json "
                         "with the same name is written beside it)")
     parser.add_argument("--layout", default=DEFAULT_LAYOUT, choices=sorted(LAYOUTS), help="feature layout")
     parser.add_argument("--families", default=",".join(DEFAULT_FAMILIES),

@@ -36,7 +36,7 @@ from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, LaserTr
 from followme.package_data import share_path
 from followme.tools.laser.bags import read_scans
 
-DEFAULT_MODEL = share_path("data", "laser", "leg_detector.joblib")
+DEFAULT_MODEL = share_path("data", "laser", "leg_detector.onnx")
 MATCH_DISTANCE = 0.3
 FALSE_DISTANCE = 1.0
 

@@ -5,7 +5,8 @@ group (one group per (bag, topic): leave one group out, so no test cluster's sca
 view was seen in training) and prints detection precision / recall at the detector's threshold,
 then trains on every group not held out and saves the model with its metadata. Negative-class
 weights balance the classes (every room cluster counts 1 / its share). Deterministic: the same
-command on the same scikit-learn gives the same file (data/laser/README.md).
+command gives the same model (data/laser/README.md); another CPU may round differently in
+the last bits, so the tests compare predictions, never bytes or hashes.
 """
 import argparse
 import logging
@@ -60,7 +61,7 @@ def parse_args(argv=None):
                         help="a bag of scans with labelled leg positions (/leg_cluster_positions) and its scan topic")
     parser.add_argument("--neg", nargs=2, action="append", default=[], metavar=("BAG", "TOPIC"),
                         help="a bag of scans with nobody in them and its scan topic")
-    parser.add_argument("--output", help="model file to write (.joblib; its .json goes beside it)")
+    parser.add_argument("--output", help="model file to write (.onnx; its .json goes beside it)")
     parser.add_argument("--kind", choices=KINDS, default="hist_gradient_boosting")
     parser.add_argument("--trees", type=int, help="trees (boosting iterations at most for hist_gradient_boosting); "
                         "default 300 for hist_gradient_boosting, 100 for the others")
@@ -125,5 +126,30 @@ def _run(argv=None) -> int:
                         max_leg_width=params.max_leg_width, max_range=params.max_range,
                         groups=sorted(set(train.group)), legs=int(train.is_leg.sum()),
                         non_legs=int((~train.is_leg).sum()))
-        LOG.info("wrote %s (%d clusters of %d groups)", args.output, len(train), len(set(train.group)))
+        check = write_check_set(args.output, train.features, train.is_leg,
+                                classifier.leg_probability(train.features), params.leg_threshold)
+        LOG.info("wrote %s (%d clusters of %d groups; export checked on all of them: probabilities within "
+                 "%.2g) and %s", args.output, len(train), len(set(train.group)),
+                 classifier.metadata["export_check"]["max_difference"], check)
     return 0
+
+
+def check_set_path(model_path: str) -> str:
+    """The check set that goes with a model file: ``<model>.check.npz``."""
+    return os.path.splitext(model_path)[0] + ".check.npz"
+
+
+def write_check_set(model_path: str, features: np.ndarray, is_leg: np.ndarray, probability: np.ndarray,
+                    threshold: float, per_class: int = 600, seed: int = 0) -> str:
+    """Training clusters with scikit-learn's leg probabilities, for checking the model file where
+    the bags are not (test_laser.py): every cluster within 0.25 of ``threshold`` (where a float
+    difference could change a leg) plus ``per_class`` seeded random legs and non-legs."""
+    rng = np.random.default_rng(seed)
+    rows = set(np.flatnonzero(np.abs(probability - threshold) <= 0.25).tolist())
+    for label in (True, False):
+        candidates = np.flatnonzero(is_leg == label)
+        rows.update(rng.choice(candidates, min(per_class, len(candidates)), replace=False).tolist())
+    rows = np.array(sorted(rows))
+    path = check_set_path(model_path)
+    np.savez_compressed(path, features=features[rows], is_leg=is_leg[rows], probability=probability[rows])
+    return path
