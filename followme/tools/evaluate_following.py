@@ -39,6 +39,7 @@ from followme.core.perception.pipeline import FrameResult, PersonObservation
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.reid.base import masked_crop
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
+from followme.core.target.metric import METRICS, metric_params_checked
 from followme.core.target.model import TargetModel, minimum_samples
 from followme.core.target.state import TargetState
 from followme.core.tracking.boxes import iou_matrix
@@ -181,13 +182,17 @@ class Evaluation:
 
     def __init__(self, segmenter, extractor, fps: float, calibration_frames: int, threshold_k: float = 2.0,
                  rules=("track",), tracker_params: Optional[dict] = None,
-                 identity_params: Optional[dict] = None, adapt: bool = False, adapt_params: Optional[dict] = None):
+                 identity_params: Optional[dict] = None, adapt: bool = False, adapt_params: Optional[dict] = None,
+                 metric: Optional[dict] = None):
         self.segmenter, self.extractor = segmenter, extractor
         self.fps, self.calibration_frames, self.threshold_k = float(fps), int(calibration_frames), float(threshold_k)
         self.rules = tuple(rules)
+        self.metric = dict(metric or {"metric": "paper"})     # TargetModel.calibrate's metric arguments
+        metric_params = {k: v for k, v in self.metric.items() if k != "metric"}
         self.states = {rule: TargetState(extractor.name, threshold_k=threshold_k, adapt=adapt,
                                          adapt_params=adapt_params, identity=rule, tracker_params=tracker_params,
-                                         identity_params=identity_params) for rule in self.rules}
+                                         identity_params=identity_params, metric=self.metric["metric"],
+                                         metric_params=metric_params) for rule in self.rules}
         # track ids for the paper's choices only (the track rule's TargetState has its own tracker)
         self.ids = PeopleTracker(TrackerParams(**(tracker_params or {}))) if "paper" in self.rules else None
         self.model: Optional[TargetModel] = None
@@ -244,7 +249,8 @@ class Evaluation:
         if len(samples) < minimum_samples():
             raise ValueError(f"only {len(samples)} of the first {self.calibration_frames} frames have a labelled "
                              f"target the segmenter found (IoU >= {CALIBRATION_MIN_IOU}); need >= {minimum_samples()}")
-        self.model = TargetModel.calibrate(np.stack(samples), k=self.threshold_k, extractor=self.extractor.name)
+        self.model = TargetModel.calibrate(np.stack(samples), k=self.threshold_k, extractor=self.extractor.name,
+                                           **self.metric)
         for rule, state in self.states.items():      # the track rule follows the calibration's person at once
             state.set_model(self.model, calibration_features=np.stack(samples),
                             target_track=self._calibration_tracks.get(rule))
@@ -354,6 +360,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--extractor", choices=sorted(EXTRACTORS), default="mobilenetv2_imagenet")
     parser.add_argument("--extractor-param", type=key_value, action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--threshold-k", type=float, default=2.0, help="lambda = mu_d + k sigma_d (default 2)")
+    parser.add_argument("--metric", choices=METRICS, default="paper",
+                        help="target metric (perception's ~metric; followme.core.target.metric)")
+    parser.add_argument("--metric-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
+                        help="a metric parameter (cosine: spread=0.65, margin=0.7)")
     parser.add_argument("--tracker-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                         help="a followme.core.tracking.tracker.TrackerParams field (a bad one is an error)")
     parser.add_argument("--identity-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
@@ -382,7 +392,7 @@ def main(argv=None) -> int:
                                 make_extractor(args.extractor, **dict(args.extractor_param)), fps,
                                 args.calibration_frames, args.threshold_k, rules,
                                 dict(args.tracker_param), dict(args.identity_param), args.adapt,
-                                dict(args.adapt_param))
+                                dict(args.adapt_param), metric_params_checked(args.metric, dict(args.metric_param)))
         evaluation.run(read_frames(args.video, args.instances), labels)
     except (ValueError, OSError, TypeError) as exc:
         print(f"evaluate_following: {exc}", file=sys.stderr)

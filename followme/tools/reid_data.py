@@ -6,6 +6,8 @@ Person images labelled by identity (:func:`load_dataset`), in either layout
   its first sub-folder under the identity (``""`` when the image sits in the identity folder);
 * ``market``: Market-1501 file names anywhere under ROOT, ``0001_c1s1_000151_01.jpg`` = identity
   0001, camera c1; identities ``-1`` and ``0000`` (junk / distractor images) are skipped;
+* ``cameras``: ``ROOT/<camera>/<identity>.{jpg,png}`` (PRID 2011 single-shot: cam_a/person_0001.png);
+* ``viper``: VIPeR's ``IIIICCCC.png`` anywhere under ROOT (identity IIII, camera CCCC = 0001 / 0002);
 
 optionally with masks: a parallel folder holding, for each image, a PNG at the same relative path
 with the extension replaced by ``.png``, nonzero = person (pixels outside are set to 0, as the
@@ -17,6 +19,7 @@ name (market) or the frame number (MOT).
 :mod:`followme.tools.reid_eval` runs the evaluation protocol on them.
 """
 import configparser
+import dataclasses
 import logging
 import os
 import re
@@ -33,13 +36,15 @@ log = logging.getLogger(__name__)
 
 IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png")
 MARKET_NAME = re.compile(r"^(-?\d+)_c(\d+)")
+VIPER_NAME = re.compile(r"^(\d{4})(\d{4})\.\w+$")
 JUNK_IDENTITIES = ("-1", "0000")
 
 
 @dataclass(frozen=True)
 class Sample:
     """One labelled person image: identity, camera, time-order key, the image file, its mask file
-    (or None) and, for MOT frames, the (x0, y0, x1, y1) box to crop (None: the whole image)."""
+    (or None), for MOT frames the (x0, y0, x1, y1) box to crop (None: the whole image) and ``view``: 0
+    the image itself, else a jittered copy (:func:`jitter`; single-shot data's calibration views)."""
 
     identity: str
     camera: str
@@ -47,6 +52,7 @@ class Sample:
     path: str
     mask_path: Optional[str] = None
     box: Optional[Tuple[float, float, float, float]] = None
+    view: int = 0
 
 
 def _images_under(root: str) -> List[str]:
@@ -96,6 +102,50 @@ def load_market(root: str, masks: Optional[str] = None) -> List[Sample]:
     return samples
 
 
+def load_cameras(root: str, masks: Optional[str] = None) -> List[Sample]:
+    """``ROOT/<camera>/<identity>.<ext>`` (PRID 2011 single-shot)."""
+    _check_root(root, "root")
+    samples = []
+    for path in _images_under(root):
+        parts = os.path.relpath(path, root).split(os.sep)
+        if len(parts) == 2:
+            identity = os.path.splitext(parts[1])[0]
+            samples.append(Sample(identity, parts[0], parts[1], path, _mask_for(masks, root, path)))
+    return samples
+
+
+def load_viper(root: str, masks: Optional[str] = None) -> List[Sample]:
+    """VIPeR's ``IIIICCCC.png`` names (identity IIII, camera CCCC) anywhere under ROOT."""
+    _check_root(root, "root")
+    samples = []
+    for path in _images_under(root):
+        match = VIPER_NAME.match(os.path.basename(path))
+        if match is not None:
+            samples.append(Sample(match.group(1), match.group(2), os.path.basename(path), path,
+                                  _mask_for(masks, root, path)))
+    return samples
+
+
+def with_views(samples: Sequence[Sample], camera: str, views: int) -> List[Sample]:
+    """``samples`` plus ``views - 1`` jittered copies of each image of ``camera`` (calibration views of
+    single-shot data, like a robot's near-duplicate calibration frames)."""
+    views = check_int("views", views, low=1)
+    extra = [dataclasses.replace(s, key=f"{s.key}#{v}", view=v) for s in samples if s.camera == camera
+             for v in range(1, views)]
+    return list(samples) + extra
+
+
+def jitter(crop: np.ndarray, view: int) -> np.ndarray:
+    """View ``view`` >= 1 of a crop: mirrored on odd views, and 4 % x ((view + 1) // 2) of its width
+    and height cut from one corner (which one turns with the view)."""
+    height, width = crop.shape[:2]
+    cut = 0.04 * ((view + 1) // 2)
+    dx, dy = int(round(cut * width)), int(round(cut * height))
+    x0, y0 = (dx, dy) if view % 4 in (1, 2) else (0, 0)
+    out = crop[y0:height - (dy - y0), x0:width - (dx - x0)]
+    return np.ascontiguousarray(out[:, ::-1] if view % 2 else out)
+
+
 def detect_layout(root: str) -> str:
     """'market' when every image file name under ROOT is a Market-1501 name, else 'folders'."""
     names = [os.path.basename(p) for p in _images_under(root)]
@@ -111,9 +161,9 @@ def load_dataset(root: str, layout: str = "auto", masks: Optional[str] = None) -
         _check_root(masks, "masks")
     if layout == "auto":
         layout = detect_layout(root)
-    loaders = {"folders": load_folders, "market": load_market}
+    loaders = {"folders": load_folders, "market": load_market, "cameras": load_cameras, "viper": load_viper}
     if layout not in loaders:
-        raise ValueError(f"layout must be 'auto', 'folders' or 'market', got {layout!r}")
+        raise ValueError(f"layout must be 'auto' or one of {', '.join(loaders)}, got {layout!r}")
     samples = loaders[layout](root, masks)
     log.info("%s: %d images of %d identities (%s layout)", root, len(samples),
              len({s.identity for s in samples}), layout)
@@ -135,6 +185,8 @@ def load_mot(root: str, min_visibility: float = 0.5, min_height: float = 0.0) ->
         name = seq.get("name", os.path.basename(seq_dir))
         image_dir = os.path.join(seq_dir, seq.get("imDir", "img1"))
         rows = np.loadtxt(os.path.join(seq_dir, "gt", "gt.txt"), delimiter=",", ndmin=2)
+        if rows.shape[1] == 10:        # MOT15: conf, world x, y, z: every row a visible pedestrian
+            rows = np.column_stack([rows[:, :7], np.ones(len(rows)), np.ones(len(rows))])
         keep = ((rows[:, 7] == 1) & (rows[:, 6] == 1) & (rows[:, 8] >= min_visibility)
                 & (rows[:, 5] >= min_height))
         for frame, identity, x, y, w, h in rows[keep][:, :6]:
@@ -173,7 +225,7 @@ def read_crops(samples: Sequence[Sample]) -> Iterable[np.ndarray]:
             if x1 <= x0 or y1 <= y0:
                 raise ValueError(f"box {sample.box} of {sample.identity} lies outside {sample.path}")
             image = image[y0:y1, x0:x1]
-        yield np.ascontiguousarray(image)
+        yield jitter(image, sample.view) if sample.view else np.ascontiguousarray(image)
 
 
 def extract_features(samples: Sequence[Sample], extractor: FeatureExtractor, batch_size: int = 32) -> np.ndarray:

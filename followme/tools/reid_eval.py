@@ -218,10 +218,12 @@ def summarise(per_identity: Sequence[SceneCounts]) -> Dict[str, object]:
     return summary
 
 
-def paper_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = "unknown"
-                     ) -> Callable[[np.ndarray], TargetModel]:
-    """A factory: calibration features -> the paper's :class:`TargetModel`."""
-    return lambda calibration: TargetModel.calibrate(calibration, k=k, split=split, extractor=extractor)
+def paper_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = "unknown",
+                     **metric: object) -> Callable[[np.ndarray], TargetModel]:
+    """A factory: calibration features -> the paper's :class:`TargetModel` (or, with ``metric``
+    keyword arguments of :meth:`TargetModel.calibrate`, e.g. ``metric="cosine"``, another metric's)."""
+    return lambda calibration: TargetModel.calibrate(calibration, k=k, split=split, extractor=extractor,
+                                                     **metric)
 
 
 def adaptive_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = "unknown",

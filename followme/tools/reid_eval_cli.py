@@ -14,6 +14,7 @@ from typing import Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from followme.core.perception.reid import make_extractor
+from followme.core.target.metric import metric_params_checked
 from followme.core.target.model import minimum_samples
 from followme.tools import reid_data, reid_eval
 from followme.tools.cli_args import key_value
@@ -26,6 +27,10 @@ layouts of DATA (--layout auto picks market when every file name is a Market-150
             under the identity (e.g. DATA/alice/cam1/0001.png is alice seen by cam1)
   market    Market-1501 names anywhere under DATA: 0001_c1s1_000151_01.jpg = identity 0001,
             camera c1; identities -1 and 0000 (junk) are skipped
+  cameras   DATA/<camera>/<identity>.png (PRID 2011 single-shot: cam_a/person_0001.png)
+  viper     VIPeR's IIIICCCC.png (identity IIII, camera CCCC = 0001 or 0002)
+  --views N single-shot data: each image of the calibration camera (--camera-split) also gives
+            N - 1 jittered copies (mirrored, corners cut), so a calibration has N views of one image
   --masks M a parallel folder: for DATA/<rel>/x.jpg the mask is M/<rel>/x.png, same size,
             nonzero = person; pixels outside the mask are set to 0
   --from-mot DIR instead of DATA: a MOTChallenge sequence (or a folder of them), ground-truth
@@ -37,6 +42,8 @@ examples:
   evaluate_reid DATA --camera-split cam1:cam2 --output-dir out/
   evaluate_reid --from-mot ../shared/data/mot17-mini --calibration-images 5 --distractors 5 --json
   evaluate_reid --from-mot ../shared/data/mot17-mini --drift --adapt --adapt-param discriminative=False
+  evaluate_reid ../shared/data/reid/viper/VIPeR_m --layout viper --camera-split 0001:0002 --views 6 \
+      --calibration-images 6 --extractor openvino --metric cosine
 """
 
 
@@ -56,7 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("data", nargs="?", help="folder of labelled person images (layouts below)")
     source.add_argument("--from-mot", metavar="DIR", help="MOTChallenge sequence(s) instead of DATA")
-    parser.add_argument("--layout", choices=("auto", "folders", "market"), default="auto")
+    parser.add_argument("--layout", choices=("auto", "folders", "market", "cameras", "viper"), default="auto")
+    parser.add_argument("--views", type=int, default=1, metavar="N",
+                        help="with --camera-split: N views (the image + N-1 jittered) per calibration image")
     parser.add_argument("--masks", metavar="DIR", help="parallel folder of PNG masks (nonzero = person)")
     parser.add_argument("--min-visibility", type=float, default=0.5, help="MOT visibility cutoff (0.5)")
     parser.add_argument("--extractor", default="mobilenetv2_imagenet", help="Re-ID backend (mobilenetv2_imagenet)")
@@ -67,6 +76,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="calibration images per target (5; the smallest the 2/3 : 1/3 split allows)")
     parser.add_argument("--split", type=float, default=2.0 / 3.0, help="mu/sigma share of calibration (2/3)")
     parser.add_argument("--k", type=float, default=2.0, help="lambda = mu_d + k sigma_d (2)")
+    parser.add_argument("--metric", choices=("paper", "cosine"), default="paper",
+                        help="the scene protocol's target metric (followme.core.target.metric; paper)")
+    parser.add_argument("--metric-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
+                        help="metric parameter, repeatable (cosine: spread=0.65, margin=0.7)")
     parser.add_argument("--distractors", type=int, default=5, metavar="K", help="distractors per scene (5)")
     parser.add_argument("--scenes", type=int, default=20,
                         help="target scenes and no-target scenes per identity (20 of each)")
@@ -106,6 +119,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             samples = reid_data.load_mot(args.from_mot, args.min_visibility)
         else:
             samples = reid_data.load_dataset(args.data, args.layout, args.masks)
+        if args.views > 1:
+            if not args.camera_split:
+                raise ValueError("--views needs --camera-split (the calibration camera's images get views)")
+            samples = reid_data.with_views(samples, args.camera_split[0], args.views)
+        metric = metric_params_checked(args.metric, dict(args.metric_param))
         trials, skipped = reid_eval.build_trials(samples, args.calibration_images, args.distractors,
                                                  args.scenes, args.seed, args.camera_split, args.drift)
         if not trials:
@@ -118,9 +136,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         features[used] = reid_data.extract_features([samples[i] for i in used], extractor, args.batch_size)
         log.info("%d crops through %s in %.1f s", len(used), extractor.name, time.perf_counter() - start)
         common = dict(k=args.k, split=args.split, extractor=extractor.name)
-        result = reid_eval.summarise(reid_eval.run_trials(trials, features, reid_eval.paper_identifier(**common)))
+        result = reid_eval.summarise(reid_eval.run_trials(trials, features,
+                                                          reid_eval.paper_identifier(**common, **metric)))
         result.update(reid_eval.retrieval_metrics(trials, features))
         if args.adapt:
+            if args.metric != "paper":
+                raise ValueError("--adapt works with --metric paper only")
             factory = reid_eval.adaptive_identifier(**common, **dict(args.adapt_param))
             result["adapted"] = reid_eval.summarise(reid_eval.run_trials(trials, features, factory))
     except (ValueError, FileNotFoundError) as exc:
@@ -129,7 +150,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     params=dict(args.param), calibration_images=args.calibration_images, split=args.split,
                     k=args.k, distractors=args.distractors, scenes=args.scenes, seed=args.seed,
                     camera_split=args.camera_split, skipped_identities=len(skipped),
-                    adapt_params=dict(args.adapt_param) if args.adapt else None)
+                    adapt_params=dict(args.adapt_param) if args.adapt else None, metric=args.metric,
+                    metric_params=dict(args.metric_param), views=args.views)
     if args.output_dir:
         os.makedirs(args.output_dir, exist_ok=True)
         with open(os.path.join(args.output_dir, "results.json"), "w") as stream:
@@ -141,6 +163,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.json:
         keys = ("accuracy", "target", "no_target", "rank1", "mAP", "identities")
         out = {key: result[key] for key in keys}
+        out["metric"] = args.metric
         if "adapted" in result:
             out["adapted"] = {key: result["adapted"][key] for key in ("accuracy", "target", "no_target")}
         print(json.dumps(out))
@@ -148,7 +171,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"{extractor.name}, {settings['protocol']} protocol: {result['identities']} identities "
               f"({len(skipped)} skipped), {args.calibration_images} calibration images, K={args.distractors}, "
               f"{args.scenes}+{args.scenes} scenes each; rank-1 {result['rank1']:.3f} mAP {result['mAP']:.3f}")
-        print(_table("paper", result))
+        print(_table(args.metric, result))
         if "adapted" in result:
             print(_table("adapted", result["adapted"]))
     return 0

@@ -190,7 +190,7 @@ def test_cli_json_png_and_help(tmp_path, monkeypatch, capsys):
                                "--scenes", "4", "--camera-split", "cam1:cam2", "--calibration-images", "6",
                                "--split", "0.5", "--k", "4", "--adapt", "--json", "--output-dir", str(out)]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"accuracy", "target", "no_target", "rank1", "mAP", "identities", "adapted"}
+    assert set(result) == {"accuracy", "target", "no_target", "rank1", "mAP", "identities", "adapted", "metric"}
     assert result["accuracy"] == 1.0 and result["identities"] == 4
     assert set(result["target"]) == {"precision", "recall", "f1"}
     with open(out / "confusion_paper.png", "rb") as stream:
@@ -204,6 +204,36 @@ def test_cli_json_png_and_help(tmp_path, monkeypatch, capsys):
     text = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "evaluate_reid"), "--help"],
                           env=env, capture_output=True, text=True, check=True).stdout
     assert "folders" in text and "market" in text and "0001_c1s1_000151_01.jpg" in text and "--from-mot" in text
+
+
+def test_single_shot_layouts_get_jittered_calibration_views(tmp_path, monkeypatch, capsys):
+    viper, prid = tmp_path / "viper", tmp_path / "prid"
+    for i in range(4):
+        for camera in ("0001", "0002"):
+            os.makedirs(viper, exist_ok=True)
+            cv2.imwrite(str(viper / f"{i + 1:04d}{camera}.png"), silhouette(PALETTE[i], seed=i))
+        for camera in ("cam_a", "cam_b"):
+            os.makedirs(prid / camera, exist_ok=True)
+            cv2.imwrite(str(prid / camera / f"person_{i + 1:04d}.png"), silhouette(PALETTE[i], seed=i))
+    samples = reid_data.load_dataset(str(viper), "viper")
+    assert sorted({(s.identity, s.camera) for s in samples})[:2] == [("0001", "0001"), ("0001", "0002")]
+    prid_samples = reid_data.load_dataset(str(prid), "cameras")
+    assert {s.camera for s in prid_samples} == {"cam_a", "cam_b"} and len(prid_samples) == 8
+    viewed = reid_data.with_views(samples, "0001", 6)
+    assert len(viewed) == 8 + 4 * 5 and all(s.camera == "0001" for s in viewed[8:])
+    crops = list(reid_data.read_crops(viewed[8:14]))
+    original = next(iter(reid_data.read_crops([viewed[0]])))
+    assert crops[0].shape[1] < original.shape[1] and not np.array_equal(crops[0], original)
+    monkeypatch.setattr(reid_eval_cli, "make_extractor", lambda name, **params: ColourIdentity())
+    args = [str(viper), "--layout", "viper", "--camera-split", "0001:0002", "--views", "6",
+            "--calibration-images", "6", "--distractors", "2", "--scenes", "4", "--json"]
+    assert reid_eval_cli.main(args + ["--metric", "cosine", "--metric-param", "spread=0.5"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["metric"] == "cosine" and result["accuracy"] == 1.0 and result["identities"] == 4
+    with pytest.raises(SystemExit):
+        reid_eval_cli.main(args + ["--metric", "cosine", "--metric-param", "spread=3"])
+    with pytest.raises(SystemExit):
+        reid_eval_cli.main([str(viper), "--layout", "viper", "--views", "6"])      # no camera split
 
 
 def test_real_mobilenet_features_on_silhouettes(tmp_path):
