@@ -1,4 +1,4 @@
-"""TrackedIdentity: the target chosen per track (issue 12), for TargetState's ``identity="track"``.
+"""TrackedIdentity: the target chosen per track (issue 12), for the identity rule ``track``.
 
 Per frame, in two steps around the Re-ID stage:
 
@@ -39,19 +39,17 @@ class TrackedIdentity:
     """Tracker + track-level identity + calibration track (see the module docstring).
 
     ``tracker_params`` / ``identity_params``: :class:`TrackerParams` / :class:`IdentityParams`
-    fields; ``calibration_max_distance``: m, the farthest the calibration person may stand;
-    ``sighting_path``: where the target's last sighting is kept across restarts (None: nowhere;
-    :mod:`followme.core.tracking.sighting`).
+    fields; ``sighting_path``: where the target's last sighting is kept across restarts (None:
+    nowhere; :mod:`followme.core.tracking.sighting`).
     """
 
     def __init__(self, tracker_params: Optional[dict] = None, identity_params: Optional[dict] = None,
-                 calibration_max_distance: float = 3.5, sighting_path: Optional[str] = None):
+                 sighting_path: Optional[str] = None):
         try:
             self.tracker = PeopleTracker(TrackerParams(**(tracker_params or {})))
             self.identity = TargetIdentity(IdentityParams(**(identity_params or {})))
         except TypeError as exc:  # an unknown name
             raise ValueError(f"tracker / identity parameters: {exc}") from exc
-        self.calibration_max_distance = calibration_max_distance
         self.calibration: Optional[CalibrationTrack] = None
         self.frame: Optional[TrackFrame] = None
         self._calibration_decision: Optional[CalibrationDecision] = None
@@ -59,9 +57,10 @@ class TrackedIdentity:
         self.sightings = SightingFile(sighting_path)
         self._saved: Optional[Sighting] = self.sightings.load()   # a respawned node: resumed at its first frame
 
-    def start_calibration(self) -> None:
+    def start_calibration(self, max_distance: float = 3.5) -> None:
+        """Follow one person through a calibration, standing at most ``max_distance`` m away."""
         p = self.identity.params
-        self.calibration = CalibrationTrack(max_distance=self.calibration_max_distance,
+        self.calibration = CalibrationTrack(max_distance=max_distance,
                                             close_radius=p.ambiguity_radius, max_overlap=p.max_overlap)
 
     def stop_calibration(self) -> Optional[CalibrationTrack]:
