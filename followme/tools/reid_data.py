@@ -6,7 +6,9 @@ Person images labelled by identity (:func:`load_dataset`), in either layout
   its first sub-folder under the identity (``""`` when the image sits in the identity folder);
 * ``market``: Market-1501 file names anywhere under ROOT, ``0001_c1s1_000151_01.jpg`` = identity
   0001, camera c1; identities ``-1`` and ``0000`` (junk / distractor images) are skipped;
-* ``cameras``: ``ROOT/<camera>/<identity>.{jpg,png}`` (PRID 2011 single-shot: cam_a/person_0001.png);
+* ``cameras``: ``ROOT/<camera>/<identity>.{jpg,png}``;
+* ``prid``: PRID 2011 single-shot, ``ROOT/cam_a|cam_b/person_NNNN.png``: persons 1-200 are the same
+  people in both cameras, higher numbers are different people in each (``<camera>/NNNN``);
 * ``viper``: VIPeR's ``IIIICCCC.png`` anywhere under ROOT (identity IIII, camera CCCC = 0001 / 0002);
 
 optionally with masks: a parallel folder holding, for each image, a PNG at the same relative path
@@ -114,6 +116,22 @@ def load_cameras(root: str, masks: Optional[str] = None) -> List[Sample]:
     return samples
 
 
+PRID_SHARED = 200      # PRID 2011: persons 1-200 are seen by both cameras, the rest by one
+
+
+def load_prid(root: str, masks: Optional[str] = None) -> List[Sample]:
+    """PRID 2011 single-shot (module docstring): identity ``NNNN`` (<= 200) or ``<camera>/NNNN``."""
+    samples = []
+    for sample in load_cameras(root, masks):
+        match = re.match(r"^person_(\d+)$", sample.identity)
+        if match is None:
+            continue
+        number = int(match.group(1))
+        identity = f"{number:04d}" if number <= PRID_SHARED else f"{sample.camera}/{number:04d}"
+        samples.append(dataclasses.replace(sample, identity=identity))
+    return samples
+
+
 def load_viper(root: str, masks: Optional[str] = None) -> List[Sample]:
     """VIPeR's ``IIIICCCC.png`` names (identity IIII, camera CCCC) anywhere under ROOT."""
     _check_root(root, "root")
@@ -161,7 +179,8 @@ def load_dataset(root: str, layout: str = "auto", masks: Optional[str] = None) -
         _check_root(masks, "masks")
     if layout == "auto":
         layout = detect_layout(root)
-    loaders = {"folders": load_folders, "market": load_market, "cameras": load_cameras, "viper": load_viper}
+    loaders = {"folders": load_folders, "market": load_market, "cameras": load_cameras, "prid": load_prid,
+               "viper": load_viper}
     if layout not in loaders:
         raise ValueError(f"layout must be 'auto' or one of {', '.join(loaders)}, got {layout!r}")
     samples = loaders[layout](root, masks)

@@ -27,7 +27,9 @@ layouts of DATA (--layout auto picks market when every file name is a Market-150
             under the identity (e.g. DATA/alice/cam1/0001.png is alice seen by cam1)
   market    Market-1501 names anywhere under DATA: 0001_c1s1_000151_01.jpg = identity 0001,
             camera c1; identities -1 and 0000 (junk) are skipped
-  cameras   DATA/<camera>/<identity>.png (PRID 2011 single-shot: cam_a/person_0001.png)
+  cameras   DATA/<camera>/<identity>.png
+  prid      PRID 2011 single-shot: cam_a|cam_b/person_NNNN.png, persons 1-200 in both cameras,
+            the others different people in each
   viper     VIPeR's IIIICCCC.png (identity IIII, camera CCCC = 0001 or 0002)
   --views N single-shot data: each image of the calibration camera (--camera-split) also gives
             N - 1 jittered copies (mirrored, corners cut), so a calibration has N views of one image
@@ -63,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("data", nargs="?", help="folder of labelled person images (layouts below)")
     source.add_argument("--from-mot", metavar="DIR", help="MOTChallenge sequence(s) instead of DATA")
-    parser.add_argument("--layout", choices=("auto", "folders", "market", "cameras", "viper"), default="auto")
+    parser.add_argument("--layout", choices=("auto", "folders", "market", "cameras", "prid", "viper"), default="auto")
     parser.add_argument("--views", type=int, default=1, metavar="N",
                         help="with --camera-split: N views (the image + N-1 jittered) per calibration image")
     parser.add_argument("--masks", metavar="DIR", help="parallel folder of PNG masks (nonzero = person)")

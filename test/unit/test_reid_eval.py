@@ -219,6 +219,10 @@ def test_single_shot_layouts_get_jittered_calibration_views(tmp_path, monkeypatc
     assert sorted({(s.identity, s.camera) for s in samples})[:2] == [("0001", "0001"), ("0001", "0002")]
     prid_samples = reid_data.load_dataset(str(prid), "cameras")
     assert {s.camera for s in prid_samples} == {"cam_a", "cam_b"} and len(prid_samples) == 8
+    cv2.imwrite(str(prid / "cam_b" / "person_0201.png"), silhouette(PALETTE[0], seed=9))
+    cv2.imwrite(str(prid / "cam_a" / "person_0201.png"), silhouette(PALETTE[1], seed=9))
+    assert {s.identity for s in reid_data.load_dataset(str(prid), "prid")} == {
+        "0001", "0002", "0003", "0004", "cam_a/0201", "cam_b/0201"}
     viewed = reid_data.with_views(samples, "0001", 6)
     assert len(viewed) == 8 + 4 * 5 and all(s.camera == "0001" for s in viewed[8:])
     crops = list(reid_data.read_crops(viewed[8:14]))
