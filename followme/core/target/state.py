@@ -196,6 +196,12 @@ class TargetState:
         with self._lock:
             return self._filter.predict(stamp)
 
+    def diagnostics(self):
+        """The identity rule's (key, value) diagnostics lines (track state, re-acquisition,
+        adaptation), read under the lock."""
+        with self._lock:
+            return self._identity.diagnostics()
+
     @property
     def tracked(self) -> Optional[TrackedIdentity]:
         """The tracker and track-level identity with the track rule, else None."""

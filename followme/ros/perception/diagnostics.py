@@ -75,28 +75,6 @@ def diagnose_target(stat, target, profile_message, tf_ok, map_frame):
     stat.add("tf ok", str(tf_ok))
     stat.add("calibrating", str(target.calibrating))
     stat.add("tracking", str(target.last_measurement is not None))
-    tracked = target.tracked
-    if tracked is not None:
-        stat.add("identity", describe_identity(tracked))
-        stat.add("re-acquisition", describe_reacquisition(tracked.identity.reacquisition))
-    adapter = target.adapter
-    stat.add("adaptation", "off" if not target.adapt else "on: no model yet" if adapter is None
-             else f"on: {adapter.updates} updates, {adapter.refused} refused")
+    for key, value in target.diagnostics():      # the identity rule's: track state, adaptation
+        stat.add(key, value)
     return stat
-
-
-def describe_identity(tracked) -> str:
-    """The track identity's last decision: state and track (``tracked``: a TrackedIdentity)."""
-    last = tracked.last
-    if last is None:
-        return "no frame judged yet"
-    return last.state if last.track_id is None else f"{last.state}, track {last.track_id}"
-
-
-def describe_reacquisition(reacquisition) -> str:
-    """Where a lost target is being looked for, or "closed"."""
-    lost = reacquisition.lost
-    if lost is None:
-        return "closed"
-    return (f"open near ({lost.position[0]:.2f}, {lost.position[1]:.2f}), last seen at t = {lost.stamp:.1f}, "
-            f"votes against {reacquisition.limit():.2f} lambda")
