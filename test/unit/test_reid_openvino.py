@@ -1,4 +1,5 @@
 """The openvino Re-ID backend with the shipped Open Model Zoo networks on the real RGB-D frames."""
+
 import builtins
 import os
 import shutil
@@ -41,7 +42,9 @@ def test_registered_and_shipped_files_pass_their_checksums():
 
 
 def test_embeddings_are_unit_256_d_and_batching_changes_nothing(extractor, rgbd_frames):
-    assert extractor.dim == 256 and extractor.name.startswith("openvino:person-reidentification-retail-")
+    assert extractor.dim == 256 and extractor.name.startswith(
+        "openvino:person-reidentification-retail-"
+    )
     crops = [_person_crop(f) for f in rgbd_frames[:3]] + [rgbd_frames[0].rgb[60:480, 470:640]]
     batch = extractor.extract(crops)
     assert batch.shape == (4, 256) and batch.dtype == np.float32
@@ -60,13 +63,18 @@ def test_the_network_gets_bgr_0_255_from_rgb_crops(extractor, rgbd_frames):
     raw = np.asarray(raw[extractor.compiled.output(0)]).ravel()
     np.testing.assert_allclose(extractor.extract([crop])[0], raw / np.linalg.norm(raw), atol=1e-4)
     swapped = extractor.extract([np.ascontiguousarray(crop[..., ::-1])])[0]
-    assert float(swapped @ extractor.extract([crop])[0]) < 0.999     # the channel order matters
+    assert float(swapped @ extractor.extract([crop])[0]) < 0.999  # the channel order matters
 
 
 def test_same_person_is_nearer_by_cosine_than_the_background(extractor, rgbd_frames):
     people = extractor.extract([_person_crop(f) for f in rgbd_frames])
-    others = extractor.extract([_person_crop(rgbd_frames[1], 0, 110), rgbd_frames[0].rgb[60:480, 470:640],
-                                rgbd_frames[3].rgb[0:200, 0:640]])
+    others = extractor.extract(
+        [
+            _person_crop(rgbd_frames[1], 0, 110),
+            rgbd_frames[0].rgb[60:480, 470:640],
+            rgbd_frames[3].rgb[0:200, 0:640],
+        ]
+    )
     same = people @ people.T
     worst_same = same[np.triu_indices(len(people), 1)].min()
     assert worst_same > (people @ others.T).max(), (same, people @ others.T)

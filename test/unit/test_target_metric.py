@@ -1,5 +1,6 @@
 """The cosine target metric with the shipped openvino Re-ID network on the real RGB-D frames:
 nearest-view distance, lambda between the target and the negatives, profiles, TargetState."""
+
 import numpy as np
 import pytest
 
@@ -14,7 +15,7 @@ pytest.importorskip("openvino")
 
 
 def _person_crop(frame, x0=200, x1=470, shift=0):
-    """The standing person (depth 1.3-2.3 m inside columns x0..x1), its box moved by ``shift`` px."""
+    """The standing person (depth 1.3-2.3 m in columns x0..x1), its box moved by ``shift`` px."""
     mask = (frame.depth > 1.3) & (frame.depth < 2.3)
     mask[:, :x0] = False
     mask[:, x1:] = False
@@ -31,7 +32,9 @@ def features(rgbd_frames):
 
     extractor = OpenVinoExtractor(num_threads=1)
     target = extractor.extract([_person_crop(f, shift=s) for f in rgbd_frames for s in (0, 6)])
-    bystanders = extractor.extract([rgbd_frames[1].rgb[235:475, 0:45], rgbd_frames[2].rgb[215:475, 41:129]])
+    bystanders = extractor.extract(
+        [rgbd_frames[1].rgb[235:475, 0:45], rgbd_frames[2].rgb[215:475, 41:129]]
+    )
     return target, bystanders, extractor.name
 
 
@@ -42,10 +45,10 @@ def test_nearest_view_distance_is_one_minus_the_best_cosine():
 
 
 def test_lambda_sits_between_the_target_spread_and_the_nearest_negative():
-    assert metric.cosine_threshold(0.05, 0.65, 0.7) == 0.65                # nothing known: the spread
+    assert metric.cosine_threshold(0.05, 0.65, 0.7) == 0.65  # nothing known: the spread
     assert metric.cosine_threshold(0.05, 0.65, 0.7, 0.3) == pytest.approx(0.21)
-    assert metric.cosine_threshold(0.05, 0.65, 0.7, 0.02) == 0.05          # never below the calibration's
-    assert metric.cosine_threshold(0.05, 0.65, 0.7, 1.5) == 0.65           # never above the spread
+    assert metric.cosine_threshold(0.05, 0.65, 0.7, 0.02) == 0.05  # never below the calibration's
+    assert metric.cosine_threshold(0.05, 0.65, 0.7, 1.5) == 0.65  # never above the spread
     with pytest.raises(ValueError, match="spread"):
         metric.metric_params_checked("cosine", {"spread": 0.0})
     with pytest.raises(ValueError, match="margin"):
@@ -64,7 +67,7 @@ def test_cosine_model_keeps_a_held_out_view_and_a_bystander_out_once_seen(featur
         d_target = float(model.distance(target[held])[0])
         d_others = model.distance(bystanders)
         assert d_target < model.threshold and d_target < d_others.min(), (held, d_target, d_others)
-        seen = model.with_negatives(d_others[:1])          # one bystander seen beside the target
+        seen = model.with_negatives(d_others[:1])  # one bystander seen beside the target
         assert seen.threshold == pytest.approx(max(seen.mu_d + 2 * seen.sigma_d, 0.7 * d_others[0]))
         assert d_target / seen.threshold < 1.0 < d_others[0] / seen.threshold
         assert model.with_negatives([np.nan]) is model and model.with_k(3.0).metric == "cosine"
@@ -76,7 +79,9 @@ def test_cosine_profile_round_trip_and_old_profiles_load_as_paper(features, tmp_
     target, bystanders, name = features
     model = TargetModel.calibrate(target, metric="cosine", spread=0.5, margin=0.8, extractor=name)
     model.save(str(tmp_path / "cosine.npz"))
-    loaded = TargetModel.load(str(tmp_path / "cosine.npz"), expected_extractor=name, expected_dim=256)
+    loaded = TargetModel.load(
+        str(tmp_path / "cosine.npz"), expected_extractor=name, expected_dim=256
+    )
     assert (loaded.metric, loaded.spread, loaded.margin) == ("cosine", 0.5, 0.8)
     np.testing.assert_allclose(loaded.distance(bystanders), model.distance(bystanders), atol=1e-6)
     paper = TargetModel.calibrate(target, extractor=name)
@@ -86,7 +91,9 @@ def test_cosine_profile_round_trip_and_old_profiles_load_as_paper(features, tmp_
 
 def _observation(feature, x):
     instance = PersonInstance(mask=np.ones((2, 2), bool), box=(x, 0.0, x + 2.0, 2.0), score=1.0)
-    return PersonObservation(instance, np.asarray(feature, np.float32), None, np.array([0.0, 0.0, 2.0]))
+    return PersonObservation(
+        instance, np.asarray(feature, np.float32), None, np.array([0.0, 0.0, 2.0])
+    )
 
 
 def test_target_state_learns_the_bystander_beside_the_target(features):
@@ -97,7 +104,9 @@ def test_target_state_learns_the_bystander_beside_the_target(features):
     state = TargetState(name, 256, metric="cosine", metric_params={"spread": 0.9, "margin": 0.7})
     state.start_calibration()
     for i, feature in enumerate(target[:8]):
-        state.step(FrameResult(float(i), [_observation(feature, 10.0)], None, None, {}), None, float(i))
+        state.step(
+            FrameResult(float(i), [_observation(feature, 10.0)], None, None, {}), None, float(i)
+        )
     outcome = state.finish_calibration()
     assert outcome.model is not None and state.model.threshold == pytest.approx(0.9)
     d_bystander = float(state.model.distance(bystanders[1])[0])
@@ -105,7 +114,10 @@ def test_target_state_learns_the_bystander_beside_the_target(features):
     persons = [_observation(target[8], 10.0), _observation(bystanders[1], 50.0)]
     update = state.step(FrameResult(9.0, persons, None, None, {}), None, 9.0)
     assert update.target_index == 0
-    assert state.model.threshold == pytest.approx(max(0.7 * d_bystander, state.model.mu_d
-                                                      + 2 * state.model.sigma_d))
-    alone = state.step(FrameResult(10.0, [_observation(bystanders[1], 50.0)], None, None, {}), None, 10.0)
-    assert alone.target_index is None                  # the bystander alone is not taken for the target
+    assert state.model.threshold == pytest.approx(
+        max(0.7 * d_bystander, state.model.mu_d + 2 * state.model.sigma_d)
+    )
+    alone = state.step(
+        FrameResult(10.0, [_observation(bystanders[1], 50.0)], None, None, {}), None, 10.0
+    )
+    assert alone.target_index is None  # the bystander alone is not taken for the target

@@ -1,6 +1,6 @@
 """Target metrics: how far a Re-ID feature is from the calibrated target, and where lambda sits.
 
-Two metrics, chosen by name (``TargetModel.calibrate(metric=...)``, the perception node's ``~metric``):
+Two metrics, by name (``TargetModel.calibrate(metric=...)``, the perception node's ``~metric``):
 
 ``paper`` (FollowMe, unchanged)
     d(x) = sqrt(mean(((x - mu) / sigma)^2)) with mu / sigma from the calibration set and
@@ -23,6 +23,7 @@ Two metrics, chosen by name (``TargetModel.calibrate(metric=...)``, the percepti
 
     d / lambda keeps the meaning the identity rules need: below 1 is the target.
 """
+
 import math
 from typing import Any, Dict, Optional
 
@@ -53,9 +54,10 @@ def nearest_view_distance(features: np.ndarray, views: np.ndarray) -> np.ndarray
     return 1.0 - (unit_rows(features) @ unit_rows(views).T).max(axis=1)
 
 
-def cosine_threshold(lambda_cal: float, spread: float, margin: float,
-                     nearest_negative: Optional[float] = None) -> float:
-    """lambda of the cosine metric (module docstring); ``nearest_negative`` None or inf: none seen."""
+def cosine_threshold(
+    lambda_cal: float, spread: float, margin: float, nearest_negative: Optional[float] = None
+) -> float:
+    """lambda of the cosine metric (module docstring); ``nearest_negative`` None / inf: none."""
     ceiling = max(lambda_cal, spread)
     if nearest_negative is None or not math.isfinite(nearest_negative):
         return ceiling
@@ -71,15 +73,19 @@ def check_cosine_params(spread: float, margin: float) -> None:
 
 
 def metric_params_checked(metric: str, params: Optional[Dict[str, Any]] = None) -> Dict[str, Any]:
-    """``TargetModel.calibrate`` keyword arguments for ``metric`` with ``params`` (cosine: ``spread``,
+    """TargetModel.calibrate's arguments: ``metric`` with ``params`` (cosine: ``spread``,
     ``margin``), checked now; ValueError naming what is wrong."""
     params = dict(params or {})
     check_metric(metric)
     allowed = ("spread", "margin") if metric == "cosine" else ()
     unknown = sorted(set(params) - set(allowed))
     if unknown:
-        raise ValueError(f"metric_params: {', '.join(unknown)} not a parameter of metric {metric!r} "
-                         f"(it has: {', '.join(allowed) or 'none'})")
+        raise ValueError(
+            f"metric_params: {', '.join(unknown)} not a parameter of metric {metric!r} "
+            f"(it has: {', '.join(allowed) or 'none'})"
+        )
     if metric == "cosine":
-        check_cosine_params(params.get("spread", DEFAULT_SPREAD), params.get("margin", DEFAULT_MARGIN))
+        check_cosine_params(
+            params.get("spread", DEFAULT_SPREAD), params.get("margin", DEFAULT_MARGIN)
+        )
     return dict(params, metric=metric)

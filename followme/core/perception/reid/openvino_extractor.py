@@ -1,4 +1,4 @@
-"""``openvino``: Intel Open Model Zoo person Re-ID networks (OpenVINO IR) run by the OpenVINO runtime.
+"""``openvino``: Intel Open Model Zoo person Re-ID networks (OpenVINO IR) on the OpenVINO runtime.
 
 The package ships two of them under ``data/models`` (Apache-2.0, Intel; see PROVENANCE.md there):
 ``person-reidentification-retail-0287`` (the default: small, 6-8 ms a crop on 2 CPU threads) and
@@ -11,6 +11,7 @@ beside it (``<model>/model.yml``, ``<model>/<precision>/<model>.xml|.bin``): a c
 file is a ValueError naming it. The IR's fixed batch of 1 is reshaped to a dynamic batch, so a
 frame's crops run in one inference.
 """
+
 import hashlib
 import logging
 import os
@@ -25,12 +26,12 @@ log = logging.getLogger(__name__)
 
 DEFAULT_MODEL = "person-reidentification-retail-0287"
 SHIPPED_MODELS = ("person-reidentification-retail-0287", "person-reidentification-retail-0277")
-INPUT_SIZE = (256, 128)                 # (H, W) of every Open Model Zoo person Re-ID network
-_BGR_0_255 = dict(mean=(0.0, 0.0, 0.0), std=(1.0 / 255.0,) * 3, bgr=True)   # preprocess -> raw BGR
+INPUT_SIZE = (256, 128)  # (H, W) of every Open Model Zoo person Re-ID network
+_BGR_0_255 = dict(mean=(0.0, 0.0, 0.0), std=(1.0 / 255.0,) * 3, bgr=True)  # preprocess -> raw BGR
 
 
 def shipped_model_path(model: str = DEFAULT_MODEL, precision: str = "FP16") -> str:
-    """The .xml of a model shipped in the package's ``data/models`` (found like every shipped file)."""
+    """The .xml of a model shipped in the package's ``data/models`` (share path)."""
     from followme.package_data import share_path
 
     return share_path("data", "models", model, precision, f"{model}.xml")
@@ -48,7 +49,10 @@ def upstream_checksums(xml_path: str) -> Optional[Dict[str, str]]:
     try:
         with open(manifest) as stream:
             files = yaml.safe_load(stream)["files"]
-        return {os.path.join(model_dir, *f["name"].split("/")): str(f["checksum"]).lower() for f in files}
+        return {
+            os.path.join(model_dir, *f["name"].split("/")): str(f["checksum"]).lower()
+            for f in files
+        }
     except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
         raise ValueError(f"cannot read the model manifest {manifest}: {exc}") from exc
 
@@ -67,8 +71,10 @@ def verify_files(xml_path: str) -> bool:
         with open(path, "rb") as stream:
             actual = hashlib.sha384(stream.read()).hexdigest()
         if actual != expected:
-            raise ValueError(f"{path} is corrupt or changed: its SHA-384 {actual[:16]}... differs from "
-                             f"model.yml's {expected[:16]}...; restore the file from the package")
+            raise ValueError(
+                f"{path} is corrupt or changed: its SHA-384 {actual[:16]}... differs from "
+                f"model.yml's {expected[:16]}...; restore the file from the package"
+            )
     return True
 
 
@@ -84,42 +90,63 @@ class OpenVinoExtractor(FeatureExtractor):
 
     name = "openvino"
 
-    def __init__(self, model: str = DEFAULT_MODEL, precision: str = "FP16", weights: Optional[str] = None,
-                 num_threads: Optional[int] = None):
+    def __init__(
+        self,
+        model: str = DEFAULT_MODEL,
+        precision: str = "FP16",
+        weights: Optional[str] = None,
+        num_threads: Optional[int] = None,
+    ):
         try:
             import openvino as ov
         except ImportError as exc:
-            raise ValueError("the openvino extractor needs the OpenVINO runtime: pip install openvino "
-                             "(the version pinned in requirements.txt)") from exc
+            raise ValueError(
+                "the openvino extractor needs the OpenVINO runtime: pip install openvino "
+                "(the version pinned in requirements.txt)"
+            ) from exc
         if weights is None:
             if model not in SHIPPED_MODELS:
-                raise ValueError(f"model must be one of {', '.join(SHIPPED_MODELS)} (or give weights: "
-                                 f"an IR .xml), got {model!r}")
+                raise ValueError(
+                    f"model must be one of {', '.join(SHIPPED_MODELS)} (or give weights: "
+                    f"an IR .xml), got {model!r}"
+                )
             weights = shipped_model_path(model, precision)
-        path = check_weights_file(weights, "The package ships data/models/<model>/FP16/<model>.xml; "
-                                  "other Open Model Zoo IRs come with omz_downloader.")
+        path = check_weights_file(
+            weights,
+            "The package ships data/models/<model>/FP16/<model>.xml; "
+            "other Open Model Zoo IRs come with omz_downloader.",
+        )
         checked = verify_files(path)
         if not checked:
             log.warning("openvino: no model.yml beside %s: its checksum is not checked", path)
         core = ov.Core()
         config = {}
         if num_threads is not None:
-            config["INFERENCE_NUM_THREADS"] = check_int("num_threads (>= 1 or None)", num_threads, low=1)
+            config["INFERENCE_NUM_THREADS"] = check_int(
+                "num_threads (>= 1 or None)", num_threads, low=1
+            )
         try:
             network = core.read_model(path)
             if len(network.inputs) != 1 or len(network.input(0).get_partial_shape()) != 4:
-                raise ValueError(f"expected one NCHW input, got {[i.get_partial_shape() for i in network.inputs]}")
+                raise ValueError(
+                    f"want one NCHW input, got {[x.get_partial_shape() for x in network.inputs]}"
+                )
             network.reshape({network.input(0): ov.PartialShape([-1, 3, *INPUT_SIZE])})
             self.compiled = core.compile_model(network, "CPU", config)
-        except (RuntimeError, ValueError) as exc:   # OpenVINO raises RuntimeError for a bad IR
+        except (RuntimeError, ValueError) as exc:  # OpenVINO raises RuntimeError for a bad IR
             raise ValueError(f"cannot load OpenVINO model {path!r}: {exc}") from exc
         self.path = path
         self.name = f"openvino:{os.path.splitext(os.path.basename(path))[0]}"
         self.input_size = INPUT_SIZE
         self._output = self.compiled.output(0)
         self.dim = int(self._run(np.zeros((1, 3) + INPUT_SIZE, np.float32)).shape[1])
-        log.info("openvino: %s, %d-d features, input %dx%d BGR 0-255, checksum %s", path, self.dim,
-                 *INPUT_SIZE, "verified" if checked else "not checked")
+        log.info(
+            "openvino: %s, %d-d features, input %dx%d BGR 0-255, checksum %s",
+            path,
+            self.dim,
+            *INPUT_SIZE,
+            "verified" if checked else "not checked",
+        )
 
     def _run(self, batch: np.ndarray) -> np.ndarray:
         return np.asarray(self.compiled(batch)[self._output]).reshape(len(batch), -1)

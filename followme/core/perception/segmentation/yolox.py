@@ -11,10 +11,11 @@ data/models/README.md); it is checked against its sha256 at load. Its format:
   already sigmoid-ed; the box centre is ``((px, py) + cell) * stride``, its size
   ``exp((pw, ph)) * stride``, in input pixels; the score is objectness x class score.
 
-Only COCO's person (class 0) is kept; boxes go through NMS (``cv2.dnn.NMSBoxes``) and are scaled back
+Only COCO's person (class 0) is kept; boxes go through NMS (``cv2.dnn.NMSBoxes``), are scaled back
 by 1 / r. Masks come from :class:`~followme.core.perception.segmentation.selfie_masks.SelfieMasks`,
 as for ``hog_selfie``.
 """
+
 import hashlib
 import logging
 import os
@@ -68,7 +69,9 @@ def letterbox_top_left(rgb: np.ndarray, size: int = INPUT_SIZE) -> Tuple[np.ndar
     ratio = min(size / height, size / width)
     new_w, new_h = max(1, int(width * ratio)), max(1, int(height * ratio))
     canvas = np.full((size, size, 3), PAD_VALUE, np.uint8)
-    canvas[:new_h, :new_w] = cv2.resize(rgb[..., ::-1], (new_w, new_h), interpolation=cv2.INTER_LINEAR)
+    canvas[:new_h, :new_w] = cv2.resize(
+        rgb[..., ::-1], (new_w, new_h), interpolation=cv2.INTER_LINEAR
+    )
     return np.ascontiguousarray(canvas.transpose(2, 0, 1)[None], dtype=np.float32), ratio
 
 
@@ -87,9 +90,17 @@ class YoloxSegmenter(Segmenter):
     name = "yolox"
     score_attribute = "score_threshold"
 
-    def __init__(self, model_path: Optional[str] = None, score_threshold: float = 0.3,
-                 nms_threshold: float = 0.45, box_padding: float = 0.1, mask_threshold: float = 0.5,
-                 min_mask_fraction: float = 0.1, model_selection: int = 0, num_threads: int = 0):
+    def __init__(
+        self,
+        model_path: Optional[str] = None,
+        score_threshold: float = 0.3,
+        nms_threshold: float = 0.45,
+        box_padding: float = 0.1,
+        mask_threshold: float = 0.5,
+        min_mask_fraction: float = 0.1,
+        model_selection: int = 0,
+        num_threads: int = 0,
+    ):
         self.score_threshold = check_number("score_threshold", score_threshold, 0.0, 1.0 - 1e-6)
         self.nms_threshold = check_number("nms_threshold", nms_threshold, 0.0, 1.0)
         self.box_padding = check_number("box_padding", box_padding, 0.0, 1.0)
@@ -99,27 +110,34 @@ class YoloxSegmenter(Segmenter):
         shipped = model_path is None
         path = shipped_model_path() if shipped else model_path
         if not isinstance(path, (str, os.PathLike)) or not os.path.isfile(path):
-            raise FileNotFoundError(f"model_path: no YOLOX ONNX model at {path!r}; the package ships "
-                                    "data/models/yolox_nano/yolox_nano.onnx (leave model_path unset)")
+            raise FileNotFoundError(
+                f"model_path: no YOLOX ONNX model at {path!r}; the package ships "
+                "data/models/yolox_nano/yolox_nano.onnx (leave model_path unset)"
+            )
         if shipped:
             with open(path, "rb") as stream:
                 digest = hashlib.sha256(stream.read()).hexdigest()
             if digest != YOLOX_NANO_SHA256:
-                raise ValueError(f"model_path: {path} is corrupt or changed (sha256 {digest[:16]}..., "
-                                 f"expected {YOLOX_NANO_SHA256[:16]}...); restore it from the package")
+                raise ValueError(
+                    f"model_path: {path} is corrupt or changed (sha256 {digest[:16]}..., "
+                    f"expected {YOLOX_NANO_SHA256[:16]}...); restore it from the package"
+                )
         import onnxruntime as ort
 
         options = ort.SessionOptions()
         options.intra_op_num_threads = num_threads
         try:
-            self._session = ort.InferenceSession(os.fspath(path), sess_options=options,
-                                                 providers=["CPUExecutionProvider"])
+            self._session = ort.InferenceSession(
+                os.fspath(path), sess_options=options, providers=["CPUExecutionProvider"]
+            )
         except Exception as exc:  # onnxruntime raises its own exception types
             raise ValueError(f"model_path: cannot load ONNX model {path!r}: {exc}") from exc
         model_input = self._session.get_inputs()[0]
         if list(model_input.shape) != [1, 3, INPUT_SIZE, INPUT_SIZE]:
-            raise ValueError(f"model_path: {path} takes {model_input.shape}, not YOLOX-nano's "
-                             f"[1, 3, {INPUT_SIZE}, {INPUT_SIZE}]")
+            raise ValueError(
+                f"model_path: {path} takes {model_input.shape}, not YOLOX-nano's "
+                f"[1, 3, {INPUT_SIZE}, {INPUT_SIZE}]"
+            )
         self._input_name = model_input.name
         self._cells, self._strides = grid()
         self._masks = SelfieMasks(model_selection)
@@ -130,13 +148,16 @@ class YoloxSegmenter(Segmenter):
         self._session = None
         self._masks.close()
 
-    def decode(self, output: np.ndarray, ratio: float, width: int,
-               height: int) -> List[Tuple[Tuple[float, float, float, float], float]]:
+    def decode(
+        self, output: np.ndarray, ratio: float, width: int, height: int
+    ) -> List[Tuple[Tuple[float, float, float, float], float]]:
         """Raw ``[1, 3549, 85]`` predictions -> person ``[(box, score)]`` in image pixels after NMS,
         best first."""
         rows = np.asarray(output, dtype=np.float32).reshape(-1, 5 + NUM_CLASSES)
         if len(rows) != len(self._cells):
-            raise ValueError(f"output has {len(rows)} rows, YOLOX at {INPUT_SIZE} px has {len(self._cells)}")
+            raise ValueError(
+                f"output has {len(rows)} rows, YOLOX at {INPUT_SIZE} px has {len(self._cells)}"
+            )
         scores = rows[:, 4] * rows[:, 5 + PERSON]
         keep = np.flatnonzero(scores >= self.score_threshold)
         if keep.size == 0:
@@ -145,8 +166,12 @@ class YoloxSegmenter(Segmenter):
         centre = (rows[keep, :2] + self._cells[keep]) * strides
         size = np.exp(np.minimum(rows[keep, 2:4], 20.0)) * strides
         xywh = np.column_stack([centre - size / 2, size]) / ratio
-        chosen = np.asarray(cv2.dnn.NMSBoxes(xywh.tolist(), scores[keep].tolist(), self.score_threshold,
-                                             self.nms_threshold), dtype=int).ravel()
+        chosen = np.asarray(
+            cv2.dnn.NMSBoxes(
+                xywh.tolist(), scores[keep].tolist(), self.score_threshold, self.nms_threshold
+            ),
+            dtype=int,
+        ).ravel()
         found = []
         for i in chosen[np.argsort(-scores[keep][chosen], kind="stable")]:
             x, y, w, h = xywh[i]
@@ -167,5 +192,11 @@ class YoloxSegmenter(Segmenter):
     def segment(self, rgb: np.ndarray) -> List[PersonInstance]:
         """YOLOX person boxes, then a selfie-segmentation mask inside each padded box."""
         detections = self.detect(rgb)
-        return self._masks.persons(rgb, detections, self.box_padding, self.mask_threshold,
-                                   self.min_mask_fraction, self.name)
+        return self._masks.persons(
+            rgb,
+            detections,
+            self.box_padding,
+            self.mask_threshold,
+            self.min_mask_fraction,
+            self.name,
+        )
