@@ -363,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--metric", choices=METRICS, default="paper",
                         help="target metric (perception's ~metric; followme.core.target.metric)")
     parser.add_argument("--metric-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
-                        help="a metric parameter (cosine: spread=0.65, margin=0.7)")
+                        help="a metric parameter (cosine: spread=0.7, margin=0.7)")
     parser.add_argument("--tracker-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                         help="a followme.core.tracking.tracker.TrackerParams field (a bad one is an error)")
     parser.add_argument("--identity-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",

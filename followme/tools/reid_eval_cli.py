@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--metric", choices=("paper", "cosine"), default="paper",
                         help="the scene protocol's target metric (followme.core.target.metric; paper)")
     parser.add_argument("--metric-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
-                        help="metric parameter, repeatable (cosine: spread=0.65, margin=0.7)")
+                        help="metric parameter, repeatable (cosine: spread=0.7, margin=0.7)")
     parser.add_argument("--distractors", type=int, default=5, metavar="K", help="distractors per scene (5)")
     parser.add_argument("--scenes", type=int, default=20,
                         help="target scenes and no-target scenes per identity (20 of each)")

@@ -31,7 +31,7 @@ import numpy as np
 
 METRICS = ("paper", "cosine")
 #: cosine: how far new views of a person reach (the d a target seen anew may have); docs/MODELS.md
-DEFAULT_SPREAD = 0.65
+DEFAULT_SPREAD = 0.70
 #: cosine: lambda sits at this fraction of the nearest negative's distance
 DEFAULT_MARGIN = 0.7
 

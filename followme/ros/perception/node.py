@@ -118,7 +118,7 @@ PARAMETERS = (
           doc="followme.core.target.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}"),
     Param("metric", "paper", str, choices=METRICS,
           doc="target metric: paper (d, mu_d + k sigma_d) or cosine (Re-ID embeddings, e.g. openvino)"),
-    Param("metric_params", {}, dict, doc="the metric's arguments (cosine: {spread: 0.65, margin: 0.7})"),
+    Param("metric_params", {}, dict, doc="the metric's arguments (cosine: {spread: 0.7, margin: 0.7})"),
 ) + identity_params.IDENTITY_PARAMETERS
 
 
