@@ -1,10 +1,16 @@
 """setup_check_node: reports whether this machine can run followme, on diagnostics and a service.
 
 A robot engineer's first stop after installing: it checks the Python dependencies (the same
-list ``make setup`` checks), the ROS Python packages, the catkin-generated modules (``followme.msg``,
-``followme.srv``, the dynamic_reconfigure ``followme.cfg``), the package's shipped files where the
-nodes look for them (:func:`followme.package_data.share_path`: the install space's share folder, or
-the source tree), and the model files named in ``~model_files``, and publishes the result.
+list ``make setup`` checks), the ROS Python packages, the catkin-generated modules
+(``followme.msg``, ``followme.srv``, the dynamic_reconfigure ``followme.cfg``), the package's
+shipped files where the nodes look for them (:func:`followme.package_data.share_path`: the install
+space's share folder, or the source tree), and the model files named in ``~model_files``, and
+publishes the result.
+
+``rosrun followme setup_check_node _once:=true`` needs no ROS master: with ``_once:=true`` on the
+command line it reads every parameter from there (``_model_files:="{name: path}"``, YAML-typed as
+rospy reads them), prints the report and exits 0 when all is well, 1 otherwise, without contacting
+a master. Otherwise it is a node (``roslaunch followme setup_check.launch [once:=true]``).
 
 ROS interface
 -------------
@@ -25,18 +31,18 @@ import rospy
 import std_srvs.srv
 
 from followme.package_data import package_root, share_path
-from followme.ros.node_start import start_node
+from followme.ros import node_start
 from followme.ros.params import Param, read_params
 from followme.tools import dependencies
 
 #: Every ``~param`` of the node.
 PARAMETERS = (
-    Param("once", False, bool, "run the checks once, print the report and exit (0 when all is well, "
-          "1 otherwise) instead of staying up"),
-    Param("model_files", {}, dict, "name -> path of files that must exist (weights, profiles, classifiers)"),
+    Param("once", False, bool, "run the checks once, print the report and exit (0 when all is "
+                               "well, 1 otherwise) instead of staying up"),
+    Param("model_files", {}, dict,
+          "name -> path of files that must exist (weights, profiles, classifiers)"),
     Param("period", 5.0, doc="s, how often diagnostics are refreshed", positive=True, high=3600.0),
 )
-
 
 #: what the nodes read from the package at run time (see launch/*.launch and the node defaults)
 PACKAGE_FILES = ("config/perception.yaml", "config/gestures.yaml", "config/follower.yaml",
@@ -44,15 +50,15 @@ PACKAGE_FILES = ("config/perception.yaml", "config/gestures.yaml", "config/follo
 
 
 def check_generated_modules():
-    """Return '' when catkin's generated modules import beside the Python package, else the error."""
+    """'' when catkin's generated modules import beside the Python package, else the error."""
     try:
         import followme.core  # noqa: F401
         from followme.cfg import FollowerConfig, GesturesConfig, PerceptionConfig  # noqa: F401
         from followme.msg import TargetStatus  # noqa: F401 (the import is the check)
         from followme.srv import Calibrate, CalibrateRequest  # noqa: F401
     except ImportError as exc:
-        return (f"catkin's generated followme modules are not importable ({exc}): source the workspace's "
-                "devel/ or install/ setup.bash")
+        return (f"catkin's generated followme modules are not importable ({exc}): source the "
+                "workspace's devel/ or install/ setup.bash")
     return ""
 
 
@@ -73,7 +79,8 @@ class SetupCheckNode:
     """Runs the checks and exposes them on diagnostics and ``~check``."""
 
     def __init__(self, params):
-        self.once, self.model_files, self.period = params["once"], params["model_files"], params["period"]
+        self.once, self.model_files = params["once"], params["model_files"]
+        self.period = params["period"]
         self.problems = []
         self.versions = {}
         self.run_checks()
@@ -133,7 +140,17 @@ class SetupCheckNode:
 
 
 def main():
-    node = start_node("setup_check", lambda: SetupCheckNode(read_params(PARAMETERS)))
+    """``_once:=true`` on the command line: check, print the report, exit 0 / 1, with no master
+    (every parameter from the command line). Otherwise a node (``~once`` may then come from the
+    parameter server, as setup_check.launch sets it)."""
+    try:
+        once = node_start.command_line_values().get("once") is True
+        node = SetupCheckNode(node_start.command_line_params(PARAMETERS)) if once else None
+    except ValueError as exc:
+        node_start.fatal_start("setup_check", exc)
+    if not once:
+        node = node_start.start_node("setup_check",
+                                     lambda: SetupCheckNode(read_params(PARAMETERS)))
     if node.once:
         print(node.report())
         sys.exit(0 if not node.problems else 1)
