@@ -41,13 +41,14 @@ STAMP_WS    := $(WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
                $(wildcard test/rostest/*.test) scripts test/rostest $(REPO)
 
-.PHONY: help setup ros venv workspace lint test unit-test rostest install-check demo repeatability data clean
+.PHONY: help setup ros venv workspace lint test unit-test test-py38 rostest install-check demo repeatability data clean
 
 help:
 	@echo "make demo   run the main job (sets everything up first)"
 	@echo "make repeatability  follow_l twice in lock-step; fails when the runs differ beyond the tolerances"
-	@echo "make test   run every test (unit + rostest + install-check); ends with 'N passed, M failed'"
+	@echo "make test   run every test (unit + rostest + install-check + Python 3.8 unit run); ends with 'N passed, M failed'"
 	@echo "make install-check  catkin_make install of a copy, source deleted, nodes run from install/"
+	@echo "make test-py38  the unit tests without ROS / torch under Python 3.8 (the robot's) in .venv38"
 	@echo "make lint   ruff (pinned in requirements.txt, config in ruff.toml); make test runs it first"
 	@echo "make setup  install ROS (Debian 12) / use /opt/ros/noetic, the venv and the catkin workspace"
 	@echo "make data   fetch the external data sets of the offline tools (FOLLOWME_MIRROR=DIR: from a local"
@@ -124,13 +125,22 @@ test: setup
 	@$(WS_ENV) && grep -E '^\[ROSTEST\]|^\[ROSUNIT\]|SUMMARY|\* RESULT|FAILURE|ERROR:' $(RESULTS)/rostest.log || true
 	@$(WS_ENV) && catkin_test_results $(WS)/build/test_results --verbose > $(RESULTS)/catkin_test_results.txt 2>&1 || true
 	@$(INSTALL_CHECK) --junit $(RESULTS)/install_check.xml || true
+	@$(PY38) --if-present --junit $(RESULTS)/py38.xml || true
 	@$(WS_ENV) && python test/summarize_results.py --unit $(RESULTS)/unit.xml \
 	    --rostest-dir $(WS)/build/test_results/followme --rostest-files test/rostest/*.test \
-	    --junit $(RESULTS)/lint.xml --junit $(RESULTS)/install_check.xml \
+	    --junit $(RESULTS)/lint.xml --junit $(RESULTS)/install_check.xml --junit $(RESULTS)/py38.xml \
 	    --expected-skips test/expected_skips.txt
 
 unit-test: setup
 	@$(WS_ENV) && cd $(REPO) && python -m pytest test/unit -q -p no:cacheprovider
+
+# The robot's Python 3.8 with requirements.txt's < "3.11" pins (torch left out): every unit test not
+# marked ros or torch, in .venv38 (test/py38/run.sh). No Python 3.8 on the machine: make test-py38
+# fails, make test reports it as one skipped case.
+PY38 = $(REPO)/test/py38/run.sh
+
+test-py38:
+	@$(PY38)
 
 # The install space without the source tree: a second catkin build of a copy of the package in a
 # temporary workspace (catkin_make install), the copy deleted, then imports, launch files,
@@ -157,4 +167,4 @@ data: venv
 	@cd $(REPO) && $(VENV)/bin/python -m followme.tools.fetch_data $(DATA_SETS)
 
 clean:
-	rm -rf $(VENV) $(WS)
+	rm -rf $(VENV) $(WS) $(REPO)/.venv38

@@ -1,8 +1,11 @@
 """followme.tools.dependencies: the environment check that `make setup` runs."""
+import pytest
+
 from followme.tools import dependencies
 from followme.tools.dependencies import Requirement, check_requirements, format_report
 
 
+@pytest.mark.torch   # every requirement, torch too
 def test_all_shipped_python_requirements_are_installed():
     statuses = check_requirements(dependencies.PYTHON_REQUIREMENTS)
     assert [s.problem for s in statuses if not s.ok] == []
@@ -26,6 +29,7 @@ def test_failed_version_check_is_reported():
     assert "an impossible version" in statuses[0].problem
 
 
+@pytest.mark.torch   # every requirement, torch too
 def test_main_exit_status(capsys, monkeypatch):
     monkeypatch.setattr(dependencies, "ROS_REQUIREMENTS", ())
     assert dependencies.main([]) == 0

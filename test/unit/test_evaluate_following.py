@@ -29,6 +29,7 @@ def test_the_recording_has_frames_and_labels(recording):
     assert all(labels[f] is not None for f in range(int(7 * FPS)))     # alone in view while calibrating
 
 
+@pytest.mark.torch
 def test_evaluate_following_json_both_rules(recording, capsys):
     args = [os.path.join(recording, "frames"), "--labels", os.path.join(recording, "labels.txt"),
             "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS), "--segmenter", "ground_truth",
@@ -49,6 +50,7 @@ def test_evaluate_following_json_both_rules(recording, capsys):
     assert os.path.getsize(os.path.join(recording, "out", "timeline.png")) > 10000
 
 
+@pytest.mark.torch
 def test_adapt_runs_perceptions_adaptation_in_both_rules(recording, capsys):
     args = [os.path.join(recording, "frames"), "--labels", os.path.join(recording, "labels.txt"),
             "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS), "--segmenter", "ground_truth",
@@ -92,6 +94,7 @@ def test_the_metrics_follow_the_issue_definitions():
     assert ef.summarise([score(0, "missed")], 10.0, 1.0)["precision"] is None
 
 
+@pytest.mark.torch
 def test_cli_errors_exit_2(tmp_path, capsys):
     labels = tmp_path / "labels.txt"
     labels.write_text("0 0 0 0 0\n")

@@ -20,6 +20,7 @@ from followme.core.perception.camera import PinholeCamera, depth_to_metres, mask
 from followme.core.perception.pipeline import Frame, FrameResult, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.reid.base import masked_crop
+from followme.core.perception.reid.torch_extractors import MobileNetV2ImageNetExtractor, ResNet50IbnExtractor
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
 from followme.core.perception.segmentation.hog_selfie import HogSelfieSegmenter
@@ -32,6 +33,8 @@ def fuzz(examples):
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
+#: the extractors that need torch (marked `torch`: optional on the robot's Python 3.8)
+TORCH_EXTRACTORS = {MobileNetV2ImageNetExtractor.name, ResNet50IbnExtractor.name}
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
 DTYPES = st.sampled_from([np.uint8, np.uint16, np.int16, np.int32, np.float32, np.float64, np.bool_])
 #: numbers and containers a YAML ``*_params`` dict may hold
@@ -189,6 +192,7 @@ def test_masked_crops(rgb, box):
     assert crop.ndim == 3 and crop.shape[0] >= 1 and crop.shape[1] >= 1
 
 
+@pytest.mark.torch
 @fuzz(25)
 @given(data=st.data())
 def test_the_pipeline_on_generated_frames(extractor, data):
@@ -229,7 +233,8 @@ def test_segmenter_parameters(name):
     check()
 
 
-@pytest.mark.parametrize("name", sorted(EXTRACTORS))
+@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.torch] if n in TORCH_EXTRACTORS else [])
+                                  for n in sorted(EXTRACTORS)])
 def test_extractor_parameters(name):
     @fuzz(25)
     @given(params=st.dictionaries(st.sampled_from(_keywords(EXTRACTORS[name])), PARAM_VALUES, max_size=2))
@@ -241,6 +246,7 @@ def test_extractor_parameters(name):
     check()
 
 
+@pytest.mark.torch
 def test_a_missing_model_path_and_an_unknown_key_name_the_problem():
     with pytest.raises(FileNotFoundError, match="model_path: no ONNX model at None"):
         make_segmenter("yolo_onnx")

@@ -2,12 +2,15 @@
 import math
 
 import numpy as np
+import pytest
 import rospy
 from visualization_msgs.msg import Marker
 
 from followme.core.laser.fusion import FusedTarget
 from followme.core.laser.tracker import LaserTrack
 from followme.ros.laser.markers import laser_markers, laser_people
+
+pytestmark = pytest.mark.ros   # imports ROS packages
 
 
 def track(track_id, x, y, vx=0.0, confirmed=True):

@@ -8,6 +8,8 @@ from followme.tools.laser.bags import read_scans
 from followme.tools.laser.evaluation import evaluate
 from followme.tools.laser.sim_bag import follow_command, record, to_laser_frame
 
+pytestmark = pytest.mark.ros   # imports ROS packages
+
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 

@@ -1,7 +1,11 @@
 """docs/PARAMETERS.md is what followme.tools.param_docs makes of the nodes' PARAMETERS tables."""
 import os
 
+import pytest
+
 from followme.tools.param_docs import render
+
+pytestmark = pytest.mark.ros   # imports ROS packages
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

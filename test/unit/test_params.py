@@ -6,6 +6,8 @@ import rospy
 
 from followme.ros.params import Param, param_table_doc, private_param, read_params
 
+pytestmark = pytest.mark.ros   # imports ROS packages
+
 
 @pytest.fixture
 def server(monkeypatch):

@@ -1,12 +1,15 @@
 """followme.ros.perception.diagnostics' "target" task on a real TargetState (track identity): the
 identity's state and where a lost target is being re-acquired, as rqt_robot_monitor shows them."""
 import numpy as np
+import pytest
 from diagnostic_updater import DiagnosticStatusWrapper
 from test_identity_state import TARGET_MU, D, Person, run_frame
 
 from followme.core.target.model import TargetModel
 from followme.core.target.state import TargetState
 from followme.ros.perception.diagnostics import diagnose_target
+
+pytestmark = pytest.mark.ros   # imports ROS packages
 
 
 def values(stat):

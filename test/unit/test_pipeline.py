@@ -151,6 +151,7 @@ def test_top_up_segmenter_always_gives_n_persons():
     assert topup.segment(None) == truth and topup.detected == 0
 
 
+@pytest.mark.torch
 def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
     # a MOT17-style folder: one 960x720 image, two pedestrians far apart
     seq = tmp_path / "MOT17-XX" / "img1"
@@ -170,6 +171,7 @@ def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
         assert {"segmentation", "reid", "localisation"} <= set(row["stages_ms"])
 
 
+@pytest.mark.torch
 def test_benchmark_without_any_data_runs_on_the_simulators_crowds(tmp_path, monkeypatch, capsys):
     """A clone with nothing beside it: no --data and no fetched set -> rendered crowds of N people."""
     monkeypatch.setenv("FOLLOWME_DATA", str(tmp_path / "no-data-here"))

@@ -23,6 +23,8 @@ from followme.core.perception.reid.torch_extractors import (
 )
 from followme.core.target import model as target_model
 
+pytestmark = pytest.mark.torch   # imports torch
+
 torch.set_num_threads(1)
 
 

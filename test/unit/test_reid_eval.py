@@ -240,8 +240,9 @@ def test_single_shot_layouts_get_jittered_calibration_views(tmp_path, monkeypatc
         reid_eval_cli.main([str(viper), "--layout", "viper", "--views", "6"])      # no camera split
 
 
+@pytest.mark.torch
 def test_real_mobilenet_features_on_silhouettes(tmp_path):
-    torch = pytest.importorskip("torch")
+    import torch
     torch.set_num_threads(1)
     from followme.core.perception.reid import make_extractor
     try:

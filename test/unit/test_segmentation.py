@@ -13,6 +13,8 @@ from followme.core.perception.segmentation.ground_truth import GroundTruthSegmen
 from followme.core.perception.segmentation.hog_selfie import HogSelfieSegmenter
 from followme.core.perception.segmentation.yolo_onnx import YoloOnnxSegmenter, letterbox
 
+pytestmark = pytest.mark.torch   # imports torch
+
 torch.set_num_threads(1)
 
 PERSON_RANGE_M = (1.3, 2.3)     # the standing person is 1.5-2.1 m away; margin for the body depth

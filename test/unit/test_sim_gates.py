@@ -2,7 +2,11 @@
 import threading
 import time
 
+import pytest
+
 from followme.ros.sim.gates import ClockGates
+
+pytestmark = pytest.mark.ros   # imports ROS packages
 
 PARAMS = {"hold_until": "calibrating", "hold_at": 0.5, "hold_again_until": ["calibrated", "calibration_failed"],
           "hold_again_frames": 3, "hold_timeout": 30.0, "hold_again_wait": 30.0}

@@ -9,6 +9,8 @@ import pytest
 from followme.ros.perception import markers as perception_markers
 from followme.ros.status import text as status_text
 
+pytestmark = pytest.mark.ros   # imports ROS packages
+
 NAN = float("nan")
 
 

@@ -269,6 +269,7 @@ def test_calls_from_several_threads():
     assert not errors and state.model.k == 4.0
 
 
+@pytest.mark.torch
 def test_pipeline_plus_state_identifies_like_the_pipeline_with_the_model():
     """The node runs the pipeline without a model and lets TargetState identify: same persons, same
     distances, same target as the pipeline identifying with the model itself (real segmenter and

@@ -9,6 +9,8 @@ from geometry_msgs.msg import TransformStamped
 
 from followme.ros import tf_wait
 
+pytestmark = pytest.mark.ros   # imports ROS packages
+
 
 def transform(stamp):
     t = TransformStamped()
