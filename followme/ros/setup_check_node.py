@@ -31,7 +31,7 @@ import rospy
 import std_srvs.srv
 
 from followme.package_data import package_root, share_path
-from followme.ros import node_start
+from followme.ros import command_line, node_start
 from followme.ros.params import Param, read_params
 from followme.tools import dependencies
 
@@ -144,8 +144,8 @@ def main():
     (every parameter from the command line). Otherwise a node (``~once`` may then come from the
     parameter server, as setup_check.launch sets it)."""
     try:
-        once = node_start.command_line_values().get("once") is True
-        node = SetupCheckNode(node_start.command_line_params(PARAMETERS)) if once else None
+        once = command_line.command_line_values().get("once") is True
+        node = SetupCheckNode(command_line.command_line_params(PARAMETERS)) if once else None
     except ValueError as exc:
         node_start.fatal_start("setup_check", exc)
     if not once:

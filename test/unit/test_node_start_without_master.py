@@ -16,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from followme.ros import node_start
+from followme.ros import command_line, master_probe
 from followme.ros.params import Param
 
 pytestmark = pytest.mark.ros   # imports ROS packages
@@ -168,23 +168,23 @@ def test_command_line_params_are_yaml_typed_like_rospy():
              Param("period", 5.0, positive=True))
     argv = ["setup_check_node", "_once:=true", "_model_files:={w: /a b.pt}", "__name:=x",
             "topic:=/t"]
-    assert node_start.command_line_params(table, argv) == {
+    assert command_line.command_line_params(table, argv) == {
         "once": True, "model_files": {"w": "/a b.pt"}, "period": 5.0}
-    assert node_start.command_line_params(table, ["n", "_period:=2"])["period"] == 2.0
+    assert command_line.command_line_params(table, ["n", "_period:=2"])["period"] == 2.0
     with pytest.raises(ValueError, match=r"~period must be > 0, got -1\.0"):
-        node_start.command_line_params(table, ["n", "_period:=-1"])
+        command_line.command_line_params(table, ["n", "_period:=-1"])
     with pytest.raises(ValueError, match=r"_model_files:=\{w: is not a YAML value"):
-        node_start.command_line_params(table, ["n", "_model_files:={w:"])
+        command_line.command_line_params(table, ["n", "_model_files:={w:"])
     with pytest.raises(ValueError, match="unknown parameter _perod; this node takes _once, "
                                          "_model_files, _period"):
-        node_start.command_line_params(table, ["n", "_perod:=1"])
+        command_line.command_line_params(table, ["n", "_perod:=1"])
 
 
 def test_master_probe_accepts_a_master_that_answers():
     callers = []
     server, uri = fake_master({"getPid": lambda caller: callers.append(caller) or (1, "", 4242)})
     try:
-        assert node_start.master_problem(uri) == ""
+        assert master_probe.master_problem(uri) == ""
     finally:
         server.shutdown()
         server.server_close()
@@ -196,7 +196,7 @@ def test_master_probe_does_not_wait_for_a_port_that_never_answers():
         silent.bind(("127.0.0.1", 0))
         silent.listen(8)
         uri = f"http://127.0.0.1:{silent.getsockname()[1]}"
-        problem = node_start.master_problem(uri, timeout=0.2)
+        problem = master_probe.master_problem(uri, timeout=0.2)
     assert problem == (f"no ROS master at {uri} (ROS_MASTER_URI): no answer within 0.2 s; "
                        "start roscore, or use roslaunch, which starts one")
 
@@ -207,11 +207,11 @@ def test_master_probe_does_not_wait_for_a_port_that_never_answers():
     ("http://localhost:port", "the ROS master URI is malformed (Port could not be cast"),
 ])
 def test_master_probe_names_a_bad_uri(uri, says):
-    assert node_start.master_problem(uri).startswith(says)
+    assert master_probe.master_problem(uri).startswith(says)
 
 
 def test_master_probe_names_a_host_that_does_not_resolve():
-    problem = node_start.master_problem("http://no-such-host.invalid:11311", timeout=0.5)
+    problem = master_probe.master_problem("http://no-such-host.invalid:11311", timeout=0.5)
     where = "no ROS master at http://no-such-host.invalid:11311 (ROS_MASTER_URI): "
     # the lookup fails, or (a resolver that does not answer) is cut off at the probe's timeout
     assert (problem.startswith(where + "cannot resolve host 'no-such-host.invalid' (")
