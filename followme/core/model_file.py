@@ -9,6 +9,7 @@ Loading refuses a missing file, unreadable metadata, a checksum mismatch, a file
 load and one whose inputs or outputs are not what the caller runs, each as the caller's error class
 with what to do about it.
 """
+
 import hashlib
 import json
 import os
@@ -44,10 +45,16 @@ def to_onnx(estimator, n_features: int, double: bool = False):
 
     tensor = DoubleTensorType if double else FloatTensorType
     classifier = estimator.steps[-1][1] if hasattr(estimator, "steps") else estimator
-    with warnings.catch_warnings():   # skl2onnx reads attributes scikit-learn 1.9 deprecates (SVC.probA_)
+    with (
+        warnings.catch_warnings()
+    ):  # skl2onnx reads attributes scikit-learn 1.9 deprecates (SVC.probA_)
         warnings.simplefilter("ignore", FutureWarning)
-        return convert_sklearn(estimator, initial_types=[("features", tensor([None, int(n_features)]))],
-                               target_opset=TARGET_OPSET, options={id(classifier): {"zipmap": False}})
+        return convert_sklearn(
+            estimator,
+            initial_types=[("features", tensor([None, int(n_features)]))],
+            target_opset=TARGET_OPSET,
+            options={id(classifier): {"zipmap": False}},
+        )
 
 
 class OnnxModel:
@@ -55,9 +62,11 @@ class OnnxModel:
 
     def __init__(self, model: bytes):
         options = onnxruntime.SessionOptions()
-        options.intra_op_num_threads = options.inter_op_num_threads = 1   # small batches
+        options.intra_op_num_threads = options.inter_op_num_threads = 1  # small batches
         options.log_severity_level = 3
-        self.session = onnxruntime.InferenceSession(model, options, providers=["CPUExecutionProvider"])
+        self.session = onnxruntime.InferenceSession(
+            model, options, providers=["CPUExecutionProvider"]
+        )
         (self.input,) = self.session.get_inputs()
         self.dtype = np.float64 if self.input.type == "tensor(double)" else np.float32
         self.output_names = tuple(o.name for o in self.session.get_outputs())
@@ -76,16 +85,23 @@ class OnnxModel:
 def agreement(labels, scores, expected_labels, expected_scores, tolerance: float) -> Dict[str, Any]:
     """How a model file's outputs agree with the estimator's: {rows, max_difference, tolerance};
     ValueError unless every label is identical and every score within ``tolerance``."""
-    labels, expected_labels = np.asarray(labels).reshape(-1), np.asarray(expected_labels).reshape(-1)
+    labels, expected_labels = (
+        np.asarray(labels).reshape(-1),
+        np.asarray(expected_labels).reshape(-1),
+    )
     scores = np.asarray(scores, dtype=np.float64)
     expected_scores = np.asarray(expected_scores, dtype=np.float64)
     if labels.shape != expected_labels.shape or scores.shape != expected_scores.shape:
-        raise ValueError(f"outputs of shapes {labels.shape}, {scores.shape} for expected "
-                         f"{expected_labels.shape}, {expected_scores.shape}")
+        raise ValueError(
+            f"outputs of shapes {labels.shape}, {scores.shape} for expected "
+            f"{expected_labels.shape}, {expected_scores.shape}"
+        )
     differ = np.flatnonzero(labels != expected_labels)
     if len(differ):
-        raise ValueError(f"{len(differ)} of {len(labels)} labels differ (first row {differ[0]}: "
-                         f"{labels[differ[0]]!r} for {expected_labels[differ[0]]!r})")
+        raise ValueError(
+            f"{len(differ)} of {len(labels)} labels differ (first row {differ[0]}: "
+            f"{labels[differ[0]]!r} for {expected_labels[differ[0]]!r})"
+        )
     worst = float(np.max(np.abs(scores - expected_scores))) if scores.size else 0.0
     if not worst <= tolerance:
         raise ValueError(f"scores differ by up to {worst:.3g} (tolerance {tolerance:g})")
@@ -97,9 +113,15 @@ def versions() -> Dict[str, str]:
     import onnx
     import skl2onnx
     import sklearn
-    return {"python": platform.python_version(), "sklearn": sklearn.__version__,
-            "skl2onnx": skl2onnx.__version__, "onnx": onnx.__version__,
-            "onnxruntime": onnxruntime.__version__, "numpy": np.__version__}
+
+    return {
+        "python": platform.python_version(),
+        "sklearn": sklearn.__version__,
+        "skl2onnx": skl2onnx.__version__,
+        "onnx": onnx.__version__,
+        "onnxruntime": onnxruntime.__version__,
+        "numpy": np.__version__,
+    }
 
 
 def save_model(path: str, model, **metadata) -> Dict[str, Any]:
@@ -117,8 +139,14 @@ def save_model(path: str, model, **metadata) -> Dict[str, Any]:
     return info
 
 
-def load_model(path: str, error: Type[Exception], what: str, retrain: str, required: Sequence[str] = (),
-               outputs: Sequence[str] = ()) -> Tuple[OnnxModel, Dict[str, Any]]:
+def load_model(
+    path: str,
+    error: Type[Exception],
+    what: str,
+    retrain: str,
+    required: Sequence[str] = (),
+    outputs: Sequence[str] = (),
+) -> Tuple[OnnxModel, Dict[str, Any]]:
     """(:class:`OnnxModel`, metadata) of a model written by :func:`save_model`; ``error(message)``
     otherwise. ``what`` names the model in messages ("gesture model"), ``retrain`` says how to make
     a new one, ``required`` are metadata keys the caller needs, ``outputs`` the output names it
@@ -126,8 +154,10 @@ def load_model(path: str, error: Type[Exception], what: str, retrain: str, requi
     """
     path = str(path)
     if path.endswith(".joblib"):
-        raise error(f"{what} {path} is a scikit-learn pickle, which followme no longer loads (it ties "
-                    f"the file to one scikit-learn): use the ONNX file ({EXTENSION}) or {retrain}")
+        raise error(
+            f"{what} {path} is a scikit-learn pickle, which followme no longer loads (it ties "
+            f"the file to one scikit-learn): use the ONNX file ({EXTENSION}) or {retrain}"
+        )
     meta_file = metadata_path(path)
     for needed in (path, meta_file):
         if not os.path.isfile(needed):
@@ -142,15 +172,25 @@ def load_model(path: str, error: Type[Exception], what: str, retrain: str, requi
     with open(path, "rb") as handle:
         data = handle.read()
     if meta["sha256"] != hashlib.sha256(data).hexdigest():
-        raise error(f"{what} {path} does not match the checksum in {meta_file} (corrupt or replaced); {retrain}")
+        raise error(
+            f"{what} {path} does not match the checksum in {meta_file} (corrupt or replaced); "
+            f"{retrain}"
+        )
     try:
         model = OnnxModel(data)
-    except Exception as exc:   # onnxruntime raises its own classes for every kind of bad file
-        raise error(f"{what} {path} cannot be loaded by onnxruntime {onnxruntime.__version__} ({exc}); "
-                    f"{retrain}") from exc
-    if tuple(outputs) and model.output_names[:len(outputs)] != tuple(outputs):
-        raise error(f"{what} {path} has outputs {list(model.output_names)}, expected {list(outputs)}; {retrain}")
+    except Exception as exc:  # onnxruntime raises its own classes for every kind of bad file
+        raise error(
+            f"{what} {path} cannot be loaded by onnxruntime {onnxruntime.__version__} ({exc}); "
+            f"{retrain}"
+        ) from exc
+    if tuple(outputs) and model.output_names[: len(outputs)] != tuple(outputs):
+        raise error(
+            f"{what} {path} has outputs {list(model.output_names)}, expected {list(outputs)}; "
+            f"{retrain}"
+        )
     if "feature_size" in meta and model.n_features != meta["feature_size"]:
-        raise error(f"{what} {path} takes {model.n_features} features, its metadata says "
-                    f"{meta['feature_size']}; {retrain}")
+        raise error(
+            f"{what} {path} takes {model.n_features} features, its metadata says "
+            f"{meta['feature_size']}; {retrain}"
+        )
     return model, meta

@@ -15,6 +15,7 @@ Such a module's imports fail where the marker's package is missing, so it is not
 when the ``-m`` expression deselects its markers: :func:`pytest_ignore_collect` reads them from
 its source, and the run's summary lists the modules left out that way.
 """
+
 import ast
 import os
 import sys
@@ -34,7 +35,7 @@ MARKERS = {
 #: fixtures that need a marker's packages: a test that uses one (directly or through another
 #: fixture) gets the marker
 FIXTURE_MARKERS = {"rgbd_frames": "ros"}
-LEFT_OUT = []   # (module path, its markers) of the modules the -m expression kept from importing
+LEFT_OUT = []  # (module path, its markers) of the modules the -m expression kept from importing
 
 
 def pytest_configure(config):
@@ -43,15 +44,20 @@ def pytest_configure(config):
 
 
 def module_markers(path) -> set:
-    """The names of ``pytest.mark.X`` in a module's top-level ``pytestmark = ...`` (one or a list)."""
+    """The names of ``pytest.mark.X`` in a module's top-level ``pytestmark = ...`` (one or a
+    list)."""
     with open(path) as handle:
         tree = ast.parse(handle.read(), str(path))
     names = set()
     for node in tree.body:
-        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "pytestmark" for t in node.targets):
-            values = node.value.elts if isinstance(node.value, (ast.List, ast.Tuple)) else [node.value]
+        if isinstance(node, ast.Assign) and any(
+            getattr(t, "id", None) == "pytestmark" for t in node.targets
+        ):
+            values = (
+                node.value.elts if isinstance(node.value, (ast.List, ast.Tuple)) else [node.value]
+            )
             for value in values:
-                while isinstance(value, ast.Call):      # pytest.mark.x(...) -> pytest.mark.x
+                while isinstance(value, ast.Call):  # pytest.mark.x(...) -> pytest.mark.x
                     value = value.func
                 if isinstance(value, ast.Attribute):
                     names.add(value.attr)
@@ -61,12 +67,17 @@ def module_markers(path) -> set:
 def selected(expression: str, markers: set) -> bool:
     """Whether a ``-m`` expression selects a test with ``markers``."""
     from _pytest.mark.expression import Expression  # pytest's own -m parser (8.3 and 9)
+
     return Expression.compile(expression).evaluate(lambda name, **_: name in markers)
 
 
 def pytest_ignore_collect(collection_path, config):
     expression = config.getoption("markexpr")
-    if not expression or collection_path.suffix != ".py" or not collection_path.name.startswith("test_"):
+    if (
+        not expression
+        or collection_path.suffix != ".py"
+        or not collection_path.name.startswith("test_")
+    ):
         return None
     markers = module_markers(collection_path) & set(MARKERS)
     if markers and not selected(expression, markers):
@@ -75,7 +86,7 @@ def pytest_ignore_collect(collection_path, config):
     return None
 
 
-@pytest.hookimpl(tryfirst=True)   # before -m deselects
+@pytest.hookimpl(tryfirst=True)  # before -m deselects
 def pytest_collection_modifyitems(items):
     for item in items:
         for fixture, marker in FIXTURE_MARKERS.items():
@@ -85,8 +96,10 @@ def pytest_collection_modifyitems(items):
 
 def pytest_terminal_summary(terminalreporter):
     if LEFT_OUT:
-        terminalreporter.write_line(f"{len(LEFT_OUT)} test modules not collected (-m deselects their "
-                                    "markers): " + ", ".join(f"{p} [{','.join(m)}]" for p, m in LEFT_OUT))
+        terminalreporter.write_line(
+            f"{len(LEFT_OUT)} test modules not collected (-m deselects their "
+            "markers): " + ", ".join(f"{p} [{','.join(m)}]" for p, m in LEFT_OUT)
+        )
 
 
 @pytest.fixture(scope="session")
@@ -94,4 +107,5 @@ def rgbd_frames():
     """The five real RGB-D frames of test/data/rgbd as :class:`followme.ros.rgbd_bag.RgbdFrame`
     (read with rosbag and cv_bridge: a test that uses them is marked ``ros``)."""
     import rgbd_bags  # test/rgbd_bags.py
+
     return rgbd_bags.load_frames()

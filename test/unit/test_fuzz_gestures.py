@@ -5,6 +5,7 @@ HandLandmarker.detect (MediaPipe) give a valid result (a known class or none, a 
 the vocabulary) or a ValueError; never another exception (an empty image made MediaPipe raise a
 RuntimeError before issue 18).
 """
+
 import math
 
 import numpy as np
@@ -19,8 +20,13 @@ from followme.package_data import share_path
 
 
 def fuzz(examples):
-    return settings(max_examples=examples, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+    return settings(
+        max_examples=examples,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    )
 
 
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=32)
@@ -32,12 +38,19 @@ def classifier():
 
 
 def plausible_hands(data, n):
-    """n hands of 21 (x, y) landmarks around the image centre, a few values replaced by NaN / inf / huge ones."""
+    """n hands of 21 (x, y) landmarks around the image centre, a few values replaced by NaN / inf /
+    huge ones."""
     hands = data.draw(hnp.arrays(np.float32, (n, 21, 2), elements=st.floats(250, 390, width=32)))
     for _ in range(data.draw(st.sampled_from([0, 0, 1, 3]))):
         if n:
-            index = (data.draw(st.integers(0, n - 1)), data.draw(st.integers(0, 20)), data.draw(st.integers(0, 1)))
-            hands[index] = data.draw(st.one_of(ANY_FLOAT, st.just(np.float32(1e38)), st.just(np.float32(-1e38))))
+            index = (
+                data.draw(st.integers(0, n - 1)),
+                data.draw(st.integers(0, 20)),
+                data.draw(st.integers(0, 1)),
+            )
+            hands[index] = data.draw(
+                st.one_of(ANY_FLOAT, st.just(np.float32(1e38)), st.just(np.float32(-1e38)))
+            )
     return hands
 
 
@@ -54,8 +67,13 @@ def test_landmarks_to_commands(classifier, data):
             values = data.draw(st.lists(ANY_FLOAT, max_size=130))
             dims = data.draw(st.lists(st.integers(-3, 70), max_size=4))
             normalised = data.draw(st.booleans())
-        box = data.draw(st.one_of(st.just((200, 200, 250, 250)),      # around the plausible hands
-                                  st.none(), st.tuples(*[st.one_of(st.integers(-10, 700), ANY_FLOAT)] * 4)))
+        box = data.draw(
+            st.one_of(
+                st.just((200, 200, 250, 250)),  # around the plausible hands
+                st.none(),
+                st.tuples(*[st.one_of(st.integers(-10, 700), ANY_FLOAT)] * 4),
+            )
+        )
         try:
             hands = parse_landmarks(values, dims, normalised, 640, 480)
             name, confidence, command = recognizer.update(list(hands), box)
@@ -70,13 +88,22 @@ def test_landmarks_to_commands(classifier, data):
 @pytest.fixture(scope="module")
 def landmarker():
     from followme.core.gestures.landmarks import HandLandmarker
+
     return HandLandmarker(2, 0.5, model_complexity=0)
 
 
 @fuzz(30)
-@given(image=st.one_of(
-    st.tuples(st.integers(0, 64), st.integers(0, 64)).map(lambda hw: np.zeros((*hw, 3), np.uint8)),
-    hnp.arrays(st.sampled_from([np.uint8, np.float32]), hnp.array_shapes(min_dims=0, max_dims=4, max_side=6))))
+@given(
+    image=st.one_of(
+        st.tuples(st.integers(0, 64), st.integers(0, 64)).map(
+            lambda hw: np.zeros((*hw, 3), np.uint8)
+        ),
+        hnp.arrays(
+            st.sampled_from([np.uint8, np.float32]),
+            hnp.array_shapes(min_dims=0, max_dims=4, max_side=6),
+        ),
+    )
+)
 def test_mediapipe_hands_on_any_image(landmarker, image):
     try:
         hands = landmarker.detect(image)

@@ -1,4 +1,5 @@
 """Gesture core: feature invariances, synthesis, debouncer, target box, model files, classifier."""
+
 import json
 import os
 import shlex
@@ -8,8 +9,18 @@ import numpy as np
 import pytest
 
 from followme.core.gestures import recognition
-from followme.core.gestures.dataset import classes_of, load_golden_csv, load_keypoint_csv, recording_groups
-from followme.core.gestures.features import LAYOUTS, feature_matrix, feature_vector, normalise_landmarks
+from followme.core.gestures.dataset import (
+    classes_of,
+    load_golden_csv,
+    load_keypoint_csv,
+    recording_groups,
+)
+from followme.core.gestures.features import (
+    LAYOUTS,
+    feature_matrix,
+    feature_vector,
+    normalise_landmarks,
+)
 from followme.core.gestures.recognition import (
     DECISION_TOLERANCE,
     Debouncer,
@@ -50,7 +61,7 @@ def test_features_are_invariant_to_translation_scale_and_handedness(data):
     assert reference.shape == (42,)
     np.testing.assert_allclose(feature_vector(hand + [123.0, -45.0]), reference, atol=1e-9)
     np.testing.assert_allclose(feature_vector(hand * 3.7), reference, atol=1e-9)
-    mirrored = hand * [-1.0, 1.0] + [640.0, 0.0]     # the other hand / an unmirrored camera
+    mirrored = hand * [-1.0, 1.0] + [640.0, 0.0]  # the other hand / an unmirrored camera
     np.testing.assert_allclose(feature_vector(mirrored), reference, atol=1e-9)
     # but not to the shape itself: a fist is far from an open hand
     assert np.linalg.norm(feature_vector(pixels(data[0][0])) - reference) > 1.0
@@ -71,7 +82,7 @@ def test_composing_every_finger_open_from_a_hand_gives_that_hand(data):
     np.testing.assert_allclose(compose(hand, hand, fist, [1, 1, 1, 1, 1]), hand, atol=1e-9)
     np.testing.assert_allclose(compose(hand, hand, hand, [0, 0, 0, 0, 0]), hand, atol=1e-9)
     thumbs_up = compose(fist, hand, fist, [1, 0, 0, 0, 0])
-    np.testing.assert_allclose(thumbs_up[5:], fist[5:], atol=1e-9)   # the fingers stay folded
+    np.testing.assert_allclose(thumbs_up[5:], fist[5:], atol=1e-9)  # the fingers stay folded
     assert not np.allclose(thumbs_up[1:5], fist[1:5])
 
 
@@ -94,7 +105,7 @@ def test_debouncer_emits_after_xi_equal_outputs_once_and_resets():
     assert debouncer.update("wait") == "wait"
     debouncer.update("follow")
     debouncer.update("follow")
-    debouncer.update(None)                        # lost hand
+    debouncer.update(None)  # lost hand
     assert debouncer.update("follow") is None
     assert [Debouncer(1).update("other"), Debouncer(1).update("wait")] == [None, "wait"]
     with pytest.raises(ValueError, match="xi"):
@@ -122,16 +133,22 @@ def test_recognizer_needs_a_target_box_and_a_hand_inside_it(data, shipped):
 
 
 def test_shipped_model_metadata_names_the_training_command(shipped):
-    assert shipped.layout == gesture_train.DEFAULT_LAYOUT and shipped.classes == ("follow", "other", "wait")
+    assert shipped.layout == gesture_train.DEFAULT_LAYOUT and shipped.classes == (
+        "follow",
+        "other",
+        "wait",
+    )
     assert shipped.metadata["training_command"].startswith("scripts/train_gestures")
-    assert "--photos data/gestures/sign_digits_landmarks.csv" in shipped.metadata["training_command"]
+    assert (
+        "--photos data/gestures/sign_digits_landmarks.csv" in shipped.metadata["training_command"]
+    )
     assert shipped.metadata["feature_size"] == LAYOUTS[shipped.layout]
 
 
 def test_the_shipped_command_retrains_the_shipped_model(tmp_path, shipped):
-    """What must hold on any CPU, Python and scikit-learn (3.11 / 1.9.1, the robot's 3.8 / 1.3.2): the
-    model the shipped command trains now has the shipped file's classes, layout and features, the
-    same class for every real row in the repository, decision values within DECISION_TOLERANCE.
+    """What must hold on any CPU, Python and scikit-learn (3.11 / 1.9.1, the robot's 3.8 / 1.3.2):
+    the model the shipped command trains now has the shipped file's classes, layout and features,
+    the same class for every real row in the repository, decision values within DECISION_TOLERANCE.
     (Not bytes or hashes: another CPU rounds differently in the last bits.) The command itself
     checked its export against its scikit-learn pipeline on the training rows."""
     args = shlex.split(shipped.metadata["training_command"])[1:]
@@ -146,10 +163,13 @@ def test_the_shipped_command_retrains_the_shipped_model(tmp_path, shipped):
     for key in ("layout", "feature_size", "classes", "format_version"):
         assert again.metadata[key] == shipped.metadata[key]
     assert again.metadata["export_check"]["max_difference"] <= DECISION_TOLERANCE
-    assert shipped.metadata["training_files"] == ["data/gestures/keypoint.csv",
-                                                  "data/gestures/sign_digits_landmarks.csv"]
-    real = gesture_train.load_hands([os.path.join(DATA, "keypoint.csv")],
-                                    [os.path.join(DATA, "sign_digits_landmarks.csv")])
+    assert shipped.metadata["training_files"] == [
+        "data/gestures/keypoint.csv",
+        "data/gestures/sign_digits_landmarks.csv",
+    ]
+    real = gesture_train.load_hands(
+        [os.path.join(DATA, "keypoint.csv")], [os.path.join(DATA, "sign_digits_landmarks.csv")]
+    )
     features = feature_matrix(real.hands[:, :, :2], shipped.layout)
     check = agreement(*again.decide(features), *shipped.decide(features), DECISION_TOLERANCE)
     assert check["rows"] == len(real) == 6849
@@ -161,7 +181,7 @@ def test_saving_checks_the_export_and_writes_nothing_that_disagrees(tmp_path, da
     model = GestureClassifier(layout="fingers", C=1.0).fit(hands[rows], classes[rows])
     with pytest.raises(ValueError, match="must end with .onnx"):
         model.save(str(tmp_path / "m.joblib"))
-    monkeypatch.setattr(recognition, "DECISION_TOLERANCE", 0.0)     # float32 in onnxruntime: > 0
+    monkeypatch.setattr(recognition, "DECISION_TOLERANCE", 0.0)  # float32 in onnxruntime: > 0
     with pytest.raises(ValueError, match="scores differ by up to"):
         model.save(str(tmp_path / "m.onnx"))
     assert not os.path.exists(tmp_path / "m.onnx")
@@ -207,18 +227,24 @@ def test_missing_incompatible_and_corrupt_models_fail_clearly(tmp_path):
     with pytest.raises(GestureModelError, match="checksum"):
         GestureClassifier.load(model)
     open(model, "wb").write(b"not a model")
-    json.dump(dict(info, sha256=__import__("hashlib").sha256(b"not a model").hexdigest()), open(meta, "w"))
+    json.dump(
+        dict(info, sha256=__import__("hashlib").sha256(b"not a model").hexdigest()), open(meta, "w")
+    )
     with pytest.raises(GestureModelError, match="cannot be loaded by onnxruntime.*train_gestures"):
         GestureClassifier.load(model)
 
 
-def test_a_model_made_by_another_scikit_learn_loads_and_gives_the_same_answers(tmp_path, shipped, data):
+def test_a_model_made_by_another_scikit_learn_loads_and_gives_the_same_answers(
+    tmp_path, shipped, data
+):
     """The point of ONNX files: the versions that made a file are recorded, never required."""
     model = str(tmp_path / "m.onnx")
     shutil.copy(MODEL, model)
     info = json.load(open(os.path.join(DATA, "gesture_svm.json")))
-    json.dump(dict(info, made_with=dict(info["made_with"], sklearn="9.0.0", python="3.14.0")),
-              open(str(tmp_path / "m.json"), "w"))
+    json.dump(
+        dict(info, made_with=dict(info["made_with"], sklearn="9.0.0", python="3.14.0")),
+        open(str(tmp_path / "m.json"), "w"),
+    )
     hands = data[0][::100]
     names, confidence = GestureClassifier.load(model).predict(hands)
     expected_names, expected_confidence = shipped.predict(hands)
@@ -229,7 +255,7 @@ def test_a_model_made_by_another_scikit_learn_loads_and_gives_the_same_answers(t
 def test_classifier_trained_on_some_recordings_classifies_the_others(data):
     hands, labels, classes = data
     groups = recording_groups(hands, labels)
-    test = groups % 4 == 0                         # every 4th recording held out
+    test = groups % 4 == 0  # every 4th recording held out
     model = gesture_train.train(hands[~test], classes[~test], per_family=100)
     names, confidence = model.predict(hands[test])
     assert np.mean(names == classes[test]) > 0.85
@@ -255,17 +281,31 @@ def test_train_and_evaluate_commands(tmp_path, capsys, data):
     hands, labels, _ = data
     rows = np.concatenate([np.flatnonzero(labels == k)[:60] for k in range(4)])
     csv_path = str(tmp_path / "small.csv")
-    np.savetxt(csv_path, np.column_stack([labels[rows], hands[rows].reshape(len(rows), -1)]),
-               delimiter=",", fmt="%.6g")
+    np.savetxt(
+        csv_path,
+        np.column_stack([labels[rows], hands[rows].reshape(len(rows), -1)]),
+        delimiter=",",
+        fmt="%.6g",
+    )
     model = str(tmp_path / "small.onnx")
     assert gesture_train.main([csv_path, "--output", model, "--per-family", "20"]) == 0
     info = json.load(open(str(tmp_path / "small.json")))
-    assert info["training_command"] == f"scripts/train_gestures {csv_path} --output {model} --per-family 20"
+    assert (
+        info["training_command"]
+        == f"scripts/train_gestures {csv_path} --output {model} --per-family 20"
+    )
     capsys.readouterr()
     png = str(tmp_path / "confusion.png")
     assert gesture_cli.main([csv_path, "--model", model, "--json", "--confusion", png]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert set(report) == {"accuracy", "per_class", "hand_detection_rate", "n", "confusion", "not_found"}
+    assert set(report) == {
+        "accuracy",
+        "per_class",
+        "hand_detection_rate",
+        "n",
+        "confusion",
+        "not_found",
+    }
     assert set(report["per_class"]) == {"wait", "follow", "other"}
     assert set(report["per_class"]["wait"]) == {"precision", "recall", "f1"}
     assert report["n"] == 240 and report["hand_detection_rate"] == 1.0

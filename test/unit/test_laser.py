@@ -3,26 +3,40 @@
 Scans are built geometrically (rays cast at leg circles and wall segments, with range noise);
 the classifier is a real scikit-learn model, trained here on such scans or the shipped one.
 """
+
 import math
 import os
 
 import numpy as np
 import pytest
 
-from followme.core.laser.classifier import KINDS, PROBABILITY_TOLERANCE, LegClassifier, LegModelError
+from followme.core.laser.classifier import (
+    KINDS,
+    PROBABILITY_TOLERANCE,
+    LegClassifier,
+    LegModelError,
+)
 from followme.core.laser.detector import DetectorParams, LegDetector, pair_legs
-from followme.core.laser.features import FEATURE_NAMES, MAX_GAP, MAX_RADIUS, cluster_features, scan_features
+from followme.core.laser.features import (
+    FEATURE_NAMES,
+    MAX_GAP,
+    MAX_RADIUS,
+    cluster_features,
+    scan_features,
+)
 from followme.core.laser.scan import Scan, cluster_points
 from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, to_frame
 from followme.core.model_file import agreement, metadata_path
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SHIPPED = os.path.join(REPO, "data", "laser", "leg_detector.onnx")
-BEAMS, ANGLE_MIN, INCREMENT = 768, -2.356194, 0.0061359   # the training scanner (0.35 deg, 270 deg)
+BEAMS, ANGLE_MIN, INCREMENT = 768, -2.356194, 0.0061359  # the training scanner (0.35 deg, 270 deg)
 LEG_RADIUS = 0.06
 
 
-def cast(circles=(), segments=(), noise=0.005, seed=0, range_max=11.0, beams=BEAMS, stamp=0.0) -> Scan:
+def cast(
+    circles=(), segments=(), noise=0.005, seed=0, range_max=11.0, beams=BEAMS, stamp=0.0
+) -> Scan:
     """A scan of ``circles`` ((x, y, r), ...) and ``segments`` ((x0, y0, x1, y1), ...) seen from
     the origin, with gaussian range noise."""
     angles = ANGLE_MIN + INCREMENT * np.arange(beams)
@@ -30,7 +44,7 @@ def cast(circles=(), segments=(), noise=0.005, seed=0, range_max=11.0, beams=BEA
     ranges = np.full(beams, np.inf)
     for x, y, r in circles:
         b = d @ np.array([x, y])
-        disc = b ** 2 - (x * x + y * y - r * r)
+        disc = b**2 - (x * x + y * y - r * r)
         hit = (disc >= 0) & (b > 0)
         ranges = np.where(hit, np.minimum(ranges, b - np.sqrt(np.where(hit, disc, 0))), ranges)
     for x0, y0, x1, y1 in segments:
@@ -53,8 +67,13 @@ def person(x, y, phase=0.0, gap=0.22):
     return [(x + stride, y + gap / 2, LEG_RADIUS), (x - stride, y - gap / 2, LEG_RADIUS)]
 
 
-ROOM = [(-1.0, 4.0, 6.0, 4.0), (6.0, 4.0, 6.0, -4.0), (6.0, -4.0, -1.0, -4.0), (3.0, -2.5, 4.0, -2.0),
-        (4.0, -2.0, 4.2, -2.6)]
+ROOM = [
+    (-1.0, 4.0, 6.0, 4.0),
+    (6.0, 4.0, 6.0, -4.0),
+    (6.0, -4.0, -1.0, -4.0),
+    (3.0, -2.5, 4.0, -2.0),
+    (4.0, -2.0, 4.2, -2.6),
+]
 
 
 def synthetic_clusters(seed):
@@ -84,20 +103,33 @@ def classifier():
 
 # --- scan -> points -> clusters ------------------------------------------------------------------
 
+
 def test_points_drop_invalid_ranges_and_keep_geometry():
     ranges = np.array([1.0, np.nan, np.inf, -np.inf, 0.0, 0.01, 12.0, 2.0])
-    scan = Scan(ranges, angle_min=0.0, angle_increment=math.pi / 2 / 7, range_min=0.02, range_max=11.0)
+    scan = Scan(
+        ranges, angle_min=0.0, angle_increment=math.pi / 2 / 7, range_min=0.02, range_max=11.0
+    )
     points = scan.points()
     assert points.index.tolist() == [0, 7]
     np.testing.assert_allclose(points.xy, [[1.0, 0.0], [0.0, 2.0]], atol=1e-12)
     assert scan.points(max_range=1.5).index.tolist() == [0]
 
 
-@pytest.mark.parametrize("kwargs", [dict(ranges=[]), dict(ranges=[[1.0, 2.0]]), dict(angle_increment=0.0),
-                                    dict(angle_increment=0.1, ranges=np.ones(100)), dict(range_max=0.01),
-                                    dict(angle_min=float("nan"))])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(ranges=[]),
+        dict(ranges=[[1.0, 2.0]]),
+        dict(angle_increment=0.0),
+        dict(angle_increment=0.1, ranges=np.ones(100)),
+        dict(range_max=0.01),
+        dict(angle_min=float("nan")),
+    ],
+)
 def test_bad_scans_are_refused(kwargs):
-    args = dict(ranges=np.ones(5), angle_min=0.0, angle_increment=0.01, range_min=0.02, range_max=5.0)
+    args = dict(
+        ranges=np.ones(5), angle_min=0.0, angle_increment=0.01, range_min=0.02, range_max=5.0
+    )
     args.update(kwargs)
     with pytest.raises(ValueError):
         Scan(**args)
@@ -112,7 +144,14 @@ def test_from_message_reads_a_laser_scan_by_attribute():
         stamp, frame_id = Stamp(), "laser"
 
     class Msg:
-        header, ranges, angle_min, angle_increment, range_min, range_max = Header(), (1.0, 2.0), -0.1, 0.1, 0.05, 5.0
+        header, ranges, angle_min, angle_increment, range_min, range_max = (
+            Header(),
+            (1.0, 2.0),
+            -0.1,
+            0.1,
+            0.05,
+            5.0,
+        )
 
     scan = Scan.from_message(Msg())
     assert (scan.stamp, scan.frame_id, scan.ranges.tolist()) == (12.5, "laser", [1.0, 2.0])
@@ -121,11 +160,11 @@ def test_from_message_reads_a_laser_scan_by_attribute():
 def test_two_legs_and_a_wall_make_four_clusters_in_beam_order():
     scan = cast(person(2.0, 0.0), [(4.0, -3.0, 4.0, 3.0)], noise=0.0)
     clusters = cluster_points(scan.points())
-    assert len(clusters) == 4                            # the wall, cut in two by the legs' shadow
+    assert len(clusters) == 4  # the wall, cut in two by the legs' shadow
     first_beams = [int(scan.points().index[c[0]]) for c in clusters]
     assert first_beams == sorted(first_beams)
     sizes = sorted(len(c) for c in clusters)
-    assert sizes[0] >= 5 and sizes[-1] > 50           # the legs at 2 m, the wall's pieces
+    assert sizes[0] >= 5 and sizes[-1] > 50  # the legs at 2 m, the wall's pieces
     # at 0.5 m the legs (0.22 m apart) are one cluster and the wall bridges their shadow
     assert len(cluster_points(scan.points(), distance=0.5)) == 2
 
@@ -134,13 +173,14 @@ def test_one_spurious_beam_does_not_split_a_cluster_and_small_clusters_go():
     scan = cast([], [(2.0, -1.0, 2.0, 1.0)], noise=0.0)
     ranges = scan.ranges.copy()
     middle = int(np.flatnonzero(np.isfinite(ranges)).mean())
-    ranges[middle] = 0.5                    # a speck in front of the wall
+    ranges[middle] = 0.5  # a speck in front of the wall
     broken = Scan(ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max)
     assert len(cluster_points(broken.points())) == 1
     assert len(cluster_points(broken.points(), min_points=1)) == 2
 
 
 # --- features -----------------------------------------------------------------------------------
+
 
 def test_features_of_an_arc_and_of_a_line():
     theta = np.linspace(math.pi * 0.6, math.pi * 1.4, 15)
@@ -164,7 +204,9 @@ def test_occlusion_features_say_which_neighbour_is_nearer():
     scan = cast([(2.0, 0.0, LEG_RADIUS), (1.5, -0.07, LEG_RADIUS)], noise=0.0)
     points = scan.points()
     clusters = cluster_points(points)
-    far = max(range(len(clusters)), key=lambda k: np.linalg.norm(points.xy[clusters[k]].mean(axis=0)))
+    far = max(
+        range(len(clusters)), key=lambda k: np.linalg.norm(points.xy[clusters[k]].mean(axis=0))
+    )
     f = dict(zip(FEATURE_NAMES, scan_features(points, clusters, scan.ranges)[far]))
     assert (f["occluded_before"], f["occluded_after"]) == (1.0, 0.0)
 
@@ -175,15 +217,21 @@ def test_nearest_cluster_is_the_distance_to_the_nearest_other_candidate():
     scan = cast(legs, noise=0.0)
     points = scan.points()
     clusters = cluster_points(points)
-    rows = {round(float(points.xy[c].mean(axis=0)[1]), 1): dict(zip(FEATURE_NAMES, row))
-            for c, row in zip(clusters, scan_features(points, clusters, scan.ranges))}
+    rows = {
+        round(float(points.xy[c].mean(axis=0)[1]), 1): dict(zip(FEATURE_NAMES, row))
+        for c, row in zip(clusters, scan_features(points, clusters, scan.ranges))
+    }
     assert sorted(rows) == [-2.0, -0.1, 0.1]
     assert rows[0.1]["nearest_cluster"] == pytest.approx(0.25, abs=0.02)
     assert rows[-2.0]["nearest_cluster"] == pytest.approx(1.87, abs=0.03)
-    assert scan_features(points, clusters[:1], scan.ranges)[0][FEATURE_NAMES.index("nearest_cluster")] == MAX_GAP
+    assert (
+        scan_features(points, clusters[:1], scan.ranges)[0][FEATURE_NAMES.index("nearest_cluster")]
+        == MAX_GAP
+    )
 
 
 # --- classifier ---------------------------------------------------------------------------------
+
 
 def test_classifier_separates_held_out_geometric_legs(classifier):
     features, is_leg = synthetic_clusters(1)
@@ -202,8 +250,12 @@ def test_saved_model_loads_and_refuses_a_changed_file(classifier, tmp_path):
     loaded = LegClassifier.load(path)
     assert loaded.metadata["export_check"]["rows"] == len(classifier.fitted_features)
     features, _ = synthetic_clusters(2)
-    np.testing.assert_allclose(loaded.leg_probability(features), classifier.leg_probability(features),
-                               rtol=0, atol=PROBABILITY_TOLERANCE)
+    np.testing.assert_allclose(
+        loaded.leg_probability(features),
+        classifier.leg_probability(features),
+        rtol=0,
+        atol=PROBABILITY_TOLERANCE,
+    )
     with open(path, "ab") as handle:
         handle.write(b"x")
     with pytest.raises(LegModelError, match="checksum"):
@@ -225,12 +277,16 @@ def test_every_kind_is_exported_with_the_same_labels_and_probabilities(kind, tmp
     test, _ = synthetic_clusters(3)
     loaded = LegClassifier.load(str(tmp_path / "m.onnx"))
     agreement(*loaded._decide(test), *trained._decide(test), PROBABILITY_TOLERANCE)
-    assert loaded.kind == kind and loaded.metadata["export_check"]["max_difference"] <= PROBABILITY_TOLERANCE
+    assert (
+        loaded.kind == kind
+        and loaded.metadata["export_check"]["max_difference"] <= PROBABILITY_TOLERANCE
+    )
 
 
 def test_a_model_made_by_another_scikit_learn_loads(classifier, tmp_path):
     """The point of ONNX files: the versions that made one are recorded, never required."""
     import json
+
     path = str(tmp_path / "legs.onnx")
     classifier.save(path)
     with open(metadata_path(path)) as handle:
@@ -239,8 +295,12 @@ def test_a_model_made_by_another_scikit_learn_loads(classifier, tmp_path):
     with open(metadata_path(path), "w") as handle:
         json.dump(meta, handle)
     features, _ = synthetic_clusters(2)
-    np.testing.assert_allclose(LegClassifier.load(path).leg_probability(features),
-                               classifier.leg_probability(features), rtol=0, atol=PROBABILITY_TOLERANCE)
+    np.testing.assert_allclose(
+        LegClassifier.load(path).leg_probability(features),
+        classifier.leg_probability(features),
+        rtol=0,
+        atol=PROBABILITY_TOLERANCE,
+    )
     meta["features"] = meta["features"][:-1]
     with open(metadata_path(path), "w") as handle:
         json.dump(meta, handle)
@@ -255,7 +315,9 @@ def test_the_shipped_model_agrees_with_scikit_learn_on_its_check_set():
     check = np.load(os.path.splitext(SHIPPED)[0] + ".check.npz")
     shipped = LegClassifier.load(SHIPPED)
     labels, probability = shipped._decide(check["features"])
-    agreement(labels, probability, check["probability"] > 0.5, check["probability"], PROBABILITY_TOLERANCE)
+    agreement(
+        labels, probability, check["probability"] > 0.5, check["probability"], PROBABILITY_TOLERANCE
+    )
     for threshold in (DetectorParams().leg_threshold, 0.7):
         assert np.array_equal(probability >= threshold, check["probability"] >= threshold)
     assert len(probability) > 2000 and check["is_leg"].sum() > 600
@@ -263,11 +325,14 @@ def test_the_shipped_model_agrees_with_scikit_learn_on_its_check_set():
 
 # --- pairing, detection ------------------------------------------------------------------------
 
+
 def test_pairing_takes_nearest_pairs_first_and_leaves_lone_legs():
     legs = np.array([[1.0, 0.0], [1.0, 0.3], [1.0, 0.5], [3.0, 0.0]])
     people = pair_legs(legs, np.array([0.9, 0.8, 0.7, 0.6]), max_distance=0.7)
     assert [p.legs for p in people] == [(1, 2), (0,), (3,)]
-    assert people[0].position == pytest.approx((1.0, 0.4)) and people[0].confidence == pytest.approx(0.75)
+    assert people[0].position == pytest.approx((1.0, 0.4)) and people[
+        0
+    ].confidence == pytest.approx(0.75)
 
 
 def test_detector_finds_the_person_in_front_of_walls(classifier):
@@ -281,6 +346,7 @@ def test_detector_finds_the_person_in_front_of_walls(classifier):
 
 # --- tracking -----------------------------------------------------------------------------------
 
+
 def test_tracker_confirms_follows_and_drops_a_walker():
     tracker = LaserPeopleTracker(min_hits=3, max_age=0.5)
     for k in range(20):
@@ -291,19 +357,19 @@ def test_tracker_confirms_follows_and_drops_a_walker():
     assert track.confirmed and track.hits == 20 and track.candidate == 0
     assert track.position == pytest.approx((2.9, 0.5), abs=0.02)
     assert track.velocity == pytest.approx((1.0, 0.0), abs=0.1)
-    assert len(tracker.update([], stamp=2.2)) == 1        # missed, still alive
-    assert tracker.update([], stamp=2.5) == []            # > max_age unmatched
+    assert len(tracker.update([], stamp=2.2)) == 1  # missed, still alive
+    assert tracker.update([], stamp=2.5) == []  # > max_age unmatched
     with pytest.raises(ValueError):
         tracker.update([], stamp=1.0)
 
 
 def test_a_weak_candidate_continues_a_track_but_never_starts_one():
     tracker = LaserPeopleTracker(min_hits=2, birth_confidence=0.6)
-    for k in range(5):                    # clutter that scores low: never a track
+    for k in range(5):  # clutter that scores low: never a track
         assert tracker.update([[3.0, 1.0]], stamp=0.1 * k, confidences=[0.4]) == []
     tracks = tracker.update([[1.0, 0.0], [3.0, 1.0]], stamp=0.5, confidences=[0.8, 0.4])
     assert [t.position for t in tracks] == [(1.0, 0.0)] and not tracks[0].confirmed
-    for k in range(6, 12):                # the person's legs score lower for a while: still tracked
+    for k in range(6, 12):  # the person's legs score lower for a while: still tracked
         (track,) = tracker.update([[1.0, 0.0]], stamp=0.1 * k, confidences=[0.35])
         assert track.confirmed and track.candidate == 0
     assert track.hits == 7
@@ -312,19 +378,24 @@ def test_a_weak_candidate_continues_a_track_but_never_starts_one():
 
 
 def test_to_frame_applies_the_callers_transform():
-    np.testing.assert_allclose(to_frame([[1.0, 0.0]], (1.0, 2.0, math.pi / 2)), [[1.0, 3.0]], atol=1e-12)
+    np.testing.assert_allclose(
+        to_frame([[1.0, 0.0]], (1.0, 2.0, math.pi / 2)), [[1.0, 3.0]], atol=1e-12
+    )
     with pytest.raises(ValueError):
         to_frame([[1.0, 0.0]], (1.0, 2.0))
 
 
 def test_laser_people_track_a_walker_in_a_fixed_frame(classifier):
     people = LaserPeople(LegDetector(classifier))
-    robot = (10.0, 5.0, math.pi)                 # the scanner's pose in the fixed frame
+    robot = (10.0, 5.0, math.pi)  # the scanner's pose in the fixed frame
     errors = []
     for k in range(30):
-        x, y = 1.5 + 0.05 * k, -1.0 + 0.06 * k     # in the scan frame
-        tracks = [t for t in people.update(cast(person(x, y, 0.6 * k), ROOM, seed=k, stamp=0.1 * k), robot)
-                  if t.confirmed]
+        x, y = 1.5 + 0.05 * k, -1.0 + 0.06 * k  # in the scan frame
+        tracks = [
+            t
+            for t in people.update(cast(person(x, y, 0.6 * k), ROOM, seed=k, stamp=0.1 * k), robot)
+            if t.confirmed
+        ]
         if k >= 5:
             assert len(tracks) == 1
             truth = to_frame([[x, y]], robot)[0]
@@ -337,8 +408,14 @@ def test_the_shipped_model_finds_geometric_legs_and_no_walls():
     detector = LegDetector(LegClassifier.load(SHIPPED))
     found = 0
     for k in range(10):
-        detections = detector.detect(cast(person(1.5 + 0.3 * k, 0.2 * k - 1.0, k), ROOM[:3], seed=k))
-        found += any(np.linalg.norm(np.array(p.position) - (1.5 + 0.3 * k, 0.2 * k - 1.0)) < 0.15
-                     for p in detections.people)
+        detections = detector.detect(
+            cast(person(1.5 + 0.3 * k, 0.2 * k - 1.0, k), ROOM[:3], seed=k)
+        )
+        found += any(
+            np.linalg.norm(np.array(p.position) - (1.5 + 0.3 * k, 0.2 * k - 1.0)) < 0.15
+            for p in detections.people
+        )
     assert found >= 8
-    assert not detector.detect(cast([], [(1.0, -3.0, 4.0, -0.5), (4.0, -0.5, 4.0, 3.0)], seed=3)).legs
+    assert not detector.detect(
+        cast([], [(1.0, -3.0, 4.0, -0.5), (4.0, -0.5, 4.0, 3.0)], seed=3)
+    ).legs

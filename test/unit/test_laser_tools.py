@@ -1,5 +1,6 @@
 """followme.tools.laser on real bags written here (rosbag) from geometric scans: labelling,
 deterministic training, and evaluate_leg_tracking's scores."""
+
 import json
 import math
 
@@ -18,7 +19,7 @@ from followme.tools.laser import evaluation, training
 from followme.tools.laser.bags import ground_truth_of, read_scans
 from followme.tools.laser.dataset import load_negative, load_positive, load_sets
 
-pytestmark = pytest.mark.ros   # imports ROS packages
+pytestmark = pytest.mark.ros  # imports ROS packages
 
 
 def _scan_msg(scan, stamp):
@@ -46,6 +47,7 @@ def write_walk(path, scans=40, label_legs=False, with_room=True):
             if label_legs:
                 points = scan.points()
                 from followme.core.laser.scan import cluster_points
+
                 means = np.array([points.xy[c].mean(axis=0) for c in cluster_points(points)])
                 labels = PoseArray()
                 for cx, cy, _ in legs:
@@ -70,13 +72,17 @@ def write_room(path, scans=30):
             rng = np.random.default_rng(k)
             box = (rng.uniform(1, 5), rng.uniform(-3, 3))
             scan = cast([], ROOM + [(box[0], box[1], box[0] + 0.4, box[1] + 0.3)], seed=k)
-            bag.write("/scan", _scan_msg(scan, 50.0 + k / 15.0), rospy.Time.from_sec(50.0 + k / 15.0))
+            bag.write(
+                "/scan", _scan_msg(scan, 50.0 + k / 15.0), rospy.Time.from_sec(50.0 + k / 15.0)
+            )
 
 
 @pytest.fixture(scope="module")
 def bags(tmp_path_factory):
     folder = tmp_path_factory.mktemp("laser_bags")
-    paths = {name: str(folder / f"{name}.bag") for name in ("pos1", "pos2", "room", "room2", "walk")}
+    paths = {
+        name: str(folder / f"{name}.bag") for name in ("pos1", "pos2", "room", "room2", "walk")
+    }
     write_walk(paths["pos1"], label_legs=True)
     write_walk(paths["pos2"], scans=30, label_legs=True)
     write_room(paths["room"])
@@ -114,25 +120,49 @@ def test_labelled_legs_become_positives_and_room_clusters_negatives(bags):
 def test_training_is_deterministic_and_records_its_command(bags, tmp_path, capsys):
     """Two trainings give the same model: the same leg / not-leg and leg probabilities within the
     export tolerance on every training cluster (never compared as bytes or hashes: another CPU may
-    round differently in the last bits); each file agrees with its scikit-learn model's check set."""
-    args = ["--pos", bags["pos1"], "/scan", "--pos", bags["pos2"], "/scan", "--neg", bags["room"], "/scan",
-            "--trees", "20"]
+    round differently in the last bits); each file agrees with its scikit-learn model's check
+    set."""
+    args = [
+        "--pos",
+        bags["pos1"],
+        "/scan",
+        "--pos",
+        bags["pos2"],
+        "/scan",
+        "--neg",
+        bags["room"],
+        "/scan",
+        "--trees",
+        "20",
+    ]
     models = []
     for name in ("a", "b"):
         model = str(tmp_path / f"{name}.onnx")
         assert training.main(args + ["--output", model]) == 0
         models.append(LegClassifier.load(model))
         check = np.load(training.check_set_path(model))
-        agreement(*models[-1]._decide(check["features"]), check["probability"] > 0.5, check["probability"],
-                  PROBABILITY_TOLERANCE)
-    features = load_sets([(bags["pos1"], "/scan"), (bags["pos2"], "/scan")], [(bags["room"], "/scan")],
-                         DetectorParams()).features
-    check = agreement(*models[1]._decide(features), *models[0]._decide(features), PROBABILITY_TOLERANCE)
+        agreement(
+            *models[-1]._decide(check["features"]),
+            check["probability"] > 0.5,
+            check["probability"],
+            PROBABILITY_TOLERANCE,
+        )
+    features = load_sets(
+        [(bags["pos1"], "/scan"), (bags["pos2"], "/scan")],
+        [(bags["room"], "/scan")],
+        DetectorParams(),
+    ).features
+    check = agreement(
+        *models[1]._decide(features), *models[0]._decide(features), PROBABILITY_TOLERANCE
+    )
     assert check["rows"] == models[0].metadata["legs"] + models[0].metadata["non_legs"]
     with open(metadata_path(model)) as handle:
         meta = json.load(handle)
     assert meta["training_command"].startswith("scripts/train_leg_detector --pos")
-    assert meta["groups"] == ["pos1:/scan", "pos2:/scan", "room:/scan"] and meta["kind"] == "hist_gradient_boosting"
+    assert (
+        meta["groups"] == ["pos1:/scan", "pos2:/scan", "room:/scan"]
+        and meta["kind"] == "hist_gradient_boosting"
+    )
     assert meta["export_check"]["rows"] == check["rows"] and meta["format"] == "onnx"
     assert training.main(args + ["--cv"]) == 2
     assert "needs at least two groups of negative clusters" in capsys.readouterr().err
@@ -142,19 +172,57 @@ def test_training_is_deterministic_and_records_its_command(bags, tmp_path, capsy
 
 def test_evaluate_leg_tracking_scores_a_walk(bags, tmp_path, capsys):
     model = str(tmp_path / "legs.onnx")
-    assert training.main(["--pos", bags["pos1"], "/scan", "--neg", bags["room"], "/scan", "--trees", "30",
-                          "--output", model]) == 0
+    assert (
+        training.main(
+            [
+                "--pos",
+                bags["pos1"],
+                "/scan",
+                "--neg",
+                bags["room"],
+                "/scan",
+                "--trees",
+                "30",
+                "--output",
+                model,
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
-    assert evaluation.main([bags["walk"], "--scan-topic", "/scan", "--gt-topic", "/gt", "--json",
-                            "--model", model, "--gt-complete"]) == 0
+    assert (
+        evaluation.main(
+            [
+                bags["walk"],
+                "--scan-topic",
+                "/scan",
+                "--gt-topic",
+                "/gt",
+                "--json",
+                "--model",
+                model,
+                "--gt-complete",
+            ]
+        )
+        == 0
+    )
     result = json.loads(capsys.readouterr().out)
-    assert set(result) >= {"scans", "gt", "matched_fraction", "mean_error_m", "false_tracks_per_scan", "hz"}
+    assert set(result) >= {
+        "scans",
+        "gt",
+        "matched_fraction",
+        "mean_error_m",
+        "false_tracks_per_scan",
+        "hz",
+    }
     assert result["scans"] == 40 and result["gt"] == 40
-    assert result["matched_fraction"] >= 0.9       # all but the first min_hits - 1 scans
+    assert result["matched_fraction"] >= 0.9  # all but the first min_hits - 1 scans
     assert result["mean_error_m"] < 0.1 and result["false_tracks_per_scan"] == 0.0
     no_gt = evaluation.evaluate(bags["walk"], "/scan", model=model)
     assert no_gt["matched_fraction"] is None and no_gt["false_tracks_per_scan"] is None
-    assert no_gt["tracks_per_scan"] == pytest.approx(39 / 40)     # all but the first min_hits - 1 = 1 scan
+    assert no_gt["tracks_per_scan"] == pytest.approx(
+        39 / 40
+    )  # all but the first min_hits - 1 = 1 scan
     assert evaluation.main([bags["walk"], "--scan-topic", "/missing", "--model", model]) == 2
 
 

@@ -10,6 +10,7 @@
 * :class:`Debouncer`: a command is emitted once after ``xi`` equal consecutive outputs.
 * :class:`GestureRecognizer`: the three composed for one frame.
 """
+
 import logging
 
 import numpy as np
@@ -26,7 +27,10 @@ FORMAT_VERSION = 2
 #: the ONNX model's one-vs-one decision values agree with scikit-learn's within this (onnxruntime's
 #: SVM computes in float32: 3.5e-6 at most on the shipped model's 7,849 training rows)
 DECISION_TOLERANCE = 1e-4
-OUTPUTS = ("label", "probabilities")   # skl2onnx's names; for this SVC: the one-vs-one decision values
+OUTPUTS = (
+    "label",
+    "probabilities",
+)  # skl2onnx's names; for this SVC: the one-vs-one decision values
 RETRAIN = "retrain it with scripts/train_gestures (see data/gestures/README.md)"
 
 
@@ -41,15 +45,19 @@ class GestureClassifier:
     ONNX model file's onnxruntime session (``runtime``).
     """
 
-    def __init__(self, layout="xy", C=10.0, gamma="scale", pipeline=None, metadata=None, runtime=None):
+    def __init__(
+        self, layout="xy", C=10.0, gamma="scale", pipeline=None, metadata=None, runtime=None
+    ):
         check_layout(layout)
         if float(C) <= 0:
             raise ValueError(f"C must be > 0, got {C}")
         self.layout = layout
-        self.pipeline = pipeline or Pipeline([
-            ("scale", StandardScaler()),
-            ("svm", SVC(kernel="rbf", C=float(C), gamma=gamma, decision_function_shape="ovo")),
-        ])
+        self.pipeline = pipeline or Pipeline(
+            [
+                ("scale", StandardScaler()),
+                ("svm", SVC(kernel="rbf", C=float(C), gamma=gamma, decision_function_shape="ovo")),
+            ]
+        )
         self.runtime = runtime
         self.metadata = dict(metadata or {})
         self.fitted_features = None
@@ -67,10 +75,17 @@ class GestureClassifier:
         missing = sorted(set(CLASSES) - set(classes))
         if missing:
             raise ValueError(f"classes: no training rows for {missing}")
-        options = {} if sample_weight is None else {"svm__sample_weight": np.asarray(sample_weight, float)}
+        options = (
+            {}
+            if sample_weight is None
+            else {"svm__sample_weight": np.asarray(sample_weight, float)}
+        )
         features = feature_matrix(hands, self.layout)
         self.pipeline.fit(features, classes, **options)
-        self.runtime, self.fitted_features = None, features   # the rows :meth:`save` checks the export on
+        self.runtime, self.fitted_features = (
+            None,
+            features,
+        )  # the rows :meth:`save` checks the export on
         return self
 
     def decide(self, features):
@@ -78,7 +93,9 @@ class GestureClassifier:
         if self.runtime is not None:
             names, margins = self.runtime.run(features)
             return np.asarray(names, dtype=object), np.asarray(margins, dtype=np.float64)
-        return self.pipeline.predict(features), np.atleast_2d(self.pipeline.decision_function(features))
+        return self.pipeline.predict(features), np.atleast_2d(
+            self.pipeline.decision_function(features)
+        )
 
     def predict(self, hands):
         """(class names (n,), confidences (n,)) for hands (n, 21, 2/3)."""
@@ -90,7 +107,7 @@ class GestureClassifier:
         pairs = [(i, j) for i in range(len(classes)) for j in range(i + 1, len(classes))]
         confidence = np.full(len(names), np.inf)
         for k, (i, j) in enumerate(pairs):
-            for row, name in enumerate(names):   # libsvm: a positive value votes for class i
+            for row, name in enumerate(names):  # libsvm: a positive value votes for class i
                 if name == classes[i]:
                     confidence[row] = min(confidence[row], margins[row, k])
                 elif name == classes[j]:
@@ -110,30 +127,53 @@ class GestureClassifier:
         :data:`DECISION_TOLERANCE`, else ValueError and nothing is written."""
         rows = [f for f in (self.fitted_features, check_features) if f is not None]
         if not rows:
-            raise ValueError("save needs rows to check the export on: fit first or give check_features")
+            raise ValueError(
+                "save needs rows to check the export on: fit first or give check_features"
+            )
         features = np.concatenate(rows)
         size = len(self.pipeline.named_steps["scale"].mean_)
         model = to_onnx(self.pipeline, size).SerializeToString()
-        exported = GestureClassifier(self.layout, runtime=OnnxModel(model),
-                                     metadata={"classes": list(self.classes)})
-        check = agreement(*exported.decide(features), *GestureClassifier.decide(self, features),
-                          DECISION_TOLERANCE)
-        self.metadata = save_model(path, model, **metadata, format_version=FORMAT_VERSION,
-                                   layout=self.layout, feature_size=size, classes=list(self.classes),
-                                   export_check=dict(check, what="one-vs-one decision values"))
+        exported = GestureClassifier(
+            self.layout, runtime=OnnxModel(model), metadata={"classes": list(self.classes)}
+        )
+        check = agreement(
+            *exported.decide(features),
+            *GestureClassifier.decide(self, features),
+            DECISION_TOLERANCE,
+        )
+        self.metadata = save_model(
+            path,
+            model,
+            **metadata,
+            format_version=FORMAT_VERSION,
+            layout=self.layout,
+            feature_size=size,
+            classes=list(self.classes),
+            export_check=dict(check, what="one-vs-one decision values"),
+        )
 
     @classmethod
     def load(cls, path):
         """Load a model saved by :meth:`save`; :class:`GestureModelError` says what is wrong."""
-        runtime, meta = load_model(path, GestureModelError, "gesture model", RETRAIN,
-                                   required=("layout", "classes"), outputs=OUTPUTS)
+        runtime, meta = load_model(
+            path,
+            GestureModelError,
+            "gesture model",
+            RETRAIN,
+            required=("layout", "classes"),
+            outputs=OUTPUTS,
+        )
         layout = meta["layout"]
         if layout not in LAYOUTS or meta.get("feature_size", LAYOUTS[layout]) != LAYOUTS[layout]:
-            raise GestureModelError(f"gesture model {path}: feature layout {layout!r} with {meta.get('feature_size')} "
-                                    f"values is not one this code computes ({LAYOUTS}); {RETRAIN}")
+            raise GestureModelError(
+                f"gesture model {path}: feature layout {layout!r} with {meta.get('feature_size')} "
+                f"values is not one this code computes ({LAYOUTS}); {RETRAIN}"
+            )
         if tuple(meta["classes"]) != tuple(sorted(CLASSES)):
-            raise GestureModelError(f"gesture model {path} has classes {meta['classes']}, "
-                                    f"expected {sorted(CLASSES)}; {RETRAIN}")
+            raise GestureModelError(
+                f"gesture model {path} has classes {meta['classes']}, "
+                f"expected {sorted(CLASSES)}; {RETRAIN}"
+            )
         return cls(layout=layout, runtime=runtime, metadata=meta)
 
 
@@ -144,15 +184,18 @@ def expand_box(box, margin):
         raise ValueError(f"box must have a positive width and height, got {box}")
     if margin < 0:
         raise ValueError(f"margin must be >= 0, got {margin}")
-    return (x - margin * width, y - margin * height,
-            x + (1 + margin) * width, y + (1 + margin) * height)
+    return (
+        x - margin * width,
+        y - margin * height,
+        x + (1 + margin) * width,
+        y + (1 + margin) * height,
+    )
 
 
 def hands_in_box(hands, box, margin=0.0):
     """The hands (each 21 x 2/3, pixels) whose wrist lies inside ``box`` expanded by ``margin``."""
     x_min, y_min, x_max, y_max = expand_box(box, margin)
-    return [hand for hand in hands
-            if x_min <= hand[0][0] <= x_max and y_min <= hand[0][1] <= y_max]
+    return [hand for hand in hands if x_min <= hand[0][0] <= x_max and y_min <= hand[0][1] <= y_max]
 
 
 class Debouncer:

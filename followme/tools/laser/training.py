@@ -8,6 +8,7 @@ weights balance the classes (every room cluster counts 1 / its share). Determini
 command gives the same model (data/laser/README.md); another CPU may round differently in
 the last bits, so the tests compare predictions, never bytes or hashes.
 """
+
 import argparse
 import logging
 import os
@@ -27,50 +28,96 @@ from followme.tools.laser.dataset import DEFAULT_LABEL_TOLERANCE, ClusterSet, lo
 LOG = logging.getLogger(__name__)
 
 
-def detection_scores(is_leg: np.ndarray, probability: np.ndarray, threshold: float) -> Dict[str, float]:
+def detection_scores(
+    is_leg: np.ndarray, probability: np.ndarray, threshold: float
+) -> Dict[str, float]:
     """Precision, recall and false-positive rate (of non-leg clusters) at ``threshold``."""
     said = probability >= threshold
-    tp, fp, fn = int((said & is_leg).sum()), int((said & ~is_leg).sum()), int((~said & is_leg).sum())
+    tp, fp, fn = (
+        int((said & is_leg).sum()),
+        int((said & ~is_leg).sum()),
+        int((~said & is_leg).sum()),
+    )
     negatives = int((~is_leg).sum())
-    return {"precision": tp / (tp + fp) if tp + fp else float("nan"),
-            "recall": tp / (tp + fn) if tp + fn else float("nan"),
-            "false_positive_rate": fp / negatives if negatives else float("nan"),
-            "legs": int(is_leg.sum()), "non_legs": negatives}
+    return {
+        "precision": tp / (tp + fp) if tp + fp else float("nan"),
+        "recall": tp / (tp + fn) if tp + fn else float("nan"),
+        "false_positive_rate": fp / negatives if negatives else float("nan"),
+        "legs": int(is_leg.sum()),
+        "non_legs": negatives,
+    }
 
 
 def fit(data: ClusterSet, kind: str, seed: int, trees: int) -> LegClassifier:
     """A classifier of ``kind`` trained on ``data`` with balanced class weights."""
     weights = compute_sample_weight("balanced", data.is_leg)
-    return LegClassifier(kind, seed=seed, trees=trees).fit(data.features, data.is_leg, sample_weight=weights)
+    return LegClassifier(kind, seed=seed, trees=trees).fit(
+        data.features, data.is_leg, sample_weight=weights
+    )
 
 
 def cross_validate(data: ClusterSet, kind: str, seed: int, trees: int) -> np.ndarray:
-    """Out-of-fold leg probabilities, leaving one group out at a time (each class needs two groups)."""
+    """Out-of-fold leg probabilities, leaving one group out at a time (each class needs two
+    groups)."""
     for label, name in ((True, "positive"), (False, "negative")):
         if len(set(data.group[data.is_leg == label])) < 2:
-            raise ValueError(f"cross-validation by group needs at least two groups of {name} clusters")
+            raise ValueError(
+                f"cross-validation by group needs at least two groups of {name} clusters"
+            )
     probability = np.zeros(len(data))
     for train, test in LeaveOneGroupOut().split(data.features, data.is_leg, data.group):
-        probability[test] = fit(data.subset(train), kind, seed, trees).leg_probability(data.features[test])
+        probability[test] = fit(data.subset(train), kind, seed, trees).leg_probability(
+            data.features[test]
+        )
     return probability
 
 
 def parse_args(argv=None):
-    parser = argparse.ArgumentParser(prog="train_leg_detector", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--pos", nargs=2, action="append", default=[], metavar=("BAG", "TOPIC"),
-                        help="a bag of scans with labelled leg positions (/leg_cluster_positions) and its scan topic")
-    parser.add_argument("--neg", nargs=2, action="append", default=[], metavar=("BAG", "TOPIC"),
-                        help="a bag of scans with nobody in them and its scan topic")
+    parser = argparse.ArgumentParser(
+        prog="train_leg_detector", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument(
+        "--pos",
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("BAG", "TOPIC"),
+        help="a bag of scans with labelled leg positions (/leg_cluster_positions) and its scan "
+        "topic",
+    )
+    parser.add_argument(
+        "--neg",
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("BAG", "TOPIC"),
+        help="a bag of scans with nobody in them and its scan topic",
+    )
     parser.add_argument("--output", help="model file to write (.onnx; its .json goes beside it)")
     parser.add_argument("--kind", choices=KINDS, default="hist_gradient_boosting")
-    parser.add_argument("--trees", type=int, help="trees (boosting iterations at most for hist_gradient_boosting); "
-                        "default 300 for hist_gradient_boosting, 100 for the others")
+    parser.add_argument(
+        "--trees",
+        type=int,
+        help="trees (boosting iterations at most for hist_gradient_boosting); "
+        "default 300 for hist_gradient_boosting, 100 for the others",
+    )
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--hold-out", action="append", default=[], metavar="NAME",
-                        help="leave the groups whose name (bag base name:topic) contains NAME out of training")
-    parser.add_argument("--cv", action="store_true", help="cross-validate by group first and print the scores")
-    parser.add_argument("--threshold", type=float, default=DetectorParams().leg_threshold,
-                        help="leg probability threshold the scores are reported at")
+    parser.add_argument(
+        "--hold-out",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="leave the groups whose name (bag base name:topic) contains NAME out of training",
+    )
+    parser.add_argument(
+        "--cv", action="store_true", help="cross-validate by group first and print the scores"
+    )
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=DetectorParams().leg_threshold,
+        help="leg probability threshold the scores are reported at",
+    )
     parser.add_argument("--label-tolerance", type=float, default=DEFAULT_LABEL_TOLERANCE)
     args = parser.parse_args(argv)
     if args.trees is None:
@@ -102,35 +149,74 @@ def _run(argv=None) -> int:
     args = parse_args(argv)
     params = DetectorParams()
     started = time.monotonic()
-    data = load_sets([tuple(p) for p in args.pos], [tuple(n) for n in args.neg], params, args.label_tolerance)
-    LOG.info("%d clusters (%d legs: %d of %d labels matched) from %d groups in %.1f s", len(data),
-             int(data.is_leg.sum()), data.labels_matched, data.labels, len(set(data.group)),
-             time.monotonic() - started)
+    data = load_sets(
+        [tuple(p) for p in args.pos], [tuple(n) for n in args.neg], params, args.label_tolerance
+    )
+    LOG.info(
+        "%d clusters (%d legs: %d of %d labels matched) from %d groups in %.1f s",
+        len(data),
+        int(data.is_leg.sum()),
+        data.labels_matched,
+        data.labels,
+        len(set(data.group)),
+        time.monotonic() - started,
+    )
     if args.cv:
         probability = cross_validate(data, args.kind, args.seed, args.trees)
         for group in sorted(set(data.group)):
             rows = data.group == group
-            LOG.info("  held out %-40s %5d clusters, %5.1f %% said leg", group, int(rows.sum()),
-                     100.0 * float((probability[rows] >= args.threshold).mean()))
+            LOG.info(
+                "  held out %-40s %5d clusters, %5.1f %% said leg",
+                group,
+                int(rows.sum()),
+                100.0 * float((probability[rows] >= args.threshold).mean()),
+            )
         for threshold in sorted({0.3, 0.5, 0.7, 0.9, args.threshold}):
             scores = detection_scores(data.is_leg, probability, threshold)
-            LOG.info("cv %s threshold %.2f: precision %.3f recall %.3f false-positive rate %.4f (%d legs, %d non-legs)",
-                     args.kind, threshold, scores["precision"], scores["recall"], scores["false_positive_rate"],
-                     scores["legs"], scores["non_legs"])
+            LOG.info(
+                "cv %s threshold %.2f: precision %.3f recall %.3f false-positive rate %.4f "
+                "(%d legs, %d non-legs)",
+                args.kind,
+                threshold,
+                scores["precision"],
+                scores["recall"],
+                scores["false_positive_rate"],
+                scores["legs"],
+                scores["non_legs"],
+            )
     if args.output:
         keep = np.array([not any(h in g for h in args.hold_out) for g in data.group])
         train = data.subset(np.flatnonzero(keep))
         classifier = fit(train, args.kind, args.seed, args.trees)
-        classifier.save(args.output, training_command=_command(argv), seed=args.seed, trees=args.trees,
-                        cluster_distance=params.cluster_distance, min_points=params.min_points,
-                        max_leg_width=params.max_leg_width, max_range=params.max_range,
-                        groups=sorted(set(train.group)), legs=int(train.is_leg.sum()),
-                        non_legs=int((~train.is_leg).sum()))
-        check = write_check_set(args.output, train.features, train.is_leg,
-                                classifier.leg_probability(train.features), params.leg_threshold)
-        LOG.info("wrote %s (%d clusters of %d groups; export checked on all of them: probabilities within "
-                 "%.2g) and %s", args.output, len(train), len(set(train.group)),
-                 classifier.metadata["export_check"]["max_difference"], check)
+        classifier.save(
+            args.output,
+            training_command=_command(argv),
+            seed=args.seed,
+            trees=args.trees,
+            cluster_distance=params.cluster_distance,
+            min_points=params.min_points,
+            max_leg_width=params.max_leg_width,
+            max_range=params.max_range,
+            groups=sorted(set(train.group)),
+            legs=int(train.is_leg.sum()),
+            non_legs=int((~train.is_leg).sum()),
+        )
+        check = write_check_set(
+            args.output,
+            train.features,
+            train.is_leg,
+            classifier.leg_probability(train.features),
+            params.leg_threshold,
+        )
+        LOG.info(
+            "wrote %s (%d clusters of %d groups; export checked on all of them: probabilities "
+            "within %.2g) and %s",
+            args.output,
+            len(train),
+            len(set(train.group)),
+            classifier.metadata["export_check"]["max_difference"],
+            check,
+        )
     return 0
 
 
@@ -139,8 +225,15 @@ def check_set_path(model_path: str) -> str:
     return os.path.splitext(model_path)[0] + ".check.npz"
 
 
-def write_check_set(model_path: str, features: np.ndarray, is_leg: np.ndarray, probability: np.ndarray,
-                    threshold: float, per_class: int = 600, seed: int = 0) -> str:
+def write_check_set(
+    model_path: str,
+    features: np.ndarray,
+    is_leg: np.ndarray,
+    probability: np.ndarray,
+    threshold: float,
+    per_class: int = 600,
+    seed: int = 0,
+) -> str:
     """Training clusters with scikit-learn's leg probabilities, for checking the model file where
     the bags are not (test_laser.py): every cluster within 0.25 of ``threshold`` (where a float
     difference could change a leg) plus ``per_class`` seeded random legs and non-legs."""
@@ -151,5 +244,7 @@ def write_check_set(model_path: str, features: np.ndarray, is_leg: np.ndarray, p
         rows.update(rng.choice(candidates, min(per_class, len(candidates)), replace=False).tolist())
     rows = np.array(sorted(rows))
     path = check_set_path(model_path)
-    np.savez_compressed(path, features=features[rows], is_leg=is_leg[rows], probability=probability[rows])
+    np.savez_compressed(
+        path, features=features[rows], is_leg=is_leg[rows], probability=probability[rows]
+    )
     return path
