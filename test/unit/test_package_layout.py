@@ -17,7 +17,8 @@ Read from the source (ast), nothing imported, over every module under followme/ 
 5. Every directory of Python modules under followme/ is a package (``__init__.py``: find_packages
    in setup.py installs nothing else), and every package ``__init__.py`` and every module has a
    docstring.
-6. No module is longer than :data:`MAX_MODULE_LINES` lines.
+6. No module holds more than :data:`MAX_MODULE_STATEMENTS` statements (a size guideline counted in
+   statements, not lines, so that wrapping a line or writing a docstring never counts against it).
 7. One import path per class: a class defined in one module is not re-exported by another
    (imported into ``__all__`` or with ``noqa: F401``), and every ``from followme.X import Name``
    of a class, in followme/, scripts/ and test/, names the module that defines it.
@@ -38,7 +39,7 @@ from catkin_pkg.package import parse_package
 import followme
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MAX_MODULE_LINES = 450
+MAX_MODULE_STATEMENTS = 320
 
 ROS_MODULES = {"rospy", "rosbag", "roslib", "rospkg", "rosgraph", "rostest", "rosunit", "genpy", "genmsg",
                "tf", "cv_bridge", "image_geometry", "actionlib", "message_filters", "dynamic_reconfigure",
@@ -50,12 +51,13 @@ CORE_DEPENDENCIES = {
     "checks": set(),
     "model_file": set(),
     "time_sanity": {"checks"},
+    "camera_view": {"checks"},
     "tracking": {"checks"},
     "target": {"checks", "tracking"},
     "perception": {"checks", "target", "tracking"},
-    "follower": {"checks", "target"},
+    "follower": {"checks", "camera_view", "target"},
     "gestures": {"checks", "model_file"},
-    "laser": {"checks", "model_file", "tracking"},
+    "laser": {"checks", "camera_view", "model_file", "tracking"},
 }
 #: product nodes' allowed imports of offline tools: the install check's dependency table
 TOOL_IMPORT_EXCEPTIONS = {"followme.ros.setup_check_node": {"followme.tools.dependencies"}}
@@ -231,10 +233,17 @@ def test_every_package_and_module_has_a_docstring():
     assert not undocumented, f"no module docstring: {undocumented}"
 
 
+def statements(tree: ast.Module) -> int:
+    """How many lines of ``tree`` start a statement (docstrings left out)."""
+    return len({n.lineno for n in ast.walk(tree) if isinstance(n, ast.stmt)
+                and not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
+                         and isinstance(n.value.value, str))})
+
+
 def test_no_module_is_too_long():
-    lengths = sorted(((len(m.source.splitlines()), m.path) for m in MODULES), reverse=True)
-    too_long = [f"{path}: {lines} lines" for lines, path in lengths if lines > MAX_MODULE_LINES]
-    assert not too_long, f"over {MAX_MODULE_LINES} lines, split by concern: {too_long}"
+    sizes = sorted(((statements(m.tree), m.path) for m in MODULES), reverse=True)
+    too_long = [f"{path}: {count} statements" for count, path in sizes if count > MAX_MODULE_STATEMENTS]
+    assert not too_long, f"over {MAX_MODULE_STATEMENTS} statements, split by concept: {too_long}"
 
 
 def _top_level(tree: ast.Module) -> Iterator[ast.stmt]:
