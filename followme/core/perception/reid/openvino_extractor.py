@@ -110,6 +110,8 @@ class OpenVinoExtractor(FeatureExtractor):
                     f"model must be one of {', '.join(SHIPPED_MODELS)} (or give weights: "
                     f"an IR .xml), got {model!r}"
                 )
+            if precision not in ("FP16", "FP32"):
+                raise ValueError(f"precision must be FP16 or FP32, got {precision!r}")
             weights = shipped_model_path(model, precision)
         path = check_weights_file(
             weights,
