@@ -43,6 +43,9 @@ install(DIRECTORY launch config data
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY test/scenarios
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test)
+# The licenses travel with the models and data they cover.
+install(FILES LICENSE THIRD_PARTY_NOTICES.md
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
