@@ -14,13 +14,14 @@ from typing import Any, Dict, Iterable, Optional, Sequence
 
 import rospy
 
-_KIND_NAMES = {float: "a number", int: "an integer", bool: "a boolean (true / false)", str: "a string",
-               dict: "a dict", list: "a list"}
+_KIND_NAMES = {float: "a number", int: "an integer", bool: "a boolean (true / false)",
+               str: "a string", dict: "a dict", list: "a list"}
 
 
 @dataclass(frozen=True)
 class Param:
-    """One declared ``~name``: its default, type and limits, and what it means (for README / --help)."""
+    """One declared ``~name``: its default, type and limits, and what it means
+    (for README / --help)."""
 
     name: str
     default: Any
@@ -39,7 +40,8 @@ class Param:
         if self.kind is str and not value and not self.allow_empty:
             raise ValueError(f"~{self.name} must not be empty")
         if self.choices is not None and value not in self.choices:
-            raise ValueError(f"~{self.name} must be one of {', '.join(map(repr, self.choices))}, got {value!r}")
+            raise ValueError(f"~{self.name} must be one of {', '.join(map(repr, self.choices))}, "
+                             f"got {value!r}")
         if self.positive and not value > 0:
             raise ValueError(f"~{self.name} must be > 0, got {value!r}")
         if self.low is not None and value < self.low or self.high is not None and value > self.high:

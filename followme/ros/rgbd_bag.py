@@ -32,7 +32,8 @@ class RgbdFrame:
 
 
 def _topics_of(bag, msg_type):
-    return sorted(t for t, info in bag.get_type_and_topic_info().topics.items() if info.msg_type == msg_type)
+    return sorted(t for t, info in bag.get_type_and_topic_info().topics.items()
+                  if info.msg_type == msg_type)
 
 
 def _guess(topics, words, what, path, exclude=()):
@@ -44,14 +45,16 @@ def _guess(topics, words, what, path, exclude=()):
 
 def read_rgbd_bag(path: str, color_topic: Optional[str] = None, depth_topic: Optional[str] = None,
                   info_topic: Optional[str] = None, slop: float = 0.1) -> List[RgbdFrame]:
-    """All colour frames of ``path`` with their depth and intrinsics; topics guessed when omitted."""
+    """All colour frames of ``path`` with their depth and intrinsics; topics guessed
+    when omitted."""
     if not os.path.isfile(path):
         raise FileNotFoundError(f"no bag at {path}")
     bridge = CvBridge()
     with rosbag.Bag(path) as bag:
         images = _topics_of(bag, "sensor_msgs/Image")
         infos = _topics_of(bag, "sensor_msgs/CameraInfo")
-        color_topic = color_topic or _guess(images, ("rgb", "color", "colour"), "colour", path, exclude=("depth",))
+        color_topic = color_topic or _guess(images, ("rgb", "color", "colour"), "colour", path,
+                                            exclude=("depth",))
         depth_topic = depth_topic or _guess(images, ("depth",), "depth", path)
         info_topic = info_topic or _guess(infos, ("rgb", "color", "colour"), "camera_info", path)
         colours, depths, cams = [], [], []

@@ -1,4 +1,5 @@
-"""wait_for_transform: a tf2 wait at a message's stamp that a lagging simulated clock does not cut short.
+"""wait_for_transform: a tf2 wait at a message's stamp that a lagging simulated
+clock does not cut short.
 
 Every node that localises a stamped message (perception's image, the follower's robot pose at a
 frame, the laser node's scan) waits for the transform at that stamp through this function: it polls
@@ -20,8 +21,9 @@ POLL_S = 0.002
 
 
 def wait_for_transform(buffer, target_frame, source_frame, stamp, timeout, wall_cap=WALL_CAP_S):
-    """Whether ``buffer`` can transform ``source_frame`` -> ``target_frame`` at ``stamp`` (rospy.Time)
-    within ``timeout`` s of ROS time past the later of now and ``stamp`` (see the module docstring)."""
+    """Whether ``buffer`` can transform ``source_frame`` -> ``target_frame`` at ``stamp``
+    (rospy.Time) within ``timeout`` s of ROS time past the later of now and ``stamp`` (see the
+    module docstring)."""
     deadline = transform_deadline(stamp.to_sec(), rospy.get_time(), timeout)
     give_up = time.monotonic() + wall_cap
     while not buffer.can_transform(target_frame, source_frame, stamp):

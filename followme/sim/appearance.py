@@ -26,7 +26,8 @@ def blend_material(a: Material, b: Material, f: float) -> Material:
     f = min(max(float(f), 0.0), 1.0)
     same = a.pattern == b.pattern
     late = f >= 0.5
-    return Material(_mix(a.color, b.color, f), b.pattern if late else a.pattern, _mix(a.color2, b.color2, f),
+    return Material(_mix(a.color, b.color, f), b.pattern if late else a.pattern,
+                    _mix(a.color2, b.color2, f),
                     (1.0 - f) * a.scale + f * b.scale if same else (b.scale if late else a.scale))
 
 

@@ -39,7 +39,8 @@ class UnicycleBase:
 
     def clip(self, v, w):
         """The command (v, w) within the limits."""
-        return (float(np.clip(v, -self.v_max, self.v_max)), float(np.clip(w, -self.w_max, self.w_max)))
+        return (float(np.clip(v, -self.v_max, self.v_max)),
+                float(np.clip(w, -self.w_max, self.w_max)))
 
     def step(self, v, w, dt, is_free=lambda x, y: True):
         """Execute (v, w) for ``dt``; returns True, or False (pose kept, stopped) on a collision."""
@@ -55,7 +56,8 @@ class UnicycleBase:
 
 
 class Odometry:
-    """Dead reckoning of the executed (v, w) with noise std ``noise_v`` * |v| and ``noise_w`` * |w|."""
+    """Dead reckoning of the executed (v, w) with noise std ``noise_v`` * |v| and
+    ``noise_w`` * |w|."""
 
     def __init__(self, noise_v=0.0, noise_w=0.0, seed=0):
         for name, value in (("noise_v", noise_v), ("noise_w", noise_w)):

@@ -23,7 +23,8 @@ class KeypointBank:
         except OSError as exc:
             raise ValueError(f"path: cannot read keypoint CSV {path} ({exc})") from exc
         if data.shape[1] != 1 + 2 * N_LANDMARKS:
-            raise ValueError(f"path: {path} has {data.shape[1]} columns, expected 43 (label + 21 x, y)")
+            raise ValueError(f"path: {path} has {data.shape[1]} columns, "
+                             f"expected 43 (label + 21 x, y)")
         labels = data[:, 0].astype(int)
         self.rows = {}
         for gesture, label in LABELS.items():
@@ -42,7 +43,8 @@ class KeypointBank:
 
 
 def place_landmarks(row, wrist_uv, depth, fx, mirror=True):
-    """(21, 2) pixel landmarks of ``row`` with the wrist at ``wrist_uv``, a hand ``depth`` m away."""
+    """(21, 2) pixel landmarks of ``row`` with the wrist at ``wrist_uv``, a hand
+    ``depth`` m away."""
     if not depth > 0:
         raise ValueError(f"depth must be > 0, got {depth!r}")
     scale = HAND_LENGTH * fx / depth

@@ -47,12 +47,13 @@ class LaserRenderer:
         """The scanner's (x, y, yaw) in the map for the base's (x, y, yaw)."""
         x, y, yaw = base_pose
         c, s = math.cos(yaw), math.sin(yaw)
-        return (x + c * self.spec.x - s * self.spec.y, y + s * self.spec.x + c * self.spec.y, yaw + self.spec.yaw)
+        return (x + c * self.spec.x - s * self.spec.y, y + s * self.spec.x + c * self.spec.y,
+                yaw + self.spec.yaw)
 
     def ranges(self, base_pose, primitives=()) -> np.ndarray:
-        """(beams,) float32 ranges (m; inf = no return) seen from the base at ``base_pose`` among the
-        static geometry and ``primitives`` (the people's; only vertical cylinders crossing the scan
-        plane are hit)."""
+        """(beams,) float32 ranges (m; inf = no return) seen from the base at ``base_pose`` among
+        the static geometry and ``primitives`` (the people's; only vertical cylinders crossing the
+        scan plane are hit)."""
         return self.cast(base_pose, primitives)[0]
 
     def cast(self, base_pose, primitives=()):
@@ -80,10 +81,12 @@ class LaserRenderer:
             inv_a = 1.0 / np.array([p.a for p in legs])
             inv_b = 1.0 / np.array([p.b for p in legs])
             rel = origin - centers                                                      # (k, 2)
-            # into each ellipse's frame, scaled to the unit circle (the ray parameter t is unchanged)
+            # into each ellipse's frame, scaled to the unit circle
+            # (the ray parameter t is unchanged)
             o_u = (rel[:, 0] * cos_k + rel[:, 1] * sin_k) * inv_a
             o_v = (-rel[:, 0] * sin_k + rel[:, 1] * cos_k) * inv_b
-            d_u = (directions[:, None, 0] * cos_k + directions[:, None, 1] * sin_k) * inv_a   # (n, k)
+            # d_u, d_v: (n, k)
+            d_u = (directions[:, None, 0] * cos_k + directions[:, None, 1] * sin_k) * inv_a
             d_v = (-directions[:, None, 0] * sin_k + directions[:, None, 1] * cos_k) * inv_b
             a = d_u ** 2 + d_v ** 2
             b = 2.0 * (o_u * d_u + o_v * d_v)

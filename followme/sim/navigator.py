@@ -65,7 +65,8 @@ class Navigator:
             if abs(error) <= self.yaw_tolerance:
                 self.goal = self.path = None
                 return 0.0, 0.0, SUCCEEDED, f"goal reached ({distance:.2f} m, {error:.2f} rad off)"
-            return 0.0, float(np.clip(2.0 * error, -self.w_max, self.w_max)), ACTIVE, "turning to the goal yaw"
+            return (0.0, float(np.clip(2.0 * error, -self.w_max, self.w_max)), ACTIVE,
+                    "turning to the goal yaw")
         self.arrived = False
         if t - self.planned_at >= self.replan_period or self.path is None:
             result = self.planner.plan(pose[:2], self.goal[:2], people)

@@ -54,7 +54,8 @@ class Walker:
             if length > 0:
                 if first_yaw is None:
                     first_yaw = math.atan2(p1[1] - p0[1], p1[0] - p0[0])
-                self.segments.append((t, t + length / spec.speeds[i], spec.path[i], spec.path[i + 1], walked))
+                self.segments.append((t, t + length / spec.speeds[i], spec.path[i],
+                                      spec.path[i + 1], walked))
                 t += length / spec.speeds[i]
                 walked += length
         self.end_time = t
@@ -84,7 +85,8 @@ def _local(state, forward, left):
 
 
 def body(spec, state, instance):
-    """(primitives, hand point or None) of person ``spec`` in ``state``, all with id ``instance``."""
+    """(primitives, hand point or None) of person ``spec`` in ``state``,
+    all with id ``instance``."""
     k = spec.height / 1.75
     clothes = spec.clothing
     skin = Material(clothes.skin)
@@ -112,7 +114,8 @@ def body(spec, state, instance):
         hand = (hx, hy, 1.60 * k)
         parts.append(Sphere(hand, 0.065 * k, skin, state.yaw, instance))
     head = (state.x, state.y, 1.635 * k)
-    parts.append(Sphere(head, 0.11 * k, head_material(clothes.skin, clothes.hair), state.yaw, instance))
+    parts.append(Sphere(head, 0.11 * k, head_material(clothes.skin, clothes.hair), state.yaw,
+                        instance))
     return parts, hand
 
 

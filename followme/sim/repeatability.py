@@ -14,7 +14,8 @@ their own lagging clocks: a few world steps). Two runs are *repeatable* when:
 """
 from typing import Dict, List, Tuple
 
-TOLERANCES = {"final_distance_m": 0.1, "min_distance_m": 0.1, "false_follow_s": 0.3, "state_change_s": 0.5}
+TOLERANCES = {"final_distance_m": 0.1, "min_distance_m": 0.1, "false_follow_s": 0.3,
+              "state_change_s": 0.5}
 EXACT = ("collisions", "false_goals", "goals_inside_safety")
 
 
@@ -35,7 +36,8 @@ def differences(a_metrics, a_record, b_metrics, b_record) -> Dict[str, float]:
         out[k] = abs(a_metrics[k] - b_metrics[k])
     a, b = state_changes(a_record), state_changes(b_record)
     same = [s for _t, s in a] == [s for _t, s in b]
-    out["state_change_s"] = round(max((abs(x[0] - y[0]) for x, y in zip(a, b)), default=0.0), 3) if same else None
+    out["state_change_s"] = (round(max((abs(x[0] - y[0]) for x, y in zip(a, b)), default=0.0), 3)
+                             if same else None)
     return out
 
 

@@ -1,4 +1,5 @@
-"""follower_node's /diagnostics task: move_base, tf, the state, the search, frames and rejections."""
+"""follower_node's /diagnostics task: move_base, tf, the state, the search, frames and
+rejections."""
 import rospy
 
 from followme.ros.bad_input import summarise
@@ -7,7 +8,8 @@ from followme.ros.bad_input import summarise
 def diagnose(stat, node, target, tf_ok):
     """follower_node's diagnostic_updater task on ``node`` (``target``: its latest target or None,
     ``tf_ok``: whether the robot pose's last tf lookup worked):
-    ERROR after a tick fault, WARN without move_base or tf or after a rejected input, OK otherwise."""
+    ERROR after a tick fault, WARN without move_base or tf or after a rejected input,
+    OK otherwise."""
     problems = []
     if not node.client.connected:
         problems.append("move_base not connected")

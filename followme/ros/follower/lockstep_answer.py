@@ -24,7 +24,8 @@ class FrameAnswer:
     def goal_messages(self):
         """How many goal and cancel messages this node has published to move_base."""
         manager = get_topic_manager()
-        return sum(getattr(manager.get_publisher_impl(topic), "seq", 0) for topic in self.goal_topics)
+        return sum(getattr(manager.get_publisher_impl(topic), "seq", 0)
+                   for topic in self.goal_topics)
 
     def publish(self, stamp):
         """Answer the frame ``stamp`` (s)."""

@@ -15,8 +15,8 @@ def check_relations(params):
                          f"~retry_backoff_initial ({params['retry_backoff_initial']!r})")
     step = params["search_step_angle"] / params["search_angular_speed"]
     if params["search_with_cmd_vel"] and params["search_step_period"] < step:
-        raise ValueError(f"~search_step_period ({params['search_step_period']!r} s) is shorter than one step "
-                         f"at ~search_angular_speed ({step!r} s)")
+        raise ValueError(f"~search_step_period ({params['search_step_period']!r} s) is shorter "
+                         f"than one step at ~search_angular_speed ({step!r} s)")
     return params
 
 

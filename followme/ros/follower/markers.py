@@ -9,7 +9,8 @@ CIRCLE_POINTS = 48
 
 
 def safety_circle(robot, d_safe, inside, frame_id, stamp):
-    """A line strip of radius ``d_safe`` around ``robot`` (x, y, yaw), red when ``inside``, else green."""
+    """A line strip of radius ``d_safe`` around ``robot`` (x, y, yaw), red when ``inside``,
+    else green."""
     x, y = robot[0], robot[1]
     marker = Marker(type=Marker.LINE_STRIP, action=Marker.ADD, ns="safety_circle", id=0)
     marker.header.frame_id, marker.header.stamp = frame_id, stamp

@@ -43,7 +43,8 @@ class MoveBaseClient:
 
     def __init__(self, action_ns, frame_id, backoff_initial, backoff_max):
         if backoff_initial <= 0 or backoff_max < backoff_initial:
-            raise ValueError(f"need 0 < backoff_initial <= backoff_max, got {backoff_initial!r}, {backoff_max!r}")
+            raise ValueError(f"need 0 < backoff_initial <= backoff_max, got {backoff_initial!r}, "
+                             f"{backoff_max!r}")
         self.action_ns = action_ns
         self.frame_id = frame_id
         self.backoff_initial = float(backoff_initial)

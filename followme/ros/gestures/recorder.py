@@ -30,14 +30,16 @@ from followme.ros.params import Param, read_params
 
 #: Every ``~param`` of the node (a default of None: required).
 PARAMETERS = (
-    Param("label", None, str, "the class shown: wait, follow or other (label id 0, 1 or 2); required",
+    Param("label", None, str,
+          "the class shown: wait, follow or other (label id 0, 1 or 2); required",
           choices=tuple(CLASS_LABELS)),
     Param("output", None, str, "the keypoint CSV file to append to; required"),
     Param("count", 200, int, "rows to record before the node exits", low=1),
     Param("max_rate", 5.0, doc="Hz, the most rows a second (successive frames are near-identical)",
           positive=True),
     Param("use_roi", False, bool, "keep only hands in the target's box (target_roi)"),
-    Param("margin", 0.1, doc="with ~use_roi: the box grows by this fraction of its size on every side",
+    Param("margin", 0.1,
+          doc="with ~use_roi: the box grows by this fraction of its size on every side",
           low=0.0, high=2.0),
 )
 

@@ -1,4 +1,5 @@
-"""perception_node's diagnostics: frame counts and rates (FrameStats) and its two diagnostic_updater tasks."""
+"""perception_node's diagnostics: frame counts and rates (FrameStats) and its two
+diagnostic_updater tasks."""
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -62,9 +63,9 @@ def diagnose_input(stat, stats, camera_info_topic, have_camera_info):
 
 
 def diagnose_target(stat, target, profile_message, tf_ok, map_frame):
-    """The "target" task: profile (WARN without one), tf to the map (ERROR when failing), calibrating,
-    tracking, the track identity's state and re-acquisition, adaptation; ``target`` is the node's
-    :class:`followme.core.target.state.TargetState`."""
+    """The "target" task: profile (WARN without one), tf to the map (ERROR when failing),
+    calibrating, tracking, the track identity's state and re-acquisition, adaptation; ``target`` is
+    the node's :class:`followme.core.target.state.TargetState`."""
     if target.model is None:
         stat.summary(DiagnosticStatus.WARN, profile_message)
     elif tf_ok is False:

@@ -16,8 +16,10 @@ from followme.sim.laser import LaserRenderer
 
 def laser_scan(ranges, spec, stamp, frame_id):
     """The LaserScan of ``ranges`` (m, inf = no return) cast by ``spec`` (a LaserSpec)."""
-    msg = LaserScan(angle_min=spec.angle_min, angle_max=spec.angle_min + spec.angle_increment * (len(ranges) - 1),
-                    angle_increment=spec.angle_increment, time_increment=0.0, scan_time=1.0 / spec.rate,
+    msg = LaserScan(angle_min=spec.angle_min,
+                    angle_max=spec.angle_min + spec.angle_increment * (len(ranges) - 1),
+                    angle_increment=spec.angle_increment, time_increment=0.0,
+                    scan_time=1.0 / spec.rate,
                     range_min=spec.min_range, range_max=spec.max_range, ranges=ranges.tolist())
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     return msg
@@ -37,7 +39,8 @@ class SimLaser:
     def mount(self, stamp):
         """The static base_link -> laser TransformStamped."""
         s = self.spec
-        return msgs.transform(self.base_frame, self.frame_id, stamp, s.x, s.y, s.z, msgs.yaw_quaternion(s.yaw))
+        return msgs.transform(self.base_frame, self.frame_id, stamp, s.x, s.y, s.z,
+                              msgs.yaw_quaternion(s.yaw))
 
     def step(self, world, people, stamp):
         """Cast and publish a scan when one is due at the world's time; True when one was sent."""
@@ -45,7 +48,7 @@ class SimLaser:
             return False
         self.next_t = (math.floor(world.t / self.period + 1e-9) + 1) * self.period
         primitives, _ = world.primitives(people)
-        self.pub.publish(laser_scan(self.renderer.ranges(world.base.pose, primitives), self.spec, stamp,
-                                    self.frame_id))
+        self.pub.publish(laser_scan(self.renderer.ranges(world.base.pose, primitives), self.spec,
+                                    stamp, self.frame_id))
         self.scans += 1
         return True
