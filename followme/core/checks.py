@@ -27,12 +27,14 @@ def angle_difference(a: Angle, b: Union[float, np.ndarray]) -> Angle:
 
 
 def _is_number(value) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, (bool, np.bool_)))
 
 
 def check_number(name: str, value: float, low: Optional[float] = None, high: Optional[float] = None,
                  positive: bool = False) -> float:
-    """``value`` as a finite float within [low, high] (and > 0 with ``positive``), else ValueError."""
+    """``value`` as a finite float within [low, high] (and > 0 with ``positive``),
+    else ValueError."""
     if not _is_number(value) or not math.isfinite(float(value)):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     value = float(value)
@@ -71,15 +73,17 @@ def check_point(name: str, point: Sequence[float], size: int) -> np.ndarray:
         raise ValueError(f"{name} must be {size} finite numbers, got {point!r}") from None
     has_bool = not isinstance(point, np.ndarray) and any(
         isinstance(v, (bool, np.bool_)) for v in np.asarray(point, dtype=object).ravel())
-    if array.dtype.kind not in "iuf" or has_bool or array.size != size or not np.isfinite(array).all():
+    if (array.dtype.kind not in "iuf" or has_bool or array.size != size
+            or not np.isfinite(array).all()):
         raise ValueError(f"{name} must be {size} finite numbers, got {point!r}")
     return array.astype(float).reshape(-1)
 
 
-def check_keywords(name: str, factory: Callable[..., Any], params: Mapping[str, Any]) -> Dict[str, Any]:
-    """``params`` as a dict when ``factory(**params)`` would bind; ValueError naming ``name`` and the
-    unknown or missing keyword otherwise (a backend's ``*_params`` from a YAML file, say), so that
-    a typo is a configuration error rather than a TypeError from deep inside a constructor."""
+def check_keywords(name: str, factory: Callable[..., Any],
+                   params: Mapping[str, Any]) -> Dict[str, Any]:
+    """``params`` as a dict when ``factory(**params)`` would bind; ValueError naming ``name`` and
+    the unknown or missing keyword otherwise (a backend's ``*_params`` from a YAML file, say), so
+    that a typo is a configuration error rather than a TypeError from deep inside a constructor."""
     if not isinstance(params, Mapping) or not all(isinstance(key, str) for key in params):
         raise ValueError(f"{name} must be a dict of keyword arguments, got {params!r}")
     signature = inspect.signature(factory)

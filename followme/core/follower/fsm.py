@@ -24,10 +24,11 @@ Transition table (first matching row of a state wins; the code follows it one-to
     Follow  alpha and not beta          -         Follow  SendGoal(stand-off point), when throttled
                                                           goal is due (at once after a stop); with a
                                                           map, a point in a wall or furniture moves
-                                                          to the nearest free one that sees the target
+                                                          to the nearest free one seeing the target
     Follow  gamma = follow              -         Follow  - (already following)
     Search  gamma = wait                wait      Wait    CancelGoal, Stop
-    Search  alpha                       found     Follow  CancelGoal, Stop (Follow on entry: SendGoal)
+    Search  alpha                       found     Follow  CancelGoal, Stop (Follow on entry:
+                                                          SendGoal)
     Search  sweep's full turn done      give_up   Steady  CancelGoal, Stop
     Search  otherwise                   -         Search  the sub-step's (below)
     Wait    gamma = follow              follow    Follow  (Follow on entry: goal if alpha)
@@ -68,7 +69,8 @@ declines on entry and the next row applies in the same step; without a map or wi
               walked to since, hidden from the robot
     Hidden    declined (as LastSeen; nothing hidden  skip     Sweep    -
               within reach, or 3 look-outs done)
-    Hidden    arrived / timeout / people             as LastSeen, next GlanceHidden on arrived, else Sweep
+    Hidden    arrived / timeout / people             as LastSeen, next GlanceHidden on arrived,
+                                                     else Sweep
     GlanceHidden  as Glance (the same 3 turns in all), then Peek
     Peek      on entry, then each look time          -        -        Rotate(across those places,
                                                                        one view per ~0.9 rad)
@@ -168,9 +170,10 @@ class Follow(State):
             return []
         self._throttle.sent(target, now)
         goal = navigation.standoff_goal(robot, target, config.follow_distance)
-        if userdata.grid is not None:     # a stand-off point in a wall or furniture: the nearest free one
-            goal = search.free_standoff(userdata.grid, goal, target, config.d_safe, config.search_clearance,
-                                        people=observation.people) or goal
+        # a stand-off point in a wall or furniture: the nearest free one
+        if userdata.grid is not None:
+            goal = search.free_standoff(userdata.grid, goal, target, config.d_safe,
+                                        config.search_clearance, people=observation.people) or goal
         return [SendGoal(*goal)]
 
 
@@ -203,7 +206,8 @@ class FollowerStateMachine(StateMachine):
                          TRANSITIONS, "Steady", UserData(config, predictor=predictor))
 
     def set_map(self, grid: Optional[OccupancyGrid]) -> None:
-        """Use ``grid`` for the moving search from the next search on (None: in-place search only)."""
+        """Use ``grid`` for the moving search from the next search on
+        (None: in-place search only)."""
         if grid is not None and not isinstance(grid, OccupancyGrid):
             raise ValueError(f"grid must be an OccupancyGrid or None, got {grid!r}")
         self.userdata.grid = grid
@@ -216,12 +220,14 @@ class FollowerStateMachine(StateMachine):
     def step(self, observation: Observation, now: float) -> List[Action]:
         """Run the current state once on ``observation`` at ``now``; returns the actions."""
         if observation.alpha:
-            self.userdata.last_estimate = (float(observation.target[0]), float(observation.target[1]))
+            self.userdata.last_estimate = (float(observation.target[0]),
+                                           float(observation.target[1]))
         if observation.sightings:
             if observation.sighting is not None:
                 self._seen(observation.sighting[:2], observation.sighting[2])
         elif observation.alpha:
-            self._seen(observation.target, now if observation.target_stamp is None else observation.target_stamp)
+            self._seen(observation.target,
+                       now if observation.target_stamp is None else observation.target_stamp)
         return self.run(observation, now)
 
     def _seen(self, position, stamp: float) -> None:

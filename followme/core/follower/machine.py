@@ -33,7 +33,8 @@ class State:
     outcomes: Tuple[str, ...] = ()
 
     def skip(self, userdata, observation, now: float) -> Optional[Outcome]:
-        """An outcome when there is nothing to do here (the state is then not entered), else None."""
+        """An outcome when there is nothing to do here
+        (the state is then not entered), else None."""
         return None
 
     def enter(self, userdata, observation, now: float) -> List[Any]:
@@ -44,9 +45,10 @@ class State:
         raise NotImplementedError
 
 
-def check_table(states: Mapping[str, State], transitions: Mapping[Tuple[str, str], str], initial: str,
-                ends: Tuple[str, ...] = ()) -> None:
-    """ValueError unless ``initial`` is a state and every declared outcome leads to a state or an end."""
+def check_table(states: Mapping[str, State], transitions: Mapping[Tuple[str, str], str],
+                initial: str, ends: Tuple[str, ...] = ()) -> None:
+    """ValueError unless ``initial`` is a state and every declared outcome leads
+    to a state or an end."""
     if initial not in states:
         raise ValueError(f"initial state {initial!r} is not in states {sorted(states)}")
     for name, state in states.items():
@@ -64,8 +66,9 @@ class Container(State):
     running state's name (None before :meth:`enter` and after the end).
     """
 
-    def __init__(self, name: str, states: Mapping[str, State], transitions: Mapping[Tuple[str, str], str],
-                 initial: str, outcomes: Tuple[str, ...]) -> None:
+    def __init__(self, name: str, states: Mapping[str, State],
+                 transitions: Mapping[Tuple[str, str], str], initial: str,
+                 outcomes: Tuple[str, ...]) -> None:
         check_table(states, transitions, initial, outcomes)
         self.name = name
         self.states = dict(states)
@@ -75,7 +78,8 @@ class Container(State):
         self.current: Optional[str] = None
         self._pending_end: Optional[Outcome] = None
 
-    def _arrive(self, name: str, userdata, observation, now: float) -> Tuple[Optional[Outcome], List[Any]]:
+    def _arrive(self, name: str, userdata, observation,
+                now: float) -> Tuple[Optional[Outcome], List[Any]]:
         """Enter ``name``, following skips; returns (container outcome or None, actions)."""
         while True:
             state = self.states[name]
@@ -91,7 +95,8 @@ class Container(State):
 
     def _follow(self, name: str, outcome: Outcome) -> str:
         if outcome.label not in self.states[name].outcomes:
-            raise RuntimeError(f"state {self.name}/{name} returned undeclared outcome {outcome.label!r}")
+            raise RuntimeError(f"state {self.name}/{name} returned undeclared outcome "
+                               f"{outcome.label!r}")
         following = self.transitions[(name, outcome.label)]
         LOG.info("%s/%s -> %s on %s: %s", self.name, name, following, outcome.label, outcome.cause)
         return following
@@ -125,8 +130,8 @@ class StateMachine:
     The constructor checks that every declared outcome has a transition to a known state.
     """
 
-    def __init__(self, states: Mapping[str, State], transitions: Mapping[Tuple[str, str], str], initial: str,
-                 userdata) -> None:
+    def __init__(self, states: Mapping[str, State], transitions: Mapping[Tuple[str, str], str],
+                 initial: str, userdata) -> None:
         check_table(states, transitions, initial)
         self.states = dict(states)
         self.transitions = dict(transitions)
@@ -140,7 +145,8 @@ class StateMachine:
         if outcome is None:
             return list(actions)
         if outcome.label not in state.outcomes:
-            raise RuntimeError(f"state {self.current!r} returned undeclared outcome {outcome.label!r}")
+            raise RuntimeError(f"state {self.current!r} returned undeclared outcome "
+                               f"{outcome.label!r}")
         following = self.transitions[(self.current, outcome.label)]
         LOG.info("%s -> %s on %s: %s", self.current, following, outcome.label, outcome.cause)
         self.current = following

@@ -24,7 +24,8 @@ ANGLE_TOLERANCE = 1e-6      # rad: a search step shorter than this is not worth 
 
 def safety_distance(v_max: float, t_exp: float, factor: float = PAPER_SAFETY_FACTOR) -> float:
     """The safety-circle radius ``factor * v_max * t_exp`` (paper Eq. 2), in metres."""
-    return check_positive("factor", factor) * check_positive("v_max", v_max) * check_positive("t_exp", t_exp)
+    return (check_positive("factor", factor) * check_positive("v_max", v_max)
+            * check_positive("t_exp", t_exp))
 
 
 def distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -32,7 +33,8 @@ def distance(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(b[0] - a[0], b[1] - a[1])
 
 
-def inside_safety_circle(robot_pose: Sequence[float], target: Sequence[float], d_safe: float) -> bool:
+def inside_safety_circle(robot_pose: Sequence[float], target: Sequence[float],
+                         d_safe: float) -> bool:
     """True when ``target`` (x, y) is within ``d_safe`` of the robot (the paper's event beta)."""
     robot = check_point("robot_pose", robot_pose, 3)
     person = check_point("target", target, 2)
@@ -52,13 +54,16 @@ def standoff_goal(robot_pose: Sequence[float], target: Sequence[float],
     dx, dy = tx - rx, ty - ry
     gap = math.hypot(dx, dy)
     if gap == 0.0:
-        raise ValueError(f"target {target!r} coincides with robot_pose {robot_pose!r}: no direction to face")
+        raise ValueError(f"target {target!r} coincides with robot_pose {robot_pose!r}: "
+                         f"no direction to face")
     yaw = math.atan2(dy, dx)
     if gap <= follow_distance:
         return (rx, ry, yaw)
     goal = (tx - follow_distance * dx / gap, ty - follow_distance * dy / gap, yaw)
-    if not all(math.isfinite(v) for v in goal):    # the geometry overflowed (coordinates near 1e308)
-        raise ValueError(f"target {target!r} and robot_pose {robot_pose!r} are too far apart for a goal")
+    # the geometry overflowed (coordinates near 1e308)
+    if not all(math.isfinite(v) for v in goal):
+        raise ValueError(f"target {target!r} and robot_pose {robot_pose!r} are too far apart "
+                         f"for a goal")
     return goal
 
 
@@ -69,7 +74,8 @@ def relative_bearing(robot_pose: Sequence[float], target: Sequence[float]) -> fl
     return wrap_angle(math.atan2(ty - ry, tx - rx) - yaw)
 
 
-def search_rotation_plan(bearing: Optional[float], step_angle: float, total: float = FULL_TURN) -> List[float]:
+def search_rotation_plan(bearing: Optional[float], step_angle: float,
+                         total: float = FULL_TURN) -> List[float]:
     """Signed in-place rotation steps (radians) that turn toward ``bearing``, ``total`` in all.
 
     ``bearing`` is the last seen target bearing relative to the robot heading (None when unknown:

@@ -37,7 +37,8 @@ class OccupancyGrid:
     """
 
     def __init__(self, data: Sequence[int], width: int, height: int, resolution: float,
-                 origin: Sequence[float] = (0.0, 0.0, 0.0), occupied_threshold: int = OCCUPIED_THRESHOLD,
+                 origin: Sequence[float] = (0.0, 0.0, 0.0),
+                 occupied_threshold: int = OCCUPIED_THRESHOLD,
                  free_threshold: int = FREE_THRESHOLD) -> None:
         self.width = check_int("width", width, low=1)
         self.height = check_int("height", height, low=1)
@@ -48,16 +49,18 @@ class OccupancyGrid:
         free_threshold = check_int("free_threshold", free_threshold, low=1, high=occupied_threshold)
         values = np.asarray(data)
         if values.dtype.kind not in "iu" or values.size != self.width * self.height:
-            raise ValueError(f"data must be width * height = {self.width * self.height} integers, got "
-                             f"{values.size} of dtype {values.dtype}")
+            raise ValueError(f"data must be width * height = {self.width * self.height} integers, "
+                             f"got {values.size} of dtype {values.dtype}")
         values = values.astype(np.int16).reshape(self.height, self.width)
         if values.min() < UNKNOWN or values.max() > 100:
-            raise ValueError(f"data values must be -1 (unknown) or 0..100, got [{values.min()}, {values.max()}]")
+            raise ValueError(f"data values must be -1 (unknown) or 0..100, "
+                             f"got [{values.min()}, {values.max()}]")
         self.occupied_cells = values >= occupied_threshold
         self.free_cells = (values >= 0) & (values < free_threshold)
         self._cos, self._sin = math.cos(self.origin[2]), math.sin(self.origin[2])
         self._clearance: Optional[np.ndarray] = None
-        self._blocking = {}          # margin -> cells within it of an occupied one (sight lines, :meth:`sees`)
+        # margin -> cells within it of an occupied one (sight lines, :meth:`sees`)
+        self._blocking = {}
 
     @classmethod
     def from_array(cls, occupied: np.ndarray, resolution: float,
@@ -66,11 +69,13 @@ class OccupancyGrid:
         occupied = np.asarray(occupied, dtype=bool)
         if occupied.ndim != 2:
             raise ValueError(f"occupied must be a 2D array, got shape {occupied.shape}")
-        return cls(np.where(occupied, 100, 0).ravel(), occupied.shape[1], occupied.shape[0], resolution, origin)
+        return cls(np.where(occupied, 100, 0).ravel(), occupied.shape[1], occupied.shape[0],
+                   resolution, origin)
 
     # -- coordinates ---------------------------------------------------------------------------
     def cells(self, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        """``(rows, cols)`` integer arrays of the cells holding ``points`` [N, 2] (may be outside)."""
+        """``(rows, cols)`` integer arrays of the cells holding ``points`` [N, 2]
+        (may be outside)."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         dx, dy = p[:, 0] - self.origin[0], p[:, 1] - self.origin[1]
         gx = (self._cos * dx + self._sin * dy) / self.resolution
@@ -133,9 +138,10 @@ class OccupancyGrid:
             self._blocking[margin] = distance < margin if margin > 0 else self.occupied_cells
         return self._blocking[margin]
 
-    def sees(self, origin: Sequence[float], points: np.ndarray, max_range: float, margin: float = 0.0) -> np.ndarray:
-        """[N] bool: each of ``points`` [N, 2] is within ``max_range`` of ``origin`` (x, y) and in its
-        line of sight (as :meth:`line_of_sight`, sampled every cell), passing ``margin`` metres
+    def sees(self, origin: Sequence[float], points: np.ndarray, max_range: float,
+             margin: float = 0.0) -> np.ndarray:
+        """[N] bool: each of ``points`` [N, 2] is within ``max_range`` of ``origin`` (x, y) and in
+        its line of sight (as :meth:`line_of_sight`, sampled every cell), passing ``margin`` metres
         clear of occupied cells (a sight line that grazes a corner is not counted on)."""
         o = check_point("origin", origin, 2)
         blocking = self._blocking_cells(check_number("margin", margin, low=0.0))
@@ -151,8 +157,10 @@ class OccupancyGrid:
             out[index[blocked.any(axis=1)]] = False
         return out
 
-    def free_run(self, start: Sequence[float], heading: float, length: float, step: Optional[float] = None) -> float:
-        """How far (metres, up to ``length``) one can go from ``start`` along ``heading`` in non-occupied cells."""
+    def free_run(self, start: Sequence[float], heading: float, length: float,
+                 step: Optional[float] = None) -> float:
+        """How far (metres, up to ``length``) one can go from ``start`` along ``heading`` in
+        non-occupied cells."""
         start = check_point("start", start, 2)
         heading = check_number("heading", heading)
         length = check_number("length", length, low=0.0)

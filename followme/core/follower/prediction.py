@@ -1,12 +1,13 @@
-"""Target motion prediction for the search: where the target was going, on the map, with its uncertainty.
+"""Target motion prediction for the search: where the target was going on the map, with uncertainty.
 
-:class:`TargetPredictor` keeps a 2D constant-velocity :class:`followme.core.target.filter.TargetFilter`
-fed with the target positions the follower receives (perception's filtered ``target_pose``, whose
-velocity it does not publish) and keeps its state while the target is held or lost, for up to
-``keep`` seconds. :meth:`TargetPredictor.predict` extrapolates it to a time: the mean moves at the
-filtered velocity for at most ``horizon`` seconds (a person does not walk on forever; after that
-the prediction stays put), and the position covariance grows as the filter's own model says
-(``F P F' + Q``) for the whole elapsed time, so the uncertainty keeps growing after the mean stops.
+:class:`TargetPredictor` keeps a 2D constant-velocity
+:class:`followme.core.target.filter.TargetFilter` fed with the target positions the follower
+receives (perception's filtered ``target_pose``, whose velocity it does not publish) and keeps its
+state while the target is held or lost, for up to ``keep`` seconds. :meth:`TargetPredictor.predict`
+extrapolates it to a time: the mean moves at the filtered velocity for at most ``horizon`` seconds
+(a person does not walk on forever; after that the prediction stays put), and the position
+covariance grows as the filter's own model says (``F P F' + Q``) for the whole elapsed time, so the
+uncertainty keeps growing after the mean stops.
 
 With an :class:`followme.core.follower.occupancy.OccupancyGrid` the predicted path does not go
 through walls: it is walked in half-cell steps; where the next step would enter an occupied cell
@@ -73,7 +74,8 @@ class TargetPredictor:
         return self._filter.last_update
 
     def update(self, position: Sequence[float], stamp: float) -> None:
-        """Add a target position (x, y) seen at ``stamp`` (a stamp not newer than the last is ignored)."""
+        """Add a target position (x, y) seen at ``stamp``
+        (a stamp not newer than the last is ignored)."""
         position = check_point("position", position, 2)
         stamp = check_number("stamp", stamp)
         if self._filter.last_update is not None and stamp <= self._filter.last_update:
@@ -83,8 +85,10 @@ class TargetPredictor:
     def reset(self) -> None:
         self._filter.reset()
 
-    def predict(self, now: float, grid: Optional[OccupancyGrid] = None) -> Optional[MotionPrediction]:
-        """The prediction at ``now``, constrained by ``grid`` when given; None when nothing is kept."""
+    def predict(self, now: float,
+                grid: Optional[OccupancyGrid] = None) -> Optional[MotionPrediction]:
+        """The prediction at ``now``, constrained by ``grid`` when given;
+        None when nothing is kept."""
         now = check_number("now", now)
         if not self._filter.is_valid(now):
             return None
@@ -103,7 +107,8 @@ class TargetPredictor:
         else:
             path, blocked = walk(grid, start, math.atan2(velocity[1], velocity[0]), speed * moving)
         end = path[-1]
-        return MotionPrediction(now, (float(end[0]), float(end[1])), std, (float(velocity[0]), float(velocity[1])),
+        return MotionPrediction(now, (float(end[0]), float(end[1])), std,
+                                (float(velocity[0]), float(velocity[1])),
                                 tuple((float(p[0]), float(p[1])) for p in path), blocked, age)
 
 
@@ -146,6 +151,8 @@ def _turn(grid: OccupancyGrid, position: np.ndarray, heading: float, ahead: floa
         runs = {sign: grid.free_run(position, heading + sign * turn, ahead, step) for sign in signs}
         open_sides = [sign for sign, run in runs.items() if run >= ahead - 1e-9]
         if open_sides:
-            best = max(open_sides, key=lambda sign: grid.free_run(position, heading + sign * turn, 4 * ahead, step))
+            best = max(open_sides,
+                       key=lambda sign: grid.free_run(position, heading + sign * turn, 4 * ahead,
+                                                      step))
             return heading + best * turn
     return None
