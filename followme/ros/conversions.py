@@ -19,7 +19,8 @@ DEPTH_ENCODINGS = {"16UC1": "16UC1", "mono16": "16UC1", "32FC1": "32FC1"}
 def colour_image(bridge, msg):
     """sensor_msgs/Image (rgb8 or bgr8) -> HxWx3 uint8 RGB."""
     if msg.encoding not in COLOUR_ENCODINGS:
-        raise ValueError(f"unsupported colour encoding {msg.encoding!r} (need one of {', '.join(COLOUR_ENCODINGS)})")
+        raise ValueError(f"unsupported colour encoding {msg.encoding!r} "
+                         f"(need one of {', '.join(COLOUR_ENCODINGS)})")
     try:
         return bridge.imgmsg_to_cv2(msg, desired_encoding="rgb8")
     except Exception as exc:  # cv_bridge raises CvBridgeError or TypeError on malformed data
@@ -31,7 +32,8 @@ def depth_image(bridge, msg):
     """sensor_msgs/Image 16UC1 (mm) or 32FC1 (m) -> HxW float32 metres, NaN where invalid."""
     encoding = DEPTH_ENCODINGS.get(msg.encoding)
     if encoding is None:
-        raise ValueError(f"unsupported depth encoding {msg.encoding!r} (need 16UC1 in mm or 32FC1 in m)")
+        raise ValueError(f"unsupported depth encoding {msg.encoding!r} "
+                         "(need 16UC1 in mm or 32FC1 in m)")
     try:
         raw = bridge.imgmsg_to_cv2(msg, desired_encoding="passthrough")
     except Exception as exc:
@@ -47,7 +49,8 @@ def camera_from_info(msg, width=None, height=None):
     calibration (a resized stream) gets the intrinsics scaled to it.
     """
     if msg.width <= 0 or msg.height <= 0 or len(msg.K) != 9 or msg.K[0] <= 0 or msg.K[4] <= 0:
-        raise ValueError(f"camera_info has no valid calibration (size {msg.width}x{msg.height}, K {list(msg.K)})")
+        raise ValueError(f"camera_info has no valid calibration (size {msg.width}x{msg.height}, "
+                         f"K {list(msg.K)})")
     camera = PinholeCamera.from_intrinsics(np.asarray(msg.K, dtype=np.float64).reshape(3, 3),
                                            int(msg.width), int(msg.height))
     if width is not None and (width, height) != (camera.width, camera.height):
@@ -66,8 +69,10 @@ def roi_from_box(box, width, height):
 
 
 def finite_pose(pose):
-    """``(x, y, z)`` of a geometry_msgs/Pose whose seven numbers are all finite; ValueError naming the others."""
-    numbers = {"position.x": pose.position.x, "position.y": pose.position.y, "position.z": pose.position.z,
+    """``(x, y, z)`` of a geometry_msgs/Pose whose seven numbers are all finite; ValueError
+    naming the others."""
+    numbers = {"position.x": pose.position.x, "position.y": pose.position.y,
+               "position.z": pose.position.z,
                "orientation.x": pose.orientation.x, "orientation.y": pose.orientation.y,
                "orientation.z": pose.orientation.z, "orientation.w": pose.orientation.w}
     bad = [f"{name} = {value!r}" for name, value in numbers.items() if not math.isfinite(value)]

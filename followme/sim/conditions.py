@@ -24,7 +24,8 @@ import math
 from typing import List, Optional, Tuple
 
 #: conditions announced by the scenario director on sim/events (the first word of the message)
-DIRECTOR_EVENTS = ("calibrating", "calibrated", "calibration_failed", "kill_perception", "perception_restarted")
+DIRECTOR_EVENTS = ("calibrating", "calibrated", "calibration_failed", "kill_perception",
+                   "perception_restarted")
 #: the follower's states as it publishes them on ``state`` (test_sim_conditions checks them against
 #: followme.core.follower.fsm; not imported from there, so the simulator does not depend on it)
 FOLLOWER_STATES = ("Follow", "Search", "Steady", "Wait")
@@ -45,13 +46,15 @@ def state_condition(state):
 
 
 def event_condition(announcement):
-    """The condition name of a director announcement: its first word (``"calibrated lambda=..."``)."""
+    """The condition name of a director announcement: its first word
+    (``"calibrated lambda=..."``)."""
     words = str(announcement).split()
     return words[0].rstrip(":") if words else ""
 
 
 class GestureTimeline:
-    """When one person's scripted gestures are shown, as conditions are reported to :meth:`notify`."""
+    """When one person's scripted gestures are shown, as conditions are reported
+    to :meth:`notify`."""
 
     def __init__(self, gestures):
         self.gestures = tuple(gestures)
@@ -91,5 +94,7 @@ class GestureTimeline:
         return [(s, s + g.duration, g.gesture) for g, s in zip(self.gestures, self._starts)]
 
     def unresolved(self) -> List[Tuple[int, str]]:
-        """``[(index, condition)]`` of the gestures still waiting for a condition (and those after them)."""
-        return [(i, g.after or f"t={g.t:g}") for i, g in enumerate(self.gestures) if i >= len(self._starts)]
+        """``[(index, condition)]`` of the gestures still waiting for a condition (and those
+        after them)."""
+        return [(i, g.after or f"t={g.t:g}") for i, g in enumerate(self.gestures)
+                if i >= len(self._starts)]

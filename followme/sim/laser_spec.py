@@ -5,12 +5,14 @@ floor at the front of the base, 1 cm range noise); :func:`parse_laser` reads the
 of a scenario (:mod:`followme.sim.scenario`) and names a bad field. The scans themselves are cast by
 :mod:`followme.sim.laser`. Example::
 
-    robot: {pose: [0, 0, 0], laser: {fov: 270, resolution: 0.33, max_range: 10, rate: 15, noise: 0.01}}
+    robot: {pose: [0, 0, 0],
+            laser: {fov: 270, resolution: 0.33, max_range: 10, rate: 15, noise: 0.01}}
 """
 import math
 from dataclasses import dataclass, fields
 
-LASER_KEYS = ("x", "y", "z", "yaw", "fov", "resolution", "min_range", "max_range", "rate", "noise", "seed")
+LASER_KEYS = ("x", "y", "z", "yaw", "fov", "resolution", "min_range", "max_range", "rate", "noise",
+              "seed")
 
 
 @dataclass(frozen=True)
@@ -49,7 +51,8 @@ def _field(value, where, low=-math.inf, high=math.inf, low_open=False):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"{where}: must be a finite number, got {value!r}")
     if value < low or value > high or (low_open and value <= low):
-        raise ValueError(f"{where}: must be in {'(' if low_open else '['}{low}, {high}], got {value!r}")
+        raise ValueError(f"{where}: must be in {'(' if low_open else '['}{low}, {high}], "
+                         f"got {value!r}")
     return value
 
 
@@ -64,7 +67,8 @@ def parse_laser(value, where="robot.laser") -> LaserSpec:
     if unknown:
         raise ValueError(f"{where}: unknown keys {unknown} (allowed: {list(LASER_KEYS)})")
     limits = {"z": (0.0, 3.0, True), "fov": (0.0, 360.0, True), "resolution": (0.0, 10.0, True),
-              "min_range": (0.0, 100.0, False), "max_range": (0.0, 100.0, True), "rate": (0.0, 100.0, True),
+              "min_range": (0.0, 100.0, False), "max_range": (0.0, 100.0, True),
+              "rate": (0.0, 100.0, True),
               "noise": (0.0, 1.0, False), "seed": (0, 2 ** 31 - 1, False)}
     spec = {}
     for f in fields(LaserSpec):
@@ -75,5 +79,6 @@ def parse_laser(value, where="robot.laser") -> LaserSpec:
         raise ValueError(f"{where}.seed: must be an integer, got {spec['seed']!r}")
     laser = LaserSpec(**{k: (int(v) if k == "seed" else float(v)) for k, v in spec.items()})
     if laser.max_range <= laser.min_range:
-        raise ValueError(f"{where}.max_range: must be > min_range ({laser.min_range}), got {laser.max_range!r}")
+        raise ValueError(f"{where}.max_range: must be > min_range ({laser.min_range}), "
+                         f"got {laser.max_range!r}")
     return laser

@@ -1,9 +1,10 @@
-"""rviz markers of the people perception_node sees: a body (CYLINDER, ns "persons") and a label per person.
+"""rviz markers of the people perception_node sees: a body (CYLINDER, ns "persons") and a label
+per person.
 
-The contract other nodes rely on (followme.ros.follower.search_inputs reads it): one ``Marker.CYLINDER``
-per localised person, ns ``persons``, in the map frame, after a DELETEALL. Labels are
-TEXT_VIEW_FACING markers in ns ``person_labels``, high above the body so that they do not cover
-the target's pose arrow on the floor. Colours and label text are the debug image's
+The contract other nodes rely on (followme.ros.follower.search_inputs reads it): one
+``Marker.CYLINDER`` per localised person, ns ``persons``, in the map frame, after a DELETEALL.
+Labels are TEXT_VIEW_FACING markers in ns ``person_labels``, high above the body so that they do
+not cover the target's pose arrow on the floor. Colours and label text are the debug image's
 (:mod:`followme.core.perception.debug_view`): the target green, a person judged to be someone
 else (a Re-ID distance this frame and, with a tracker, a track) red, a person not judged yet
 (no feature this frame or no track yet) yellow; the label is ``T<track>`` (``#<index>`` without a
@@ -14,7 +15,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 PERSON_HEIGHT = 1.7
 PERSON_RADIUS = 0.25
 LABEL_NS = "person_labels"
-LABEL_HEIGHT = PERSON_HEIGHT + 0.45   # m above the floor: clear of the body's top and the target arrow
+# m above the floor: clear of the body's top and the target arrow
+LABEL_HEIGHT = PERSON_HEIGHT + 0.45
 LABEL_SIZE = 0.22                     # m, text height
 
 #: role -> (r, g, b), as in the debug image
@@ -24,7 +26,8 @@ UNCONFIRMED = (0.94, 0.78, 0.0)
 
 
 def role(is_target, distance, track, tracked):
-    """"target", "other" (judged to be someone else) or "unconfirmed" (not judged yet) of one person."""
+    """"target", "other" (judged to be someone else) or "unconfirmed" (not judged yet)
+    of one person."""
     if is_target:
         return "target"
     if distance is None or (tracked and track is None):
@@ -41,7 +44,8 @@ def label_text(index, distance, threshold, track_ids, is_target):
     return ("TARGET " if is_target else "") + name + "\n" + numbers
 
 
-def person_markers(result, positions, frame_id, stamp, threshold=None, lifetime=0.5, track_ids=None):
+def person_markers(result, positions, frame_id, stamp, threshold=None, lifetime=0.5,
+                   track_ids=None):
     """MarkerArray for one frame: ``positions`` are map-frame centroids (None = not localised),
     ``track_ids`` each person's track id (None: untracked; the list None without a tracker)."""
     import rospy

@@ -1,7 +1,8 @@
-"""SimCamera: the simulator's RGB-D camera topics, one rendered frame at a time (or that frame again).
+"""SimCamera: the simulator's RGB-D camera topics, one rendered frame at a time (or that frame
+again).
 
-Renders the world from the camera on the robot (:class:`followme.sim.render.Renderer`), applies the
-scene's lighting and publishes, all with one stamp in the optical frame: colour (rgb8), aligned
+Renders the world from the camera on the robot (:class:`followme.sim.render.Renderer`), applies
+the scene's lighting and publishes, all with one stamp in the optical frame: colour (rgb8), aligned
 depth (16UC1 mm), camera_info, the instance mask (16UC1, person k = k), the target's box
 (``sim/target_roi``) and the landmarks of every visible hand that shows a scripted gesture
 (``hand_landmarks``, one message per frame, empty when none). :meth:`SimCamera.republish` sends
@@ -18,7 +19,8 @@ from followme.sim.appearance import apply_lighting
 from followme.sim.gestures import place_landmarks
 from followme.sim.people import hand_wrist
 
-MIN_VISIBLE_PIXELS = 20      # ground truth "visible": at least this many pixels in the instance mask
+# ground truth "visible": at least this many pixels in the instance mask
+MIN_VISIBLE_PIXELS = 20
 
 
 class SimCamera:
@@ -29,7 +31,8 @@ class SimCamera:
         self.bank = keypoints                   # a KeypointBank, or None when nobody gestures
         self.frame_id = optical_frame
         self.color_pub = rospy.Publisher("camera/color/image_raw", Image, queue_size=2)
-        self.depth_pub = rospy.Publisher("camera/aligned_depth_to_color/image_raw", Image, queue_size=2)
+        self.depth_pub = rospy.Publisher("camera/aligned_depth_to_color/image_raw", Image,
+                                         queue_size=2)
         self.info_pub = rospy.Publisher("camera/color/camera_info", CameraInfo, queue_size=2)
         self.mask_pub = rospy.Publisher("camera/instance_mask", Image, queue_size=2)
         self.roi_pub = rospy.Publisher("sim/target_roi", RegionOfInterest, queue_size=2)
@@ -37,7 +40,8 @@ class SimCamera:
         self.last = []                           # [(publisher, message)] of the last frame
 
     def publish(self, world, people, stamp):
-        """Render and publish one frame of ``world`` (people in ``people``); returns the visible ids."""
+        """Render and publish one frame of ``world`` (people in ``people``);
+        returns the visible ids."""
         scenario = world.scenario
         camera_pose = world.camera_pose(self.mount)
         primitives, hands = world.primitives(people)
@@ -50,7 +54,8 @@ class SimCamera:
             (self.mask_pub, msgs.image(frame.instance, "16UC1", stamp, self.frame_id)),
             (self.info_pub, msgs.camera_info(self.intrinsics, stamp, self.frame_id)),
             (self.roi_pub, msgs.roi(msgs.box_of(frame.instance == target_id))),
-            (self.hands_pub, msgs.landmarks(self.visible_hands(scenario, people, hands, frame, camera_pose))),
+            (self.hands_pub,
+             msgs.landmarks(self.visible_hands(scenario, people, hands, frame, camera_pose))),
         ]
         self.republish()
         counts = np.bincount(frame.instance.ravel(), minlength=len(scenario.people) + 1)
@@ -62,7 +67,8 @@ class SimCamera:
             publisher.publish(message)
 
     def visible_hands(self, scenario, people, hands, frame, camera_pose):
-        """Pixel landmarks of every raised hand that the camera sees (not hidden, inside the image)."""
+        """Pixel landmarks of every raised hand that the camera sees (not hidden,
+        inside the image)."""
         out = []
         k = self.intrinsics
         for pid, (spec, state, hand) in enumerate(zip(scenario.people, people, hands), start=1):

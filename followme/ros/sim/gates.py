@@ -1,4 +1,5 @@
-"""ClockGates: the simulator's clock stops at fixed points of a scenario until the director announces something.
+"""ClockGates: the simulator's clock stops at fixed points of a scenario until the director
+announces something.
 
 A test-harness feature (sim_node only). The director's announcements come from calls whose wall
 duration depends on how busy the machine is; a gate makes them happen at the same simulated time
@@ -37,15 +38,16 @@ class Gate:
         self.passed = not self.conditions
 
     def hold(self, t, timeout, until_open=False):
-        """Block until an announcement opened the gate, at most ``timeout`` wall s; the gate is passed
-        then (``until_open``: only once it opened)."""
+        """Block until an announcement opened the gate, at most ``timeout`` wall s; the gate is
+        passed then (``until_open``: only once it opened)."""
         what = " or ".join(self.conditions)
-        rospy.loginfo("sim_node: t %.2f s: %s: holding the clock until %s (at most %g s)", t, self.name, what, timeout)
+        rospy.loginfo("sim_node: t %.2f s: %s: holding the clock until %s (at most %g s)",
+                      t, self.name, what, timeout)
         deadline = time.monotonic() + timeout
         while not rospy.is_shutdown() and not self.opened.wait(0.01):
             if time.monotonic() > deadline:
-                rospy.logwarn("sim_node: no %s within %g s at the %s: the world goes on%s", what, timeout, self.name,
-                              " for a frame" if until_open else "")
+                rospy.logwarn("sim_node: no %s within %g s at the %s: the world goes on%s",
+                              what, timeout, self.name, " for a frame" if until_open else "")
                 break
         self.passed = self.opened.is_set() or not until_open
 
@@ -77,5 +79,6 @@ class ClockGates:
         """No frame's answers are due at simulated time ``t``: hold at a gate that is due."""
         if not self.start.passed and t >= self.at - 1e-9:
             self.start.hold(t, self.timeout)
-        elif self.start.passed and not self.again.passed and self.frames_after_start >= self.again_frames:
+        elif (self.start.passed and not self.again.passed
+              and self.frames_after_start >= self.again_frames):
             self.again.hold(t, self.again_wait, until_open=True)

@@ -86,7 +86,8 @@ def landmarks(hands):
     """Float32MultiArray [hands][21][2] of pixel (x, y) landmarks; an empty one for no hand."""
     msg = Float32MultiArray()
     n = len(hands)
-    msg.layout.dim = [MultiArrayDimension("hands", n, n * 42), MultiArrayDimension("landmarks", 21, 42),
+    msg.layout.dim = [MultiArrayDimension("hands", n, n * 42),
+                      MultiArrayDimension("landmarks", 21, 42),
                       MultiArrayDimension("xy", 2, 2)]
     msg.data = np.asarray(hands, np.float32).ravel().tolist() if n else []
     return msg
@@ -105,7 +106,8 @@ def people_poses(people, stamp, frame_id):
 
 
 def ground_truth_json(t, world, people, target_index, visible_ids, goal, extra=None):
-    """The ground-truth JSON document (see sim_node's docstring for its keys), with ``extra``'s keys."""
+    """The ground-truth JSON document (see sim_node's docstring for its keys), with
+    ``extra``'s keys."""
     x, y, yaw = world.base.pose
     return json.dumps(dict(extra or {}, **{
         "scenario": world.scenario.name,
@@ -113,8 +115,8 @@ def ground_truth_json(t, world, people, target_index, visible_ids, goal, extra=N
         "t": round(t, 4),
         "robot": {"x": x, "y": y, "yaw": yaw, "v": world.base.v, "w": world.base.w},
         "target_id": target_index + 1,
-        "people": [{"id": k, "name": spec.name, "x": p.x, "y": p.y, "yaw": p.yaw, "moving": p.moving,
-                    "gesture": p.gesture, "visible": k in visible_ids}
+        "people": [{"id": k, "name": spec.name, "x": p.x, "y": p.y, "yaw": p.yaw,
+                    "moving": p.moving, "gesture": p.gesture, "visible": k in visible_ids}
                    for k, (spec, p) in enumerate(zip(world.scenario.people, people), start=1)],
         "collisions": world.collisions,
         "in_contact": world.in_contact,
@@ -134,9 +136,11 @@ def markers(world, people, target_index, stamp, frame_id):
         body.scale.x = body.scale.y = 0.5
         body.scale.z = spec.height
         body.color = ColorRGBA(1.0, 0.2, 0.2, 0.6) if target else ColorRGBA(0.3, 0.5, 1.0, 0.5)
-        label = Marker(type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, ns="sim_names", id=k, text=spec.name)
+        label = Marker(type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, ns="sim_names", id=k,
+                       text=spec.name)
         label.header = body.header
-        label.pose.position.x, label.pose.position.y, label.pose.position.z = p.x, p.y, spec.height + 0.25
+        label.pose.position.x, label.pose.position.y, label.pose.position.z = (
+            p.x, p.y, spec.height + 0.25)
         label.pose.orientation.w = 1.0
         label.scale.z = 0.25
         label.color = ColorRGBA(1.0, 1.0, 1.0, 1.0)

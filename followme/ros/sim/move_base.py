@@ -50,11 +50,13 @@ class MoveBaseStandIn:
         self.map_frame = map_frame
         self.feedback_every = int(feedback_every)
         self.goal = None                  # (x, y, yaw) of the active goal
-        self.taken_at = None              # world t of the step that took the last goal (ground truth)
+        # world t of the step that took the last goal (ground truth)
+        self.taken_at = None
         self.steps = 0
         self.abort_at = sorted(abort_at)  # injected faults still to come
         self.server = actionlib.SimpleActionServer(name, MoveBaseAction, auto_start=False)
-        self.goal_pub = rospy.Publisher(name + "/current_goal", PoseStamped, queue_size=1, latch=True)
+        self.goal_pub = rospy.Publisher(name + "/current_goal", PoseStamped, queue_size=1,
+                                        latch=True)
         self.plan_pub = rospy.Publisher(name + "/NavfnROS/plan", Path, queue_size=1, latch=True)
         self._plan = None                 # the navigator's path last published
         self.server.start()
@@ -74,7 +76,8 @@ class MoveBaseStandIn:
             return self._received.get(caller, 0)
 
     def step(self, t, pose, people, stamp, intake=True):
-        """One world step: take new goals / cancels (with ``intake``), drive; returns (v, w), or None when idle."""
+        """One world step: take new goals / cancels (with ``intake``), drive; returns (v, w), or
+        None when idle."""
         self.steps += 1
         if intake and self.server.is_new_goal_available():
             self._accept(t, pose, people)
@@ -104,7 +107,8 @@ class MoveBaseStandIn:
             feedback.base_position = PoseStamped()
             feedback.base_position.header.stamp = stamp
             feedback.base_position.header.frame_id = self.map_frame
-            feedback.base_position.pose.position.x, feedback.base_position.pose.position.y = pose[:2]
+            (feedback.base_position.pose.position.x,
+             feedback.base_position.pose.position.y) = pose[:2]
             feedback.base_position.pose.orientation = yaw_quaternion(pose[2])
             self.server.publish_feedback(feedback)
         return v, w
@@ -132,8 +136,10 @@ class MoveBaseStandIn:
         self.navigator.cancel()
         frame = goal.target_pose.header.frame_id.lstrip("/")
         if frame != self.map_frame:
-            self.server.set_aborted(MoveBaseResult(), f"goal frame {frame!r} is not the map frame {self.map_frame!r}: "
-                                    f"the move_base stand-in takes goals in {self.map_frame!r} only")
+            self.server.set_aborted(MoveBaseResult(),
+                                    f"goal frame {frame!r} is not the map frame "
+                                    f"{self.map_frame!r}: the move_base stand-in takes goals in "
+                                    f"{self.map_frame!r} only")
             return
         self.goal_pub.publish(goal.target_pose)
         p = goal.target_pose.pose
