@@ -76,7 +76,8 @@ class SearchLimits:
             raise ValueError(f"view_range ({self.view_range!r}) must be > d_safe ({self.d_safe!r})")
 
 
-def clear_of_people(point: Sequence[float], people: Sequence[Sequence[float]], d_safe: float) -> bool:
+def clear_of_people(point: Sequence[float], people: Sequence[Sequence[float]],
+                    d_safe: float) -> bool:
     """True when ``point`` (x, y) is farther than ``d_safe`` from every person (x, y)."""
     x, y = check_point("point", point, 2)
     return all(math.hypot(x - p[0], y - p[1]) > d_safe for p in people)
@@ -89,7 +90,8 @@ def _heading(a: Sequence[float], b: Sequence[float], fallback: float) -> float:
 
 def _lattice(grid: OccupancyGrid, centre: Sequence[float], radius: float, clearance: float,
              spacing: float) -> np.ndarray:
-    """Cell centres [N, 2] on a ``spacing`` lattice within ``radius`` of ``centre`` with ``clearance``."""
+    """Cell centres [N, 2] on a ``spacing`` lattice within ``radius`` of ``centre``
+    with ``clearance``."""
     stride = max(1, int(round(spacing / grid.resolution)))
     rows, cols = grid.cells(np.asarray(centre, dtype=np.float64))
     span = int(math.ceil(radius / grid.resolution)) + 1
@@ -115,8 +117,9 @@ def _candidates(grid: OccupancyGrid, centre: Sequence[float], radius: float, lim
     return points[keep]
 
 
-def last_seen_goal(grid: OccupancyGrid, last_seen: Sequence[float], facing: Optional[Sequence[float]],
-                   robot: Sequence[float], start: Sequence[float], limits: SearchLimits,
+def last_seen_goal(grid: OccupancyGrid, last_seen: Sequence[float],
+                   facing: Optional[Sequence[float]], robot: Sequence[float],
+                   start: Sequence[float], limits: SearchLimits,
                    people: Sequence[Sequence[float]] = ()) -> Optional[Pose]:
     """The goal at the last seen position (see the module docstring), or None when no valid pose
     lies within ``limits.d_safe`` of it. ``facing``: the point the goal turns to (the predicted
@@ -159,10 +162,11 @@ def lookout_goal(grid: OccupancyGrid, prediction: MotionPrediction, robot: Seque
     return None
 
 
-def walking_distances(grid: OccupancyGrid, places: np.ndarray, origin: Sequence[float]) -> np.ndarray:
-    """[N] metres a person walks from the place nearest ``origin`` to each of ``places`` (a lattice of
-    free places), from neighbour to neighbour (8-connected, the step's midpoint free for a person);
-    inf where the lattice does not connect."""
+def walking_distances(grid: OccupancyGrid, places: np.ndarray,
+                      origin: Sequence[float]) -> np.ndarray:
+    """[N] metres a person walks from the place nearest ``origin`` to each of ``places`` (a lattice
+    of free places), from neighbour to neighbour (8-connected, the step's midpoint free for a
+    person); inf where the lattice does not connect."""
     places = np.asarray(places, dtype=np.float64).reshape(-1, 2)
     if len(places) == 0:
         return np.zeros(0)
@@ -182,24 +186,27 @@ def walking_distances(grid: OccupancyGrid, places: np.ndarray, origin: Sequence[
     return dijkstra(graph.tocsr(), directed=False, indices=first)
 
 
-def hidden_places(grid: OccupancyGrid, last_seen: Sequence[float], reach: float, robot: Sequence[float],
-                  view_range: float) -> Tuple[np.ndarray, np.ndarray]:
-    """``(places, walk)``: places [N, 2] (a ``HIDDEN_SPACING`` lattice) a person fits in and walks to
-    within ``reach`` metres of ``last_seen`` (:func:`walking_distances`, ``walk`` [N]), that
+def hidden_places(grid: OccupancyGrid, last_seen: Sequence[float], reach: float,
+                  robot: Sequence[float], view_range: float) -> Tuple[np.ndarray, np.ndarray]:
+    """``(places, walk)``: places [N, 2] (a ``HIDDEN_SPACING`` lattice) a person fits in and walks
+    to within ``reach`` metres of ``last_seen`` (:func:`walking_distances`, ``walk`` [N]), that
     ``robot`` (x, y) does not surely see: out of its line of sight, or seen only past a corner
     closer than ``SIGHT_MARGIN`` (as a look-out does not count on such a view, the robot here does
     not either), or farther than ``view_range``."""
     last_seen = check_point("last_seen", last_seen, 2)
-    places = _lattice(grid, last_seen, check_number("reach", reach, low=0.0), PERSON_CLEARANCE, HIDDEN_SPACING)
+    places = _lattice(grid, last_seen, check_number("reach", reach, low=0.0), PERSON_CLEARANCE,
+                      HIDDEN_SPACING)
     if places.size == 0:
         return places, np.zeros(0)
     walk = walking_distances(grid, places, last_seen)
-    keep = (walk <= reach) & ~grid.sees(check_point("robot", robot, 2), places, view_range, SIGHT_MARGIN)
+    keep = (walk <= reach) & ~grid.sees(check_point("robot", robot, 2), places, view_range,
+                                        SIGHT_MARGIN)
     return places[keep], walk[keep]
 
 
-def hidden_lookout(grid: OccupancyGrid, last_seen: Sequence[float], reach: float, robot: Sequence[float],
-                   start: Sequence[float], limits: SearchLimits, people: Sequence[Sequence[float]] = (),
+def hidden_lookout(grid: OccupancyGrid, last_seen: Sequence[float], reach: float,
+                   robot: Sequence[float], start: Sequence[float], limits: SearchLimits,
+                   people: Sequence[Sequence[float]] = (),
                    looked: Optional[np.ndarray] = None) -> Optional[Tuple[Pose, np.ndarray]]:
     """``(pose, places)``: the look-out over the places the target could be hidden in (module
     docstring, 3.) and the hidden places it sees; None when none is hidden from the robot (or all
@@ -210,15 +217,17 @@ def hidden_lookout(grid: OccupancyGrid, last_seen: Sequence[float], reach: float
     hidden, walk = hidden_places(grid, last_seen, reach, robot[:2], limits.view_range)
     if looked is not None and len(looked) and hidden.size:
         looked = np.asarray(looked, dtype=np.float64).reshape(-1, 2)
-        gap = np.hypot(hidden[:, None, 0] - looked[None, :, 0], hidden[:, None, 1] - looked[None, :, 1]).min(axis=1)
+        gap = np.hypot(hidden[:, None, 0] - looked[None, :, 0],
+                       hidden[:, None, 1] - looked[None, :, 1]).min(axis=1)
         hidden, walk = hidden[gap > HIDDEN_SPACING / 2], walk[gap > HIDDEN_SPACING / 2]
     if hidden.size == 0:
         return None
-    poses = _candidates(grid, robot[:2], limits.view_range, limits, people, start, HIDDEN_LOOKOUT_SPACING)
+    poses = _candidates(grid, robot[:2], limits.view_range, limits, people, start,
+                        HIDDEN_LOOKOUT_SPACING)
     if poses.size == 0:
         return None
-    # a place counts by the walk to it from the last sighting: after a few seconds a walking target is
-    # more likely near the edge of its reach than right behind the spot where it vanished
+    # a place counts by the walk to it from the last sighting: after a few seconds a walking target
+    # is more likely near the edge of its reach than right behind the spot where it vanished
     weight = np.maximum(walk, HIDDEN_SPACING)
     seen = [grid.sees(pose, hidden, limits.view_range, SIGHT_MARGIN) for pose in poses]
     scores = np.array([float(weight[v].sum()) for v in seen])
@@ -237,20 +246,23 @@ def reached(robot: Optional[Sequence[float]], goal: Sequence[float], tolerance: 
     tolerance = check_positive("tolerance", tolerance)
     if robot is None:
         return False
-    return math.hypot(robot[0] - goal[0], robot[1] - goal[1]) <= check_number("tolerance", tolerance)
+    return (math.hypot(robot[0] - goal[0], robot[1] - goal[1])
+            <= check_number("tolerance", tolerance))
 
 
-def free_standoff(grid: OccupancyGrid, goal: Sequence[float], target: Sequence[float], d_safe: float,
-                  clearance: float, radius: float = 1.0, people: Sequence[Sequence[float]] = ()) -> Optional[Pose]:
-    """``goal`` (x, y, yaw) when it has ``clearance`` to the walls; else the pose nearest to it, within
-    ``radius``, with that clearance, farther than ``d_safe`` from ``target`` and every person, and in
-    line of sight of ``target``, facing it; None when there is none."""
+def free_standoff(grid: OccupancyGrid, goal: Sequence[float], target: Sequence[float],
+                  d_safe: float, clearance: float, radius: float = 1.0,
+                  people: Sequence[Sequence[float]] = ()) -> Optional[Pose]:
+    """``goal`` (x, y, yaw) when it has ``clearance`` to the walls; else the pose nearest to it,
+    within ``radius``, with that clearance, farther than ``d_safe`` from ``target`` and every
+    person, and in line of sight of ``target``, facing it; None when there is none."""
     goal = check_point("goal", goal, 3)
     target = check_point("target", target, 2)
     if grid.clearance(goal[:2]) >= clearance:
         return (float(goal[0]), float(goal[1]), float(goal[2]))
     radius = check_positive("radius", radius)
-    limits = SearchLimits(d_safe=d_safe, clearance=clearance, max_distance=radius + 1.0, view_range=d_safe + radius)
+    limits = SearchLimits(d_safe=d_safe, clearance=clearance, max_distance=radius + 1.0,
+                          view_range=d_safe + radius)
     points = _candidates(grid, goal[:2], radius, limits, tuple(people) + (tuple(target),),
                          goal[:2])
     order = np.argsort(np.hypot(*(points - goal[:2]).T), kind="stable") if points.size else ()

@@ -1,4 +1,4 @@
-"""Which target positions were really seen: pairs the follower's target poses with perception's ``seen`` flags.
+"""Which target positions were really seen: target poses paired with perception's ``seen`` flags.
 
 perception_node publishes ``target_pose`` (the filtered position) on every frame while its filter
 is valid, i.e. also up to ``t_exp`` after the last re-identification, when the pose is only the
@@ -50,7 +50,8 @@ class SightingMatcher:
         return self._judge()
 
     def add_status(self, seen: bool, stamp: float) -> Optional[Sighting]:
-        """The ``seen`` flag of the frame at ``stamp``; returns the newest sighting it settles, if any."""
+        """The ``seen`` flag of the frame at ``stamp``; returns the newest sighting it settles,
+        if any."""
         stamp = check_number("stamp", stamp)
         self._keep(self._flags, stamp, bool(seen))
         self._last_status = stamp if self._last_status is None else max(self._last_status, stamp)

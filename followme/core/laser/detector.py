@@ -19,7 +19,12 @@ import numpy as np
 from followme.core.checks import check_int, check_number, check_positive
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.features import scan_features
-from followme.core.laser.scan import DEFAULT_CLUSTER_DISTANCE, DEFAULT_MIN_POINTS, Scan, cluster_points
+from followme.core.laser.scan import (
+    DEFAULT_CLUSTER_DISTANCE,
+    DEFAULT_MIN_POINTS,
+    Scan,
+    cluster_points,
+)
 
 
 @dataclass(frozen=True)
@@ -75,12 +80,16 @@ class DetectorParams:
     def __post_init__(self):
         for name in ("cluster_distance", "max_range", "max_leg_width", "max_pair_distance"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        object.__setattr__(self, "min_points", check_int("min_points", self.min_points, low=3, high=1000))
-        object.__setattr__(self, "leg_threshold", check_number("leg_threshold", self.leg_threshold, 0.0, 1.0))
+        object.__setattr__(self, "min_points",
+                           check_int("min_points", self.min_points, low=3, high=1000))
+        object.__setattr__(self, "leg_threshold",
+                           check_number("leg_threshold", self.leg_threshold, 0.0, 1.0))
 
 
-def pair_legs(positions: np.ndarray, probabilities: np.ndarray, max_distance: float) -> List[PersonCandidate]:
-    """Person candidates of legs at ``positions`` (n, 2) with ``probabilities`` (n,): see the module doc."""
+def pair_legs(positions: np.ndarray, probabilities: np.ndarray,
+              max_distance: float) -> List[PersonCandidate]:
+    """Person candidates of legs at ``positions`` (n, 2) with ``probabilities`` (n,):
+    see the module doc."""
     positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
     n = len(positions)
     people = []
@@ -107,7 +116,8 @@ def pair_legs(positions: np.ndarray, probabilities: np.ndarray, max_distance: fl
 class LegDetector:
     """Legs and person candidates in laser scans (see the module doc)."""
 
-    def __init__(self, classifier: LegClassifier, params: Optional[DetectorParams] = None, **overrides):
+    def __init__(self, classifier: LegClassifier, params: Optional[DetectorParams] = None,
+                 **overrides):
         if not isinstance(classifier, LegClassifier):
             raise ValueError(f"classifier must be a LegClassifier, got {type(classifier).__name__}")
         if params is None:

@@ -4,19 +4,19 @@ The feature set of Arras et al. ("Using Boosted Features for the Detection of Pe
 Data", ICRA 2007) as extended by Leigh et al.'s leg_tracker (ICRA 2015), computed here in numpy
 from their definitions (:data:`FEATURE_NAMES`, in this order, the classifier's columns):
 
-points (number of points); std (root mean squared distance to the centroid); median_deviation
-(mean distance to the coordinate-wise median); width (first to last point); length (extent along
-the cluster's principal axis); linearity (sum of squared residuals to the total-least-squares line);
+points (number of points); std (root mean squared distance to the centroid); median_deviation (mean
+distance to the coordinate-wise median); width (first to last point); length (extent along the
+cluster's principal axis); linearity (sum of squared residuals to the total-least-squares line);
 circularity (sum of squared residuals to the least-squares circle); radius (of that circle, capped
-at :data:`MAX_RADIUS`); boundary_length (sum of consecutive point gaps); boundary_regularity (std
-of those gaps); mean_curvature (signed Menger curvature of consecutive point triples, summed over the points and
-divided by their number; negative where the cluster bulges towards the scanner, as a leg does);
-mean_angle_difference (mean turning angle of consecutive triples); inscribed_angle and
+at :data:`MAX_RADIUS`); boundary_length (sum of consecutive point gaps); boundary_regularity (std of
+those gaps); mean_curvature (signed Menger curvature of consecutive point triples, summed over the
+points and divided by their number; negative where the cluster bulges towards the scanner, as a leg
+does); mean_angle_difference (mean turning angle of consecutive triples); inscribed_angle and
 inscribed_angle_std (mean and std of the angle first-point / point / last-point); distance (of the
 median point from the scanner); distance_per_point; occluded_before / occluded_after (1 when the
-neighbouring beam outside the cluster returned nearer, i.e. something in front may hide part of
-the cluster); and one of the cluster's surroundings, added here: nearest_cluster (the distance
-from the cluster's mean to the mean of the nearest other candidate cluster of the scan, capped at
+neighbouring beam outside the cluster returned nearer, i.e. something in front may hide part of the
+cluster); and one of the cluster's surroundings, added here: nearest_cluster (the distance from the
+cluster's mean to the mean of the nearest other candidate cluster of the scan, capped at
 :data:`MAX_GAP`: a leg usually has its partner within 0.5 m, a chair or table leg its siblings, a
 wall fragment its wall). On leg_tracker's bags, grouped by bag, it raises the precision at 0.5 from
 0.27 to 0.42 at the same recall (data/laser/README.md). (Continuous background jumps before / after
@@ -32,10 +32,10 @@ import numpy as np
 
 from followme.core.laser.scan import ScanPoints
 
-FEATURE_NAMES = ("points", "std", "median_deviation", "width", "length", "linearity", "circularity", "radius",
-                 "boundary_length", "boundary_regularity", "mean_curvature", "mean_angle_difference",
-                 "inscribed_angle", "inscribed_angle_std", "distance", "distance_per_point",
-                 "occluded_before", "occluded_after", "nearest_cluster")
+FEATURE_NAMES = ("points", "std", "median_deviation", "width", "length", "linearity", "circularity",
+                 "radius", "boundary_length", "boundary_regularity", "mean_curvature",
+                 "mean_angle_difference", "inscribed_angle", "inscribed_angle_std", "distance",
+                 "distance_per_point", "occluded_before", "occluded_after", "nearest_cluster")
 #: m, the radius given to (nearly) straight clusters
 MAX_RADIUS = 10.0
 #: m, the cap of nearest_cluster (and its value when there is no other cluster)
@@ -43,7 +43,8 @@ MAX_GAP = 3.0
 
 
 def _angles_at(mid: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The counter-clockwise angle in [0, 2 pi) at ``mid`` from the ray to ``b`` to the ray to ``a``."""
+    """The counter-clockwise angle in [0, 2 pi) at ``mid`` from the ray to ``b`` to the ray
+    to ``a``."""
     u, v = a - mid, b - mid
     angle = np.arctan2(v[:, 0] * u[:, 1] - v[:, 1] * u[:, 0], (u * v).sum(axis=1))
     return np.where(angle < 0.0, angle + 2.0 * math.pi, angle)
@@ -96,20 +97,22 @@ def cluster_features(xy: np.ndarray, before: float = math.nan, after: float = ma
     signed = np.where(turning > math.pi, -curvature, curvature)
     mean_curvature = float(signed.sum() / k)
     mean_angle_difference = float(turning.sum() / k)
-    inscribed = _angles_at(xy[1:-1], np.repeat(xy[:1], k - 2, axis=0), np.repeat(xy[-1:], k - 2, axis=0))
+    inscribed = _angles_at(xy[1:-1], np.repeat(xy[:1], k - 2, axis=0),
+                           np.repeat(xy[-1:], k - 2, axis=0))
     inscribed_angle = float(inscribed.sum() / k)
     inscribed_angle_std = float(inscribed.std(ddof=1)) if inscribed.size > 1 else 0.0
     distance = float(np.linalg.norm(median))
     first_range, last_range = float(np.linalg.norm(xy[0])), float(np.linalg.norm(xy[-1]))
     occluded_before = float(math.isfinite(before) and before < first_range)
     occluded_after = float(math.isfinite(after) and after < last_range)
-    return np.array([k, std, median_deviation, width, length, linearity, circularity, radius, boundary_length,
-                     boundary_regularity, mean_curvature, mean_angle_difference, inscribed_angle,
-                     inscribed_angle_std, distance, distance / k, occluded_before, occluded_after,
-                     min(float(nearest), MAX_GAP)])
+    return np.array([k, std, median_deviation, width, length, linearity, circularity, radius,
+                     boundary_length, boundary_regularity, mean_curvature, mean_angle_difference,
+                     inscribed_angle, inscribed_angle_std, distance, distance / k, occluded_before,
+                     occluded_after, min(float(nearest), MAX_GAP)])
 
 
-def scan_features(points: ScanPoints, clusters: Sequence[np.ndarray], ranges: np.ndarray) -> np.ndarray:
+def scan_features(points: ScanPoints, clusters: Sequence[np.ndarray],
+                  ranges: np.ndarray) -> np.ndarray:
     """(len(clusters), len(FEATURE_NAMES)) features of ``clusters`` (indices into ``points``: every
     candidate cluster of the scan, nearest_cluster is taken among them) of a scan whose raw
     ``ranges`` give the neighbouring beams (invalid ones count as no return)."""

@@ -56,15 +56,17 @@ class Scan:
     frame_id: str = ""
 
     def __post_init__(self):
-        ranges = np.asarray(self.ranges, dtype=np.float64).reshape(-1) if np.ndim(self.ranges) <= 1 else None
+        ranges = (np.asarray(self.ranges, dtype=np.float64).reshape(-1)
+                  if np.ndim(self.ranges) <= 1 else None)
         if ranges is None or ranges.size == 0:
-            raise ValueError(f"ranges must be a non-empty 1-d sequence of numbers, got shape {np.shape(self.ranges)}")
+            raise ValueError(f"ranges must be a non-empty 1-d sequence of numbers, "
+                             f"got shape {np.shape(self.ranges)}")
         object.__setattr__(self, "ranges", ranges)
         object.__setattr__(self, "angle_min", check_number("angle_min", self.angle_min))
         increment = check_number("angle_increment", self.angle_increment)
         if increment == 0.0 or abs(increment) * (ranges.size - 1) > 2.0 * math.pi + 1e-6:
-            raise ValueError(f"angle_increment must be non-zero and the scan at most one turn, got {increment!r} "
-                             f"for {ranges.size} beams")
+            raise ValueError(f"angle_increment must be non-zero and the scan at most one turn, "
+                             f"got {increment!r} for {ranges.size} beams")
         object.__setattr__(self, "angle_increment", increment)
         low = check_number("range_min", self.range_min, low=0.0)
         high = float(self.range_max)
@@ -80,10 +82,11 @@ class Scan:
         them); ``stamp`` defaults to the header's."""
         header = msg.header
         if stamp is None:
-            stamp = header.stamp.to_sec() if hasattr(header.stamp, "to_sec") else float(header.stamp)
+            stamp = (header.stamp.to_sec() if hasattr(header.stamp, "to_sec")
+                     else float(header.stamp))
         return cls(ranges=np.asarray(msg.ranges, dtype=np.float64), angle_min=msg.angle_min,
-                   angle_increment=msg.angle_increment, range_min=msg.range_min, range_max=msg.range_max,
-                   stamp=stamp, frame_id=header.frame_id)
+                   angle_increment=msg.angle_increment, range_min=msg.range_min,
+                   range_max=msg.range_max, stamp=stamp, frame_id=header.frame_id)
 
     @property
     def angles(self) -> np.ndarray:
@@ -91,9 +94,11 @@ class Scan:
         return self.angle_min + self.angle_increment * np.arange(self.ranges.size)
 
     def points(self, max_range: Optional[float] = None) -> ScanPoints:
-        """The valid returns (see the module doc), optionally only those nearer than ``max_range`` m."""
+        """The valid returns (see the module doc), optionally only those nearer than
+        ``max_range`` m."""
         ranges = self.ranges
-        high = self.range_max if max_range is None else min(self.range_max, check_positive("max_range", max_range))
+        high = (self.range_max if max_range is None
+                else min(self.range_max, check_positive("max_range", max_range)))
         with np.errstate(invalid="ignore"):
             valid = np.isfinite(ranges) & (ranges > self.range_min) & (ranges < high)
         index = np.flatnonzero(valid)
@@ -112,7 +117,8 @@ def cluster_points(points: ScanPoints, distance: float = DEFAULT_CLUSTER_DISTANC
     if n == 0:
         return []
     pairs = cKDTree(points.xy).query_pairs(distance, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])),
+                       shape=(n, n))
     count, labels = connected_components(graph, directed=False)
     order = np.argsort(labels, kind="stable")        # points of a label stay in beam order
     bounds = np.flatnonzero(np.diff(labels[order])) + 1

@@ -27,7 +27,8 @@ from followme.core.laser.tracker import LaserTrack
 
 
 class MapMask:
-    """Distance to the nearest occupied cell of a grid (rows = y, from ``origin``, cells of ``resolution`` m)."""
+    """Distance to the nearest occupied cell of a grid (rows = y, from ``origin``, cells of
+    ``resolution`` m)."""
 
     def __init__(self, occupied: np.ndarray, origin: Sequence[float], resolution: float):
         occupied = np.asarray(occupied, dtype=bool)
@@ -42,7 +43,8 @@ class MapMask:
             self.distance = np.full(occupied.shape, np.inf)
 
     def near_obstacle(self, points: np.ndarray, clearance: float) -> np.ndarray:
-        """(n,) True for ``points`` (n, 2) within ``clearance`` m of an occupied cell or off the map."""
+        """(n,) True for ``points`` (n, 2) within ``clearance`` m of an occupied cell or off
+        the map."""
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         cols = np.floor((points[:, 0] - self.origin[0]) / self.resolution).astype(np.int64)
         rows = np.floor((points[:, 1] - self.origin[1]) / self.resolution).astype(np.int64)
@@ -86,12 +88,14 @@ class StaticTracks:
         out, alive = {}, set()
         for track in tracks:
             alive.add(track.track_id)
-            first = self._first.setdefault(track.track_id, (stamp, track.position[0], track.position[1]))
+            first = self._first.setdefault(track.track_id,
+                                           (stamp, track.position[0], track.position[1]))
             if not self._moved.get(track.track_id, False):
                 gap = math.hypot(track.position[0] - first[1], track.position[1] - first[2])
                 self._moved[track.track_id] = gap > self.distance
             if track.confirmed:
-                out[track.track_id] = not self._moved[track.track_id] and stamp - first[0] >= self.duration
+                out[track.track_id] = (not self._moved[track.track_id]
+                                       and stamp - first[0] >= self.duration)
         for gone in set(self._first) - alive:
             del self._first[gone]
             self._moved.pop(gone, None)

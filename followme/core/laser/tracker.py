@@ -55,7 +55,8 @@ class LaserTrack:
 class LaserTrackerParams:
     """LaserPeopleTracker parameters (see the module doc): gate m, min_hits scans, max_age s,
     position_noise m (measurement std), process_noise m^2/s^3, initial_velocity_std m/s,
-    birth_confidence (least candidate confidence that starts a track; weaker ones only continue one).
+    birth_confidence (least candidate confidence that starts a track; weaker ones only
+    continue one).
 
     min_hits 2 and birth_confidence 0.7 with the detector's leg_threshold 0.5: on leg_tracker's
     held-out bags 0.915 of the labelled people matched against 0.848 with min_hits 3 and every
@@ -72,9 +73,11 @@ class LaserTrackerParams:
     def __post_init__(self):
         for name in ("gate", "max_age", "position_noise", "initial_velocity_std"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        object.__setattr__(self, "process_noise", check_number("process_noise", self.process_noise, low=0.0))
+        object.__setattr__(self, "process_noise",
+                           check_number("process_noise", self.process_noise, low=0.0))
         object.__setattr__(self, "min_hits", check_int("min_hits", self.min_hits, low=1, high=100))
-        object.__setattr__(self, "birth_confidence", check_number("birth_confidence", self.birth_confidence, 0.0, 1.0))
+        object.__setattr__(self, "birth_confidence",
+                           check_number("birth_confidence", self.birth_confidence, 0.0, 1.0))
 
 
 def to_frame(positions: np.ndarray, transform: Optional[Transform2D]) -> np.ndarray:
@@ -109,7 +112,8 @@ class LaserPeopleTracker(NorfairTracker):
     def update(self, positions: Sequence[Sequence[float]], stamp: float,
                confidences: Optional[Sequence[float]] = None) -> List[LaserTrack]:
         """Associate this scan's candidate ``positions`` (n, 2, tracking frame) at ``stamp`` s;
-        ``confidences`` (n,): a candidate below ``birth_confidence`` continues a track, never starts one."""
+        ``confidences`` (n,): a candidate below ``birth_confidence`` continues a track, never
+        starts one."""
         stamp = self._check_stamp(stamp)
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         if not np.all(np.isfinite(positions)):
@@ -141,8 +145,10 @@ class LaserPeople:
         self.detections: Optional[ScanDetections] = None
 
     def update(self, scan: Scan, transform: Optional[Transform2D] = None) -> List[LaserTrack]:
-        """Detect people in ``scan`` and track them (in the frame of ``transform``, see :func:`to_frame`)."""
+        """Detect people in ``scan`` and track them (in the frame of ``transform``,
+        see :func:`to_frame`)."""
         self.detections = self.detector.detect(scan)
-        people: List[PersonCandidate] = [p for p in self.detections.people if p.confidence >= self.min_confidence]
+        people: List[PersonCandidate] = [p for p in self.detections.people
+                                         if p.confidence >= self.min_confidence]
         positions = to_frame(np.array([p.position for p in people]).reshape(-1, 2), transform)
         return self.tracker.update(positions, scan.stamp, [p.confidence for p in people])
