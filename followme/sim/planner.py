@@ -76,7 +76,8 @@ class GridPlanner:
                          self.origin[1] + (np.asarray(rows) + 0.5) * self.resolution], axis=-1)
 
     def blocked(self, people=()):
-        """The static inflated grid plus a disc of person_radius + robot_radius around each person."""
+        """The static inflated grid plus a disc of person_radius + robot_radius
+        around each person."""
         grid = self.static_blocked.copy()
         reach = self.person_radius + self.robot_radius
         centres = self.center(self._cy, self._cx)
@@ -88,16 +89,19 @@ class GridPlanner:
         """A :class:`PlanResult` from map point ``start`` to ``goal`` around ``people`` (x, y)."""
         start_cell, goal_cell = self.cell(start), self.cell(goal)
         if start_cell is None:
-            return PlanResult(None, "start ({:.2f}, {:.2f}) is outside the map".format(*tuple(start[:2])))
+            return PlanResult(None, "start ({:.2f}, {:.2f}) is outside the map".format(
+                *tuple(start[:2])))
         if goal_cell is None:
-            return PlanResult(None, "goal ({:.2f}, {:.2f}) is outside the map".format(*tuple(goal[:2])))
+            return PlanResult(None, "goal ({:.2f}, {:.2f}) is outside the map".format(
+                *tuple(goal[:2])))
         if self.static_blocked[goal_cell]:
-            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in an obstacle (map inflated by the "
-                                    f"robot radius {self.robot_radius:.2f} m)")
+            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in an obstacle "
+                                    f"(map inflated by the robot radius {self.robot_radius:.2f} m)")
         blocked = self.blocked(people)
         if blocked[goal_cell]:
             reach = self.person_radius + self.robot_radius
-            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is within {reach:.2f} m of a person")
+            return PlanResult(None, f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is within {reach:.2f} m "
+                                    "of a person")
         free = ~blocked
         lead_in = []
         if not free[start_cell]:
@@ -117,14 +121,17 @@ class GridPlanner:
             b = index[r0 + dr:r1 + dr, c0 + dc:c1 + dc][ok]
             sources += [a, b]
             targets += [b, a]
-            cost = 0.5 * (self.cell_cost.ravel()[a] + self.cell_cost.ravel()[b]) * math.hypot(dr, dc) * self.resolution
+            cost = (0.5 * (self.cell_cost.ravel()[a] + self.cell_cost.ravel()[b])
+                    * math.hypot(dr, dc) * self.resolution)
             weights += [cost, cost]
-        graph = coo_matrix((np.concatenate(weights), (np.concatenate(sources), np.concatenate(targets))),
+        graph = coo_matrix((np.concatenate(weights),
+                            (np.concatenate(sources), np.concatenate(targets))),
                            shape=(free.size, free.size)).tocsr()
         source, target = index[start_cell], index[goal_cell]
         distances, predecessors = dijkstra(graph, indices=source, return_predecessors=True)
         if not np.isfinite(distances[target]):
-            return PlanResult(None, f"no path from ({start[0]:.2f}, {start[1]:.2f}) to ({goal[0]:.2f}, {goal[1]:.2f})")
+            return PlanResult(None, f"no path from ({start[0]:.2f}, {start[1]:.2f}) "
+                                    f"to ({goal[0]:.2f}, {goal[1]:.2f})")
         chain = [target]
         while chain[-1] != source:
             chain.append(predecessors[chain[-1]])

@@ -32,8 +32,9 @@ def path_chart(record, scenario, path, metrics=None):
         ax.plot([wall.start[0], wall.end[0]], [wall.start[1], wall.end[1]], color="#424242",
                 linewidth=max(1.5, wall.thickness * 30))
     for i, box in enumerate(scenario.map.boxes):
-        ax.add_patch(Polygon(_box_corners(box), closed=True, facecolor="#8d6e63", edgecolor="#4e342e",
-                             alpha=0.8, label="obstacles" if i == 0 else None))
+        ax.add_patch(Polygon(_box_corners(box), closed=True, facecolor="#8d6e63",
+                             edgecolor="#4e342e", alpha=0.8,
+                             label="obstacles" if i == 0 else None))
     truth = record.truth
     target_id = truth[0]["target_id"]
     for k, spec in enumerate(scenario.people, start=1):
@@ -55,7 +56,8 @@ def path_chart(record, scenario, path, metrics=None):
     rx = [s["robot"]["x"] for s in truth]
     ry = [s["robot"]["y"] for s in truth]
     ax.plot(rx, ry, color="#1565c0", linewidth=2.2, label="robot path")
-    ax.plot(rx[0], ry[0], "s", color="#1565c0", markersize=9, label="start (o target, square robot)")
+    ax.plot(rx[0], ry[0], "s", color="#1565c0", markersize=9,
+            label="start (o target, square robot)")
     ax.plot(rx[-1], ry[-1], "*", color="#1565c0", markersize=15, label="finish (stars)")
     if record.goals:
         ax.plot([g[1] for g in record.goals], [g[2] for g in record.goals], "x", color="#00838f",
@@ -69,8 +71,10 @@ def path_chart(record, scenario, path, metrics=None):
     ax.set_ylabel("y (m, map)")
     title = f"{scenario.name}: robot following the target"
     if metrics:
-        title += (f"\nfinal {metrics['final_distance_m']:.2f} m, min {metrics['min_distance_m']:.2f} m, "
-                  f"collisions {metrics['collisions']}, false follow {metrics['false_follow_s']:.1f} s")
+        title += (f"\nfinal {metrics['final_distance_m']:.2f} m, "
+                  f"min {metrics['min_distance_m']:.2f} m, "
+                  f"collisions {metrics['collisions']}, "
+                  f"false follow {metrics['false_follow_s']:.1f} s")
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
     fig.tight_layout()
@@ -85,12 +89,13 @@ def timeline_chart(record, scenario, path):
     t_end = record.truth[-1]["t"] if record.truth else scenario.duration
     for state in STATES:
         for start, end in record.episodes(state, t_end):
-            top.barh(STATES.index(state), end - start, left=start, height=0.7, color=STATE_COLOURS[state])
+            top.barh(STATES.index(state), end - start, left=start, height=0.7,
+                     color=STATE_COLOURS[state])
     top.set_yticks(range(len(STATES)))
     top.set_yticklabels(STATES)
     top.set_ylim(-0.6, len(STATES) - 0.4)
     top.set_title(f"{scenario.name}: follower state and Re-ID distance", fontsize=10)
-    for start, end, gesture, _pid in record.gesture_intervals():      # as shown (conditions resolved)
+    for start, end, gesture, _pid in record.gesture_intervals():  # as shown (conditions resolved)
         top.axvspan(start, end, color="#ce93d8", alpha=0.4)
         top.annotate(gesture, (start, len(STATES) - 0.5), fontsize=8, color="#6a1b9a")
     for t, text in record.events:
@@ -105,8 +110,8 @@ def timeline_chart(record, scenario, path):
     bottom.plot([s[0] for s in unseen], [s[4] for s in unseen], ".", color="#c62828", markersize=3,
                 label="best candidate d, rejected (d > lambda)")
     lam = [s for s in record.status if s[5] == s[5]]
-    bottom.step([s[0] for s in lam], [s[5] for s in lam], where="post", color="black", linewidth=1.2,
-                label="lambda = mu_d + k sigma_d")
+    bottom.step([s[0] for s in lam], [s[5] for s in lam], where="post", color="black",
+                linewidth=1.2, label="lambda = mu_d + k sigma_d")
     bottom.set_xlabel("time (s, simulated)")
     bottom.set_ylabel("Re-ID distance d")
     bottom.set_xlim(0, t_end)

@@ -16,8 +16,9 @@ from followme.ros.conversions import yaw_quaternion
 
 HEIGHT = 1.0
 RADIUS = 0.2
-COLOURS = {"candidate": (0.94, 0.78, 0.0, 0.9), "person": (0.2, 0.4, 1.0, 0.6), "static": (0.5, 0.5, 0.5, 0.5),
-           "tentative": (0.6, 0.7, 1.0, 0.3), "target": (0.16, 0.86, 0.16, 0.8)}
+COLOURS = {"candidate": (0.94, 0.78, 0.0, 0.9), "person": (0.2, 0.4, 1.0, 0.6),
+           "static": (0.5, 0.5, 0.5, 0.5), "tentative": (0.6, 0.7, 1.0, 0.3),
+           "target": (0.16, 0.86, 0.16, 0.8)}
 
 
 def _marker(kind, ns, i, frame, stamp, x, y, z, size, colour):
@@ -45,22 +46,26 @@ def laser_markers(candidates, tracks, static, target, frame, stamp):
     clear.header.frame_id, clear.header.stamp = frame, stamp
     out.markers.append(clear)
     for i, (x, y) in enumerate(candidates):
-        out.markers.append(_marker(Marker.SPHERE, "laser_candidates", i, frame, stamp, x, y, 0.3, (0.15,) * 3,
-                                   COLOURS["candidate"]))
+        out.markers.append(_marker(Marker.SPHERE, "laser_candidates", i, frame, stamp, x, y, 0.3,
+                                   (0.15,) * 3, COLOURS["candidate"]))
     for track in tracks:
         x, y = track.position
-        kind = "tentative" if not track.confirmed else ("static" if static.get(track.track_id) else "person")
+        kind = ("tentative" if not track.confirmed
+                else ("static" if static.get(track.track_id) else "person"))
         size = (0.1, 0.1, HEIGHT) if kind == "tentative" else (2 * RADIUS, 2 * RADIUS, HEIGHT)
-        out.markers.append(_marker(Marker.CYLINDER, "laser_tracks", track.track_id, frame, stamp, x, y, HEIGHT / 2,
-                                   size, COLOURS[kind]))
+        out.markers.append(_marker(Marker.CYLINDER, "laser_tracks", track.track_id, frame, stamp,
+                                   x, y, HEIGHT / 2, size, COLOURS[kind]))
         if track.confirmed:
             text = f"L{track.track_id}" + (" static" if kind == "static" else "")
-            out.markers.append(_label("laser_track_labels", track.track_id, frame, stamp, x, y, text))
+            out.markers.append(_label("laser_track_labels", track.track_id, frame, stamp, x, y,
+                                      text))
     if target is not None:
         x, y = target.position
-        out.markers.append(_marker(Marker.CYLINDER, "laser_target", 0, frame, stamp, x, y, HEIGHT / 2,
-                                   (2.4 * RADIUS, 2.4 * RADIUS, HEIGHT * 1.05), COLOURS["target"]))
-        out.markers.append(_label("laser_target", 1, frame, stamp, x, y + 0.3, f"TARGET ({target.source})"))
+        out.markers.append(_marker(Marker.CYLINDER, "laser_target", 0, frame, stamp, x, y,
+                                   HEIGHT / 2, (2.4 * RADIUS, 2.4 * RADIUS, HEIGHT * 1.05),
+                                   COLOURS["target"]))
+        out.markers.append(_label("laser_target", 1, frame, stamp, x, y + 0.3,
+                                  f"TARGET ({target.source})"))
     return out
 
 

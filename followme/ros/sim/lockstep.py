@@ -35,17 +35,19 @@ NUDGE_S = 0.001         # simulated s per nudge (tf2's can_transform polls every
 class LockStepHandshake:
     """Answers on ``topics`` (resolved in the caller's namespace) gate the simulator's clock."""
 
-    def __init__(self, topics, period, step, timeout, restart_timeout, resend_period, goal_senders=(),
-                 received=None):
+    def __init__(self, topics, period, step, timeout, restart_timeout, resend_period,
+                 goal_senders=(), received=None):
         self.topics = [rospy.resolve_name(t) for t in topics]
         self.goal_senders = {rospy.resolve_name(t) for t in goal_senders}
         self.received = received          # caller id -> goal / cancel messages the stand-in took in
-        self.deferred = []                # (topic, stamp, caller, messages) answers waiting for their goals
+        # (topic, stamp, caller, messages) answers waiting for their goals
+        self.deferred = []
         self.book = LockStep(tuple(self.topics), period, step, timeout, restart_timeout)
         self.resend_period = float(resend_period)
         self.cond = threading.Condition()
         self.classes = {}
-        self.subscribers = {t: rospy.Subscriber(t, rospy.AnyMsg, functools.partial(self._on_answer, t),
+        self.subscribers = {t: rospy.Subscriber(t, rospy.AnyMsg,
+                                                functools.partial(self._on_answer, t),
                                                 queue_size=50) for t in self.topics}
 
     def _header_of(self, topic, raw):
@@ -53,9 +55,11 @@ class LockStepHandshake:
         if cls is None:
             type_name = raw._connection_header.get("type", "")
             cls = get_message_class(type_name)
-            if cls is None or not (type_name == "std_msgs/Header" or cls._slot_types[:1] == ["std_msgs/Header"]):
-                rospy.logwarn_throttle(10.0, f"sim_node: lock-step answer topic {topic} carries {type_name!r}, "
-                                       "which has no std_msgs/Header first: ignored")
+            if cls is None or not (type_name == "std_msgs/Header"
+                                   or cls._slot_types[:1] == ["std_msgs/Header"]):
+                rospy.logwarn_throttle(10.0, f"sim_node: lock-step answer topic {topic} carries "
+                                       f"{type_name!r}, which has no std_msgs/Header first: "
+                                       "ignored")
                 return None
             self.classes[topic] = cls
         msg = cls().deserialize(raw._buff)
@@ -67,8 +71,8 @@ class LockStepHandshake:
             return
         with self.cond:
             if topic in self.goal_senders and self.received is not None and header.seq > 0:
-                self.deferred.append((topic, header.stamp.to_sec(), raw._connection_header.get("callerid", ""),
-                                      header.seq))
+                self.deferred.append((topic, header.stamp.to_sec(),
+                                      raw._connection_header.get("callerid", ""), header.seq))
                 self._take_deferred()
             else:
                 self._take(topic, header.stamp.to_sec())
@@ -80,7 +84,8 @@ class LockStepHandshake:
             rospy.loginfo(f"sim_node: lock-step: {line}")
 
     def _take_deferred(self):
-        """Book the deferred answers whose goal and cancel messages have all arrived (under cond)."""
+        """Book the deferred answers whose goal and cancel messages have all arrived
+        (under cond)."""
         waiting = []
         for entry in self.deferred:
             topic, stamp, caller, messages = entry
