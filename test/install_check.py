@@ -34,8 +34,9 @@ import xmlrpc.client
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PATH_LISTS = ("PATH", "ROS_PACKAGE_PATH", "CMAKE_PREFIX_PATH", "PYTHONPATH", "LD_LIBRARY_PATH",
               "PKG_CONFIG_PATH", "ROSLISP_PACKAGE_DIRECTORIES")
-NODE_MODULES = ("followme.ros.perception.node", "followme.ros.follower.node", "followme.ros.gestures.node",
-                "followme.ros.gestures.recorder", "followme.ros.setup_check_node")
+NODE_MODULES = ("followme.ros.perception.node", "followme.ros.follower.node",
+                "followme.ros.gestures.node", "followme.ros.gestures.recorder",
+                "followme.ros.setup_check_node")
 FIND = re.compile(r"\$\(find followme\)/([^\"'<>\s]+)")
 TAIL = 3000
 
@@ -55,8 +56,9 @@ def clean_environment(python):
         kept = [p for p in env.get(name, "").split(os.pathsep)
                 if p and not (os.path.realpath(p) + os.sep).startswith(repo + os.sep)]
         env[name] = os.pathsep.join(kept)
-    # the installed scripts start with `#!/usr/bin/env python3` (catkin_install_python): the
-    # environment's Python runs them, here the one the package was built for (a venv holds no source)
+    # the installed scripts start with `#!/usr/bin/env python3` (catkin_install_python):
+    # the environment's Python runs them, here the one the package was built for (a venv
+    # holds no source)
     env["PATH"] = os.pathsep.join([os.path.dirname(python), env["PATH"], "/usr/bin", "/bin"])
     for name in ("ROS_MASTER_URI", "PYTHONHOME"):
         env.pop(name, None)
@@ -66,7 +68,8 @@ def clean_environment(python):
 
 def copy_package(destination):
     """The package's files (git's view: tracked + untracked, not ignored) under ``destination``."""
-    listing = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+    listing = subprocess.run(["git", "ls-files", "-z", "--cached", "--others",
+                              "--exclude-standard"],
                              cwd=REPO, check=True, stdout=subprocess.PIPE).stdout.decode()
     for rel in filter(None, listing.split("\0")):
         source = os.path.join(REPO, rel)
@@ -86,11 +89,13 @@ def free_port():
 def in_install(setup, command, env, timeout):
     """``command`` in bash with ``setup`` sourced; (returncode, output)."""
     try:
-        done = subprocess.run(["bash", "-c", f"source {setup} && {command}"], env=env, timeout=timeout,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=os.path.dirname(setup))
+        done = subprocess.run(["bash", "-c", f"source {setup} && {command}"], env=env,
+                              timeout=timeout, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              cwd=os.path.dirname(setup))
         return done.returncode, done.stdout.decode(errors="replace")
     except subprocess.TimeoutExpired as exc:
-        return 124, (exc.stdout or b"").decode(errors="replace") + f"\n(timed out after {timeout} s)"
+        return 124, ((exc.stdout or b"").decode(errors="replace")
+                     + f"\n(timed out after {timeout} s)")
 
 
 IMPORTS = """
@@ -107,7 +112,8 @@ outside = sorted({m.__name__.split(".")[0] + ": " + m.__file__ for m in list(sys
                   if getattr(m, "__file__", None) and m.__name__.startswith("followme")
                   and not os.path.realpath(m.__file__).startswith(install + os.sep)})
 assert not outside, "modules not from the install space: " + ", ".join(outside)
-assert package_root() == os.path.join(install, "share", "followme"), "package root " + package_root()
+assert package_root() == os.path.join(install, "share", "followme"), (
+    "package root " + package_root())
 print("followme from", os.path.dirname(followme.__file__), "; package root", package_root())
 """
 
@@ -116,7 +122,9 @@ def check_imports(setup, install, env):
     script = os.path.join(os.path.dirname(install), "check_imports.py")
     with open(script, "w") as f:
         f.write(IMPORTS)
-    rc, out = in_install(setup, f'"$INSTALL_CHECK_PYTHON" {script} {install} {" ".join(NODE_MODULES)}', env, 180)
+    rc, out = in_install(setup,
+                         f'"$INSTALL_CHECK_PYTHON" {script} {install} {" ".join(NODE_MODULES)}',
+                         env, 180)
     return rc == 0, out
 
 
@@ -146,8 +154,9 @@ def check_setup_check(setup, install, env):
 def check_gesture_node(setup, install, env, timeout=90):
     """gesture_node logs its model path once the classifier loaded and its interfaces are up."""
     model = os.path.join(install, "share", "followme", "data", "gestures", "gesture_svm.onnx")
-    proc = subprocess.Popen(["bash", "-c", f"source {setup} && exec rosrun followme gesture_node"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=install, start_new_session=True)
+    proc = subprocess.Popen(["bash", "-c", f"source {setup} && exec rosrun followme gesture_node"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=install,
+                            start_new_session=True)
     lines, ok, deadline = [], False, time.time() + timeout
     try:
         os.set_blocking(proc.stdout.fileno(), False)
@@ -168,7 +177,8 @@ def check_gesture_node(setup, install, env, timeout=90):
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
     if not ok:
-        lines.append(f"(no 'gesture_node: model {model}' line within {timeout} s; exit status {proc.returncode})")
+        lines.append(f"(no 'gesture_node: model {model}' line within {timeout} s; "
+                     f"exit status {proc.returncode})")
     return ok, "".join(lines)
 
 
@@ -184,12 +194,15 @@ def wait_for_master(uri, timeout=30):
 
 
 def write_junit(path, steps, seconds):
-    suite = ET.Element("testsuite", name="install_check", tests=str(len(steps)), time=f"{seconds:.1f}",
-                       failures=str(sum(not s.ok for s in steps)), errors="0")
+    suite = ET.Element("testsuite", name="install_check", tests=str(len(steps)),
+                       time=f"{seconds:.1f}", failures=str(sum(not s.ok for s in steps)),
+                       errors="0")
     for step in steps:
-        case = ET.SubElement(suite, "testcase", classname="install_check", name=step.name, time=f"{step.seconds:.1f}")
+        case = ET.SubElement(suite, "testcase", classname="install_check", name=step.name,
+                             time=f"{step.seconds:.1f}")
         if not step.ok:
-            ET.SubElement(case, "failure", message=step.message or "failed").text = step.output[-TAIL:]
+            ET.SubElement(case, "failure",
+                          message=step.message or "failed").text = step.output[-TAIL:]
         ET.SubElement(case, "system-out").text = step.output[-TAIL:]
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     ET.ElementTree(suite).write(path, encoding="utf-8", xml_declaration=True)
@@ -200,7 +213,8 @@ def main(argv=None):
     parser.add_argument("--python", default=sys.executable, help="the Python the nodes run with "
                         "(catkin's PYTHON_EXECUTABLE; default: this one)")
     parser.add_argument("--junit", help="write the steps as JUnit XML test cases here")
-    parser.add_argument("--keep", action="store_true", help="keep the temporary workspace (its path is printed)")
+    parser.add_argument("--keep", action="store_true",
+                        help="keep the temporary workspace (its path is printed)")
     args = parser.parse_args(argv)
 
     start = time.time()
@@ -209,7 +223,8 @@ def main(argv=None):
     root = tempfile.mkdtemp(prefix="followme_install_check_")
     ws, install = os.path.join(root, "ws"), os.path.join(root, "ws", "install")
     setup = os.path.join(install, "setup.bash")
-    steps = [Step(n) for n in ("build_install", "imports", "launch_files", "setup_check_node", "gesture_node")]
+    steps = [Step(n) for n in ("build_install", "imports", "launch_files", "setup_check_node",
+                               "gesture_node")]
     master = None
     try:
         build = steps[0]
@@ -217,28 +232,33 @@ def main(argv=None):
         copy_package(os.path.join(ws, "src", "followme"))
         log = os.path.join(root, "catkin_make.log")
         with open(log, "w") as f:
-            rc = subprocess.call(["catkin_make", "-C", ws, "install", f"-DPYTHON_EXECUTABLE={args.python}",
+            rc = subprocess.call(["catkin_make", "-C", ws, "install",
+                                  f"-DPYTHON_EXECUTABLE={args.python}",
                                   "-DCATKIN_ENABLE_TESTING=OFF", "-DCMAKE_BUILD_TYPE=Release"],
                                  cwd=ws, env=dict(env, PWD=ws), stdout=f, stderr=subprocess.STDOUT)
         build.seconds = time.time() - t0
         build.output = open(log).read()
         build.ok = rc == 0 and os.path.isfile(setup)
         build.message = f"catkin_make install: exit status {rc}" if not build.ok else ""
-        print(f"install-check: catkin_make install {'ok' if build.ok else 'FAILED'} in {build.seconds:.1f} s")
+        print(f"install-check: catkin_make install {'ok' if build.ok else 'FAILED'} "
+              f"in {build.seconds:.1f} s")
         for name in ("src", "build", "devel"):
             shutil.rmtree(os.path.join(ws, name), ignore_errors=True)
 
         port = free_port()
-        env.update(ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOME=os.path.join(root, "ros_home"))
+        env.update(ROS_MASTER_URI=f"http://127.0.0.1:{port}",
+                   ROS_HOME=os.path.join(root, "ros_home"))
         if build.ok:
             master = subprocess.Popen(["rosmaster", "--core", "-p", str(port)], env=env, cwd=root,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      start_new_session=True)
             if not wait_for_master(env["ROS_MASTER_URI"]):
                 build.ok, build.message = False, "rosmaster did not come up"
         checks = (check_imports, check_launch_files, check_setup_check, check_gesture_node)
         for step, check in zip(steps[1:], checks):
             if not build.ok:
-                step.ok, step.message, step.output = False, "not run: the install space was not built", ""
+                step.ok, step.message, step.output = (
+                    False, "not run: the install space was not built", "")
                 continue
             t0 = time.time()
             try:
@@ -259,7 +279,8 @@ def main(argv=None):
 
     total = time.time() - start
     for step in steps:
-        print(f"install-check: {step.name:18s} {'ok' if step.ok else 'FAILED'} ({step.seconds:.1f} s)")
+        print(f"install-check: {step.name:18s} {'ok' if step.ok else 'FAILED'} "
+              f"({step.seconds:.1f} s)")
         if not step.ok:
             print("\n".join("    " + line for line in step.output[-TAIL:].splitlines()))
     failed = sum(not s.ok for s in steps)

@@ -31,7 +31,8 @@ def read_expected_skips(path, environ=None):
                 continue
             parts = [p.strip() for p in line.split("|")]
             if len(parts) != 3 or not all(parts):
-                raise ValueError(f"{path}:{number}: want 'PATTERN | CONDITION | REASON', got {line!r}")
+                raise ValueError(f"{path}:{number}: want 'PATTERN | CONDITION | REASON', "
+                                 f"got {line!r}")
             pattern, condition, reason = parts
             if condition == "always":
                 allowed.append((pattern, reason))
@@ -39,7 +40,8 @@ def read_expected_skips(path, environ=None):
                 if not environ.get(condition.split()[1]):
                     allowed.append((pattern, reason))
             else:
-                raise ValueError(f"{path}:{number}: condition must be 'always' or 'unset VAR', got {condition!r}")
+                raise ValueError(f"{path}:{number}: condition must be 'always' or 'unset VAR', "
+                                 f"got {condition!r}")
     return allowed
 
 
@@ -74,10 +76,11 @@ def count_cases(path, allowed_skips=None):
             failed += 1
             names.append(f"{name}: {failure_message(case)}")
         elif "skipped" in outcome:
-            if allowed_skips is not None and not any(fnmatch.fnmatchcase(name, p) for p, _ in allowed_skips):
+            if allowed_skips is not None and not any(fnmatch.fnmatchcase(name, p)
+                                                     for p, _ in allowed_skips):
                 failed += 1
-                names.append(f"{name}: unexpected skip ({skip_message(case)}): fix it, or allow it with a "
-                             "reason in test/expected_skips.txt")
+                names.append(f"{name}: unexpected skip ({skip_message(case)}): fix it, "
+                             "or allow it with a reason in test/expected_skips.txt")
             else:
                 skipped += 1
         else:
@@ -86,7 +89,8 @@ def count_cases(path, allowed_skips=None):
     suite_errors = sum(int(s.get("errors", 0) or 0) + int(s.get("failures", 0) or 0)
                        for s in ([root] if root.tag == "testsuite" else root.iter("testsuite")))
     if suite_errors > failed:
-        names.append(f"{os.path.basename(path)} ({suite_errors - failed} errors without a test case)")
+        names.append(f"{os.path.basename(path)} "
+                     f"({suite_errors - failed} errors without a test case)")
         failed = suite_errors
     return passed, failed, skipped, names
 
@@ -99,20 +103,23 @@ def main(argv=None):
                         help="the .test files that must each have produced a result")
     parser.add_argument("--junit", action="append", default=[],
                         help="another step's JUnit XML file that must exist (repeatable)")
-    parser.add_argument("--expected-skips", help="the allowed skips (test/expected_skips.txt); others fail")
+    parser.add_argument("--expected-skips",
+                        help="the allowed skips (test/expected_skips.txt); others fail")
     args = parser.parse_args(argv)
     allowed = read_expected_skips(args.expected_skips) if args.expected_skips else None
 
     passed = failed = skipped = 0
     failures = []
     files = []
-    for what, path in ([("unit tests", args.unit)] if args.unit else []) + [("step", p) for p in args.junit]:
+    for what, path in (([("unit tests", args.unit)] if args.unit else [])
+                       + [("step", p) for p in args.junit]):
         if os.path.isfile(path):
             files.append(path)
         else:
             failed += 1
             failures.append(f"{what}: no result file {path}")
-    results = sorted(glob.glob(os.path.join(args.rostest_dir or "", "*.xml"))) if args.rostest_dir else []
+    results = (sorted(glob.glob(os.path.join(args.rostest_dir or "", "*.xml")))
+               if args.rostest_dir else [])
     files += results
     for test_file in args.rostest_files:
         stem = os.path.splitext(os.path.basename(test_file))[0]

@@ -57,7 +57,8 @@ class FakeMoveBase:
             self.server.set_aborted(text="fake_move_base: told to abort")
             return
         deadline = rospy.get_time() + self.goal_duration
-        rate = rospy.Rate(10, reset=True)   # survives a jump back of simulated time (fuzz_nodes.test)
+        # survives a jump back of simulated time (fuzz_nodes.test)
+        rate = rospy.Rate(10, reset=True)
         while not rospy.is_shutdown() and rospy.get_time() < deadline:
             if self.server.is_preempt_requested():
                 self.server.set_preempted()

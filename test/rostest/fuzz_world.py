@@ -1,4 +1,4 @@
-"""The test side of fuzz_nodes.test: the simulated clock, the nodes' inputs, recorders of what they do.
+"""The test side of fuzz_nodes.test: simulated clock, the nodes' inputs, recorders of what they do.
 
 Everything waits on wall time (``time.sleep``): rospy.sleep raises when the simulated clock jumps
 back, which one test does on purpose.
@@ -33,7 +33,8 @@ NS = "/followme/"
 
 
 def wait_until(predicate, timeout, what):
-    """Poll ``predicate`` (wall time) until true; AssertionError naming ``what`` after ``timeout`` s."""
+    """Poll ``predicate`` (wall time) until true; AssertionError naming ``what`` after
+    ``timeout`` s."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and not rospy.is_shutdown():
         value = predicate()
@@ -69,8 +70,8 @@ class SimClock:
 
 
 class Recorder:
-    """What the nodes did: goals received by fake_move_base and sent on move_base/goal, cancels, twists,
-    states, diagnostics, perception's and gestures' outputs."""
+    """What the nodes did: goals received by fake_move_base and sent on move_base/goal,
+    cancels, twists, states, diagnostics, perception's and gestures' outputs."""
 
     def __init__(self):
         self.lock = threading.Lock()
@@ -78,7 +79,8 @@ class Recorder:
         self.poses, self.statuses, self.commands, self.processed = [], [], [], []
         self.state = None
         self.diagnostics = []                                  # (wall time, DiagnosticStatus)
-        rospy.Subscriber(NS + "fake_move_base/received", PoseStamped, lambda m: self._goal(self.goals, m.pose))
+        rospy.Subscriber(NS + "fake_move_base/received", PoseStamped,
+                         lambda m: self._goal(self.goals, m.pose))
         rospy.Subscriber(NS + "move_base/goal", MoveBaseActionGoal,
                          lambda m: self._goal(self.sent, m.goal.target_pose.pose))
         rospy.Subscriber(NS + "move_base/cancel", GoalID, lambda _m: self._add(self.cancels, None))
@@ -87,7 +89,8 @@ class Recorder:
         rospy.Subscriber("/diagnostics", DiagnosticArray, self._diagnostics)
         rospy.Subscriber(NS + "target_pose", PoseStamped, lambda m: self._add(self.poses, m))
         rospy.Subscriber(NS + "target_status", TargetStatus, lambda m: self._add(self.statuses, m))
-        rospy.Subscriber(NS + "fuzz/gesture_out", String, lambda m: self._add(self.commands, m.data))
+        rospy.Subscriber(NS + "fuzz/gesture_out", String,
+                         lambda m: self._add(self.commands, m.data))
         rospy.Subscriber(NS + "gestures/processed", Header, lambda m: self._add(self.processed, m))
 
     def _add(self, into, item):
@@ -159,8 +162,9 @@ def camera_info(frame, width, height, stamp, K=None):
 
 
 class Camera:
-    """perception's camera: the real bag frame with the person alone (frame 0, for calibration and
-    tracking) at 4 Hz, stamped now, with noise so no two frames are identical; :meth:`send` for bad ones."""
+    """perception's camera: the real bag frame with the person alone (frame 0, for
+    calibration and tracking) at 4 Hz, stamped now, with noise so no two frames are
+    identical; :meth:`send` for bad ones."""
 
     def __init__(self):
         self.frames = rgbd_bags.load_frames()
@@ -168,7 +172,8 @@ class Camera:
         self.running = True
         self.rng = np.random.default_rng(0)
         self.pub_rgb = rospy.Publisher(NS + "camera/color/image_raw", Image, queue_size=2)
-        self.pub_depth = rospy.Publisher(NS + "camera/aligned_depth_to_color/image_raw", Image, queue_size=2)
+        self.pub_depth = rospy.Publisher(NS + "camera/aligned_depth_to_color/image_raw", Image,
+                                         queue_size=2)
         self.pub_info = rospy.Publisher(NS + "camera/color/camera_info", CameraInfo, queue_size=2)
         threading.Thread(target=self._run, daemon=True).start()
 
@@ -178,7 +183,8 @@ class Camera:
         stamp = rospy.Time.now() if stamp is None else stamp
         rgb = np.clip(f.rgb + self.rng.normal(0.0, 2.0, f.rgb.shape), 0, 255).astype(np.uint8)
         depth = np.nan_to_num(f.depth * 1000.0, nan=0.0).astype(np.uint16)
-        return (image_msg(rgb, "rgb8", f.frame_id, stamp), image_msg(depth, "16UC1", f.frame_id, stamp),
+        return (image_msg(rgb, "rgb8", f.frame_id, stamp),
+                image_msg(depth, "16UC1", f.frame_id, stamp),
                 camera_info(f, f.width, f.height, stamp))
 
     def send(self, colour, depth, info):
@@ -200,10 +206,12 @@ class GestureInputs:
     """gesture_node's inputs: target_roi at 10 Hz while ``box`` is set, landmark rows, images."""
 
     def __init__(self, rows):
-        self.rows = rows                      # class name -> real landmark rows (21 x 2, normalised)
+        # class name -> real landmark rows (21 x 2, normalised)
+        self.rows = rows
         self.box = None
         self.roi = rospy.Publisher(NS + "fuzz/target_roi", RegionOfInterest, queue_size=1)
-        self.landmarks = rospy.Publisher(NS + "fuzz/hand_landmarks", Float32MultiArray, queue_size=50)
+        self.landmarks = rospy.Publisher(NS + "fuzz/hand_landmarks", Float32MultiArray,
+                                         queue_size=50)
         self.image = rospy.Publisher(NS + "fuzz/gesture_image", Image, queue_size=5)
         threading.Thread(target=self._run, daemon=True).start()
 
@@ -211,7 +219,8 @@ class GestureInputs:
         while not rospy.core.is_shutdown_requested():
             box = self.box
             if box is not None:
-                self.roi.publish(RegionOfInterest(x_offset=box[0], y_offset=box[1], width=box[2], height=box[3]))
+                self.roi.publish(RegionOfInterest(x_offset=box[0], y_offset=box[1], width=box[2],
+                                                  height=box[3]))
             time.sleep(0.1)
 
     @staticmethod

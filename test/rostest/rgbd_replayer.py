@@ -40,7 +40,8 @@ class Replayer:
         if self.depth_encoding not in ("32FC1", "16UC1"):
             raise ValueError("~depth_encoding must be 32FC1 or 16UC1")
         self.pub_rgb = rospy.Publisher("camera/color/image_raw", Image, queue_size=2)
-        self.pub_depth = rospy.Publisher("camera/aligned_depth_to_color/image_raw", Image, queue_size=2)
+        self.pub_depth = rospy.Publisher("camera/aligned_depth_to_color/image_raw", Image,
+                                         queue_size=2)
         self.pub_info = rospy.Publisher("camera/color/camera_info", CameraInfo, queue_size=2)
         rospy.Subscriber("~mode", String, self.on_mode)
         self.noise = float(rospy.get_param("~noise", 2.0))
@@ -63,7 +64,8 @@ class Replayer:
         depth = frame.depth
         rgb = frame.rgb
         if self.noise > 0:
-            rgb = np.clip(rgb + self.rng.normal(0.0, self.noise, rgb.shape), 0, 255).astype(np.uint8)
+            rgb = np.clip(rgb + self.rng.normal(0.0, self.noise, rgb.shape),
+                          0, 255).astype(np.uint8)
         if self.mode == "nan_depth":
             depth = np.full_like(depth, np.nan)
         elif self.mode == "size_mismatch":
@@ -82,7 +84,9 @@ class Replayer:
         info.K = frame.K.reshape(-1).tolist()
         info.D = [0.0] * 5
         info.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]
-        info.P = [frame.K[0, 0], 0, frame.K[0, 2], 0, 0, frame.K[1, 1], frame.K[1, 2], 0, 0, 0, 1, 0]
+        info.P = [frame.K[0, 0], 0, frame.K[0, 2], 0,
+                  0, frame.K[1, 1], frame.K[1, 2], 0,
+                  0, 0, 1, 0]
         self.pub_info.publish(info)
         self.pub_rgb.publish(rgb_msg)
         self.pub_depth.publish(depth_msg)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Test helper: latches static transforms from ~transforms (Debian has no static_transform_publisher).
+"""Test helper: latches static transforms from ~transforms (Debian: no static_transform_publisher).
 
 ~transforms: list of [parent, child, x, y, z, roll, pitch, yaw] (metres, radians).
 """

@@ -5,8 +5,8 @@ The robot stands still at (1, 1, yaw 0.3) in map (a static tf map -> base_link p
 map -> odom is a pure (1, 0) shift. The defaults of follower_node.PARAMETERS (config/follower.yaml
 overrides none): d_safe 1.26 m, follow distance 1.5 m, t_exp 3 s; the launch file shortens the
 search step period to 0.5 s (8 steps of 45 deg). No /map until test_6 publishes one (latched), and
-no target_status until test_6 (before it, every target_pose counts as a sighting). test_8 publishes the
-frames itself: each target_status is one control step, answered on follower/processed.
+no target_status until test_6 (before it, every target_pose counts as a sighting). test_8 publishes
+the frames itself: each target_status is one control step, answered on follower/processed.
 """
 import math
 import threading
@@ -66,8 +66,8 @@ class World:
         self.state = None
         self.follower_status = None
         self.target = None       # (x, y, frame) published at 10 Hz, or None
-        self.seen = None         # with each target_pose a target_status of the same stamp saying this (without
-        #                          a target: not seen); None: no target_status
+        self.seen = None         # with each target_pose a target_status of the same stamp saying
+        #                          this (without a target: not seen); None: no target_status
         self.tf = tf2_ros.StaticTransformBroadcaster()
         self.tf.sendTransform([static_transform("map", "base_link", *ROBOT),
                                static_transform("map", "odom", ODOM_IN_MAP[0], ODOM_IN_MAP[1], 0)])
@@ -83,8 +83,9 @@ class World:
     def on_goal(self, msg):
         p = msg.pose
         with self.lock:
-            self.goals.append((time.monotonic(), (p.position.x, p.position.y,
-                                                  quaternion_yaw(p.orientation)), msg.header.frame_id))
+            self.goals.append((time.monotonic(),
+                               (p.position.x, p.position.y, quaternion_yaw(p.orientation)),
+                               msg.header.frame_id))
 
     def on_cancel(self, _msg):
         with self.lock:
@@ -105,7 +106,8 @@ class World:
     def publish_target(self, _event):
         target, stamp = self.target, rospy.Time.now()
         if target is None:
-            if self.seen is not None:           # perception goes on reporting frames without the target
+            # perception goes on reporting frames without the target
+            if self.seen is not None:
                 self.publish_status(stamp, False, tracking=False)
             return
         msg = PoseStamped()
@@ -241,11 +243,13 @@ class FollowerNodeTest(unittest.TestCase):
         grid.info.resolution, grid.info.width, grid.info.height = 0.05, 240, 200
         grid.info.origin.position.x, grid.info.origin.position.y = -2.0, -3.0
         grid.info.origin.orientation.w = 1.0
-        cells = [[100 if r in (0, 199) or c in (0, 239) else 0 for c in range(240)] for r in range(200)]
+        cells = [[100 if r in (0, 199) or c in (0, 239) else 0 for c in range(240)]
+                 for r in range(200)]
         grid.data = [v for row in cells for v in row]
         map_pub = rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
         map_pub.publish(grid)
-        wait_until(lambda: "240 x 200 cells" in w.values().get("search map", ""), 10, "the map taken")
+        wait_until(lambda: "240 x 200 cells" in w.values().get("search map", ""), 10,
+                   "the map taken")
         # perception's target_status from now on: seen, with the same stamp as each target_pose
         w.seen = True
         w.target = (5.0, 4.0, "map")
@@ -254,27 +258,34 @@ class FollowerNodeTest(unittest.TestCase):
             w.gesture_pub.publish(String(data="follow"))
             time.sleep(0.2)
         self.assertEqual(w.state, "Follow")
-        wait_until(lambda: w.values().get("sightings from") == "target_status seen", 5, "sightings from target_status")
+        wait_until(lambda: w.values().get("sightings from") == "target_status seen", 5,
+                   "sightings from target_status")
         # a target_status 10 s in the future is rejected and named on /diagnostics
         w.publish_status(rospy.Time.now() + rospy.Duration(10.0), True)
-        wait_until(lambda: "target_status" in w.values().get("rejected inputs", ""), 5, "the future status rejected")
-        # a laser's people: counted on /diagnostics (the search's Glance and d_safe use them); another frame is
-        # rejected. Far from the target's way, they change none of the goals below.
+        wait_until(lambda: "target_status" in w.values().get("rejected inputs", ""), 5,
+                   "the future status rejected")
+        # a laser's people: counted on /diagnostics (the search's Glance and d_safe use them);
+        # another frame is rejected. Far from the target's way, they change none of the goals below.
         laser_pub = rospy.Publisher("laser_people", PoseArray, queue_size=1)
-        wait_until(lambda: laser_pub.get_num_connections() > 0, 5, "the follower subscribed to laser_people")
+        wait_until(lambda: laser_pub.get_num_connections() > 0, 5,
+                   "the follower subscribed to laser_people")
         people = PoseArray(poses=[Pose(position=Point(x=-1.5, y=y)) for y in (-2.5, 2.5)])
         people.header.frame_id = "odom"
         laser_pub.publish(people)
-        wait_until(lambda: "laser_people" in w.values().get("rejected inputs", ""), 5, "laser_people in odom rejected")
+        wait_until(lambda: "laser_people" in w.values().get("rejected inputs", ""), 5,
+                   "laser_people in odom rejected")
         people.header.frame_id = "map"
         start = time.monotonic()
-        while not w.values().get("laser people", "").startswith("2 on") and time.monotonic() - start < 5:
+        while (not w.values().get("laser people", "").startswith("2 on")
+               and time.monotonic() - start < 5):
             people.header.stamp = rospy.Time.now()
             laser_pub.publish(people)           # within ~people_timeout of the diagnostics
             time.sleep(0.1)
         self.assertTrue(w.values().get("laser people", "").startswith("2 on"), w.values())
-        for k in range(1, 21):                  # the target walks +x at 0.5 m/s for 2 s, then is lost ...
-            w.seen = k <= 10                    # ... re-identified up to (5.5, 4), then perception's extrapolation
+        # the target walks +x at 0.5 m/s for 2 s, then is lost: re-identified up to (5.5, 4), then
+        # perception's extrapolation
+        for k in range(1, 21):
+            w.seen = k <= 10
             w.target = (5.0 + 0.05 * k, 4.0, "map")
             time.sleep(0.3 if k == 10 else 0.1)   # (5.5, 4) goes out seen at least twice
         w.target = None
@@ -285,10 +296,12 @@ class FollowerNodeTest(unittest.TestCase):
         (_, (x, y, yaw), frame) = goal
         self.assertEqual(frame, "map")
         # the last sighting, not the last (extrapolated) pose at (6, 4)
-        self.assertLess(math.hypot(x - 5.5, y - 4.0), 0.2, f"search goal {goal[1]} is not the last seen spot")
+        self.assertLess(math.hypot(x - 5.5, y - 4.0), 0.2,
+                        f"search goal {goal[1]} is not the last seen spot")
         self.assertTrue(w.values().get("last sighting", "").startswith("(5.50, 4.00)"), w.values())
         self.assertLess(angle_diff(yaw, 0.0), 0.3, "the goal does not face the way the target went")
-        wait_until(lambda: w.values().get("search step") == "LastSeen", 3, "search step LastSeen on diagnostics")
+        wait_until(lambda: w.values().get("search step") == "LastSeen", 3,
+                   "search step LastSeen on diagnostics")
         # re-identified: the search goal is cancelled at once and following resumes
         found = time.monotonic()
         w.seen = True
@@ -297,21 +310,27 @@ class FollowerNodeTest(unittest.TestCase):
         self.assertTrue([t for t in w.cancels if t >= found], "no cancel on re-identification")
         wait_until(lambda: w.goals_since(found), 3, "the stand-off goal")
         self.assertGoal(w.goals_since(found)[0], standoff((6.5, 4.0)))
-        rospy.loginfo("moving search: goal %s %.2f s after the loss; Follow %.2f s after re-identification",
+        rospy.loginfo("moving search: goal %s %.2f s after the loss; "
+                      "Follow %.2f s after re-identification",
                       goal[1], goal[0] - lost, time.monotonic() - found)
 
     def test_7_with_perception_silent_the_search_only_turns_in_place(self):
         w = self.world
         wait_until(lambda: w.state == "Follow", 5, "Follow (test_6's end)")
-        w.seen = None                           # perception stops reporting (camera outage): no target_status ...
-        w.target = None                         # ... and no target_pose
+        # perception stops reporting (camera outage): no target_status and no target_pose
+        w.seen = None
+        w.target = None
         lost = time.monotonic()
         wait_until(lambda: w.state == "Search", TARGET_TIMEOUT + 3, "Search after target_timeout")
-        wait_until(lambda: any(self._at_robot(g) for g in w.goals_since(lost)), 3, "a rotation goal")
-        wait_until(lambda: w.values().get("perception reporting", "").startswith("no"), 3, "diagnostics: silent")
+        wait_until(lambda: any(self._at_robot(g) for g in w.goals_since(lost)), 3,
+                   "a rotation goal")
+        wait_until(lambda: w.values().get("perception reporting", "").startswith("no"), 3,
+                   "diagnostics: silent")
         time.sleep(1.0)
-        for goal in w.goals_since(lost):        # rotations in place, or test_6's stand-off goal re-sent
-            self.assertTrue(self._at_robot(goal) or math.dist(goal[1][:2], standoff((6.5, 4.0))[:2]) < 1e-3,
+        # rotations in place, or test_6's stand-off goal re-sent
+        for goal in w.goals_since(lost):
+            self.assertTrue(self._at_robot(goal)
+                            or math.dist(goal[1][:2], standoff((6.5, 4.0))[:2]) < 1e-3,
                             f"a drive goal {goal[1]} with perception silent")
         self.assertNotEqual(w.values().get("search step"), "LastSeen")
 
@@ -325,7 +344,8 @@ class FollowerNodeTest(unittest.TestCase):
         def answered(stamp):
             return [t for t, s, _ in list(answers) if s == stamp]
 
-        def sent(stamp):                        # the answer's count of goal and cancel messages sent so far
+        # the answer's count of goal and cancel messages sent so far
+        def sent(stamp):
             return [n for _, s, n in list(answers) if s == stamp][0]
 
         def frame(x, y):
@@ -343,8 +363,10 @@ class FollowerNodeTest(unittest.TestCase):
         stamp = frame(5.0, 4.0)
         wait_until(lambda: answered(stamp), 5, "the answer to a frame")
         before = sent(stamp)
-        self.assertGreater(before, 0, "the answer does not count the goals sent (test_2..7 sent some)")
-        self.assertEqual(w.values().get("control steps", "").split(" (")[0], "per frame", w.values())
+        self.assertGreater(before, 0,
+                           "the answer does not count the goals sent (test_2..7 sent some)")
+        self.assertEqual(w.values().get("control steps", "").split(" (")[0], "per frame",
+                         w.values())
         # the status before its own pose: the step waits for the pose, then answers the frame
         stamp = rospy.Time.now()
         w.publish_status(stamp, True)
@@ -356,13 +378,16 @@ class FollowerNodeTest(unittest.TestCase):
         self.assertGreater(answered(stamp)[0], pose_sent)
         wait_until(lambda: w.goals_since(pose_sent), 3, "the goal of that frame")
         self.assertGoal(w.goals_since(pose_sent)[0], standoff((6.5, 4.0)))
-        self.assertGreater(sent(stamp), before, "the answer of the frame that sent a goal does not count it")
-        # a frame whose pose never comes is stepped with what the node has after ~frame_wait, and answered
+        self.assertGreater(sent(stamp), before,
+                           "the answer of the frame that sent a goal does not count it")
+        # a frame whose pose never comes is stepped with what the node has after
+        # ~frame_wait, and answered
         before = self._incomplete()
         stamp = rospy.Time.now()
         w.publish_status(stamp, True)
         wait_until(lambda: answered(stamp), 5, "the answer to a frame without its pose")
-        wait_until(lambda: self._incomplete() == before + 1, 3, "diagnostics: one more incomplete frame")
+        wait_until(lambda: self._incomplete() == before + 1, 3,
+                   "diagnostics: one more incomplete frame")
         self.assertEqual(w.state, "Follow")
 
     def _incomplete(self):

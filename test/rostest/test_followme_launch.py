@@ -45,7 +45,8 @@ class FollowmeLaunchTest(unittest.TestCase):
         self.assertEqual(rospy.get_param("/followme/perception/segmenter"), "hog_selfie")
         self.assertEqual(rospy.get_param("/followme/follower/move_base_action"), "/move_base")
         # dynamic_reconfigure writes the node's start value (its table default) to the server
-        self.assertEqual(rospy.get_param("/followme/gestures/xi"), default_of(gesture_node.PARAMETERS, "xi"))
+        self.assertEqual(rospy.get_param("/followme/gestures/xi"),
+                         default_of(gesture_node.PARAMETERS, "xi"))
         # followme.launch's one t_exp arg (2.5 in the .test) reaches both nodes
         self.assertEqual(rospy.get_param("/followme/perception/t_exp"), 2.5)
         self.assertEqual(rospy.get_param("/followme/follower/t_exp"), 2.5)
@@ -56,7 +57,8 @@ class FollowmeLaunchTest(unittest.TestCase):
     def test_4_live_parameters(self):
         follower = ReconfigureClient("/followme/follower", timeout=60)
         applied = follower.update_configuration({"v_max": 0.5, "follow_distance": 1.0})
-        # d_safe = 1.4 * 0.5 * 2.5 = 1.75 m (t_exp 2.5 from the launch arg): the follow distance is raised to it
+        # d_safe = 1.4 * 0.5 * 2.5 = 1.75 m (t_exp 2.5 from the launch arg): the follow
+        # distance is raised to it
         self.assertAlmostEqual(applied["v_max"], 0.5)
         self.assertAlmostEqual(applied["t_exp"], 2.5)
         self.assertAlmostEqual(applied["follow_distance"], 1.75, places=3)

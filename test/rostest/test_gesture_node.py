@@ -37,8 +37,8 @@ def confident_rows(name, count):
 
 def message(rows, wrist):
     msg = Float32MultiArray()
-    msg.layout.dim = [MultiArrayDimension("hands", len(rows), 42), MultiArrayDimension("landmarks", 21, 2),
-                      MultiArrayDimension("xy", 2, 1)]
+    msg.layout.dim = [MultiArrayDimension("hands", len(rows), 42),
+                      MultiArrayDimension("landmarks", 21, 2), MultiArrayDimension("xy", 2, 1)]
     msg.data = (np.asarray(wrist) + 90.0 * np.asarray(rows)).ravel().tolist()
     return msg
 
@@ -46,13 +46,15 @@ def message(rows, wrist):
 class GestureNodeTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        # the xi the node runs with: its parameter when a launch file sets one, else its table default
+        # the xi the node runs with: its parameter when a launch file sets one, else its
+        # table default
         default_xi = next(p.default for p in PARAMETERS if p.name == "xi")
         cls.xi = rospy.get_param("/followme/gestures/xi", default_xi)
         cls.rows = {name: confident_rows(name, 12) for name in ("follow", "wait")}
         cls.received = []
         rospy.Subscriber("/followme/gesture", String, lambda m: cls.received.append(m.data))
-        cls.landmarks = rospy.Publisher("/followme/hand_landmarks", Float32MultiArray, queue_size=50)
+        cls.landmarks = rospy.Publisher("/followme/hand_landmarks", Float32MultiArray,
+                                        queue_size=50)
         cls.roi = rospy.Publisher("/followme/target_roi", RegionOfInterest, queue_size=1)
         cls.box_on = False
         threading.Thread(target=cls.publish_roi, daemon=True).start()
@@ -118,7 +120,8 @@ class GestureNodeTest(unittest.TestCase):
         sub.unregister()
         self.lose_hand()
         self.assertTrue(debug, "no debug_image from landmark rows")
-        image = np.frombuffer(debug[-1].data, np.uint8).reshape(debug[-1].height, debug[-1].width, 3)
+        image = np.frombuffer(debug[-1].data, np.uint8).reshape(
+            debug[-1].height, debug[-1].width, 3)
         self.assertEqual(debug[-1].encoding, "bgr8")
         self.assertTrue((image[:, :, 1] == 255).any(), "no landmark drawn")   # green landmark dots
 

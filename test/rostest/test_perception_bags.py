@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest: perception_node on the real RGB-D bags: calibration, target_pose, profiles, bad input."""
+"""rostest: perception_node on real RGB-D bags: calibration, target_pose, profiles, bad input."""
 import math
 import os
 import time
@@ -25,7 +25,8 @@ def wait_for(topic, msg_type, timeout=20.0):
 
 
 def diagnostic(name_part, timeout=15.0, contains=""):
-    """The newest DiagnosticStatus whose name contains name_part (and message contains ``contains``)."""
+    """The newest DiagnosticStatus whose name contains name_part (and message contains
+    ``contains``)."""
     deadline = time.time() + timeout
     last = None
     while time.time() < deadline:
@@ -62,7 +63,8 @@ class PerceptionBagsTest(unittest.TestCase):
         self.assertTrue(os.path.isfile("/tmp/followme_rostest/perception/target_calibration.png"))
 
     def test_2_target_pose_in_map_at_the_expected_range(self):
-        adapt = rospy.get_param("~adapt", False)   # what this launch set (unset: the node's default, off)
+        # what this launch set (unset: the node's default, off)
+        adapt = rospy.get_param("~adapt", False)
         self.assertEqual(rospy.get_param(NS + "perception/adapt", False), adapt)
         status = diagnostic("followme/perception: target")
         values = {v.key: v.value for v in status.values}

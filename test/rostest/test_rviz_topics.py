@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest node: every enabled display of config/followme.rviz gets a topic that carries what it shows.
+"""rostest node: every enabled display of config/followme.rviz gets a topic carrying what it shows.
 
 It reads the config (YAML) and, from launch/scenario.launch's rviz node, the remaps rviz runs with,
 subscribes to each enabled display's topic in the running scenario and waits until each has
@@ -42,9 +42,11 @@ def added(msg, ns=None, kind=None):
 def persons_ok(msg):
     bodies = added(msg, "persons", Marker.CYLINDER)
     labels = added(msg, "person_labels", Marker.TEXT_VIEW_FACING)
-    return (bool(bodies) and all(m.header.frame_id == "map" for m in bodies) and len(labels) == len(bodies)
-            and any(re.match(r"TARGET (T\d+|#\d+)\n", t.text) and "d=" in t.text and "lambda=" in t.text
-                    for t in labels))   # T<track> with ~identity track, #<index> with the paper's rule
+    # TARGET T<track> with ~identity track, #<index> with the paper's rule
+    return (bool(bodies) and all(m.header.frame_id == "map" for m in bodies)
+            and len(labels) == len(bodies)
+            and any(re.match(r"TARGET (T\d+|#\d+)\n", t.text) and "d=" in t.text
+                    and "lambda=" in t.text for t in labels))
 
 
 #: the displays' topics (after rviz's remaps) -> what a message must carry
@@ -98,7 +100,8 @@ class RvizTopicsTest(unittest.TestCase):
             self.assertIn(kind, TYPES, f"display {name!r}: class {kind} has no check in this test")
             self.assertTrue(topic, f"display {name!r} has no topic")
             resolved = remaps.get(topic, topic)
-            self.assertIn(resolved, CHECKS, f"display {name!r}: topic {resolved} has no check in this test")
+            self.assertIn(resolved, CHECKS,
+                          f"display {name!r}: topic {resolved} has no check in this test")
             wanted[resolved] = name
 
             def on_message(msg, topic=resolved):

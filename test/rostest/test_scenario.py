@@ -6,7 +6,8 @@ empty dict never reaches the parameter server: give a check at least one key):
     final_distance_max (m), min_distance_min (m), collisions_max, false_follow_max_s,
     false_goals_max, goals_inside_safety_max, states_in_order [names]: the follower visits them in
     this order, states_exclude_after {after, states}: once in ``after``, none of ``states`` is
-    visited afterwards, search_toward_bearing (true): every Search turns first toward the last bearing,
+    visited afterwards,
+    search_toward_bearing (true): every Search turns first toward the last bearing,
     loss_to_reconfirm_max (s): every Search is re-confirmed (Follow again) within this long of the
         last sighting before it (metrics.loss_to_reconfirm_s, simulated seconds),
     wait_stop {t, within, until}: Wait and |v| < 0.05 m/s from t + within to until,
@@ -42,7 +43,8 @@ class ScenarioTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_scenario")
         cls.checks = rospy.get_param("~checks", {})
-        msg = rospy.wait_for_message("/followme/sim/metrics", String, timeout=float(rospy.get_param("~timeout", 570)))
+        msg = rospy.wait_for_message("/followme/sim/metrics", String,
+                                     timeout=float(rospy.get_param("~timeout", 570)))
         data = json.loads(msg.data)
         cls.metrics = data["metrics"]
         with open(os.path.join(data["output_dir"], "timeline.json")) as handle:
@@ -56,7 +58,8 @@ class ScenarioTest(unittest.TestCase):
 
     def calibrations(self):
         """The director's calibration results (not its "calibrating" announcement)."""
-        return [e for e in self.record.events if e[1].split()[0].rstrip(":") in ("calibrated", "calibration_failed")]
+        return [e for e in self.record.events
+                if e[1].split()[0].rstrip(":") in ("calibrated", "calibration_failed")]
 
     def test_calibrated_at_start(self):
         events = self.calibrations()
@@ -67,26 +70,32 @@ class ScenarioTest(unittest.TestCase):
         lockstep = self.metrics.get("lockstep") or {}
         self.assertEqual(lockstep.get("mode"), "lockstep", lockstep)
         for name, counts in lockstep["consumers"].items():
-            self.assertEqual((counts["state"], counts["timeouts"], counts["lost"]), ("live", 0, 0), f"{name}: {counts}")
+            self.assertEqual((counts["state"], counts["timeouts"], counts["lost"]), ("live", 0, 0),
+                             f"{name}: {counts}")
             self.assertGreater(counts["answered"], 0, name)
         restarts = sum(counts["restarts"] for counts in lockstep["consumers"].values())
         self.assertEqual(restarts, c.get("restarts", 0), lockstep)
-        self.assertEqual(self.metrics.get("gestures_waiting"), [], "gestures whose condition never happened")
+        self.assertEqual(self.metrics.get("gestures_waiting"), [],
+                         "gestures whose condition never happened")
 
     def test_final_distance(self):
-        self.assertLessEqual(self.metrics["final_distance_m"], self.check("final_distance_max"), self.metrics)
+        self.assertLessEqual(self.metrics["final_distance_m"], self.check("final_distance_max"),
+                             self.metrics)
 
     def test_min_distance(self):
-        self.assertGreaterEqual(self.metrics["min_distance_m"], self.check("min_distance_min"), self.metrics)
+        self.assertGreaterEqual(self.metrics["min_distance_m"], self.check("min_distance_min"),
+                                self.metrics)
 
     def test_collisions(self):
         self.assertLessEqual(self.metrics["collisions"], self.check("collisions_max"), self.metrics)
 
     def test_false_follow(self):
-        self.assertLessEqual(self.metrics["false_follow_s"], self.check("false_follow_max_s"), self.metrics)
+        self.assertLessEqual(self.metrics["false_follow_s"], self.check("false_follow_max_s"),
+                             self.metrics)
 
     def test_false_goals(self):
-        self.assertLessEqual(self.metrics["false_goals"], self.check("false_goals_max"), self.metrics)
+        self.assertLessEqual(self.metrics["false_goals"], self.check("false_goals_max"),
+                             self.metrics)
 
     def test_seen_after_change(self):
         # the share of frames with the target visible in which it was re-identified, after the
@@ -95,20 +104,23 @@ class ScenarioTest(unittest.TestCase):
                                 self.check("seen_fraction_after_min"), self.metrics)
 
     def test_goals_inside_safety(self):
-        self.assertLessEqual(self.metrics["goals_inside_safety"], self.check("goals_inside_safety_max"), self.metrics)
+        self.assertLessEqual(self.metrics["goals_inside_safety"],
+                             self.check("goals_inside_safety_max"), self.metrics)
 
     def test_states_in_order(self):
         wanted = list(self.check("states_in_order"))
         visited = [s for _t, s in self.record.states]
         it = iter(visited)
-        self.assertTrue(all(state in it for state in wanted), f"wanted {wanted} in order, visited {visited}")
+        self.assertTrue(all(state in it for state in wanted),
+                        f"wanted {wanted} in order, visited {visited}")
 
     def test_states_exclude_after(self):
         c = self.check("states_exclude_after")
         visited = [s for _t, s in self.record.states]
         self.assertIn(c["after"], visited, f"never in {c['after']}: {self.record.states}")
         later = visited[visited.index(c["after"]):]
-        self.assertFalse(set(later) & set(c["states"]), f"{c['states']} after {c['after']}: {self.record.states}")
+        self.assertFalse(set(later) & set(c["states"]),
+                         f"{c['states']} after {c['after']}: {self.record.states}")
 
     def test_search_toward_bearing(self):
         self.check("search_toward_bearing")
@@ -117,7 +129,8 @@ class ScenarioTest(unittest.TestCase):
         for start, _end, bearing, turned in turns:
             self.assertIsNotNone(bearing, f"no estimate before the search at {start:.1f} s")
             self.assertGreater(bearing * turned, 0.0,
-                               f"search at {start:.1f} s: last bearing {bearing:.2f} rad, turned {turned:.2f} rad")
+                               f"search at {start:.1f} s: last bearing {bearing:.2f} rad, "
+                               f"turned {turned:.2f} rad")
 
     def test_loss_to_reconfirm(self):
         limit = self.check("loss_to_reconfirm_max")
@@ -125,7 +138,8 @@ class ScenarioTest(unittest.TestCase):
         self.assertTrue(times, f"no Search episode: {self.metrics}")
         for i, t in enumerate(times):
             self.assertIsNotNone(t, f"Search {i + 1} never re-confirmed the target: {times}")
-            self.assertLessEqual(t, limit, f"Search {i + 1}: {t:.1f} s from the loss to re-confirmation")
+            self.assertLessEqual(t, limit,
+                                 f"Search {i + 1}: {t:.1f} s from the loss to re-confirmation")
 
     def test_wait_stop(self):
         c = self.check("wait_stop")
@@ -149,17 +163,21 @@ class ScenarioTest(unittest.TestCase):
                                 f"a drive goal at {t:.1f} s on stale data")
         self.assertFalse([p for p in record.poses if c["start"] + 0.2 < p[0] < c["end"]],
                          "target_pose during the outage")
-        back = [t for t, s in record.states if c["end"] < t <= c["end"] + c["recover_within"] and s == "Follow"]
+        back = [t for t, s in record.states
+                if c["end"] < t <= c["end"] + c["recover_within"] and s == "Follow"]
         self.assertTrue(back or record.state_at(c["end"] + c["recover_within"]) == "Follow",
-                        "not back in Follow within {:.1f} s: {}".format(c["recover_within"], record.states))
+                        "not back in Follow within {:.1f} s: {}".format(
+                            c["recover_within"], record.states))
 
     def test_abort(self):
         c = self.check("abort")
         aborted = [r for r in self.record.results if r[0] >= c["after"] and r[1] == 4]
-        self.assertTrue(aborted, "no aborted goal after {:.1f} s: {}".format(c["after"], self.record.results))
+        self.assertTrue(aborted, "no aborted goal after {:.1f} s: {}".format(
+            c["after"], self.record.results))
         t = aborted[0][0]
         retries = [g for g in self.record.goals if t < g[0] <= t + c["retry_within"]]
-        self.assertTrue(retries, "no goal within {:.1f} s of the abort at {:.1f} s".format(c["retry_within"], t))
+        self.assertTrue(retries, "no goal within {:.1f} s of the abort at {:.1f} s".format(
+            c["retry_within"], t))
 
     def test_restart(self):
         c = self.check("restart")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest node for sim_node: camera topics, tf, map, ground truth, the move_base stand-in and lock-step.
+"""rostest node for sim_node: camera topics, tf, map, ground truth, move_base stand-in, lock-step.
 
 sim.test runs the simulator in lock-step with this node as its one consumer: :class:`Answerer`
 answers every colour frame on ``test/frame_answer`` (a Header with the image stamp), unless a test
@@ -33,27 +33,33 @@ LOCKSTEP_TIMEOUT = 2.0         # sim.test
 
 
 class Answerer:
-    """The lock-step consumer of sim.test: answers each colour frame unless paused; keeps the clock."""
+    """Lock-step consumer of sim.test: answers each colour frame unless paused; keeps the clock."""
 
     def __init__(self):
         self.paused = threading.Event()
-        self.sleep_once = threading.Event()     # answer after a 1 ms sleep in simulated time (tf2's polling)
-        self.goal_first = None                  # (client, goal): sent on the next frame before its answer
+        # answer after a 1 ms sleep in simulated time (tf2's polling)
+        self.sleep_once = threading.Event()
+        # (client, goal): sent on the next frame before its answer
+        self.goal_first = None
         self.goal_frame = None                  # the stamp of that frame
         self.last_frame = None
         self.clock, self.clock_wall = None, None
         self.pub = rospy.Publisher(ANSWER_TOPIC, Header, queue_size=10)
-        rospy.Subscriber(NS + "camera/color/image_raw", Image, self.on_image, queue_size=5, buff_size=2 ** 24)
+        rospy.Subscriber(NS + "camera/color/image_raw", Image, self.on_image, queue_size=5,
+                         buff_size=2 ** 24)
         rospy.Subscriber("/clock", Clock, self.on_clock, queue_size=50)
 
     def on_image(self, msg):
         self.last_frame = msg.header.stamp
-        if self.goal_first is not None:         # a follower as fast as can be: its goal leaves at once,
-            client, g = self.goal_first          # its answer a little later (the goal is in by then)
+        # a follower as fast as can be: its goal leaves at once, its answer a little later (the
+        # goal is in by then)
+        if self.goal_first is not None:
+            client, g = self.goal_first
             self.goal_first, self.goal_frame = None, msg.header.stamp
             client.send_goal(g)
             time.sleep(0.1)
-        if self.sleep_once.is_set():            # until just past the held clock: only a nudge ends it
+        # until just past the held clock: only a nudge ends it
+        if self.sleep_once.is_set():
             rospy.sleep(msg.header.stamp + rospy.Duration(DT + 0.0005) - rospy.Time.now())
             self.sleep_once.clear()
         if not self.paused.is_set():
@@ -75,7 +81,8 @@ def goal(x, y, yaw=0.0, frame="map"):
     g.target_pose.header.frame_id = frame
     g.target_pose.header.stamp = rospy.Time.now()
     g.target_pose.pose.position.x, g.target_pose.pose.position.y = x, y
-    g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = (math.sin(yaw / 2),
+                                                                          math.cos(yaw / 2))
     return g
 
 
@@ -93,12 +100,14 @@ class SimNodeTest(unittest.TestCase):
 
     def test_a_camera_topics(self):
         color = rospy.wait_for_message(NS + "camera/color/image_raw", Image, timeout=20)
-        depth = rospy.wait_for_message(NS + "camera/aligned_depth_to_color/image_raw", Image, timeout=20)
+        depth = rospy.wait_for_message(NS + "camera/aligned_depth_to_color/image_raw", Image,
+                                       timeout=20)
         mask = rospy.wait_for_message(NS + "camera/instance_mask", Image, timeout=20)
         info = rospy.wait_for_message(NS + "camera/color/camera_info", CameraInfo, timeout=20)
         for msg, encoding, step in ((color, "rgb8", 3 * WIDTH), (depth, "16UC1", 2 * WIDTH),
                                     (mask, "16UC1", 2 * WIDTH)):
-            self.assertEqual((msg.width, msg.height, msg.encoding, msg.step), (WIDTH, HEIGHT, encoding, step))
+            self.assertEqual((msg.width, msg.height, msg.encoding, msg.step),
+                             (WIDTH, HEIGHT, encoding, step))
             self.assertEqual(len(msg.data), step * HEIGHT)
             self.assertEqual(msg.header.frame_id, "camera_color_optical_frame")
         self.assertEqual((info.width, info.height), (WIDTH, HEIGHT))
@@ -110,7 +119,8 @@ class SimNodeTest(unittest.TestCase):
         self.assertTrue(1.5 < person_depth < 3.0, person_depth)
 
     def test_b_tf_and_map(self):
-        t = self.tf_buffer.lookup_transform("map", "camera_color_optical_frame", rospy.Time(0), rospy.Duration(10))
+        t = self.tf_buffer.lookup_transform("map", "camera_color_optical_frame", rospy.Time(0),
+                                            rospy.Duration(10))
         q = t.transform.rotation
         # Optical z (forward) along the robot's heading, x right, y down (REP-103).
         self.assertGreater(t.transform.translation.z, 1.0)
@@ -177,7 +187,8 @@ class SimNodeTest(unittest.TestCase):
             publisher.publish(twist)
             rospy.sleep(0.1)
         after = truth()["robot"]
-        turned = math.atan2(math.sin(after["yaw"] - before["yaw"]), math.cos(after["yaw"] - before["yaw"]))
+        turned = math.atan2(math.sin(after["yaw"] - before["yaw"]),
+                            math.cos(after["yaw"] - before["yaw"]))
         self.assertGreater(turned, 0.6)
         self.assertLess(math.hypot(after["x"] - before["x"], after["y"] - before["y"]), 0.01)
         rospy.sleep(1.0)                                      # cmd_vel times out: the base stops
@@ -204,24 +215,28 @@ class SimNodeTest(unittest.TestCase):
             s for s in m.status if s.name.endswith("lock-step")))
         ANSWERER.paused.set()
         time.sleep(LOCKSTEP_TIMEOUT + 1.5)
-        self.assertLess(time.monotonic() - ANSWERER.clock_wall, 0.5, "the simulation should go on after the timeout")
+        self.assertLess(time.monotonic() - ANSWERER.clock_wall, 0.5,
+                        "the simulation should go on after the timeout")
         counts = truth()["lockstep"]["consumers"][ANSWER_TOPIC]
         self.assertEqual((counts["state"], counts["timeouts"]), ("off", 1), counts)
         self.assertGreater(counts["unwaited"], 0, counts)
         time.sleep(1.5)
-        self.assertTrue(diagnostics and diagnostics[-1].level == DiagnosticStatus.WARN, diagnostics[-1:])
+        self.assertTrue(diagnostics and diagnostics[-1].level == DiagnosticStatus.WARN,
+                        diagnostics[-1:])
         self.assertIn("timeouts 1", diagnostics[-1].message)
         ANSWERER.resume()
         time.sleep(0.5)
         self.assertEqual(truth()["lockstep"]["consumers"][ANSWER_TOPIC]["state"], "live")
 
     def test_l_a_goal_sent_on_a_frame_acts_after_its_answers_however_fast_it_came(self):
-        # the step between a frame (T) and the clock's hold takes no goal: a consumer's goal for frame T
-        # acts at the step from T + dt, whether it reached the simulator before that step or during the
-        # hold (before, a fast consumer's goal acted one step early: runs differed by the machine's load)
+        # the step between a frame (T) and the clock's hold takes no goal: a consumer's goal for
+        # frame T acts at the step from T + dt, whether it reached the simulator before that
+        # step or during the hold (before, a fast consumer's goal acted one step early: runs
+        # differed by the machine's load)
         start = truth()["robot"]
         for _ in range(3):
-            g = goal(start["x"] + 0.5 * math.cos(start["yaw"]), start["y"] + 0.5 * math.sin(start["yaw"]), start["yaw"])
+            g = goal(start["x"] + 0.5 * math.cos(start["yaw"]),
+                     start["y"] + 0.5 * math.sin(start["yaw"]), start["yaw"])
             ANSWERER.goal_frame, ANSWERER.goal_first = None, (self.client, g)
             deadline = time.monotonic() + 10.0
             while ANSWERER.goal_frame is None and time.monotonic() < deadline:
@@ -229,7 +244,8 @@ class SimNodeTest(unittest.TestCase):
             self.assertIsNotNone(ANSWERER.goal_frame, "no camera frame")
             frame = ANSWERER.goal_frame.to_sec()
             deadline = time.monotonic() + 10.0
-            while time.monotonic() < deadline and (truth().get("goal_taken_at") or 0.0) < frame - 1e-6:
+            while (time.monotonic() < deadline
+                   and (truth().get("goal_taken_at") or 0.0) < frame - 1e-6):
                 time.sleep(0.05)
             self.assertAlmostEqual(truth()["goal_taken_at"], round(frame + DT, 6), places=5)
             self.client.cancel_goal()
@@ -242,7 +258,8 @@ class SimNodeTest(unittest.TestCase):
         self.assertFalse(ANSWERER.sleep_once.is_set(), "the sleep in simulated time never returned")
         after = truth()["lockstep"]
         counts = after["consumers"][ANSWER_TOPIC]
-        self.assertEqual((counts["state"], counts["timeouts"]), ("live", 1), counts)   # only test_j's
+        # the one timeout: test_j's
+        self.assertEqual((counts["state"], counts["timeouts"]), ("live", 1), counts)
         self.assertGreater(after["nudges"], before["nudges"])
 
 
