@@ -1,4 +1,5 @@
-"""follower_node's per-frame control step: one step per perception frame, answered on ``~processed``.
+"""follower_node's per-frame control step: one step per perception frame, answered on
+``~processed``.
 
 Each accepted ``target_status`` (one per camera frame perception processed) runs the control step
 for that frame: :class:`FrameSync` first waits, at most ``~frame_wait`` wall seconds, for the
@@ -27,13 +28,13 @@ from followme.ros.params import Param
 
 #: the per-frame step's ~params (follower_node appends them to its table)
 PARAMETERS = (
-    Param("frame_timeout", 0.5, doc="s without a target_status frame after which the timer runs the control "
-          "step (the watchdog; perception silent or absent)", positive=True, high=10.0),
-    Param("frame_wait", 0.5, doc="wall s a frame's step waits for that frame's target_pose and persons "
-          "(then steps with what it has)", low=0.0, high=5.0),
-    Param("gesture_answers", "", str, "std_msgs/Header topic of the gesture node's answer to each frame (its "
-          "~processed): each frame's step waits for it too; '' = not waited for (a robot: the gesture node "
-          "skips frames); scenario.launch sets it", allow_empty=True),
+    Param("frame_timeout", 0.5, doc="s without a target_status frame after which the timer runs "
+          "the control step (the watchdog; perception silent or absent)", positive=True, high=10.0),
+    Param("frame_wait", 0.5, doc="wall s a frame's step waits for that frame's target_pose and "
+          "persons (then steps with what it has)", low=0.0, high=5.0),
+    Param("gesture_answers", "", str, "std_msgs/Header topic of the gesture node's answer to each "
+          "frame (its ~processed): each frame's step waits for it too; '' = not waited for (a "
+          "robot: the gesture node skips frames); scenario.launch sets it", allow_empty=True),
 )
 
 
@@ -49,8 +50,10 @@ class FrameSync:
         self.last_step = None        # ROS time (s) of the last frame step
         self.last_stamp = None       # its frame stamp
         self.frames = 0              # frames stepped
-        self.incomplete = 0          # of them, stepped without their pose / persons after ~frame_wait
-        self.latest_poses = 0        # of them, with the latest robot pose (tf had not the frame's in ~tf_timeout)
+        # of them, stepped without their pose / persons after ~frame_wait
+        self.incomplete = 0
+        # of them, with the latest robot pose (tf had not the frame's in ~tf_timeout)
+        self.latest_poses = 0
         self.answer = FrameAnswer(params["move_base_action"], map_frame)
         self.gesture_answers = bool(params["gesture_answers"])
         if self.gesture_answers:
@@ -97,7 +100,8 @@ class FrameSync:
     def watchdog_due(self, ros_now):
         """Whether the timer runs the control step: no frame step for ``~frame_timeout``."""
         with self.cond:
-            # a step newer than ros_now (the timer read its time before a frame step took the lock) is recent
+            # a step newer than ros_now (the timer read its time before a frame step took
+            # the lock) is recent
             return self.last_step is None or ros_now - self.last_step >= self.frame_timeout
 
     def reset(self):
@@ -108,6 +112,7 @@ class FrameSync:
 
     def report(self, stat):
         with self.cond:
-            stat.add("control steps", f"per frame ({self.frames} frames, {self.incomplete} without their "
-                     f"pose / persons, {self.latest_poses} with the latest robot pose, not the frame's)"
+            stat.add("control steps", f"per frame ({self.frames} frames, {self.incomplete} without "
+                     f"their pose / persons, {self.latest_poses} with the latest robot pose, "
+                     "not the frame's)"
                      if self.last_step is not None else "timer (no target_status frame)")

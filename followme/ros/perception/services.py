@@ -1,4 +1,5 @@
-"""perception_node's profile and calibration services: calibrate, save_profile, load_profile, reset_target.
+"""perception_node's profile and calibration services: calibrate, save_profile, load_profile,
+reset_target.
 
 :class:`ProfileServices` owns the node's profile message (what rosout and /diagnostics say about
 the profile) and answers the four services on the node's :class:`~followme.core.target.state.
@@ -63,7 +64,8 @@ class ProfileServices:
         path = os.path.expanduser(req.path) if req.path else self.params["profile_path"]
         model = self.target.model
         if model is None:
-            return ProfileResponse(success=False, message="no profile to save: calibrate first", path=path)
+            return ProfileResponse(success=False, message="no profile to save: calibrate first",
+                                   path=path)
         try:
             os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
             model.save(path)
@@ -78,16 +80,19 @@ class ProfileServices:
                                + ("; the running calibration cancelled" if cancelled else ""))
 
     def handle_calibrate(self, req):
-        """Bounded by ~calibration_timeout (a longer request is refused); reset_target cancels it."""
+        """Bounded by ~calibration_timeout (a longer request is refused);
+        reset_target cancels it."""
         try:
             samples, duration = calibration_request(int(req.samples), float(req.duration),
                                                     self.params["calibration_samples"],
                                                     self.params["calibration_timeout"])
         except ValueError as exc:
-            return CalibrateResponse(success=False, message=f"calibrate refused: {exc}", threshold=NAN)
+            return CalibrateResponse(success=False, message=f"calibrate refused: {exc}",
+                                     threshold=NAN)
         if not self.target.start_calibration(samples):
             return CalibrateResponse(success=False, threshold=NAN,
-                                     message="a calibration is already running (reset_target cancels it)")
+                                     message="a calibration is already running "
+                                             "(reset_target cancels it)")
         rospy.loginfo("perception_node: calibrating (%s): the person must be alone in view",
                       f"{samples} frames" if samples else f"{duration:.1f} s")
         start = time.monotonic()
@@ -99,7 +104,8 @@ class ProfileServices:
                 break
             done = progress.used / float(samples) if samples else (time.monotonic() - start) / limit
             if done >= next_report:
-                rospy.loginfo("perception_node: calibration %3d%%: %s", int(min(done, 1.0) * 100), progress.summary)
+                rospy.loginfo("perception_node: calibration %3d%%: %s", int(min(done, 1.0) * 100),
+                              progress.summary)
                 next_report = math.floor(done * 10 + 1) / 10.0
             if progress.done:
                 break
@@ -107,8 +113,11 @@ class ProfileServices:
         try:
             outcome = self.target.finish_calibration()
         except RuntimeError:          # cancelled by reset_target
-            rospy.logwarn("perception_node: calibration cancelled by reset_target; profile unchanged")
-            return CalibrateResponse(success=False, message="calibration cancelled by reset_target; profile unchanged",
+            rospy.logwarn("perception_node: calibration cancelled by reset_target; "
+                          "profile unchanged")
+            return CalibrateResponse(success=False,
+                                     message="calibration cancelled by reset_target; "
+                                             "profile unchanged",
                                      threshold=NAN)
         if not outcome.success:
             rospy.logerr("perception_node: calibration failed: %s", outcome.error)
@@ -117,13 +126,15 @@ class ProfileServices:
         model = outcome.model
         message = f"calibrated on {outcome.summary}; lambda {model.threshold:.3f}"
         message += self._save_calibration(outcome)
-        self.profile_message = f"calibrated profile (lambda {model.threshold:.3f}, {outcome.used} samples)"
+        self.profile_message = (f"calibrated profile (lambda {model.threshold:.3f}, "
+                                f"{outcome.used} samples)")
         rospy.loginfo("perception_node: %s", message)
         return CalibrateResponse(success=True, message=message, threshold=model.threshold,
                                  samples=outcome.used, skipped=outcome.skipped)
 
     def _save_calibration(self, outcome):
-        """Write the new profile (and its plot) to ~profile_path; the message's tail saying where."""
+        """Write the new profile (and its plot) to ~profile_path; the message's tail
+        saying where."""
         path = self.params["profile_path"]
         try:
             os.makedirs(os.path.dirname(path) or ".", exist_ok=True)

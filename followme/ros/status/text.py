@@ -1,4 +1,5 @@
-"""status_node's ROS-free parts: the status text, the target's track history and prediction, the camera FOV.
+"""status_node's ROS-free parts: the status text, the target's track history and prediction, the
+camera FOV.
 
 Plain functions and one small class on numbers and strings (no rospy), unit-tested in
 test/unit/test_status_text.py; status_node does the subscribing and publishing.
@@ -21,7 +22,8 @@ def _finite(value) -> bool:
 
 
 def identity_line(status) -> str:
-    """One line from a followme/TargetStatus (None: none received): seen / d / lambda, track identity."""
+    """One line from a followme/TargetStatus (None: none received): seen / d / lambda,
+    track identity."""
     if status is None:
         return "identity: no target_status yet (no frame processed)"
     if not status.calibrated:
@@ -52,7 +54,8 @@ class CalibrationWatch:
         if "perception_node: calibrating" in message:
             self.running, self.text = True, "calibration: running 0% (the person alone in view)"
         elif "calibration failed" in message or "calibration cancelled" in message:
-            self.running, self.text = False, "calibration: " + message.split("perception_node: ", 1)[-1][:80]
+            self.running, self.text = False, ("calibration: "
+                                              + message.split("perception_node: ", 1)[-1][:80])
         elif "perception_node: calibrated on" in message:
             self.running = False
             self.text = "calibration: done, " + message.split("; ", 1)[-1].split(";")[0][:60]
@@ -64,7 +67,8 @@ class CalibrationWatch:
 
 
 def problems_from_diagnostics(statuses: Dict[str, Tuple[int, str]], prefix: str = "") -> List[str]:
-    """``name: message`` of every status at WARN or worse whose name starts with ``prefix``, sorted."""
+    """``name: message`` of every status at WARN or worse whose name starts with
+    ``prefix``, sorted."""
     out = []
     for name, (level, message) in sorted(statuses.items()):
         if name.startswith(prefix) and level >= 1:
@@ -83,10 +87,12 @@ def compose(state: Optional[str], status, gesture: Optional[Tuple[str, float]], 
              identity_line(status)]
     if calibration:
         lines.append(calibration)
-    lines.append("gesture: none yet" if gesture is None else f"gesture: {gesture[0]} ({gesture[1]:.0f} s ago)")
+    lines.append("gesture: none yet" if gesture is None
+                 else f"gesture: {gesture[0]} ({gesture[1]:.0f} s ago)")
     if missing:
         lines.append("MISSING / PROBLEMS:")
-        lines.extend("  " + (m if len(m) <= LINE_MAX else m[:LINE_MAX - 3] + "...") for m in missing)
+        lines.extend("  " + (m if len(m) <= LINE_MAX else m[:LINE_MAX - 3] + "...")
+                     for m in missing)
     else:
         lines.append("inputs: all OK")
     return "\n".join(lines)
@@ -119,10 +125,12 @@ class TrackHistory:
             return None
         t = recent[:, 0] - recent[:, 0].mean()
         denominator = float(np.dot(t, t))
-        return (float(np.dot(t, recent[:, 1]) / denominator), float(np.dot(t, recent[:, 2]) / denominator))
+        return (float(np.dot(t, recent[:, 1]) / denominator),
+                float(np.dot(t, recent[:, 2]) / denominator))
 
     def prediction(self, horizon_s: float) -> List[Tuple[float, float]]:
-        """[last position, position ``horizon_s`` later at the estimated velocity]; [] without one."""
+        """[last position, position ``horizon_s`` later at the estimated velocity];
+        [] without one."""
         v = self.velocity()
         if v is None:
             return []
@@ -136,7 +144,8 @@ def fov_on_floor(base_from_optical: np.ndarray, fx: float, cx: float, width: int
     [apex, left edge end, ..., right edge end, apex] (x, y, 0.02) of ``range_m``, from the pinhole
     ``fx``, ``cx`` and image ``width`` and the 4x4 pose of the optical frame in the base frame."""
     if not (fx > 0 and width > 0 and range_m > 0):
-        raise ValueError(f"fov_on_floor needs fx > 0, width > 0, range_m > 0, got {fx!r}, {width!r}, {range_m!r}")
+        raise ValueError(f"fov_on_floor needs fx > 0, width > 0, range_m > 0, got {fx!r}, "
+                         f"{width!r}, {range_m!r}")
     rotation, origin = base_from_optical[:3, :3], base_from_optical[:3, 3]
     wedge = [(float(origin[0]), float(origin[1]), 0.02)]
     for u in np.linspace(0.0, float(width), 9):
