@@ -3,9 +3,9 @@
 :class:`World` turns a :class:`~followme.sim.scenario.Scenario` into
 * static geometry: walls and boxes as :class:`~followme.sim.render.Prism` (for the camera) and a
   boolean occupancy grid (for ``map``, the planner and collisions);
-* :class:`~followme.sim.people.Walker` people, person k (1-based, scenario order) with instance id k,
-  dressed as :mod:`followme.sim.appearance` says at the current time, and the scene's light factor;
-  their gestures wait for the conditions reported to :meth:`World.notify`
+* :class:`~followme.sim.people.Walker` people, person k (1-based, scenario order) with instance
+  id k, dressed as :mod:`followme.sim.appearance` says at the current time, and the scene's light
+  factor; their gestures wait for the conditions reported to :meth:`World.notify`
   (:mod:`followme.sim.conditions`);
 * a :class:`~followme.sim.base.UnicycleBase` robot with :class:`~followme.sim.base.Odometry`.
 
@@ -73,7 +73,8 @@ def rasterise(polygons, origin, resolution, shape):
 
 @dataclass(frozen=True)
 class CameraMount:
-    """The camera's pose on the base: position (m) in base_link and yaw (rad); the camera is level."""
+    """The camera's pose on the base: position (m) in base_link and yaw (rad);
+    the camera is level."""
 
     x: float = 0.1
     y: float = 0.0
@@ -89,10 +90,13 @@ class World:
         spec = scenario.map
         self.origin = np.asarray(spec.origin, np.float64)
         self.resolution = spec.resolution
-        self.shape = (int(math.ceil(spec.size[1] / spec.resolution)), int(math.ceil(spec.size[0] / spec.resolution)))
+        self.shape = (int(math.ceil(spec.size[1] / spec.resolution)),
+                      int(math.ceil(spec.size[0] / spec.resolution)))
         self.static = [Prism(wall_polygon(w), 0.0, w.height, w.material) for w in spec.walls]
-        self.static += [Prism(rectangle(b.center, b.size, b.yaw), 0.0, b.height, b.material) for b in spec.boxes]
-        self.occupied = rasterise([p.polygon for p in self.static], self.origin, self.resolution, self.shape)
+        self.static += [Prism(rectangle(b.center, b.size, b.yaw), 0.0, b.height, b.material)
+                        for b in spec.boxes]
+        self.occupied = rasterise([p.polygon for p in self.static], self.origin, self.resolution,
+                                  self.shape)
         self.timelines = [GestureTimeline(p.gestures) for p in scenario.people]
         self.walkers = [Walker(p, timeline) for p, timeline in zip(scenario.people, self.timelines)]
         robot = scenario.robot
@@ -104,7 +108,8 @@ class World:
         self.collisions = 0
         self.in_contact = False
         if not self.is_free(*robot.pose[:2]):
-            raise ValueError(f"robot.pose: the robot (radius {robot.radius:.2f} m) starts inside a wall or box")
+            raise ValueError(f"robot.pose: the robot (radius {robot.radius:.2f} m) starts inside "
+                             "a wall or box")
 
     def _distance_to_walls(self):
         if not self.occupied.any():
@@ -146,7 +151,8 @@ class World:
         self.t += dt
         people = self.people()
         touching = not moved or not self.is_free(*self.base.pose[:2]) or any(
-            math.hypot(p.x - self.base.pose[0], p.y - self.base.pose[1]) < BODY_RADIUS + self.robot_radius
+            math.hypot(p.x - self.base.pose[0], p.y - self.base.pose[1])
+            < BODY_RADIUS + self.robot_radius
             for p in people)
         if touching and not self.in_contact:
             self.collisions += 1
@@ -157,7 +163,8 @@ class World:
         """The camera's (x, y, z, yaw) in the map frame for a :class:`CameraMount`."""
         x, y, yaw = self.base.pose
         c, s = math.cos(yaw), math.sin(yaw)
-        return (x + c * mount.x - s * mount.y, y + s * mount.x + c * mount.y, mount.z, yaw + mount.yaw)
+        return (x + c * mount.x - s * mount.y, y + s * mount.x + c * mount.y, mount.z,
+                yaw + mount.yaw)
 
     def primitives(self, people=None):
         """Everything the camera can see, and each person's raised hand (or None), by person."""
@@ -170,11 +177,13 @@ class World:
         return parts, hands
 
     def light(self):
-        """The per-channel colour factor of the scene's lighting now (see followme.sim.appearance)."""
+        """The per-channel colour factor of the scene's lighting now
+        (see followme.sim.appearance)."""
         return light_at(self.scenario.lighting, self.t)
 
     def map_to_odom(self) -> Tuple[float, float, float]:
-        """The map -> odom transform (x, y, yaw) that makes odom -> base_link land on the true pose."""
+        """The map -> odom transform (x, y, yaw) that makes odom -> base_link land
+        on the true pose."""
         x, y, yaw = self.base.pose
         ox, oy, oyaw = self.odometry.pose
         t_yaw = yaw - oyaw

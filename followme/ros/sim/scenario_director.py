@@ -50,17 +50,23 @@ from followme.srv import Calibrate
 
 ACTIONS = ("kill_perception",)
 GONE_TIMEOUT_S = 30.0       # wall s for a killed perception's connection to close
-CALIBRATING_LINE = "perception_node: calibrating ("   # perception_node logs it once collecting started
+# perception_node logs it once collecting started
+CALIBRATING_LINE = "perception_node: calibrating ("
 
 #: Every ``~param`` of the node: the single source of defaults.
 PARAMETERS = (
-    Param("calibration_samples", 20, int, "frames of the target alone for the calibrate call", low=3),
-    Param("calibrate_at", 0.5, doc="s of simulated time at which the calibrate call starts", low=0.0),
-    Param("calibrating_timeout", 30.0, doc="wall s to wait for perception's 'calibrating' log line after the "
-          "calibrate call before announcing calibrating anyway", positive=True, high=600.0),
+    Param("calibration_samples", 20, int, "frames of the target alone for the calibrate call",
+          low=3),
+    Param("calibrate_at", 0.5, doc="s of simulated time at which the calibrate call starts",
+          low=0.0),
+    Param("calibrating_timeout", 30.0, doc="wall s to wait for perception's 'calibrating' log line "
+          "after the calibrate call before announcing calibrating anyway", positive=True,
+          high=600.0),
     Param("perception_node", "/followme/perception", str, "the node kill_perception kills"),
-    Param("profile_path", "", str, "perception's profile; checked to exist before a kill", allow_empty=True),
-    Param("events", [], list, "scripted faults [{t, action}], t in simulated s; actions: " + ", ".join(ACTIONS)),
+    Param("profile_path", "", str, "perception's profile; checked to exist before a kill",
+          allow_empty=True),
+    Param("events", [], list,
+          "scripted faults [{t, action}], t in simulated s; actions: " + ", ".join(ACTIONS)),
 )
 
 
@@ -73,7 +79,8 @@ def parse_events(values):
         if not isinstance(event, dict) or set(event) != {"t", "action"}:
             raise ValueError(f"~events[{i}] must be {{t, action}}, got {event!r}")
         if event["action"] not in ACTIONS:
-            raise ValueError(f"~events[{i}].action must be one of {ACTIONS}, got {event['action']!r}")
+            raise ValueError(f"~events[{i}].action must be one of {ACTIONS}, "
+                             f"got {event['action']!r}")
         t = event["t"]
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not t >= 0:
             raise ValueError(f"~events[{i}].t must be a time >= 0 (s), got {t!r}")
@@ -93,7 +100,8 @@ class ScenarioDirector:
         self.events = parse_events(params["events"])
         self.pub = rospy.Publisher("sim/events", String, queue_size=10)
         self.restart_pending = threading.Event()
-        self.status_sub = rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=1)
+        self.status_sub = rospy.Subscriber("target_status", TargetStatus, self.on_status,
+                                           queue_size=1)
         self.log_sub = rospy.Subscriber("/rosout", Log, self.on_log, queue_size=50)
 
     def announce(self, text):
@@ -119,15 +127,17 @@ class ScenarioDirector:
 
         def call():
             try:
-                result["response"] = rospy.ServiceProxy("calibrate", Calibrate)(samples=self.samples, duration=0.0)
+                result["response"] = rospy.ServiceProxy("calibrate", Calibrate)(
+                    samples=self.samples, duration=0.0)
             except (rospy.ServiceException, rospy.ROSInterruptException) as exc:
                 result["error"] = exc
 
         caller = threading.Thread(target=call, daemon=True)
         caller.start()
         if not self.collecting.wait(self.calibrating_timeout):
-            rospy.logwarn("scenario_director: no 'calibrating' line from perception %.0f s after the calibrate "
-                          "call; announcing calibrating anyway", self.calibrating_timeout)
+            rospy.logwarn("scenario_director: no 'calibrating' line from perception %.0f s after "
+                          "the calibrate call; announcing calibrating anyway",
+                          self.calibrating_timeout)
         self.announce("calibrating")
         caller.join()
         response = result.get("response")

@@ -47,9 +47,12 @@ FOLLOWER_KEYS = ("v_max", "t_exp", "safety_factor")
 
 #: Every ``~param`` of the node: the single source of defaults.
 PARAMETERS = (
-    Param("scenario", "", str, "the scenario YAML (its name and duration); required", allow_empty=True),
-    Param("output_dir", "", str, "where metrics.json and timeline.json go; required", allow_empty=True),
-    Param("exit_when_done", False, bool, "shut down when the scenario ends (a required node ends the launch)"),
+    Param("scenario", "", str, "the scenario YAML (its name and duration); required",
+          allow_empty=True),
+    Param("output_dir", "", str, "where metrics.json and timeline.json go; required",
+          allow_empty=True),
+    Param("exit_when_done", False, bool,
+          "shut down when the scenario ends (a required node ends the launch)"),
     Param("false_follow_tolerance", 0.75, doc="m, see followme.sim.metrics", positive=True),
 ) + tuple(dataclasses.replace(p, name="follower/" + p.name)
           for p in follower_node.PARAMETERS if p.name in FOLLOWER_KEYS)
@@ -109,16 +112,19 @@ class ScenarioMonitor:
         t = sample["t"]
         if t >= self.next_progress:
             self.next_progress += PROGRESS_PERIOD
-            rospy.loginfo("scenario_monitor: [%s] t %5.1f / %.0f s  %-6s robot-target %.2f m  collisions %d",
+            rospy.loginfo("scenario_monitor: [%s] t %5.1f / %.0f s  %-6s robot-target %.2f m  "
+                          "collisions %d",
                           self.scenario.name, t, self.scenario.duration,
-                          self.record.state_at(t) or "-", self.record.robot_target_distance(self.record.truth[-1]),
+                          self.record.state_at(t) or "-",
+                          self.record.robot_target_distance(self.record.truth[-1]),
                           sample["collisions"])
         if t >= self.scenario.duration - 1e-6:
             self.finish()
 
     def finish(self):
         self.done = True
-        metrics = self.record.metrics(self.d_safe, self.tolerance, after=first_change(self.scenario))
+        metrics = self.record.metrics(self.d_safe, self.tolerance,
+                                      after=first_change(self.scenario))
         metrics["lockstep"] = self.lockstep
         metrics["gestures_waiting"] = self.gestures_waiting
         os.makedirs(self.output_dir, exist_ok=True)
@@ -126,15 +132,19 @@ class ScenarioMonitor:
             json.dump(self.record.timeline(), handle)
         with open(os.path.join(self.output_dir, "metrics.json"), "w") as handle:
             json.dump(metrics, handle, indent=1, sort_keys=True)
-        self.metrics_pub.publish(String(data=json.dumps({"metrics": metrics, "output_dir": self.output_dir})))
-        rospy.loginfo("scenario_monitor: [%s] done: %s", self.scenario.name, json.dumps(metrics, sort_keys=True))
+        self.metrics_pub.publish(String(data=json.dumps({"metrics": metrics,
+                                                         "output_dir": self.output_dir})))
+        rospy.loginfo("scenario_monitor: [%s] done: %s", self.scenario.name,
+                      json.dumps(metrics, sort_keys=True))
         if self.gestures_waiting:
-            rospy.logwarn("scenario_monitor: [%s] gestures never shown (their condition did not happen): %s",
-                          self.scenario.name, self.gestures_waiting)
+            rospy.logwarn("scenario_monitor: [%s] gestures never shown (their condition did not "
+                          "happen): %s", self.scenario.name, self.gestures_waiting)
         lockstep = self.lockstep or {}
-        troubled = {k: c for k, c in lockstep.get("consumers", {}).items() if c.get("timeouts") or c.get("lost")}
+        troubled = {k: c for k, c in lockstep.get("consumers", {}).items()
+                    if c.get("timeouts") or c.get("lost")}
         if troubled:
-            rospy.logwarn("scenario_monitor: [%s] not fully in lock-step: %s", self.scenario.name, troubled)
+            rospy.logwarn("scenario_monitor: [%s] not fully in lock-step: %s", self.scenario.name,
+                          troubled)
         if self.exit_when_done:
             rospy.signal_shutdown(f"scenario {self.scenario.name} done")
 
