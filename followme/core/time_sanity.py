@@ -38,28 +38,31 @@ FUTURE_TOLERANCE_DEFAULT = 0.5
 
 
 class StampError(ValueError):
-    """A stamp that cannot be used: not a time, in the future beyond the tolerance, stale or out of order."""
+    """A stamp that cannot be used: not a time, in the future beyond the tolerance,
+    stale or out of order."""
 
 
 def check_stamp(stamp: float, now: float, future_tolerance: float = FUTURE_TOLERANCE_DEFAULT,
                 max_age: Optional[float] = None, what: str = "stamp") -> float:
-    """``stamp`` (s) as a float if it is usable at ``now``; :class:`StampError` saying why otherwise.
+    """``stamp`` (s) as a float if it is usable at ``now``, else a :class:`StampError` saying why.
 
     Usable: finite and > 0 (0 is ROS's "no stamp"), at most ``future_tolerance`` seconds after
     ``now`` and, with ``max_age``, at most ``max_age`` seconds before it.
     """
     now = check_number("now", now)
     future_tolerance = check_number("future_tolerance", future_tolerance, low=0.0)
-    if not isinstance(stamp, numbers.Real) or isinstance(stamp, bool) or not math.isfinite(stamp) or stamp <= 0:
+    if (not isinstance(stamp, numbers.Real) or isinstance(stamp, bool)
+            or not math.isfinite(stamp) or stamp <= 0):
         raise StampError(f"{what} {stamp!r} is not a time (must be a finite number of seconds > 0)")
     stamp = float(stamp)
     ahead = stamp - now
     if ahead > future_tolerance:
-        raise StampError(f"{what} is {ahead:.3f} s in the future (tolerance {future_tolerance:g} s): "
+        raise StampError(f"{what} is {ahead:.3f} s in the future "
+                         f"(tolerance {future_tolerance:g} s): "
                          "clock skew between the machines? sync them (chrony / NTP)")
     if max_age is not None and -ahead > max_age:
-        raise StampError(f"{what} is {-ahead:.3f} s old (at most {max_age:g} s): stale, or the sender's "
-                         "clock is behind this machine's")
+        raise StampError(f"{what} is {-ahead:.3f} s old (at most {max_age:g} s): "
+                         "stale, or the sender's clock is behind this machine's")
     return stamp
 
 
@@ -75,7 +78,8 @@ class ClockWatch:
         self.jumps = 0
 
     def update(self, now: float) -> Optional[float]:
-        """Record ``now``; the size of the jump (s, > 0) when it is before the previous ``now``, else None."""
+        """Record ``now``; the size of the jump (s, > 0) when it is before the previous ``now``,
+        else None."""
         now = check_number("now", now)
         previous, self.last_now = self.last_now, now
         if previous is not None and now < previous:
@@ -92,8 +96,8 @@ class StampGuard:
     ``what``: how messages name the stream ("target_pose stamp").
     """
 
-    def __init__(self, future_tolerance: float = FUTURE_TOLERANCE_DEFAULT, max_age: Optional[float] = None,
-                 ordered: bool = True, what: str = "stamp"):
+    def __init__(self, future_tolerance: float = FUTURE_TOLERANCE_DEFAULT,
+                 max_age: Optional[float] = None, ordered: bool = True, what: str = "stamp"):
         self.future_tolerance = check_number("future_tolerance", future_tolerance, low=0.0)
         self.max_age = None if max_age is None else check_number("max_age", max_age, positive=True)
         self.ordered = bool(ordered)
@@ -113,8 +117,8 @@ class StampGuard:
             self.last_stamp = None
         stamp = check_stamp(stamp, now, self.future_tolerance, self.max_age, self.what)
         if self.ordered and self.last_stamp is not None and stamp < self.last_stamp:
-            raise StampError(f"{self.what} is {self.last_stamp - stamp:.3f} s older than the previous one: "
-                             "out of order, ignored")
+            raise StampError(f"{self.what} is {self.last_stamp - stamp:.3f} s older than the "
+                             "previous one: out of order, ignored")
         self.last_stamp = stamp
         return jump
 
@@ -123,7 +127,8 @@ class StampGuard:
         self.last_stamp = None
 
 
-#: Wall seconds a node under simulated time waits for its clock to reach a stamp (:class:`ClockCatchUp`).
+#: Wall seconds a node under simulated time waits for its clock to reach a stamp
+#: (:class:`ClockCatchUp`).
 CATCH_UP_TIMEOUT_S = 0.5
 
 
@@ -131,12 +136,12 @@ class ClockCatchUp:
     """Under simulated time, the clock ``now`` to judge a stamp by, once the node's clock caught up.
 
     With /use_sim_time a node's clock is the last /clock message its own subscription delivered.
-    Under load that thread can lag the publisher by a few hundred milliseconds, so a message
-    stamped by the clock's source arrives "in the future" of the receiving node. That is not skew
-    between machines (there is one clock), so before a stamp is judged :meth:`now_for` waits up to
-    ``timeout`` wall seconds for ``get_time()`` to come within ``tolerance`` of it. A clock that
-    did not catch up is not waited for again until a stamp is within tolerance without waiting
-    (a bag with truly skewed stamps costs one wait, not one per message). On wall time it never waits.
+    Under load that thread can lag the publisher by a few hundred milliseconds, so a message stamped
+    by the clock's source arrives "in the future" of the receiving node. That is not skew between
+    machines (there is one clock), so before a stamp is judged :meth:`now_for` waits up to
+    ``timeout`` wall seconds for ``get_time()`` to come within ``tolerance`` of it. A clock that did
+    not catch up is not waited for again until a stamp is within tolerance without waiting (a bag
+    with truly skewed stamps costs one wait, not one per message). On wall time it never waits.
 
     ``get_time``: the node's clock (``rospy.get_time``); ``on_wait(ahead, waited, caught_up)``: told
     of each wait (s the stamp was ahead, wall s waited); ``sleep`` / ``monotonic``: wall time
@@ -157,7 +162,8 @@ class ClockCatchUp:
     def now_for(self, stamp: float) -> float:
         """The node's clock (s) for judging ``stamp``, after waiting for it under simulated time."""
         now = self.get_time()
-        if not isinstance(stamp, numbers.Real) or not math.isfinite(stamp) or stamp - now <= self.tolerance:
+        if (not isinstance(stamp, numbers.Real) or not math.isfinite(stamp)
+                or stamp - now <= self.tolerance):
             self.behind = False
             return now
         if not self.sim_time or self.behind:
@@ -184,4 +190,5 @@ def transform_deadline(stamp: float, now: float, timeout: float) -> float:
     only when the transform came or the clock really moved on. On wall time a stamp lies in the
     past, and this is tf2's ``now + timeout``.
     """
-    return max(check_number("now", now), check_number("stamp", stamp)) + check_number("timeout", timeout, low=0.0)
+    return (max(check_number("now", now), check_number("stamp", stamp))
+            + check_number("timeout", timeout, low=0.0))

@@ -79,7 +79,8 @@ class TargetDiscriminator:
         self._ridge = None
 
     def _z(self, features) -> np.ndarray:
-        return (np.asarray(features, dtype=np.float64).reshape(-1, self.mu.size) - self.mu) / self.scale
+        return ((np.asarray(features, dtype=np.float64).reshape(-1, self.mu.size) - self.mu)
+                / self.scale)
 
     def add(self, positives=(), negatives=()) -> None:
         """Buffer feature rows as positives / negatives (call :meth:`fit` afterwards)."""
@@ -141,27 +142,33 @@ class AdaptiveIdentifier:
                  distractor_memory: int = 10, distractor_radius: float = 1.5,
                  lambda_bounds: Tuple[float, float] = (0.8, 1.2), discriminative: bool = True,
                  regularisation: float = 1.0, min_negatives: int = 5, buffer_size: int = 200,
-                 relaxed_gate: float = 1.0, sigma_floor_ratio: float = 1.0, min_change: float = 0.1):
+                 relaxed_gate: float = 1.0, sigma_floor_ratio: float = 1.0,
+                 min_change: float = 0.1):
         if not isinstance(model, TargetModel):
             raise ValueError(f"model must be a TargetModel, got {type(model).__name__}")
         self.damping = _check("damping", damping, 0.0, 1.0, low_open=True)
         self.clear_margin = _check("clear_margin", clear_margin, 0.0, 0.999)
-        self.max_position_error = _check("max_position_error", max_position_error, 0.0, np.inf, True)
+        self.max_position_error = _check("max_position_error", max_position_error, 0.0, np.inf,
+                                         True)
         self.distractor_radius = _check("distractor_radius", distractor_radius, 1.0, np.inf)
         self.relaxed_gate = _check("relaxed_gate", relaxed_gate, 1.0, np.inf)
-        self.sigma_floor_ratio = _check("sigma_floor_ratio", sigma_floor_ratio, 0.0, 1.0, low_open=True)
+        self.sigma_floor_ratio = _check("sigma_floor_ratio", sigma_floor_ratio, 0.0, 1.0,
+                                        low_open=True)
         self.min_change = _check("min_change", min_change, 0.0, np.inf)
         self.regularisation = _check("regularisation", regularisation, 0.0, np.inf, low_open=True)
         for name, value, low in (("distractor_memory", distractor_memory, 0),
-                                 ("min_negatives", min_negatives, 1), ("buffer_size", buffer_size, 1)):
+                                 ("min_negatives", min_negatives, 1),
+                                 ("buffer_size", buffer_size, 1)):
             if int(value) != value or int(value) < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
         try:
             low, high = (float(v) for v in lambda_bounds)
         except (TypeError, ValueError):
-            raise ValueError(f"lambda_bounds must be two numbers (low, high), got {lambda_bounds!r}") from None
+            raise ValueError(f"lambda_bounds must be two numbers (low, high), "
+                             f"got {lambda_bounds!r}") from None
         if not (0.0 < low <= 1.0 <= high < np.inf):
-            raise ValueError(f"lambda_bounds must satisfy 0 < low <= 1 <= high, got {lambda_bounds!r}")
+            raise ValueError(f"lambda_bounds must satisfy 0 < low <= 1 <= high, "
+                             f"got {lambda_bounds!r}")
         if calibration_features is not None:
             calibration_features = np.asarray(calibration_features, dtype=np.float64)
             if calibration_features.ndim != 2 or calibration_features.shape[1] != model.dim:
@@ -184,7 +191,8 @@ class AdaptiveIdentifier:
         self.distractors = collections.deque(maxlen=self.distractor_memory)
         self.discriminator = TargetDiscriminator(self.calibrated.mu, self.calibrated.sigma,
                                                  self.regularisation, self.buffer_size)
-        initial = self.calibration_features if self.calibration_features is not None else self.calibrated.mu
+        initial = (self.calibration_features if self.calibration_features is not None
+                   else self.calibrated.mu)
         self.discriminator.add(positives=np.atleast_2d(initial))
         self.updates = 0
         self.refused = 0
@@ -207,7 +215,8 @@ class AdaptiveIdentifier:
         if paper.best is None or not self.discriminator_active:
             return paper
         distances, threshold = paper.distances, self._model.threshold
-        gated = np.flatnonzero(np.isfinite(distances) & (distances <= self.relaxed_gate * threshold))
+        gated = np.flatnonzero(np.isfinite(distances)
+                               & (distances <= self.relaxed_gate * threshold))
         if gated.size == 0:
             return paper
         scores = self.discriminator.score(np.asarray(features)[gated])
@@ -237,13 +246,15 @@ class AdaptiveIdentifier:
         others = np.delete(distances, index)
         if d_best > (1.0 - margin) * threshold:
             return False
-        if others.size and (np.any(others <= threshold) or others.min() < d_best + margin * threshold):
+        if others.size and (np.any(others <= threshold)
+                            or others.min() < d_best + margin * threshold):
             return False
         if predicted_position is not None:
             position = None if positions is None else positions[index]
             if position is None:
                 return False
-            error = np.linalg.norm(np.asarray(position, float) - np.asarray(predicted_position, float))
+            error = np.linalg.norm(np.asarray(position, float)
+                                   - np.asarray(predicted_position, float))
             if not error <= self.max_position_error:
                 return False
         return True
@@ -254,8 +265,9 @@ class AdaptiveIdentifier:
                 stamp: Optional[float] = None) -> bool:
         """Learn from a decided frame if it is clear; True when the target statistics moved.
 
-        ``positions``: each candidate's position (map frame, None if unknown), ``predicted_position``:
-        the Kalman prediction at the frame's ``stamp`` (None: no position check).
+        ``positions``: each candidate's position (map frame, None if unknown),
+        ``predicted_position``: the Kalman prediction at the frame's ``stamp``
+        (None: no position check).
         """
         features = np.asarray(features, dtype=np.float64)
         if positions is not None and len(positions) != len(features):
@@ -268,7 +280,8 @@ class AdaptiveIdentifier:
         if not self._novel(features[index]):
             return False
         if not self.is_clear(identification, predicted_position, positions):
-            candidate = self._step(features[index], float(identification.distances[index]), appearance=False)
+            candidate = self._step(features[index], float(identification.distances[index]),
+                                   appearance=False)
             return self._commit(model, candidate, stamp, features[index])
         others = [j for j in range(len(features)) if j != index]
         for j in others:
@@ -277,8 +290,9 @@ class AdaptiveIdentifier:
         self.discriminator.add(positives=features[index:index + 1], negatives=features[others])
         if self.discriminative:
             self.discriminator.fit()
-        return self._commit(model, self._step(features[index], float(identification.distances[index])), stamp,
-                            features[index])
+        return self._commit(model, self._step(features[index],
+                                              float(identification.distances[index])),
+                            stamp, features[index])
 
     def _novel(self, x: np.ndarray) -> bool:
         """Whether ``x`` differs enough from the last update's feature (``min_change``)."""
@@ -291,7 +305,8 @@ class AdaptiveIdentifier:
     def _commit(self, model: TargetModel, candidate: TargetModel, stamp, x: np.ndarray) -> bool:
         if self._moves_toward_distractor(model, candidate):
             self.refused += 1
-            log.debug("adaptation at %s: update refused, it moves toward a remembered look-alike", stamp)
+            log.debug("adaptation at %s: update refused, it moves toward a remembered look-alike",
+                      stamp)
             return False
         self._model = candidate
         self._last_update_feature = np.array(x, dtype=np.float64)
@@ -304,13 +319,16 @@ class AdaptiveIdentifier:
         if appearance:
             diff = x - model.mu
             mu = model.mu + a * diff
-            sigma = np.maximum(np.sqrt((1.0 - a) * (model.sigma.astype(np.float64) ** 2 + a * diff ** 2)),
-                               self._sigma_floor)
+            sigma = np.maximum(
+                np.sqrt((1.0 - a) * (model.sigma.astype(np.float64) ** 2 + a * diff ** 2)),
+                self._sigma_floor)
         d_diff = d - model.mu_d
         mu_d = model.mu_d + a * d_diff
-        sigma_d = max(float(np.sqrt((1.0 - a) * (model.sigma_d ** 2 + a * d_diff ** 2))), self._sigma_d_floor)
+        sigma_d = max(float(np.sqrt((1.0 - a) * (model.sigma_d ** 2 + a * d_diff ** 2))),
+                      self._sigma_d_floor)
         threshold = float(np.clip(mu_d + model.k * sigma_d, *self.lambda_bounds))
-        return dataclasses.replace(model, mu=mu, sigma=sigma, mu_d=mu_d, sigma_d=sigma_d, threshold=threshold)
+        return dataclasses.replace(model, mu=mu, sigma=sigma, mu_d=mu_d, sigma_d=sigma_d,
+                                   threshold=threshold)
 
     def _moves_toward_distractor(self, old: TargetModel, new: TargetModel) -> bool:
         if not self.distractors:

@@ -9,7 +9,8 @@ from followme.core.target.model import split_indices
 
 
 def write_calibration_plot(model, features, path, split=2.0 / 3.0):
-    """Plot d(x) of each calibration sample (both parts of ``split``) against lambda; save ``path``."""
+    """Plot d(x) of each calibration sample (both parts of ``split``) against lambda;
+    save ``path``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -18,10 +19,14 @@ def write_calibration_plot(model, features, path, split=2.0 / 3.0):
     calibration_idx, threshold_idx = split_indices(len(features), split)
     distances = model.distance(features)
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=100)
-    ax.scatter(calibration_idx, distances[calibration_idx], s=12, label="mu/sigma set (2/3)", color="0.6")
-    ax.scatter(threshold_idx, distances[threshold_idx], s=16, label="threshold set (1/3)", color="tab:blue")
-    ax.axhline(model.threshold, color="tab:red", label=f"lambda = mu_d + {model.k:.1f} sigma_d = {model.threshold:.2f}")
-    ax.axhline(model.mu_d, color="tab:blue", linestyle="--", linewidth=0.8, label=f"mu_d = {model.mu_d:.2f}")
+    ax.scatter(calibration_idx, distances[calibration_idx], s=12, label="mu/sigma set (2/3)",
+               color="0.6")
+    ax.scatter(threshold_idx, distances[threshold_idx], s=16, label="threshold set (1/3)",
+               color="tab:blue")
+    ax.axhline(model.threshold, color="tab:red",
+               label=f"lambda = mu_d + {model.k:.1f} sigma_d = {model.threshold:.2f}")
+    ax.axhline(model.mu_d, color="tab:blue", linestyle="--", linewidth=0.8,
+               label=f"mu_d = {model.mu_d:.2f}")
     ax.set_xlabel("calibration frame")
     ax.set_ylabel("Re-ID distance d")
     ax.set_title(f"followme calibration ({model.extractor_name}, D={model.dim})")

@@ -1,4 +1,5 @@
-"""What a running or finished calibration reports (TargetState's calibration API, the calibrate service)."""
+"""What a running or finished calibration reports (TargetState's calibration API, the
+calibrate service)."""
 from dataclasses import dataclass
 from typing import Optional
 

@@ -1,4 +1,4 @@
-"""TargetFilter: a constant-velocity Kalman filter of the target's position that expires, and the goal.
+"""TargetFilter: a constant-velocity Kalman filter of the target's position that expires; the goal.
 
 The filter runs in the fixed map frame; the ROS node transforms each camera-frame centroid to the
 map (tf2, at the frame's stamp) before :meth:`TargetFilter.update`. :func:`goal_from_position`
@@ -40,18 +40,20 @@ class TargetFilter:
     drives, instead of being carried along with the camera.
     """
 
-    def __init__(self, t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5, measurement_noise: float = 0.1,
-                 dims: int = 3, initial_velocity_std: float = 1.0):
+    def __init__(self, t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5,
+                 measurement_noise: float = 0.1, dims: int = 3, initial_velocity_std: float = 1.0):
         if not (np.isfinite(t_exp) and t_exp > 0):
             raise ValueError(f"t_exp must be a positive number of seconds, got {t_exp!r}")
         if not (np.isfinite(process_noise) and process_noise >= 0):
             raise ValueError(f"process_noise must be >= 0 (m^2/s^3), got {process_noise!r}")
         if not (np.isfinite(measurement_noise) and measurement_noise > 0):
-            raise ValueError(f"measurement_noise must be a positive std in metres, got {measurement_noise!r}")
+            raise ValueError(f"measurement_noise must be a positive std in metres, "
+                             f"got {measurement_noise!r}")
         if dims not in (2, 3):
             raise ValueError(f"dims must be 2 or 3, got {dims!r}")
         if not (np.isfinite(initial_velocity_std) and initial_velocity_std > 0):
-            raise ValueError(f"initial_velocity_std must be positive (m/s), got {initial_velocity_std!r}")
+            raise ValueError(f"initial_velocity_std must be positive (m/s), "
+                             f"got {initial_velocity_std!r}")
         self.t_exp = float(t_exp)
         self.process_noise = float(process_noise)
         self.measurement_noise = float(measurement_noise)
@@ -67,8 +69,8 @@ class TargetFilter:
         self.last_update = None
 
     def is_valid(self, stamp: float) -> bool:
-        """True when the filter was updated no more than ``t_exp`` seconds before ``stamp`` (or after
-        it: a ``stamp`` more than ``t_exp`` before the last update belongs to another timeline)."""
+        """True when the filter was updated no more than ``t_exp`` seconds before ``stamp`` (or
+        after it: a ``stamp`` more than ``t_exp`` before the last update is of another timeline)."""
         return self.last_update is not None and abs(float(stamp) - self.last_update) <= self.t_exp
 
     @property
@@ -87,8 +89,9 @@ class TargetFilter:
 
     @property
     def state(self) -> Optional[Tuple[np.ndarray, np.ndarray]]:
-        """``(x, P)``: the state [position, velocity] and its full covariance at the last update
-        (copies), None before the first (for predictions beyond ``t_exp``, e.g. the follower's search)."""
+        """``(x, P)``: the state [position, velocity] and its full covariance at the last
+        update (copies), None before the first (for predictions beyond ``t_exp``, e.g. the
+        follower's search)."""
         if self.last_update is None:
             return None
         return self._kf.x[:, 0].copy(), self._kf.P.copy()
@@ -113,23 +116,25 @@ class TargetFilter:
     def update(self, position: np.ndarray, stamp: float) -> None:
         """Predict to ``stamp`` (seconds), then correct with the measured ``position`` (map frame).
 
-        A stamp older than the last update is ignored with a warning (late message); an update
-        after expiry restarts the filter at ``position``, and so does one stamped more than ``t_exp``
-        *before* the last update: the stamps went back (a clock reset, or the last update came from a
-        future-stamped frame), and ignoring every later measurement would freeze the filter.
+        A stamp older than the last update is ignored with a warning (late message); an update after
+        expiry restarts the filter at ``position``, and so does one stamped more than ``t_exp``
+        *before* the last update: the stamps went back (a clock reset, or the last update came from
+        a future-stamped frame), and ignoring every later measurement would freeze the filter.
         """
         z = self._check_position(position)
         stamp = float(stamp)
         if not np.isfinite(stamp):
             raise ValueError(f"stamp must be finite, got {stamp!r}")
-        if self.last_update is not None and self.last_update - self.t_exp <= stamp < self.last_update:
-            log.warning("TargetFilter: ignoring a measurement stamped %.3f, older than the last update %.3f",
-                        stamp, self.last_update)
+        if (self.last_update is not None
+                and self.last_update - self.t_exp <= stamp < self.last_update):
+            log.warning("TargetFilter: ignoring a measurement stamped %.3f, older than the last "
+                        "update %.3f", stamp, self.last_update)
             return
         if not self.is_valid(stamp):
             if self.last_update is not None and stamp < self.last_update:
-                log.warning("TargetFilter: a measurement stamped %.3f s before the last update (more than "
-                            "t_exp): the stamps went back; restarting", self.last_update - stamp)
+                log.warning("TargetFilter: a measurement stamped %.3f s before the last update "
+                            "(more than t_exp): the stamps went back; restarting",
+                            self.last_update - stamp)
             elif self.last_update is not None:
                 log.info("TargetFilter: expired %.2f s after its last update; restarting",
                          stamp - self.last_update)
@@ -145,8 +150,8 @@ class TargetFilter:
     def predict(self, stamp: float) -> Optional[np.ndarray]:
         """The position extrapolated to ``stamp`` (not stored); None if expired or never updated.
 
-        A stamp before the last update gives the position at the last update (None when it is more than
-        ``t_exp`` before it); a non-finite stamp is a ValueError.
+        A stamp before the last update gives the position at the last update (None when it is more
+        than ``t_exp`` before it); a non-finite stamp is a ValueError.
         """
         if not np.isfinite(float(stamp)):
             raise ValueError(f"stamp must be finite, got {stamp!r}")

@@ -1,4 +1,4 @@
-"""Reading a profile file defensively: what :meth:`TargetModel.load` gets from disk, checked member by member.
+"""Reading a profile file defensively: what :meth:`TargetModel.load` reads, checked per member.
 
 A profile is an ``.npz`` (numpy zip) written by :meth:`followme.core.target.model.TargetModel.save`.
 The file may be anything a user (or a disk) hands over, so before numpy touches it: a regular file
@@ -15,7 +15,7 @@ from typing import Dict, Sequence
 
 import numpy as np
 
-#: The largest profile file, and the largest unpacked member, read (a 2048-d profile is about 20 kB).
+#: The largest profile file, and the largest unpacked member, read (a 2048-d profile: about 20 kB).
 MAX_PROFILE_BYTES = 16 * 2 ** 20
 #: numpy dtype kinds of each member (any other member: a number); mu and sigma are vectors.
 FIELD_KINDS = {"format_version": "iu", "dim": "iu", "n_calibration": "iu", "n_threshold": "iu",
@@ -32,9 +32,11 @@ class InvalidField(ValueError):
     """A member of the profile has the wrong dtype kind, shape or value."""
 
 
-def read_profile_file(path: str, keys: Sequence[str], optional: Sequence[str] = ()) -> Dict[str, object]:
-    """The members ``keys`` of the profile at ``path``: mu / sigma as float64 vectors, the others as
-    Python scalars (see the module docstring for what is refused); of ``optional``, those present."""
+def read_profile_file(path: str, keys: Sequence[str],
+                      optional: Sequence[str] = ()) -> Dict[str, object]:
+    """The members ``keys`` of the profile at ``path``: mu / sigma as float64 vectors, the
+    others as Python scalars (see the module docstring for what is refused); of ``optional``,
+    those present."""
     info = os.stat(path)
     if not stat.S_ISREG(info.st_mode):
         raise NotAProfile("is not a regular file")
@@ -50,16 +52,18 @@ def read_profile_file(path: str, keys: Sequence[str], optional: Sequence[str] = 
             raise NotAProfile(f"lacks {', '.join(missing)}")
         for member in data.zip.infolist():
             if member.file_size > MAX_PROFILE_BYTES:
-                raise NotAProfile(f"has a member {member.filename!r} that unpacks to {member.file_size} bytes: "
-                                  "corrupt or not a followme profile")
-        return {key: _field(key, data[key]) for key in list(keys) + [k for k in optional if k in data.files]}
+                raise NotAProfile(f"has a member {member.filename!r} that unpacks to "
+                                  f"{member.file_size} bytes: corrupt or not a followme profile")
+        return {key: _field(key, data[key])
+                for key in list(keys) + [k for k in optional if k in data.files]}
 
 
 def _field(key: str, value: np.ndarray):
     """One member checked for its dtype kind and shape: a float vector, or a Python scalar."""
     kinds = FIELD_KINDS.get(key, NUMBER_KINDS)
     if not isinstance(value, np.ndarray) or value.dtype.kind not in kinds:
-        raise InvalidField(f"{key} must be of dtype kind {kinds!r}, got {getattr(value, 'dtype', type(value))}")
+        raise InvalidField(f"{key} must be of dtype kind {kinds!r}, "
+                           f"got {getattr(value, 'dtype', type(value))}")
     if key in VECTOR_FIELDS:
         if value.ndim != 1:
             raise InvalidField(f"{key} must be a vector, got shape {value.shape}")

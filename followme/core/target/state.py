@@ -54,7 +54,12 @@ from followme.core.target.calibration_report import CalibrationOutcome, Calibrat
 from followme.core.target.filter import T_EXP_DEFAULT, TargetFilter
 from followme.core.target.identity_rules import IdentityRule, make_identity
 from followme.core.target.metric import metric_params_checked
-from followme.core.target.model import CalibrationCollector, CalibrationError, Identification, TargetModel
+from followme.core.target.model import (
+    CalibrationCollector,
+    CalibrationError,
+    Identification,
+    TargetModel,
+)
 from followme.core.target.tracked import TrackedIdentity
 
 
@@ -64,12 +69,12 @@ class TargetUpdate:
 
     ``result``: a copy of the frame result with this frame's identification applied (its
     ``identification`` None while calibrating, before a model or without people; the time taken
-    added to ``stage_ms["identification"]``); ``position``: the filtered map-frame position at the stamp, None when the
-    filter is not valid; ``model``: the target model after the frame (the adapted one with
-    ``adapt``), None before calibration; ``calibrating``: the frame went to the calibration;
-    ``measured``: the target's position corrected the filter; ``identity``: with the track rule
-    the frame's :class:`~followme.core.tracking.identity.IdentityResult` (state, target track,
-    evidence), else None; ``track_ids``: with the track rule each person's track id (None:
+    added to ``stage_ms["identification"]``); ``position``: the filtered map-frame position at the
+    stamp, None when the filter is not valid; ``model``: the target model after the frame (the
+    adapted one with ``adapt``), None before calibration; ``calibrating``: the frame went to the
+    calibration; ``measured``: the target's position corrected the filter; ``identity``: with the
+    track rule the frame's :class:`~followme.core.tracking.identity.IdentityResult` (state, target
+    track, evidence), else None; ``track_ids``: with the track rule each person's track id (None:
     untracked), else None.
     """
 
@@ -83,7 +88,8 @@ class TargetUpdate:
 
     @property
     def identification(self) -> Optional[Identification]:
-        """The frame's :class:`Identification`, None when nobody was identified (no model, no one)."""
+        """The frame's :class:`Identification`, None when nobody was identified
+        (no model, no one)."""
         return self.result.identification
 
     @property
@@ -114,20 +120,24 @@ class TargetState:
     parameters (:mod:`followme.core.target.metric`).
     """
 
-    def __init__(self, extractor_name: str, feature_dim: Optional[int] = None, threshold_k: float = 2.0,
-                 t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5, measurement_noise: float = 0.1,
-                 dims: int = 3, adapt: bool = False, adapt_params: Optional[Dict[str, Any]] = None,
+    def __init__(self, extractor_name: str, feature_dim: Optional[int] = None,
+                 threshold_k: float = 2.0, t_exp: float = T_EXP_DEFAULT, process_noise: float = 0.5,
+                 measurement_noise: float = 0.1, dims: int = 3, adapt: bool = False,
+                 adapt_params: Optional[Dict[str, Any]] = None,
                  calibration_max_distance: float = 3.5,
                  identity: Union[str, IdentityRule] = "paper",
-                 tracker_params: Optional[Dict[str, Any]] = None, identity_params: Optional[Dict[str, Any]] = None,
+                 tracker_params: Optional[Dict[str, Any]] = None,
+                 identity_params: Optional[Dict[str, Any]] = None,
                  sighting_path: Optional[str] = None, metric: str = "paper",
                  metric_params: Optional[Dict[str, Any]] = None):
         if not isinstance(extractor_name, str) or not extractor_name:
             raise ValueError(f"extractor_name must be a non-empty string, got {extractor_name!r}")
         self.extractor_name = extractor_name
-        self.feature_dim = None if feature_dim is None else check_int("feature_dim", feature_dim, low=1)
+        self.feature_dim = (None if feature_dim is None
+                            else check_int("feature_dim", feature_dim, low=1))
         self._threshold_k = check_number("threshold_k", threshold_k, low=0.0)
-        self.calibration_max_distance = check_positive("calibration_max_distance", calibration_max_distance)
+        self.calibration_max_distance = check_positive("calibration_max_distance",
+                                                       calibration_max_distance)
         self.metric_params = metric_params_checked(metric, metric_params)
         self._filter = TargetFilter(t_exp=t_exp, process_noise=process_noise,
                                     measurement_noise=measurement_noise, dims=dims)
@@ -143,10 +153,11 @@ class TargetState:
         self._collector: Optional[CalibrationCollector] = None
         self._calibration_goal = 0
 
-    # -- what it holds --------------------------------------------------------------------------------
+    # -- what it holds -----------------------------------------------------------------------------
     @property
     def model(self) -> Optional[TargetModel]:
-        """The model in use: the adapted one with ``adapt``, else the calibrated one; None before either."""
+        """The model in use: the adapted one with ``adapt``, else the calibrated one;
+        None before either."""
         with self._lock:
             return self._model_in_use()
 
@@ -156,7 +167,8 @@ class TargetState:
 
     @property
     def calibrated_model(self) -> Optional[TargetModel]:
-        """The model as calibrated or loaded (at the current ``threshold_k``), before any adaptation."""
+        """The model as calibrated or loaded (at the current ``threshold_k``),
+        before any adaptation."""
         return self._calibrated
 
     @property
@@ -192,7 +204,8 @@ class TargetState:
         return self._filter.last_update
 
     def predict(self, stamp: float) -> Optional[np.ndarray]:
-        """The filtered position at ``stamp`` without a frame (None when the filter is not valid)."""
+        """The filtered position at ``stamp`` without a frame
+        (None when the filter is not valid)."""
         with self._lock:
             return self._filter.predict(stamp)
 
@@ -207,7 +220,7 @@ class TargetState:
         """The tracker and track-level identity with the track rule, else None."""
         return self._identity.tracked
 
-    # -- per frame ------------------------------------------------------------------------------------
+    # -- per frame ---------------------------------------------------------------------------------
     def plan(self, persons: Sequence, positions: Sequence[Optional[Sequence[float]]], stamp: float):
         """The indices of ``persons`` (before Re-ID: boxes and camera centroids) that need a feature
         this frame: all of them with the paper's rule, else the tracker's choice (all with
@@ -216,7 +229,8 @@ class TargetState:
         with self._lock:
             return self._identity.plan(persons, list(positions), stamp, self._collector is not None)
 
-    def step(self, result, positions: Optional[Sequence[Optional[Sequence[float]]]], stamp: float) -> TargetUpdate:
+    def step(self, result, positions: Optional[Sequence[Optional[Sequence[float]]]],
+             stamp: float) -> TargetUpdate:
         """One frame: calibrate or identify -> update the filter from the target -> predict.
 
         ``positions``: each person's map-frame position (None: not localised, e.g. no depth or no
@@ -225,7 +239,8 @@ class TargetState:
         persons = list(result.persons)
         positions = [None] * len(persons) if positions is None else list(positions)
         if len(positions) != len(persons):
-            raise ValueError(f"positions must have one entry per person ({len(persons)}), got {len(positions)}")
+            raise ValueError(f"positions must have one entry per person ({len(persons)}), "
+                             f"got {len(positions)}")
         stamp = check_number("stamp", stamp)
         with self._lock:
             start = time.perf_counter()
@@ -253,8 +268,8 @@ class TargetState:
             model = self._model_in_use()
             identity = None if calibrating else rule.last_identity
             track_ids = rule.track_ids
-        return TargetUpdate(_with_identification(result, persons, identification, elapsed_ms), position, model,
-                            calibrating, measured, identity, track_ids)
+        return TargetUpdate(_with_identification(result, persons, identification, elapsed_ms),
+                            position, model, calibrating, measured, identity, track_ids)
 
     def _collect(self, persons) -> None:
         if self._calibration_goal and self._collector.used >= self._calibration_goal:
@@ -262,10 +277,11 @@ class TargetState:
         sample = self._identity.calibration_sample(persons, self.calibration_max_distance)
         self._collector.add_frame(sample)
 
-    # -- calibration ----------------------------------------------------------------------------------
+    # -- calibration -------------------------------------------------------------------------------
     def start_calibration(self, samples: int = 0) -> bool:
-        """Start collecting: each later :meth:`step` with one person near enough is a sample, up to
-        ``samples`` (0: until :meth:`finish_calibration`). False (nothing changes) if one is running."""
+        """Start collecting: each later :meth:`step` with one person near enough is a sample, up
+        to ``samples`` (0: until :meth:`finish_calibration`). False (nothing changes) if one
+        is running."""
         samples = check_int("samples", samples, low=0)
         with self._lock:
             if self._collector is not None:
@@ -281,10 +297,12 @@ class TargetState:
             c = self._collector
             if c is None:
                 return None
-            return CalibrationProgress(c.used, c.skipped_none, c.skipped_many, self._calibration_goal, c.summary())
+            return CalibrationProgress(c.used, c.skipped_none, c.skipped_many,
+                                       self._calibration_goal, c.summary())
 
     def cancel_calibration(self) -> bool:
-        """Stop a running calibration without building a model (the current one stays); False if none runs."""
+        """Stop a running calibration without building a model (the current one stays);
+        False if none runs."""
         with self._lock:
             running, self._collector = self._collector is not None, None
             if running:
@@ -306,17 +324,19 @@ class TargetState:
         except CalibrationError as exc:
             return CalibrationOutcome(None, str(exc), collector.used, skipped, collector.features,
                                       collector.split, collector.summary())
-        self.set_model(model, calibration_features=collector.features, target_track=calibration_track)
-        return CalibrationOutcome(model, None, collector.used, skipped, collector.features, collector.split,
-                                  collector.summary())
+        self.set_model(model, calibration_features=collector.features,
+                       target_track=calibration_track)
+        return CalibrationOutcome(model, None, collector.used, skipped, collector.features,
+                                  collector.split, collector.summary())
 
-    # -- models, reset, live parameters ---------------------------------------------------------------
-    def set_model(self, model: Optional[TargetModel], calibration_features: Optional[np.ndarray] = None,
+    # -- models, reset, live parameters ------------------------------------------------------------
+    def set_model(self, model: Optional[TargetModel],
+                  calibration_features: Optional[np.ndarray] = None,
                   target_track: Optional[int] = None) -> None:
-        """Use ``model`` (None: none) at the current ``threshold_k``; with ``adapt`` a new adapter starts
-        from it (``calibration_features`` are its first positives). The filter is reset. With the
-        track rule, ``target_track`` (the calibration's person) is the target at once, if the
-        tracker still has it; else the target must be confirmed."""
+        """Use ``model`` (None: none) at the current ``threshold_k``; with ``adapt`` a new adapter
+        starts from it (``calibration_features`` are its first positives). The filter is reset.
+        With the track rule, ``target_track`` (the calibration's person) is the target at once, if
+        the tracker still has it; else the target must be confirmed."""
         if model is not None and not isinstance(model, TargetModel):
             raise ValueError(f"model must be a TargetModel or None, got {type(model).__name__}")
         if model is not None and self.feature_dim is not None and model.dim != self.feature_dim:
@@ -330,9 +350,10 @@ class TargetState:
             self._filter.reset()
 
     def load_profile(self, path: str) -> TargetModel:
-        """Load the profile at ``path`` and use it (:meth:`set_model`); ProfileError (the current model
-        kept) when it is missing, corrupt or made with another extractor."""
-        model = TargetModel.load(path, expected_extractor=self.extractor_name, expected_dim=self.feature_dim)
+        """Load the profile at ``path`` and use it (:meth:`set_model`); ProfileError (the current
+        model kept) when it is missing, corrupt or made with another extractor."""
+        model = TargetModel.load(path, expected_extractor=self.extractor_name,
+                                 expected_dim=self.feature_dim)
         self.set_model(model)
         return self.model
 
@@ -345,8 +366,9 @@ class TargetState:
             return self._identity.reset()
 
     def set_threshold_k(self, k: float) -> None:
-        """lambda = mu_d + k sigma_d from now on; the adaptation, if any, restarts from the calibrated
-        model at the new k (its bounds are relative to the calibrated lambda). The filter is kept."""
+        """lambda = mu_d + k sigma_d from now on; the adaptation, if any, restarts from the
+        calibrated model at the new k (its bounds are relative to the calibrated lambda). The
+        filter is kept."""
         k = check_number("threshold_k", k, low=0.0)
         with self._lock:
             if k == self._threshold_k:
@@ -366,7 +388,8 @@ class TargetState:
 def _beside(identification: Identification) -> list:
     """The distances of the people farther than the identified target (negatives for the metric)."""
     d = identification.distances
-    return [float(x) for i, x in enumerate(d) if i != identification.index and x > d[identification.index]]
+    return [float(x) for i, x in enumerate(d)
+            if i != identification.index and x > d[identification.index]]
 
 
 def _identity_rule(identity: Union[str, IdentityRule], **factory) -> IdentityRule:
@@ -382,13 +405,15 @@ def _identity_rule(identity: Union[str, IdentityRule], **factory) -> IdentityRul
     return make_identity(identity, **factory)
 
 
-def _with_identification(result, persons, identification: Optional[Identification], elapsed_ms: float):
+def _with_identification(result, persons, identification: Optional[Identification],
+                         elapsed_ms: float):
     """``result`` with ``identification``'s target index and distances (None: nobody identified) and
     the identification time added to ``stage_ms``."""
     stage_ms = dict(result.stage_ms)
     stage_ms["identification"] = stage_ms.get("identification", 0.0) + elapsed_ms
+    # NaN: no feature this frame
     distances = [None] * len(persons) if identification is None else \
-        [float(d) if np.isfinite(d) else None for d in identification.distances]   # NaN: no feature this frame
+        [float(d) if np.isfinite(d) else None for d in identification.distances]
     return dataclasses.replace(
         result, persons=[dataclasses.replace(p, distance=d) for p, d in zip(persons, distances)],
         target_index=None if identification is None else identification.index,

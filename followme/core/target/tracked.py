@@ -43,8 +43,8 @@ class TrackedIdentity:
     nowhere; :mod:`followme.core.tracking.sighting`).
     """
 
-    def __init__(self, tracker_params: Optional[dict] = None, identity_params: Optional[dict] = None,
-                 sighting_path: Optional[str] = None):
+    def __init__(self, tracker_params: Optional[dict] = None,
+                 identity_params: Optional[dict] = None, sighting_path: Optional[str] = None):
         try:
             self.tracker = PeopleTracker(TrackerParams(**(tracker_params or {})))
             self.identity = TargetIdentity(IdentityParams(**(identity_params or {})))
@@ -55,17 +55,20 @@ class TrackedIdentity:
         self._calibration_decision: Optional[CalibrationDecision] = None
         self.last: Optional[IdentityResult] = None
         self.sightings = SightingFile(sighting_path)
-        self._saved: Optional[Sighting] = self.sightings.load()   # a respawned node: resumed at its first frame
+        # a respawned node: resumed at its first frame
+        self._saved: Optional[Sighting] = self.sightings.load()
 
     def start_calibration(self, max_distance: float = 3.5) -> None:
         """Follow one person through a calibration, standing at most ``max_distance`` m away."""
         p = self.identity.params
         self.calibration = CalibrationTrack(max_distance=max_distance,
-                                            close_radius=p.ambiguity_radius, max_overlap=p.max_overlap)
+                                            close_radius=p.ambiguity_radius,
+                                            max_overlap=p.max_overlap)
 
     def stop_calibration(self) -> Optional[CalibrationTrack]:
         calibration, self.calibration = self.calibration, None
-        self.forget_sighting()              # whoever was followed before, the calibration's person is next
+        # whoever was followed before, the calibration's person is next
+        self.forget_sighting()
         self.reset()
         return calibration
 
@@ -81,19 +84,21 @@ class TrackedIdentity:
     def adopt(self, track_id: Optional[int]) -> bool:
         """After a calibration: its person's track (``track_id``) is the target if the tracker still
         has it; False (nothing changes) when it is None or gone."""
-        if track_id is None or self.frame is None or all(t.track_id != track_id for t in self.frame.tracks):
+        if (track_id is None or self.frame is None
+                or all(t.track_id != track_id for t in self.frame.tracks)):
             return False
         self.identity.adopt(track_id)
         return True
 
     def plan(self, persons: Sequence, positions: Sequence[Optional[Sequence[float]]], stamp: float,
              all_features: bool = False) -> List[int]:
-        """Track the frame's ``persons`` (``.instance.box``, ``.centroid_camera``) at map ``positions``;
-        the indices of the persons that need a Re-ID feature."""
+        """Track the frame's ``persons`` (``.instance.box``, ``.centroid_camera``) at map
+        ``positions``; the indices of the persons that need a Re-ID feature."""
         if self.frame is not None and stamp < self.frame.stamp:
             self.tracker.reset()         # time went back (a replayed bag, a restarted simulator)
             self.identity.reset()
-        detections = [PersonDetection(p.instance.box, None if pos is None else tuple(float(v) for v in pos))
+        detections = [PersonDetection(p.instance.box,
+                                      None if pos is None else tuple(float(v) for v in pos))
                       for p, pos in zip(persons, positions)]
         tracks = self.tracker.update(detections, stamp)
         track_ids: List[Optional[int]] = [None] * len(persons)
@@ -102,7 +107,8 @@ class TrackedIdentity:
                 track_ids[track.detection] = track.track_id
         self.frame = TrackFrame(stamp, tracks, track_ids)
         if self.calibration is not None:
-            self._calibration_decision = self.calibration.update(tracks, [p.centroid_camera for p in persons])
+            self._calibration_decision = self.calibration.update(
+                tracks, [p.centroid_camera for p in persons])
             index = self._calibration_decision.detection
             return [] if index is None else [index]
         if all_features:
@@ -122,19 +128,24 @@ class TrackedIdentity:
         if self.frame is None or self.frame.stamp != stamp:
             raise ValueError(f"decide({stamp!r}) without plan() for that frame")
         if distances is None:
-            distances = np.array([np.nan if p.feature is None else float(model.distance(p.feature)[0])
+            distances = np.array([np.nan if p.feature is None
+                                  else float(model.distance(p.feature)[0])
                                   for p in persons])
-        by_track: Dict[int, float] = {tid: float(distances[i]) for i, tid in enumerate(self.frame.track_ids)
+        by_track: Dict[int, float] = {tid: float(distances[i])
+                                      for i, tid in enumerate(self.frame.track_ids)
                                       if tid is not None and np.isfinite(distances[i])}
-        if self._saved is not None:         # re-acquisition where the target was seen before the restart
+        # re-acquisition where the target was seen before the restart
+        if self._saved is not None:
             self.identity.resume(self._saved)
             self._saved = None
-        result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold, stamp)
+        result = self.last = self.identity.update(self.frame.tracks, by_track, model.threshold,
+                                                  stamp)
         sighting = self.identity.reacquisition.sighting          # (only while there is a target)
         if sighting is not None:
             self.sightings.save(sighting)
-        # the target's detection, when tracking and not an outlier (a half-hidden view: identity kept, but
-        # neither 'seen' nor measured -- its biased position would steer the filter and the last sighting)
+        # the target's detection, when tracking and not an outlier (a half-hidden view: identity
+        # kept, but neither 'seen' nor measured -- its biased position would steer the filter and
+        # the last sighting)
         index = result.detection if result.state == TRACKING and not result.outlier else None
         finite = np.where(np.isfinite(distances), distances, np.inf)
         best = int(np.argmin(finite)) if finite.size and np.isfinite(finite.min()) else None
