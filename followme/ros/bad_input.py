@@ -1,4 +1,5 @@
-"""What a node does with bad input and failed steps: count it, say why on rosout and on /diagnostics.
+"""What a node does with bad input and failed steps: count it, say why on rosout and on
+/diagnostics.
 
 :class:`InputRejections` -- every message a node refuses (a NaN pose, a future stamp, an unknown
 gesture, an image of the wrong encoding) is counted per input, the reason is logged at WARN once
@@ -45,10 +46,12 @@ class InputRejections:
         self.counts: Counter = Counter()
         self._lock = threading.Lock()
         self._last: Optional[Tuple[float, str, str]] = None      # (monotonic time, input, reason)
-        self._logged = {}                                           # input -> monotonic time of its last log
+        # input -> monotonic time of its last log
+        self._logged = {}
 
     def reject(self, source: str, reason: str) -> None:
-        """Count one refused message of ``source`` (a topic name) and say why (throttled per source)."""
+        """Count one refused message of ``source`` (a topic name) and say why
+        (throttled per source)."""
         now = time.monotonic()
         with self._lock:
             self.counts[source] += 1
@@ -61,7 +64,8 @@ class InputRejections:
             rospy.logwarn(f"{self.node}: {source} rejected ({count} so far): {reason}")
 
     def recent(self) -> Optional[str]:
-        """``"<input> rejected: <reason>"`` when the last rejection is less than ``hold`` s old, else None."""
+        """``"<input> rejected: <reason>"`` when the last rejection is less than ``hold`` s old,
+        else None."""
         with self._lock:
             last = self._last
         if last is None or time.monotonic() - last[0] > self.hold:
@@ -69,16 +73,19 @@ class InputRejections:
         return f"{last[1]} rejected: {last[2]}"
 
     def report(self, stat) -> None:
-        """Add "rejected inputs" (counts per input) and "last rejected input" to a DiagnosticStatusWrapper."""
+        """Add "rejected inputs" (counts per input) and "last rejected input" to a
+        DiagnosticStatusWrapper."""
         with self._lock:
             counts, last = dict(self.counts), self._last
-        stat.add("rejected inputs", ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) or "none")
+        stat.add("rejected inputs",
+                 ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) or "none")
         stat.add("last rejected input", "none" if last is None else
                  f"{last[1]}: {last[2]} ({time.monotonic() - last[0]:.1f} s ago)")
 
 
 class StepFaults:
-    """Exceptions of a node's periodic step: counted, logged (throttled) with the traceback, held as ERROR."""
+    """Exceptions of a node's periodic step: counted, logged (throttled) with the traceback,
+    held as ERROR."""
 
     def __init__(self, node: str, step: str, log_period: float = 5.0, hold: float = HOLD):
         self.node = node
@@ -96,8 +103,10 @@ class StepFaults:
         self._last = (now, f"{type(exc).__name__}: {exc}")
         if now - self._logged >= self.log_period:
             self._logged = now
-            rospy.logerr(f"{self.node}: {self.step} failed ({self.count} so far): {type(exc).__name__}: {exc}; "
-                         f"{consequence}\n{''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))}")
+            rospy.logerr(
+                f"{self.node}: {self.step} failed ({self.count} so far): {type(exc).__name__}: "
+                f"{exc}; {consequence}\n"
+                f"{''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))}")
 
     def recent(self) -> Optional[str]:
         """The last fault (``"Type: message"``) while it is less than ``hold`` s old, else None."""
@@ -110,18 +119,20 @@ class StepFaults:
         """Add "<step> faults" and "last fault" to a DiagnosticStatusWrapper."""
         last = self._last
         stat.add(f"{self.step} faults", str(self.count))
-        stat.add("last fault", "none" if last is None else f"{last[1]} ({time.monotonic() - last[0]:.1f} s ago)")
+        stat.add("last fault", "none" if last is None else
+                 f"{last[1]} ({time.monotonic() - last[0]:.1f} s ago)")
 
 
-def summarise(stat, problems, faults: Optional[StepFaults] = None, rejections: Optional[InputRejections] = None,
-              ok_message: str = "OK") -> None:
+def summarise(stat, problems, faults: Optional[StepFaults] = None,
+              rejections: Optional[InputRejections] = None, ok_message: str = "OK") -> None:
     """Set ``stat``'s level and message: ERROR on a recent fault, WARN on ``problems`` (a list of
     strings) or a recent rejection, OK (``ok_message``) otherwise."""
     fault = faults.recent() if faults is not None else None
     rejected = rejections.recent() if rejections is not None else None
     warnings = list(problems) + ([rejected] if rejected else [])
     if fault:
-        stat.summary(DiagnosticStatus.ERROR, "; ".join([f"{faults.step} failed: {fault}"] + warnings))
+        stat.summary(DiagnosticStatus.ERROR,
+                     "; ".join([f"{faults.step} failed: {fault}"] + warnings))
     elif warnings:
         stat.summary(DiagnosticStatus.WARN, "; ".join(warnings))
     else:

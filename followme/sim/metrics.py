@@ -41,7 +41,8 @@ class ScenarioRecord:
     """Time-stamped tracks of one scenario run; :meth:`metrics` and :meth:`timeline` read them."""
 
     def __init__(self):
-        # {t, robot: {x, y, yaw, v, w}, target_id, people: [{id, x, y, visible, gesture}], collisions}
+        # {t, robot: {x, y, yaw, v, w}, target_id, people: [{id, x, y, visible, gesture}],
+        #  collisions}
         self.truth = []
         self.poses = []       # (t, x, y) target_pose
         self.status = []      # (t, seen, tracking, calibrated, distance, threshold)
@@ -52,21 +53,25 @@ class ScenarioRecord:
 
     # -- recording ---------------------------------------------------------------------------------
     def add_truth(self, sample):
-        """One ground-truth dict (the simulator's JSON) with keys t, robot, target_id, people, collisions."""
+        """One ground-truth dict (the simulator's JSON) with keys t, robot,
+        target_id, people, collisions."""
         for key in ("t", "robot", "target_id", "people", "collisions"):
             if key not in sample:
                 raise ValueError(f"sample: ground truth without {key!r}")
         self.truth.append({"t": float(sample["t"]), "robot": dict(sample["robot"]),
-                           "target_id": int(sample["target_id"]), "collisions": int(sample["collisions"]),
+                           "target_id": int(sample["target_id"]),
+                           "collisions": int(sample["collisions"]),
                            "people": [{"id": int(p["id"]), "x": float(p["x"]), "y": float(p["y"]),
-                                       "visible": bool(p.get("visible", False)), "gesture": p.get("gesture")}
+                                       "visible": bool(p.get("visible", False)),
+                                       "gesture": p.get("gesture")}
                                       for p in sample["people"]]})
 
     def add_pose(self, t, x, y):
         self.poses.append((float(t), float(x), float(y)))
 
     def add_status(self, t, seen, tracking, calibrated, distance, threshold):
-        self.status.append((float(t), bool(seen), bool(tracking), bool(calibrated), float(distance), float(threshold)))
+        self.status.append((float(t), bool(seen), bool(tracking), bool(calibrated), float(distance),
+                            float(threshold)))
 
     def add_state(self, t, state):
         self.states.append((float(t), str(state)))
@@ -95,7 +100,8 @@ class ScenarioRecord:
         for person in sample["people"]:
             if person["id"] == sample["target_id"]:
                 return person
-        raise ValueError(f"ground truth at t={sample['t']:.2f} has no person with the target id {sample['target_id']}")
+        raise ValueError(f"ground truth at t={sample['t']:.2f} has no person with the target id "
+                         f"{sample['target_id']}")
 
     def robot_target_distance(self, sample):
         target, robot = self.target_of(sample), sample["robot"]
@@ -116,7 +122,8 @@ class ScenarioRecord:
         flags = [self.on_distractor(t, x, y, tolerance) for t, x, y in self.poses]
         total = longest = run = 0.0
         for i, flag in enumerate(flags):
-            step = min(self.poses[i + 1][0] - self.poses[i][0], max_gap) if i + 1 < len(flags) else 0.0
+            step = (min(self.poses[i + 1][0] - self.poses[i][0], max_gap) if i + 1 < len(flags)
+                    else 0.0)
             if flag:
                 total += step
                 run += step
@@ -187,8 +194,9 @@ class ScenarioRecord:
         return out
 
     def search_turns(self):
-        """Per Search episode: (start, end, bearing of the last estimate seen from the robot at the
-        start, net robot yaw change over the episode), angles in radians (bearing None: no estimate)."""
+        """Per Search episode: (start, end, bearing of the last estimate seen from the robot at
+        the start, net robot yaw change over the episode), angles in radians
+        (bearing None: no estimate)."""
         out = []
         t_end = self.truth[-1]["t"] if self.truth else 0.0
         for start, end in self.episodes("Search", t_end):
@@ -198,13 +206,15 @@ class ScenarioRecord:
             if before:
                 _t, x, y = before[-1]
                 bearing = wrap_angle(math.atan2(y - first["y"], x - first["x"]) - first["yaw"])
-            turned = sum(wrap_angle(b["robot"]["yaw"] - a["robot"]["yaw"]) for a, b in zip(self.truth, self.truth[1:])
+            turned = sum(wrap_angle(b["robot"]["yaw"] - a["robot"]["yaw"])
+                         for a, b in zip(self.truth, self.truth[1:])
                          if start <= a["t"] and b["t"] <= end)
             out.append((start, end, bearing, turned))
         return out
 
     def loss_to_reconfirm(self):
-        """Per Search episode: seconds from the last ``seen`` status before it to the next Follow, or None."""
+        """Per Search episode: seconds from the last ``seen`` status before it to the next
+        Follow, or None."""
         out = []
         t_end = self.truth[-1]["t"] if self.truth else 0.0
         seen = [s[0] for s in self.status if s[1]]
@@ -261,8 +271,9 @@ class ScenarioRecord:
 
     def timeline(self):
         """Every track as JSON-ready lists (for plots and the scenario tests)."""
-        return {"truth": self.truth, "poses": self.poses, "status": self.status, "states": self.states,
-                "goals": self.goals, "results": self.results, "events": self.events}
+        return {"truth": self.truth, "poses": self.poses, "status": self.status,
+                "states": self.states, "goals": self.goals, "results": self.results,
+                "events": self.events}
 
     @classmethod
     def from_timeline(cls, data):

@@ -76,7 +76,8 @@ class Sphere:
 
 @dataclass
 class RenderedFrame:
-    """One rendered view: rgb (H, W, 3) uint8, depth (H, W) float32 m (0 = none), instance (H, W) uint16."""
+    """One rendered view: rgb (H, W, 3) uint8, depth (H, W) float32 m (0 = none),
+    instance (H, W) uint16."""
 
     rgb: np.ndarray
     depth: np.ndarray
@@ -95,7 +96,8 @@ def pattern_mask(material, along, z, height):
     if material.pattern == "vstripes":
         return np.floor(along / scale).astype(np.int64) % 2 == 1
     if material.pattern == "checks":
-        return (np.floor(z / scale).astype(np.int64) + np.floor(along / scale).astype(np.int64)) % 2 == 1
+        return (np.floor(z / scale).astype(np.int64)
+                + np.floor(along / scale).astype(np.int64)) % 2 == 1
     if material.pattern == "logo":
         return (np.abs(along) < scale) & (np.abs(z - 0.7 * height) < scale)
     if material.pattern == _HAIR:       # along = angle from the face (rad), z = height above centre
@@ -104,7 +106,8 @@ def pattern_mask(material, along, z, height):
 
 
 def _shade(material, mask, light):
-    colors = np.where(mask[:, None], np.asarray(material.color2, np.float32), np.asarray(material.color, np.float32))
+    colors = np.where(mask[:, None], np.asarray(material.color2, np.float32),
+                      np.asarray(material.color, np.float32))
     return np.clip(colors * light[:, None], 0, 255).astype(np.uint8)
 
 
@@ -112,22 +115,28 @@ class Renderer:
     """Renders primitives seen from a level pinhole camera into RGB, depth and instance ids."""
 
     def __init__(self, intrinsics, max_range=10.0, near=0.05,
-                 background=(188, 196, 206), floor_colors=((150, 150, 145), (120, 118, 112)), floor_tile=0.5):
+                 background=(188, 196, 206), floor_colors=((150, 150, 145), (120, 118, 112)),
+                 floor_tile=0.5):
         if not isinstance(intrinsics, PinholeCamera):
             raise ValueError(f"intrinsics must be a PinholeCamera, got {intrinsics!r}")
         if not math.isfinite(max_range) or max_range <= near:
-            raise ValueError(f"max_range must be a finite distance > near ({near}), got {max_range!r}")
+            raise ValueError(f"max_range must be a finite distance > near ({near}), "
+                             f"got {max_range!r}")
         if not near > 0:
             raise ValueError(f"near must be > 0, got {near!r}")
         if not floor_tile > 0:
             raise ValueError(f"floor_tile must be > 0, got {floor_tile!r}")
         self.intrinsics = intrinsics
-        self.max_range, self.near, self.floor_tile = float(max_range), float(near), float(floor_tile)
+        self.max_range, self.near, self.floor_tile = (float(max_range), float(near),
+                                                      float(floor_tile))
         self.background = np.asarray(background, np.uint8)
         self.floor_colors = np.asarray(floor_colors, np.float32)
-        self.a_u = ((np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx).astype(np.float64)
-        self.cull = True          # skip primitives whose bounding circle is outside the view (same image)
-        self.b_v = ((np.arange(intrinsics.height) - intrinsics.cy) / intrinsics.fy).astype(np.float64)
+        self.a_u = ((np.arange(intrinsics.width) - intrinsics.cx)
+                    / intrinsics.fx).astype(np.float64)
+        # skip primitives whose bounding circle is outside the view (same image)
+        self.cull = True
+        self.b_v = ((np.arange(intrinsics.height) - intrinsics.cy)
+                    / intrinsics.fy).astype(np.float64)
 
     # -- camera ----------------------------------------------------------------------------------
     @staticmethod
@@ -138,14 +147,16 @@ class Renderer:
         return np.array([x, y], np.float64), float(z), forward, right
 
     def project(self, camera_pose, point):
-        """(u, v, depth) of a map-frame 3D point seen from ``camera_pose`` (x, y, z, yaw); None if behind."""
+        """(u, v, depth) of a map-frame 3D point seen from ``camera_pose`` (x, y, z, yaw);
+        None if behind."""
         origin, cam_z, forward, right = self._axes(camera_pose)
         rel = np.asarray(point[:2], np.float64) - origin
         depth = float(rel @ forward)
         if depth <= self.near:
             return None
         k = self.intrinsics
-        return (k.cx + k.fx * float(rel @ right) / depth, k.cy + k.fy * (cam_z - point[2]) / depth, depth)
+        return (k.cx + k.fx * float(rel @ right) / depth, k.cy + k.fy * (cam_z - point[2]) / depth,
+                depth)
 
     # -- rendering -------------------------------------------------------------------------------
     def render(self, camera_pose, primitives):
@@ -170,12 +181,12 @@ class Renderer:
                 self._prism(primitive, origin, cam_z, dirs, depth, rgb, instance)
             else:
                 raise ValueError(f"primitives: unknown primitive {primitive!r}")
-        depth[~(depth <= self.max_range)] = 0.0     # out of range: colour, but no depth (like a D415)
+        depth[~(depth <= self.max_range)] = 0.0  # out of range: colour, but no depth (like a D415)
         return RenderedFrame(rgb, depth.astype(np.float32), instance)
 
     def _may_be_seen(self, primitive, origin, forward, right):
-        """False when the primitive's bounding circle (floor plane) lies wholly behind the near plane
-        or beside the horizontal field of view: no column's ray can reach it."""
+        """False when the primitive's bounding circle (floor plane) lies wholly behind the near
+        plane or beside the horizontal field of view: no column's ray can reach it."""
         if isinstance(primitive, Prism):
             poly = np.asarray(primitive.polygon, np.float64)
             centre = poly.mean(axis=0)
@@ -202,7 +213,8 @@ class Renderer:
         s = cam_z / self.b_v[rows]                          # depth of the floor, per row
         px = origin[0] + s[:, None] * dirs[None, :, 0]
         py = origin[1] + s[:, None] * dirs[None, :, 1]
-        tile = (np.floor(px / self.floor_tile).astype(np.int64) + np.floor(py / self.floor_tile).astype(np.int64)) % 2
+        tile = (np.floor(px / self.floor_tile).astype(np.int64)
+                + np.floor(py / self.floor_tile).astype(np.int64)) % 2
         fade = np.clip(1.1 - 0.04 * s, 0.6, 1.0)[:, None, None]
         rgb[rows] = np.clip(self.floor_colors[tile] * fade, 0, 255).astype(np.uint8)
         depth[rows] = s[:, None]
@@ -220,7 +232,8 @@ class Renderer:
         return lo, hi
 
     def _columns(self, primitive, origin, dirs):
-        """Per column: entry and exit depth, texture coordinate along the surface and light factor."""
+        """Per column: entry and exit depth, texture coordinate along the surface
+        and light factor."""
         if isinstance(primitive, Cylinder):
             c, s = math.cos(primitive.yaw), math.sin(primitive.yaw)
             rot = np.array([[c, s], [-s, c]])                 # map -> cylinder frame
