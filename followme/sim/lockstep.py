@@ -1,4 +1,5 @@
-"""Lock-step bookkeeping: which consumers still owe an answer to the simulator's camera frame (ROS-free).
+"""Lock-step bookkeeping: which consumers still owe an answer to the simulator's camera frame
+(ROS-free).
 
 A test-harness feature of the simulator, not part of the robot's graph. In lock-step the
 simulator publishes a camera frame at simulated time T, steps the world once more (T + dt) and
@@ -54,24 +55,30 @@ class Consumer:
     unwaited: int = 0                 # frames published while it was off
     timeouts: int = 0                 # frames a live consumer did not answer within timeout
     restarts: int = 0                 # times it went down and came back
-    lost: int = 0                     # times it was down or starting for longer than restart_timeout
+    # times it was down or starting for longer than restart_timeout
+    lost: int = 0
     max_wait_s: float = 0.0           # longest wall wait for one of its answers
-    live_at: float = 0.0              # wall time it last became live (its timeout counts from then at most)
-    in_step: bool = False             # its last answer was in its window, nothing re-sent or timed out since
+    # wall time it last became live (its timeout counts from then at most)
+    live_at: float = 0.0
+    # its last answer was in its window, nothing re-sent or timed out since
+    in_step: bool = False
 
     def counts(self) -> Dict[str, object]:
-        return {"state": self.state, "answered": self.answered, "stale": self.stale, "unwaited": self.unwaited,
+        return {"state": self.state, "answered": self.answered, "stale": self.stale,
+                "unwaited": self.unwaited,
                 "timeouts": self.timeouts, "restarts": self.restarts, "lost": self.lost,
                 "max_wait_s": round(self.max_wait_s, 3)}
 
 
 @dataclass
 class LockStep:
-    """The handshake state of one simulator run; times in seconds (stamps simulated, ``now`` wall)."""
+    """The handshake state of one simulator run; times in seconds (stamps simulated,
+    ``now`` wall)."""
 
     names: Tuple[str, ...]
     period: float                     # camera period (simulated s)
-    step: float                       # world step dt (simulated s): the clock waits one step past a frame
+    # world step dt (simulated s): the clock waits one step past a frame
+    step: float
     timeout: float = 5.0              # wall s a live consumer has for one frame
     restart_timeout: float = 60.0     # wall s for a first answer (start) or a return (down)
     consumers: Dict[str, Consumer] = field(default_factory=dict)
@@ -97,7 +104,8 @@ class LockStep:
         """Whether ``stamp`` answers the current frame."""
         if self.stamp is None:
             return False
-        return self.stamp - self.period + self.step + EPS < stamp <= self.stamp + 1.5 * self.step + EPS
+        return (self.stamp - self.period + self.step + EPS < stamp
+                <= self.stamp + 1.5 * self.step + EPS)
 
     def frame(self, stamp: float, now: float) -> None:
         """A frame stamped ``stamp`` is about to be published (call before publishing it)."""
@@ -121,7 +129,8 @@ class LockStep:
         """
         c = self.consumers[name]
         window = self.in_window(stamp)
-        in_step = c.in_step and self.stamp is not None and stamp <= self.stamp + 1.5 * self.step + EPS
+        in_step = (c.in_step and self.stamp is not None
+                   and stamp <= self.stamp + 1.5 * self.step + EPS)
         if name in self.pending and (window or in_step):
             self.pending.discard(name)
             c.in_step = True
@@ -145,38 +154,43 @@ class LockStep:
         return None
 
     def connection(self, name: str, connected: bool, now: float) -> Optional[str]:
-        """Whether ``name``'s publisher is connected now; returns a line to log when it went away."""
+        """Whether ``name``'s publisher is connected now;
+        returns a line to log when it went away."""
         c = self.consumers[name]
         was, c.connected = c.connected, connected
         if was and not connected:
             c.in_step = False                   # a new process starts out of step
         if was and not connected and c.state == LIVE:
             c.state, c.since = DOWN, now
-            return (f"{name} went away: the clock waits up to {self.restart_timeout:g} s for it to come back "
-                    "(a respawn costs no simulated time)")
+            return (f"{name} went away: the clock waits up to {self.restart_timeout:g} s for it "
+                    "to come back (a respawn costs no simulated time)")
         return None
 
     def check(self, now: float) -> Tuple[bool, List[str]]:
-        """(whether nobody is pending any more, lines to log) after applying the timeouts at ``now``."""
+        """(whether nobody is pending any more, lines to log) after applying
+        the timeouts at ``now``."""
         lines = []
-        if self.needs_resend():               # the live ones' timeouts wait for the starting / down ones
+        # the live ones' timeouts wait for the starting / down ones
+        if self.needs_resend():
             self.blocked_at = now
         for name in sorted(self.pending):
             c = self.consumers[name]
-            if c.state == LIVE and now - max(self.published_at, c.live_at, self.blocked_at) > self.timeout:
+            if (c.state == LIVE
+                    and now - max(self.published_at, c.live_at, self.blocked_at) > self.timeout):
                 c.timeouts += 1
                 c.in_step = False
                 c.state = OFF
                 self.pending.discard(name)
-                lines.append(f"{name} did not answer the frame at t = {self.stamp:.2f} s within {self.timeout:g} s: "
-                             "the simulation goes on without waiting for it until it answers again")
+                lines.append(f"{name} did not answer the frame at t = {self.stamp:.2f} s within "
+                             f"{self.timeout:g} s: the simulation goes on without waiting for it "
+                             "until it answers again")
             elif c.state in (STARTING, DOWN) and now - c.since > self.restart_timeout:
                 c.lost += 1
                 what = "its first frame" if c.state == STARTING else "since it went away"
                 c.state, c.since = OFF, None
                 self.pending.discard(name)
-                lines.append(f"{name}: no answer {what} within {self.restart_timeout:g} s: the simulation goes on "
-                             "without waiting for it until it answers")
+                lines.append(f"{name}: no answer {what} within {self.restart_timeout:g} s: "
+                             "the simulation goes on without waiting for it until it answers")
         return not self.pending, lines
 
     def resent(self) -> None:
@@ -194,9 +208,11 @@ class LockStep:
 
     def healthy(self) -> bool:
         """No timeout, no lost consumer, and every consumer live."""
-        return all(c.state == LIVE and not c.timeouts and not c.lost for c in self.consumers.values())
+        return all(c.state == LIVE and not c.timeouts and not c.lost
+                   for c in self.consumers.values())
 
     def summary(self) -> Dict[str, object]:
         """JSON-ready counts: frames, wall s waited, per consumer (see :class:`Consumer`)."""
-        return {"mode": "lockstep", "frames": self.frames, "wait_s": round(self.wait_s, 2), "nudges": self.nudges,
+        return {"mode": "lockstep", "frames": self.frames, "wait_s": round(self.wait_s, 2),
+                "nudges": self.nudges,
                 "consumers": {name: c.counts() for name, c in self.consumers.items()}}
