@@ -7,8 +7,10 @@ import numpy as np
 def as_boxes(boxes: Sequence[Sequence[float]], name: str = "boxes") -> np.ndarray:
     """``boxes`` as a float [N, 4] array of finite (x0, y0, x1, y1) with x1 > x0 and y1 > y0."""
     array = np.asarray(boxes, dtype=np.float64).reshape(-1, 4) if len(boxes) else np.zeros((0, 4))
-    if not np.all(np.isfinite(array)) or np.any(array[:, 2] <= array[:, 0]) or np.any(array[:, 3] <= array[:, 1]):
-        raise ValueError(f"{name} must be finite (x0, y0, x1, y1) boxes with x1 > x0 and y1 > y0, got {boxes!r}")
+    if (not np.all(np.isfinite(array)) or np.any(array[:, 2] <= array[:, 0])
+            or np.any(array[:, 3] <= array[:, 1])):
+        raise ValueError(f"{name} must be finite (x0, y0, x1, y1) boxes with x1 > x0 and y1 > y0, "
+                         f"got {boxes!r}")
     return array
 
 
@@ -23,7 +25,8 @@ def _area(boxes: np.ndarray) -> np.ndarray:
 
 
 def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Intersection over union of every box of ``a`` [N, 4] with every box of ``b`` [M, 4] -> [N, M]."""
+    """Intersection over union of every box of ``a`` [N, 4] with every box of ``b`` [M, 4]
+    -> [N, M]."""
     inter = _intersection(a, b)
     union = _area(a)[:, None] + _area(b)[None, :] - inter
     return np.where(union > 0, inter / np.maximum(union, 1e-12), 0.0)

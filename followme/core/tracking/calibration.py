@@ -6,8 +6,8 @@ optical axis, the nearest. From then on only that track's frames are calibration
 
 * ``used``: the track was matched and nobody is close to it;
 * ``skipped_close``: another person is close: within ``close_radius`` m of it (both localised), or
-  their box covers more than ``max_overlap`` of its box (an occlusion: its crop is not its own). Such
-  a person could be confused with the target, so the frame is left out;
+  their box covers more than ``max_overlap`` of its box (an occlusion: its crop is not its own).
+  Such a person could be confused with the target, so the frame is left out;
 * ``skipped_lost``: the chosen track was not matched this frame (or has ended);
 * ``skipped_none``: nobody qualified to be chosen yet.
 
@@ -68,8 +68,9 @@ class CalibrationTrack:
         """One line for logs and the calibrate service."""
         c = self.counts
         who = "no person chosen" if self.track_id is None else f"track {self.track_id}"
-        return (f"{who}: {c[USED]} frames used, {c[NONE]} skipped with nobody in front, {c[CLOSE]} skipped "
-                f"with someone close, {c[LOST]} skipped with the person not seen")
+        return (f"{who}: {c[USED]} frames used, {c[NONE]} skipped with nobody in front, "
+                f"{c[CLOSE]} skipped with someone close, "
+                f"{c[LOST]} skipped with the person not seen")
 
     def _count(self, decision: CalibrationDecision) -> CalibrationDecision:
         self.counts[decision.outcome] += 1
@@ -78,7 +79,8 @@ class CalibrationTrack:
     def _choose(self, tracks, centroids) -> Optional[int]:
         best = None
         for track in tracks:
-            if not track.matched or track.detection >= len(centroids) or centroids[track.detection] is None:
+            if (not track.matched or track.detection >= len(centroids)
+                    or centroids[track.detection] is None):
                 continue
             x, _, z = (float(v) for v in centroids[track.detection])
             distance, bearing = math.hypot(x, z), math.atan2(x, z)
@@ -91,7 +93,8 @@ class CalibrationTrack:
         others = [t for t in tracks if t.track_id != track.track_id and t.matched]
         if not others:
             return False
-        cover = coverage_matrix(np.asarray([track.box], float), np.asarray([o.box for o in others], float))[0]
+        cover = coverage_matrix(np.asarray([track.box], float),
+                                np.asarray([o.box for o in others], float))[0]
         for other, c in zip(others, cover):
             if c > self.max_overlap:
                 return True

@@ -46,16 +46,16 @@ States (:data:`STATES`):
 :meth:`TargetIdentity.adopt` makes a track the target without confirmation: the calibration's own
 person, who is the target by definition, is followed from the first frame after the calibration.
 
-A target whose track dies (left the view for longer than the tracker's ``max_age``) is dropped;
-when it comes back it is a new track that must be confirmed again. *Re-acquisition*: for
+A target whose track dies (left the view for longer than the tracker's ``max_age``) is dropped; when
+it comes back it is a new track that must be confirmed again. *Re-acquisition*: for
 ``reacquire_time`` s after the loss, a track born since the target's last sighting and localised
 within ``ambiguity_radius + reacquire_speed * (elapsed s)`` m of it (where the target can have
-walked to) is confirmed on votes against a larger lambda: 1 + ``reacquire_slack`` x m times it,
-m the lost track's own median d / lambda clipped to [1, 2] (the target comes back looking as it
-left: at range, from behind, d above lambda), with the same conditions (nobody close, every other track whose median is
-under that limit beaten by ``switch_margin``). A person who was in view beside the
-target, or anyone unlocalised (RGB only), still needs the full evidence; a localised person
-beyond that reach is not confirmed at all while re-acquisition is open (a twin across the room).
+walked to) is confirmed on votes against a larger lambda: 1 + ``reacquire_slack`` x m times it, m
+the lost track's own median d / lambda clipped to [1, 2] (the target comes back looking as it left:
+at range, from behind, d above lambda), with the same conditions (nobody close, every other track
+whose median is under that limit beaten by ``switch_margin``). A person who was in view beside the
+target, or anyone unlocalised (RGB only), still needs the full evidence; a localised person beyond
+that reach is not confirmed at all while re-acquisition is open (a twin across the room).
 
 Re-ID scheduling (:meth:`TargetIdentity.reid_requests`): features every frame for the target, for
 tracks near it (``near_radius`` m, or any box overlap), for the tracks involved in a re-judgement,
@@ -86,17 +86,17 @@ STATES = (SEARCHING, CONFIRMING, TRACKING, HELD)
 class IdentityResult:
     """One frame's identity decision.
 
-    ``state``: one of :data:`STATES`; ``track_id``: the target track (also while held), None
-    without one; ``detection``: this frame's detection index of the target, only when tracking
-    (the one measurement to give the target filter); ``candidate``: while confirming, the leading
-    track; ``evidence``: the evidence of the target (or candidate), in frames' worth of full
-    votes; ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its
-    detection this frame, or None when it got no feature; ``ambiguous``: held because someone is
-    close to the target or a rival is in view (or the re-judgement after that is pending), not only
-    because the target was missed -- its position must then not be extrapolated; ``outlier``
-    (tracking only): this frame's d / lambda is above 1 and more than ``outlier_tolerance`` above the
-    track's median -- a partial view (half behind furniture) or a bad crop, whose position is biased:
-    the target stays the target but its position is not measured this frame.
+    ``state``: one of :data:`STATES`; ``track_id``: the target track (also while held), None without
+    one; ``detection``: this frame's detection index of the target, only when tracking (the one
+    measurement to give the target filter); ``candidate``: while confirming, the leading track;
+    ``evidence``: the evidence of the target (or candidate), in frames' worth of full votes;
+    ``confidence``: max(evidence, 0) / window in [0, 1]; ``ratio``: d / lambda of its detection this
+    frame, or None when it got no feature; ``ambiguous``: held because someone is close to the
+    target or a rival is in view (or the re-judgement after that is pending), not only because the
+    target was missed -- its position must then not be extrapolated; ``outlier`` (tracking only):
+    this frame's d / lambda is above 1 and more than ``outlier_tolerance`` above the track's
+    median -- a partial view (half behind furniture) or a bad crop, whose position is biased: the
+    target stays the target but its position is not measured this frame.
     """
 
     state: str
@@ -120,8 +120,8 @@ class _Evidence:
         self.judged = 0
 
     def evidence(self, margin: float, limit: float = 1.0) -> float:
-        """Sum of the window's vote weights w(r) (module docstring) for ``agree_margin`` = ``margin``,
-        against ``limit`` times lambda (1: lambda itself)."""
+        """Sum of the window's vote weights w(r) (module docstring) for
+        ``agree_margin`` = ``margin``, against ``limit`` times lambda (1: lambda itself)."""
         if not self.ratios:
             return 0.0
         w = (limit - np.asarray(self.ratios)) / margin
@@ -166,15 +166,16 @@ class TargetIdentity:
         log.info("track %d is the target (the calibration's person)", self.target)
 
     def resume(self, sighting) -> None:
-        """Open re-acquisition at a :class:`~followme.core.tracking.sighting.Sighting` from before this
-        object existed (a respawned node: the one it saved); ignored while there is a target. Closed
-        at the next frames if more than ``reacquire_time`` old (or in the future)."""
+        """Open re-acquisition at a :class:`~followme.core.tracking.sighting.Sighting` from before
+        this object existed (a respawned node: the one it saved); ignored while there is a target.
+        Closed at the next frames if more than ``reacquire_time`` old (or in the future)."""
         if self.target is None:
             self.reacquisition.resume(sighting)
 
-    # -- Re-ID scheduling ----------------------------------------------------------------------------
+    # -- Re-ID scheduling --------------------------------------------------------------------------
     def reid_requests(self, tracks: Sequence[Track]) -> Set[int]:
-        """Ids of this frame's matched tracks that need a Re-ID feature (call before :meth:`update`)."""
+        """Ids of this frame's matched tracks that need a Re-ID feature
+        (call before :meth:`update`)."""
         p = self.params
         frame = self._frame + 1
         target = next((t for t in tracks if t.track_id == self.target), None)
@@ -188,13 +189,14 @@ class TargetIdentity:
             ev = self._evidence.get(tid)
             votes = 0 if ev is None else len(ev.ratios)
             undecided = votes < p.confirm_evidence or \
-                (self.target is None and (votes < p.window or ev.evidence(p.agree_margin, limit) > 0))
+                (self.target is None
+                 and (votes < p.window or ev.evidence(p.agree_margin, limit) > 0))
             if tid == self.target or tid in near or tid in self._involved or undecided \
                     or (frame + tid) % p.reid_period == 0:
                 wanted.add(tid)
         return wanted
 
-    # -- per frame -----------------------------------------------------------------------------------
+    # -- per frame ---------------------------------------------------------------------------------
     def update(self, tracks: Sequence[Track], distances: Mapping[int, float], threshold: float,
                stamp: float) -> IdentityResult:
         """This frame's decision from the tracker's ``tracks`` and ``distances`` (track id -> Re-ID
@@ -220,7 +222,8 @@ class TargetIdentity:
                 ev.post.append(ratios[tid])
                 ev.last_vote_frame = self._frame
         if self.target is not None and self.target not in live:
-            log.info("target track %d ended (out of view longer than the tracker keeps it)", self.target)
+            log.info("target track %d ended (out of view longer than the tracker keeps it)",
+                     self.target)
             self._drop(lost=True)
         if self.target is None:
             result = self._search(live, ratios, stamp)
@@ -229,7 +232,8 @@ class TargetIdentity:
         self.last = result
         return result
 
-    def _search(self, live: Dict[int, Track], ratios: Dict[int, float], stamp: float) -> IdentityResult:
+    def _search(self, live: Dict[int, Track], ratios: Dict[int, float],
+                stamp: float) -> IdentityResult:
         p = self.params
         self.reacquisition.expire(stamp)
         for loose in (False, True):
@@ -239,43 +243,53 @@ class TargetIdentity:
             passing = []
             for tid, track in live.items():
                 ev = self._evidence.get(tid)
-                if ev is None or not track.confirmed or not track.matched or ev.last_vote_frame != self._frame:
+                if ev is None or not track.confirmed or not track.matched \
+                        or ev.last_vote_frame != self._frame:
                     continue
                 if not loose and self.reacquisition.excludes(track, stamp):
                     continue                # beyond where the lost target can have walked: not it
                 if loose and not self.reacquisition.reachable(track, stamp):
                     continue
-                if ev.evidence(p.agree_margin, limit) >= p.confirm_evidence and ev.ratios[-1] <= limit \
-                        and not self._close(track, live.values()):
+                if ev.evidence(p.agree_margin, limit) >= p.confirm_evidence \
+                        and ev.ratios[-1] <= limit and not self._close(track, live.values()):
                     passing.append(tid)
             if not passing:
                 continue
             best = min(passing, key=lambda tid: self._evidence[tid].median)
-            # every other track that looks like the target too (median d under the limit) must be beaten
-            rivals = [ev.median for tid, ev in self._evidence.items() if tid != best and ev.median <= limit]
+            # every other track that looks like the target too (median d under the limit)
+            # must be beaten
+            rivals = [ev.median for tid, ev in self._evidence.items()
+                      if tid != best and ev.median <= limit]
             if all(self._evidence[best].median + p.switch_margin <= m for m in rivals):
                 log.info("track %d %s (evidence %.1f over %d frames)", best,
-                         "is the target again, re-acquired where it was lost" if loose else "confirmed as the target",
-                         self._evidence[best].evidence(p.agree_margin, limit), len(self._evidence[best].ratios))
+                         "is the target again, re-acquired where it was lost" if loose
+                         else "confirmed as the target",
+                         self._evidence[best].evidence(p.agree_margin, limit),
+                         len(self._evidence[best].ratios))
                 self.target = best
                 self.reacquisition.close()
                 self._reference = self._evidence[best].median
                 return self._result(TRACKING, best, live[best].detection, ratios)
-        scored = [(ev.evidence(self.params.agree_margin), tid) for tid, ev in self._evidence.items()]
+        scored = [(ev.evidence(self.params.agree_margin), tid)
+                  for tid, ev in self._evidence.items()]
         leading = max((e for e in scored if e[0] > 0), default=None)
         if leading is None:
             return IdentityResult(SEARCHING)
         evidence, tid = leading
         return IdentityResult(CONFIRMING, candidate=tid, evidence=round(evidence, 3),
-                              confidence=min(evidence / float(p.window), 1.0), ratio=ratios.get(tid))
+                              confidence=min(evidence / float(p.window), 1.0),
+                              ratio=ratios.get(tid))
 
-    def _follow(self, live: Dict[int, Track], ratios: Dict[int, float], stamp: float) -> IdentityResult:
+    def _follow(self, live: Dict[int, Track], ratios: Dict[int, float],
+                stamp: float) -> IdentityResult:
         p = self.params
         track = live[self.target]
         missed = not track.matched
         others = list(live.values())
-        if missed:      # a track born since the target's last match, not yet confirmed, is not surely someone
-            # else: most often the target itself, re-detected off its gate (a half-hidden person's centroid)
+        if missed:
+            # a track born since the target's last match, not yet confirmed, is not surely
+            # someone else: most often the target itself, re-detected off its gate
+            # (a half-hidden person's centroid)
             others = [o for o in others if o.confirmed or o.first_seen <= track.last_seen]
         close = self._close(track, others)
         if close:
@@ -294,23 +308,28 @@ class TargetIdentity:
         if self._rejudge:
             target_ev = self._evidence.get(self.target)
             involved = [tid for tid in self._involved
-                        if tid in self._evidence and len(self._evidence[tid].post) >= p.rejudge_votes]
+                        if tid in self._evidence
+                        and len(self._evidence[tid].post) >= p.rejudge_votes]
             if target_ev is None or len(target_ev.post) < p.rejudge_votes:
                 return self._hold(live, ratios, stamp, clear_post=False, ambiguous=self._ambiguous)
             own = float(np.median(target_ev.post))
-            other = min(involved, key=lambda tid: float(np.median(self._evidence[tid].post)), default=None)
-            other_median = float(np.median(self._evidence[other].post)) if other is not None else float("inf")
+            other = min(involved, key=lambda tid: float(np.median(self._evidence[tid].post)),
+                        default=None)
+            other_median = (float(np.median(self._evidence[other].post)) if other is not None
+                            else float("inf"))
             if other is not None and other_median <= 1.0 and other_median + p.switch_margin <= own:
-                log.warning("after a crossing track %d looks like the target (median d/lambda %.2f) and track "
-                            "%d does not (%.2f): the target is track %d", other, other_median, self.target, own, other)
+                log.warning("after a crossing track %d looks like the target "
+                            "(median d/lambda %.2f) and track %d does not (%.2f): "
+                            "the target is track %d",
+                            other, other_median, self.target, own, other)
                 self.target = other
                 self._end_hold()
                 return self._result(TRACKING, other, live[other].detection, ratios)
             if own <= (1.0 + p.rejudge_tolerance) * max(1.0, self._reference):
                 self._end_hold()
             else:
-                log.info("target track %d re-judged and rejected (median d/lambda %.2f, %.2f before)",
-                         self.target, own, self._reference)
+                log.info("target track %d re-judged and rejected "
+                         "(median d/lambda %.2f, %.2f before)", self.target, own, self._reference)
                 self._drop()
                 return self._search(live, ratios, stamp)
         ev = self._evidence.get(self.target)
@@ -335,11 +354,13 @@ class TargetIdentity:
             track = live.get(tid)
             if tid == self.target or track is None or not track.confirmed or not ev.ratios:
                 continue
-            if ev.evidence(p.agree_margin) >= p.confirm_evidence and not own_median + p.switch_margin <= ev.median:
+            if ev.evidence(p.agree_margin) >= p.confirm_evidence \
+                    and not own_median + p.switch_margin <= ev.median:
                 rivals.append(tid)
         return rivals
 
-    def _hold(self, live, ratios, stamp: float, clear_post: bool = True, ambiguous: bool = True) -> IdentityResult:
+    def _hold(self, live, ratios, stamp: float, clear_post: bool = True,
+              ambiguous: bool = True) -> IdentityResult:
         if self._hold_start is None:
             self._hold_start = stamp
         if stamp - self._hold_start > self.params.max_hold:
@@ -360,8 +381,9 @@ class TargetIdentity:
         self._involved = set()
 
     def _drop(self, lost: bool = False) -> None:
-        """No target; ``lost`` (its track ended, or held too long): re-acquisition looks where it was
-        last seen (not after a re-judgement rejected it: that sighting may be someone else's)."""
+        """No target; ``lost`` (its track ended, or held too long): re-acquisition looks
+        where it was last seen (not after a re-judgement rejected it: that sighting may be
+        someone else's)."""
         self.target = None
         self.reacquisition.lose(lost)
         self._end_hold()
@@ -374,7 +396,7 @@ class TargetIdentity:
                               confidence=min(max(evidence, 0.0) / float(self.params.window), 1.0),
                               ratio=ratios.get(tid), ambiguous=ambiguous, outlier=outlier)
 
-    # -- geometry ------------------------------------------------------------------------------------
+    # -- geometry ----------------------------------------------------------------------------------
     def _close(self, track: Track, others, radius: Optional[float] = None,
                overlap: Optional[float] = None) -> List[int]:
         """Ids of the other tracks close to ``track``: within ``radius`` m in the map when both are
@@ -384,7 +406,8 @@ class TargetIdentity:
         others = [o for o in others if o.track_id != track.track_id]
         if not others:
             return []
-        cover = coverage_matrix(np.asarray([track.box], float), np.asarray([o.box for o in others], float))[0]
+        cover = coverage_matrix(np.asarray([track.box], float),
+                                np.asarray([o.box for o in others], float))[0]
         close = []
         for other, c in zip(others, cover):
             near = (track.position is not None and other.position is not None
@@ -395,7 +418,8 @@ class TargetIdentity:
 
     @staticmethod
     def _covered(tracks: Sequence[Track]) -> Dict[int, float]:
-        """Per matched track, the largest fraction of its box covered by another matched track's box."""
+        """Per matched track, the largest fraction of its box covered by another matched
+        track's box."""
         matched = [t for t in tracks if t.matched]
         if len(matched) < 2:
             return {t.track_id: 0.0 for t in matched}

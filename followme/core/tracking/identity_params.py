@@ -1,4 +1,4 @@
-"""IdentityParams: the parameters of the track identity (:mod:`followme.core.tracking.identity`), checked."""
+"""IdentityParams: the checked parameters of :mod:`followme.core.tracking.identity`."""
 from dataclasses import dataclass
 
 from followme.core.checks import check_int, check_number, check_positive
@@ -9,8 +9,10 @@ class IdentityParams:
     """TargetIdentity parameters (see the module docstring for how each is used).
 
     window: clean judged frames a track's evidence is summed over.
-    confirm_evidence: the evidence (sum of vote weights, <= window) a track needs to become the target.
-    agree_margin: how far under lambda (as a fraction of it) a frame's d must be to count a full vote.
+    confirm_evidence: the evidence (sum of vote weights, <= window) a track needs to become the
+        target.
+    agree_margin: how far under lambda (as a fraction of it) a frame's d must be to count a full
+        vote.
     rejudge_votes: clean frames of each involved track before a re-judgement.
     switch_margin: lower median d / lambda another track needs to take the target over.
     rejudge_tolerance: relative rise of the target's median d / lambda still accepted after a hold.
@@ -48,16 +50,19 @@ class IdentityParams:
 
     def __post_init__(self):
         object.__setattr__(self, "window", check_int("window", self.window, low=1, high=1000))
-        object.__setattr__(self, "confirm_evidence", check_number("confirm_evidence", self.confirm_evidence,
-                                                                  low=0.1, high=self.window))
+        object.__setattr__(self, "confirm_evidence",
+                           check_number("confirm_evidence", self.confirm_evidence,
+                                        low=0.1, high=self.window))
         object.__setattr__(self, "agree_margin", check_number("agree_margin", self.agree_margin,
                                                               low=0.01, high=1.0))
-        object.__setattr__(self, "rejudge_votes", check_int("rejudge_votes", self.rejudge_votes, low=1,
-                                                            high=self.window))
-        object.__setattr__(self, "reid_period", check_int("reid_period", self.reid_period, low=1, high=1000))
-        for name in ("switch_margin", "rejudge_tolerance", "rejudge_after_miss", "outlier_tolerance",
-                     "reacquire_slack", "reacquire_time", "reacquire_speed"):
+        object.__setattr__(self, "rejudge_votes", check_int("rejudge_votes", self.rejudge_votes,
+                                                            low=1, high=self.window))
+        object.__setattr__(self, "reid_period",
+                           check_int("reid_period", self.reid_period, low=1, high=1000))
+        for name in ("switch_margin", "rejudge_tolerance", "rejudge_after_miss",
+                     "outlier_tolerance", "reacquire_slack", "reacquire_time", "reacquire_speed"):
             object.__setattr__(self, name, check_number(name, getattr(self, name), low=0.0))
         for name in ("ambiguity_radius", "max_hold", "near_radius"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        object.__setattr__(self, "max_overlap", check_number("max_overlap", self.max_overlap, low=0.0, high=1.0))
+        object.__setattr__(self, "max_overlap",
+                           check_number("max_overlap", self.max_overlap, low=0.0, high=1.0))

@@ -25,9 +25,10 @@ log = logging.getLogger(__name__)
 class Reacquisition:
     """The last sighting of the target and, once it is lost, the open re-acquisition there.
 
-    ``params``: a callable giving the current :class:`~followme.core.tracking.identity.IdentityParams`
-    (``reacquire_slack``, ``reacquire_time``, ``reacquire_speed``, ``ambiguity_radius``; live
-    reconfiguration replaces them).
+    ``params``: a callable giving the current
+    :class:`~followme.core.tracking.identity.IdentityParams` (``reacquire_slack``,
+    ``reacquire_time``, ``reacquire_speed``, ``ambiguity_radius``; live reconfiguration
+    replaces them).
     """
 
     def __init__(self, params: Callable):
@@ -39,17 +40,19 @@ class Reacquisition:
         return self._params()
 
     def reset(self) -> None:
-        self.sighting: Optional[Sighting] = None    # the target's last clean measurement, while it is the target
-        self.lost: Optional[Sighting] = None        # that sighting once lost: where re-acquisition looks
+        # the target's last clean measurement, while it is the target
+        self.sighting: Optional[Sighting] = None
+        # that sighting once lost: where re-acquisition looks
+        self.lost: Optional[Sighting] = None
 
     def seen(self, position, stamp: float, ratio: float) -> None:
         """The target track's clean, localised measurement of this frame."""
         self.sighting = Sighting(tuple(float(v) for v in position), float(stamp), float(ratio))
 
     def lose(self, open_here: bool) -> None:
-        """The target is gone: re-acquisition opens at its last sighting when ``open_here`` (its track
-        ended, or it was held too long; not when a re-judgement rejected it: that sighting may be
-        someone else's)."""
+        """The target is gone: re-acquisition opens at its last sighting when ``open_here`` (its
+        track ended, or it was held too long; not when a re-judgement rejected it: that sighting
+        may be someone else's)."""
         self.lost = self.sighting if open_here else None
         self.sighting = None
 
@@ -64,8 +67,10 @@ class Reacquisition:
                  sighting.position[0], sighting.position[1], sighting.stamp)
 
     def expire(self, stamp: float) -> None:
-        """Close it ``reacquire_time`` s after the sighting (or when the clock went back before it)."""
-        if self.lost is not None and not 0.0 <= stamp - self.lost.stamp <= self.params.reacquire_time:
+        """Close it ``reacquire_time`` s after the sighting
+        (or when the clock went back before it)."""
+        if (self.lost is not None
+                and not 0.0 <= stamp - self.lost.stamp <= self.params.reacquire_time):
             self.lost = None
 
     @property
@@ -79,7 +84,8 @@ class Reacquisition:
         return 1.0 + self.params.reacquire_slack * min(max(1.0, self.lost.ratio), 2.0)
 
     def reachable(self, track: Track, stamp: float) -> bool:
-        """``track`` was born after the lost sighting and is where the target can have walked since."""
+        """``track`` was born after the lost sighting and is where the target can
+        have walked since."""
         if self.lost is None or track.position is None or track.first_seen <= self.lost.stamp:
             return False
         return self._within_reach(track, stamp)
@@ -87,8 +93,11 @@ class Reacquisition:
     def excludes(self, track: Track, stamp: float) -> bool:
         """While open, a localised ``track`` farther than the target can have walked since its last
         sighting cannot be the target, whatever it looks like (a twin across the room)."""
-        return self.lost is not None and track.position is not None and not self._within_reach(track, stamp)
+        return (self.lost is not None and track.position is not None
+                and not self._within_reach(track, stamp))
 
     def _within_reach(self, track: Track, stamp: float) -> bool:
-        radius = self.params.ambiguity_radius + self.params.reacquire_speed * max(stamp - self.lost.stamp, 0.0)
-        return float(np.linalg.norm(np.asarray(track.position)[:2] - np.asarray(self.lost.position)[:2])) <= radius
+        radius = (self.params.ambiguity_radius
+                  + self.params.reacquire_speed * max(stamp - self.lost.stamp, 0.0))
+        gap = np.asarray(track.position)[:2] - np.asarray(self.lost.position)[:2]
+        return float(np.linalg.norm(gap)) <= radius

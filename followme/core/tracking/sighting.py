@@ -22,8 +22,8 @@ MAX_SIGHTING_BYTES = 4096
 
 @dataclass(frozen=True)
 class Sighting:
-    """``position`` (map x, y[, z]), ``stamp`` (s, the clock of the frames) and ``ratio`` (the target
-    track's median d / lambda then)."""
+    """``position`` (map x, y[, z]), ``stamp`` (s, the clock of the frames) and ``ratio`` (the
+    target track's median d / lambda then)."""
 
     position: Tuple[float, ...]
     stamp: float
@@ -40,8 +40,10 @@ def parse_sighting(text: str) -> Sighting:
         stamp, ratio = float(data["stamp"]), float(data["ratio"])
     except (KeyError, TypeError) as exc:
         raise ValueError(f"missing or non-numeric field: {exc}") from exc
-    if len(position) not in (2, 3) or not all(math.isfinite(v) for v in position + (stamp, ratio)) or ratio < 0:
-        raise ValueError("position must be 2 or 3 finite numbers, stamp and ratio finite, ratio >= 0")
+    if (len(position) not in (2, 3) or not all(math.isfinite(v) for v in position + (stamp, ratio))
+            or ratio < 0):
+        raise ValueError("position must be 2 or 3 finite numbers, stamp and ratio finite, "
+                         "ratio >= 0")
     return Sighting(position, stamp, ratio)
 
 
@@ -67,20 +69,24 @@ class SightingFile:
             return None
 
     def save(self, sighting: Sighting) -> None:
-        """Write ``sighting`` unless one was written (or tried) less than ``period`` s of stamps before
-        (the clock going back writes at once); an OSError is logged once, the file left as it was."""
-        if not self.path or (self._written is not None and 0.0 <= sighting.stamp - self._written < self.period):
+        """Write ``sighting`` unless one was written (or tried) less than ``period`` s of stamps
+        before (the clock going back writes at once); an OSError is logged once, the file
+        left as it was."""
+        if not self.path or (self._written is not None
+                             and 0.0 <= sighting.stamp - self._written < self.period):
             return
         temporary = f"{self.path}.tmp"
         try:
             os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
             with open(temporary, "w") as stream:
-                json.dump({"position": list(sighting.position), "stamp": sighting.stamp, "ratio": sighting.ratio},
-                          stream)
+                json.dump({"position": list(sighting.position), "stamp": sighting.stamp,
+                           "ratio": sighting.ratio}, stream)
             os.replace(temporary, self.path)
             self._failing = False
-        except OSError as exc:         # said once until a write succeeds again; retried every period
-            (log.debug if self._failing else log.warning)("last sighting not written to %s: %s", self.path, exc)
+        except OSError as exc:
+            # said once until a write succeeds again; retried every period
+            (log.debug if self._failing else log.warning)("last sighting not written to %s: %s",
+                                                          self.path, exc)
             self._failing = True
         self._written = sighting.stamp
 

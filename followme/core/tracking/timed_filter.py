@@ -24,7 +24,8 @@ class TimedKalmanFilter(KalmanFilter):
     the shared clock's dt: ``q`` (n,) process noise densities, ``r`` (n,) measurement stds,
     ``x0`` (n,) first measurement, ``v_std`` (n,) initial velocity stds."""
 
-    def __init__(self, clock: FrameClock, q: np.ndarray, r: np.ndarray, x0: np.ndarray, v_std: np.ndarray):
+    def __init__(self, clock: FrameClock, q: np.ndarray, r: np.ndarray, x0: np.ndarray,
+                 v_std: np.ndarray):
         n = x0.size
         super().__init__(dim_x=2 * n, dim_z=n)
         self._clock = clock
@@ -47,12 +48,13 @@ class TimedKalmanFilter(KalmanFilter):
 
 
 class TimedFilterFactory(FilterFactory):
-    """norfair filter factory of :class:`TimedKalmanFilter` with per-coordinate ``r``, ``q``, ``v_std``."""
+    """norfair filter factory of :class:`TimedKalmanFilter`
+    with per-coordinate ``r``, ``q``, ``v_std``."""
 
     def __init__(self, clock: FrameClock, r, q, v_std):
         self.clock = clock
         self.r, self.q, self.v_std = (np.asarray(a, dtype=float).reshape(-1) for a in (r, q, v_std))
 
     def create_filter(self, initial_detection: np.ndarray) -> KalmanFilter:
-        return TimedKalmanFilter(self.clock, self.q, self.r, initial_detection.reshape(-1).astype(float),
-                                 self.v_std)
+        return TimedKalmanFilter(self.clock, self.q, self.r,
+                                 initial_detection.reshape(-1).astype(float), self.v_std)

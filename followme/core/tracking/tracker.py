@@ -14,12 +14,13 @@ the overlap of the detection's box with the track's predicted box, (1 - IoU) / (
 Pairs at or beyond the gate never match.
 
 Time: the filter's prediction uses the real time between frames (stamps in seconds, not frame
-counts), with a continuous white-acceleration process noise per coordinate (``position_process_noise``
-m^2/s^3, ``box_process_noise`` px^2/s^3). Births: a new track is *tentative* until it was matched
-on ``min_hits`` frames (norfair's ``initialization_delay`` = min_hits - 1; a miss costs one hit);
-a tentative track missed twice in a row dies. Deaths: a track not matched for more than
-``max_age`` seconds is removed. A track's position counts for association only while it was
-measured within the last ``position_max_age`` seconds.
+counts), with a continuous white-acceleration process noise per coordinate
+(``position_process_noise`` m^2/s^3, ``box_process_noise`` px^2/s^3). Births: a new track is
+*tentative* until it was matched on ``min_hits`` frames (norfair's
+``initialization_delay`` = min_hits - 1; a miss costs one hit); a tentative track missed twice
+in a row dies. Deaths: a track not matched for more than ``max_age`` seconds is removed. A
+track's position counts for association only while it was measured within the last
+``position_max_age`` seconds.
 
 Ids are norfair's ``initializing_id``: unique per tracker, given at birth and kept when the track
 is confirmed (so ids are not consecutive: tentative tracks that died used some). The norfair
@@ -117,7 +118,8 @@ class TrackerParams:
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         for name in ("position_process_noise", "box_process_noise"):
             object.__setattr__(self, name, check_number(name, getattr(self, name), low=0.0))
-        object.__setattr__(self, "min_iou", check_number("min_iou", self.min_iou, low=0.0, high=0.99))
+        object.__setattr__(self, "min_iou",
+                           check_number("min_iou", self.min_iou, low=0.0, high=0.99))
         object.__setattr__(self, "min_hits", check_int("min_hits", self.min_hits, low=1, high=100))
 
 
@@ -150,7 +152,8 @@ class _AssociationDistance(Distance):
         obj_has = np.array([self.tracker._position_live(o) for o in objects])
         det_pos = np.stack([c.points[_BOX_POINTS] for c in candidates])
         obj_pos = np.stack([o.estimate[_BOX_POINTS] for o in objects])
-        by_position = np.linalg.norm(det_pos[:, None, :] - obj_pos[None, :, :], axis=2) / params.position_gate
+        by_position = (np.linalg.norm(det_pos[:, None, :] - obj_pos[None, :, :], axis=2)
+                       / params.position_gate)
         both = det_has[:, None] & obj_has[None, :]
         matrix = np.where(both, by_position, by_box)
         return np.where(np.isfinite(matrix), matrix, _FAR)
@@ -185,20 +188,22 @@ class PeopleTracker(NorfairTracker):
             self._stamp - meta.last_position <= self.params.position_max_age
 
     def update(self, detections: Sequence[PersonDetection], stamp: float) -> List[Track]:
-        """Associate this frame's ``detections`` (at ``stamp`` s) with the tracks; the live tracks."""
+        """Associate this frame's ``detections`` (at ``stamp`` s) with the tracks;
+        the live tracks."""
         stamp = self._check_stamp(stamp)
         return self._track_frame([self._to_norfair(i, d) for i, d in enumerate(detections)], stamp)
 
     def _to_norfair(self, index: int, detection: PersonDetection) -> Detection:
         if not isinstance(detection, PersonDetection):
-            raise ValueError(f"detections[{index}] must be a PersonDetection, got {type(detection).__name__}")
+            raise ValueError(f"detections[{index}] must be a PersonDetection, "
+                             f"got {type(detection).__name__}")
         box = as_boxes([detection.box], f"detections[{index}].box")[0]
         position = detection.position
         if position is not None:
             position = np.asarray(position, dtype=np.float64).reshape(-1)
             if position.size not in (2, 3) or not np.all(np.isfinite(position)):
-                raise ValueError(f"detections[{index}].position must be 2 or 3 finite numbers (map x, y[, z]), "
-                                 f"got {detection.position!r}")
+                raise ValueError(f"detections[{index}].position must be 2 or 3 finite numbers "
+                                 f"(map x, y[, z]), got {detection.position!r}")
             floor = position[:2]
         else:
             floor = np.zeros(2)
@@ -215,7 +220,8 @@ class PeopleTracker(NorfairTracker):
             box = tuple(float(v) for v in obj.last_detection.points[:_BOX_POINTS].reshape(-1))
         else:
             box = tuple(float(v) for v in estimate[:_BOX_POINTS].reshape(-1))
-        live = meta.last_position is not None and self._stamp - meta.last_position <= self.params.position_max_age
+        live = (meta.last_position is not None
+                and self._stamp - meta.last_position <= self.params.position_max_age)
         return Track(track_id=int(obj.initializing_id), box=box,
                      position=estimate[_BOX_POINTS].copy() if live else None,
                      velocity=velocity[_BOX_POINTS].copy() if live else None,
