@@ -17,7 +17,8 @@ def calibrated(seed=0, n=30):
 def at_ratio(model, direction, ratio):
     """mu + t * direction with d = ratio * lambda."""
     direction = np.asarray(direction, float)
-    return model.mu + direction * (ratio * model.threshold / model.distance(model.mu + direction)[0])
+    return model.mu + direction * (ratio * model.threshold
+                                   / model.distance(model.mu + direction)[0])
 
 
 def test_paper_behaviour_before_negatives_and_validation():
@@ -28,9 +29,10 @@ def test_paper_behaviour_before_negatives_and_validation():
     assert ours.index == paper.index == 1 and ours.threshold == paper.threshold
     np.testing.assert_allclose(ours.distances, paper.distances)
     for name, value in (("damping", 0.0), ("clear_margin", 1.0), ("max_position_error", 0.0),
-                        ("distractor_memory", -1), ("distractor_radius", 0.5), ("regularisation", 0.0),
-                        ("min_negatives", 0), ("relaxed_gate", 0.9), ("buffer_size", 1.5),
-                        ("sigma_floor_ratio", 0.0), ("sigma_floor_ratio", 1.5), ("min_change", -0.1)):
+                        ("distractor_memory", -1), ("distractor_radius", 0.5),
+                        ("regularisation", 0.0), ("min_negatives", 0), ("relaxed_gate", 0.9),
+                        ("buffer_size", 1.5), ("sigma_floor_ratio", 0.0),
+                        ("sigma_floor_ratio", 1.5), ("min_change", -0.1)):
         with pytest.raises(ValueError, match=name):
             AdaptiveIdentifier(model, **{name: value})
     with pytest.raises(ValueError, match="lambda_bounds"):
@@ -83,7 +85,8 @@ def test_a_target_standing_still_does_not_shrink_the_model():
     turned = at_ratio(model, np.r_[np.ones(D // 2), np.zeros(D - D // 2)], 0.9)   # the target turns
     assert adapter.identify(np.stack([turned, far])).index == 0
     # without the two guards the standing target collapses the model and its turn is rejected
-    loose = AdaptiveIdentifier(model, features, discriminative=False, sigma_floor_ratio=0.3, min_change=0.0)
+    loose = AdaptiveIdentifier(model, features, discriminative=False, sigma_floor_ratio=0.3,
+                               min_change=0.0)
     for _ in range(200):
         loose.identify(np.stack([still, far]))
     assert np.median(loose.model.sigma / model.sigma) < 0.5
@@ -94,10 +97,11 @@ def test_refuses_update_toward_a_remembered_distractor():
     model, features = calibrated()
     adapter = AdaptiveIdentifier(model, features, damping=0.3, discriminative=False)
     rng = np.random.default_rng(1)
-    distractor = at_ratio(model, rng.normal(size=D), 1.3)       # > lambda, within distractor_radius 1.5
+    distractor = at_ratio(model, rng.normal(size=D), 1.3)   # > lambda, within distractor_radius 1.5
 
     def typical(current, direction):
-        """A target feature along ``direction`` at the typical distance mu_d (lambda only tightens)."""
+        """A target feature along ``direction`` at the typical distance mu_d
+        (lambda only tightens)."""
         return at_ratio(current, direction, current.mu_d / current.threshold)
 
     assert adapter.identify(np.stack([typical(model, rng.normal(size=D)), distractor])).index == 0
@@ -121,7 +125,8 @@ def test_lambda_stays_in_bounds():
         for _ in range(60):
             x = model.mu + spread * rng.normal(size=D) * model.sigma * 0.9
             adapter.identify(np.stack([x, model.mu + 50.0]))
-            assert low * model.threshold - 1e-9 <= adapter.model.threshold <= high * model.threshold + 1e-9
+            assert (low * model.threshold - 1e-9 <= adapter.model.threshold
+                    <= high * model.threshold + 1e-9)
         assert adapter.updates > 10
 
 
@@ -152,7 +157,7 @@ def test_drifting_target_is_lost_without_adaptation_and_kept_with_it(discriminat
     model, features = calibrated()
     rng = np.random.default_rng(4)
     adapter = AdaptiveIdentifier(model, features, discriminative=discriminative)
-    around = rng.normal(size=(2, D)) * 2.5     # two other people, in directions other than the drift
+    around = rng.normal(size=(2, D)) * 2.5   # two other people, in directions other than the drift
     paper_hits = ours_hits = 0
     steps = 300
     for step in range(steps):

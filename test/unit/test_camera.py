@@ -1,4 +1,4 @@
-"""followme.core.perception.camera: intrinsics, depth units, masked point cloud and robust centroid."""
+"""followme.core.perception.camera: intrinsics, depth units, masked point cloud, robust centroid."""
 import cv2
 import numpy as np
 import pytest
@@ -15,7 +15,7 @@ CAM = PinholeCamera(fx=500.0, fy=400.0, cx=320.0, cy=240.0, width=640, height=48
 
 
 def depth_blob_mask(depth, x0=200, x1=440, near=1.2, far=2.5):
-    """The person standing in front of the camera: the largest connected 1.2-2.5 m blob in x0..x1."""
+    """The person in front of the camera: the largest connected 1.2-2.5 m blob in x0..x1."""
     band = np.zeros(depth.shape, np.uint8)
     with np.errstate(invalid="ignore"):
         band[:, x0:x1] = (depth[:, x0:x1] > near) & (depth[:, x0:x1] < far)
@@ -83,10 +83,12 @@ def test_depth_units_millimetres_and_metres_give_the_same_points():
 
 def test_depth_to_metres_marks_invalid_pixels_nan_and_names_bad_encoding():
     mm = np.array([[0, 1500], [65535, 20]], np.uint16)
-    np.testing.assert_allclose(depth_to_metres(mm, "16UC1"), [[np.nan, 1.5], [65.535, 0.02]], rtol=1e-6)
+    np.testing.assert_allclose(depth_to_metres(mm, "16UC1"), [[np.nan, 1.5], [65.535, 0.02]],
+                               rtol=1e-6)
     m = np.array([[0.0, np.nan], [np.inf, 2.0]], np.float32)
     out = depth_to_metres(m, "32FC1")
-    assert out.dtype == np.float32 and np.isnan(out[0]).all() and np.isnan(out[1, 0]) and out[1, 1] == 2.0
+    assert (out.dtype == np.float32 and np.isnan(out[0]).all() and np.isnan(out[1, 0])
+            and out[1, 1] == 2.0)
     with pytest.raises(ValueError, match="bgr8"):
         depth_to_metres(mm, "bgr8")
     with pytest.raises(ValueError, match="uint16"):
@@ -156,13 +158,15 @@ def test_robust_centroid_methods_by_hand():
 
 def test_camera_fields_are_stored_as_plain_numbers():
     cam = PinholeCamera(np.float32(500), 400, np.int64(320), 240.0, np.int32(640), 480.0)
-    assert [type(v) for v in (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height)] == [float] * 4 + [int] * 2
+    assert ([type(v) for v in (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height)]
+            == [float] * 4 + [int] * 2)
     assert cam == PinholeCamera(500.0, 400.0, 320.0, 240.0, 640, 480)
 
 
 @pytest.mark.parametrize("kwargs, name", [
     (dict(min_depth=-0.1), "min_depth"), (dict(min_depth=2.0, max_depth=1.0), "max_depth"),
-    (dict(max_depth=float("nan")), "max_depth"), (dict(erode_px=1.5), "erode_px"), (dict(erode_px=-1), "erode_px"),
+    (dict(max_depth=float("nan")), "max_depth"), (dict(erode_px=1.5), "erode_px"),
+    (dict(erode_px=-1), "erode_px"),
 ])
 def test_point_cloud_arguments_are_checked_by_name(kwargs, name):
     with pytest.raises(ValueError, match=name):

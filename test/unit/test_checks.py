@@ -16,8 +16,9 @@ from followme.core.checks import (
 
 
 @pytest.mark.parametrize("angle, wrapped", [
-    (0.0, 0.0), (math.pi / 2, math.pi / 2), (3 * math.pi / 2, -math.pi / 2), (-3 * math.pi / 2, math.pi / 2),
-    (math.pi, -math.pi), (-math.pi, -math.pi), (7 * math.pi, -math.pi), (10.0, 10.0 - 2 * FULL_TURN),
+    (0.0, 0.0), (math.pi / 2, math.pi / 2), (3 * math.pi / 2, -math.pi / 2),
+    (-3 * math.pi / 2, math.pi / 2), (math.pi, -math.pi), (-math.pi, -math.pi),
+    (7 * math.pi, -math.pi), (10.0, 10.0 - 2 * FULL_TURN),
 ])
 def test_wrap_angle_maps_into_minus_pi_to_pi(angle, wrapped):
     assert wrap_angle(angle) == pytest.approx(wrapped)
@@ -30,7 +31,8 @@ def test_wrap_angle_works_elementwise_on_arrays():
     assert isinstance(wrapped, np.ndarray) and wrapped.shape == angles.shape
     assert np.all(wrapped >= -np.pi) and np.all(wrapped < np.pi)
     # same direction: sin and cos unchanged
-    assert np.allclose(np.sin(wrapped), np.sin(angles)) and np.allclose(np.cos(wrapped), np.cos(angles))
+    assert (np.allclose(np.sin(wrapped), np.sin(angles))
+            and np.allclose(np.cos(wrapped), np.cos(angles)))
 
 
 def test_angle_difference_is_the_short_signed_way_round():
@@ -47,7 +49,8 @@ def test_check_number_returns_a_float_within_the_bounds():
     assert check_number("x", -5.0, high=0.0) == -5.0
 
 
-@pytest.mark.parametrize("value", [True, np.bool_(False), "1.0", None, float("nan"), float("inf"), [1.0]])
+@pytest.mark.parametrize("value", [True, np.bool_(False), "1.0", None, float("nan"),
+                                   float("inf"), [1.0]])
 def test_check_number_rejects_non_numbers_by_name(value):
     with pytest.raises(ValueError, match=r"^speed must be a finite number, got "):
         check_number("speed", value)
@@ -93,8 +96,8 @@ def test_check_point_returns_a_flat_float_array():
 
 
 @pytest.mark.parametrize("point", [
-    (1.0, 2.0, 3.0), (1.0,), (1.0, float("nan")), (float("-inf"), 0.0), ("1", "2"), (True, 1), None, 3.0,
-    [[1.0], [2.0, 3.0]],
+    (1.0, 2.0, 3.0), (1.0,), (1.0, float("nan")), (float("-inf"), 0.0), ("1", "2"), (True, 1),
+    None, 3.0, [[1.0], [2.0, 3.0]],
 ])
 def test_check_point_rejects_wrong_sizes_and_non_numbers(point):
     with pytest.raises(ValueError, match=r"^target must be 2 finite numbers, got "):

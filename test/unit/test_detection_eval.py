@@ -20,7 +20,8 @@ from followme.tools.detection_eval import (
 
 
 def test_box_iou_hand_computed():
-    iou = box_iou([[0, 0, 10, 10], [5, 0, 15, 10]], [[0, 0, 10, 10], [20, 20, 30, 30], [0, 0, 5, 10]])
+    iou = box_iou([[0, 0, 10, 10], [5, 0, 15, 10]],
+                  [[0, 0, 10, 10], [20, 20, 30, 30], [0, 0, 5, 10]])
     np.testing.assert_allclose(iou, [[1.0, 0.0, 0.5], [50 / 150, 0.0, 0.0]])
     assert box_iou([], [[0, 0, 1, 1]]).shape == (0, 1)
 
@@ -43,7 +44,8 @@ def test_count_frame_with_ignored_boxes():
     ignored = [[50, 0, 60, 20]]
     pred = [[0, 0, 10, 19], [50, 0, 60, 20], [100, 0, 110, 20], [1, 0, 11, 20]]
     counts = count_frame(pred, gt, ignored)
-    assert (counts.tp, counts.fp, counts.fn) == (1, 2, 0)   # duplicate and stray are FP, ignored is not
+    # duplicate and stray are FP, ignored is not
+    assert (counts.tp, counts.fp, counts.fn) == (1, 2, 0)
     assert count_frame([], gt) == Counts(0, 0, 1)
     with pytest.raises(ValueError, match="pred"):
         count_frame([[0, 0, 1]], gt)
@@ -110,7 +112,8 @@ class _FixedBoxes:
 
 def test_evaluate_sequence_counts_every_frame(tmp_path):
     frames = load_sequence(str(_write_sequence(tmp_path)))
-    result = evaluate_sequence(_FixedBoxes([(10, 20, 40, 80), (100, 20, 130, 80), (250, 150, 290, 190)]), frames)
+    result = evaluate_sequence(_FixedBoxes([(10, 20, 40, 80), (100, 20, 130, 80),
+                                            (250, 150, 290, 190)]), frames)
     # frame 1: TP + ignored + FP; frame 2: TP (IoU 28/32 with the shifted box) + 2 FP
     assert (result["tp"], result["fp"], result["fn"]) == (2, 3, 0)
     assert result["precision"] == 0.4 and result["recall"] == 1.0 and result["frames"] == 2

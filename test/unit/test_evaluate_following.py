@@ -18,23 +18,26 @@ DURATION = 14.0       # the calibration (7 s), the look-alike crossing in front 
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
     out = str(tmp_path_factory.mktemp("sim_recording"))
-    write_recording(out, "lookalike", fps=FPS, width=320, height=240, duration=DURATION, min_pixels=100)
+    write_recording(out, "lookalike", fps=FPS, width=320, height=240, duration=DURATION,
+                    min_pixels=100)
     return out
 
 
 def test_the_recording_has_frames_and_labels(recording):
     frames = sorted(os.listdir(os.path.join(recording, "frames")))
     labels = ef.read_labels(os.path.join(recording, "labels.txt"))
-    assert len(frames) == len(labels) == len(os.listdir(os.path.join(recording, "instances"))) == int(DURATION * FPS)
-    assert all(labels[f] is not None for f in range(int(7 * FPS)))     # alone in view while calibrating
+    assert (len(frames) == len(labels) == len(os.listdir(os.path.join(recording, "instances")))
+            == int(DURATION * FPS))
+    # alone in view while calibrating
+    assert all(labels[f] is not None for f in range(int(7 * FPS)))
 
 
 @pytest.mark.torch
 def test_evaluate_following_json_both_rules(recording, capsys):
     args = [os.path.join(recording, "frames"), "--labels", os.path.join(recording, "labels.txt"),
-            "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS), "--segmenter", "ground_truth",
-            "--instances", os.path.join(recording, "instances"), "--rule", "both", "--json",
-            "--output-dir", os.path.join(recording, "out")]
+            "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS),
+            "--segmenter", "ground_truth", "--instances", os.path.join(recording, "instances"),
+            "--rule", "both", "--json", "--output-dir", os.path.join(recording, "out")]
     assert ef.main(args) == 0
     line = capsys.readouterr().out.strip().splitlines()[-1]
     result = json.loads(line)
@@ -53,14 +56,14 @@ def test_evaluate_following_json_both_rules(recording, capsys):
 @pytest.mark.torch
 def test_adapt_runs_perceptions_adaptation_in_both_rules(recording, capsys):
     args = [os.path.join(recording, "frames"), "--labels", os.path.join(recording, "labels.txt"),
-            "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS), "--segmenter", "ground_truth",
-            "--instances", os.path.join(recording, "instances"), "--rule", "both", "--json", "--adapt",
-            "--adapt-param", "damping=0.1"]
+            "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS),
+            "--segmenter", "ground_truth", "--instances", os.path.join(recording, "instances"),
+            "--rule", "both", "--json", "--adapt", "--adapt-param", "damping=0.1"]
     assert ef.main(args) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["frames"] == result["paper"]["frames"] == int(DURATION * FPS) - int(7 * FPS)
     assert result["recall"] > 0.3 and result["paper"]["recall"] > 0.3
-    assert ef.main(args[:-2] + ["--adapt-param", "dampening=0.1"]) == 2        # a wrong name is an error
+    assert ef.main(args[:-2] + ["--adapt-param", "dampening=0.1"]) == 2   # a wrong name is an error
     assert "dampening" in capsys.readouterr().err
 
 
@@ -77,16 +80,18 @@ def test_labels_are_parsed_and_bad_lines_named(tmp_path):
 
 def score(frame, outcome, track=1, present=True):
     box = None if outcome in ("missed", "none") else (0, 0, 10, 10)
-    return ef.FrameScore(frame, present, outcome, track if box else None, box, 0.0, None, "tracking", 0.0, 1)
+    return ef.FrameScore(frame, present, outcome, track if box else None, box, 0.0, None,
+                         "tracking", 0.0, 1)
 
 
 def test_the_metrics_follow_the_issue_definitions():
     scores = [score(0, "correct"), score(1, "wrong", 2), score(2, "wrong", 2), score(3, "correct"),
-              score(4, "missed"), score(5, "none", present=False), score(7, "wrong", 3, present=False),
-              score(8, "wrong", 3, present=False)]
+              score(4, "missed"), score(5, "none", present=False),
+              score(7, "wrong", 3, present=False), score(8, "wrong", 3, present=False)]
     m = ef.summarise(scores, fps=10.0, seconds=2.0)
-    assert m == {"frames": 8, "present": 5, "absent": 3, "recall": 0.4, "precision": round(2 / 6, 4),
-                 "wrong_frames": 4, "longest_wrong_s": 0.2, "switches": 3, "hz": 4.0}
+    assert m == {"frames": 8, "present": 5, "absent": 3, "recall": 0.4,
+                 "precision": round(2 / 6, 4), "wrong_frames": 4, "longest_wrong_s": 0.2,
+                 "switches": 3, "hz": 4.0}
     assert ef.judge(None, None) == ("none", 0.0)
     assert ef.judge((0, 0, 10, 10), None) == ("missed", 0.0)
     assert ef.judge((0, 0, 10, 10), (0, 0, 10, 12))[0] == "correct"

@@ -41,9 +41,10 @@ def test_a_set_comes_from_the_mirror_once_and_is_stamped(tmp_path):
     assert how.startswith("from the mirror")
     assert (dest / "demo" / "sub" / "deeper" / "c.csv").read_bytes() == b"1,2,3\n"
     assert (dest / "demo" / ".fetched").is_file()
-    assert tree_checksum(str(dest / "demo")) == (data_set.files, data_set.sha256)   # the stamp does not count
+    # the stamp does not count
+    assert tree_checksum(str(dest / "demo")) == (data_set.files, data_set.sha256)
     assert fetch(data_set, str(dest), mirror=str(tmp_path / "mirror")) == "already there"
-    assert sorted(os.listdir(dest)) == ["demo"]                                   # no staging left behind
+    assert sorted(os.listdir(dest)) == ["demo"]   # no staging left behind
 
 
 def test_an_altered_mirror_is_refused_and_nothing_is_put_in_place(tmp_path):
@@ -75,7 +76,8 @@ def test_a_set_comes_from_its_source_archive_with_only_its_paths(tmp_path):
     derived = dataclasses.replace(data_set, name="derived", from_source=False)
     with pytest.raises(FetchError, match="derived: the mirror's copy was derived"):
         fetch(derived, str(dest))
-    unreachable = dataclasses.replace(data_set, name="gone", archive=(tmp_path / "no.tar.gz").as_uri())
+    unreachable = dataclasses.replace(data_set, name="gone",
+                                      archive=(tmp_path / "no.tar.gz").as_uri())
     with pytest.raises(FetchError, match="gone: cannot download"):
         fetch(unreachable, str(dest))
 
@@ -104,7 +106,8 @@ def test_the_shipped_manifest_names_a_source_license_and_checksum_for_every_set(
         assert data_set.archive_url.startswith("https://github.com/" + data_set.repository)
 
 
-@pytest.mark.skipif(not os.environ.get(external_data.MIRROR_ENV), reason="no $FOLLOWME_MIRROR on this machine")
+@pytest.mark.skipif(not os.environ.get(external_data.MIRROR_ENV),
+                    reason="no $FOLLOWME_MIRROR on this machine")
 def test_the_mirror_holds_every_set_of_the_manifest_unchanged():
     """CI has the workplace's mirror: each set there hashes to what the manifest says."""
     mirror = os.environ[external_data.MIRROR_ENV]

@@ -1,4 +1,4 @@
-"""followme.core.follower.frames: what a frame's control step still needs from its pose and persons."""
+"""followme.core.follower.frames: what a frame's step still needs from its pose and persons."""
 import pytest
 
 from followme.core.follower.frames import FrameInputs
@@ -16,7 +16,8 @@ def test_a_tracking_frame_needs_its_pose_and_a_frame_with_people_its_markers():
     assert inputs.missing(1.0, tracking=True, persons=2) == ["target_pose", "persons"]
     inputs.pose(1.0)
     assert inputs.missing(1.0, tracking=True, persons=2) == ["persons"]
-    inputs.persons(None)                                  # an array with no stamped marker (nobody localised)
+    # an array with no stamped marker (nobody localised)
+    inputs.persons(None)
     assert inputs.missing(1.0, tracking=True, persons=2) == ["persons"]
     inputs.persons(1.0)
     assert inputs.missing(1.0, tracking=True, persons=2) == []
@@ -24,8 +25,8 @@ def test_a_tracking_frame_needs_its_pose_and_a_frame_with_people_its_markers():
 
 def test_a_later_pose_counts_and_stamps_never_go_back():
     inputs = FrameInputs()
-    inputs.pose(1.04)                                     # laser_node's fused pose, stamped with a scan
-    inputs.pose(0.5)                                      # an older one arriving late changes nothing
+    inputs.pose(1.04)   # laser_node's fused pose, stamped with a scan
+    inputs.pose(0.5)    # an older one arriving late changes nothing
     assert inputs.pose_stamp == 1.04
     assert inputs.missing(1.0, tracking=True, persons=0) == []
     inputs.reset()
@@ -40,10 +41,12 @@ def test_bad_stamps_are_rejected(bad):
 
 def test_with_the_previous_frame_given_the_gesture_answer_to_this_frame_is_needed_too():
     inputs = FrameInputs()
-    assert inputs.missing(1.0, tracking=False, persons=0) == []          # gesture answers not waited for
+    # gesture answers not waited for
+    assert inputs.missing(1.0, tracking=False, persons=0) == []
     assert inputs.missing(1.0, tracking=False, persons=0, previous=0.9) == ["gestures"]
-    inputs.gestures(0.92)                                                # the previous frame's answer (0.9 + dt)
+    inputs.gestures(0.92)   # the previous frame's answer (0.9 + dt)
     assert inputs.missing(1.0, tracking=False, persons=0, previous=0.9) == ["gestures"]
-    inputs.gestures(0.98)                                                # this frame's, from a lagging clock
+    inputs.gestures(0.98)   # this frame's, from a lagging clock
     assert inputs.missing(1.0, tracking=False, persons=0, previous=0.9) == []
-    assert inputs.missing(1.0, tracking=False, persons=0, previous=1.0) == []   # a repeated frame: no wait
+    # a repeated frame: no wait
+    assert inputs.missing(1.0, tracking=False, persons=0, previous=1.0) == []

@@ -75,12 +75,15 @@ def test_follow_throttles_goals(machine, clock):
     assert len(machine.step(seen((4.0, 1.0)), clock.tick())) == 1
 
 
-def test_follow_with_a_map_moves_a_standoff_point_in_an_obstacle_to_a_free_one_that_sees_the_target(machine, clock):
-    from test_search_planner import cabinet_room  # lost_found's room: the cabinet x 3.6..4.8, y 1.1..1.9
+def test_follow_with_a_map_moves_a_standoff_point_in_an_obstacle_to_a_free_one_that_sees_the_target(
+        machine, clock):
+    # lost_found's room: the cabinet x 3.6..4.8, y 1.1..1.9
+    from test_search_planner import cabinet_room
 
     grid = cabinet_room()
     machine.set_map(grid)
-    robot, target = (5.0, 0.8, 3.0), (2.0, 1.4)       # the target seen past the cabinet's bottom corner
+    # the target seen past the cabinet's bottom corner
+    robot, target = (5.0, 0.8, 3.0), (2.0, 1.4)
     actions = machine.step(seen(target, gesture="follow", robot=robot), clock.tick())
     assert machine.current == "Follow" and len(actions) == 1 and isinstance(actions[0], SendGoal)
     goal = (actions[0].x, actions[0].y)

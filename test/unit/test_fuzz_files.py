@@ -23,13 +23,15 @@ from followme.sim.scenario import Scenario, load_scenario, parse_scenario
 
 def fuzz(examples):
     return settings(max_examples=examples, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+                    suppress_health_check=[HealthCheck.too_slow,
+                                           HealthCheck.function_scoped_fixture])
 
 
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     path = str(tmp_path_factory.mktemp("profiles") / "target.npz")
-    TargetModel.calibrate(np.random.default_rng(0).normal(size=(12, 16)), extractor="mobilenetv2_imagenet").save(path)
+    TargetModel.calibrate(np.random.default_rng(0).normal(size=(12, 16)),
+                          extractor="mobilenetv2_imagenet").save(path)
     with open(path, "rb") as f:
         return path, f.read()
 
@@ -39,7 +41,8 @@ def _load(path):
         model = TargetModel.load(path)
     except ProfileError:
         return None
-    assert np.all(np.isfinite(model.mu)) and np.all(model.sigma > 0) and np.isfinite(model.threshold)
+    assert (np.all(np.isfinite(model.mu)) and np.all(model.sigma > 0)
+            and np.isfinite(model.threshold))
     return model
 
 
@@ -62,10 +65,11 @@ def test_corrupted_profile_bytes(saved, data):
     _load(corrupt)
 
 
-MEMBERS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k", "extractor_name", "dim",
-           "n_calibration", "n_threshold", "created", "sigma_shrinkage", "sigma_floor")
+MEMBERS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k", "extractor_name",
+           "dim", "n_calibration", "n_threshold", "created", "sigma_shrinkage", "sigma_floor")
 ARRAYS = st.one_of(
-    hnp.arrays(st.sampled_from([np.float32, np.float64, np.int64, np.uint8, np.bool_, np.complex64]),
+    hnp.arrays(st.sampled_from([np.float32, np.float64, np.int64, np.uint8, np.bool_,
+                                np.complex64]),
                hnp.array_shapes(min_dims=0, max_dims=2, min_side=0, max_side=20)),
     st.text(max_size=8).map(np.asarray), st.just(np.asarray(1)), st.just(np.asarray(np.nan)))
 
@@ -99,16 +103,18 @@ YAML_VALUES = st.recursive(
     st.one_of(st.none(), st.booleans(), st.integers(-10 ** 6, 10 ** 6),
               st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=5)),
     lambda children: st.one_of(st.lists(children, max_size=4),
-                               st.dictionaries(st.sampled_from(["t", "gesture", "path", "pose", "size", "name",
-                                                                "target", "speed", "color", "from", "to",
-                                                                "after", "duration", "shirt", "x"]),
+                               st.dictionaries(st.sampled_from(["t", "gesture", "path", "pose",
+                                                                "size", "name", "target", "speed",
+                                                                "color", "from", "to", "after",
+                                                                "duration", "shirt", "x"]),
                                                children, max_size=4)),
     max_leaves=12)
 
 
 def _paths(node, prefix=()):
     """Every (key / index) path into a YAML document."""
-    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    items = (node.items() if isinstance(node, dict)
+             else enumerate(node) if isinstance(node, list) else ())
     for key, child in items:
         yield prefix + (key,)
         yield from _paths(child, prefix + (key,))

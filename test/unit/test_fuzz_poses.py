@@ -1,4 +1,4 @@
-"""Fuzzing poses and stamps: the target filter, the goal, the follower's geometry and state machine, time sanity.
+"""Fuzzing poses and stamps: target filter, goal, follower geometry and state machine, time sanity.
 
 Property: a valid result (finite numbers wherever a position, goal or stamp comes out) or a
 ValueError-family error; never another exception, never a NaN goal (a target at 1.7e308 m gave
@@ -22,7 +22,8 @@ def fuzz(examples):
 
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
 #: coordinates as they come: anything, mostly plausible
-COORDINATE = st.one_of(st.floats(-50, 50), ANY_FLOAT, st.sampled_from([1.7e308, -1.7e308, 1e-320, 0.0]))
+COORDINATE = st.one_of(st.floats(-50, 50), ANY_FLOAT,
+                       st.sampled_from([1.7e308, -1.7e308, 1e-320, 0.0]))
 #: stamps as they come: a plausible clock with offsets (skew, restarts), and anything
 STAMP = st.one_of(st.floats(1e9, 1e9 + 100), st.floats(0, 200), ANY_FLOAT)
 
@@ -32,8 +33,8 @@ def finite(values):
 
 
 @fuzz(200)
-@given(measurements=st.lists(st.tuples(st.lists(COORDINATE, min_size=2, max_size=4), STAMP), min_size=1,
-                             max_size=10),
+@given(measurements=st.lists(st.tuples(st.lists(COORDINATE, min_size=2, max_size=4), STAMP),
+                             min_size=1, max_size=10),
        queries=st.lists(STAMP, max_size=5))
 def test_target_filter(measurements, queries):
     f = TargetFilter(dims=3)
@@ -54,7 +55,8 @@ def test_target_filter(measurements, queries):
 
 
 @fuzz(300)
-@given(position=st.lists(COORDINATE, max_size=4), robot=st.one_of(st.none(), st.lists(COORDINATE, max_size=3)))
+@given(position=st.lists(COORDINATE, max_size=4),
+       robot=st.one_of(st.none(), st.lists(COORDINATE, max_size=3)))
 def test_goal_from_position(position, robot):
     try:
         goal = goal_from_position(position, robot_xy=robot)
@@ -64,7 +66,8 @@ def test_goal_from_position(position, robot):
 
 
 @fuzz(400)
-@given(robot=st.tuples(COORDINATE, COORDINATE, COORDINATE), target=st.tuples(COORDINATE, COORDINATE),
+@given(robot=st.tuples(COORDINATE, COORDINATE, COORDINATE),
+       target=st.tuples(COORDINATE, COORDINATE),
        distance=st.one_of(st.floats(0.1, 10), ANY_FLOAT))
 def test_navigation_geometry(robot, target, distance):
     for function, args in ((navigation.standoff_goal, (robot, target, distance)),
@@ -84,9 +87,11 @@ GESTURE = st.one_of(st.none(), st.sampled_from(interface.GESTURES))
 
 
 @fuzz(80)
-@given(steps=st.lists(st.tuples(st.one_of(st.none(), st.tuples(COORDINATE, COORDINATE)), st.booleans(),
-                                st.one_of(st.none(), st.tuples(COORDINATE, COORDINATE, COORDINATE)), GESTURE,
-                                st.floats(0, 5)), min_size=1, max_size=25))
+@given(steps=st.lists(
+    st.tuples(st.one_of(st.none(), st.tuples(COORDINATE, COORDINATE)), st.booleans(),
+              st.one_of(st.none(), st.tuples(COORDINATE, COORDINATE, COORDINATE)), GESTURE,
+              st.floats(0, 5)),
+    min_size=1, max_size=25))
 def test_state_machine_never_sends_a_non_finite_goal(steps):
     config = interface.FollowerConfig(d_safe=1.26, follow_distance=1.5)
     machine = fsm.FollowerStateMachine(config)
@@ -104,12 +109,14 @@ def test_state_machine_never_sends_a_non_finite_goal(steps):
             if isinstance(action, interface.SendGoal):
                 assert finite((action.x, action.y, action.yaw)), action
             elif isinstance(action, interface.Rotate):
-                assert math.isfinite(action.angle) and (action.yaw is None or math.isfinite(action.yaw))
+                assert (math.isfinite(action.angle)
+                        and (action.yaw is None or math.isfinite(action.yaw)))
 
 
 @fuzz(400)
 @given(stamp=st.one_of(STAMP, st.integers(-5, 10), st.none(), st.text(max_size=3), st.booleans()),
-       now=st.floats(0, 2e9), tolerance=st.floats(0, 10), max_age=st.one_of(st.none(), st.floats(0.01, 100)))
+       now=st.floats(0, 2e9), tolerance=st.floats(0, 10),
+       max_age=st.one_of(st.none(), st.floats(0.01, 100)))
 def test_check_stamp(stamp, now, tolerance, max_age):
     try:
         accepted = check_stamp(stamp, now, tolerance, max_age)

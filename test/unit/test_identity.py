@@ -1,5 +1,6 @@
-"""followme.core.tracking.identity: track-level identity with the real tracker (norfair) and a real
-TargetModel calibrated on synthetic Re-ID features: crossing, occlusion, look-alike, re-entry, drift."""
+"""followme.core.tracking.identity: track-level identity with the real tracker (norfair)
+and a real TargetModel calibrated on synthetic Re-ID features: crossing, occlusion,
+look-alike, re-entry, drift."""
 import math
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
@@ -81,7 +82,8 @@ LOOKALIKE_LOOK = TARGET_LOOK + np.random.default_rng(7).normal(0.0, 1.0, DIM) * 
 
 
 def calibrate(rng, look=TARGET_LOOK, n=60, noise=1.0):
-    return TargetModel.calibrate(look + rng.normal(0.0, noise, (n, DIM)), k=2.0, extractor="synthetic")
+    return TargetModel.calibrate(look + rng.normal(0.0, noise, (n, DIM)), k=2.0,
+                                 extractor="synthetic")
 
 
 @dataclass
@@ -102,7 +104,8 @@ class Run:
         return sum(c is not None and c != name for c in self.paper)
 
 
-def run(people, duration, seed=0, model=None, identity=None, all_features=False, max_depth=8.0, noise=1.0):
+def run(people, duration, seed=0, model=None, identity=None, all_features=False, max_depth=8.0,
+        noise=1.0):
     rng = np.random.default_rng(seed)
     model = model or calibrate(np.random.default_rng(seed + 100))
     tracker = PeopleTracker()
@@ -112,14 +115,16 @@ def run(people, duration, seed=0, model=None, identity=None, all_features=False,
         t = k / FPS
         frame = render(people, t, rng, max_depth=max_depth, noise=noise)
         tracks = tracker.update(frame.detections, t)
-        wanted = {t_.track_id for t_ in tracks if t_.matched} if all_features else identity.reid_requests(tracks)
+        wanted = ({t_.track_id for t_ in tracks if t_.matched} if all_features
+                  else identity.reid_requests(tracks))
         distances = {tr.track_id: float(model.distance(frame.features[tr.detection])[0])
                      for tr in tracks if tr.track_id in wanted}
         result = identity.update(tracks, distances, model.threshold, t)
         out.results.append(result)
         out.chosen.append(frame.names[result.detection] if result.detection is not None else None)
         ident = model.identify(frame.features) if len(frame.names) else None
-        out.paper.append(frame.names[ident.index] if ident is not None and ident.index is not None else None)
+        out.paper.append(frame.names[ident.index]
+                         if ident is not None and ident.index is not None else None)
         out.requests.append(len(wanted))
         out.frames.append(frame)
         out.track_of.append({tr.track_id: frame.names[tr.detection] for tr in tracks if tr.matched})
@@ -141,7 +146,7 @@ def constant(look):
     return lambda t: look
 
 
-# -- the scenarios -----------------------------------------------------------------------------------
+# -- the scenarios ---------------------------------------------------------------------------------
 
 def test_the_target_is_confirmed_after_enough_agreeing_frames_and_then_tracked():
     people = [Person("target", standing(3.0, 0.3), constant(TARGET_LOOK)),
@@ -178,11 +183,13 @@ def test_a_target_re_detected_off_its_gate_is_a_plain_miss_not_an_ambiguous_hold
     and is born as a new track: while that track is unconfirmed the hold is a plain miss (the
     position extrapolated), not an occlusion by someone else (frozen); a confirmed person near the
     missed target is."""
-    people = [Person("target", lambda t: (3.0, 0.0) if t < 3.0 else (3.0, 1.5), constant(TARGET_LOOK))]
+    people = [Person("target", lambda t: (3.0, 0.0) if t < 3.0 else (3.0, 1.5),
+                     constant(TARGET_LOOK))]
     r = run(people, 3.3)
     jump = int(3.0 * FPS)
     assert r.results[jump - 1].state == TRACKING
-    assert r.results[jump].state == HELD and r.results[jump].track_id == r.results[jump - 1].track_id
+    assert (r.results[jump].state == HELD
+            and r.results[jump].track_id == r.results[jump - 1].track_id)
     assert not any(res.ambiguous for res in r.results[jump:jump + 2])
     people = [Person("target", lambda t: (3.0, 0.0) if t < 3.0 else None, constant(TARGET_LOOK)),
               Person("other", standing(3.5, 1.0), constant(OTHER_LOOK))]
@@ -207,7 +214,8 @@ def test_a_tracked_target_frame_that_looks_unlike_it_is_kept_but_flagged_as_an_o
 
 def test_a_look_alike_crossing_never_gets_chosen_while_the_paper_rule_does():
     people = [Person("target", standing(3.5, 0.4), constant(TARGET_LOOK)),
-              Person("lookalike", walking((2.2, 3.0), (2.2, -3.0), 3.0, 10.0), constant(LOOKALIKE_LOOK))]
+              Person("lookalike", walking((2.2, 3.0), (2.2, -3.0), 3.0, 10.0),
+                     constant(LOOKALIKE_LOOK))]
     r = run(people, 13.0, all_features=True)
     assert r.paper_wrong() > 0, "the look-alike must fool the paper's per-frame rule sometimes"
     assert r.wrong() == 0
@@ -238,7 +246,7 @@ def test_a_look_alike_staying_while_the_target_is_away_is_never_adopted():
 
 
 def test_the_target_stays_the_target_when_its_distance_drifts_above_lambda():
-    """Walking away from 2.5 to 7 m, the target's look drifts (range, viewpoint): d rises past lambda."""
+    """Walking from 2.5 to 7 m, the target's look drifts (range, viewpoint): d rises past lambda."""
     drift = np.random.default_rng(3).normal(0.0, 1.0, DIM)
 
     def look(t):
@@ -274,11 +282,13 @@ def test_two_identical_people_side_by_side_are_never_adopted():
     assert all(res.state in (SEARCHING, CONFIRMING) for res in r.results)
 
 
-# -- re-judgement logic on hand-made tracks -----------------------------------------------------------
+# -- re-judgement logic on hand-made tracks --------------------------------------------------------
 
 def track(tid, box, position=None, detection=0, t=0.0):
-    return Track(track_id=tid, box=box, position=None if position is None else np.asarray(position, float),
-                 velocity=None, detection=detection, confirmed=True, first_seen=0.0, last_seen=t, hits=10)
+    return Track(track_id=tid, box=box,
+                 position=None if position is None else np.asarray(position, float),
+                 velocity=None, detection=detection, confirmed=True, first_seen=0.0,
+                 last_seen=t, hits=10)
 
 
 def test_a_swap_during_a_crossing_is_undone_by_appearance():
@@ -293,7 +303,8 @@ def test_a_swap_during_a_crossing_is_undone_by_appearance():
         t += 0.1
     assert result.state == TRACKING and result.track_id == 1
     for _ in range(5):                                     # close together (0.4 m)
-        result = identity.update([track(1, a_box, (3, 0.2), 0, t), track(2, b_box, (3, -0.2), 1, t)],
+        result = identity.update([track(1, a_box, (3, 0.2), 0, t),
+                                  track(2, b_box, (3, -0.2), 1, t)],
                                  {1: 2.0, 2: 2.0}, 1.0, t)
         t += 0.1
         assert result.state == HELD and result.detection is None
@@ -321,7 +332,8 @@ def test_a_twin_that_looks_like_the_target_holds_it_until_it_leaves_then_continu
         states.append(result.state)
         t += 0.1
     assert states[5] == TRACKING                  # confirmed on its own appearance first
-    assert result.state == HELD and result.track_id == 1 and result.detection is None   # ambiguous: no guess
+    # ambiguous: no guess
+    assert result.state == HELD and result.track_id == 1 and result.detection is None
     for _ in range(4):                            # the twin walked out of view
         result = identity.update([track(1, a_box, (3, 1), 0, t)], {1: 0.8}, 1.0, t)
         t += 0.1
@@ -342,7 +354,8 @@ def test_a_rival_anywhere_in_view_that_looks_as_much_like_the_target_holds_it():
                                  {1: 0.7, 2: 0.65}, 1.0, t)
         states.append(result.state)
         t += 0.1
-    assert states[0] == TRACKING and states[-1] == HELD   # held once the rival's evidence is complete
+    # held once the rival's evidence is complete
+    assert states[0] == TRACKING and states[-1] == HELD
     identity = TargetIdentity(agree_margin=0.2)
     for _ in range(8):
         identity.update([track(1, a_box, (3, 1), 0, t)], {1: 0.5}, 1.0, t)
@@ -362,7 +375,8 @@ def test_a_target_whose_appearance_is_gone_after_a_crossing_is_dropped():
         apart = step < 6 or step >= 9
         pa, pb = ((3, 1), (3, -1)) if apart else ((3, 0.2), (3, -0.2))
         ra = 0.8 if step < 6 else 4.0
-        result = identity.update([track(1, a_box, pa, 0, t), track(2, b_box, pb, 1, t)], {1: ra, 2: 3.0}, 1.0, t)
+        result = identity.update([track(1, a_box, pa, 0, t), track(2, b_box, pb, 1, t)],
+                                 {1: ra, 2: 3.0}, 1.0, t)
         t += 0.1
     assert result.state == SEARCHING and result.track_id is None
 
@@ -371,9 +385,11 @@ def test_an_adopted_track_is_tracked_at_once_and_an_adopted_track_that_is_gone_i
     identity = TargetIdentity()
     identity.adopt(4)
     result = identity.update([track(4, (100, 100, 180, 300), (3, 1))], {4: 1.4}, 1.0, 0.0)
-    assert result.state == TRACKING and result.track_id == 4 and result.detection == 0   # d above lambda: kept
+    # d above lambda: kept
+    assert result.state == TRACKING and result.track_id == 4 and result.detection == 0
     identity.adopt(9)
-    assert identity.update([track(4, (100, 100, 180, 300), (3, 1))], {4: 0.5}, 1.0, 0.1).state != TRACKING
+    assert identity.update([track(4, (100, 100, 180, 300), (3, 1))],
+                           {4: 0.5}, 1.0, 0.1).state != TRACKING
     assert identity.target is None
     with pytest.raises(ValueError):
         identity.adopt("not a track id")
@@ -386,7 +402,8 @@ def lose_target_then_show(identity, newcomer_at, ratio, born=2.0, frames=10, sta
     t = 0.0
     identity.adopt(1)
     while t < 1.0:
-        assert identity.update([track(1, (100, 100, 180, 300), (3, 1), 0, t)], {1: before}, 1.0, t).state == TRACKING
+        assert identity.update([track(1, (100, 100, 180, 300), (3, 1), 0, t)],
+                               {1: before}, 1.0, t).state == TRACKING
         t += 0.1
     assert identity.target == 1
     identity.update([], {}, 1.0, 1.5)                        # its track ended: lost
@@ -394,7 +411,8 @@ def lose_target_then_show(identity, newcomer_at, ratio, born=2.0, frames=10, sta
     states = []
     for k in range(frames):
         t = start + 0.1 * k
-        newcomer = Track(2, (300, 100, 380, 300), None if newcomer_at is None else np.asarray(newcomer_at, float),
+        newcomer = Track(2, (300, 100, 380, 300),
+                         None if newcomer_at is None else np.asarray(newcomer_at, float),
                          None, 0, True, born, t, 10)
         states.append(identity.update([newcomer], {2: ratio}, 1.0, t).state)
     return states
@@ -403,25 +421,31 @@ def lose_target_then_show(identity, newcomer_at, ratio, born=2.0, frames=10, sta
 def test_the_target_back_where_it_was_lost_at_d_near_lambda_is_re_acquired():
     states = lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1)
     assert TRACKING in states and states.index(TRACKING) >= 4    # on agreeing frames, not the first
-    assert TRACKING not in lose_target_then_show(TargetIdentity(reacquire_slack=0.0), (4.0, 1.5), 1.1)
-    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.45)  # too near the limit (1.5)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(reacquire_slack=0.0),
+                                                 (4.0, 1.5), 1.1)
+    # too near the limit (1.5)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.45)
 
 
 def test_a_target_lost_at_range_is_re_acquired_as_it_left_not_as_calibrated():
-    """It left with d at 1.6 lambda (far, from behind): it may come back at 1.6 (limit 1.8), not at 2.0;
-    a target that left at 0.5 lambda is judged against 1.5."""
+    """It left with d at 1.6 lambda (far, from behind): it may come back at 1.6 (limit 1.8), not at
+    2.0; a target that left at 0.5 lambda is judged against 1.5."""
     assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.6, before=1.6)
     assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 2.0, before=1.6)
     assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.6, before=0.5)
-    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 2.1, before=5.0)   # m <= 2
+    # m <= 2
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 2.1, before=5.0)
 
 
-def test_re_acquisition_takes_only_a_new_localised_track_where_the_target_can_be_and_only_for_a_while():
-    assert TRACKING not in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 1.1)    # 7 m away after 1 s
-    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1, born=0.2)  # beside the target
-    assert TRACKING not in lose_target_then_show(TargetIdentity(), None, 1.1)          # RGB only: no gate
-    assert TRACKING not in lose_target_then_show(TargetIdentity(reacquire_time=5.0), (4.0, 1.5), 1.1,
-                                                 born=8.0, start=8.0)
+def test_re_acquisition_takes_only_a_new_localised_track_where_the_target_can_be_for_a_while():
+    # 7 m away after 1 s
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 1.1)
+    # beside the target
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1, born=0.2)
+    # RGB only: no gate
+    assert TRACKING not in lose_target_then_show(TargetIdentity(), None, 1.1)
+    assert TRACKING not in lose_target_then_show(TargetIdentity(reacquire_time=5.0), (4.0, 1.5),
+                                                 1.1, born=8.0, start=8.0)
     assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 1.1, born=8.0, start=8.0)
     far_later = lose_target_then_show(TargetIdentity(), (9.0, -3.0), 1.1, born=6.0, start=6.0)
     assert TRACKING in far_later                             # 5 s later 7 m is within reach
@@ -432,7 +456,7 @@ def test_while_re_acquisition_is_open_nobody_beyond_reach_is_confirmed_however_a
     once the window closed, evidence alone decides again."""
     assert TRACKING not in lose_target_then_show(TargetIdentity(), (9.0, -3.0), 0.5)
     assert TRACKING in lose_target_then_show(TargetIdentity(), (4.0, 1.5), 0.5)       # within reach
-    assert TRACKING in lose_target_then_show(TargetIdentity(), None, 0.5)             # no position: evidence
+    assert TRACKING in lose_target_then_show(TargetIdentity(), None, 0.5)   # no position: evidence
     assert TRACKING in lose_target_then_show(TargetIdentity(reacquire_time=3.0), (9.0, -3.0), 0.5,
                                              born=5.0, start=5.0)
 
@@ -446,14 +470,15 @@ def test_a_hold_longer_than_max_hold_drops_the_target():
     last_seen = t - 0.1
     states = []
     for _ in range(15):                                    # missed (occluded) for 1.5 s
-        lost = Track(1, (100, 100, 180, 300), np.array([3.0, 1.0]), None, None, True, 0.0, last_seen, 6)
+        lost = Track(1, (100, 100, 180, 300), np.array([3.0, 1.0]), None, None, True, 0.0,
+                     last_seen, 6)
         states.append(identity.update([lost], {}, 1.0, t).state)
         t += 0.1
     assert states[:10] == [HELD] * 10
     assert states[-1] != HELD and identity.target is None
 
 
-# -- Re-ID scheduling -----------------------------------------------------------------------------------
+# -- Re-ID scheduling ------------------------------------------------------------------------------
 
 def test_reid_runs_where_it_is_needed_not_for_every_person_every_frame():
     """Nine people standing apart: once the target is tracked and the others are settled, the
@@ -467,7 +492,8 @@ def test_reid_runs_where_it_is_needed_not_for_every_person_every_frame():
     assert r.requests[0] == 9                                  # new tracks: everybody
     settled = r.requests[int(3.0 * FPS):]
     assert max(settled) < 9 and np.mean(settled) <= 1 + 8 / 5.0 + 0.5
-    assert all(res.state == TRACKING and res.ratio is not None for res in r.results[int(3.0 * FPS):])
+    assert all(res.state == TRACKING and res.ratio is not None
+               for res in r.results[int(3.0 * FPS):])
     target_ids = {res.track_id for res in r.results[int(3.0 * FPS):]}
     assert len(target_ids) == 1 and r.wrong() == 0
 
@@ -476,7 +502,8 @@ def test_a_new_track_gets_features_at_once():
     identity = TargetIdentity()
     tracks = [track(1, (100, 100, 180, 300), (3, 1), 0)]
     for k in range(12):
-        identity.update(tracks, {1: 0.5} if 1 in identity.reid_requests(tracks) else {}, 1.0, 0.1 * k)
+        identity.update(tracks, {1: 0.5} if 1 in identity.reid_requests(tracks) else {},
+                        1.0, 0.1 * k)
     newcomer = [tracks[0], track(9, (400, 100, 480, 300), (6, -2), 1)]
     assert identity.reid_requests(newcomer) == {1, 9}
 

@@ -15,7 +15,8 @@ P, at, look = scene.Person, scene.standing, scene.constant
 
 def camera_centroids(frame):
     """Camera optical frame (x right, z forward) of each localised detection of a test frame."""
-    return [None if d.position is None else (-d.position[1], 0.0, d.position[0]) for d in frame.detections]
+    return [None if d.position is None else (-d.position[1], 0.0, d.position[0])
+            for d in frame.detections]
 
 
 def calibrate_in(people, duration, seed=0, **params):
@@ -45,9 +46,11 @@ def test_bystanders_at_any_distance_neither_spoil_nor_block_the_calibration():
     assert any(sum(d.position is None for d in f.detections) >= 2 for _, f in decisions)
     model = TargetModel.calibrate(np.stack([x for _, x in samples]), extractor="synthetic")
     rng = np.random.default_rng(5)
-    assert np.mean(model.distance(scene.TARGET_LOOK + rng.normal(0, 1, (50, scene.DIM))) <= model.threshold) > 0.8
+    assert np.mean(model.distance(scene.TARGET_LOOK + rng.normal(0, 1, (50, scene.DIM)))
+                   <= model.threshold) > 0.8
     for other in others:
-        assert np.mean(model.distance(other + rng.normal(0, 1, (50, scene.DIM))) <= model.threshold) == 0.0
+        assert np.mean(model.distance(other + rng.normal(0, 1, (50, scene.DIM)))
+                       <= model.threshold) == 0.0
 
 
 def test_the_person_nearest_in_front_is_chosen_not_a_nearer_one_to_the_side():
@@ -77,7 +80,8 @@ def test_a_second_person_close_to_the_target_pauses_the_collection():
     assert {name for name, _ in samples} == {"target"}
     close = [i for i, (d, _) in enumerate(decisions) if d.outcome == CLOSE]
     assert close and all(3.0 * scene.FPS <= i <= 9.0 * scene.FPS for i in close)
-    assert all(decisions[i][0].outcome == CLOSE for i in range(int(5.0 * scene.FPS), int(7.0 * scene.FPS)))
+    assert all(decisions[i][0].outcome == CLOSE
+               for i in range(int(5.0 * scene.FPS), int(7.0 * scene.FPS)))
     assert chooser.counts[USED] > 0.4 * len(decisions)
 
 

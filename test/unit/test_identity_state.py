@@ -1,6 +1,7 @@
-"""TargetState(identity="track"): the tracker and track-level identity inside the per-target state
-(real norfair tracker, real TargetModel, real filter): calibration in a crowd, Re-ID only where
-asked, confirmation, drift above lambda, a hold when someone comes close, the paper mode untouched."""
+"""TargetState(identity="track"): the tracker and track-level identity inside the
+per-target state (real norfair tracker, real TargetModel, real filter): calibration in a
+crowd, Re-ID only where asked, confirmation, drift above lambda, a hold when someone comes
+close, the paper mode untouched."""
 import numpy as np
 
 from followme.core.perception.pipeline import FrameResult, PersonObservation
@@ -16,21 +17,24 @@ OTHER_MU = TARGET_MU + 6.0
 
 
 class Person:
-    """A scripted person: map floor position (x, y) seen by a camera at the origin looking along +x."""
+    """A scripted person: map floor position (x, y) seen by a camera at the origin facing +x."""
 
     def __init__(self, x, y, mu, localised=True):
         self.x, self.y, self.mu, self.localised = x, y, mu, localised
 
     def observe(self, rng, feature=True):
         u, half = 320 - 500 * self.y / self.x, 125 / self.x
-        instance = PersonInstance(np.zeros((1, 1), bool), (u - half, 240 - 250 / self.x, u + half, 240 + 600 / self.x),
+        instance = PersonInstance(np.zeros((1, 1), bool),
+                                  (u - half, 240 - 250 / self.x, u + half, 240 + 600 / self.x),
                                   1.0)
         centroid = np.array([-self.y, 0.0, self.x]) if self.localised else None
-        return PersonObservation(instance, self.mu + rng.normal(scale=0.3, size=D) if feature else None, None, centroid)
+        return PersonObservation(instance,
+                                 self.mu + rng.normal(scale=0.3, size=D) if feature else None,
+                                 None, centroid)
 
 
 def run_frame(state, people, stamp, rng):
-    """One frame as perception_node runs it: plan (before Re-ID), features only where asked, step."""
+    """A frame as perception_node runs it: plan (before Re-ID), features only where asked, step."""
     persons = [p.observe(rng, feature=False) for p in people]
     positions = [None if not p.localised else (p.x, p.y, 1.0) for p in people]
     wanted = state.plan(persons, positions, stamp)
@@ -43,14 +47,16 @@ def run_frame(state, people, stamp, rng):
 def calibrated_state():
     state = TargetState("synthetic", D, identity="track")
     rng = np.random.default_rng(1)
-    state.set_model(TargetModel.calibrate(TARGET_MU + rng.normal(scale=0.3, size=(40, D)), extractor="synthetic"))
+    state.set_model(TargetModel.calibrate(TARGET_MU + rng.normal(scale=0.3, size=(40, D)),
+                                          extractor="synthetic"))
     return state
 
 
 def test_calibration_follows_the_person_in_front_whatever_the_bystanders():
     state = TargetState("synthetic", D, identity="track")
     rng = np.random.default_rng(2)
-    people = [Person(2.0, 0.1, TARGET_MU), Person(9.5, 2.5, OTHER_MU, localised=False),   # beyond depth
+    people = [Person(2.0, 0.1, TARGET_MU),
+              Person(9.5, 2.5, OTHER_MU, localised=False),   # beyond depth
               Person(6.0, -3.0, OTHER_MU + 3.0)]
     assert state.start_calibration(20)
     requested = []
@@ -116,9 +122,9 @@ def test_the_target_is_confirmed_then_tracked_through_drift_and_held_when_someon
     for k in range(60):
         t = 0.1 * k
         if k >= 20:
-            target.mu = TARGET_MU + 2.0                     # viewpoint / range drift: d far above lambda
+            target.mu = TARGET_MU + 2.0   # viewpoint / range drift: d far above lambda
         if 40 <= k < 46:
-            other.x, other.y = 3.2, 0.2                     # walks up to 0.36 m of the target
+            other.x, other.y = 3.2, 0.2   # walks up to 0.36 m of the target
         elif k >= 46:
             other.x, other.y = 4.0, -1.5
         wanted, update = run_frame(state, [target, other], t, rng)
@@ -140,8 +146,9 @@ def test_the_target_is_confirmed_then_tracked_through_drift_and_held_when_someon
     assert 1 <= sum(not m for m in measured[20:30]) <= 7 and all(measured[30:40])
     assert all(s == HELD for s in states[40:46]) and not any(measured[40:46])          # close: held
     assert states[-1] == HELD or states[-1] == TRACKING
-    assert held_at and all(p is not None and np.allclose(p, held_at[0]) for p in held_at)   # not extrapolated
-    assert min(calls[30:40]) == 1                          # settled: the other person not every frame
+    # not extrapolated
+    assert held_at and all(p is not None and np.allclose(p, held_at[0]) for p in held_at)
+    assert min(calls[30:40]) == 1   # settled: the other person not every frame
 
 
 def test_step_without_plan_still_tracks():
@@ -150,7 +157,8 @@ def test_step_without_plan_still_tracks():
     people = [Person(3.0, 0.5, TARGET_MU)]
     for k in range(10):
         persons = [p.observe(rng) for p in people]
-        update = state.step(FrameResult(0.1 * k, persons, None, None, {}), [(3.0, 0.5, 1.0)], 0.1 * k)
+        update = state.step(FrameResult(0.1 * k, persons, None, None, {}),
+                            [(3.0, 0.5, 1.0)], 0.1 * k)
     assert update.identity.state == TRACKING and update.measured
 
 
@@ -177,10 +185,12 @@ def test_a_frame_with_nobody_is_a_miss_of_the_target_not_a_stale_tracking_state(
 
 
 def test_with_adapt_the_adapter_learns_only_from_the_confirmed_target_track():
-    state = TargetState("synthetic", D, identity="track", adapt=True, adapt_params={"min_change": 0.0})
+    state = TargetState("synthetic", D, identity="track", adapt=True,
+                        adapt_params={"min_change": 0.0})
     rng = np.random.default_rng(1)
     calibration = TARGET_MU + rng.normal(scale=0.3, size=(40, D))
-    state.set_model(TargetModel.calibrate(calibration, extractor="synthetic"), calibration_features=calibration)
+    state.set_model(TargetModel.calibrate(calibration, extractor="synthetic"),
+                    calibration_features=calibration)
     target, other = Person(2.5, 0.0, TARGET_MU), Person(4.0, -2.0, OTHER_MU)
     rng = np.random.default_rng(7)
     states, updates = [], []
@@ -191,7 +201,8 @@ def test_with_adapt_the_adapter_learns_only_from_the_confirmed_target_track():
         updates.append(state.adapter.updates)
     first_tracking = states.index(TRACKING)
     assert first_tracking > 0 and set(states[:first_tracking]) == {CONFIRMING}
-    assert updates[first_tracking - 1] == 0                   # clear frames, but not yet the target: nothing learnt
+    # clear frames, but not yet the target: nothing learnt
+    assert updates[first_tracking - 1] == 0
     assert updates[-1] > 0 and len(state.adapter.discriminator.negatives) > 0
     assert update.result.target_index == 0
 
@@ -203,7 +214,7 @@ def test_an_outlier_frame_of_the_tracked_target_is_kept_but_neither_seen_nor_mea
     for k in range(15):
         _, update = run_frame(state, [target], 0.1 * k, rng)
     assert update.identity.state == TRACKING and update.measured
-    target.mu = OTHER_MU                                     # one frame unlike the target (a partial view)
+    target.mu = OTHER_MU   # one frame unlike the target (a partial view)
     _, update = run_frame(state, [target], 1.5, rng)
     assert update.identity.state == TRACKING and update.identity.outlier
     assert update.result.target_index is None and not update.measured          # kept, but not seen

@@ -1,4 +1,4 @@
-"""Licensing: a root LICENSE, and every shipped model / data file named in THIRD_PARTY_NOTICES.md."""
+"""Licensing: a root LICENSE and every shipped model / data file named in THIRD_PARTY_NOTICES.md."""
 import os
 import re
 

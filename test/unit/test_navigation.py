@@ -1,4 +1,4 @@
-"""followme.core.follower.navigation: d_safe (paper Eq. 2), stand-off goal, goal throttle, search plan."""
+"""followme.core.follower.navigation: d_safe (Eq. 2), stand-off goal, goal throttle, search plan."""
 import math
 
 import numpy as np
@@ -123,6 +123,7 @@ def test_points_must_be_finite_numbers_of_the_right_size(point):
 
 
 def test_numpy_inputs_give_plain_float_goals():
-    goal = navigation.standoff_goal(np.array([0.0, 0.0, 0.0]), np.array([4.0, 0.0]), np.float32(1.0))
+    goal = navigation.standoff_goal(np.array([0.0, 0.0, 0.0]), np.array([4.0, 0.0]),
+                                    np.float32(1.0))
     assert goal == pytest.approx((3.0, 0.0, 0.0))
     assert all(type(v) is float for v in goal)

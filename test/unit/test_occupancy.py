@@ -1,4 +1,4 @@
-"""followme.core.follower.occupancy: nav_msgs-like grid, cells, clearance, line of sight, free run."""
+"""followme.core.follower.occupancy: nav_msgs-like grid, cells, clearance, sight line, free run."""
 import math
 
 import numpy as np
@@ -10,7 +10,7 @@ RES = 0.1
 
 
 def room_with_wall():
-    """A 4 m x 3 m room (origin (-1, -1)), border walls, and a wall at x = 1.0 from y = -1 to 1.0."""
+    """A 4 m x 3 m room (origin (-1, -1)), border walls and a wall at x = 1.0 from y = -1 to 1.0."""
     occupied = np.zeros((30, 40), dtype=bool)
     occupied[0, :] = occupied[-1, :] = True
     occupied[:, 0] = occupied[:, -1] = True
