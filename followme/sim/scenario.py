@@ -15,7 +15,8 @@ seconds of simulated time, colours as [r, g, b] 0-255)::
       wall_height: 2.5
       walls: [{from: [4, -1], to: [4, 2], thickness: 0.1, color: [200, 200, 190]}]
       boxes: [{center: [2, 1], size: [0.6, 0.4], yaw: 0.0, height: 0.8, color: [140, 90, 50]}]
-    robot: {pose: [0, 0, 0], radius: 0.25, v_max: 0.5, w_max: 1.5}   # laser: {...} (followme.sim.laser_spec)
+    # robot also takes laser: {...} (followme.sim.laser_spec)
+    robot: {pose: [0, 0, 0], radius: 0.25, v_max: 0.5, w_max: 1.5}
     people:
       - name: target
         target: true                 # exactly one person is the target
@@ -144,7 +145,8 @@ class MapSpec:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The robot's start pose (x, y, yaw), footprint radius, unicycle limits and 2D laser scanner."""
+    """The robot's start pose (x, y, yaw), footprint radius, unicycle limits
+    and 2D laser scanner."""
 
     pose: Tuple[float, float, float]
     radius: float
@@ -172,7 +174,8 @@ class PersonSpec:
 
 @dataclass(frozen=True)
 class LightingChange:
-    """From ``t`` the light blends into per-channel factor ``gain * tint / 255`` over ``duration`` s."""
+    """From ``t`` the light blends into per-channel factor ``gain * tint / 255`` over
+    ``duration`` s."""
 
     t: float
     duration: float
@@ -261,7 +264,8 @@ def _clothing(value, where, base=None):
         changed.update({k: _color(spec[k], f"{where}.{k}") for k in ("skin", "hair") if k in spec})
         return dataclasses.replace(base, **changed)
     spec = _mapping(value, where, ("shirt", "pants", "skin", "hair"), ("shirt", "pants"))
-    return Clothing(_material(spec["shirt"], where + ".shirt"), _material(spec["pants"], where + ".pants"),
+    return Clothing(_material(spec["shirt"], where + ".shirt"),
+                    _material(spec["pants"], where + ".pants"),
                     _color(spec.get("skin", [224, 172, 135]), where + ".skin"),
                     _color(spec.get("hair", [50, 30, 20]), where + ".hair"))
 
@@ -272,20 +276,24 @@ def _wall(value, where, default_height):
     if start == end:
         raise ValueError(f"{where}: from and to are the same point {start}")
     color = spec.get("color")
-    return Wall(start, end, _number(spec.get("thickness", 0.1), where + ".thickness", 0.0, low_open=True),
+    return Wall(start, end,
+                _number(spec.get("thickness", 0.1), where + ".thickness", 0.0, low_open=True),
                 _number(spec.get("height", default_height), where + ".height", 0.0, low_open=True),
-                Material(_color(color, where + ".color")) if color is not None else Material((205, 200, 190)))
+                Material(_color(color, where + ".color")) if color is not None
+                else Material((205, 200, 190)))
 
 
 def _box(value, where):
-    spec = _mapping(value, where, ("center", "size", "yaw", "height", "color", "pattern", "color2", "scale"),
+    spec = _mapping(value, where, ("center", "size", "yaw", "height", "color", "pattern", "color2",
+                                   "scale"),
                     ("center", "size"))
     size = _vector(spec["size"], where + ".size", 2)
     for i, s in enumerate(size):
         _number(s, f"{where}.size[{i}]", 0.0, low_open=True)
     material = _material({k: spec[k] for k in ("color", "pattern", "color2", "scale") if k in spec}
                          or {"color": [140, 100, 60]}, where)
-    return Box(_vector(spec["center"], where + ".center", 2), size, _number(spec.get("yaw", 0.0), where + ".yaw"),
+    return Box(_vector(spec["center"], where + ".center", 2), size,
+               _number(spec.get("yaw", 0.0), where + ".yaw"),
                _number(spec.get("height", 0.8), where + ".height", 0.0, low_open=True), material)
 
 
@@ -298,7 +306,8 @@ def _border_walls(size, origin, height):
 
 
 def _map(value, where):
-    spec = _mapping(value, where, ("size", "origin", "resolution", "border", "wall_height", "walls", "boxes"),
+    spec = _mapping(value, where, ("size", "origin", "resolution", "border", "wall_height", "walls",
+                                   "boxes"),
                     ("size", "origin"))
     size = _vector(spec["size"], where + ".size", 2)
     for i, s in enumerate(size):
@@ -313,7 +322,8 @@ def _map(value, where):
                   for i, w in enumerate(_list(spec.get("walls", []), where + ".walls")))
     boxes = tuple(_box(b, f"{where}.boxes[{i}]")
                   for i, b in enumerate(_list(spec.get("boxes", []), where + ".boxes")))
-    return MapSpec(size, origin, resolution, (_border_walls(size, origin, height) if border else ()) + walls, boxes)
+    return MapSpec(size, origin, resolution,
+                   (_border_walls(size, origin, height) if border else ()) + walls, boxes)
 
 
 def _robot(value, where):
@@ -328,7 +338,8 @@ def _robot(value, where):
 def _gesture(value, where):
     spec = _mapping(value, where, ("t", "gesture", "duration", "after", "delay"), ("gesture",))
     if spec["gesture"] not in GESTURES:
-        raise ValueError("{}.gesture: must be one of {}, got {!r}".format(where, list(GESTURES), spec["gesture"]))
+        raise ValueError("{}.gesture: must be one of {}, got {!r}".format(where, list(GESTURES),
+                                                                         spec["gesture"]))
     after = spec.get("after")
     if after is None and "t" not in spec:
         raise ValueError(f"{where}: needs a time t, a condition after, or both")
@@ -342,13 +353,15 @@ def _gesture(value, where):
 
 
 def _gestures(items, where):
-    """The gestures of one person, in list order; timed ones must not overlap the timed one before."""
+    """The gestures of one person, in list order; timed ones must not overlap
+    the timed one before."""
     out, end = [], -math.inf
     for i, item in enumerate(_list(items, where)):
         w = f"{where}[{i}]"
         gesture = _gesture(item, w)
         if gesture.after is None and gesture.t < end:
-            raise ValueError(f"{w}.t: {gesture.t:.3g} s starts before the previous gesture ends ({end:.3g} s)")
+            raise ValueError(f"{w}.t: {gesture.t:.3g} s starts before the previous gesture ends "
+                             f"({end:.3g} s)")
         end = max(end, gesture.t + gesture.duration)
         out.append(gesture)
     return tuple(out)
@@ -361,7 +374,8 @@ def _timed(items, where, make):
         w = f"{where}[{i}]"
         change = make(item, w, out[-1] if out else None)
         if change.t < end:
-            raise ValueError(f"{w}.t: {change.t:.3g} s starts before the previous change ends ({end:.3g} s)")
+            raise ValueError(f"{w}.t: {change.t:.3g} s starts before the previous change ends "
+                             f"({end:.3g} s)")
         end = change.t + change.duration
         out.append(change)
     return tuple(out)
@@ -387,7 +401,8 @@ def _lighting_change(value, where, _previous):
 
 def _person(value, where):
     spec = _mapping(value, where, ("name", "target", "height", "yaw", "start_time", "speed", "path",
-                                   "clothing", "gestures", "appearance_changes"), ("name", "path", "clothing"))
+                                   "clothing", "gestures", "appearance_changes"),
+                    ("name", "path", "clothing"))
     name = spec["name"]
     if not isinstance(name, str) or not name:
         raise ValueError(f"{where}.name: expected a non-empty string, got {name!r}")
@@ -407,14 +422,17 @@ def _person(value, where):
     n_segments = len(points) - 1
     if isinstance(speed, list):
         if len(speed) != n_segments:
-            raise ValueError(f"{where}.speed: {len(speed)} speeds given for {n_segments} path segments")
-        speeds = tuple(_number(s, f"{where}.speed[{i}]", 0.0, low_open=True) for i, s in enumerate(speed))
+            raise ValueError(f"{where}.speed: {len(speed)} speeds given for {n_segments} "
+                             "path segments")
+        speeds = tuple(_number(s, f"{where}.speed[{i}]", 0.0, low_open=True)
+                       for i, s in enumerate(speed))
     else:
         speeds = (_number(speed, where + ".speed", 0.0, low_open=True),) * n_segments
     yaw = spec.get("yaw")
     gestures = _gestures(spec.get("gestures", []), where + ".gestures")
     clothing = _clothing(spec["clothing"], where + ".clothing")
-    changes = _timed(spec.get("appearance_changes", []), where + ".appearance_changes", _appearance_change(clothing))
+    changes = _timed(spec.get("appearance_changes", []), where + ".appearance_changes",
+                     _appearance_change(clothing))
     return PersonSpec(name, target, _number(spec.get("height", 1.75), where + ".height", 1.0, 2.2),
                       None if yaw is None else _number(yaw, where + ".yaw"),
                       _number(spec.get("start_time", 0.0), where + ".start_time", 0.0),
@@ -425,15 +443,18 @@ def parse_scenario(data, source="scenario"):
     """A :class:`Scenario` from parsed YAML ``data``; ValueError naming the bad field otherwise."""
     spec = _mapping(data, source, ("name", "duration", "map", "robot", "people", "lighting"),
                     ("map", "robot", "people"))
-    people = tuple(_person(p, f"people[{i}]") for i, p in enumerate(_list(spec["people"], "people")))
+    people = tuple(_person(p, f"people[{i}]")
+                   for i, p in enumerate(_list(spec["people"], "people")))
     names = [p.name for p in people]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise ValueError(f"people: names must be unique, repeated: {duplicates}")
     targets = [p.name for p in people if p.target]
     if len(targets) != 1:
-        raise ValueError(f"people: exactly one person must have target: true, got {len(targets)} ({targets})")
-    return Scenario(str(spec.get("name", source)), _number(spec.get("duration", 60.0), "duration", 0.0, low_open=True),
+        raise ValueError(f"people: exactly one person must have target: true, "
+                         f"got {len(targets)} ({targets})")
+    return Scenario(str(spec.get("name", source)),
+                    _number(spec.get("duration", 60.0), "duration", 0.0, low_open=True),
                     _map(spec["map"], "map"), _robot(spec["robot"], "robot"), people,
                     _timed(spec.get("lighting", []), "lighting", _lighting_change))
 
