@@ -27,5 +27,6 @@ def package_root() -> str:
 
 
 def share_path(*parts: str) -> str:
-    """``<package root>/<parts...>``, e.g. ``share_path("data", "gestures", "gesture_svm.onnx")``."""
+    """``<package root>/<parts...>``,
+    e.g. ``share_path("data", "gestures", "gesture_svm.onnx")``."""
     return os.path.join(package_root(), *parts)

@@ -16,7 +16,8 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class Requirement:
-    """A module that must import, the pip package that provides it, and an optional version check."""
+    """A module that must import, the pip package that provides it, and an optional version
+    check."""
 
     module: str
     package: str
@@ -94,7 +95,8 @@ def format_report(statuses: Sequence[Status]) -> str:
         if s.ok:
             lines.append(f"  ok       {s.requirement.module:<20} {s.version}")
         else:
-            lines.append(f"  MISSING  {s.requirement.module:<20} {s.problem} (pip/apt: {s.requirement.package})")
+            lines.append(f"  MISSING  {s.requirement.module:<20} {s.problem} "
+                         f"(pip/apt: {s.requirement.package})")
     return "\n".join(lines)
 
 

@@ -39,7 +39,8 @@ class DataSet:
     sha256: str
     used_by: str
     from_source: bool = True          # False: the mirror's copy was derived (re-encoded, sorted)
-    archive: str = ""                 # the source archive's URL; "" = GitHub's for repository@commit
+    # the source archive's URL; "" = GitHub's for repository@commit
+    archive: str = ""
 
     @property
     def archive_url(self) -> str:
@@ -71,7 +72,8 @@ def data_path(name: str) -> str:
 
 
 def fetched(name: str) -> Optional[str]:
-    """The folder of the set ``name`` when ``make data`` put it there (its stamp exists), else None."""
+    """The folder of the set ``name`` when ``make data`` put it there (its stamp exists),
+    else None."""
     folder = data_path(name)
     return folder if os.path.isfile(os.path.join(folder, ".fetched")) else None
 

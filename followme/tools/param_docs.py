@@ -1,6 +1,8 @@
 """docs/PARAMETERS.md from the nodes' PARAMETERS tables (the one source of defaults and limits).
 
-    python -m followme.tools.param_docs > docs/PARAMETERS.md     (test_param_docs checks it is current)
+    python -m followme.tools.param_docs > docs/PARAMETERS.md
+
+(test_param_docs checks it is current)
 """
 import importlib
 import sys

@@ -57,7 +57,8 @@ def crowd_spec(count: int, seed: int = 0) -> dict:
             "robot": {"pose": [0.0, 0.0, 0.0]}, "people": people}
 
 
-def crowd_frames(count: int, scenes: int) -> List[Tuple[str, np.ndarray, np.ndarray, List[np.ndarray]]]:
+def crowd_frames(count: int,
+                 scenes: int) -> List[Tuple[str, np.ndarray, np.ndarray, List[np.ndarray]]]:
     """``scenes`` renders in which exactly ``count`` people are visible: (name, rgb, depth in m,
     [mask per person]); layouts where someone is hidden behind another are passed over."""
     renderer = Renderer(d415(640, 480))
