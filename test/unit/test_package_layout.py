@@ -41,10 +41,12 @@ import followme
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MAX_MODULE_STATEMENTS = 320
 
-ROS_MODULES = {"rospy", "rosbag", "roslib", "rospkg", "rosgraph", "rostest", "rosunit", "genpy", "genmsg",
-               "tf", "cv_bridge", "image_geometry", "actionlib", "message_filters", "dynamic_reconfigure",
-               "diagnostic_updater", "smach", "smach_ros", "catkin", "catkin_pkg"}
-GENERATED = ("followme.msg", "followme.srv", "followme.cfg")   # catkin's, in the devel / install space
+ROS_MODULES = {"rospy", "rosbag", "roslib", "rospkg", "rosgraph", "rostest", "rosunit", "genpy",
+               "genmsg", "tf", "cv_bridge", "image_geometry", "actionlib", "message_filters",
+               "dynamic_reconfigure", "diagnostic_updater", "smach", "smach_ros",
+               "catkin", "catkin_pkg"}
+# catkin's, in the devel / install space
+GENERATED = ("followme.msg", "followme.srv", "followme.cfg")
 
 #: the core concerns each core concern may import (besides itself), as their package docstrings say
 CORE_DEPENDENCIES = {
@@ -160,10 +162,12 @@ def core_rule(module: Module, imported: str) -> Optional[str]:
         return None
     concern = module.name.split(".")[2]
     if concern not in CORE_DEPENDENCIES:
-        return f"core concern {concern!r} has no entry in CORE_DEPENDENCIES: declare what it may import"
+        return (f"core concern {concern!r} has no entry in CORE_DEPENDENCIES: "
+                "declare what it may import")
     other = imported.split(".")[2] if imported.count(".") >= 2 else None
     if other is not None and other != concern and other not in CORE_DEPENDENCIES[concern]:
-        return f"followme.core.{concern} may import only {sorted(CORE_DEPENDENCIES[concern])} of the core"
+        return (f"followme.core.{concern} may import only "
+                f"{sorted(CORE_DEPENDENCIES[concern])} of the core")
     return None
 
 
@@ -203,28 +207,39 @@ def test_layers_import_only_what_they_may(rule):
 
 def test_the_rules_see_a_violation():
     """The checker itself: a made-up core module importing rospy, the simulator and a tool."""
-    source = "import rospy\nfrom followme.sim import world\n\ndef f():\n    from followme.tools import reid_eval\n"
-    fake = Module("followme.core.follower.fake", "followme/core/follower/fake.py", source, ast.parse(source))
+    source = ("import rospy\nfrom followme.sim import world\n\n"
+              "def f():\n    from followme.tools import reid_eval\n")
+    fake = Module("followme.core.follower.fake", "followme/core/follower/fake.py", source,
+                  ast.parse(source))
     found = [(line, imported, core_rule(fake, imported)) for line, imported in imports(fake)]
     assert [(line, imported) for line, imported, why in found if why] == [
         (1, "rospy"), (2, "followme.sim.world"), (5, "followme.tools.reid_eval")]
     node = Module("followme.ros.fake_node", "followme/ros/fake_node.py", source, ast.parse(source))
-    assert node_rule(node, "followme.tools.dependencies") and tools_rule(node, "followme.tools.reid_eval")
-    setup = Module("followme.ros.setup_check_node", "followme/ros/setup_check_node.py", "", ast.parse(""))
-    assert not node_rule(setup, "followme.tools.dependencies") and node_rule(setup, "followme.tools.demo")
-    gestures = Module("followme.core.gestures.fake", "followme/core/gestures/fake.py", "", ast.parse(""))
-    assert core_rule(gestures, "followme.core.target.model") and not core_rule(gestures, "followme.core.checks")
-    assert all(core_rule(gestures, ros) for ros in ("tf2_ros", "followme.msg", "std_srvs.srv", "rospkg"))
+    assert (node_rule(node, "followme.tools.dependencies")
+            and tools_rule(node, "followme.tools.reid_eval"))
+    setup = Module("followme.ros.setup_check_node", "followme/ros/setup_check_node.py", "",
+                   ast.parse(""))
+    assert (not node_rule(setup, "followme.tools.dependencies")
+            and node_rule(setup, "followme.tools.demo"))
+    gestures = Module("followme.core.gestures.fake", "followme/core/gestures/fake.py", "",
+                      ast.parse(""))
+    assert (core_rule(gestures, "followme.core.target.model")
+            and not core_rule(gestures, "followme.core.checks"))
+    assert all(core_rule(gestures, ros)
+               for ros in ("tf2_ros", "followme.msg", "std_srvs.srv", "rospkg"))
 
 
 def test_every_core_concern_declares_its_core_dependencies():
-    concerns = {m.name.split(".")[2] for m in MODULES if m.name.count(".") >= 2 and within(m.name, "followme.core")}
-    assert concerns == set(CORE_DEPENDENCIES), "CORE_DEPENDENCIES must list exactly the followme.core concerns"
+    concerns = {m.name.split(".")[2] for m in MODULES
+                if m.name.count(".") >= 2 and within(m.name, "followme.core")}
+    assert concerns == set(CORE_DEPENDENCIES), (
+        "CORE_DEPENDENCIES must list exactly the followme.core concerns")
 
 
 def test_every_folder_of_modules_is_a_package():
     folders = {os.path.dirname(m.path) for m in MODULES}
-    missing_init = sorted(f for f in folders if not os.path.isfile(os.path.join(REPO, f, "__init__.py")))
+    missing_init = sorted(f for f in folders
+                          if not os.path.isfile(os.path.join(REPO, f, "__init__.py")))
     assert not missing_init, f"not packages (setup.py's find_packages skips them): {missing_init}"
 
 
@@ -242,7 +257,8 @@ def statements(tree: ast.Module) -> int:
 
 def test_no_module_is_too_long():
     sizes = sorted(((statements(m.tree), m.path) for m in MODULES), reverse=True)
-    too_long = [f"{path}: {count} statements" for count, path in sizes if count > MAX_MODULE_STATEMENTS]
+    too_long = [f"{path}: {count} statements" for count, path in sizes
+                if count > MAX_MODULE_STATEMENTS]
     assert not too_long, f"over {MAX_MODULE_STATEMENTS} statements, split by concept: {too_long}"
 
 
@@ -299,8 +315,10 @@ def _noqa_f401(module: Module, node: ast.stmt) -> bool:
 
 def _all_names(module: Module) -> Set[str]:
     for node in _top_level(module.tree):
-        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets):
-            return {e.value for e in ast.walk(node.value) if isinstance(e, ast.Constant) and isinstance(e.value, str)}
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__"
+                                                for t in node.targets):
+            return {e.value for e in ast.walk(node.value)
+                    if isinstance(e, ast.Constant) and isinstance(e.value, str)}
     return set()
 
 
@@ -332,7 +350,8 @@ def test_classes_are_imported_from_the_module_that_defines_them():
             for alias in node.names:
                 home = class_home(source, alias.name)
                 if home and home != source:
-                    found.append(f"{module.path}:{node.lineno} imports {alias.name} from {source}, defined in {home}")
+                    found.append(f"{module.path}:{node.lineno} imports {alias.name} "
+                                 f"from {source}, defined in {home}")
     assert not found, "one import path per class:\n" + "\n".join(found)
 
 
@@ -343,11 +362,12 @@ def _generated_exists(package: str, name: str) -> bool:
     if kind == "srv":
         base = re.sub(r"(Request|Response)$", "", name)
         return os.path.isfile(os.path.join(REPO, "srv", base + ".srv"))
-    return name.endswith("Config") and os.path.isfile(os.path.join(REPO, "cfg", name[:-len("Config")] + ".cfg"))
+    return (name.endswith("Config")
+            and os.path.isfile(os.path.join(REPO, "cfg", name[:-len("Config")] + ".cfg")))
 
 
 def unresolved(module: Module) -> List[str]:
-    """The followme imports of ``module`` that name a missing module or a name it does not define."""
+    """The followme imports of ``module`` naming a missing module or a name it does not define."""
     found = []
     for node in ast.walk(module.tree):
         if isinstance(node, ast.Import):
@@ -360,12 +380,14 @@ def unresolved(module: Module) -> List[str]:
             if source.split(".")[0] != "followme":
                 continue
             if source in GENERATED:
-                found += [f"{module.path}:{node.lineno}: no {source.split('.')[1]}/ file for {a.name}"
+                found += [f"{module.path}:{node.lineno}: "
+                          f"no {source.split('.')[1]}/ file for {a.name}"
                           for a in node.names if not _generated_exists(source, a.name)]
             elif source not in BY_NAME:
                 found.append(f"{module.path}:{node.lineno} imports missing module {source}")
             else:
-                found += [f"{module.path}:{node.lineno}: {source} has no {a.name}" for a in node.names
+                found += [f"{module.path}:{node.lineno}: {source} has no {a.name}"
+                          for a in node.names
                           if a.name not in NAMES[source] and f"{source}.{a.name}" not in BY_NAME]
     return found
 
@@ -378,7 +400,8 @@ def test_followme_imports_resolve_in_the_source_tree():
 def test_the_resolver_sees_a_missing_module_and_a_missing_name():
     source = ("from followme.core.perception.reid import make_extractor, nothing_like_this\n"
               "from followme.core.perception import segmentation\nfrom followme.core import gone\n"
-              "import followme.core.perception.gone\nfrom followme.srv import Calibrate, CalibrateResponse, Nope\n")
+              "import followme.core.perception.gone\n"
+              "from followme.srv import Calibrate, CalibrateResponse, Nope\n")
     fake = Module(None, "scripts/fake", source, ast.parse(source))
     assert unresolved(fake) == [
         "scripts/fake:1: followme.core.perception.reid has no nothing_like_this",
@@ -394,15 +417,18 @@ def test_manifest_is_format_3_and_matches_the_python_package():
     assert package.name == "followme"
     assert package.version == followme.__version__
     run_deps = {d.name for d in package.exec_depends}
-    for needed in ("rospy", "tf2_ros", "actionlib", "cv_bridge", "message_filters", "move_base_msgs"):
+    for needed in ("rospy", "tf2_ros", "actionlib", "cv_bridge", "message_filters",
+                   "move_base_msgs"):
         assert needed in run_deps
 
 
 @pytest.mark.parametrize("script", SCRIPT_MODULES, ids=SCRIPTS)
 def test_script_is_thin_executable_python_whose_followme_imports_exist(script):
     assert os.access(os.path.join(REPO, script.path), os.X_OK), f"{script.path} is not executable"
-    assert script.source.startswith("#!/usr/bin/env python3"), f"{script.path}: catkin_install_python needs python"
-    assert ast.get_docstring(script.tree), f"{script.path}: no docstring saying which module it runs"
+    assert script.source.startswith("#!/usr/bin/env python3"), (
+        f"{script.path}: catkin_install_python needs python")
+    assert ast.get_docstring(script.tree), (
+        f"{script.path}: no docstring saying which module it runs")
     assert any(imported.startswith("followme.") for _, imported in imports(script)), \
         f"{script.path} runs no followme module"
     assert not unresolved(script), "\n".join(unresolved(script))

@@ -13,4 +13,5 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def test_parameters_page_is_current():
     with open(os.path.join(REPO, "docs", "PARAMETERS.md")) as f:
         shipped = f.read()
-    assert shipped == render(), "docs/PARAMETERS.md is stale: python -m followme.tools.param_docs > docs/PARAMETERS.md"
+    assert shipped == render(), (
+        "docs/PARAMETERS.md is stale: python -m followme.tools.param_docs > docs/PARAMETERS.md")

@@ -1,4 +1,4 @@
-"""followme.ros.params (Param, read_params, private_param) against a stand-in parameter server (rospy.get_param)."""
+"""followme.ros.params (Param, read_params, private_param) against a stand-in rospy.get_param."""
 import math
 
 import pytest
@@ -58,8 +58,8 @@ TABLE = (
 
 def test_read_params_gives_every_declared_default(server):
     server["~label"] = "follow"
-    assert read_params(TABLE) == {"rate": 10.0, "frame": "map", "topic": "", "xi": 5, "mode": "a", "flag": False,
-                                  "extra": {}, "label": "follow"}
+    assert read_params(TABLE) == {"rate": 10.0, "frame": "map", "topic": "", "xi": 5, "mode": "a",
+                                  "flag": False, "extra": {}, "label": "follow"}
 
 
 def test_read_params_takes_the_server_values_checked(server):
@@ -67,7 +67,8 @@ def test_read_params_takes_the_server_values_checked(server):
     params = read_params(TABLE)
     assert params["rate"] == 20.0 and type(params["rate"]) is float
     assert (params["mode"], params["flag"], params["extra"]) == ("b", True, {"k": 1})
-    server["~undeclared"] = 1          # not in the table: not read (test_params_tables finds such keys)
+    # not in the table: not read (test_params_tables finds such keys)
+    server["~undeclared"] = 1
     assert "undeclared" not in read_params(TABLE)
 
 
@@ -120,17 +121,20 @@ def test_every_number_of_the_nodes_is_bounded_on_both_sides(module_name):
     for p in importlib.import_module(module_name).PARAMETERS:
         if p.kind not in (int, float) or p.choices is not None:
             continue
-        assert p.high is not None and math.isfinite(p.high), f"{module_name} ~{p.name} has no upper limit"
+        assert p.high is not None and math.isfinite(p.high), (
+            f"{module_name} ~{p.name} has no upper limit")
         assert p.low is not None or p.positive, f"{module_name} ~{p.name} has no lower limit"
 
 
 @pytest.mark.parametrize("module_name, name, value", [
-    ("followme.ros.follower.node", "rate", 1e-9), ("followme.ros.follower.node", "server_wait", 1e12),
+    ("followme.ros.follower.node", "rate", 1e-9),
+    ("followme.ros.follower.node", "server_wait", 1e12),
     ("followme.ros.follower.node", "v_max", 3.0),   # issue 18 #4: was clamped to the .cfg's 2.0
     ("followme.ros.follower.node", "target_timeout", 1e9),
     ("followme.ros.perception.node", "calibration_timeout", 1e30),
     ("followme.ros.perception.node", "sync_queue_size", 10 ** 9),
-    ("followme.ros.gestures.node", "max_rate", 1e12), ("followme.ros.gestures.node", "roi_timeout", math.inf),
+    ("followme.ros.gestures.node", "max_rate", 1e12),
+    ("followme.ros.gestures.node", "roi_timeout", math.inf),
 ])
 def test_absurd_values_are_rejected_naming_the_parameter(server, module_name, name, value):
     import importlib

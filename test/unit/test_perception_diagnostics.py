@@ -19,7 +19,8 @@ def values(stat):
 def test_the_target_task_says_the_identity_state_and_the_open_re_acquisition():
     state = TargetState("synthetic", D, identity="track", tracker_params={"max_age": 0.3})
     rng = np.random.default_rng(3)
-    state.set_model(TargetModel.calibrate(TARGET_MU + rng.normal(scale=0.3, size=(40, D)), extractor="synthetic"))
+    state.set_model(TargetModel.calibrate(TARGET_MU + rng.normal(scale=0.3, size=(40, D)),
+                                          extractor="synthetic"))
     shown = values(diagnose_target(DiagnosticStatusWrapper(), state, "profile p", True, "map"))
     assert shown["identity"] == "no frame judged yet" and shown["re-acquisition"] == "closed"
     target = Person(3.0, 0.5, TARGET_MU)
@@ -31,4 +32,5 @@ def test_the_target_task_says_the_identity_state_and_the_open_re_acquisition():
         run_frame(state, [], 0.1 * k, rng)
     shown = values(diagnose_target(DiagnosticStatusWrapper(), state, "profile p", True, "map"))
     assert shown["identity"] == "searching"
-    assert shown["re-acquisition"].startswith("open near (3.00, 0.50)") and "1.50 lambda" in shown["re-acquisition"]
+    assert (shown["re-acquisition"].startswith("open near (3.00, 0.50)")
+            and "1.50 lambda" in shown["re-acquisition"])

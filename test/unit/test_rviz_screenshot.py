@@ -1,4 +1,4 @@
-"""The demo's rviz screenshot helpers (followme.tools.rviz_screenshot): the moment, the blank check, Xvfb."""
+"""followme.tools.rviz_screenshot, the demo's rviz screenshot: the moment, the blank check, Xvfb."""
 import shutil
 
 import numpy as np
@@ -8,14 +8,16 @@ from followme.tools import rviz_screenshot
 
 
 def test_the_moment_is_following_past_half_or_late():
-    line = "[INFO] [1.0, 25.0]: scenario_monitor: [follow_l] t  25.0 / 45 s  Follow robot-target 2.20 m  collisions 0"
+    line = ("[INFO] [1.0, 25.0]: scenario_monitor: [follow_l] t  25.0 / 45 s  Follow robot-target "
+            "2.20 m  collisions 0")
     assert rviz_screenshot.wanted(line)
     assert not rviz_screenshot.wanted(line.replace("Follow", "Steady"))
     assert not rviz_screenshot.wanted(line.replace("t  25.0", "t  20.0"))
     assert rviz_screenshot.wanted(line.replace("t  25.0", "t  40.0").replace("Follow", "Search"))
     assert not rviz_screenshot.wanted("scenario_director: t 25.00 s: follow")
-    crossing = "scenario_monitor: [distractors] t  25.0 / 50 s  Follow robot-target 2.2 m  collisions 0"
-    assert not rviz_screenshot.wanted(crossing)                        # its moment: the crosser, at 30 s
+    crossing = ("scenario_monitor: [distractors] t  25.0 / 50 s  Follow robot-target 2.2 m  "
+                "collisions 0")
+    assert not rviz_screenshot.wanted(crossing)   # its moment: the crosser, at 30 s
     assert rviz_screenshot.wanted(crossing.replace("t  25.0", "t  30.0"))
 
 
@@ -33,7 +35,8 @@ def test_unavailable_names_what_is_missing(monkeypatch):
     assert rviz_screenshot.unavailable() == ""
 
 
-@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb not installed (make setup installs it)")
+@pytest.mark.skipif(shutil.which("Xvfb") is None,
+                    reason="Xvfb not installed (make setup installs it)")
 def test_a_private_display_starts_grabs_blank_and_stops(tmp_path):
     pytest.importorskip("PIL.ImageGrab")
     display = rviz_screenshot.VirtualDisplay(size=(320, 200))
