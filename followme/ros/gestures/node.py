@@ -45,7 +45,12 @@ from std_msgs.msg import Float32MultiArray, Header, String
 
 from followme.cfg import GesturesConfig
 from followme.core.gestures.features import parse_landmarks
-from followme.core.gestures.recognition import Debouncer, GestureClassifier, GestureRecognizer, expand_box
+from followme.core.gestures.recognition import (
+    Debouncer,
+    GestureClassifier,
+    GestureRecognizer,
+    expand_box,
+)
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, check_stamp
 from followme.package_data import share_path
 from followme.ros.bad_input import InputRejections, summarise
@@ -56,29 +61,36 @@ from followme.ros.params import Param, read_params
 SHIPPED_MODEL = ("data", "gestures", "gesture_svm.onnx")
 ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
 
-#: Every ``~param`` of the node: the single source of defaults (config/gestures.yaml only overrides).
-#: The live ones (cfg/Gestures.cfg) have the .cfg's limits, so a start value is never clamped silently.
+#: Every ``~param`` of the node: the single source of defaults (config/gestures.yaml only
+#: overrides). The live ones (cfg/Gestures.cfg) have the .cfg's limits, so a start value is never
+#: clamped silently.
 PARAMETERS = (
-    Param("model", "", str, "the trained classifier (scripts/train_gestures); ~ is expanded; empty: the "
-          "package's data/gestures/gesture_svm.onnx", allow_empty=True),
-    Param("xi", 4, int, "equal consecutive frames before a command (paper: 5; 4 from data/gestures/README.md)",
+    Param("model", "", str, "the trained classifier (scripts/train_gestures); ~ is expanded; "
+          "empty: the package's data/gestures/gesture_svm.onnx", allow_empty=True),
+    Param("xi", 4, int,
+          "equal consecutive frames before a command (paper: 5; 4 from data/gestures/README.md)",
           low=1, high=50),
-    Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side", low=0.0, high=2.0),
+    Param("margin", 0.1, doc="the target box grows by this fraction of its size on every side",
+          low=0.0, high=2.0),
     Param("min_confidence", 0.5, doc="SVM one-vs-one margin below which a frame counts as 'other'",
           low=0.0, high=5.0),
     Param("max_hands", 2, int, "MediaPipe Hands: most hands per image", low=1, high=10),
-    Param("min_detection_confidence", 0.5, doc="MediaPipe Hands detection threshold", low=0.0, high=1.0),
-    Param("model_complexity", 0, int, "MediaPipe Hands: 0 the faster landmark model, 1 the full one",
-          choices=(0, 1)),
-    Param("max_rate", 10.0, doc="Hz, the most images a second given to MediaPipe (0: every image)", low=0.0,
-          high=100.0),
-    Param("roi_timeout", 1.0, doc="s, a target_roi older than this means no target", positive=True, high=10.0),
-    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s, an image stamped further ahead of this node's "
-          "clock is skipped (clock skew)", low=0.0, high=10.0),
-    Param("landmarks_units", "pixels", str, "hand_landmarks input: pixels, or normalised (x ~image_width, "
-          "y ~image_height)", choices=("pixels", "normalised")),
-    Param("image_width", 640, int, "px, width of normalised hand_landmarks", positive=True, high=16384),
-    Param("image_height", 480, int, "px, height of normalised hand_landmarks", positive=True, high=16384),
+    Param("min_detection_confidence", 0.5, doc="MediaPipe Hands detection threshold",
+          low=0.0, high=1.0),
+    Param("model_complexity", 0, int,
+          "MediaPipe Hands: 0 the faster landmark model, 1 the full one", choices=(0, 1)),
+    Param("max_rate", 10.0, doc="Hz, the most images a second given to MediaPipe (0: every image)",
+          low=0.0, high=100.0),
+    Param("roi_timeout", 1.0, doc="s, a target_roi older than this means no target",
+          positive=True, high=10.0),
+    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s, an image stamped further ahead of "
+          "this node's clock is skipped (clock skew)", low=0.0, high=10.0),
+    Param("landmarks_units", "pixels", str, "hand_landmarks input: pixels, or normalised "
+          "(x ~image_width, y ~image_height)", choices=("pixels", "normalised")),
+    Param("image_width", 640, int, "px, width of normalised hand_landmarks",
+          positive=True, high=16384),
+    Param("image_height", 480, int, "px, height of normalised hand_landmarks",
+          positive=True, high=16384),
 )
 
 
@@ -86,7 +98,8 @@ class GestureNode:
     """Wires images / landmarks and target_roi to a GestureRecognizer; publishes commands."""
 
     def __init__(self, params):
-        model_path = os.path.expanduser(params["model"]) if params["model"] else share_path(*SHIPPED_MODEL)
+        model_path = (os.path.expanduser(params["model"]) if params["model"]
+                      else share_path(*SHIPPED_MODEL))
         xi, margin, min_confidence = params["xi"], params["margin"], params["min_confidence"]
         self.roi_timeout = rospy.Duration(params["roi_timeout"])
         self.image_size = (params["image_width"], params["image_height"])
@@ -135,19 +148,22 @@ class GestureNode:
         return config
 
     def diagnose(self, stat):
-        """diagnostic_updater task: WARN while inputs are rejected, with the counts and the last reason."""
+        """diagnostic_updater task: WARN while inputs are rejected, with the counts
+        and the last reason."""
         summarise(stat, [], rejections=self.rejections, ok_message="running")
         self.rejections.report(stat)
         stat.add("clock jumps back", str(self.clock.jumps))
         return stat
 
     def _check_clock(self):
-        """The ROS clock, after forgetting the box, the count of equal frames and the image throttle if
-        it jumped back (their times are on the old timeline). Call with the lock held."""
+        """The ROS clock, after forgetting the box, the count of equal frames and the image
+        throttle if it jumped back (their times are on the old timeline).
+        Call with the lock held."""
         now = rospy.get_rostime()
         jump = self.clock.update(now.to_sec())
         if jump is not None:
-            rospy.logwarn(f"gesture_node: the ROS clock jumped back by {jump:.3f} s: target box and count forgotten")
+            rospy.logwarn(f"gesture_node: the ROS clock jumped back by {jump:.3f} s: "
+                          "target box and count forgotten")
             self.roi, self.roi_stamp, self.last_image = None, rospy.Time(0), rospy.Time(0)
             self.recognizer.debouncer.reset()
             self.updater.force_update()
@@ -182,14 +198,17 @@ class GestureNode:
         try:
             hands = parse_landmarks(msg.data, [d.size for d in msg.layout.dim], self.normalised,
                                     *self.image_size)
-            box, name, confidence = self.process(hands)     # NaN landmarks: ValueError from the features
+            # NaN landmarks: ValueError from the features
+            box, name, confidence = self.process(hands)
         except ValueError as exc:
             self.rejections.reject("hand_landmarks", str(exc))
             return
-        if self.debug_pub.get_num_connections() > 0:      # no camera image here: drawn on a grey canvas
+        # no camera image here: drawn on a grey canvas
+        if self.debug_pub.get_num_connections() > 0:
             width, height = self.image_size
             canvas = np.full((int(height), int(width), 3), 96, np.uint8)
-            self.publish_debug(Header(stamp=rospy.get_rostime()), canvas, hands, box, name, confidence)
+            self.publish_debug(Header(stamp=rospy.get_rostime()), canvas, hands, box, name,
+                               confidence)
 
     def on_image(self, msg):
         with self.lock:
@@ -212,15 +231,17 @@ class GestureNode:
         if not msg.header.stamp.is_zero():
             try:
                 stamp = msg.header.stamp.to_sec()
-                check_stamp(stamp, self.clock_catch_up.now_for(stamp), self.stamp_tolerance, what="image stamp")
+                check_stamp(stamp, self.clock_catch_up.now_for(stamp), self.stamp_tolerance,
+                            what="image stamp")
             except StampError as exc:
                 raise ValueError(str(exc)) from None
         from cv_bridge import CvBridge
         try:
             return CvBridge().imgmsg_to_cv2(msg, desired_encoding="rgb8")
-        except Exception as exc:  # noqa: BLE001 -- CvBridgeError, or TypeError / ValueError on a short buffer
-            raise ValueError(f"malformed {msg.width}x{msg.height} {msg.encoding} image ({len(msg.data)} bytes): "
-                             f"{exc}") from None
+        except Exception as exc:  # noqa: BLE001
+            # CvBridgeError, or TypeError / ValueError on a short buffer
+            raise ValueError(f"malformed {msg.width}x{msg.height} {msg.encoding} image "
+                             f"({len(msg.data)} bytes): {exc}") from None
 
     def _landmarks_of(self, msg, rgb):
         if self.landmarker is None:
