@@ -38,7 +38,8 @@ from followme.tools import rviz_screenshot
 
 PACKAGE_DIR = package_root()
 SCENARIOS = ("follow_l", "distractors")
-PROGRESS = re.compile(r"(scenario_(?:monitor|director): .*)|(sim_node: lock-step: .*)|(\[(?:FATAL|ERROR)\].*)")
+PROGRESS = re.compile(r"(scenario_(?:monitor|director): .*)|(sim_node: lock-step: .*)"
+                      r"|(\[(?:FATAL|ERROR)\].*)")
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 # rviz under Mesa (Xvfb) reports a harmless shader-link warning at start ("active samplers with a
 # different type refer to the same texture image unit"): kept in the log, not echoed as an error
@@ -54,15 +55,18 @@ def criteria(metrics):
     if metrics["final_distance_m"] > 2.0:
         failed.append(f"final distance {metrics['final_distance_m']:.2f} m > 2 m")
     if metrics["min_distance_m"] < metrics["d_safe_m"]:
-        failed.append(f"min distance {metrics['min_distance_m']:.2f} m < d_safe {metrics['d_safe_m']:.2f} m")
+        failed.append(f"min distance {metrics['min_distance_m']:.2f} m "
+                      f"< d_safe {metrics['d_safe_m']:.2f} m")
     if metrics["collisions"]:
         failed.append(f"{metrics['collisions']} collisions")
     if metrics["false_follow_s"] > FALSE_FOLLOW_BUDGET_S or metrics["false_goals"]:
-        failed.append(f"false follow {metrics['false_follow_s']:.1f} s, {metrics['false_goals']} goals on a distractor")
+        failed.append(f"false follow {metrics['false_follow_s']:.1f} s, "
+                      f"{metrics['false_goals']} goals on a distractor")
     lockstep = metrics.get("lockstep") or {}
     troubled = [k for k, c in lockstep.get("consumers", {}).items() if c["timeouts"] or c["lost"]]
     if troubled:
-        failed.append(f"not in lock-step throughout: {', '.join(troubled)} (see metrics.json lockstep)")
+        failed.append(f"not in lock-step throughout: {', '.join(troubled)} "
+                      f"(see metrics.json lockstep)")
     return failed
 
 
@@ -87,12 +91,14 @@ def take_screenshot(display, path):
         print(f"   rviz screenshot failed: no image from {display.name}", flush=True)
     else:
         verdict = "looks blank" if content < rviz_screenshot.MIN_CONTENT else "ok"
-        print(f"   rviz screenshot: {path} ({content:.0%} of the 3D view not background: {verdict})", flush=True)
+        print(f"   rviz screenshot: {path} ({content:.0%} of the 3D view not background: "
+              f"{verdict})", flush=True)
 
 
 def run_scenario(name, folder, args, display=None):
-    """roslaunch one scenario to its end, into ``folder``; returns its wall time (s). With ``display``
-    (a VirtualDisplay) rviz runs on it and one screenshot is saved next to ``folder``."""
+    """roslaunch one scenario to its end, into ``folder``; returns its wall time (s).
+    With ``display`` (a VirtualDisplay) rviz runs on it and one screenshot is saved next
+    to ``folder``."""
     os.makedirs(folder, exist_ok=True)
     # a fresh run: no metrics and no calibration profile of an earlier one (the profile and its
     # calibration plot of this run are written to <folder>/profile)
@@ -107,17 +113,20 @@ def run_scenario(name, folder, args, display=None):
         "lockstep:=" + ("false" if args.free_run else "true"),
         "rviz:=" + ("true" if args.rviz or display is not None else "false")]
     mode = "free-running" if args.free_run else "lock-step"
-    print(f"== {name}: {scenario.duration:.0f} s of simulated time, {mode}, at most {args.real_time_factor:g}x "
-          f"real time (log: {folder}/roslaunch.log)", flush=True)
+    print(f"== {name}: {scenario.duration:.0f} s of simulated time, {mode}, "
+          f"at most {args.real_time_factor:g}x real time (log: {folder}/roslaunch.log)",
+          flush=True)
     limit = scenario.duration / SLOWEST_FACTOR + START_S
-    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{args.port}") if args.port else dict(os.environ)
+    env = (dict(os.environ, ROS_MASTER_URI=f"http://localhost:{args.port}") if args.port
+           else dict(os.environ))
     if display is not None:
         env["DISPLAY"] = display.name
-    shot = None if display is None else os.path.join(os.path.dirname(folder), f"{os.path.basename(folder)}_rviz.png")
+    shot = None if display is None else os.path.join(os.path.dirname(folder),
+                                                     f"{os.path.basename(folder)}_rviz.png")
     start = time.monotonic()
     with open(os.path.join(folder, "roslaunch.log"), "w") as log:
-        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                   bufsize=1, env=env)
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                   text=True, bufsize=1, env=env)
         for line in process.stdout:
             log.write(line)
             match = PROGRESS.search(ANSI.sub("", line))
@@ -160,7 +169,8 @@ def report(names, output_dir, walls):
         timeline_chart(record, scenario, os.path.join(output_dir, f"timeline_{name}.png"))
         results[name] = dict(metrics, launch_wall_s=round(walls[name], 1))
     with open(os.path.join(output_dir, "metrics.json"), "w") as handle:
-        json.dump({k: v for k, v in results.items() if v is not None}, handle, indent=1, sort_keys=True)
+        json.dump({k: v for k, v in results.items() if v is not None}, handle, indent=1,
+                  sort_keys=True)
     return results
 
 
@@ -168,8 +178,8 @@ def summary(results, output_dir, wall_s):
     """The one-screen summary; returns whether every scenario passed."""
     ok = True
     print(f"\n== FollowMe demo summary ({wall_s:.0f} s wall) ==")
-    print(f"{'scenario':<12} {'final m':>8} {'min m':>8} {'false s':>9} {'coll':>6} {'goals':>8} {'perc Hz':>8} "
-          f"{'wall s':>7} {'x real':>7}  time in state (s)")
+    print(f"{'scenario':<12} {'final m':>8} {'min m':>8} {'false s':>9} {'coll':>6} {'goals':>8} "
+          f"{'perc Hz':>8} {'wall s':>7} {'x real':>7}  time in state (s)")
     for name, m in results.items():
         if m is None:
             ok = False
@@ -177,9 +187,9 @@ def summary(results, output_dir, wall_s):
             continue
         states = ", ".join(f"{k} {v:.0f}" for k, v in sorted(m["time_in_state_s"].items()))
         factor = (m.get("lockstep") or {}).get("real_time_factor") or 0.0
-        print(f"{name:<12} {m['final_distance_m']:8.2f} {m['min_distance_m']:8.2f} {m['false_follow_s']:9.1f} "
-              f"{m['collisions']:6d} {m['goals']:8d} {m['perception_hz']:8.1f} {m['launch_wall_s']:7.0f} "
-              f"{factor:7.2f}  {states}")
+        print(f"{name:<12} {m['final_distance_m']:8.2f} {m['min_distance_m']:8.2f} "
+              f"{m['false_follow_s']:9.1f} {m['collisions']:6d} {m['goals']:8d} "
+              f"{m['perception_hz']:8.1f} {m['launch_wall_s']:7.0f} {factor:7.2f}  {states}")
         failed = criteria(m)
         ok = ok and not failed
         print(f"{'':<12} {'PASS' if not failed else 'FAIL: ' + '; '.join(failed)}")
@@ -188,7 +198,8 @@ def summary(results, output_dir, wall_s):
 
 
 def check_repeatability(names, output_dir, runs):
-    """Compare runs 2..N of every scenario with its first; print the differences; True if all agree."""
+    """Compare runs 2..N of every scenario with its first; print the differences;
+    True if all agree."""
     ok = True
     print(f"\n== repeatability ({runs} runs each; tolerances {repeatability.TOLERANCES}, exact: "
           f"{', '.join(repeatability.EXACT)}) ==")
@@ -210,16 +221,22 @@ def check_repeatability(names, output_dir, runs):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--output", default=os.path.join(os.getcwd(), "demo_output"), help="output folder")
-    parser.add_argument("--real-time-factor", type=float, default=2.0, help="the most simulated s per wall s")
+    parser.add_argument("--output", default=os.path.join(os.getcwd(), "demo_output"),
+                        help="output folder")
+    parser.add_argument("--real-time-factor", type=float, default=2.0,
+                        help="the most simulated s per wall s")
     parser.add_argument("--free-run", action="store_true",
                         help="no lock-step: the clock does not wait for the pipeline")
-    parser.add_argument("--rviz", action="store_true", help="open config/followme.rviz on your display during each run")
+    parser.add_argument("--rviz", action="store_true",
+                        help="open config/followme.rviz on your display during each run")
     parser.add_argument("--no-screenshot", action="store_true",
-                        help="no rviz screenshots (default: rviz on a private Xvfb, <output>/<scenario>_rviz.png)")
+                        help="no rviz screenshots "
+                             "(default: rviz on a private Xvfb, <output>/<scenario>_rviz.png)")
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
-    parser.add_argument("--repeat", type=int, default=1, help="runs per scenario; > 1 checks their repeatability")
-    parser.add_argument("--port", type=int, default=0, help="ROS master port of the runs (0: ROS_MASTER_URI's)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs per scenario; > 1 checks their repeatability")
+    parser.add_argument("--port", type=int, default=0,
+                        help="ROS master port of the runs (0: ROS_MASTER_URI's)")
     args, _ros_args = parser.parse_known_args(argv)
     if args.repeat < 1:
         parser.error(f"--repeat must be >= 1, got {args.repeat}")
@@ -231,7 +248,8 @@ def main(argv=None):
         for name in args.scenarios:
             for k in range(1, args.repeat + 1):
                 key = name if k == 1 else f"{name}_run{k}"
-                walls[key] = run_scenario(name, os.path.join(output_dir, key), args, display if k == 1 else None)
+                walls[key] = run_scenario(name, os.path.join(output_dir, key), args,
+                                          display if k == 1 else None)
     finally:
         if display is not None:
             display.close()

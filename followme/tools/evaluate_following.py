@@ -1,4 +1,4 @@
-"""``scripts/evaluate_following``: the whole identity chain on a recording, RGB only, scored per frame.
+"""``scripts/evaluate_following``: the whole identity chain on an RGB recording, scored per frame.
 
 Segmenter -> people tracker (association by image box: no depth) -> Re-ID where the identity asks
 for it -> track-level target identity -- the product's own
@@ -50,7 +50,8 @@ from followme.tools.cli_args import key_value
 log = logging.getLogger(__name__)
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".ppm", ".tif", ".tiff")
-KEYS = ("frames", "present", "absent", "recall", "precision", "wrong_frames", "longest_wrong_s", "switches", "hz")
+KEYS = ("frames", "present", "absent", "recall", "precision", "wrong_frames", "longest_wrong_s",
+        "switches", "hz")
 CALIBRATION_MIN_IOU = 0.3
 CORRECT_IOU = 0.5
 
@@ -67,17 +68,21 @@ def read_labels(path: str) -> Dict[int, Optional[Tuple[float, float, float, floa
             try:
                 frame, x, y, w, h = int(parts[0]), *(float(v) for v in parts[1:])
             except (ValueError, TypeError, IndexError):
-                raise ValueError(f"{path}:{number}: expected 'frame x y w h', got {line.strip()!r}") from None
-            if len(parts) != 5 or frame < 0 or min(w, h) < 0 or not np.all(np.isfinite([x, y, w, h])):
-                raise ValueError(f"{path}:{number}: expected 'frame x y w h' (frame >= 0, w, h >= 0), "
-                                 f"got {line.strip()!r}")
+                raise ValueError(f"{path}:{number}: expected 'frame x y w h', "
+                                 f"got {line.strip()!r}") from None
+            if (len(parts) != 5 or frame < 0 or min(w, h) < 0
+                    or not np.all(np.isfinite([x, y, w, h]))):
+                raise ValueError(f"{path}:{number}: expected 'frame x y w h' "
+                                 f"(frame >= 0, w, h >= 0), got {line.strip()!r}")
             if frame in labels:
                 raise ValueError(f"{path}:{number}: frame {frame} is labelled twice")
             labels[frame] = None if w == 0 or h == 0 else (x, y, x + w, y + h)
     return labels
 
 
-def read_frames(source: str, instances: Optional[str] = None) -> Iterator[Tuple[int, np.ndarray, Optional[np.ndarray]]]:
+def read_frames(
+    source: str, instances: Optional[str] = None
+) -> Iterator[Tuple[int, np.ndarray, Optional[np.ndarray]]]:
     """(index, RGB, instance ids or None) of a video file or a folder of images (sorted names)."""
     if os.path.isdir(source):
         names = sorted(n for n in os.listdir(source) if n.lower().endswith(IMAGE_EXTENSIONS))
@@ -87,7 +92,8 @@ def read_frames(source: str, instances: Optional[str] = None) -> Iterator[Tuple[
         if instances is not None:
             id_names = sorted(n for n in os.listdir(instances) if n.lower().endswith(".png"))
             if len(id_names) != len(names):
-                raise ValueError(f"{instances}: {len(id_names)} instance images for {len(names)} frames")
+                raise ValueError(f"{instances}: {len(id_names)} instance images "
+                                 f"for {len(names)} frames")
         for index, name in enumerate(names):
             bgr = cv2.imread(os.path.join(source, name), cv2.IMREAD_COLOR)
             if bgr is None:
@@ -129,7 +135,8 @@ class FrameScore:
 
     frame: int
     present: bool
-    outcome: str                      # correct / wrong / missed / none (nobody chosen, target absent)
+    # correct / wrong / missed / none (nobody chosen, target absent)
+    outcome: str
     track_id: Optional[int]
     box: Optional[Tuple[float, float, float, float]]
     iou: float
@@ -140,7 +147,8 @@ class FrameScore:
 
 
 def judge(label, box) -> Tuple[str, float]:
-    """(outcome, IoU) of choosing ``box`` (or nobody) when the target is at ``label`` (or absent)."""
+    """(outcome, IoU) of choosing ``box`` (or nobody) when the target is at ``label``
+    (or absent)."""
     if box is None:
         return ("missed" if label is not None else "none"), 0.0
     if label is None:
@@ -180,24 +188,30 @@ class Evaluation:
     beside it (not timed).
     """
 
-    def __init__(self, segmenter, extractor, fps: float, calibration_frames: int, threshold_k: float = 2.0,
-                 rules=("track",), tracker_params: Optional[dict] = None,
-                 identity_params: Optional[dict] = None, adapt: bool = False, adapt_params: Optional[dict] = None,
-                 metric: Optional[dict] = None):
+    def __init__(self, segmenter, extractor, fps: float, calibration_frames: int,
+                 threshold_k: float = 2.0, rules=("track",), tracker_params: Optional[dict] = None,
+                 identity_params: Optional[dict] = None, adapt: bool = False,
+                 adapt_params: Optional[dict] = None, metric: Optional[dict] = None):
         self.segmenter, self.extractor = segmenter, extractor
-        self.fps, self.calibration_frames, self.threshold_k = float(fps), int(calibration_frames), float(threshold_k)
+        self.fps, self.calibration_frames, self.threshold_k = (float(fps), int(calibration_frames),
+                                                               float(threshold_k))
         self.rules = tuple(rules)
-        self.metric = dict(metric or {"metric": "paper"})     # TargetModel.calibrate's metric arguments
+        # TargetModel.calibrate's metric arguments
+        self.metric = dict(metric or {"metric": "paper"})
         metric_params = {k: v for k, v in self.metric.items() if k != "metric"}
         self.states = {rule: TargetState(extractor.name, threshold_k=threshold_k, adapt=adapt,
-                                         adapt_params=adapt_params, identity=rule, tracker_params=tracker_params,
-                                         identity_params=identity_params, metric=self.metric["metric"],
+                                         adapt_params=adapt_params, identity=rule,
+                                         tracker_params=tracker_params,
+                                         identity_params=identity_params,
+                                         metric=self.metric["metric"],
                                          metric_params=metric_params) for rule in self.rules}
         # track ids for the paper's choices only (the track rule's TargetState has its own tracker)
-        self.ids = PeopleTracker(TrackerParams(**(tracker_params or {}))) if "paper" in self.rules else None
+        self.ids = (PeopleTracker(TrackerParams(**(tracker_params or {})))
+                    if "paper" in self.rules else None)
         self.model: Optional[TargetModel] = None
         self.calibration_used = 0
-        self._calibration_tracks: Dict[str, Optional[int]] = {}   # rule -> track of the last calibration sample
+        # rule -> track of the last calibration sample
+        self._calibration_tracks: Dict[str, Optional[int]] = {}
         self.scores: Dict[str, List[FrameScore]] = {rule: [] for rule in self.rules}
         self.seconds: Dict[str, float] = {rule: 0.0 for rule in self.rules}
 
@@ -208,7 +222,8 @@ class Evaluation:
                 self._calibrate(samples)
             stamp = index / self.fps
             start = time.perf_counter()
-            instances = self.segmenter.segment(rgb) if ids is None else self.segmenter.segment(rgb, instance_ids=ids)
+            instances = (self.segmenter.segment(rgb) if ids is None
+                         else self.segmenter.segment(rgb, instance_ids=ids))
             segmentation = time.perf_counter() - start
             persons = [PersonObservation(instance, None) for instance in instances]
             track_of = {}
@@ -217,12 +232,14 @@ class Evaluation:
                 track_of = {t.detection: t.track_id for t in tracks if t.matched}
             if index < self.calibration_frames:
                 for state in self.states.values():
-                    state.plan(persons, [None] * len(persons), stamp)     # the tracker sees every frame
+                    # the tracker sees every frame
+                    state.plan(persons, [None] * len(persons), stamp)
                 sample = self._calibration_sample(rgb, instances, labels.get(index))
                 if sample is not None:
                     samples.append(sample[1])
                     self._calibration_tracks = {rule: state.tracked.frame.track_ids[sample[0]]
-                                                for rule, state in self.states.items() if state.tracked is not None}
+                                                for rule, state in self.states.items()
+                                                if state.tracked is not None}
                 continue
             for rule in self.rules:
                 score = self._step(rule, index, stamp, rgb, persons, labels.get(index), track_of)
@@ -233,25 +250,30 @@ class Evaluation:
             self._calibrate(samples)
 
     def _calibration_sample(self, rgb, instances, label):
-        """(index of the detection best overlapping ``label``, its feature), None when none overlaps enough."""
+        """(index of the detection best overlapping ``label``, its feature), None when none
+        overlaps enough."""
         if label is None or not instances:
             return None
-        overlaps = iou_matrix(np.asarray([p.box for p in instances], float), np.asarray([label], float))[:, 0]
+        overlaps = iou_matrix(np.asarray([p.box for p in instances], float),
+                              np.asarray([label], float))[:, 0]
         best = int(np.argmax(overlaps))
         if overlaps[best] < CALIBRATION_MIN_IOU:
             return None
-        return best, self.extractor.extract([masked_crop(rgb, instances[best].mask, instances[best].box)])[0]
+        return best, self.extractor.extract([masked_crop(rgb, instances[best].mask,
+                                                         instances[best].box)])[0]
 
     def _calibrate(self, samples) -> None:
         if self.model is not None:
             return
         self.calibration_used = len(samples)
         if len(samples) < minimum_samples():
-            raise ValueError(f"only {len(samples)} of the first {self.calibration_frames} frames have a labelled "
-                             f"target the segmenter found (IoU >= {CALIBRATION_MIN_IOU}); need >= {minimum_samples()}")
-        self.model = TargetModel.calibrate(np.stack(samples), k=self.threshold_k, extractor=self.extractor.name,
-                                           **self.metric)
-        for rule, state in self.states.items():      # the track rule follows the calibration's person at once
+            raise ValueError(f"only {len(samples)} of the first {self.calibration_frames} frames "
+                             f"have a labelled target the segmenter found "
+                             f"(IoU >= {CALIBRATION_MIN_IOU}); need >= {minimum_samples()}")
+        self.model = TargetModel.calibrate(np.stack(samples), k=self.threshold_k,
+                                           extractor=self.extractor.name, **self.metric)
+        # the track rule follows the calibration's person at once
+        for rule, state in self.states.items():
             state.set_model(self.model, calibration_features=np.stack(samples),
                             target_track=self._calibration_tracks.get(rule))
 
@@ -261,7 +283,8 @@ class Evaluation:
         wanted = sorted(state.plan(persons, [None] * len(persons), stamp))
         featured = list(persons)
         if wanted:
-            features = self.extractor.extract([masked_crop(rgb, persons[i].instance.mask, persons[i].instance.box)
+            features = self.extractor.extract([masked_crop(rgb, persons[i].instance.mask,
+                                                           persons[i].instance.box)
                                                for i in wanted])
             for i, feature in zip(wanted, features):
                 featured[i] = dataclasses.replace(persons[i], feature=feature)
@@ -270,18 +293,20 @@ class Evaluation:
         identity = update.identity
         chosen = update.result.target_index
         if identity is not None and identity.state == TRACKING:
-            chosen = identity.detection          # identity is scored: also its outlier frames (seen, not measured)
+            # identity is scored: also its outlier frames (seen, not measured)
+            chosen = identity.detection
         box = persons[chosen].instance.box if chosen is not None else None
         outcome, overlap = judge(label, box)
         if identity is not None:
-            return FrameScore(index, label is not None, outcome, identity.track_id if box else None, box, overlap,
+            return FrameScore(index, label is not None, outcome,
+                              identity.track_id if box else None, box, overlap,
                               identity.ratio, identity.state, identity.confidence, len(wanted))
         ident = update.result.identification
         ratio = None
         if ident is not None and ident.best is not None:
             ratio = float(ident.distances[ident.best]) / update.model.threshold
-        return FrameScore(index, label is not None, outcome, track_of.get(chosen), box, overlap, ratio, rule, 0.0,
-                          len(wanted))
+        return FrameScore(index, label is not None, outcome, track_of.get(chosen), box, overlap,
+                          ratio, rule, 0.0, len(wanted))
 
     def summary(self, rule: str) -> Dict[str, object]:
         return summarise(self.scores[rule], self.fps, self.seconds[rule])
@@ -298,8 +323,9 @@ def write_csv(path: str, scores: Dict[str, List[FrameScore]]) -> None:
             cells = [row[0].frame, int(row[0].present)]
             for s in row:
                 cells += [s.outcome, s.state, "" if s.track_id is None else s.track_id,
-                          "" if s.box is None else " ".join(f"{v:.0f}" for v in s.box), f"{s.iou:.3f}",
-                          "" if s.ratio is None else f"{s.ratio:.3f}", f"{s.confidence:.2f}", s.reid_calls]
+                          "" if s.box is None else " ".join(f"{v:.0f}" for v in s.box),
+                          f"{s.iou:.3f}", "" if s.ratio is None else f"{s.ratio:.3f}",
+                          f"{s.confidence:.2f}", s.reid_calls]
             writer.writerow(cells)
 
 
@@ -308,7 +334,8 @@ def write_timeline(path: str, scores: Dict[str, List[FrameScore]], fps: float) -
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    colours = {"correct": "tab:green", "wrong": "tab:red", "missed": "tab:orange", "none": "lightgrey"}
+    colours = {"correct": "tab:green", "wrong": "tab:red", "missed": "tab:orange",
+               "none": "lightgrey"}
     rules = list(scores)
     fig, axes = plt.subplots(3, 1, figsize=(12, 7), sharex=True)
     for r, rule in enumerate(rules):
@@ -317,8 +344,9 @@ def write_timeline(path: str, scores: Dict[str, List[FrameScore]], fps: float) -
         chosen = [(ti, -1 if x.track_id is None else x.track_id, colours[x.outcome])
                   for ti, x in zip(t, s) if x.box]
         if chosen:
-            axes[0].scatter([c[0] for c in chosen], [c[1] for c in chosen], c=[c[2] for c in chosen], s=8,
-                            marker="o" if r == 0 else "x", label=rule)
+            axes[0].scatter([c[0] for c in chosen], [c[1] for c in chosen],
+                            c=[c[2] for c in chosen], s=8, marker="o" if r == 0 else "x",
+                            label=rule)
         ratio = np.array([np.nan if x.ratio is None else x.ratio for x in s])
         axes[1].plot(t, ratio, ".", ms=3, label=rule)
         axes[2].scatter(t, np.full(len(t), r), c=[colours[x.outcome] for x in s], marker="|", s=150)
@@ -338,9 +366,11 @@ def write_timeline(path: str, scores: Dict[str, List[FrameScore]], fps: float) -
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="evaluate_following", description=__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="evaluate_following",
+                                     description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog="example: evaluate_following walk.mp4 --labels walk.txt --json")
+                                     epilog="example: evaluate_following walk.mp4 "
+                                            "--labels walk.txt --json")
     parser.add_argument("video", metavar="VIDEO",
                         help="a video file OpenCV reads, or a folder of frames (sorted names)")
     parser.add_argument("--labels", required=True, metavar="FILE",
@@ -349,29 +379,41 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the first N frames calibrate, the target alone in view (default 200)")
     parser.add_argument("--fps", type=float, help="frame rate (default: the video's, else 30)")
     parser.add_argument("--json", action="store_true", help="print one JSON line")
-    parser.add_argument("--output-dir", metavar="DIR", help="write frames.csv and timeline.png there")
+    parser.add_argument("--output-dir", metavar="DIR",
+                        help="write frames.csv and timeline.png there")
     parser.add_argument("--rule", choices=("track", "paper", "both"), default="track",
                         help="track-level identity (default), the paper's per-frame rule, or both "
                              "(the paper's numbers under the extra key 'paper')")
     parser.add_argument("--segmenter", choices=sorted(BACKENDS), default="hog_selfie")
-    parser.add_argument("--segmenter-param", type=key_value, action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--instances", metavar="DIR", help="instance-id PNGs per frame, for --segmenter "
-                        "ground_truth on simulator-made recordings")
+    parser.add_argument("--segmenter-param", type=key_value, action="append", default=[],
+                        metavar="KEY=VALUE")
+    parser.add_argument("--instances", metavar="DIR",
+                        help="instance-id PNGs per frame, for --segmenter "
+                             "ground_truth on simulator-made recordings")
     parser.add_argument("--extractor", choices=sorted(EXTRACTORS), default="mobilenetv2_imagenet")
-    parser.add_argument("--extractor-param", type=key_value, action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--threshold-k", type=float, default=2.0, help="lambda = mu_d + k sigma_d (default 2)")
+    parser.add_argument("--extractor-param", type=key_value, action="append", default=[],
+                        metavar="KEY=VALUE")
+    parser.add_argument("--threshold-k", type=float, default=2.0,
+                        help="lambda = mu_d + k sigma_d (default 2)")
     parser.add_argument("--metric", choices=METRICS, default="paper",
                         help="target metric (perception's ~metric; followme.core.target.metric)")
-    parser.add_argument("--metric-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
+    parser.add_argument("--metric-param", type=key_value, action="append", default=[],
+                        metavar="KEY=VALUE",
                         help="a metric parameter (cosine: spread=0.7, margin=0.7)")
-    parser.add_argument("--tracker-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
-                        help="a followme.core.tracking.tracker.TrackerParams field (a bad one is an error)")
-    parser.add_argument("--identity-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
+    parser.add_argument("--tracker-param", type=key_value, action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="a followme.core.tracking.tracker.TrackerParams field "
+                             "(a bad one is an error)")
+    parser.add_argument("--identity-param", type=key_value, action="append", default=[],
+                        metavar="KEY=VALUE",
                         help="a followme.core.tracking.identity.IdentityParams field")
     parser.add_argument("--adapt", action="store_true",
-                        help="online adaptation of the target model, as perception's ~adapt (every rule run)")
-    parser.add_argument("--adapt-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
-                        help="a followme.core.target.adaptation.AdaptiveIdentifier argument (with --adapt)")
+                        help="online adaptation of the target model, as perception's ~adapt "
+                             "(every rule run)")
+    parser.add_argument("--adapt-param", type=key_value, action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="a followme.core.target.adaptation.AdaptiveIdentifier argument "
+                             "(with --adapt)")
     return parser
 
 
@@ -380,7 +422,8 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     try:
         if args.calibration_frames < minimum_samples():
-            raise ValueError(f"--calibration-frames must be >= {minimum_samples()}, got {args.calibration_frames}")
+            raise ValueError(f"--calibration-frames must be >= {minimum_samples()}, "
+                             f"got {args.calibration_frames}")
         if (args.instances is None) != (args.segmenter != "ground_truth"):
             raise ValueError("--instances goes with --segmenter ground_truth (and only with it)")
         fps = args.fps or video_fps(args.video) or 30.0
@@ -392,7 +435,8 @@ def main(argv=None) -> int:
                                 make_extractor(args.extractor, **dict(args.extractor_param)), fps,
                                 args.calibration_frames, args.threshold_k, rules,
                                 dict(args.tracker_param), dict(args.identity_param), args.adapt,
-                                dict(args.adapt_param), metric_params_checked(args.metric, dict(args.metric_param)))
+                                dict(args.adapt_param),
+                                metric_params_checked(args.metric, dict(args.metric_param)))
         evaluation.run(read_frames(args.video, args.instances), labels)
     except (ValueError, OSError, TypeError) as exc:
         print(f"evaluate_following: {exc}", file=sys.stderr)
@@ -407,8 +451,8 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"calibrated on {evaluation.calibration_used} frames, lambda {evaluation.model.threshold:.3f}, "
-              f"{fps:g} fps")
+        print(f"calibrated on {evaluation.calibration_used} frames, "
+              f"lambda {evaluation.model.threshold:.3f}, {fps:g} fps")
         for rule in rules:
             summary = evaluation.summary(rule)
             print(f"{rule:>5}: " + ", ".join(f"{k} {summary[k]}" for k in KEYS))

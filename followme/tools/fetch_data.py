@@ -41,8 +41,8 @@ def verify(data_set: DataSet, folder: str) -> None:
     """Raise FetchError unless ``folder`` holds exactly the set's files (count and checksum)."""
     count, checksum = tree_checksum(folder)
     if count != data_set.files or checksum != data_set.sha256:
-        raise FetchError(f"{data_set.name}: {count} files with checksum {checksum[:12]}..., expected "
-                         f"{data_set.files} files with {data_set.sha256[:12]}...")
+        raise FetchError(f"{data_set.name}: {count} files with checksum {checksum[:12]}..., "
+                         f"expected {data_set.files} files with {data_set.sha256[:12]}...")
 
 
 def _from_mirror(data_set: DataSet, mirror: str, staging: str) -> None:
@@ -54,16 +54,19 @@ def _from_mirror(data_set: DataSet, mirror: str, staging: str) -> None:
 
 def _from_source(data_set: DataSet, staging: str) -> None:
     if not data_set.from_source:
-        raise FetchError(f"{data_set.name}: the mirror's copy was derived from {data_set.repository} "
-                         f"(see its license / README); fetch it from a mirror (--mirror or ${MIRROR_ENV})")
+        raise FetchError(f"{data_set.name}: the mirror's copy was derived from "
+                         f"{data_set.repository} (see its license / README); "
+                         f"fetch it from a mirror (--mirror or ${MIRROR_ENV})")
     with tempfile.TemporaryDirectory() as scratch:
         archive = os.path.join(scratch, "source.tar.gz")
         try:
-            with urllib.request.urlopen(data_set.archive_url, timeout=DOWNLOAD_TIMEOUT_S) as response, \
+            with urllib.request.urlopen(data_set.archive_url,
+                                        timeout=DOWNLOAD_TIMEOUT_S) as response, \
                     open(archive, "wb") as out:
                 shutil.copyfileobj(response, out)
         except OSError as exc:
-            raise FetchError(f"{data_set.name}: cannot download {data_set.archive_url}: {exc}") from None
+            raise FetchError(f"{data_set.name}: cannot download {data_set.archive_url}: "
+                             f"{exc}") from None
         with tarfile.open(archive) as tar:
             members = tar.getmembers()
             top = members[0].name.split("/")[0] if members else ""
@@ -77,12 +80,14 @@ def _from_source(data_set: DataSet, staging: str) -> None:
                         os.path.basename(prefix)
                     target = os.path.normpath(os.path.join(staging, dst, rel))
                     if not target.startswith(os.path.abspath(staging) + os.sep):
-                        raise FetchError(f"{data_set.name}: archive member {member.name} leaves the set")
+                        raise FetchError(f"{data_set.name}: archive member {member.name} "
+                                         f"leaves the set")
                     os.makedirs(os.path.dirname(target), exist_ok=True)
                     with tar.extractfile(member) as stream, open(target, "wb") as out:
                         shutil.copyfileobj(stream, out)
     if not os.path.isdir(staging):
-        raise FetchError(f"{data_set.name}: {data_set.archive_url} has none of {dict(data_set.paths)}")
+        raise FetchError(f"{data_set.name}: {data_set.archive_url} has none of "
+                         f"{dict(data_set.paths)}")
 
 
 def fetch(data_set: DataSet, dest: str, mirror: Optional[str] = None, force: bool = False) -> str:
@@ -113,12 +118,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="fetch_data", description=__doc__.split("\n\n")[0])
     parser.add_argument("names", nargs="*", metavar="NAME",
                         help=f"sets to fetch (default: all: {', '.join(sets)})")
-    parser.add_argument("--list", action="store_true", help="list the sets, their licenses and where they are")
+    parser.add_argument("--list", action="store_true",
+                        help="list the sets, their licenses and where they are")
     parser.add_argument("--mirror", default=os.environ.get(MIRROR_ENV),
-                        help=f"a local mirror (default ${MIRROR_ENV}); without one, each set's source")
+                        help=f"a local mirror (default ${MIRROR_ENV}); "
+                             f"without one, each set's source")
     parser.add_argument("--dest", default=None,
                         help=f"where the sets go (default ${DATA_ENV} or ~/.cache/followme/data)")
-    parser.add_argument("--force", action="store_true", help="fetch again even where a set is in place")
+    parser.add_argument("--force", action="store_true",
+                        help="fetch again even where a set is in place")
     args = parser.parse_args(argv)
     dest = os.path.abspath(args.dest) if args.dest else data_root()
     unknown = [n for n in args.names if n not in sets]
@@ -128,8 +136,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.list:
         for s in chosen:
             there = os.path.isfile(os.path.join(dest, s.name, STAMP))
-            print(f"{s.name:28s} {s.files:5d} files  {'fetched' if there else 'absent ':8s} {s.license}; "
-                  f"used by {s.used_by}")
+            print(f"{s.name:28s} {s.files:5d} files  {'fetched' if there else 'absent ':8s} "
+                  f"{s.license}; used by {s.used_by}")
         return 0
     failed = 0
     for s in chosen:
@@ -138,8 +146,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f"fetch_data: {s.name}: {how} -> {os.path.join(dest, s.name)}")
         except (FetchError, OSError) as exc:
             failed += 1
-            print(f"fetch_data: {exc}" if isinstance(exc, FetchError) else f"fetch_data: {s.name}: {exc}",
-                  file=sys.stderr)
+            print(f"fetch_data: {exc}" if isinstance(exc, FetchError)
+                  else f"fetch_data: {s.name}: {exc}", file=sys.stderr)
     return 1 if failed else 0
 
 

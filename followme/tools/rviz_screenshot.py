@@ -1,4 +1,4 @@
-"""The demo's rviz screenshots: a private Xvfb display, the moment to grab it, the grab and a blank check.
+"""The demo's rviz screenshots: a private Xvfb display, when to grab it, the grab and a blank check.
 
 `make demo` runs each scenario with ``rviz:=true`` on a virtual X display of its own (Xvfb, from
 Debian's ``xvfb`` package, installed by ``make setup`` with ``rviz``) and grabs the screen once, at
@@ -29,7 +29,8 @@ SHOT_TIMES = {"distractors": 30.0}   # the crosser passes near the target, the l
 def unavailable() -> str:
     """Why no screenshot can be taken here ("" when Xvfb and rviz are installed)."""
     missing = [name for name in ("Xvfb", "rviz") if shutil.which(name) is None]
-    return f"{' and '.join(missing)} not installed (make setup installs them on Debian 12)" if missing else ""
+    return (f"{' and '.join(missing)} not installed (make setup installs them on Debian 12)"
+            if missing else "")
 
 
 def wanted(line: str) -> bool:
@@ -37,7 +38,8 @@ def wanted(line: str) -> bool:
     match = PROGRESS.search(line)
     if not match:
         return False
-    name, t, duration, state = match.group(1), float(match.group(2)), float(match.group(3)), match.group(4)
+    name, t, duration, state = (match.group(1), float(match.group(2)), float(match.group(3)),
+                                match.group(4))
     if name in SHOT_TIMES:
         return t >= SHOT_TIMES[name]
     return t >= LATE_FRACTION * duration or (t >= SHOT_FRACTION * duration and state == "Follow")
@@ -49,7 +51,8 @@ class VirtualDisplay:
     def __init__(self, size=SCREEN, timeout=20.0):
         read, write = os.pipe()
         self.process = subprocess.Popen(
-            ["Xvfb", "-displayfd", str(write), "-screen", "0", f"{size[0]}x{size[1]}x24", "-nolisten", "tcp"],
+            ["Xvfb", "-displayfd", str(write), "-screen", "0", f"{size[0]}x{size[1]}x24",
+             "-nolisten", "tcp"],
             pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         os.close(write)
         number = b""
@@ -87,7 +90,7 @@ def content_fraction(image: np.ndarray) -> float:
 
 
 def grab(display: str, path: str) -> Optional[float]:
-    """Save the screen of ``display`` to ``path``; returns the 3D view's content fraction, None on failure.
+    """Save the screen of ``display`` to ``path``: the 3D view's content fraction, None on failure.
 
     The 3D view is the right part of the window (config/followme.rviz keeps its panels on the left).
     """

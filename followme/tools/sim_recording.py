@@ -31,10 +31,13 @@ from followme.sim.world import CameraMount, World
 
 TARGET_CLOTHING = {"shirt": {"color": [38, 42, 58]}, "pants": {"color": [28, 28, 34]},
                    "skin": [224, 172, 135], "hair": [45, 30, 20]}
-SIMILAR_CLOTHING = {"shirt": {"color": [44, 44, 52], "pattern": "vstripes", "color2": [56, 56, 66], "scale": 0.08},
+SIMILAR_CLOTHING = {"shirt": {"color": [44, 44, 52], "pattern": "vstripes", "color2": [56, 56, 66],
+                              "scale": 0.08},
                     "pants": {"color": [34, 32, 30]}, "skin": [230, 190, 160], "hair": [60, 45, 30]}
-BACKGROUND_CLOTHING = {"shirt": {"color": [40, 130, 60], "pattern": "checks", "color2": [230, 220, 90], "scale": 0.08},
-                       "pants": {"color": [160, 140, 100]}, "skin": [120, 85, 60], "hair": [15, 10, 5]}
+BACKGROUND_CLOTHING = {"shirt": {"color": [40, 130, 60], "pattern": "checks",
+                                 "color2": [230, 220, 90], "scale": 0.08},
+                       "pants": {"color": [160, 140, 100]}, "skin": [120, 85, 60],
+                       "hair": [15, 10, 5]}
 
 
 def scene(kind: str) -> dict:
@@ -55,8 +58,8 @@ def scene(kind: str) -> dict:
                       [2.8, 3.6, 4.0], [3.2, 0.5, 2.0], [2.8, -3.5, 3.0], [3.0, 0.1]],
              "clothing": copy.deepcopy(TARGET_CLOTHING)},
             # in view from 8 s, crosses between camera and target at 11 s, then stays in view
-            {"name": "other", "height": 1.75 if kind == "twin" else 1.72, "start_time": 5.0, "speed": 0.6,
-             "path": [[1.9, -3.2], [1.9, 2.0], [4.4, -0.9]], "clothing": other},
+            {"name": "other", "height": 1.75 if kind == "twin" else 1.72, "start_time": 5.0,
+             "speed": 0.6, "path": [[1.9, -3.2], [1.9, 2.0], [4.4, -0.9]], "clothing": other},
             {"name": "background", "height": 1.82, "start_time": 4.0, "speed": 0.7,
              "path": [[7.5, 5.0], [7.5, -5.0], [8.5, -5.0], [8.5, 5.0]],
              "clothing": copy.deepcopy(BACKGROUND_CLOTHING)},
@@ -64,8 +67,8 @@ def scene(kind: str) -> dict:
     }
 
 
-def write_recording(out: str, kind: str = "lookalike", fps: float = 15.0, width: int = 640, height: int = 480,
-                    duration: float = None, min_pixels: int = 400) -> int:
+def write_recording(out: str, kind: str = "lookalike", fps: float = 15.0, width: int = 640,
+                    height: int = 480, duration: float = None, min_pixels: int = 400) -> int:
     """Render the scene into ``out`` (see the module docstring); returns the number of frames."""
     if not fps > 0:
         raise ValueError(f"fps must be > 0, got {fps!r}")
@@ -82,18 +85,22 @@ def write_recording(out: str, kind: str = "lookalike", fps: float = 15.0, width:
     n = int(round(scenario.duration * fps))
     dt = 1.0 / fps
     with open(os.path.join(out, "labels.txt"), "w") as labels:
-        labels.write(f"# {kind} recording from followme.tools.sim_recording, {fps:g} fps, {width}x{height}\n")
+        labels.write(f"# {kind} recording from followme.tools.sim_recording, {fps:g} fps, "
+                     f"{width}x{height}\n")
         for index in range(n):
             if index:
                 world.step(dt, 0.0, 0.0)
             primitives, _ = world.primitives()
             frame = renderer.render(world.camera_pose(mount), primitives)
             rgb = apply_lighting(frame.rgb, world.light())
-            cv2.imwrite(os.path.join(out, "frames", f"{index:06d}.png"), np.ascontiguousarray(rgb[..., ::-1]))
-            cv2.imwrite(os.path.join(out, "instances", f"{index:06d}.png"), frame.instance.astype(np.uint16))
+            cv2.imwrite(os.path.join(out, "frames", f"{index:06d}.png"),
+                        np.ascontiguousarray(rgb[..., ::-1]))
+            cv2.imwrite(os.path.join(out, "instances", f"{index:06d}.png"),
+                        frame.instance.astype(np.uint16))
             ys, xs = np.nonzero(frame.instance == target_id)
             if xs.size >= min_pixels:
-                labels.write(f"{index} {xs.min()} {ys.min()} {xs.max() + 1 - xs.min()} {ys.max() + 1 - ys.min()}\n")
+                labels.write(f"{index} {xs.min()} {ys.min()} {xs.max() + 1 - xs.min()} "
+                             f"{ys.max() + 1 - ys.min()}\n")
             else:
                 labels.write(f"{index} 0 0 0 0\n")
     with open(os.path.join(out, "scenario.yaml"), "w") as stream:

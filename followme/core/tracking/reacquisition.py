@@ -99,5 +99,5 @@ class Reacquisition:
     def _within_reach(self, track: Track, stamp: float) -> bool:
         radius = (self.params.ambiguity_radius
                   + self.params.reacquire_speed * max(stamp - self.lost.stamp, 0.0))
-        gap = np.asarray(track.position)[:2] - np.asarray(self.lost.position)[:2]
-        return float(np.linalg.norm(gap)) <= radius
+        return float(np.linalg.norm(np.asarray(track.position)[:2]
+                                    - np.asarray(self.lost.position)[:2])) <= radius
