@@ -1,4 +1,4 @@
-"""followme.core.follower.prediction: the target's motion kept while lost, on the map, std growing."""
+"""followme.core.follower.prediction: the target's motion kept while lost, on a map, std growing."""
 import math
 
 import numpy as np
@@ -18,17 +18,20 @@ def l_corridor(closed=False):
     occupied = np.ones((int(7 / RES), int(7 / RES)), dtype=bool)
 
     def carve(x0, x1, y0, y1):
-        occupied[int(round(y0 / RES)):int(round(y1 / RES)), int(round(x0 / RES)):int(round(x1 / RES))] = False
+        occupied[int(round(y0 / RES)):int(round(y1 / RES)),
+                 int(round(x0 / RES)):int(round(x1 / RES))] = False
 
     carve(0.0, 6.0, 0.0, 1.6)
     if not closed:
         carve(4.4, 6.0, 0.0, 6.0)
     # a 0.5 m wall below and left of it
-    return OccupancyGrid.from_array(np.pad(occupied, ((10, 0), (10, 0)), constant_values=True), RES, (-0.5, -0.5, 0.0))
+    return OccupancyGrid.from_array(np.pad(occupied, ((10, 0), (10, 0)), constant_values=True),
+                                    RES, (-0.5, -0.5, 0.0))
 
 
 def walking(predictor, start, velocity, t0=0.0, seconds=2.0, rate=10.0):
-    """Feed a target walking from ``start`` at ``velocity`` for ``seconds``; returns the last time."""
+    """Feed a target walking from ``start`` at ``velocity`` for ``seconds``;
+    returns the last time."""
     n = int(seconds * rate)
     for i in range(n + 1):
         t = t0 + i / rate
@@ -80,7 +83,7 @@ def test_the_prediction_turns_the_corridor_corner_instead_of_crossing_the_wall()
     grid = l_corridor()
     predictor = TargetPredictor(horizon=6.0)
     last = walking(predictor, (1.0, 0.8), (1.0, 0.0))             # at (3.0, 0.8) heading +x
-    straight = predictor.predict(last + 5.0)                     # no map: (8, 0.8), through the wall
+    straight = predictor.predict(last + 5.0)   # no map: (8, 0.8), through the wall
     assert straight.position[0] == pytest.approx(8.0, abs=0.3)
     p = predictor.predict(last + 5.0, grid)
     x, y = p.position

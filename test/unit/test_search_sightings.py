@@ -16,8 +16,9 @@ from followme.core.follower.interface import Observation, SendGoal
 from followme.core.follower.sightings import SightingMatcher
 
 CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5, search_step_angle=math.pi / 2,
-                                  search_step_period=1.0, search_goal_timeout=10.0, search_max_time=30.0,
-                                  search_look_time=1.0, search_goal_tolerance=0.3)
+                                  search_step_period=1.0, search_goal_timeout=10.0,
+                                  search_max_time=30.0, search_look_time=1.0,
+                                  search_goal_tolerance=0.3)
 ROBOT = (1.0, 0.8, 0.0)
 
 
@@ -55,10 +56,11 @@ def test_a_pose_without_a_status_of_its_stamp_is_judged_by_seen_statuses_within_
     # laser_node's fused_target_pose: the laser track, stamped with the scan, between camera frames
     m = SightingMatcher(tolerance=0.1)
     m.add_status(True, 10.0)
-    assert m.add_pose(1.0, 2.0, 10.04) is None            # not judged before the statuses pass 10.14
+    assert m.add_pose(1.0, 2.0, 10.04) is None   # not judged before the statuses pass 10.14
     assert m.add_status(False, 10.1) is None
     assert m.add_pose(1.2, 2.0, 10.14) is None
-    assert m.add_status(False, 10.2) == (1.0, 2.0, 10.04)  # 10.04 settled; 10.14 is 0.14 s from the seen frame
+    # 10.04 settled; 10.14 is 0.14 s from the seen frame
+    assert m.add_status(False, 10.2) == (1.0, 2.0, 10.04)
     assert m.add_status(False, 10.3) is None
     assert m.latest == (1.0, 2.0, 10.04)
 
@@ -100,8 +102,10 @@ def test_reset_forgets_everything_and_that_status_arrived():
     assert m.add_status(True, 10.0) is None       # the pose was forgotten too
 
 
-@pytest.mark.parametrize("call", [lambda m: m.add_pose(math.nan, 0.0, 1.0), lambda m: m.add_pose(0.0, 0.0, math.inf),
-                                  lambda m: m.add_status(True, math.nan), lambda m: SightingMatcher(pending=0)])
+@pytest.mark.parametrize("call", [lambda m: m.add_pose(math.nan, 0.0, 1.0),
+                                  lambda m: m.add_pose(0.0, 0.0, math.inf),
+                                  lambda m: m.add_status(True, math.nan),
+                                  lambda m: SightingMatcher(pending=0)])
 def test_bad_numbers_are_refused(call):
     with pytest.raises(ValueError):
         call(SightingMatcher())
@@ -116,19 +120,21 @@ def test_observation_checks_the_sighting():
 
 # -- the machine ---------------------------------------------------------------------------------
 def walk_and_lose(machine, seen_until, sightings=True):
-    """Follow the target walking (2, 0.8) -> (4, 0.8) at 1 m/s, target_pose every 0.1 s; sighted up to
-    ``seen_until`` (x), after that only perception's extrapolation; then lost. The lost step's actions."""
+    """Follow the target walking (2, 0.8) -> (4, 0.8) at 1 m/s, target_pose every 0.1 s;
+    sighted up to ``seen_until`` (x), after that only perception's extrapolation; then
+    lost. The lost step's actions."""
     now, latest = 100.0, None
     for i in range(21):
         now += 0.1
         x = 2.0 + 0.1 * i
         if x <= seen_until + 1e-9:
             latest = (x, 0.8, now)
-        machine.step(Observation(target=(x, 0.8), target_valid=True, robot_pose=ROBOT, target_stamp=now,
-                                 gesture="follow" if i == 0 else None, sightings=sightings, sighting=latest), now)
+        machine.step(Observation(target=(x, 0.8), target_valid=True, robot_pose=ROBOT,
+                                 target_stamp=now, gesture="follow" if i == 0 else None,
+                                 sightings=sightings, sighting=latest), now)
     assert machine.current == "Follow"
-    return machine.step(Observation(target=(4.0, 0.8), robot_pose=ROBOT, sightings=sightings, sighting=latest),
-                        now + 2.0)
+    return machine.step(Observation(target=(4.0, 0.8), robot_pose=ROBOT, sightings=sightings,
+                                    sighting=latest), now + 2.0)
 
 
 def machine_with_map():
@@ -163,15 +169,16 @@ def test_without_sightings_every_alpha_position_is_seen():
 def test_with_sightings_but_none_yet_nothing_is_seen_and_the_search_sweeps():
     machine = machine_with_map()
     walk_and_lose(machine, seen_until=-1.0)
-    assert machine.userdata.last_target is None and machine.userdata.predictor.predict(103.0) is None
+    assert (machine.userdata.last_target is None
+            and machine.userdata.predictor.predict(103.0) is None)
     assert machine.substate == "Sweep"
 
 
 def test_a_sighting_is_not_an_alpha_and_never_ends_a_search():
     machine = machine_with_map()
     walk_and_lose(machine, seen_until=3.0)
-    machine.step(Observation(target=(3.0, 0.8), robot_pose=ROBOT, sightings=True, sighting=(3.0, 0.8, 104.0)),
-                 104.0)
+    machine.step(Observation(target=(3.0, 0.8), robot_pose=ROBOT, sightings=True,
+                             sighting=(3.0, 0.8, 104.0)), 104.0)
     assert machine.current == "Search"
     assert machine.userdata.last_target == (3.0, 0.8) and machine.userdata.last_seen_time == 104.0
 
@@ -194,8 +201,8 @@ def test_lost_while_perception_is_silent_the_search_only_turns_in_place(caplog):
                                  gesture="follow" if i == 0 else None, sightings=True,
                                  sighting=(2.0 + 0.1 * i, 0.8, now)), now)
     with caplog.at_level("INFO", logger="followme.core.follower.fsm"):
-        actions = machine.step(Observation(robot_pose=ROBOT, sightings=True, sighting=(4.0, 0.8, now),
-                                           perceiving=False), now + 2.0)
+        actions = machine.step(Observation(robot_pose=ROBOT, sightings=True,
+                                           sighting=(4.0, 0.8, now), perceiving=False), now + 2.0)
     assert machine.substate == "Sweep"
     assert not any(isinstance(a, SendGoal) for a in actions)
     assert "Search/LastSeen -> Glance on skip: perception silent" in caplog.text
@@ -208,8 +215,8 @@ def test_perception_going_silent_during_a_search_goal_cancels_it_and_sweeps(capl
     walk_and_lose(machine, seen_until=3.0)
     assert machine.substate == "LastSeen"
     with caplog.at_level("INFO", logger="followme.core.follower.fsm"):
-        actions = machine.step(Observation(robot_pose=ROBOT, sightings=True, sighting=(3.0, 0.8, 101.1),
-                                           perceiving=False), 103.1)
+        actions = machine.step(Observation(robot_pose=ROBOT, sightings=True,
+                                           sighting=(3.0, 0.8, 101.1), perceiving=False), 103.1)
     assert actions[0] == interface.CancelGoal() and machine.substate == "Sweep"
     assert not any(isinstance(a, SendGoal) for a in actions)
     assert "Search/LastSeen -> Glance on skip: perception silent" in caplog.text
@@ -227,11 +234,14 @@ def test_the_in_place_sweep_turns_toward_the_last_estimate_not_the_last_sighting
     now, robot = 100.0, (0.0, 0.0, 0.0)
     for i in range(11):
         now += 0.1
-        seen = (3.0, -0.5 + 0.1 * i, now) if i <= 2 else None   # sighted at (3, -0.3), then extrapolated
+        # sighted at (3, -0.3), then extrapolated
+        seen = (3.0, -0.5 + 0.1 * i, now) if i <= 2 else None
         machine.step(Observation(target=(3.0, -0.5 + 0.1 * i), target_valid=True, robot_pose=robot,
                                  gesture="follow" if i == 0 else None, sightings=True,
                                  sighting=seen or (3.0, -0.3, 100.3)), now)
-    actions = machine.step(Observation(robot_pose=robot, sightings=True, sighting=(3.0, -0.3, 100.3)), now + 2.0)
-    assert machine.userdata.last_target == (3.0, -0.3) and machine.userdata.last_estimate == (3.0, 0.5)
+    actions = machine.step(Observation(robot_pose=robot, sightings=True,
+                                       sighting=(3.0, -0.3, 100.3)), now + 2.0)
+    assert (machine.userdata.last_target == (3.0, -0.3)
+            and machine.userdata.last_estimate == (3.0, 0.5))
     rotation = [a for a in actions if isinstance(a, interface.Rotate)][0]
     assert rotation.angle > 0

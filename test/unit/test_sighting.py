@@ -25,13 +25,14 @@ def test_a_sighting_round_trips_and_is_written_at_most_once_a_period(tmp_path):
     assert store.load().stamp == 3.0
     store.remove()
     assert store.load() is None and not path.exists()
-    store.save(Sighting((1.0, 2.0), 20.0, 0.8))                 # a floor position (x, y) round-trips too
+    store.save(Sighting((1.0, 2.0), 20.0, 0.8))   # a floor position (x, y) round-trips too
     assert store.load() == Sighting((1.0, 2.0), 20.0, 0.8)
     assert SightingFile(None).load() is None
     SightingFile(None).save(Sighting((0.0, 0.0, 0.0), 0.0, 1.0))   # nowhere: nothing happens
 
 
-@pytest.mark.parametrize("text", ["", "[1, 2]", "{\"position\": [1, 2, 3, 4], \"stamp\": 1, \"ratio\": 1}",
+@pytest.mark.parametrize("text", ["", "[1, 2]",
+                                  "{\"position\": [1, 2, 3, 4], \"stamp\": 1, \"ratio\": 1}",
                                   "{\"position\": [1, 2, \"x\"], \"stamp\": 1, \"ratio\": 1}",
                                   "{\"position\": [1, 2, 3], \"stamp\": NaN, \"ratio\": 1}",
                                   "{\"position\": [1, 2, 3], \"ratio\": 1}", "\x00\xff garbage"])
@@ -57,7 +58,8 @@ def test_an_unwritable_place_is_said_once_and_retried_each_period(tmp_path, capl
 def test_a_directory_or_a_huge_file_is_no_sighting(tmp_path):
     (tmp_path / "dir.json").mkdir()
     assert SightingFile(str(tmp_path / "dir.json")).load() is None
-    (tmp_path / "big.json").write_text(json.dumps({"position": [0, 0, 0], "stamp": 1, "ratio": 1, "pad": "x" * 9000}))
+    (tmp_path / "big.json").write_text(json.dumps({"position": [0, 0, 0], "stamp": 1, "ratio": 1,
+                                                   "pad": "x" * 9000}))
     assert SightingFile(str(tmp_path / "big.json")).load() is None
 
 
@@ -84,7 +86,7 @@ def calibrated_and_followed(path, rng, until=4.0):
 def test_a_restarted_perception_re_acquires_the_target_where_it_was_last_seen(tmp_path):
     path = str(tmp_path / "target_sighting.json")
     rng = np.random.default_rng(11)
-    state, _ = calibrated_and_followed(path, rng)                # followed for 2.5 s: the sighting is saved
+    state, _ = calibrated_and_followed(path, rng)   # followed for 2.5 s: the sighting is saved
     model = state.model
     saved = SightingFile(path).load()
     assert saved is not None and abs(saved.position[0] - 2.5) < 0.3 and 2.0 <= saved.stamp <= 3.9
@@ -100,7 +102,8 @@ def test_a_restarted_perception_re_acquires_the_target_where_it_was_last_seen(tm
             states.append(update.identity.state)
         return states
     assert TRACKING in states_after_restart(path)
-    assert TRACKING not in states_after_restart(str(tmp_path / "none.json"))    # no sighting: strict evidence
+    # no sighting: strict evidence
+    assert TRACKING not in states_after_restart(str(tmp_path / "none.json"))
 
 
 def test_reset_target_forgets_the_sighting_on_disk(tmp_path):

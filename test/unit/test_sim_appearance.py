@@ -7,7 +7,13 @@ import os
 import numpy as np
 import pytest
 
-from followme.sim.appearance import apply_lighting, blend_material, clothing_at, first_change, light_at
+from followme.sim.appearance import (
+    apply_lighting,
+    blend_material,
+    clothing_at,
+    first_change,
+    light_at,
+)
 from followme.sim.render import Renderer, d415
 from followme.sim.scenario import Material, load_scenario, parse_scenario
 from followme.sim.world import CameraMount, World
@@ -40,9 +46,11 @@ def test_a_changes_name_only_what_changes_and_chain():
     assert first.clothing.shirt == Material((0, 0, 100), "hstripes", (0, 0, 100), 0.1)
     assert first.clothing.pants == person.clothing.pants              # not named: unchanged
     assert second.duration == 0.0 and second.clothing.hair == (200, 200, 0)
-    assert second.clothing.shirt == first.clothing.shirt              # builds on the previous change
+    # builds on the previous change
+    assert second.clothing.shirt == first.clothing.shirt
     assert scenario(lambda d: d.pop("lighting")).lighting == ()
-    assert parse_scenario({k: v for k, v in GOOD.items() if k != "lighting"}).people[0].appearance_changes
+    assert parse_scenario({k: v for k, v in GOOD.items()
+                           if k != "lighting"}).people[0].appearance_changes
 
 
 def change(k):
@@ -50,14 +58,17 @@ def change(k):
 
 
 @pytest.mark.parametrize("edit, field", [
-    (lambda d: change(0)(d).update(clothing={}), r"appearance_changes\[0\]\.clothing: names nothing"),
-    (lambda d: change(0)(d).update(clothing={"hat": 1}), r"appearance_changes\[0\]\.clothing: unknown"),
+    (lambda d: change(0)(d).update(clothing={}),
+     r"appearance_changes\[0\]\.clothing: names nothing"),
+    (lambda d: change(0)(d).update(clothing={"hat": 1}),
+     r"appearance_changes\[0\]\.clothing: unknown"),
     (lambda d: change(0)(d)["clothing"]["shirt"].update(color=[0, 0, 300]),
      r"people\[0\]\.appearance_changes\[0\]\.clothing\.shirt\.color"),
     (lambda d: change(1)(d).update(t=5.0), r"people\[0\]\.appearance_changes\[1\]\.t: .*before"),
     (lambda d: change(0)(d).update(duration=-1), r"appearance_changes\[0\]\.duration"),
     (lambda d: change(0)(d).pop("t"), r"appearance_changes\[0\]: missing field\(s\) \['t'\]"),
-    (lambda d: d["people"][0].update(appearance_changes={"t": 1}), r"people\[0\]\.appearance_changes: expected a list"),
+    (lambda d: d["people"][0].update(appearance_changes={"t": 1}),
+     r"people\[0\]\.appearance_changes: expected a list"),
     (lambda d: d["lighting"][0].update(gain=0.0), r"lighting\[0\]\.gain"),
     (lambda d: d["lighting"][0].update(gain=5.0), r"lighting\[0\]\.gain"),
     (lambda d: d["lighting"][0].update(tint=[255, 255]), r"lighting\[0\]\.tint"),
@@ -78,9 +89,12 @@ def test_c_clothing_blends_over_the_change_and_a_new_pattern_shows_from_halfway(
     assert clothing_at(person, 7.0).hair == person.clothing.hair
     assert clothing_at(person, 8.0).hair == (200, 200, 0)            # duration 0: at once
     solid, checks = Material((0, 0, 0)), Material((100, 100, 100), "checks", (0, 0, 0), 0.3)
-    assert blend_material(solid, checks, 0.49).pattern == "solid" and blend_material(solid, checks, 0.49).scale == 0.1
-    assert blend_material(solid, checks, 0.5).pattern == "checks" and blend_material(solid, checks, 0.5).scale == 0.3
-    assert blend_material(checks, dataclasses.replace(checks, scale=0.1), 0.5).scale == pytest.approx(0.2)
+    assert (blend_material(solid, checks, 0.49).pattern == "solid"
+            and blend_material(solid, checks, 0.49).scale == 0.1)
+    assert (blend_material(solid, checks, 0.5).pattern == "checks"
+            and blend_material(solid, checks, 0.5).scale == 0.3)
+    assert (blend_material(checks, dataclasses.replace(checks, scale=0.1), 0.5).scale
+            == pytest.approx(0.2))
 
 
 def test_d_lighting_ramps_per_channel_and_scales_the_image():
@@ -119,13 +133,16 @@ def test_e_the_world_renders_the_target_in_the_clothing_of_the_time():
 
 def test_f_first_change_and_the_shipped_drift_scenarios():
     assert first_change(scenario()) == 2.0
-    assert first_change(scenario(lambda d: (d.pop("lighting"), d["people"][0].pop("appearance_changes")))) is None
+    assert first_change(scenario(lambda d: (d.pop("lighting"),
+                                            d["people"][0].pop("appearance_changes")))) is None
     drift = load_scenario(os.path.join(REPO, "test", "scenarios", "drift.yaml"))
     target = drift.people[drift.target_index]
     new_look = next(p for p in drift.people if p.name == "new_look")
-    assert first_change(drift) == 18.0 and target.appearance_changes[0].duration >= 10.0      # gradual
+    assert first_change(drift) == 18.0 and target.appearance_changes[0].duration >= 10.0   # gradual
     final = target.appearance_changes[-1].clothing
-    assert (new_look.clothing.shirt.color, new_look.clothing.pants) == (final.shirt.color, final.pants)
-    assert new_look.start_time >= target.appearance_changes[-1].t + target.appearance_changes[-1].duration
+    assert ((new_look.clothing.shirt.color, new_look.clothing.pants)
+            == (final.shirt.color, final.pants))
+    assert (new_look.start_time
+            >= target.appearance_changes[-1].t + target.appearance_changes[-1].duration)
     abrupt = load_scenario(os.path.join(REPO, "test", "scenarios", "drift_abrupt.yaml"))
     assert abrupt.people[0].appearance_changes[0].duration <= 2.0 and abrupt.lighting == ()

@@ -1,15 +1,22 @@
-"""followme.sim.conditions and the scenario's conditional gestures: resolution, order, validation."""
+"""followme.sim.conditions and a scenario's conditional gestures: resolution, order, validation."""
 import copy
 
 import pytest
 
-from followme.sim.conditions import FOLLOWER_STATES, GestureTimeline, check_condition, event_condition, state_condition
+from followme.sim.conditions import (
+    FOLLOWER_STATES,
+    GestureTimeline,
+    check_condition,
+    event_condition,
+    state_condition,
+)
 from followme.sim.scenario import GestureEvent, parse_scenario
 from followme.sim.world import World
 
 BASE = {"map": {"size": [6.0, 4.0], "origin": [-1.0, -2.0]}, "robot": {"pose": [0.0, 0.0, 0.0]},
         "people": [{"name": "target", "target": True, "path": [[2.0, 0.0]],
-                    "clothing": {"shirt": {"color": [200, 30, 30]}, "pants": {"color": [30, 30, 90]}}}]}
+                    "clothing": {"shirt": {"color": [200, 30, 30]},
+                                 "pants": {"color": [30, 30, 90]}}}]}
 
 
 def scenario(gestures):
@@ -56,7 +63,7 @@ def test_a_condition_counts_from_the_previous_gesture_and_gestures_never_overlap
     timeline = GestureTimeline([GestureEvent(0.0, "follow", 2.0, after="calibrated"),
                                 GestureEvent(0.0, "wait", 1.0, after="state:Follow", delay=0.2),
                                 GestureEvent(3.0, "follow", 1.0)])
-    timeline.notify("state:Follow", 1.0)                 # before the first gesture: not the one meant
+    timeline.notify("state:Follow", 1.0)   # before the first gesture: not the one meant
     timeline.notify("calibrated", 4.0)
     assert timeline.schedule() == [(4.0, 6.0, "follow")]
     assert timeline.unresolved() == [(1, "state:Follow"), (2, "t=3")]
@@ -65,20 +72,23 @@ def test_a_condition_counts_from_the_previous_gesture_and_gestures_never_overlap
 
 
 def test_world_notify_reaches_the_walkers():
-    world = World(scenario([{"after": "calibrated", "delay": 0.5, "gesture": "follow", "duration": 1.0}]))
+    world = World(scenario([{"after": "calibrated", "delay": 0.5, "gesture": "follow",
+                             "duration": 1.0}]))
     for _ in range(10):
         world.step(0.1, 0.0, 0.0)
     world.notify("calibrated")
     assert world.t == pytest.approx(1.0)
     shown_at = [world.t for _ in range(20) if world.step(0.1, 0.0, 0.0)[0].gesture == "follow"]
-    assert shown_at[0] == pytest.approx(1.5, abs=0.11) and shown_at[-1] == pytest.approx(2.5, abs=0.11)
+    assert (shown_at[0] == pytest.approx(1.5, abs=0.11)
+            and shown_at[-1] == pytest.approx(2.5, abs=0.11))
 
 
 @pytest.mark.parametrize("gestures, where", [
     ([{"gesture": "follow"}], r"gestures\[0\]: needs a time t, a condition after, or both"),
     ([{"t": 1.0, "gesture": "follow", "delay": 1.0}], r"gestures\[0\]\.delay: only with after"),
     ([{"after": "calbirated", "gesture": "follow"}], r"gestures\[0\]\.after: must be one of"),
-    ([{"after": "calibrated", "delay": -1.0, "gesture": "follow"}], r"gestures\[0\]\.delay: must be >= 0"),
+    ([{"after": "calibrated", "delay": -1.0, "gesture": "follow"}],
+     r"gestures\[0\]\.delay: must be >= 0"),
     ([{"t": 2.0, "gesture": "follow", "duration": 2.0}, {"t": 3.0, "gesture": "wait"}],
      r"gestures\[1\]\.t: 3 s starts before the previous gesture ends \(4 s\)"),
 ])

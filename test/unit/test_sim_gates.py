@@ -1,4 +1,4 @@
-"""followme.ros.sim.gates: the start gate and the second gate hold the simulator's clock until their announcement."""
+"""followme.ros.sim.gates: the start and second gates hold the simulator's clock until announced."""
 import threading
 import time
 
@@ -8,12 +8,13 @@ from followme.ros.sim.gates import ClockGates
 
 pytestmark = pytest.mark.ros   # imports ROS packages
 
-PARAMS = {"hold_until": "calibrating", "hold_at": 0.5, "hold_again_until": ["calibrated", "calibration_failed"],
-          "hold_again_frames": 3, "hold_timeout": 30.0, "hold_again_wait": 30.0}
+PARAMS = {"hold_until": "calibrating", "hold_at": 0.5,
+          "hold_again_until": ["calibrated", "calibration_failed"], "hold_again_frames": 3,
+          "hold_timeout": 30.0, "hold_again_wait": 30.0}
 
 
 def held(gates, t, announce):
-    """Whether ``gates.between_frames(t)`` returned only after ``announce`` came from another thread."""
+    """Whether ``gates.between_frames(t)`` returned only after another thread sent ``announce``."""
     announced = []
 
     def later():
@@ -25,10 +26,11 @@ def held(gates, t, announce):
     return bool(announced)
 
 
-def test_the_start_gate_holds_at_its_time_and_the_second_after_its_frames_until_their_announcements():
+def test_the_start_gate_holds_at_its_time_and_the_second_after_its_frames_until_announced():
     gates = ClockGates(PARAMS)
     gates.between_frames(0.4)                               # before hold_at: nothing to wait for
-    gates.frame()                                           # frames before the start gate do not count
+    # frames before the start gate do not count
+    gates.frame()
     assert gates.frames_after_start == 0
     assert held(gates, 0.52, "calibrating")
     assert gates.start.passed and not gates.again.passed
@@ -51,12 +53,14 @@ def test_an_announcement_before_the_gate_lets_it_pass_and_without_conditions_the
     none.between_frames(10.0)
 
 
-def test_a_gate_whose_announcement_does_not_come_lets_the_world_go_on_the_second_one_frame_at_a_time():
+def test_a_gate_whose_announcement_never_comes_lets_the_world_go_on_the_second_a_frame_at_a_time():
     gates = ClockGates(dict(PARAMS, hold_timeout=0.3, hold_again_wait=0.1, hold_again_frames=0))
     start = time.monotonic()
     gates.between_frames(0.6)
     assert gates.start.passed and time.monotonic() - start >= 0.3
-    gates.between_frames(0.62)                              # not announced: one frame goes through ...
+    # not announced: one frame goes through ...
+    gates.between_frames(0.62)
     assert not gates.again.passed
     gates.again_wait = 30.0
-    assert held(gates, 0.72, "calibrated") and gates.again.passed   # ... and the gate holds again until it is
+    # ... and the gate holds again until it is
+    assert held(gates, 0.72, "calibrated") and gates.again.passed
