@@ -9,50 +9,54 @@ YAML (:mod:`followme.sim.scenario`) drives everything, its appearance and lighti
 its gestures included; gestures that wait for a condition (``after``) hear of it here, from the
 director's ``sim/events`` and the follower's ``state`` (:mod:`followme.sim.conditions`).
 
-Time: with ``/use_sim_time`` true (set it globally, ``<param name="/use_sim_time" value="true"/>``
-before any node starts, so every node follows the simulator) this node publishes ``/clock`` =
-scenario time and paces steps at most at ``~real_time_factor`` x real time (a slow step lowers
-the achieved factor, never changes the step). Without sim time it runs at real time (factor 1),
-stamps = start wall time + scenario time.
+Time: with ``/use_sim_time`` true (set it globally,
+``<param name="/use_sim_time" value="true"/>`` before any node starts, so every node follows the
+simulator) this node publishes ``/clock`` = scenario time and paces steps at most at
+``~real_time_factor`` x real time (a slow step lowers the achieved factor, never changes the
+step). Without sim time it runs at real time (factor 1), stamps = start wall time + scenario time.
 
-Lock-step (``~lockstep``, needs sim time; a test-harness feature, not part of the robot's graph):
-after publishing a camera frame stamped T the world steps once more (T + dt; move_base takes no
-new goal in that step, however fast the consumers answered) and the clock then waits until
-every topic of ``~lockstep_consumers`` answered that frame (a message with a Header stamped
+Lock-step (``~lockstep``, needs sim time; a test-harness feature, not part of the robot's
+graph): after publishing a camera frame stamped T the world steps once more (T + dt; move_base
+takes no new goal in that step, however fast the consumers answered) and the clock then waits
+until every topic of ``~lockstep_consumers`` answered that frame (a message with a Header stamped
 in (T - camera_period + dt, T + dt]: perception's ``target_status``, the gesture node's
-``gestures/processed``), so each simulated second gets the same number of processed frames however
-busy the machine is. Bounded: a consumer that does not answer within ``~lockstep_timeout`` (wall
-s) is not waited for until it answers again; one that goes away (killed, respawning) is waited
-for up to ``~lockstep_restart_timeout`` while the frame is re-sent every ``~lockstep_resend_period``
-(so a respawn costs no simulated time), then the simulation goes on without it. A consumer that
-sleeps in simulated time meanwhile (tf2's lookup polling for a transform the image overtook) is
-woken by 1 ms nudges of the clock after 1 s (at most half a step; the world stays put). All of it is
-logged, on /diagnostics, and counted in the ground truth's ``lockstep`` (see
-:mod:`followme.sim.lockstep`). Without it (free-running, interactive use with rviz) the clock
-never waits and a busy pipeline drops frames.
+``gestures/processed``), so each simulated second gets the same number of processed frames
+however busy the machine is. Bounded: a consumer that does not answer within
+``~lockstep_timeout`` (wall s) is not waited for until it answers again; one that goes away
+(killed, respawning) is waited for up to ``~lockstep_restart_timeout`` while the frame is re-sent
+every ``~lockstep_resend_period`` (so a respawn costs no simulated time), then the simulation
+goes on without it. A consumer that sleeps in simulated time meanwhile (tf2's lookup polling for
+a transform the image overtook) is woken by 1 ms nudges of the clock after 1 s (at most half a
+step; the world stays put). All of it is logged, on /diagnostics, and counted in the ground
+truth's ``lockstep`` (see :mod:`followme.sim.lockstep`). Without it (free-running, interactive
+use with rviz) the clock never waits and a busy pipeline drops frames.
 Gates (:mod:`followme.ros.sim.gates`): the clock also stops at the start (``~hold_until``) and
 after the calibration's frames (``~hold_again_until``) until the director's announcement.
 
 ROS interface
 -------------
 Subscribed:
-    cmd_vel (geometry_msgs/Twist): used while no move_base goal is active, for ``~cmd_vel_timeout``.
+    cmd_vel (geometry_msgs/Twist): used while no move_base goal is active, for
+        ``~cmd_vel_timeout``.
     ~events_topic (std_msgs/String, sim/events), ~state_topic (std_msgs/String, state): conditions
         of the scenario's gestures (the director's announcements, the follower's state).
     ~lockstep_consumers: the answers of the handshake (any type with a std_msgs/Header first).
 Published:
     /clock (rosgraph_msgs/Clock): only with /use_sim_time.
-    camera/color/image_raw (sensor_msgs/Image rgb8), camera/aligned_depth_to_color/image_raw (16UC1 mm,
-        0 = no depth), camera/color/camera_info, camera/instance_mask (16UC1: 0 background, k =
-        person k of the scenario, 1-based): all in ``~optical_frame``, same stamp.
+    camera/color/image_raw (sensor_msgs/Image rgb8), camera/aligned_depth_to_color/image_raw
+        (16UC1 mm, 0 = no depth), camera/color/camera_info, camera/instance_mask
+        (16UC1: 0 background, k = person k of the scenario, 1-based): all in
+        ``~optical_frame``, same stamp.
     map (nav_msgs/OccupancyGrid, latched), odom (nav_msgs/Odometry: the noisy wheel odometry).
-    sim/ground_truth (std_msgs/String, JSON, map frame): {scenario, duration, t, robot {x, y, yaw, v, w},
-        target_id, people [{id, name, x, y, yaw, moving, gesture, visible}], collisions (count of contacts
-        begun), in_contact, goal {x, y, yaw} or null, goal_taken_at (t of the step that took the last goal),
-        gestures_waiting [{person, index, after}], lockstep {mode, frames, wait_s, wall_s, real_time_factor,
-        consumers {topic: counts}}}.
-    sim/people (geometry_msgs/PoseArray, scenario order), sim/markers (visualization_msgs/MarkerArray,
-        only while subscribed).
+    sim/ground_truth (std_msgs/String, JSON, map frame): {scenario, duration, t,
+        robot {x, y, yaw, v, w}, target_id,
+        people [{id, name, x, y, yaw, moving, gesture, visible}],
+        collisions (count of contacts begun), in_contact, goal {x, y, yaw} or null,
+        goal_taken_at (t of the step that took the last goal),
+        gestures_waiting [{person, index, after}],
+        lockstep {mode, frames, wait_s, wall_s, real_time_factor, consumers {topic: counts}}}.
+    sim/people (geometry_msgs/PoseArray, scenario order), sim/markers
+        (visualization_msgs/MarkerArray, only while subscribed).
     sim/target_roi (sensor_msgs/RegionOfInterest): the target's box in the image (all 0 if unseen).
     hand_landmarks (std_msgs/Float32MultiArray [hands][21][2]): pixel landmarks of every visible
         hand showing a scripted gesture (real keypoint rows), one message per camera frame.
@@ -98,19 +102,24 @@ from followme.sim.render import Renderer, d415
 from followme.sim.scenario import load_scenario
 from followme.sim.world import CameraMount, World
 
-REBASE_LAG_S = 0.5       # wall s behind the requested pace after which the pace restarts from now
+# wall s behind the requested pace after which the pace restarts from now
+REBASE_LAG_S = 0.5
 
 #: Every ``~param`` of the node: the single source of defaults (config/sim.yaml only overrides).
 PARAMETERS = (
-    Param("scenario", "", str, "the scenario YAML (required; test/scenarios/*.yaml)", allow_empty=True),
+    Param("scenario", "", str, "the scenario YAML (required; test/scenarios/*.yaml)",
+          allow_empty=True),
     Param("dt", 0.02, doc="s, the fixed world step", low=0.001, high=0.1),
-    Param("real_time_factor", 1.0, doc="the most simulated s per wall s (> 1 needs /use_sim_time)", positive=True),
-    Param("camera_period", 0.1, doc="s of simulated time between frames, a multiple of ~dt", positive=True),
-    Param("ground_truth_period", 0.1, doc="s, sim/ground_truth, sim/people, sim/markers, a multiple of ~dt",
+    Param("real_time_factor", 1.0, doc="the most simulated s per wall s (> 1 needs /use_sim_time)",
           positive=True),
+    Param("camera_period", 0.1, doc="s of simulated time between frames, a multiple of ~dt",
+          positive=True),
+    Param("ground_truth_period", 0.1,
+          doc="s, sim/ground_truth, sim/people, sim/markers, a multiple of ~dt", positive=True),
     Param("width", 640, int, "px, image width", low=8, high=4096),
     Param("height", 480, int, "px, image height", low=8, high=4096),
-    Param("fx", 0.0, doc="px, focal length; 0: a RealSense D415's scaled to the image size", low=0.0),
+    Param("fx", 0.0, doc="px, focal length; 0: a RealSense D415's scaled to the image size",
+          low=0.0),
     Param("fy", 0.0, doc="px; 0: the D415's", low=0.0),
     Param("cx", 0.0, doc="px, principal point; 0: the D415's", low=0.0),
     Param("cy", 0.0, doc="px; 0: the D415's", low=0.0),
@@ -119,53 +128,67 @@ PARAMETERS = (
     Param("camera_y", 0.0, doc="m"),
     Param("camera_z", 1.2, doc="m", positive=True),
     Param("camera_yaw", 0.0, doc="rad"),
-    Param("odom_noise_v", 0.0, doc="relative std of the executed v in the odom frame (0: no drift)", low=0.0),
+    Param("odom_noise_v", 0.0, doc="relative std of the executed v in the odom frame (0: no drift)",
+          low=0.0),
     Param("odom_noise_w", 0.0, doc="relative std of the executed w", low=0.0),
     Param("seed", 0, int, "odometry noise and gesture keypoint draws"),
-    Param("person_radius", BODY_RADIUS, doc="m, every person (the target too) is a disc obstacle of this radius",
-          low=0.0),
+    Param("person_radius", BODY_RADIUS,
+          doc="m, every person (the target too) is a disc obstacle of this radius", low=0.0),
     Param("xy_tolerance", 0.15, doc="m, move_base stand-in goal tolerance", positive=True),
     Param("yaw_tolerance", 0.2, doc="rad, move_base stand-in goal tolerance", positive=True),
     Param("lookahead", 0.4, doc="m, pure pursuit", positive=True),
     Param("replan_period", 0.5, doc="s", positive=True),
     Param("blocked_timeout", 2.0, doc="s without a path before a goal aborts", positive=True),
-    Param("cmd_vel_timeout", 0.5, doc="s a cmd_vel lasts (used only while no goal is active)", positive=True),
-    Param("keypoints", "", str, "keypoint CSV of the scripted gestures' landmark rows ('': the package's "
-          "data/gestures/keypoint.csv)", allow_empty=True),
+    Param("cmd_vel_timeout", 0.5, doc="s a cmd_vel lasts (used only while no goal is active)",
+          positive=True),
+    Param("keypoints", "", str, "keypoint CSV of the scripted gestures' landmark rows ('': the "
+          "package's data/gestures/keypoint.csv)", allow_empty=True),
     Param("map_frame", "map", str, "tf frame"),
     Param("odom_frame", "odom", str, "tf frame"),
     Param("base_frame", "base_link", str, "tf frame"),
     Param("camera_frame", "camera_link", str, "tf frame"),
     Param("optical_frame", "camera_color_optical_frame", str, "tf frame of the images"),
     Param("laser_frame", "laser", str, "tf frame of scan (the scenario's robot.laser)"),
-    Param("wait_for_services", [], list, "the world does not start (no /clock, no camera) until these "
-          "services exist, e.g. perception's calibrate: scenario time 0 = the pipeline is up"),
-    Param("camera_outages", [], list, "[[start, end], ...] s: no camera topics while start <= t < end"),
-    Param("abort_goals_at", [], list, "[t, ...] s: the stand-in aborts the first goal active at or after each"),
-    Param("events_topic", "sim/events", str, "director announcements: gesture conditions ('' = none)",
+    Param("wait_for_services", [], list, "the world does not start (no /clock, no camera) until "
+          "these services exist, e.g. perception's calibrate: scenario time 0 = the "
+          "pipeline is up"),
+    Param("camera_outages", [], list,
+          "[[start, end], ...] s: no camera topics while start <= t < end"),
+    Param("abort_goals_at", [], list,
+          "[t, ...] s: the stand-in aborts the first goal active at or after each"),
+    Param("events_topic", "sim/events", str,
+          "director announcements: gesture conditions ('' = none)", allow_empty=True),
+    Param("state_topic", "state", str, "follower state: gesture conditions state:<S> ('' = none)",
           allow_empty=True),
-    Param("state_topic", "state", str, "follower state: gesture conditions state:<S> ('' = none)", allow_empty=True),
-    Param("hold_until", "", str, "a start gate: at ~hold_at the clock stops until this director announcement "
-          "(e.g. calibrating: the calibration's first frame is the same in every run); '' = none", allow_empty=True),
-    Param("hold_at", 0.0, doc="s of simulated time of the start gate (the step after the frame at or after it)",
+    Param("hold_until", "", str, "a start gate: at ~hold_at the clock stops until this director "
+          "announcement (e.g. calibrating: the calibration's first frame is the same in every "
+          "run); '' = none", allow_empty=True),
+    Param("hold_at", 0.0,
+          doc="s of simulated time of the start gate (the step after the frame at or after it)",
           low=0.0),
-    Param("hold_again_until", [], list, "a second gate (followme.ros.sim.gates): after ~hold_again_frames frames "
-          "past the start gate the clock stops until one of these announcements, e.g. [calibrated, "
-          "calibration_failed]; [] = none"),
-    Param("hold_again_frames", 0, int, "frames after the start gate of the second gate (the calibration's samples "
-          "less one)", low=0),
-    Param("hold_again_wait", 10.0, doc="wall s the second gate waits between two frames before it lets one through",
+    Param("hold_again_until", [], list, "a second gate (followme.ros.sim.gates): after "
+          "~hold_again_frames frames past the start gate the clock stops until one of these "
+          "announcements, e.g. [calibrated, calibration_failed]; [] = none"),
+    Param("hold_again_frames", 0, int, "frames after the start gate of the second gate (the "
+          "calibration's samples less one)", low=0),
+    Param("hold_again_wait", 10.0,
+          doc="wall s the second gate waits between two frames before it lets one through",
           positive=True),
-    Param("hold_timeout", 30.0, doc="wall s a gate waits before the world goes on anyway", positive=True),
-    Param("lockstep", False, bool, "hold the clock after each frame until ~lockstep_consumers answered it"),
-    Param("lockstep_consumers", [], list, "answer topics (a Header first), e.g. [target_status, gestures/processed]"),
-    Param("lockstep_timeout", 5.0, doc="wall s a live consumer has to answer one frame", positive=True),
-    Param("lockstep_restart_timeout", 60.0, doc="wall s for a consumer's first answer, or its return after "
-          "it went away (0: never wait for a restart)", low=0.0),
-    Param("lockstep_resend_period", 1.0, doc="wall s between re-sends of the frame to a starting / respawning "
-          "consumer", positive=True),
-    Param("lockstep_goal_senders", [], list, "answer topics whose Header.seq counts their node's move_base goal and "
-          "cancel messages: answered once the stand-in took them in (e.g. [follower/processed])"),
+    Param("hold_timeout", 30.0, doc="wall s a gate waits before the world goes on anyway",
+          positive=True),
+    Param("lockstep", False, bool,
+          "hold the clock after each frame until ~lockstep_consumers answered it"),
+    Param("lockstep_consumers", [], list,
+          "answer topics (a Header first), e.g. [target_status, gestures/processed]"),
+    Param("lockstep_timeout", 5.0, doc="wall s a live consumer has to answer one frame",
+          positive=True),
+    Param("lockstep_restart_timeout", 60.0, doc="wall s for a consumer's first answer, or its "
+          "return after it went away (0: never wait for a restart)", low=0.0),
+    Param("lockstep_resend_period", 1.0, doc="wall s between re-sends of the frame to a "
+          "starting / respawning consumer", positive=True),
+    Param("lockstep_goal_senders", [], list, "answer topics whose Header.seq counts their node's "
+          "move_base goal and cancel messages: answered once the stand-in took them in "
+          "(e.g. [follower/processed])"),
 )
 
 
@@ -185,11 +208,12 @@ def check_params(p):
     if not p["scenario"]:
         raise ValueError("~scenario is required: the path of a scenario YAML (see test/scenarios)")
     if not all(_number(v) for v in p["abort_goals_at"]):
-        raise ValueError(f"~abort_goals_at must be a list of times (s), got {p['abort_goals_at']!r}")
+        raise ValueError(f"~abort_goals_at must be a list of times (s), "
+                         f"got {p['abort_goals_at']!r}")
     if not all(isinstance(v, list) and len(v) == 2 and all(_number(x) for x in v) and v[0] < v[1]
                for v in p["camera_outages"]):
-        raise ValueError("~camera_outages must be a list of [start, end] times (s) with start < end, got "
-                         f"{p['camera_outages']!r}")
+        raise ValueError("~camera_outages must be a list of [start, end] times (s) with "
+                         f"start < end, got {p['camera_outages']!r}")
     for name in ("wait_for_services", "lockstep_consumers"):
         if not all(isinstance(v, str) and v for v in p[name]):
             raise ValueError(f"~{name} must be a list of names, got {p[name]!r}")
@@ -198,7 +222,8 @@ def check_params(p):
 
 
 class SimNode:
-    """Owns the world, the camera, tf, the ground truth, the move_base stand-in and the handshake."""
+    """Owns the world, the camera, tf, the ground truth, the move_base stand-in
+    and the handshake."""
 
     def __init__(self, params):
         p = self.params = check_params(params)
@@ -209,13 +234,14 @@ class SimNode:
         self.sim_time = bool(rospy.get_param("/use_sim_time", False))
         self.dt, self.real_time_factor = p["dt"], p["real_time_factor"]
         if not self.sim_time and (self.real_time_factor != 1.0 or p["lockstep"]):
-            raise ValueError("~real_time_factor != 1 and ~lockstep need /use_sim_time true (set it before starting "
-                             "any node); without it the simulator runs at real time")
+            raise ValueError("~real_time_factor != 1 and ~lockstep need /use_sim_time true "
+                             "(set it before starting any node); without it the simulator runs "
+                             "at real time")
         self.camera_every = _steps("camera_period", p["camera_period"], self.dt)
         self.truth_every = _steps("ground_truth_period", p["ground_truth_period"], self.dt)
         if p["lockstep"] and self.camera_every < 2:
-            raise ValueError(f"~lockstep needs ~camera_period >= 2 ~dt (the clock waits one step past a frame), got "
-                             f"{p['camera_period']!r} and {self.dt!r}")
+            raise ValueError("~lockstep needs ~camera_period >= 2 ~dt (the clock waits one step "
+                             f"past a frame), got {p['camera_period']!r} and {self.dt!r}")
         width, height = p["width"], p["height"]
         default = d415(width, height)
         self.intrinsics = PinholeCamera(fx=p["fx"] or default.fx, fy=p["fy"] or default.fy,
@@ -226,12 +252,14 @@ class SimNode:
         self.world = World(self.scenario, (p["odom_noise_v"], p["odom_noise_w"]), p["seed"])
         planner = GridPlanner(self.world.occupied, self.world.origin, self.world.resolution,
                               self.world.robot_radius, p["person_radius"])
-        self.navigator = Navigator(planner, self.world.base.v_max, self.world.base.w_max, p["xy_tolerance"],
-                                   p["yaw_tolerance"], p["lookahead"], p["replan_period"], p["blocked_timeout"])
+        self.navigator = Navigator(planner, self.world.base.v_max, self.world.base.w_max,
+                                   p["xy_tolerance"], p["yaw_tolerance"], p["lookahead"],
+                                   p["replan_period"], p["blocked_timeout"])
         self.bank = None
         if any(person.gestures for person in self.scenario.people):
             try:
-                self.bank = KeypointBank(p["keypoints"] or share_path("data", "gestures", "keypoint.csv"), p["seed"])
+                self.bank = KeypointBank(
+                    p["keypoints"] or share_path("data", "gestures", "keypoint.csv"), p["seed"])
             except ValueError as exc:
                 raise ValueError(f"~keypoints (the scenario scripts gestures): {exc}") from exc
         self.frames = {name: p[name] for name in
@@ -244,19 +272,22 @@ class SimNode:
         self.spin_start = None
         self.handshake = None
         self.gates = ClockGates(p)
-        self.frame_tf, self.last_tf = [], []      # tf sent at the last frame's step and at the last step
+        # tf sent at the last frame's step and at the last step
+        self.frame_tf, self.last_tf = [], []
         self.nudged = 0.0                         # s the clock is past the world while waiting
 
     # -- time ------------------------------------------------------------------------------------
     def stamp(self):
-        return rospy.Time.from_sec(self.world.t if self.sim_time else self.wall_start + self.world.t)
+        return rospy.Time.from_sec(self.world.t if self.sim_time
+                                   else self.wall_start + self.world.t)
 
     # -- set-up ----------------------------------------------------------------------------------
     def advertise(self):
         p, f, m = self.params, self.frames, self.mount
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.sim_time else None
         self.camera = SimCamera(self.renderer, self.intrinsics, m, self.bank, f["optical_frame"])
-        self.laser = SimLaser(self.scenario.robot.laser, self.world.static, f["base_frame"], p["laser_frame"])
+        self.laser = SimLaser(self.scenario.robot.laser, self.world.static, f["base_frame"],
+                              p["laser_frame"])
         self.map_pub = rospy.Publisher("map", OccupancyGrid, queue_size=1, latch=True)
         self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
         self.truth_pub = rospy.Publisher("sim/ground_truth", String, queue_size=10)
@@ -272,19 +303,23 @@ class SimNode:
         if p["lockstep"]:
             self.handshake = LockStepHandshake(p["lockstep_consumers"], p["camera_period"], self.dt,
                                                p["lockstep_timeout"], p["lockstep_restart_timeout"],
-                                               p["lockstep_resend_period"], p["lockstep_goal_senders"],
+                                               p["lockstep_resend_period"],
+                                               p["lockstep_goal_senders"],
                                                lambda caller: self.move_base.received(caller))
         self.updater = diagnostic_updater.Updater()
         self.updater.setHardwareID("followme simulator")
         self.updater.add("followme sim: lock-step", self.diagnose)
         stamp = self.stamp()
         self.static_tf.sendTransform([
-            msgs.transform(f["base_frame"], f["camera_frame"], stamp, m.x, m.y, m.z, msgs.yaw_quaternion(m.yaw)),
-            msgs.transform(f["camera_frame"], f["optical_frame"], stamp, 0.0, 0.0, 0.0, msgs.OPTICAL_ROTATION),
+            msgs.transform(f["base_frame"], f["camera_frame"], stamp, m.x, m.y, m.z,
+                           msgs.yaw_quaternion(m.yaw)),
+            msgs.transform(f["camera_frame"], f["optical_frame"], stamp, 0.0, 0.0, 0.0,
+                           msgs.OPTICAL_ROTATION),
             self.laser.mount(stamp)])
-        self.map_pub.publish(msgs.occupancy_grid(self.world.occupied, self.world.origin, self.world.resolution,
-                                                 stamp, f["map_frame"]))
-        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"], abort_at=p["abort_goals_at"])
+        self.map_pub.publish(msgs.occupancy_grid(self.world.occupied, self.world.origin,
+                                                 self.world.resolution, stamp, f["map_frame"]))
+        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"],
+                                         abort_at=p["abort_goals_at"])
 
     def on_twist(self, msg):
         with self.lock:
@@ -309,8 +344,9 @@ class SimNode:
 
     # -- one step --------------------------------------------------------------------------------
     def step(self, index, intake=True):
-        """One world step and what it publishes (``intake`` false: move_base takes no new goal, see
-        MoveBaseStandIn); returns the stamp of the camera frame it published (None: no frame this step)."""
+        """One world step and what it publishes (``intake`` false: move_base takes no new goal,
+        see MoveBaseStandIn); returns the stamp of the camera frame it published (None: no frame
+        this step)."""
         world = self.world
         people = world.people()
         obstacles = [(person.x, person.y) for person in people]
@@ -327,7 +363,8 @@ class SimNode:
         self.last_tf = self.publish_tf(stamp)
         self.laser.step(world, people, stamp)
         frame = None
-        if index % self.camera_every == 0 and not any(a <= world.t < b for a, b in self.params["camera_outages"]):
+        if (index % self.camera_every == 0
+                and not any(a <= world.t < b for a, b in self.params["camera_outages"])):
             if self.handshake is not None:
                 self.handshake.frame(stamp)
             self.last_visible = self.camera.publish(world, people, stamp)
@@ -342,11 +379,14 @@ class SimNode:
         mx, my, myaw = self.world.map_to_odom()
         ox, oy, oyaw = self.world.odometry.pose
         transforms = [
-            msgs.transform(f["map_frame"], f["odom_frame"], stamp, mx, my, 0.0, msgs.yaw_quaternion(myaw)),
-            msgs.transform(f["odom_frame"], f["base_frame"], stamp, ox, oy, 0.0, msgs.yaw_quaternion(oyaw))]
+            msgs.transform(f["map_frame"], f["odom_frame"], stamp, mx, my, 0.0,
+                           msgs.yaw_quaternion(myaw)),
+            msgs.transform(f["odom_frame"], f["base_frame"], stamp, ox, oy, 0.0,
+                           msgs.yaw_quaternion(oyaw))]
         self.tf.sendTransform(transforms)
         odom = Odometry()
-        odom.header.stamp, odom.header.frame_id, odom.child_frame_id = stamp, f["odom_frame"], f["base_frame"]
+        odom.header.stamp, odom.header.frame_id, odom.child_frame_id = (
+            stamp, f["odom_frame"], f["base_frame"])
         odom.pose.pose.position.x, odom.pose.pose.position.y = ox, oy
         odom.pose.pose.orientation = msgs.yaw_quaternion(oyaw)
         odom.twist.twist.linear.x, odom.twist.twist.angular.z = self.world.base.v, self.world.base.w
@@ -359,12 +399,13 @@ class SimNode:
         self.clock_pub.publish(Clock(clock=self.stamp() + rospy.Duration.from_sec(seconds)))
 
     def resend(self, respawning):
-        """The frame being waited for again, for a consumer that starts or respawns: the clock (a new
-        node's time is 0 until it hears it), with ``respawning`` tf at the frame and now (a new
-        process looks the camera up at the image stamp; the other listeners warn of the repeated
-        stamps, so only then), and the camera topics."""
+        """The frame being waited for again, for a consumer that starts or respawns: the clock
+        (a new node's time is 0 until it hears it), with ``respawning`` tf at the frame and now
+        (a new process looks the camera up at the image stamp; the other listeners warn of the
+        repeated stamps, so only then), and the camera topics."""
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=self.stamp() + rospy.Duration.from_sec(self.nudged)))
+            self.clock_pub.publish(Clock(clock=self.stamp()
+                                         + rospy.Duration.from_sec(self.nudged)))
         if respawning:
             self.tf.sendTransform(self.frame_tf + self.last_tf)
         self.camera.republish()
@@ -373,26 +414,31 @@ class SimNode:
         """The ground truth's ``lockstep``: the handshake's counts, wall time and achieved speed."""
         out = self.handshake.summary() if self.handshake is not None else {"mode": "free-run"}
         wall = time.monotonic() - self.spin_start if self.spin_start is not None else 0.0
-        out.update(wall_s=round(wall, 2), real_time_factor=round(self.world.t / wall, 3) if wall > 0 else None)
+        out.update(wall_s=round(wall, 2),
+                   real_time_factor=round(self.world.t / wall, 3) if wall > 0 else None)
         return out
 
     def publish_truth(self, people, visible, stamp):
         f = self.frames["map_frame"]
         extra = {"gestures_waiting": [{"person": spec.name, "index": i, "after": after}
-                                      for spec, timeline in zip(self.scenario.people, self.world.timelines)
+                                      for spec, timeline in zip(self.scenario.people,
+                                                                self.world.timelines)
                                       for i, after in timeline.unresolved()],
                  "lockstep": self.lockstep_summary(), "goal_taken_at": self.move_base.taken_at}
         self.truth_pub.publish(String(data=msgs.ground_truth_json(
-            self.world.t, self.world, people, self.scenario.target_index, visible, self.move_base.goal, extra=extra)))
+            self.world.t, self.world, people, self.scenario.target_index, visible,
+            self.move_base.goal, extra=extra)))
         self.people_pub.publish(msgs.people_poses(people, stamp, f))
         if self.markers_pub.get_num_connections() > 0:
-            self.markers_pub.publish(msgs.markers(self.world, people, self.scenario.target_index, stamp, f))
+            self.markers_pub.publish(msgs.markers(self.world, people, self.scenario.target_index,
+                                                  stamp, f))
         self.updater.update()
 
     def diagnose(self, stat):
         summary = self.lockstep_summary()
         if self.handshake is None:
-            stat.summary(DiagnosticStatus.OK, "free-running: the clock does not wait for the pipeline")
+            stat.summary(DiagnosticStatus.OK,
+                         "free-running: the clock does not wait for the pipeline")
         elif self.handshake.healthy():
             stat.summary(DiagnosticStatus.OK, "lock-step: every consumer answers every frame")
         else:
@@ -414,8 +460,10 @@ class SimNode:
         pace_t, index, awaiting, behind_warned = self.world.t, 0, None, False
         while not rospy.is_shutdown():
             index += 1
-            frame = self.step(index, intake=awaiting is None)   # the frame's goals act after its answers
-            if awaiting is not None:        # the clock is one step past the frame: wait for its answers
+            # the frame's goals act after its answers
+            frame = self.step(index, intake=awaiting is None)
+            # the clock is one step past the frame: wait for its answers
+            if awaiting is not None:
                 self.nudged = 0.0
                 self.handshake.wait(self.resend, self.nudge)
             awaiting = frame if self.handshake is not None else None
@@ -430,9 +478,9 @@ class SimNode:
                 pace_start, pace_t = time.monotonic(), self.world.t
                 if self.handshake is None and not behind_warned:
                     behind_warned = True
-                    rospy.logwarn("sim_node: %.1f s behind the requested real-time factor %.2f (rendering too slow "
-                                  "for this size / period); the world still steps by %.3f s", lag,
-                                  self.real_time_factor, self.dt)
+                    rospy.logwarn("sim_node: %.1f s behind the requested real-time factor %.2f "
+                                  "(rendering too slow for this size / period); the world still "
+                                  "steps by %.3f s", lag, self.real_time_factor, self.dt)
 
 
 def main():
@@ -441,10 +489,10 @@ def main():
     for name in node.params["wait_for_services"]:
         rospy.loginfo("sim_node: waiting for service %s before starting the world", name)
         rospy.wait_for_service(name)
-    rospy.loginfo("sim_node: scenario %r, %d people, camera %dx%d every %.3f s, dt %.3f s, %s", node.scenario.name,
-                  len(node.scenario.people), node.intrinsics.width, node.intrinsics.height,
-                  node.camera_every * node.dt, node.dt,
+    rospy.loginfo("sim_node: scenario %r, %d people, camera %dx%d every %.3f s, dt %.3f s, %s",
+                  node.scenario.name, len(node.scenario.people), node.intrinsics.width,
+                  node.intrinsics.height, node.camera_every * node.dt, node.dt,
                   (f"sim time at most x{node.real_time_factor:.2f}, "
-                   + (f"lock-step with {', '.join(node.handshake.topics) or 'no consumer'}" if node.handshake
-                      else "free-running")) if node.sim_time else "real time")
+                   + (f"lock-step with {', '.join(node.handshake.topics) or 'no consumer'}"
+                      if node.handshake else "free-running")) if node.sim_time else "real time")
     node.spin()
