@@ -13,6 +13,13 @@
   <arg name="base_frame" default="base_link" doc="robot base frame"/>
   <arg name="t_exp" default="" doc="s, perception's target expiration (for d_safe); empty: the package
        default followme.core.target.filter.T_EXP_DEFAULT. followme.launch passes one value to both nodes"/>
+  <arg name="info_topic" default="/camera/color/camera_info" doc="colour camera_info (the camera's field of view
+       when camera_fov is 0)"/>
+  <arg name="camera_fov" default="" doc="rad, the camera's horizontal field of view (0 = from camera_info: the
+       lens's less a margin); empty: the node's default (followme.ros.camera_view). followme.launch passes one
+       value to the follower, laser and status nodes"/>
+  <arg name="camera_range" default="" doc="m, the camera identifies people up to this far; empty: the node's
+       default. followme.launch passes one value to the follower, laser and status nodes"/>
   <group ns="$(arg ns)">
     <node pkg="followme" type="follower_node" name="follower" output="screen">
       <rosparam command="load" file="$(arg config)"/>
@@ -21,6 +28,9 @@
       <param name="base_frame" value="$(arg base_frame)"/>
       <param unless="$(eval arg('t_exp') == '')" name="t_exp" type="double" value="$(arg t_exp)"/>
       <param name="laser_people_topic" value="$(arg laser_people)"/>
+      <param unless="$(eval arg('camera_fov') == '')" name="camera_fov" type="double" value="$(arg camera_fov)"/>
+      <param unless="$(eval arg('camera_range') == '')" name="camera_range" type="double" value="$(arg camera_range)"/>
+      <remap from="camera/color/camera_info" to="$(arg info_topic)"/>
       <remap from="target_pose" to="$(arg target_pose)"/>
       <remap from="gesture" to="$(arg gesture)"/>
     </node>

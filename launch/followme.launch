@@ -17,6 +17,11 @@
   <!-- the target expiration: perception's filter and the follower's d_safe use the same value -->
   <arg name="t_exp" default="" doc="s without re-identification before the target expires, for both
        perception and follower (d_safe); empty: followme.core.target.filter.T_EXP_DEFAULT"/>
+  <!-- the camera's view: the follower's search, the laser's in-view test and status_node's wedge use one -->
+  <arg name="camera_fov" default="" doc="rad, the camera's horizontal field of view for the follower, laser and
+       status nodes (0 = from camera_info on info_topic: the lens's less a margin); empty: the nodes' default, 0"/>
+  <arg name="camera_range" default="" doc="m, the camera identifies people up to this far (the follower, laser
+       and status nodes); empty: the nodes' default (followme.core.camera_view.DEFAULT_RANGE)"/>
   <!-- backends and models -->
   <arg name="segmenter" default="hog_selfie" doc="hog_selfie (CPU) | yolo_onnx (real-time, set segmenter_params) | ground_truth (sim)"/>
   <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
@@ -67,6 +72,9 @@
     <arg name="t_exp" value="$(arg t_exp)"/>
     <arg name="target_pose" value="$(eval 'target_pose' if arg('scan') == '' else 'fused_target_pose')"/>
     <arg name="laser_people" value="$(eval '' if arg('scan') == '' else 'laser_people')"/>
+    <arg name="info_topic" value="$(arg info_topic)"/>
+    <arg name="camera_fov" value="$(arg camera_fov)"/>
+    <arg name="camera_range" value="$(arg camera_range)"/>
   </include>
 
   <include unless="$(eval arg('scan') == '')" file="$(find followme)/launch/laser.launch">
@@ -76,6 +84,9 @@
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>
     <arg name="map_topic" value="$(arg laser_map_topic)"/>
+    <arg name="info_topic" value="$(arg info_topic)"/>
+    <arg name="camera_fov" value="$(arg camera_fov)"/>
+    <arg name="camera_range" value="$(arg camera_range)"/>
   </include>
 
   <!-- what rviz shows to debug following: status text (state, identity, calibration, gesture, what is
@@ -83,6 +94,8 @@
   <node pkg="followme" type="status_node" name="status" ns="$(arg ns)">
     <param name="map_frame" value="$(arg map_frame)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
+    <param unless="$(eval arg('camera_fov') == '')" name="camera_fov" type="double" value="$(arg camera_fov)"/>
+    <param unless="$(eval arg('camera_range') == '')" name="camera_range" type="double" value="$(arg camera_range)"/>
     <remap from="camera/color/camera_info" to="$(arg info_topic)"/>
   </node>
 

@@ -32,6 +32,10 @@
        sigma_d small: the target re-found at range has d ~1.8 lambda at k = 2)"/>
   <arg name="identity" default="" doc="perception ~identity (paper / track); empty = config/perception.yaml's value"/>
   <arg name="moving_search" default="" doc="follower ~moving_search (true / false); empty = config/follower.yaml's value"/>
+  <arg name="camera_fov" default="" doc="rad, the camera's field of view for the follower, laser and status nodes
+       (0 = from the simulator's camera_info); empty = the nodes' default (0)"/>
+  <arg name="camera_range" default="" doc="m, the camera identifies people up to this far (follower, laser, status);
+       empty = the nodes' default"/>
   <arg name="events" default="[]" doc="director events, e.g. [{t: 30, action: kill_perception}]"/>
   <arg name="camera_outages" default="[]" doc="sim: [[start, end], ...] s without camera topics"/>
   <arg name="abort_goals_at" default="[]" doc="sim: [t, ...] s at which the active goal is aborted"/>
@@ -96,11 +100,15 @@
       <param unless="$(eval arg('moving_search') == '')" name="moving_search" value="$(arg moving_search)"/>
       <remap if="$(arg laser)" from="target_pose" to="fused_target_pose"/>
       <param if="$(arg laser)" name="laser_people_topic" value="laser_people"/>
+      <param unless="$(eval arg('camera_fov') == '')" name="camera_fov" type="double" value="$(arg camera_fov)"/>
+      <param unless="$(eval arg('camera_range') == '')" name="camera_range" type="double" value="$(arg camera_range)"/>
     </node>
 
     <!-- rviz's status text and debugging markers (followme.ros.status.node); the simulated robot's radius -->
     <node pkg="followme" type="status_node" name="status" output="$(arg output)">
       <param name="robot_radius" value="0.25"/>
+      <param unless="$(eval arg('camera_fov') == '')" name="camera_fov" type="double" value="$(arg camera_fov)"/>
+      <param unless="$(eval arg('camera_range') == '')" name="camera_range" type="double" value="$(arg camera_range)"/>
     </node>
 
     <node pkg="followme" type="scenario_director" name="director" output="screen">
@@ -124,6 +132,9 @@
     <arg name="scan" value="scan"/>
     <arg name="map_topic" value="/followme/map"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="info_topic" value="/followme/camera/color/camera_info"/>
+    <arg name="camera_fov" value="$(arg camera_fov)"/>
+    <arg name="camera_range" value="$(arg camera_range)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="followme_rviz"

@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from followme.core.camera_view import CameraView
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.detector import LegDetector
 from followme.core.laser.fusion import FusionParams, TargetFusion, in_camera_view
@@ -99,7 +100,7 @@ def test_standing_in_view_without_a_confirmation_ends_the_hold():
     fusion.confirm((2.0, 0.0), 1.0)
     fusion.update([track(1, 2.0, 0.0)], 1.0)
     alive(fusion, 1.0, 2.7)
-    view = in_camera_view((0.0, 0.0, 0.0), math.radians(60.0), 8.0)
+    view = in_camera_view((0.0, 0.0, 0.0), CameraView(math.radians(60.0), 8.0))
     assert fusion.update([track(1, 2.0, 0.0)], 1.6, view).source == "laser"      # in view since 1.6
     assert fusion.update([track(1, 2.0, 0.0)], 2.5, view).source == "laser"
     assert fusion.update([track(1, 2.0, 0.0)], 2.7, view) is None and "view" in fusion.released
@@ -141,9 +142,16 @@ def test_perception_in_error_ends_the_association_until_it_is_well_and_confirms_
 
 
 def test_in_camera_view():
-    view = in_camera_view((1.0, 1.0, math.pi / 2), math.radians(60.0), 5.0)
+    camera = CameraView(math.radians(60.0), 5.0)
+    view = in_camera_view((1.0, 1.0, math.pi / 2), camera)
     assert view(1.0, 3.0) and view(1.5, 3.0) and not view(3.0, 1.5) and not view(1.0, -1.0)
     assert not view(1.0, 7.0)
+    narrow = in_camera_view((1.0, 1.0, math.pi / 2), CameraView(math.radians(20.0), 5.0))
+    assert narrow(1.0, 3.0) and not narrow(1.5, 3.0)          # 14 deg off the heading
+    with pytest.raises(ValueError, match="camera"):
+        in_camera_view((0.0, 0.0, 0.0), math.radians(60.0))
+    with pytest.raises(ValueError, match="robot"):
+        in_camera_view((0.0, math.nan, 0.0), camera)
 
 
 def test_an_older_confirmation_is_ignored_and_bad_values_are_refused():
@@ -175,7 +183,7 @@ def test_end_to_end_a_target_walking_past_the_robot_is_kept_by_the_laser():
     renderer = LaserRenderer(LaserSpec(x=0.0), [])
     people = LaserPeople(LegDetector(LegClassifier.load(share_path("data", "laser", "leg_detector.onnx"))))
     fusion = TargetFusion()
-    view = in_camera_view((0.0, 0.0, 0.0), math.radians(60.0), 8.0)
+    view = in_camera_view((0.0, 0.0, 0.0), CameraView(math.radians(60.0), 8.0))
     errors, sources = [], set()
     speed, rate = 0.5, 15.0
     for k in range(int(9.0 * rate)):

@@ -5,7 +5,8 @@ the other places honest: a key in a config YAML or a ``<param>`` in a launch fil
 does not declare would be silently ignored by the node; a dynamic_reconfigure .cfg whose default
 differs from the table would overwrite the table's default at start (the reconfigure server starts
 from the .cfg's default when the parameter is unset), and one whose limits differ would clamp a
-start value silently. ``~t_exp`` has one default for perception and follower.
+start value silently. ``~t_exp`` has one default for perception and follower; ``~camera_fov`` and
+``~camera_range`` are declared alike by every node that has them (followme.ros.camera_view).
 """
 import glob
 import importlib
@@ -89,6 +90,29 @@ def test_t_exp_has_one_default_for_perception_and_follower():
         assert declared(module_name)["t_exp"].default == T_EXP_DEFAULT, module_name
 
 
+#: the nodes that need the camera's view (the search, the laser's in-view test, the rviz wedge)
+CAMERA_NODES = ("followme.ros.follower.node", "followme.ros.laser.node", "followme.ros.status.node")
+
+
+def test_the_camera_parameters_are_declared_alike_by_every_node_that_has_them():
+    from followme.ros.camera_view import CAMERA_PARAMETERS
+    shared = {p.name: p for p in CAMERA_PARAMETERS}
+    assert set(shared) == {"camera_fov", "camera_range"}
+    having = {name for name, params in tables().items() if set(shared) & set(params)}
+    assert having == set(CAMERA_NODES), "a node with a camera parameter declares both, from camera_view"
+    for module_name in CAMERA_NODES:
+        params = declared(module_name)
+        for name, p in shared.items():
+            assert params[name] == p, f"{module_name} ~{name}: {params[name]!r}, not {p!r}"
+    # 0 is "from camera_info", never a fixed fov; a pinhole camera sees less than half a turn
+    assert shared["camera_fov"].default == 0.0 and shared["camera_fov"].check(0.0) == 0.0
+    for bad in (-0.1, 3.2):
+        with pytest.raises(ValueError, match="camera_fov"):
+            shared["camera_fov"].check(bad)
+    with pytest.raises(ValueError, match="camera_range"):
+        shared["camera_range"].check(0.0)
+
+
 # config/*.yaml ----------------------------------------------------------------------------------
 
 def test_every_config_file_has_a_node():
@@ -163,6 +187,21 @@ def test_followme_launch_gives_perception_and_follower_one_t_exp(roslaunch_confi
     assert [config.params[n].value for n in names] == [2.5, 2.5]
     # unset: neither node gets one, so both take T_EXP_DEFAULT from their tables
     assert not set(names) & set(roslaunch_config("launch/followme.launch").params)
+
+
+def test_followme_launch_gives_the_camera_nodes_one_camera_view(roslaunch_config):
+    nodes = ("/followme/follower/", "/followme/laser/", "/followme/status/")
+    args = ["scan:=/scan", "camera_fov:=0.8", "camera_range:=5", "info_topic:=/cam/info"]
+    config = roslaunch_config("launch/followme.launch", args)
+    for name, value in (("camera_fov", 0.8), ("camera_range", 5.0)):
+        assert [config.params[n + name].value for n in nodes] == [value] * 3, name
+    # each one reads camera_info where perception does
+    remaps = {node.namespace + node.name: dict(node.remap_args) for node in config.nodes}
+    for node in ("/followme/perception",) + tuple(n.rstrip("/") for n in nodes):
+        assert remaps[node].get("camera/color/camera_info") == "/cam/info", node
+    # unset: no node gets one, so each takes the default of followme.ros.camera_view
+    unset = roslaunch_config("launch/followme.launch", ["scan:=/scan"]).params
+    assert not {n + name for n in nodes for name in ("camera_fov", "camera_range")} & set(unset)
 
 
 # dynamic_reconfigure .cfg -----------------------------------------------------------------------

@@ -11,6 +11,7 @@ import math
 import pytest
 from test_search_prediction import l_corridor
 
+from followme.core.camera_view import CameraView
 from followme.core.follower import fsm, interface, search_states
 from followme.core.follower.interface import CancelGoal, Observation, Rotate, SendGoal, Stop
 from followme.core.follower.search_states import SEARCH_TRANSITIONS
@@ -369,3 +370,37 @@ def test_search_goals_keep_d_safe_from_the_lasers_people_too(clock):
     actions = machine.step(unseen(candidates=[person]), clock.tick())
     assert len(actions) == 1 and isinstance(actions[0], SendGoal)
     assert math.dist((actions[0].x, actions[0].y), person) > CONFIG.d_safe
+
+
+def _glance_option(camera, clock):
+    """The laser person Glance turns to (or None: in the camera's view) with ``camera``; no map."""
+    machine = machine_for(dataclasses.replace(CONFIG, camera=camera), grid=False)
+    follow_and_lose(machine, clock)          # robot at (1, 0.8) facing +x, target lost at (4, 0.8)
+    person = (4.0, 2.0)                      # 0.38 rad off the heading, 3.2 m; near the last sighting
+    glance = machine.states["Search"].states["Glance"]
+    return glance.candidate(machine.userdata, unseen(candidates=[person]), clock.now)
+
+
+def test_what_the_search_counts_as_in_view_is_the_configs_camera(clock):
+    assert CONFIG.camera == CameraView()                  # 0.90 rad (the fallback), 4 m
+    assert _glance_option(CameraView(), clock) is None    # in view: no turn for it
+    assert _glance_option(CameraView(0.6, 4.0), clock) == (4.0, 2.0)   # a narrower view: out of it
+    assert _glance_option(CameraView(0.9, 3.0), clock) == (4.0, 2.0)   # a shorter range: out of it
+
+
+@pytest.mark.parametrize("fov, views", [(0.9, [-0.35, 0.35]),
+                                        (0.5, [-0.55, -0.55 + 1.1 / 3, 0.55 - 1.1 / 3, 0.55])])
+def test_peek_views_are_the_cameras_field_of_view_apart(fov, views):
+    # hidden places across 1.6 rad: views fov apart, the first and last fov / 2 inside its edges
+    places = tuple((3.0 * math.cos(b), 3.0 * math.sin(b)) for b in (-0.8, -0.2, 0.5, 0.8))
+    peek = search_states.Peek(search_states.SearchContext(places=places))
+    userdata = interface.UserData(dataclasses.replace(CONFIG, camera=CameraView(fov, 4.0)))
+    actions = peek.enter(userdata, Observation(robot_pose=(0.0, 0.0, -0.1)), 0.0)   # -0.35 nearer
+    assert [a.yaw for a in actions] + peek._views == pytest.approx(views, abs=1e-6)
+
+
+def test_the_camera_must_see_farther_than_d_safe():
+    with pytest.raises(ValueError, match="camera_range"):
+        dataclasses.replace(CONFIG, camera=CameraView(0.9, CONFIG.d_safe))
+    with pytest.raises(ValueError, match="camera"):
+        dataclasses.replace(CONFIG, camera=0.9)

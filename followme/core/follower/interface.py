@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple, Union
 
+from followme.core.camera_view import CameraView
 from followme.core.checks import FULL_TURN, check_number, check_point, check_positive
 from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.follower.prediction import TargetPredictor
@@ -114,7 +115,7 @@ Action = Union[SendGoal, CancelGoal, Rotate, Stop]
 
 _POSITIVE = ("d_safe", "follow_distance", "goal_min_displacement", "goal_min_period", "search_step_angle",
              "search_step_period", "search_speed", "search_goal_tolerance", "search_goal_timeout",
-             "search_max_time", "search_max_distance", "search_view_range", "search_clearance",
+             "search_max_time", "search_max_distance", "search_clearance",
              "search_max_uncertainty", "prediction_keep")
 
 
@@ -131,11 +132,12 @@ class FollowerConfig:
     the base's speed, for the look-out's arrival time); a goal is reached within
     ``search_goal_tolerance`` and given up after ``search_goal_timeout``; the moving part ends after
     ``search_max_time`` in all and never goes farther than ``search_max_distance`` from where the
-    search started; a look-out sees the predicted position within ``search_view_range``; goals
+    search started; a look-out sees the predicted position within ``camera.range``; goals
     keep ``search_clearance`` from walls; ``search_look_time``: the pause at the look-out, turned
     to the prediction; no look-out when the prediction's std now exceeds ``search_max_uncertainty``;
     ``prediction_horizon``: seconds the prediction keeps moving, ``prediction_keep``: seconds it is
-    kept after the last sighting.
+    kept after the last sighting. ``camera``: what the camera sees (its field of view and range,
+    :class:`followme.core.camera_view.CameraView`; the range must exceed d_safe).
     """
 
     d_safe: float
@@ -150,12 +152,12 @@ class FollowerConfig:
     search_goal_timeout: float = 20.0
     search_max_time: float = 40.0
     search_max_distance: float = 8.0
-    search_view_range: float = 4.0
     search_clearance: float = 0.3
     search_look_time: float = 1.5
     search_max_uncertainty: float = 5.0
     prediction_horizon: float = 6.0
     prediction_keep: float = 60.0
+    camera: CameraView = CameraView()
 
     def __post_init__(self):
         for name in _POSITIVE:
@@ -168,8 +170,10 @@ class FollowerConfig:
             raise ValueError(f"follow_distance ({self.follow_distance!r}) must be >= d_safe ({self.d_safe!r})")
         if self.search_step_angle > FULL_TURN:
             raise ValueError(f"search_step_angle must be <= 2*pi, got {self.search_step_angle!r}")
-        if self.search_view_range <= self.d_safe:
-            raise ValueError(f"search_view_range ({self.search_view_range!r}) must be > d_safe ({self.d_safe!r})")
+        if not isinstance(self.camera, CameraView):
+            raise ValueError(f"camera must be a CameraView, got {self.camera!r}")
+        if self.camera.range <= self.d_safe:
+            raise ValueError(f"camera_range ({self.camera.range!r}) must be > d_safe ({self.d_safe!r})")
 
 
 @dataclass

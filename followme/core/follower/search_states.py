@@ -11,6 +11,8 @@ behind the furniture it went round or back on the robot's side, not looked at ye
 (turn to those places and watch; then the next ``Hidden``, at most ``HIDDEN_LOOKOUTS``), ``Sweep`` (the in-place turn,
 at most one full turn). The moving sub-steps need a map and ``moving_search``; without either they
 decline at once (:meth:`State.skip`) and the search is today's in-place sweep, on the same step.
+What the camera sees (the Glance's in-view test, the Peek's view spacing, the look-outs' distance
+to what they look at) is ``FollowerConfig.camera``, a :class:`followme.core.camera_view.CameraView`.
 The container itself checks first, on every step, for a ``wait`` gesture and for the target's
 re-identification (alpha): either ends the search at once and cancels any search goal.
 """
@@ -29,7 +31,6 @@ LOG = logging.getLogger("followme.core.follower.fsm")
 ANGLE_TOLERANCE = 0.05     # rad: a look turn smaller than this is not sent
 WALK_SPEED = 1.0           # m/s: the target's reach grows at least this fast (a brisk walk)
 HIDDEN_LOOKOUTS = 3        # look-outs over hidden places per search at most
-PEEK_VIEW = 0.9            # rad between two views across hidden places (about the camera's field of view)
 GLANCES = 3                # laser people glanced at per search at most
 GLANCE_RADIUS = 0.5        # m: a laser person this near one glanced at is that one; the reach's slack
 SILENT = "perception silent (no fresh target_status): no drive on stale data"
@@ -51,7 +52,7 @@ class SearchContext:
 def _limits(userdata: UserData) -> search.SearchLimits:
     c = userdata.config
     return search.SearchLimits(d_safe=c.d_safe, clearance=c.search_clearance,
-                               max_distance=c.search_max_distance, view_range=c.search_view_range)
+                               max_distance=c.search_max_distance, view_range=c.camera.range)
 
 
 def _prediction(userdata: UserData, now: float) -> Optional[MotionPrediction]:
@@ -235,9 +236,10 @@ class Look(State):
 class Glance(Look):
     """Turns the camera to the person the laser tracks nearest to the last sighting, within the
     target's reach of it (walking speed times the time since), that the camera does not see now
-    (outside half its view, ``PEEK_VIEW`` / 2, beyond ``search_view_range`` or, with a map, out of
-    line of sight) and that was neither glanced at nor in the camera's view during this search, and
-    watches for ``search_look_time``: the camera re-identifies the target there or it was someone
+    (``config.camera``'s :meth:`~followme.core.camera_view.CameraView.sees` false: outside half
+    its field of view or beyond its range; or, with a map, out of line of sight) and that was
+    neither glanced at nor in the camera's view during this search, and watches for
+    ``search_look_time``: the camera re-identifies the target there or it was someone
     else. ``skip`` when there is none (no laser), after ``GLANCES``, or while perception is silent."""
 
     outcomes = ("done", "skip")
@@ -268,8 +270,7 @@ class Glance(Look):
     @staticmethod
     def _in_view(userdata: UserData, robot, person) -> bool:
         grid = userdata.grid
-        return (abs(navigation.relative_bearing(robot, person)) <= PEEK_VIEW / 2
-                and navigation.distance(robot, person) <= userdata.config.search_view_range
+        return (userdata.config.camera.sees(robot, person)
                 and (grid is None or grid.line_of_sight(robot[:2], person)))
 
     def skip(self, userdata: UserData, observation: Observation, now: float) -> Optional[Outcome]:
@@ -295,9 +296,9 @@ class Glance(Look):
 
 class Peek(State):
     """At a Hidden look-out: looks across the hidden places it was chosen for -- one view at their
-    centre, or views ``PEEK_VIEW`` apart from one edge of their bearings to the other when they span
-    more (the camera sees about that much) -- watching ``search_look_time`` at each, and counts them
-    as looked at (the next Hidden look-out is for others)."""
+    centre, or views the camera's field of view (``config.camera.fov``) apart from one edge of
+    their bearings to the other when they span more -- watching ``search_look_time`` at each, and
+    counts them as looked at (the next Hidden look-out is for others)."""
 
     outcomes = ("done",)
 
@@ -308,6 +309,7 @@ class Peek(State):
 
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         places, robot = self.context.places, observation.robot_pose
+        view = userdata.config.camera.fov
         self.context.looked.extend(places)
         self.context.places = ()
         self._views = []
@@ -316,11 +318,11 @@ class Peek(State):
             centre = math.atan2(sum(math.sin(b) for b in bearings), sum(math.cos(b) for b in bearings))
             offsets = [wrap_angle(b - centre) for b in bearings]
             lo, hi = min(offsets), max(offsets)
-            count = max(1, math.ceil((hi - lo) / PEEK_VIEW))
+            count = max(1, math.ceil((hi - lo) / view))
             if count == 1:
                 self._views = [centre]
             else:
-                first, last = lo + PEEK_VIEW / 2, hi - PEEK_VIEW / 2
+                first, last = lo + view / 2, hi - view / 2
                 self._views = [wrap_angle(centre + first + (last - first) * i / (count - 1)) for i in range(count)]
                 if abs(wrap_angle(self._views[-1] - robot[2])) < abs(wrap_angle(self._views[0] - robot[2])):
                     self._views.reverse()          # start at the edge nearer to where the robot faces

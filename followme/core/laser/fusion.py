@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence, Tuple
 
+from followme.core.camera_view import CameraView
 from followme.core.checks import check_number, check_point, check_positive
 from followme.core.laser.tracker import LaserTrack
 
@@ -182,15 +183,11 @@ class TargetFusion:
         return FusedTarget((x, y), stamp, "laser", track.track_id, age)
 
 
-def in_camera_view(robot: Tuple[float, float, float], fov: float, max_range: float) -> Callable[[float, float], bool]:
-    """``in_view(x, y)`` for :meth:`TargetFusion.update`: True for map points within ``fov`` rad
-    (centred on the robot's heading, from its pose (x, y, yaw) in the map) and ``max_range`` m."""
-    rx, ry, yaw = robot
-    half = check_positive("fov", fov) / 2.0
-
-    def in_view(x: float, y: float) -> bool:
-        bearing = math.atan2(y - ry, x - rx) - yaw
-        bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-        return abs(bearing) <= half and math.hypot(x - rx, y - ry) <= max_range
-
-    return in_view
+def in_camera_view(robot: Tuple[float, float, float], camera: CameraView) -> Callable[[float, float], bool]:
+    """``in_view(x, y)`` for :meth:`TargetFusion.update`: True for map points the ``camera`` sees
+    (:meth:`CameraView.sees`: within its field of view, centred on the robot's heading, and its
+    range) from the robot's pose ``robot`` (x, y, yaw) in the map."""
+    if not isinstance(camera, CameraView):
+        raise ValueError(f"camera must be a CameraView, got {camera!r}")
+    pose = tuple(float(v) for v in check_point("robot (x, y, yaw)", robot, 3))
+    return lambda x, y: camera.sees(pose, (x, y))

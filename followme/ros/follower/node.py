@@ -334,6 +334,10 @@ class FollowerNode:
         self._robot = self.lookup_robot_pose(stamp)
         self._tf_ok = self._robot is not None
         self.machine.set_map(self.search.grid)   # every step: a restarted machine gets it too
+        config = self.search.with_camera(self.config)   # camera_info's field of view, once it came
+        if config is not self.config:
+            with self._lock:
+                self.config = self.machine.userdata.config = config
         observation = self.observe(now, people)
         for action in self.machine.step(observation, now):
             self.execute(action, now)

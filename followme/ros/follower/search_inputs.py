@@ -14,9 +14,13 @@ stale (older than ``~target_timeout``) or out-of-order stamp is rejected (counte
 /diagnostics). Until the first status arrives every target_pose counts as seen (perception without
 ``target_status``); after it, no status for ``~target_timeout`` means perception is silent (camera
 outage, node down) and the search does not drive, it only turns in place. Without a map the
-search is the in-place sweep, and :meth:`SearchInputs.report` says so on /diagnostics.
+search is the in-place sweep, and :meth:`SearchInputs.report` says so on /diagnostics. What the
+camera sees (``~camera_fov``, ``~camera_range``: followme.ros.camera_view, the same in every node
+that needs it; with ``~camera_fov`` 0 the fov comes from ``camera/color/camera_info``) goes into
+the machine's config (:meth:`SearchInputs.with_camera`).
 :data:`PARAMETERS` is the search's part of follower_node's PARAMETERS table.
 """
+import dataclasses
 import math
 import threading
 
@@ -30,6 +34,7 @@ from followme.core.follower.occupancy import OccupancyGrid
 from followme.core.follower.sightings import SightingMatcher
 from followme.core.time_sanity import StampGuard
 from followme.msg import TargetStatus
+from followme.ros.camera_view import CAMERA_PARAMETERS, CameraViewSource, view_from_params
 from followme.ros.conversions import quaternion_yaw
 from followme.ros.node_start import clock_catch_up
 from followme.ros.params import Param
@@ -54,9 +59,6 @@ PARAMETERS = (
     Param("search_max_distance", _CONFIG.search_max_distance,
           doc="m, no search goal farther than this from where the search started",
           positive=True, high=100.0),
-    Param("search_view_range", _CONFIG.search_view_range,
-          doc="m, a look-out sees the predicted position within this (> d_safe)",
-          positive=True, high=20.0),
     Param("search_clearance", _CONFIG.search_clearance,
           doc="m, search goals keep this far from walls (about the robot radius)",
           positive=True, high=2.0),
@@ -77,16 +79,18 @@ PARAMETERS = (
     Param("laser_people_topic", "", str, "geometry_msgs/PoseArray of the people a laser tracks (laser_node's "
           "laser_people): the search turns the camera to those near the last sighting out of its view; "
           "'' = none (followme.launch sets it with a scan)", allow_empty=True),
-)
+) + CAMERA_PARAMETERS
 #: the ~params that are FollowerConfig fields of the same name
 CONFIG_FIELDS = ("moving_search", "search_goal_tolerance", "search_goal_timeout", "search_max_time",
-                 "search_max_distance", "search_view_range", "search_clearance", "search_look_time",
+                 "search_max_distance", "search_clearance", "search_look_time",
                  "search_max_uncertainty", "prediction_horizon", "prediction_keep")
 
 
 def config_fields(params):
-    """The FollowerConfig keyword arguments of the search from the node's ``params``."""
-    return dict({name: params[name] for name in CONFIG_FIELDS}, search_speed=params["v_max"])
+    """The FollowerConfig keyword arguments of the search from the node's ``params`` (the camera's
+    view before any camera_info: :meth:`SearchInputs.with_camera` brings it up to date)."""
+    return dict({name: params[name] for name in CONFIG_FIELDS}, search_speed=params["v_max"],
+                camera=view_from_params(params))
 
 
 def grid_from_msg(msg, map_frame):
@@ -124,6 +128,7 @@ class SearchInputs:
         self.topic = rospy.resolve_name(params["map_topic"])
         self.people_timeout = params["people_timeout"]
         self.moving = params["moving_search"]
+        self.camera = CameraViewSource(params, what="follower")
         self._lock = threading.Lock()
         self.grid = None             # the OccupancyGrid; None: the in-place search only
         self._grid_info = f"none on {self.topic}: in-place search only"
@@ -199,6 +204,14 @@ class SearchInputs:
             reported, latest, stamp = self.sightings.has_status, self.sightings.latest, self._status_stamp
         return reported, latest, not reported or (stamp is not None and now - stamp <= self.target_timeout)
 
+    def with_camera(self, config):
+        """``config`` (a FollowerConfig) with the camera's current view; ``config`` itself when unchanged."""
+        view = self.camera.view()
+        if view == config.camera:
+            return config
+        rospy.loginfo(f"follower: the search's camera view: {self.camera.describe()}")
+        return dataclasses.replace(config, camera=view)
+
     def reset(self):
         """Forget the sightings (the follower restarts its state machine)."""
         with self._lock:
@@ -216,6 +229,7 @@ class SearchInputs:
         """Add the search's lines to a diagnostic status."""
         stat.add("search map", self._grid_info if self.moving else "moving search off (~moving_search)")
         stat.add("search step", machine.substate or "-")
+        stat.add("camera view", self.camera.describe())
         now = rospy.get_time()
         stat.add("laser people", f"{len(self.people(now, laser=True))} on {self.laser_topic}" if self.laser_topic
                  else "none (~laser_people_topic empty)")

@@ -12,8 +12,9 @@ associated to a laser track and fused (:class:`followme.core.laser.fusion.Target
 * the associated track's position, stamped with the scan, after each scan while the camera has
   confirmed the target within ``~camera_timeout`` s, or while the association is unambiguous
   after that (out of the camera's view, hidden), up to ``~max_hold`` s, and not for more than
-  ``~view_timeout`` s where the camera should see it (within ``~camera_fov`` and ``~camera_range``
-  and, with a map, no wall or box between the robot and the track) without confirming it;
+  ``~view_timeout`` s where the camera should see it (within ``~camera_fov`` and ``~camera_range``,
+  followme.ros.camera_view, and, with a map, no wall or box between the robot and the track)
+  without confirming it;
   all of it only while perception is alive: a ``target_status`` (target seen or not) stamped
   within ``~perception_timeout`` s of the scan, and perception's own /diagnostics (hardware id
   ``~perception_hardware_id``) not in error; a silent or failing perception (killed, its camera
@@ -40,6 +41,8 @@ Subscribed:
         perception's target and whether it was re-identified in that frame.
     ``~map_topic`` (nav_msgs/OccupancyGrid, latched; '' = no map filter).
     /diagnostics (diagnostic_msgs/DiagnosticArray): perception's (``~perception_hardware_id``).
+    camera/color/camera_info (sensor_msgs/CameraInfo): the camera's field of view when
+        ``~camera_fov`` is 0 (followme.launch remaps it to its info_topic).
     tf: the scan's frame and ``~base_frame`` in ``~fixed_frame`` at the scan's stamp.
 Published:
     fused_target_pose (geometry_msgs/PoseStamped, ~fixed_frame): the target for the follower.
@@ -50,7 +53,8 @@ Published:
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
 Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, birth_confidence, fusion_gate, ambiguity_radius, max_hold,
-    camera_timeout, view_timeout, camera_weight, camera_fov, perception_timeout, applied from the next scan.
+    camera_timeout, view_timeout, camera_weight, camera_fov (0: from camera_info), perception_timeout, applied
+    from the next scan.
 """
 import dataclasses
 import math
@@ -80,6 +84,7 @@ from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
 from followme.package_data import share_path
 from followme.ros.bad_input import InputRejections, summarise
+from followme.ros.camera_view import CAMERA_PARAMETERS, CameraViewSource
 from followme.ros.conversions import finite_pose, pose_stamped, quaternion_yaw
 from followme.ros.laser.markers import laser_markers, laser_people
 from followme.ros.node_start import clock_catch_up, configured, start_node
@@ -126,14 +131,11 @@ PARAMETERS = (
           "unconfirmed", positive=True, high=60.0),
     Param("camera_weight", FusionParams.camera_weight, doc="weight of the camera's position in the fused one "
           "(0 = the laser's)", low=0.0, high=1.0),
-    Param("camera_fov", math.radians(60.0), doc="rad, the camera's horizontal view (a bit under the lens's)",
-          positive=True, high=2 * math.pi),
-    Param("camera_range", 6.0, doc="m, the camera identifies people up to this far", positive=True, high=50.0),
     Param("perception_timeout", FusionParams.perception_timeout, doc="s without a target_status (perception "
           "silent) that end the fusion", positive=True, high=10.0),
     Param("perception_hardware_id", "followme perception", str, "hardware id of perception's /diagnostics: an "
           "error there ends the fusion ('' = not watched)", allow_empty=True),
-)
+) + CAMERA_PARAMETERS
 
 
 def _stamp(msg):
@@ -156,6 +158,7 @@ class LaserNode:
                                    view_timeout=p["view_timeout"], camera_weight=p["camera_weight"],
                                    perception_timeout=p["perception_timeout"])
         self.static = StaticTracks(p["static_time"], p["static_distance"])
+        self.camera = CameraViewSource(p, what="laser")
         self.frame = p["fixed_frame"]
         self.lock = threading.Lock()
         self.mask = None
@@ -193,14 +196,13 @@ class LaserNode:
     def on_reconfigure(self, config, _level):
         """dynamic_reconfigure: the leg threshold and the fusion's parameters, from the next scan."""
         try:
-            if not config.camera_fov > 0:
-                raise ValueError(f"camera_fov must be > 0, got {config.camera_fov!r}")
             detector = dataclasses.replace(self.detector.params, leg_threshold=config.leg_threshold)
             tracker = dataclasses.replace(self.tracker.params, birth_confidence=config.birth_confidence)
             fusion = dataclasses.replace(
                 self.fusion.params, gate=config.fusion_gate, ambiguity_radius=config.ambiguity_radius,
                 max_hold=config.max_hold, camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
                 camera_weight=config.camera_weight, perception_timeout=config.perception_timeout)
+            self.camera.set_fov(config.camera_fov)         # last: a refused value changes nothing
         except ValueError as exc:        # a 0 where the value must be > 0: keep the last good values
             rospy.logwarn("laser: reconfigure refused: %s", exc)
             return self.good_config
@@ -366,7 +368,7 @@ class LaserNode:
 
     def in_view(self, robot):
         """``in_view(x, y)`` of the fusion: in the camera's fov and range and, with a map, in sight."""
-        in_fov = in_camera_view(robot, self.params["camera_fov"], self.params["camera_range"])
+        in_fov = in_camera_view(robot, self.camera.view())
         mask = self.mask
         if mask is None:
             return in_fov
@@ -386,6 +388,7 @@ class LaserNode:
             stat.add(key, str(value))
         stat.add("scan ms", f"{self.scan_ms:.1f}")
         stat.add("map filter", "on" if mask is not None else "off")
+        stat.add("camera view", self.camera.describe())
         stat.add("last release", released or "none")
         self.rejections.report(stat)
         return stat

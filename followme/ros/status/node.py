@@ -25,7 +25,8 @@ Published (every ~period and on a state change):
     target_track (visualization_msgs/MarkerArray, ~map_frame): ns "history" the target's last
         ~history_s of positions, ns "prediction" its constant-velocity extrapolation ~prediction_s ahead
     camera_fov (visualization_msgs/Marker, ~base_frame): the camera's horizontal field of view on the
-        floor, ~fov_range long (from camera_info and tf base -> camera)
+        floor as the follower and laser nodes use it (~camera_fov; 0: camera_info's, the lens's less
+        a margin), ~camera_range long, placed by tf base -> camera (followme.ros.camera_view)
 Services: none.
 Parameters: :data:`PARAMETERS` below (name, default, type, limits, meaning).
 """
@@ -44,6 +45,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from followme.msg import TargetStatus
 from followme.ros import conversions
+from followme.ros.camera_view import CAMERA_PARAMETERS, CameraViewSource
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 from followme.ros.status.text import CalibrationWatch, TrackHistory, compose, fov_on_floor, problems_from_diagnostics
@@ -57,10 +59,9 @@ PARAMETERS = (
     Param("robot_radius", 0.3, positive=True, high=5.0, doc="m, the footprint circle"),
     Param("history_s", 20.0, positive=True, high=600.0, doc="s of target positions drawn as its track"),
     Param("prediction_s", 2.0, positive=True, high=30.0, doc="s ahead the target's prediction is drawn"),
-    Param("fov_range", 4.0, positive=True, high=30.0, doc="m, length of the field-of-view wedge"),
     Param("text_height", 0.16, positive=True, high=2.0, doc="m, status text size in rviz"),
     Param("text_offset", 1.3, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
-)
+) + CAMERA_PARAMETERS
 
 FOOTPRINT, CYAN, WHITE = ColorRGBA(0.9, 0.9, 1.0, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0), ColorRGBA(1.0, 1.0, 1.0, 1.0)
 
@@ -77,6 +78,7 @@ class StatusNode:
         self.diagnostics = {}              # status name -> (level, message)
         self.calibration = CalibrationWatch()
         self.history = TrackHistory(p["history_s"])
+        self.camera = CameraViewSource(p, topic=None, what="status_node")   # fed by on_camera_info
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.tf_problem = ""
@@ -135,6 +137,7 @@ class StatusNode:
         if not (msg.K[0] > 0 and msg.width > 0):
             raise ValueError(f"camera_info without intrinsics (fx {msg.K[0]}, width {msg.width})")
         self.camera_info = msg
+        self.camera.on_camera_info(msg)
 
     def on_diagnostics(self, msg):
         for status in msg.status:
@@ -238,8 +241,11 @@ class StatusNode:
             self.tf_problem = f"no tf {base} -> {info.header.frame_id}: {str(exc)[:60]}"
             return None
         self.tf_problem = ""
-        wedge = fov_on_floor(conversions.transform_matrix(transform), info.K[0], info.K[2], info.width,
-                             self.params["fov_range"])
+        # the view the nodes use: its fov centred on the optical axis (a pinhole of that fov), its range
+        view = self.camera.view()
+        fx = info.width / (2.0 * math.tan(view.fov / 2.0))
+        wedge = fov_on_floor(conversions.transform_matrix(transform), fx, info.width / 2.0, info.width,
+                             view.range)
         m = self._marker(base, "camera_fov", Marker.LINE_STRIP, ColorRGBA(0.9, 0.9, 0.3, 0.8), 0.03)
         m.points = [Point(*p) for p in wedge]
         return m
