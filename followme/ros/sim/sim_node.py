@@ -19,7 +19,7 @@ Lock-step (``~lockstep``, needs sim time; a test-harness feature, not part of th
 graph): after publishing a camera frame stamped T the world steps once more (T + dt; move_base
 takes no new goal in that step, however fast the consumers answered) and the clock then waits
 until every topic of ``~lockstep_consumers`` answered that frame (a message with a Header stamped
-in (T - camera_period + dt, T + dt]: perception's ``target_status``, the gesture node's
+in (T - camera_period + dt, T + 1.5 dt]: perception's ``target_status``, the gesture node's
 ``gestures/processed``), so each simulated second gets the same number of processed frames
 however busy the machine is. Bounded: a consumer that does not answer within
 ``~lockstep_timeout`` (wall s) is not waited for until it answers again; one that goes away
