@@ -1,4 +1,4 @@
-"""CameraView: the one description of what the robot's camera sees (horizontal field of view, range).
+"""CameraView: the one description of what the robot's camera sees (field of view, range).
 
 Every part that asks "would the camera see a person there?" asks this: the follower's search
 (the Glance's in-view test, the Peek's view spacing, the look-outs' distance to the prediction),
@@ -18,15 +18,16 @@ and status_node's field-of-view wedge in rviz.
 The view is planar (the map's x, y), from a robot pose ``(x, y, yaw)``: the camera is taken to
 look along the base's heading. Pure Python; imports :mod:`followme.core.checks` only.
 """
+
 import math
 from dataclasses import dataclass
 from typing import Sequence
 
 from followme.core.checks import check_int, check_number, check_point, check_positive, wrap_angle
 
-#: rad taken off the lens's field of view: a person at the image's edge is cut off, not identified
+#: rad taken off the lens's field of view: a person cut by the image's edge is not identified
 FOV_MARGIN = 0.06
-#: rad, the field of view before a camera_info arrived (a D4xx colour stream at 640 x 480, less the margin)
+#: rad, the fov before a camera_info arrived (a D4xx colour stream at 640 x 480, less the margin)
 FALLBACK_FOV = 2.0 * math.atan(320.0 / 615.0) - FOV_MARGIN
 #: m, how far the camera identifies people unless told otherwise
 DEFAULT_RANGE = 4.0
@@ -43,13 +44,16 @@ class CameraView:
     def __post_init__(self):
         fov = check_positive("fov", self.fov)
         if not fov < math.pi:
-            raise ValueError(f"fov must be < pi rad (a pinhole camera's horizontal view), got {self.fov!r}")
+            raise ValueError(
+                f"fov must be < pi rad (a pinhole camera's horizontal view), got {self.fov!r}"
+            )
         object.__setattr__(self, "fov", fov)
         object.__setattr__(self, "range", check_positive("range", self.range))
 
     @classmethod
-    def from_camera_info(cls, fx: float, width: int, range: float = DEFAULT_RANGE,
-                         margin: float = FOV_MARGIN) -> "CameraView":
+    def from_camera_info(
+        cls, fx: float, width: int, range: float = DEFAULT_RANGE, margin: float = FOV_MARGIN
+    ) -> "CameraView":
         """The view of a pinhole camera of focal length ``fx`` (px, camera_info K[0]) and image
         ``width`` (px): the lens's ``2 atan(width / (2 fx))`` less ``margin`` rad."""
         fx = check_positive("fx", fx)
@@ -57,8 +61,10 @@ class CameraView:
         margin = check_number("margin", margin, low=0.0)
         lens = 2.0 * math.atan(width / (2.0 * fx))
         if not lens > margin:
-            raise ValueError(f"margin ({margin!r} rad) must be smaller than the lens's field of view "
-                             f"({lens!r} rad: fx {fx!r}, width {width!r})")
+            raise ValueError(
+                f"margin ({margin!r} rad) must be smaller than the lens's field of view "
+                f"({lens!r} rad: fx {fx!r}, width {width!r})"
+            )
         return cls(lens - margin, range)
 
     def bearing_in_view(self, bearing: float) -> bool:

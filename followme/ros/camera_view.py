@@ -1,4 +1,4 @@
-"""The nodes' one camera description: ``~camera_fov`` / ``~camera_range`` and camera_info's field of view.
+"""The nodes' one camera description: ``~camera_fov`` / ``~camera_range``, camera_info's view.
 
 :data:`CAMERA_PARAMETERS` is appended to the table of every node that needs the camera's view
 (follower_node: the search; laser_node: the fusion's in-view test; status_node: the rviz wedge),
@@ -11,6 +11,7 @@ camera_info arrives (and while only bad ones come) the view's fov is
 :data:`followme.core.camera_view.FALLBACK_FOV`. :class:`CameraViewSource` keeps the current
 :class:`followme.core.camera_view.CameraView`.
 """
+
 import math
 import threading
 
@@ -26,10 +27,21 @@ INFO_TOPIC = "camera/color/camera_info"
 MAX_FOV = 3.0
 
 CAMERA_PARAMETERS = (
-    Param("camera_fov", 0.0, doc=f"rad, the camera's horizontal field of view (0 = from camera_info: the "
-          f"lens's less {FOV_MARGIN} rad; {FALLBACK_FOV:.2f} until one arrives)", low=0.0, high=MAX_FOV),
-    Param("camera_range", DEFAULT_RANGE, doc="m, the camera identifies people up to this far", positive=True,
-          high=20.0),
+    Param(
+        "camera_fov",
+        0.0,
+        doc=f"rad, the camera's horizontal field of view (0 = from camera_info: the "
+        f"lens's less {FOV_MARGIN} rad; {FALLBACK_FOV:.2f} until one arrives)",
+        low=0.0,
+        high=MAX_FOV,
+    ),
+    Param(
+        "camera_range",
+        DEFAULT_RANGE,
+        doc="m, the camera identifies people up to this far",
+        positive=True,
+        high=20.0,
+    ),
 )
 
 
@@ -48,8 +60,8 @@ class CameraViewSource:
         self.range = params["camera_range"]
         self.what = what
         self._lock = threading.Lock()
-        self._fixed = None           # the CameraView of ~camera_fov > 0
-        self._from_info = None       # the CameraView of the last good camera_info
+        self._fixed = None  # the CameraView of ~camera_fov > 0
+        self._from_info = None  # the CameraView of the last good camera_info
         self._fallback = CameraView(FALLBACK_FOV, self.range)
         self.set_fov(params["camera_fov"])
         self.topic = topic and rospy.resolve_name(topic)
@@ -60,12 +72,12 @@ class CameraViewSource:
         """``~camera_fov`` (0: from camera_info); ValueError for a negative one, or one >= pi."""
         if fov != 0 and not fov > 0:
             raise ValueError(f"camera_fov must be >= 0, got {fov!r}")
-        fixed = CameraView(fov, self.range) if fov else None      # its own checks
+        fixed = CameraView(fov, self.range) if fov else None  # its own checks
         with self._lock:
             self._fixed = fixed
 
     def on_camera_info(self, msg):
-        """A camera_info: its view (a message without intrinsics is skipped with a throttled warning)."""
+        """A camera_info: its view (one without intrinsics is skipped, with a throttled warning)."""
         try:
             view = CameraView.from_camera_info(msg.K[0], msg.width, self.range)
         except (ValueError, IndexError, TypeError) as exc:
@@ -84,6 +96,11 @@ class CameraViewSource:
         """One line for /diagnostics: the view and where its fov comes from."""
         view = self.view()
         with self._lock:
-            source = ("~camera_fov" if self._fixed is not None else "camera_info" if self._from_info is not None
-                      else f"fallback (no camera_info on {self.topic or 'the camera topic'} yet)")
+            source = (
+                "~camera_fov"
+                if self._fixed is not None
+                else "camera_info"
+                if self._from_info is not None
+                else f"fallback (no camera_info on {self.topic or 'the camera topic'} yet)"
+            )
         return f"{math.degrees(view.fov):.1f} deg ({source}), {view.range:g} m"
