@@ -1,4 +1,4 @@
-"""followme.sim.laser / laser_spec: the simulated scanner's geometry, noise, legs and its scenario field."""
+"""followme.sim.laser / laser_spec: the simulated scanner: geometry, noise, legs, scenario field."""
 import math
 
 import numpy as np
@@ -26,14 +26,15 @@ def beam(spec, angle):
 
 def test_defaults_are_the_issues_scanner():
     spec = parse_laser(None)
-    assert (spec.fov, spec.resolution, spec.max_range, spec.rate, spec.z) == (270.0, 0.33, 10.0, 15.0, 0.3)
+    assert ((spec.fov, spec.resolution, spec.max_range, spec.rate, spec.z)
+            == (270.0, 0.33, 10.0, 15.0, 0.3))
     assert spec.beams == 819 and spec.angle_min == pytest.approx(-math.radians(135.0))
     assert spec.noise > 0.0
 
 
 def test_a_wall_and_a_box_at_known_distances():
-    wall = Prism(rectangle((3.0, 0.0), (0.2, 10.0), 0.0), 0.0, 2.5, GREY)       # front face at x = 2.9
-    low_box = Prism(rectangle((0.0, 2.0), (0.5, 0.5), 0.0), 0.0, 0.2, GREY)     # under the scan plane
+    wall = Prism(rectangle((3.0, 0.0), (0.2, 10.0), 0.0), 0.0, 2.5, GREY)       # face at x = 2.9
+    low_box = Prism(rectangle((0.0, 2.0), (0.5, 0.5), 0.0), 0.0, 0.2, GREY)     # under the plane
     high_box = Prism(rectangle((0.0, -2.0), (0.5, 0.5), 0.0), 0.0, 0.8, GREY)   # face at y = -1.75
     ranges = LaserRenderer(EXACT, [wall, low_box, high_box]).ranges((0.0, 0.0, 0.0))
     assert ranges[beam(EXACT, 0.0)] == pytest.approx(2.9, abs=1e-3)
@@ -41,7 +42,7 @@ def test_a_wall_and_a_box_at_known_distances():
     assert ranges[beam(EXACT, a)] == pytest.approx(2.9 / math.cos(EXACT.angle_min + beam(EXACT, a) *
                                                                    EXACT.angle_increment), abs=1e-3)
     assert ranges[beam(EXACT, -math.pi / 2)] == pytest.approx(1.75, abs=1e-3)
-    assert np.isinf(ranges[beam(EXACT, math.pi / 2)])                           # over the low box: nothing
+    assert np.isinf(ranges[beam(EXACT, math.pi / 2)])   # over the low box: nothing
 
 
 def test_the_scanner_moves_with_the_base_and_its_mount():
@@ -54,15 +55,17 @@ def test_the_scanner_moves_with_the_base_and_its_mount():
 
 def test_cylinders_crossing_the_scan_plane_are_hit_and_others_not():
     leg = Cylinder((2.0, 0.0), 0.0, 0.07, 0.07, 0.0, 0.86, GREY, 1)
-    torso = Cylinder((0.0, 2.0), 0.0, 0.2, 0.12, 0.84, 1.44, GREY, 1)          # above the plane
-    head = Sphere((0.0, -2.0, 0.3), 0.2, GREY)                                  # not a cylinder
-    ellipse = Cylinder((-2.0, 0.0), 0.0, 0.3, 0.1, 0.0, 1.0, GREY, 2)           # behind: out of the fov
+    torso = Cylinder((0.0, 2.0), 0.0, 0.2, 0.12, 0.84, 1.44, GREY, 1)   # above the plane
+    head = Sphere((0.0, -2.0, 0.3), 0.2, GREY)                          # not a cylinder
+    ellipse = Cylinder((-2.0, 0.0), 0.0, 0.3, 0.1, 0.0, 1.0, GREY, 2)   # behind: out of the fov
     ranges = LaserRenderer(EXACT, []).ranges((0.0, 0.0, 0.0), [leg, torso, head, ellipse])
     assert ranges[beam(EXACT, 0.0)] == pytest.approx(1.93, abs=1e-3)
-    assert np.isinf(ranges[beam(EXACT, math.pi / 2)]) and np.isinf(ranges[beam(EXACT, -math.pi / 2)])
+    assert (np.isinf(ranges[beam(EXACT, math.pi / 2)])
+            and np.isinf(ranges[beam(EXACT, -math.pi / 2)]))
     # an elliptic cylinder: semi-axis b = 0.1 across its yaw faces the scanner
     side = Cylinder((2.0, 0.0), math.pi / 2, 0.3, 0.1, 0.0, 1.0, GREY, 2)
-    assert LaserRenderer(EXACT, []).ranges((0, 0, 0), [side])[beam(EXACT, 0.0)] == pytest.approx(1.9, abs=1e-3)
+    assert (LaserRenderer(EXACT, []).ranges((0, 0, 0), [side])[beam(EXACT, 0.0)]
+            == pytest.approx(1.9, abs=1e-3))
 
 
 def test_range_limits_and_seeded_noise():
@@ -73,7 +76,7 @@ def test_range_limits_and_seeded_noise():
     again = LaserRenderer(spec, [wall, near]).ranges((0.0, 0.0, 0.0))
     other = LaserRenderer(LaserSpec(noise=0.02, seed=4), [wall, near]).ranges((0.0, 0.0, 0.0))
     assert np.array_equal(first, again) and not np.array_equal(first, other)
-    assert np.isinf(first[beam(spec, math.radians(60))])                        # the far wall is past 10 m
+    assert np.isinf(first[beam(spec, math.radians(60))])   # the far wall is past 10 m
     hits = first[beam(spec, -0.1):beam(spec, 0.1)] - 3.75
     assert abs(hits.mean()) < 0.015 and 0.01 < hits.std() < 0.04
 
@@ -91,7 +94,7 @@ def test_a_walking_persons_legs_swing_and_the_shipped_leg_detector_finds_them():
     for step in range(10):
         parts = walker(2.5, 0.5, math.pi / 2, 0.1 * step)
         ranges = renderer.ranges((0.0, 0.0, 0.0), parts)
-        assert 8 <= np.isfinite(ranges).sum() <= 60                            # two legs of ~0.14 m at 2.5 m
+        assert 8 <= np.isfinite(ranges).sum() <= 60   # two legs of ~0.14 m at 2.5 m
         clean = exact.ranges((0.0, 0.0, 0.0), parts)
         if previous is not None:
             assert not np.array_equal(clean, previous)                          # the legs swing
@@ -110,10 +113,13 @@ def test_scenario_robot_laser_overrides_and_errors():
             "people": [{"name": "t", "target": True, "path": [[2, 0]], "clothing": clothing}]}
     plain = parse_scenario(dict(base, robot={"pose": [0, 0, 0]}))
     assert plain.robot.laser == LaserSpec()
-    custom = parse_scenario(dict(base, robot={"pose": [0, 0, 0], "laser": {"fov": 180, "rate": 10, "seed": 2}}))
-    assert (custom.robot.laser.fov, custom.robot.laser.rate, custom.robot.laser.seed) == (180.0, 10.0, 2)
+    custom = parse_scenario(dict(base, robot={"pose": [0, 0, 0],
+                                              "laser": {"fov": 180, "rate": 10, "seed": 2}}))
+    assert ((custom.robot.laser.fov, custom.robot.laser.rate, custom.robot.laser.seed)
+            == (180.0, 10.0, 2))
     for bad, where in (({"fov": 400}, "robot.laser.fov"), ({"range": 3}, "unknown keys"),
-                       ({"rate": "fast"}, "robot.laser.rate"), ({"max_range": 0.01}, "robot.laser.max_range"),
+                       ({"rate": "fast"}, "robot.laser.rate"),
+                       ({"max_range": 0.01}, "robot.laser.max_range"),
                        ({"seed": 1.5}, "robot.laser.seed"), ([1, 2], "robot.laser")):
         with pytest.raises(ValueError, match=where.replace(".", r"\.")):
             parse_scenario(dict(base, robot={"pose": [0, 0, 0], "laser": bad}))
@@ -122,7 +128,7 @@ def test_scenario_robot_laser_overrides_and_errors():
 def test_cast_names_the_person_each_beam_hit():
     wall = Prism(rectangle((4.0, 0.0), (0.2, 10.0), 0.0), 0.0, 2.5, GREY)
     near = Cylinder((2.0, 0.0), 0.0, 0.1, 0.1, 0.0, 1.0, GREY, 3)
-    far = Cylinder((3.0, 0.0), 0.0, 0.3, 0.3, 0.0, 1.0, GREY, 5)        # half hidden by the near one
+    far = Cylinder((3.0, 0.0), 0.0, 0.3, 0.3, 0.0, 1.0, GREY, 5)   # half hidden by the near one
     ranges, instance = LaserRenderer(EXACT, [wall]).cast((0.0, 0.0, 0.0), [near, far])
     centre = beam(EXACT, 0.0)
     assert instance[centre] == 3 and ranges[centre] == pytest.approx(1.9, abs=1e-3)

@@ -24,8 +24,10 @@ def started(b, now=0.0, t=0.1):
 def test_window_takes_the_frame_stamp_and_the_held_clock_but_not_the_previous_frame():
     b = started(book())
     b.frame(0.2, 1.0)
-    assert b.in_window(0.2) and b.in_window(0.2 + STEP)          # image stamp; a reject stamped now()
-    assert b.in_window(0.2 - 0.04)                                  # a node whose clock lags two steps
+    # image stamp; a reject stamped now()
+    assert b.in_window(0.2) and b.in_window(0.2 + STEP)
+    # a node whose clock lags two steps
+    assert b.in_window(0.2 - 0.04)
     assert not b.in_window(0.1) and not b.in_window(0.1 + STEP)     # answers to the previous frame
     assert not b.in_window(0.2 + 2 * STEP)
 
@@ -39,14 +41,16 @@ def test_frame_is_done_when_every_consumer_answered():
     b.answer("gestures", 0.2 + STEP, 1.06)
     assert b.check(1.06) == (True, [])
     counts = b.summary()["consumers"]
-    assert counts["perception"]["answered"] == 2 and counts["perception"]["max_wait_s"] == pytest.approx(0.05)
+    assert (counts["perception"]["answered"] == 2
+            and counts["perception"]["max_wait_s"] == pytest.approx(0.05))
 
 
 def test_an_in_step_consumer_whose_clock_lags_is_matched_by_order():
     b = started(book())
     b.frame(0.2, 1.0)
     b.answer("perception", 0.2, 1.0)
-    b.answer("gestures", 0.11, 1.0)            # its clock thread is 4.5 steps behind: outside the window
+    # its clock thread is 4.5 steps behind: outside the window
+    b.answer("gestures", 0.11, 1.0)
     assert b.check(1.0) == (True, [])
     assert b.consumers["gestures"].answered == 2 and b.consumers["gestures"].stale == 0
     b.answer("gestures", 0.2 + STEP, 1.01)     # a second answer to one frame breaks the step
@@ -65,7 +69,8 @@ def test_after_a_resend_or_a_timeout_only_the_window_counts():
     b.frame(0.3, 2.0)
     b.answer("gestures", 0.3, 2.0)
     b.check(7.5)                                # perception timed out
-    b.answer("perception", 0.2, 7.6)            # its answer to an older frame revives it, not in step
+    # its answer to an older frame revives it, not in step
+    b.answer("perception", 0.2, 7.6)
     b.frame(0.4, 7.7)
     b.answer("perception", 0.3, 7.8)            # late answer to the frame it timed out on: stale
     assert "perception" in b.pending and b.consumers["perception"].stale == 2
@@ -95,22 +100,25 @@ def test_a_consumer_that_goes_away_is_waited_for_with_resends_until_it_is_back()
     b.answer("gestures", 0.2, 1.0)
     assert "went away" in b.connection("perception", False, 1.1)
     assert b.consumers["perception"].state == DOWN and b.needs_resend()
-    assert b.check(30.0) == (False, [])                              # far past the per-frame timeout
-    b.connection("perception", True, 30.0)                           # respawned, not answering yet
-    assert b.answer("perception", 0.0, 30.5) is None                 # its clock has not started: stale
+    assert b.check(30.0) == (False, [])                           # far past the per-frame timeout
+    b.connection("perception", True, 30.0)                        # respawned, not answering yet
+    assert b.answer("perception", 0.0, 30.5) is None              # its clock has not started: stale
     assert b.consumers["perception"].state == DOWN and b.needs_resend()
-    assert "is back" in b.answer("perception", 0.2 + STEP, 31.0)     # a reject stamped now(): answered
+    assert "is back" in b.answer("perception", 0.2 + STEP, 31.0)  # a reject stamped now(): answered
     assert b.check(31.0) == (True, [])
     assert b.consumers["perception"].restarts == 1 and b.healthy()
 
 
 def test_a_live_consumer_does_not_time_out_while_another_one_of_the_frame_is_down():
     b = started(book(timeout=5.0, restart_timeout=60.0))     # gestures stands for the follower here
-    b.frame(0.2, 1.0)                                        # perception goes away before answering ...
+    # perception goes away before answering ...
+    b.frame(0.2, 1.0)
     b.connection("perception", False, 1.1)
-    assert b.check(20.0) == (False, [])                      # ... the follower waits for it, no timeout
+    # ... the follower waits for it, no timeout
+    assert b.check(20.0) == (False, [])
     b.connection("perception", True, 25.0)
-    b.answer("perception", 0.2, 26.0)                        # back: the follower's time runs from here
+    # back: the follower's time runs from here
+    b.answer("perception", 0.2, 26.0)
     assert b.check(30.9) == (False, [])
     done, lines = b.check(31.1)
     assert done and "gestures did not answer" in lines[0]

@@ -1,4 +1,4 @@
-"""followme.sim.metrics on hand-made tracks: distances, false follow, goals, states, search turns."""
+"""followme.sim.metrics on hand-made tracks: distance, false follow, goals, states, search turns."""
 import math
 
 import pytest
@@ -7,8 +7,9 @@ from followme.sim.metrics import ABORTED, ScenarioRecord
 
 
 def truth(t, robot, target, other, collisions=0, yaw=0.0, v=0.0):
-    return {"t": t, "robot": {"x": robot[0], "y": robot[1], "yaw": yaw, "v": v, "w": 0.0}, "target_id": 1,
-            "people": [{"id": 1, "x": target[0], "y": target[1]}, {"id": 2, "x": other[0], "y": other[1]}],
+    return {"t": t, "robot": {"x": robot[0], "y": robot[1], "yaw": yaw, "v": v, "w": 0.0},
+            "target_id": 1, "people": [{"id": 1, "x": target[0], "y": target[1]},
+                                       {"id": 2, "x": other[0], "y": other[1]}],
             "collisions": collisions}
 
 
@@ -44,8 +45,8 @@ def test_false_follow_counts_estimates_nearer_a_distractor_beyond_the_tolerance(
 
 
 def test_near_the_target_is_never_false_and_gaps_are_capped(record):
-    record.add_pose(0.0, 3.5, 0.5)                        # nearer (5, 2)? no: within 0.75 m of the target
-    record.add_pose(5.0, 5.0, 2.0)                        # on the distractor, next sample 4 s later
+    record.add_pose(0.0, 3.5, 0.5)   # nearer (5, 2)? no: within 0.75 m of the target
+    record.add_pose(5.0, 5.0, 2.0)   # on the distractor, next sample 4 s later
     record.add_pose(9.0, 4.8, 0.0)
     m = record.metrics(d_safe=1.26, tolerance=0.75, max_gap=0.5)
     assert m["false_follow_s"] == pytest.approx(0.5)
@@ -70,7 +71,8 @@ def test_time_in_state_and_perception_rate(record):
     m = record.metrics(d_safe=1.26)
     assert m["time_in_state_s"] == {"Steady": 2.0, "Follow": 7.0, "Search": 1.0}
     assert m["perception_hz"] == pytest.approx(5.1)
-    assert record.state_at(7.5) == "Search" and record.episodes("Follow", 10.0) == [(2.0, 7.0), (8.0, 10.0)]
+    assert (record.state_at(7.5) == "Search"
+            and record.episodes("Follow", 10.0) == [(2.0, 7.0), (8.0, 10.0)])
 
 
 def test_search_turns_report_the_last_bearing_and_the_rotation():
@@ -117,7 +119,8 @@ def test_after_a_change_seen_fraction_counts_only_frames_with_the_target_visible
 
 def test_gesture_intervals_come_from_the_ground_truth():
     r = ScenarioRecord()
-    for i in range(10):                                   # t = 0..0.9 s; person 1 shows follow at 0.3..0.6
+    # t = 0..0.9 s; person 1 shows follow at 0.3..0.6
+    for i in range(10):
         sample = truth(0.1 * i, (0.0, 0.0), (2.0, 0.0), (4.0, 0.0))
         sample["people"][0]["gesture"] = "follow" if 3 <= i < 7 else None
         sample["people"][1]["gesture"] = "wait" if i >= 8 else None

@@ -35,7 +35,8 @@ def test_a_path_goes_around_an_obstacle_and_respects_inflation():
     assert clearance[cells[:, 1], cells[:, 0]].min() > 0.3          # never closer than the radius
     length = np.linalg.norm(np.diff(path, axis=0), axis=1).sum()
     assert 4.0 < length < 4.0 + 2.0                                  # a detour, not a wander
-    assert np.all(np.linalg.norm(np.diff(path, axis=0), axis=1) <= 1.5 * math.sqrt(2) * RES + 1e-9)  # connected
+    # connected
+    assert np.all(np.linalg.norm(np.diff(path, axis=0), axis=1) <= 1.5 * math.sqrt(2) * RES + 1e-9)
 
 
 def test_b_no_path_through_a_wall_and_goal_in_obstacle():
@@ -50,8 +51,10 @@ def test_b_no_path_through_a_wall_and_goal_in_obstacle():
 def test_c_inflation_closes_a_gap_narrower_than_the_robot():
     grid = room(wall=True)
     grid[36:44, 60:62] = False                   # a 0.4 m door in the wall
-    assert GridPlanner(grid, (0, 0), RES, robot_radius=0.15).plan((1.0, 2.0), (5.0, 2.0)).path is not None
-    assert GridPlanner(grid, (0, 0), RES, robot_radius=0.25).plan((1.0, 2.0), (5.0, 2.0)).path is None
+    assert GridPlanner(grid, (0, 0), RES, robot_radius=0.15).plan(
+        (1.0, 2.0), (5.0, 2.0)).path is not None
+    assert GridPlanner(grid, (0, 0), RES, robot_radius=0.25).plan(
+        (1.0, 2.0), (5.0, 2.0)).path is None
     assert inflate(np.zeros((3, 3), bool), 1.0, RES).sum() == 0
 
 
@@ -108,7 +111,7 @@ def test_f_navigator_aborts_when_the_goal_is_unreachable():
     navigator = Navigator(planner, 0.5, 1.5)
     state, message = drive(world, navigator, (3.0, 2.0, 0.0))
     assert state == ABORTED and "obstacle" in message
-    # Blocked while driving (a person steps onto the only way): stops, then aborts after the timeout.
+    # Blocked while driving (a person steps onto the only way): stops, then aborts on timeout.
     assert navigator.start((5.0, 2.0, 0.0), 0.0, world.base.pose) == ""
     people = [(5.0, 2.0)]
     v, w, state, message = navigator.step(0.6, world.base.pose, people)

@@ -17,7 +17,8 @@ GREY = Material((128, 128, 128))
 
 def person(name="p", shirt=(200, 30, 30), x=3.0, y=0.0):
     spec = PersonSpec(name, False, 1.75, math.pi, 0.0, (), ((x, y),), (0.0,),
-                      Clothing(Material(shirt, "hstripes", (240, 240, 240), 0.1), Material((30, 30, 120))))
+                      Clothing(Material(shirt, "hstripes", (240, 240, 240), 0.1),
+                               Material((30, 30, 120))))
     return spec, PersonState(x, y, math.pi, False, 0.0, None)
 
 
@@ -45,7 +46,8 @@ def test_b_flat_wall_and_floor_depth():
     wall = Prism(rectangle((5.05, 0.0), (0.1, 20.0), 0.0), 0.0, 2.5, GREY)
     frame = Renderer(K).render(CAMERA, [wall])
     top = int(math.ceil(K.cy - K.fy * (2.5 - 1.2) / 5.0))     # the wall's top edge at 5 m
-    np.testing.assert_allclose(frame.depth[top + 1:int(K.cy)], 5.0, atol=1e-3)   # a plane facing the camera
+    # a plane facing the camera
+    np.testing.assert_allclose(frame.depth[top + 1:int(K.cy)], 5.0, atol=1e-3)
     assert (frame.depth[:top - 1] == 0).all()                                    # above it: nothing
     v = K.height - 1                                        # bottom row: the floor
     assert frame.depth[v, 10] == pytest.approx(1.2 * K.fy / (v - K.cy), abs=1e-3)
@@ -84,8 +86,9 @@ def test_d_box_top_is_seen_from_above():
 
 
 def test_e_sphere_depth_and_far_surfaces_have_no_depth():
-    frame = Renderer(K, max_range=4.0).render(CAMERA, [Sphere((3.0, 0.0, 1.2), 0.15, GREY, 0.0, 4),
-                                                       Prism(rectangle((6.0, 0.0), (0.2, 10.0), 0.0), 0, 2.5, GREY)])
+    frame = Renderer(K, max_range=4.0).render(
+        CAMERA, [Sphere((3.0, 0.0, 1.2), 0.15, GREY, 0.0, 4),
+                 Prism(rectangle((6.0, 0.0), (0.2, 10.0), 0.0), 0, 2.5, GREY)])
     assert frame.depth[int(round(K.cy)), int(round(K.cx))] == pytest.approx(2.85, abs=0.01)
     assert frame.depth[80, 10] == 0.0                         # the wall at 6 m is beyond 4 m ...
     assert tuple(frame.rgb[80, 10]) != tuple(Renderer(K).background)     # ... but has colour
@@ -95,7 +98,8 @@ def test_f_patterns_and_distinct_clothing():
     z = np.linspace(0, 0.6, 61)
     stripes = pattern_mask(Material((0, 0, 0), "hstripes", scale=0.1), np.zeros_like(z), z, 0.6)
     assert 0.4 < stripes.mean() < 0.6 and np.count_nonzero(np.diff(stripes.astype(int))) >= 5
-    logo = pattern_mask(Material((0, 0, 0), "logo", scale=0.05), np.array([0.0, 0.3]), np.array([0.42, 0.42]), 0.6)
+    logo = pattern_mask(Material((0, 0, 0), "logo", scale=0.05), np.array([0.0, 0.3]),
+                        np.array([0.42, 0.42]), 0.6)
     assert logo.tolist() == [True, False]
     spec, state = person()
     frame = Renderer(K).render(CAMERA, body(spec, state, 1)[0])
@@ -124,7 +128,8 @@ def test_culling_what_is_out_of_view_changes_no_pixel():
              for x, y, yaw in rng.uniform(-6, 6, (12, 3))]
     scene += [Cylinder((x, y), 0.3, 0.2, 0.12, 0.0, 1.5, GREY, k + 1)
               for k, (x, y) in enumerate(rng.uniform(-6, 6, (8, 2)))]
-    scene += [Sphere((x, y, 1.6), 0.11, GREY, 0.0, 20 + k) for k, (x, y) in enumerate(rng.uniform(-6, 6, (8, 2)))]
+    scene += [Sphere((x, y, 1.6), 0.11, GREY, 0.0, 20 + k)
+              for k, (x, y) in enumerate(rng.uniform(-6, 6, (8, 2)))]
     culled, full = Renderer(K), Renderer(K)
     full.cull = False
     for yaw in np.linspace(-math.pi, math.pi, 9):

@@ -14,8 +14,8 @@ def record(states):
 
 
 def test_state_changes_collapse_repeats():
-    assert state_changes(record([(0.0, "Steady"), (0.5, "Steady"), (8.1, "Follow")])) == [(0.0, "Steady"),
-                                                                                       (8.1, "Follow")]
+    assert (state_changes(record([(0.0, "Steady"), (0.5, "Steady"), (8.1, "Follow")]))
+            == [(0.0, "Steady"), (8.1, "Follow")])
 
 
 def test_runs_within_the_tolerances_are_repeatable():
@@ -32,6 +32,7 @@ def test_what_differs_is_named():
     late = record([(0.0, "Steady"), (9.0, "Follow")])
     stuck = record([(0.0, "Steady")])
     assert compare(METRICS, a, METRICS, late) == ["state_change_s differs by 0.9 (tolerance 0.5)"]
-    assert compare(METRICS, a, METRICS, stuck)[0].startswith("state sequences differ: ['Steady', 'Follow'] vs")
+    assert compare(METRICS, a, METRICS, stuck)[0].startswith(
+        "state sequences differ: ['Steady', 'Follow'] vs")
     problems = compare(METRICS, a, dict(METRICS, final_distance_m=8.94, collisions=1), a)
     assert problems == ["final_distance_m differs by 7.2 (tolerance 0.1)", "collisions: 0 vs 1"]

@@ -20,7 +20,8 @@ GOOD = {
     "map": {"size": [6.0, 4.0], "origin": [0.0, -2.0]},
     "robot": {"pose": [1.0, 0.0, 0.0]},
     "people": [{"name": "t", "target": True, "path": [[4.0, 0.0]],
-                "clothing": {"shirt": {"color": [200, 0, 0], "pattern": "checks"}, "pants": {"color": [0, 0, 90]}}}],
+                "clothing": {"shirt": {"color": [200, 0, 0], "pattern": "checks"},
+                             "pants": {"color": [0, 0, 90]}}}],
 }
 
 
@@ -54,11 +55,15 @@ def broken(edit):
 
 @pytest.mark.parametrize("edit, field", [
     (lambda d: d["people"][0].pop("clothing"), r"people\[0\]: missing field\(s\) \['clothing'\]"),
-    (lambda d: d["people"][0]["clothing"]["shirt"].update(color=[300, 0, 0]), r"people\[0\]\.clothing\.shirt\.color"),
-    (lambda d: d["people"][0]["clothing"]["shirt"].update(pattern="paisley"), r"people\[0\]\.clothing\.shirt\.pattern"),
+    (lambda d: d["people"][0]["clothing"]["shirt"].update(color=[300, 0, 0]),
+     r"people\[0\]\.clothing\.shirt\.color"),
+    (lambda d: d["people"][0]["clothing"]["shirt"].update(pattern="paisley"),
+     r"people\[0\]\.clothing\.shirt\.pattern"),
     (lambda d: d["people"][0].update(path=[[0, 0], [1, "x"]]), r"people\[0\]\.path\[1\]\[1\]"),
-    (lambda d: d["people"][0].update(path=[[0, 0], [1, 0]], speed=[0.5, 0.5]), r"people\[0\]\.speed"),
-    (lambda d: d["people"][0].update(gestures=[{"t": 1.0, "gesture": "wave"}]), r"people\[0\]\.gestures\[0\]\.gesture"),
+    (lambda d: d["people"][0].update(path=[[0, 0], [1, 0]], speed=[0.5, 0.5]),
+     r"people\[0\]\.speed"),
+    (lambda d: d["people"][0].update(gestures=[{"t": 1.0, "gesture": "wave"}]),
+     r"people\[0\]\.gestures\[0\]\.gesture"),
     (lambda d: d["people"][0].update(target=False), r"people: exactly one person"),
     (lambda d: d["people"].append(copy.deepcopy(d["people"][0])), r"people: names must be unique"),
     (lambda d: d["map"].update(resolution=0), r"map\.resolution"),
@@ -89,7 +94,8 @@ def oracle_follow(path, d_safe=1.26, dt=0.02):
     """Follow the target with ground-truth goals through the move_base stand-in's Navigator."""
     scenario = load_scenario(path)
     world = World(scenario)
-    navigator = Navigator(GridPlanner(world.occupied, world.origin, world.resolution, world.robot_radius),
+    navigator = Navigator(GridPlanner(world.occupied, world.origin, world.resolution,
+                                      world.robot_radius),
                           world.base.v_max, world.base.w_max)
     active, between, step = False, {}, 0
     while world.t < scenario.duration:
@@ -100,7 +106,8 @@ def oracle_follow(path, d_safe=1.26, dt=0.02):
         offset = np.array([target.x, target.y]) - robot
         if world.t > 8.0 and step % 25 == 0 and np.linalg.norm(offset) > d_safe + 0.3:
             bearing = math.atan2(offset[1], offset[0])
-            goal = (target.x - d_safe * math.cos(bearing), target.y - d_safe * math.sin(bearing), bearing)
+            goal = (target.x - d_safe * math.cos(bearing),
+                    target.y - d_safe * math.sin(bearing), bearing)
             active = navigator.start(goal, world.t, world.base.pose, obstacles) == ""
         for spec, p in zip(scenario.people, people):
             rel = np.array([p.x, p.y]) - robot
@@ -122,7 +129,8 @@ def oracle_follow(path, d_safe=1.26, dt=0.02):
 def test_e_scenarios_are_followable_with_ground_truth(name):
     # The scenario files fit the stand-in: an oracle follower ends near the target without contact,
     # and in the distractors scenario both people really cross between the robot and the target.
-    final, collisions, between = oracle_follow(os.path.join(REPO, "test", "scenarios", name + ".yaml"))
+    final, collisions, between = oracle_follow(
+        os.path.join(REPO, "test", "scenarios", name + ".yaml"))
     assert final < 2.0 and collisions == 0
     if name == "distractors":
         assert set(between) == {"lookalike", "crosser"} and min(between.values()) > 0.3

@@ -41,7 +41,7 @@ def test_b_walker_timing_along_waypoints():
     assert (walker.state(0.5).x, walker.state(0.5).moving) == (0.0, False)   # before start_time
     assert walker.state(3.0).x == pytest.approx(1.0)                          # 2 s at 0.5 m/s
     assert walker.state(5.0).x == pytest.approx(2.0) and not walker.state(5.5).moving   # waits 1 s
-    assert walker.state(6.0 + 2.0).y == pytest.approx(0.5)                    # then 0.25 m/s along y
+    assert walker.state(6.0 + 2.0).y == pytest.approx(0.5)                    # then y at 0.25 m/s
     assert walker.state(8.0).yaw == pytest.approx(math.pi / 2)
     assert walker.end_time == pytest.approx(10.0)
     assert (walker.state(99.0).x, walker.state(99.0).y) == pytest.approx((2.0, 1.0))
@@ -50,7 +50,8 @@ def test_b_walker_timing_along_waypoints():
 
 def test_c_gestures_are_shown_in_their_window():
     walker = Walker(scenario(gestures=[{"t": 2.0, "gesture": "follow", "duration": 1.5}]).people[0])
-    assert [walker.state(t).gesture for t in (1.9, 2.0, 3.4, 3.5)] == [None, "follow", "follow", None]
+    assert ([walker.state(t).gesture for t in (1.9, 2.0, 3.4, 3.5)]
+            == [None, "follow", "follow", None])
 
 
 def test_d_world_collisions_odometry_and_camera_pose():
@@ -58,19 +59,25 @@ def test_d_world_collisions_odometry_and_camera_pose():
     world.step(0.1, 0.4, 0.0)
     assert world.base.pose[0] == pytest.approx(-0.96)
     mx, my, myaw = world.map_to_odom()
-    assert (mx, my, myaw) == pytest.approx((-1.0, 0.0, 0.0))                 # odom starts at the start pose
-    assert world.camera_pose(CameraMount(0.1, 0.0, 1.2, 0.0)) == pytest.approx((-0.86, 0.0, 1.2, 0.0))
-    for _ in range(400):                                                      # drive into the wall at x = -2
+    # odom starts at the start pose
+    assert (mx, my, myaw) == pytest.approx((-1.0, 0.0, 0.0))
+    assert world.camera_pose(CameraMount(0.1, 0.0, 1.2, 0.0)) == pytest.approx(
+        (-0.86, 0.0, 1.2, 0.0))
+    # drive into the wall at x = -2
+    for _ in range(400):
         world.step(0.02, -0.4, 0.0)
     assert world.base.pose[0] > -2.0 + world.robot_radius - 0.05 and world.collisions == 1
     drifting = World(scenario(path=[[3.0, 2.0]], speed=0.5), odom_noise=(0.2, 0.2), seed=3)
     for _ in range(100):
         drifting.step(0.05, 0.3, 0.4)
     (mx, my, myaw), (ox, oy, oyaw) = drifting.map_to_odom(), drifting.odometry.pose
-    composed = (mx + math.cos(myaw) * ox - math.sin(myaw) * oy, my + math.sin(myaw) * ox + math.cos(myaw) * oy)
-    assert composed == pytest.approx(drifting.base.pose[:2])                 # map -> odom -> base = truth
-    assert math.remainder(myaw + oyaw - drifting.base.pose[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
-    assert math.hypot(ox - (drifting.base.pose[0] + 1.0), oy - drifting.base.pose[1]) > 1e-3   # odom drifted
+    composed = (mx + math.cos(myaw) * ox - math.sin(myaw) * oy,
+                my + math.sin(myaw) * ox + math.cos(myaw) * oy)
+    assert composed == pytest.approx(drifting.base.pose[:2])   # map -> odom -> base = truth
+    assert (math.remainder(myaw + oyaw - drifting.base.pose[2], 2 * math.pi)
+            == pytest.approx(0.0, abs=1e-9))
+    # odom drifted
+    assert math.hypot(ox - (drifting.base.pose[0] + 1.0), oy - drifting.base.pose[1]) > 1e-3
     noisy = Odometry(noise_v=0.1, noise_w=0.1, seed=1)
     for _ in range(100):
         noisy.update(0.5, 0.2, 0.1)
@@ -78,10 +85,12 @@ def test_d_world_collisions_odometry_and_camera_pose():
 
 
 def test_e_world_rejects_a_robot_inside_a_box():
-    bad = {"map": {"size": [8.0, 6.0], "origin": [-2.0, -3.0], "boxes": [{"center": [-1.0, 0.0], "size": [1, 1]}]},
-           "robot": {"pose": [-1.0, 0.0, 0.0]}, "people": [{"name": "t", "target": True, "path": [[2, 2]],
-                                                          "clothing": {"shirt": {"color": [1, 1, 1]},
-                                                                       "pants": {"color": [1, 1, 1]}}}]}
+    bad = {"map": {"size": [8.0, 6.0], "origin": [-2.0, -3.0],
+                   "boxes": [{"center": [-1.0, 0.0], "size": [1, 1]}]},
+           "robot": {"pose": [-1.0, 0.0, 0.0]},
+           "people": [{"name": "t", "target": True, "path": [[2, 2]],
+                       "clothing": {"shirt": {"color": [1, 1, 1]},
+                                    "pants": {"color": [1, 1, 1]}}}]}
     with pytest.raises(ValueError, match="robot.pose"):
         World(parse_scenario(bad))
 
