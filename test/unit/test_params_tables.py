@@ -99,7 +99,7 @@ def test_the_camera_parameters_are_declared_alike_by_every_node_that_has_them():
     shared = {p.name: p for p in CAMERA_PARAMETERS}
     assert set(shared) == {"camera_fov", "camera_range"}
     having = {name for name, params in tables().items() if set(shared) & set(params)}
-    assert having == set(CAMERA_NODES), "a node with a camera parameter declares both, from camera_view"
+    assert having == set(CAMERA_NODES), "a camera node declares both, from camera_view"
     for module_name in CAMERA_NODES:
         params = declared(module_name)
         for name, p in shared.items():

@@ -376,7 +376,7 @@ def _glance_option(camera, clock):
     """The laser person Glance turns to (or None: in the camera's view) with ``camera``; no map."""
     machine = machine_for(dataclasses.replace(CONFIG, camera=camera), grid=False)
     follow_and_lose(machine, clock)          # robot at (1, 0.8) facing +x, target lost at (4, 0.8)
-    person = (4.0, 2.0)                      # 0.38 rad off the heading, 3.2 m; near the last sighting
+    person = (4.0, 2.0)                      # 0.38 rad off the heading, 3.2 m; near the last seen
     glance = machine.states["Search"].states["Glance"]
     return glance.candidate(machine.userdata, unseen(candidates=[person]), clock.now)
 

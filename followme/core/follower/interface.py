@@ -173,7 +173,8 @@ class FollowerConfig:
         if not isinstance(self.camera, CameraView):
             raise ValueError(f"camera must be a CameraView, got {self.camera!r}")
         if self.camera.range <= self.d_safe:
-            raise ValueError(f"camera_range ({self.camera.range!r}) must be > d_safe ({self.d_safe!r})")
+            raise ValueError(f"camera_range ({self.camera.range!r}) must be > d_safe "
+                             f"({self.d_safe!r})")
 
 
 @dataclass

@@ -183,7 +183,8 @@ class TargetFusion:
         return FusedTarget((x, y), stamp, "laser", track.track_id, age)
 
 
-def in_camera_view(robot: Tuple[float, float, float], camera: CameraView) -> Callable[[float, float], bool]:
+def in_camera_view(robot: Tuple[float, float, float],
+                   camera: CameraView) -> Callable[[float, float], bool]:
     """``in_view(x, y)`` for :meth:`TargetFusion.update`: True for map points the ``camera`` sees
     (:meth:`CameraView.sees`: within its field of view, centred on the robot's heading, and its
     range) from the robot's pose ``robot`` (x, y, yaw) in the map."""

@@ -205,7 +205,7 @@ class SearchInputs:
         return reported, latest, not reported or (stamp is not None and now - stamp <= self.target_timeout)
 
     def with_camera(self, config):
-        """``config`` (a FollowerConfig) with the camera's current view; ``config`` itself when unchanged."""
+        """``config`` (a FollowerConfig) with the camera's view now (``config`` if unchanged)."""
         view = self.camera.view()
         if view == config.camera:
             return config

@@ -53,8 +53,8 @@ Published:
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
 Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, birth_confidence, fusion_gate, ambiguity_radius, max_hold,
-    camera_timeout, view_timeout, camera_weight, camera_fov (0: from camera_info), perception_timeout, applied
-    from the next scan.
+    camera_timeout, view_timeout, camera_weight, camera_fov (0: from camera_info),
+    perception_timeout, applied from the next scan.
 """
 import dataclasses
 import math

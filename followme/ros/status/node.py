@@ -241,11 +241,11 @@ class StatusNode:
             self.tf_problem = f"no tf {base} -> {info.header.frame_id}: {str(exc)[:60]}"
             return None
         self.tf_problem = ""
-        # the view the nodes use: its fov centred on the optical axis (a pinhole of that fov), its range
+        # the view the nodes use: its fov centred on the optical axis (a pinhole of that fov)
         view = self.camera.view()
         fx = info.width / (2.0 * math.tan(view.fov / 2.0))
-        wedge = fov_on_floor(conversions.transform_matrix(transform), fx, info.width / 2.0, info.width,
-                             view.range)
+        base_from_optical = conversions.transform_matrix(transform)
+        wedge = fov_on_floor(base_from_optical, fx, info.width / 2.0, info.width, view.range)
         m = self._marker(base, "camera_fov", Marker.LINE_STRIP, ColorRGBA(0.9, 0.9, 0.3, 0.8), 0.03)
         m.points = [Point(*p) for p in wedge]
         return m
