@@ -24,7 +24,8 @@ def target_status(**kw):
 def test_identity_line_paper_and_track():
     line = status_text.identity_line(target_status())
     assert "SEEN d=0.41 lambda=0.80" in line and "margin +49%" in line and "persons 2" in line
-    line = status_text.identity_line(target_status(state="held", track_id=3, confidence=0.625, tracking=False))
+    line = status_text.identity_line(target_status(state="held", track_id=3, confidence=0.625,
+                                                   tracking=False))
     assert "held T3 conf 0.62" in line and "(filter expired)" in line
     assert "NOT CALIBRATED" in status_text.identity_line(target_status(calibrated=False))
     assert "no target_status yet" in status_text.identity_line(None)
@@ -45,11 +46,13 @@ def test_compose_names_what_is_missing():
 def test_calibration_watch_follows_perception_lines():
     watch = status_text.CalibrationWatch()
     assert not watch.on_log("perception_node: something else")
-    assert watch.on_log("perception_node: calibrating (60 frames): the person must be alone in view")
+    assert watch.on_log("perception_node: calibrating (60 frames): "
+                        "the person must be alone in view")
     assert watch.running and "0%" in watch.text
     assert watch.on_log("perception_node: calibration  40%: 24 used, 0 skipped")
     assert watch.text == "calibration: running 40%"
-    assert watch.on_log("perception_node: calibrated on 60 frames; lambda 0.812; saved to /tmp/x.npz")
+    assert watch.on_log("perception_node: calibrated on 60 frames; lambda 0.812; "
+                        "saved to /tmp/x.npz")
     assert not watch.running and watch.text == "calibration: done, lambda 0.812"
     assert watch.on_log("perception_node: calibration failed: nobody in view")
     assert "failed" in watch.text
@@ -86,7 +89,8 @@ def test_fov_on_floor_of_a_forward_camera():
     wedge = status_text.fov_on_floor(pose, fx=160.0, cx=160.0, width=320, range_m=4.0)
     assert wedge[0] == wedge[-1] == pytest.approx((0.1, 0.0, 0.02))
     left, right = np.array(wedge[1][:2]) - [0.1, 0], np.array(wedge[-2][:2]) - [0.1, 0]
-    assert math.degrees(math.atan2(left[1], left[0])) == pytest.approx(45.0)     # u = 0: the left edge
+    # u = 0: the left edge
+    assert math.degrees(math.atan2(left[1], left[0])) == pytest.approx(45.0)
     assert math.degrees(math.atan2(right[1], right[0])) == pytest.approx(-45.0)
     assert np.hypot(*left) == pytest.approx(4.0)
     with pytest.raises(ValueError):
@@ -99,20 +103,25 @@ def person(distance):
 
 def test_person_markers_body_per_person_roles_and_labels():
     pytest.importorskip("rospy")
-    result = SimpleNamespace(persons=[person(0.3), person(1.9), person(None), person(0.5)], target_index=0)
-    positions = [(1.0, 2.0, 0.9), (3.0, 1.0, 0.9), (4.0, 0.0, 0.9), None]     # the last not localised
+    result = SimpleNamespace(persons=[person(0.3), person(1.9), person(None), person(0.5)],
+                             target_index=0)
+    positions = [(1.0, 2.0, 0.9), (3.0, 1.0, 0.9), (4.0, 0.0, 0.9), None]   # the last not localised
     markers = perception_markers.person_markers(result, positions, "map", None, threshold=0.8,
                                                 track_ids=[7, 8, None, 9]).markers
     bodies = [m for m in markers if m.ns == "persons"]
     labels = [m for m in markers if m.ns == perception_markers.LABEL_NS]
     assert markers[0].action == markers[0].DELETEALL
-    assert [m.type for m in bodies] == [bodies[0].CYLINDER] * 3 and all(m.header.frame_id == "map" for m in bodies)
-    assert [(m.pose.position.x, m.pose.position.y) for m in bodies] == [(1.0, 2.0), (3.0, 1.0), (4.0, 0.0)]
+    assert ([m.type for m in bodies] == [bodies[0].CYLINDER] * 3
+            and all(m.header.frame_id == "map" for m in bodies))
+    assert ([(m.pose.position.x, m.pose.position.y) for m in bodies]
+            == [(1.0, 2.0), (3.0, 1.0), (4.0, 0.0)])
     colours = [(round(m.color.r, 2), round(m.color.g, 2), round(m.color.b, 2)) for m in bodies]
-    assert colours == [perception_markers.TARGET, perception_markers.OTHER, perception_markers.UNCONFIRMED]
+    assert colours == [perception_markers.TARGET, perception_markers.OTHER,
+                       perception_markers.UNCONFIRMED]
     assert [m.text for m in labels] == ["TARGET T7\nd=0.30 lambda=0.80", "T8\nd=1.90 lambda=0.80",
                                         "T?\nd=? lambda=0.80"]
     assert all(m.pose.position.z > perception_markers.PERSON_HEIGHT for m in labels)
     untracked = perception_markers.person_markers(
-        SimpleNamespace(persons=[person(None)], target_index=None), [(0, 0, 0)], "map", None).markers
+        SimpleNamespace(persons=[person(None)], target_index=None),
+        [(0, 0, 0)], "map", None).markers
     assert untracked[-1].text == "#0\nd=? not calibrated"

@@ -5,14 +5,17 @@ import os
 import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-spec = importlib.util.spec_from_file_location("summarize_results", os.path.join(HERE, "..", "summarize_results.py"))
+spec = importlib.util.spec_from_file_location("summarize_results",
+                                              os.path.join(HERE, "..", "summarize_results.py"))
 summarize = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(summarize)
 
 JUNIT = """<?xml version="1.0"?><testsuites><testsuite name="pytest" errors="0" failures="0">
 <testcase classname="test_a" name="test_runs"/>
-<testcase classname="test_a" name="test_needs_a_mirror"><skipped message="no $FOLLOWME_MIRROR"/></testcase>
-<testcase classname="test_b" name="test_needs_xvfb"><skipped message="Xvfb not installed"/></testcase>
+<testcase classname="test_a" name="test_needs_a_mirror"><skipped
+    message="no $FOLLOWME_MIRROR"/></testcase>
+<testcase classname="test_b" name="test_needs_xvfb"><skipped
+    message="Xvfb not installed"/></testcase>
 </testsuite></testsuites>"""
 
 
@@ -20,7 +23,8 @@ JUNIT = """<?xml version="1.0"?><testsuites><testsuite name="pytest" errors="0" 
 def files(tmp_path):
     (tmp_path / "unit.xml").write_text(JUNIT)
     (tmp_path / "skips.txt").write_text(
-        "# comment\nunit.xml: test_a.test_needs_a_mirror | unset FOLLOWME_MIRROR | needs a mirror\n")
+        "# comment\nunit.xml: test_a.test_needs_a_mirror | unset FOLLOWME_MIRROR | "
+        "needs a mirror\n")
     return tmp_path
 
 

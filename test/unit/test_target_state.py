@@ -1,6 +1,7 @@
-"""followme.core.target.state.TargetState with the real model, filter and adapter: calibration (counts,
-"alone in view"), identify -> update -> predict, a target without depth, model swap and profiles,
-reset, live threshold_k / t_exp, adaptation on and off, and the pipeline + state = pipeline with a model."""
+"""followme.core.target.state.TargetState with the real model, filter and adapter:
+calibration (counts, "alone in view"), identify -> update -> predict, a target without depth,
+model swap and profiles, reset, live threshold_k / t_exp, adaptation on and off, and the
+pipeline + state = pipeline with a model."""
 import dataclasses
 import threading
 
@@ -8,7 +9,12 @@ import numpy as np
 import pytest
 
 from followme.core.perception.camera import PinholeCamera
-from followme.core.perception.pipeline import Frame, FrameResult, PerceptionPipeline, PersonObservation
+from followme.core.perception.pipeline import (
+    Frame,
+    FrameResult,
+    PerceptionPipeline,
+    PersonObservation,
+)
 from followme.core.perception.reid.torch_extractors import MobileNetV2ImageNetExtractor
 from followme.core.perception.segmentation.base import PersonInstance
 from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
@@ -32,7 +38,8 @@ def person(feature, centroid=(0.0, 0.0, 2.0)):
 
 
 def frame(*persons, stamp=0.0):
-    return FrameResult(stamp, list(persons), None, None, {"segmentation": 1.0, "identification": 0.0})
+    return FrameResult(stamp, list(persons), None, None,
+                       {"segmentation": 1.0, "identification": 0.0})
 
 
 def target_feature(rng, scale=0.3):
@@ -41,7 +48,8 @@ def target_feature(rng, scale=0.3):
 
 def calibrated_model(k=2.0, seed=1, n=30):
     rng = np.random.default_rng(seed)
-    return TargetModel.calibrate(np.stack([target_feature(rng) for _ in range(n)]), k=k, extractor=EXTRACTOR)
+    return TargetModel.calibrate(np.stack([target_feature(rng) for _ in range(n)]), k=k,
+                                 extractor=EXTRACTOR)
 
 
 def state_with_model(**kwargs):
@@ -57,8 +65,10 @@ def test_defaults_and_bad_arguments():
     for kwargs, message in (({"threshold_k": -1.0}, "threshold_k"), ({"t_exp": 0.0}, "t_exp"),
                             ({"calibration_max_distance": 0.0}, "calibration_max_distance"),
                             ({"feature_dim": 0}, "feature_dim"),
-                            ({"adapt": True, "adapt_params": {"damping": 2.0}}, "adapt_params: damping"),
-                            ({"adapt": True, "adapt_params": {"dampng": 0.1}}, "adapt_params: .*dampng"),
+                            ({"adapt": True, "adapt_params": {"damping": 2.0}},
+                             "adapt_params: damping"),
+                            ({"adapt": True, "adapt_params": {"dampng": 0.1}},
+                             "adapt_params: .*dampng"),
                             ({"adapt_params": [1]}, "adapt_params must be a dict")):
         with pytest.raises(ValueError, match=message):
             TargetState(EXTRACTOR, **{"feature_dim": D, **kwargs})
@@ -89,13 +99,18 @@ def test_calibration_counts_and_the_alone_in_view_rule():
     assert state.start_calibration(samples=8)
     assert not state.start_calibration(samples=8)          # one at a time
     state.step(frame(), [], 0.0)                           # nobody: skipped_none
-    state.step(frame(person(target_feature(rng)), person(OTHER_MU)), [None, None], 0.1)   # two near: many
-    state.step(frame(person(target_feature(rng)), person(OTHER_MU, None)), [None, None], 0.2)  # not localised
-    # a bystander 5 m away does not spoil "alone in view": the frame is used (the target's feature only)
-    update = state.step(frame(person(target_feature(rng)), person(OTHER_MU, (0.0, 0.0, 5.0))), [None, None], 0.3)
+    # two near: many
+    state.step(frame(person(target_feature(rng)), person(OTHER_MU)), [None, None], 0.1)
+    # not localised
+    state.step(frame(person(target_feature(rng)), person(OTHER_MU, None)), [None, None], 0.2)
+    # a bystander 5 m away does not spoil "alone in view": the frame is used (the target's
+    # feature only)
+    update = state.step(frame(person(target_feature(rng)), person(OTHER_MU, (0.0, 0.0, 5.0))),
+                        [None, None], 0.3)
     assert update.calibrating and update.identification is None and update.position is None
     progress = state.calibration_progress()
-    assert (progress.used, progress.skipped_none, progress.skipped_many, progress.goal) == (1, 1, 2, 8)
+    assert ((progress.used, progress.skipped_none, progress.skipped_many, progress.goal)
+            == (1, 1, 2, 8))
     assert not progress.done and progress.skipped == 3 and "1 frames used" in progress.summary
     for i in range(10):                                    # frames past the goal are not added
         state.step(frame(person(target_feature(rng))), [None], 1.0 + i)
@@ -104,7 +119,8 @@ def test_calibration_counts_and_the_alone_in_view_rule():
     assert outcome.success and outcome.error is None and (outcome.used, outcome.skipped) == (8, 3)
     assert outcome.features.shape == (8, D) and outcome.split == pytest.approx(2 / 3)
     assert np.linalg.norm(outcome.features - TARGET_MU, axis=1).max() < 3.0   # never the bystander
-    assert state.model is outcome.model and not state.calibrating and state.calibration_progress() is None
+    assert (state.model is outcome.model and not state.calibrating
+            and state.calibration_progress() is None)
     assert outcome.model.k == 2.0 and outcome.model.extractor_name == EXTRACTOR
 
 
@@ -127,22 +143,28 @@ def test_identify_update_predict_and_a_target_without_depth():
     assert update.target_index == 1 and update.measured and not update.calibrating
     np.testing.assert_allclose(update.position, [2.0, 0.0, 1.0])
     distances = [p.distance for p in update.result.persons]
-    np.testing.assert_allclose(distances, state.model.distance(np.stack([OTHER_MU, original.persons[1].feature])))
-    assert distances[1] <= update.threshold < distances[0] and update.threshold == state.model.threshold
+    np.testing.assert_allclose(distances, state.model.distance(
+        np.stack([OTHER_MU, original.persons[1].feature])))
+    assert (distances[1] <= update.threshold < distances[0]
+            and update.threshold == state.model.threshold)
     assert update.result.target is update.result.persons[1] and update.identification.index == 1
-    assert update.result.stage_ms["segmentation"] == 1.0 and update.result.stage_ms["identification"] > 0.0
-    assert original.target_index is None and original.persons[1].distance is None   # the input is not touched
+    assert (update.result.stage_ms["segmentation"] == 1.0
+            and update.result.stage_ms["identification"] > 0.0)
+    # the input is not touched
+    assert original.target_index is None and original.persons[1].distance is None
     for t in np.arange(0.1, 0.55, 0.1):                    # walking +x at 1 m/s
         update = state.step(frame(person(target_feature(rng))), [[2.0 + t, 0.0, 1.0]], t)
     assert state.last_measurement == pytest.approx(0.5)
     # seen but without depth: identified, the filter is not updated, its prediction goes on
     update = state.step(frame(person(target_feature(rng), centroid=None)), [None], 0.7)
-    assert update.target_index == 0 and not update.measured and state.last_measurement == pytest.approx(0.5)
+    assert (update.target_index == 0 and not update.measured
+            and state.last_measurement == pytest.approx(0.5))
     assert update.position[0] == pytest.approx(2.7, abs=0.15)
     # another person only: nobody identified; the filter expires t_exp after its last update
     assert state.step(frame(person(OTHER_MU)), [[5.0, 5.0, 1.0]], 1.4).position is not None
     update = state.step(frame(person(OTHER_MU)), [[5.0, 5.0, 1.0]], 1.6)
-    assert update.target_index is None and update.position is None and update.identification.best == 0
+    assert (update.target_index is None and update.position is None
+            and update.identification.best == 0)
 
 
 def test_calibrating_identifies_nobody_but_the_prediction_goes_on():
@@ -151,8 +173,10 @@ def test_calibrating_identifies_nobody_but_the_prediction_goes_on():
     state.step(frame(person(target_feature(rng))), [[2.0, 0.0, 1.0]], 0.0)
     state.start_calibration(samples=5)
     update = state.step(frame(person(target_feature(rng))), [[2.5, 0.0, 1.0]], 0.5)
-    assert update.calibrating and update.target_index is None and update.result.persons[0].distance is None
-    assert not update.measured and update.position is not None and update.model is state.calibrated_model
+    assert (update.calibrating and update.target_index is None
+            and update.result.persons[0].distance is None)
+    assert (not update.measured and update.position is not None
+            and update.model is state.calibrated_model)
 
 
 def test_model_swap_profiles_and_reset(tmp_path):
@@ -160,11 +184,14 @@ def test_model_swap_profiles_and_reset(tmp_path):
     rng = np.random.default_rng(5)
     assert state.step(frame(person(target_feature(rng))), [[2.0, 0.0, 1.0]], 0.0).measured
     # a new model: the other person is now the target, the filtered position is forgotten
-    other = TargetModel.calibrate(OTHER_MU + rng.normal(scale=0.3, size=(30, D)), k=5.0, extractor=EXTRACTOR)
+    other = TargetModel.calibrate(OTHER_MU + rng.normal(scale=0.3, size=(30, D)), k=5.0,
+                                  extractor=EXTRACTOR)
     state.set_model(other)
     assert state.last_measurement is None and state.predict(0.1) is None
-    assert state.model.k == 2.0 and state.model.threshold == pytest.approx(other.mu_d + 2.0 * other.sigma_d)
-    update = state.step(frame(person(target_feature(rng)), person(OTHER_MU)), [None, [4.0, 0.0, 1.0]], 0.2)
+    assert (state.model.k == 2.0
+            and state.model.threshold == pytest.approx(other.mu_d + 2.0 * other.sigma_d))
+    update = state.step(frame(person(target_feature(rng)), person(OTHER_MU)),
+                        [None, [4.0, 0.0, 1.0]], 0.2)
     assert update.target_index == 1 and update.model is state.model
     # profiles: saved and loaded back (at the state's k); a profile of another extractor is refused
     path = str(tmp_path / "target.npz")
@@ -183,7 +210,8 @@ def test_model_swap_profiles_and_reset(tmp_path):
     assert state.step(frame(person(target_feature(rng))), [[2.0, 0.0, 1.0]], 1.0).measured
     assert state.reset() is False and state.last_measurement is None and state.model is loaded
     state.set_model(None)
-    assert state.model is None and state.step(frame(person(TARGET_MU)), [None], 2.0).identification is None
+    assert (state.model is None
+            and state.step(frame(person(TARGET_MU)), [None], 2.0).identification is None)
 
 
 def test_live_threshold_k_and_t_exp():
@@ -192,10 +220,14 @@ def test_live_threshold_k_and_t_exp():
     rng = np.random.default_rng(6)
     state.step(frame(person(target_feature(rng))), [[2.0, 0.0, 1.0]], 0.0)
     state.set_threshold_k(4.0)
-    assert state.model.threshold == pytest.approx(model.mu_d + 4.0 * model.sigma_d) and state.model.k == 4.0
-    assert state.last_measurement == 0.0                   # a new threshold does not forget the target
-    state.set_threshold_k(0.0)                             # lambda = mu_d: about half the target's frames fail
-    hits = sum(state.step(frame(person(target_feature(rng))), [None], 0.1).target_index == 0 for _ in range(100))
+    assert (state.model.threshold == pytest.approx(model.mu_d + 4.0 * model.sigma_d)
+            and state.model.k == 4.0)
+    # a new threshold does not forget the target
+    assert state.last_measurement == 0.0
+    # lambda = mu_d: about half the target's frames fail
+    state.set_threshold_k(0.0)
+    hits = sum(state.step(frame(person(target_feature(rng))), [None], 0.1).target_index == 0
+               for _ in range(100))
     assert 20 <= hits <= 80
     state.set_t_exp(0.5)
     assert state.t_exp == 0.5 and state.predict(0.6) is None
@@ -228,16 +260,19 @@ def test_adaptation_on_and_off(adapt):
         return
     adapter = state.adapter
     assert isinstance(adapter, AdaptiveIdentifier) and adapter.damping == 0.1
-    assert adapter.calibration_features.shape == (30, D)   # the calibration's features are its positives
+    # the calibration's features are its positives
+    assert adapter.calibration_features.shape == (30, D)
     assert adapter.updates > 0 and state.model is adapter.model and state.model is not calibrated
     assert len(adapter.discriminator.negatives) >= 5 and adapter.discriminator_active
     # the adapter gets the filter's prediction: a target far from it teaches nothing
     updates = adapter.updates
     state.step(frame(person(target_feature(rng)), person(OTHER_MU)), [[2.0, 0.0, 1.0], None], 7.1)
-    assert adapter.updates == updates + 1                  # where the filter expects the target: learnt
-    jumped = state.step(frame(person(target_feature(rng)), person(OTHER_MU)), [[9.0, 9.0, 1.0], None], 7.2)
+    assert adapter.updates == updates + 1   # where the filter expects the target: learnt
+    jumped = state.step(frame(person(target_feature(rng)), person(OTHER_MU)),
+                        [[9.0, 9.0, 1.0], None], 7.2)
     assert jumped.target_index == 0 and adapter.updates == updates + 1
-    # reset restarts the adaptation from the calibration; a new k restarts it at that k, positives kept
+    # reset restarts the adaptation from the calibration; a new k restarts it at that k,
+    # positives kept
     assert state.reset() is True and state.model is calibrated and adapter.updates == 0
     clear_frames(state, rng, 5, start=8.0)
     state.set_threshold_k(3.0)
@@ -255,7 +290,8 @@ def test_calls_from_several_threads():
     def worker():
         try:
             for i in range(300):
-                state.step(frame(person(target_feature(rng)), person(OTHER_MU)), [[2.0, 0.0, 1.0], None], 0.01 * i)
+                state.step(frame(person(target_feature(rng)), person(OTHER_MU)),
+                           [[2.0, 0.0, 1.0], None], 0.01 * i)
         except Exception as exc:  # noqa: BLE001 -- reported below
             errors.append(exc)
 
@@ -292,7 +328,8 @@ def test_pipeline_plus_state_identifies_like_the_pipeline_with_the_model():
     state.start_calibration(samples=6)
     alone = np.where(ids == 1, 1, 0).astype(np.uint16)
     for i in range(6):
-        state.step(pipeline.process(Frame(rgb(12.0), depth, camera, float(i), instance_ids=alone)), None, float(i))
+        state.step(pipeline.process(Frame(rgb(12.0), depth, camera, float(i), instance_ids=alone)),
+                   None, float(i))
     model = state.finish_calibration().model
     scene = Frame(rgb(12.0), depth, camera, 10.0, instance_ids=ids)
     plain = pipeline.process(scene)

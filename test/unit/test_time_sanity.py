@@ -1,4 +1,4 @@
-"""followme.core.time_sanity: future stamps rejected, stale and out-of-order stamps, clock jumps back."""
+"""followme.core.time_sanity: future stamps rejected, stale/out-of-order stamps, clock jumps back."""
 import math
 
 import numpy as np
@@ -26,7 +26,8 @@ def test_a_stamp_within_the_tolerance_is_accepted_as_it_is():
 
 
 def test_a_stamp_in_the_future_beyond_the_tolerance_is_rejected_with_the_reason():
-    with pytest.raises(StampError, match=r"target_pose stamp is 3600\.000 s in the future \(tolerance 0\.5 s\)"):
+    with pytest.raises(StampError, match=r"target_pose stamp is 3600\.000 s in the future "
+                                         r"\(tolerance 0\.5 s\)"):
         check_stamp(NOW + 3600.0, NOW, 0.5, what="target_pose stamp")
     with pytest.raises(StampError, match="in the future"):
         check_stamp(NOW + 0.2, NOW, future_tolerance=0.1)
@@ -39,7 +40,8 @@ def test_a_stale_stamp_is_rejected_with_max_age():
         check_stamp(NOW - 3600.0, NOW, max_age=2.0, what="frame stamp")
 
 
-@pytest.mark.parametrize("stamp", [0, 0.0, -1.0, math.nan, math.inf, -math.inf, None, "1.0", True, [1.0]])
+@pytest.mark.parametrize("stamp", [0, 0.0, -1.0, math.nan, math.inf, -math.inf, None, "1.0",
+                                   True, [1.0]])
 def test_what_is_not_a_time_is_rejected(stamp):
     with pytest.raises(StampError, match="is not a time"):
         check_stamp(stamp, NOW)
@@ -154,16 +156,20 @@ def test_clock_catch_up_gives_up_after_its_timeout_and_then_does_not_wait_again(
     with pytest.raises(StampError, match="in the future"):
         check_stamp(20.0, now)
     wall = clocks.wall
-    assert guard.now_for(20.1) == 10.0 and clocks.wall == wall          # skewed stamps: one wait, not one each
-    assert guard.now_for(10.2) == 10.0 and not guard.behind             # a stamp within tolerance: waits again
+    # skewed stamps: one wait, not one each
+    assert guard.now_for(20.1) == 10.0 and clocks.wall == wall
+    # a stamp within tolerance: waits again
+    assert guard.now_for(10.2) == 10.0 and not guard.behind
     assert guard.now_for(20.2) == 10.0 and clocks.wall > wall
 
 
 def test_clock_catch_up_never_waits_on_wall_time_or_for_a_stamp_within_tolerance():
     clocks = FakeClocks(start=10.0, catch_up_to=11.0, lag=0.1)
-    assert catch_up(clocks, sim_time=False).now_for(11.0) == 10.0 and clocks.wall == 0.0   # real skew: rejected
+    # real skew: rejected
+    assert catch_up(clocks, sim_time=False).now_for(11.0) == 10.0 and clocks.wall == 0.0
     guard = catch_up(clocks)
-    assert guard.now_for(10.4) == 10.0 and guard.now_for(float("nan")) == 10.0 and clocks.wall == 0.0
+    assert (guard.now_for(10.4) == 10.0 and guard.now_for(float("nan")) == 10.0
+            and clocks.wall == 0.0)
     assert guard.waits == 0
 
 
@@ -175,7 +181,8 @@ def test_a_transform_wait_counts_from_the_stamp_when_the_clock_lags_it():
     assert transform_deadline(5.0, 5.0, 0.0) == 5.0
 
 
-@pytest.mark.parametrize("args", [(math.nan, 1.0, 0.1), (1.0, math.inf, 0.1), (1.0, 1.0, -0.1), ("1", 1.0, 0.1)])
+@pytest.mark.parametrize("args", [(math.nan, 1.0, 0.1), (1.0, math.inf, 0.1), (1.0, 1.0, -0.1),
+                                  ("1", 1.0, 0.1)])
 def test_a_transform_deadline_of_bad_numbers_is_an_argument_error(args):
     with pytest.raises(ValueError):
         transform_deadline(*args)

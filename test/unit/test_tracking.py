@@ -19,7 +19,8 @@ def test_first_steps_match_the_kalman_equations_by_hand():
     np.testing.assert_array_equal(f.velocity, [0.0, 0.0])
     f.update([0.1, 0.0], stamp=0.1)
     # per axis, P0 = diag(r^2, sv^2) = diag(0.01, 1), dt = 0.1, q = 0.5:
-    # P- = F P0 F' + q [[dt^3/3, dt^2/2], [dt^2/2, dt]] = [[0.02 + 0.5e-3/3, 0.1 + 0.0025], [., 1.05]]
+    # P- = F P0 F' + q [[dt^3/3, dt^2/2], [dt^2/2, dt]]
+    #    = [[0.02 + 0.5e-3/3, 0.1 + 0.0025], [., 1.05]]
     p00, p10 = 0.02 + 0.0005 / 3, 0.1025
     k = np.array([p00, p10]) / (p00 + 0.01)     # gain = P-[:, 0] / (P-00 + r^2)
     assert k == pytest.approx([0.668508, 3.397790], abs=1e-6)
@@ -32,7 +33,8 @@ def test_converges_on_a_straight_line_walker_with_irregular_stamps():
     rng = np.random.default_rng(1)
     t = 0.0
     for _ in range(100):
-        t += rng.uniform(0.03, 0.25)   # dt comes from the stamps; a fixed dt would bias the velocity
+        # dt comes from the stamps; a fixed dt would bias the velocity
+        t += rng.uniform(0.03, 0.25)
         f.update(walker(t), stamp=t)
     np.testing.assert_allclose(f.velocity, [0.5, -0.3, 0.0], atol=1e-3)
     np.testing.assert_allclose(f.predict(t), walker(t), atol=1e-3)
@@ -95,7 +97,8 @@ def test_one_future_stamp_does_not_freeze_the_filter(caplog):
 def test_a_stamp_far_before_the_last_update_is_not_valid():
     f = TargetFilter(t_exp=3.0)
     f.update(walker(100.0), stamp=100.0)
-    np.testing.assert_array_equal(f.predict(98.0), f.predict(100.0))   # late, within t_exp: last position
+    # late, within t_exp: last position
+    np.testing.assert_array_equal(f.predict(98.0), f.predict(100.0))
     assert f.is_valid(97.0) and not f.is_valid(96.9)
     assert f.predict(96.9) is None                                     # stale-stamped: no position
     with pytest.raises(ValueError, match="stamp"):
@@ -132,7 +135,8 @@ def test_bad_measurement_raises():
 
 def test_goal_is_the_xy_projection_with_heading_toward_the_target():
     assert goal_from_position([3.0, 4.0, 1.2]) == pytest.approx((3.0, 4.0, math.atan2(4.0, 3.0)))
-    assert goal_from_position([3.0, 4.0, 1.2], robot_xy=(3.0, 0.0)) == pytest.approx((3.0, 4.0, math.pi / 2))
+    assert goal_from_position([3.0, 4.0, 1.2], robot_xy=(3.0, 0.0)) == pytest.approx(
+        (3.0, 4.0, math.pi / 2))
     assert goal_from_position([3.0, 4.0], robot_xy=(4.0, 5.0))[2] == pytest.approx(-3 * math.pi / 4)
     with pytest.raises(ValueError, match="position_map"):
         goal_from_position([1.0])

@@ -9,7 +9,7 @@ F, CX, CY = 500.0, 320.0, 240.0
 
 
 def seen(x, y, height=1.7, localised=True, pan=0.0):
-    """A person at map (x, y) seen by a camera at the origin looking along +x, turned by ``pan`` px."""
+    """A person at map (x, y) seen by a camera at the origin facing +x, turned by ``pan`` px."""
     u = CX - F * y / x + pan
     half = F * 0.25 / x
     box = (u - half, CY - F * (height - 1.2) / x, u + half, CY + F * 1.2 / x)
@@ -114,7 +114,7 @@ def test_a_person_leaving_the_depth_range_keeps_its_track():
         if confirmed:
             tid = confirmed[0] if tid is None else tid
             assert confirmed == [tid]
-    assert tracks[0].position is None                    # no position measured for > position_max_age
+    assert tracks[0].position is None   # no position measured for > position_max_age
 
 
 def test_velocity_uses_real_time_between_frames():
