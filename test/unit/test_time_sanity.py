@@ -1,4 +1,4 @@
-"""followme.core.time_sanity: future stamps rejected, stale/out-of-order stamps, clock jumps back."""
+"""followme.core.time_sanity: future, stale and out-of-order stamps rejected; clock jumps back."""
 import math
 
 import numpy as np
