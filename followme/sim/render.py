@@ -29,7 +29,8 @@ _HAIR = "hair"       # internal pattern of a head: color2 (hair) above the foreh
 
 
 def d415(width=640, height=480) -> PinholeCamera:
-    """RealSense D415 colour stream (69 x 42 deg field of view) scaled to ``width`` x ``height``."""
+    """A RealSense D415-like colour stream (fx = fy = 615 at 640x480: 55 x 43 deg) scaled to
+    ``width`` x ``height``."""
     scale_x, scale_y = width / 640.0, height / 480.0
     return PinholeCamera(fx=615.0 * scale_x, fy=615.0 * scale_y, cx=(width - 1) / 2.0,
                          cy=(height - 1) / 2.0, width=int(width), height=int(height))

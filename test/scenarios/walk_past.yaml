@@ -1,6 +1,6 @@
 # Issue 14: the target walks past the robot and on behind it. Calibration and "follow" as in
 # follow_l (the small loop in front, then standing 2 m ahead facing the robot); at ~10.75 s it walks
-# toward the robot's left, passes it 1 m to the side (out of the camera's 65 deg view from x ~ 1.6 m),
+# toward the robot's left, passes it 1 m to the side (out of the camera's 55 deg view from x ~ 1.6 m),
 # goes on 2.5 m behind the robot and turns right to stand behind it, on its left. With the laser
 # (scenario.launch laser:=true) the laser track keeps it the target and the robot turns after it
 # without Search; without the laser perception's target expires (t_exp) and the follower searches.
