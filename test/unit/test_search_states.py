@@ -1,4 +1,4 @@
-"""Search's sub-steps (followme.core.follower.search_states) edge by edge, with a fake clock and a real map.
+"""Search's sub-steps (followme.core.follower.search_states) edge by edge: a fake clock, a real map.
 
 The map is the L corridor of test_search_prediction: corridor A along x (y 0..1.6), corridor B up
 from its end (x 4.4..6). The target walks along A at 1 m/s and is lost at (4.0, 0.8): its
@@ -17,15 +17,17 @@ from followme.core.follower.interface import CancelGoal, Observation, Rotate, Se
 from followme.core.follower.search_states import SEARCH_TRANSITIONS
 
 CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5, search_step_angle=math.pi / 2,
-                                  search_step_period=1.0, search_goal_timeout=10.0, search_max_time=30.0,
-                                  search_look_time=1.0, search_goal_tolerance=0.3)
+                                  search_step_period=1.0, search_goal_timeout=10.0,
+                                  search_max_time=30.0, search_look_time=1.0,
+                                  search_goal_tolerance=0.3)
 ROBOT = (1.0, 0.8, 0.0)
 LOGGER = "followme.core.follower.fsm"
 #: the edges the two runs below take: together, every row of SEARCH_TRANSITIONS
-MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "skip"), ("Lookout", "arrived"), ("Look", "done"),
-                    ("Hidden", "arrived"), ("GlanceHidden", "skip"), ("Peek", "done"), ("Hidden", "skip"),
-                    ("Sweep", "done")}
-NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Glance", "skip"), ("Lookout", "skip"), ("Hidden", "skip")}
+MOVING_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "skip"), ("Lookout", "arrived"),
+                    ("Look", "done"), ("Hidden", "arrived"), ("GlanceHidden", "skip"),
+                    ("Peek", "done"), ("Hidden", "skip"), ("Sweep", "done")}
+NO_MAP_RUN_EDGES = {("LastSeen", "skip"), ("Glance", "skip"), ("Lookout", "skip"),
+                    ("Hidden", "skip")}
 GLANCE_RUN_EDGES = {("LastSeen", "arrived"), ("Glance", "done"), ("Glance", "skip")}
 GLANCE_HIDDEN_EDGES = {("Hidden", "arrived"), ("GlanceHidden", "done"), ("GlanceHidden", "skip")}
 
@@ -51,14 +53,15 @@ def machine_for(config=CONFIG, grid=True):
 
 
 def unseen(robot=ROBOT, people=(), gesture=None, candidates=()):
-    return Observation(target=(4.0, 0.8), target_valid=False, robot_pose=robot, people=tuple(people),
-                       gesture=gesture, candidates=tuple(candidates))
+    return Observation(target=(4.0, 0.8), target_valid=False, robot_pose=robot,
+                       people=tuple(people), gesture=gesture, candidates=tuple(candidates))
 
 
 def follow_and_lose(machine, clock, robot=ROBOT):
-    """Follow the target walking (2, 0.8) -> (4, 0.8) at 1 m/s; 2 s without it, lost: that step's actions."""
-    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=robot, gesture="follow",
-                             target_stamp=clock.now), clock.tick())
+    """Follow the target walking (2, 0.8) -> (4, 0.8) at 1 m/s; 2 s without it, lost:
+    that step's actions."""
+    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=robot,
+                             gesture="follow", target_stamp=clock.now), clock.tick())
     for i in range(1, 21):
         t = clock.tick()
         machine.step(Observation(target=(2.0 + 0.1 * i, 0.8), target_valid=True, robot_pose=robot,
@@ -79,7 +82,8 @@ def edges(caplog):
     return found
 
 
-def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_and_sweeps(clock, caplog):
+def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_and_sweeps(
+        clock, caplog):
     machine = machine_for()
     with caplog.at_level(logging.INFO, logger=LOGGER):
         actions = follow_and_lose(machine, clock)
@@ -93,7 +97,8 @@ def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_
         # arrived at the last seen spot: the look-out goal
         here = (last_seen.x, last_seen.y, last_seen.yaw)
         actions = machine.step(unseen(here), clock.tick())
-        assert machine.substate == "Lookout" and len(actions) == 1 and isinstance(actions[0], SendGoal)
+        assert (machine.substate == "Lookout" and len(actions) == 1
+                and isinstance(actions[0], SendGoal))
         lookout = actions[0]
         prediction = machine.userdata.predictor.predict(clock.now, machine.userdata.grid)
         assert machine.userdata.grid.line_of_sight((lookout.x, lookout.y), prediction.position) or \
@@ -107,7 +112,8 @@ def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_
         prediction = machine.userdata.predictor.predict(clock.now, machine.userdata.grid)
         bearing = math.atan2(prediction.position[1] - there[1], prediction.position[0] - there[0])
         assert actions[0].yaw == pytest.approx(bearing, abs=1e-6)
-        # looking: the look time plus the turn's time, then a look-out over the places hidden from it
+        # looking: the look time plus the turn's time, then a look-out over the places
+        # hidden from it
         looked = there[:2] + (bearing,)
         assert machine.step(unseen(looked), clock.tick(0.5)) == []
         actions = []
@@ -115,12 +121,14 @@ def test_the_moving_search_goes_to_the_last_seen_spot_then_a_lookout_then_looks_
             actions = machine.step(unseen(looked), clock.tick(0.1))
             if machine.substate != "Look":
                 break
-        assert machine.substate == "Hidden" and len(actions) == 1 and isinstance(actions[0], SendGoal)
+        assert (machine.substate == "Hidden" and len(actions) == 1
+                and isinstance(actions[0], SendGoal))
         lookouts = 0
-        while machine.substate == "Hidden":               # each look-out: arrive, peek, the next one
+        while machine.substate == "Hidden":   # each look-out: arrive, peek, the next one
             lookouts += 1
             goal = actions[-1]
-            assert isinstance(goal, SendGoal) and machine.userdata.grid.clearance((goal.x, goal.y)) >= 0.3
+            assert (isinstance(goal, SendGoal)
+                    and machine.userdata.grid.clearance((goal.x, goal.y)) >= 0.3)
             actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
             assert machine.substate == "Peek"
             for _ in range(100):
@@ -146,7 +154,8 @@ def test_without_a_map_the_search_is_the_in_place_sweep_on_the_same_step(clock, 
         actions = follow_and_lose(machine, clock)
     assert edges(caplog) == NO_MAP_RUN_EDGES
     assert machine.substate == "Sweep"
-    assert actions[:2] == [CancelGoal(), Stop()] and len(actions) == 3 and isinstance(actions[2], Rotate)
+    assert (actions[:2] == [CancelGoal(), Stop()] and len(actions) == 3
+            and isinstance(actions[2], Rotate))
     assert "Search/LastSeen -> Glance on skip: no map" in caplog.text
     assert "Search/Glance -> Lookout on skip: no laser person near the last sighting" in caplog.text
     assert "Search/Lookout -> Hidden on skip: no map" in caplog.text
@@ -161,8 +170,8 @@ def test_moving_search_off_is_the_in_place_sweep_even_with_a_map(clock):
 
 def test_no_robot_pose_sweeps_without_a_heading(clock):
     machine = machine_for()
-    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT, gesture="follow"),
-                 clock.tick())
+    machine.step(Observation(target=(2.0, 0.8), target_valid=True, robot_pose=ROBOT,
+                             gesture="follow"), clock.tick())
     actions = machine.step(unseen(robot=None), clock.tick())
     assert machine.substate == "Sweep" and actions[-1] == Rotate(math.pi / 2, None)
 
@@ -176,7 +185,8 @@ def test_re_identification_cancels_the_search_at_once(clock, caplog, substate_st
         machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick())
         assert machine.substate == "Lookout"
     with caplog.at_level(logging.INFO, logger=LOGGER):
-        actions = machine.step(Observation(target=(5.0, 3.0), target_valid=True, robot_pose=ROBOT), clock.tick())
+        actions = machine.step(Observation(target=(5.0, 3.0), target_valid=True, robot_pose=ROBOT),
+                               clock.tick())
     assert machine.current == "Follow" and machine.substate is None
     assert actions[:2] == [CancelGoal(), Stop()] and isinstance(actions[2], SendGoal)
     assert "Search -> Follow on found: target re-identified" in caplog.text
@@ -199,14 +209,16 @@ def test_wait_during_the_moving_search_cancels_and_waits(clock):
 
 
 def test_a_goal_not_reached_in_time_is_cancelled_and_the_next_step_taken(clock, caplog):
-    machine = machine_for(dataclasses.replace(CONFIG, search_goal_timeout=2.0, search_max_uncertainty=20.0))
+    machine = machine_for(dataclasses.replace(CONFIG, search_goal_timeout=2.0,
+                                              search_max_uncertainty=20.0))
     follow_and_lose(machine, clock)
     with caplog.at_level(logging.INFO, logger=LOGGER):
         assert machine.step(unseen(), clock.tick(1.9)) == []
         actions = machine.step(unseen(), clock.tick(0.1))
     assert machine.substate == "Lookout"
     assert actions[0] == CancelGoal() and isinstance(actions[1], SendGoal)
-    assert "Search/LastSeen -> Glance on skip: last seen position not reached in 2.0 s" in caplog.text
+    assert ("Search/LastSeen -> Glance on skip: last seen position not reached in 2.0 s"
+            in caplog.text)
     # ... and a prediction grown too uncertain gives no look-out: the sweep
     machine = machine_for(dataclasses.replace(CONFIG, search_goal_timeout=20.0))
     follow_and_lose(machine, clock)
@@ -217,7 +229,8 @@ def test_a_goal_not_reached_in_time_is_cancelled_and_the_next_step_taken(clock, 
 
 
 def test_the_search_time_limit_ends_the_moving_part(clock, caplog):
-    machine = machine_for(dataclasses.replace(CONFIG, search_max_time=3.0, search_goal_timeout=10.0))
+    machine = machine_for(dataclasses.replace(CONFIG, search_max_time=3.0,
+                                              search_goal_timeout=10.0))
     follow_and_lose(machine, clock)
     with caplog.at_level(logging.INFO, logger=LOGGER):
         actions = machine.step(unseen(), clock.tick(3.0))
@@ -248,7 +261,8 @@ def test_people_everywhere_near_the_goal_skip_it(clock, caplog):
         actions = machine.step(unseen(people=crowd), clock.tick())
     assert actions[0] == CancelGoal()
     assert machine.substate in ("Lookout", "Sweep")
-    assert "Search/LastSeen -> Glance on skip: a person within d_safe of the last seen position" in caplog.text
+    assert ("Search/LastSeen -> Glance on skip: a person within d_safe of the last seen position"
+            in caplog.text)
 
 
 def follow_a_standing_target(machine, clock, at):
@@ -262,7 +276,8 @@ def follow_a_standing_target(machine, clock, at):
 
 def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, caplog):
     machine = machine_for()
-    # a target standing still at (4, 0.8): the prediction stays there, seen from anywhere in corridor A
+    # a target standing still at (4, 0.8): the prediction stays there, seen from anywhere
+    # in corridor A
     follow_a_standing_target(machine, clock, (4.0, 0.8))
     with caplog.at_level(logging.INFO, logger=LOGGER):
         goal = machine.step(unseen(), clock.tick())[-1]
@@ -272,14 +287,17 @@ def test_a_lost_target_in_view_of_the_last_seen_spot_skips_the_lookout(clock, ca
 
 
 def test_the_runs_take_every_search_edge():
-    assert MOVING_RUN_EDGES | NO_MAP_RUN_EDGES | GLANCE_RUN_EDGES | GLANCE_HIDDEN_EDGES == set(SEARCH_TRANSITIONS)
+    assert (MOVING_RUN_EDGES | NO_MAP_RUN_EDGES | GLANCE_RUN_EDGES | GLANCE_HIDDEN_EDGES
+            == set(SEARCH_TRANSITIONS))
 
 
-def test_glance_turns_to_laser_people_near_the_last_sighting_out_of_the_cameras_view_nearest_first(clock, caplog):
+def test_glance_turns_to_laser_people_near_the_last_sighting_out_of_the_cameras_view_nearest_first(
+        clock, caplog):
     machine = machine_for()
     goal = follow_and_lose(machine, clock)[-1]
-    here = (goal.x, goal.y, goal.yaw)                     # arrived at the last seen spot, facing corridor B
-    ahead = (here[0] + 0.6 * math.cos(here[2]), here[1] + 0.6 * math.sin(here[2]))   # in the camera view
+    here = (goal.x, goal.y, goal.yaw)   # arrived at the last seen spot, facing corridor B
+    # in the camera view
+    ahead = (here[0] + 0.6 * math.cos(here[2]), here[1] + 0.6 * math.sin(here[2]))
     round_corner, behind, beyond_reach = (4.6, 2.5), (1.5, 0.8), (0.0, 0.8)
     people = (ahead, round_corner, behind, beyond_reach)
     turns = []
@@ -294,10 +312,12 @@ def test_glance_turns_to_laser_people_near_the_last_sighting_out_of_the_cameras_
                 break
             actions = machine.step(unseen(robot, candidates=people), clock.tick(0.2))
     bearing = [math.atan2(p[1] - here[1], p[0] - here[0]) for p in (round_corner, behind)]
-    assert turns == pytest.approx(bearing, abs=1e-6)      # round the corner first (nearer the last sighting)
+    # round the corner first (nearer the last sighting)
+    assert turns == pytest.approx(bearing, abs=1e-6)
     assert machine.substate == "Lookout" and isinstance(actions[-1], SendGoal)
     context = machine.states["Search"].context
-    # no turn to the one in view; the one beyond reach came in view behind the second as the reach grew
+    # no turn to the one in view; the one beyond reach came in view behind the second as
+    # the reach grew
     assert context.glances == 2 and context.glanced[:3] == [ahead, round_corner, behind]
     assert "Search/Glance: turning to a laser person at (4.60, 2.50)" in caplog.text
     assert "Search/Glance -> Glance on done: looked toward a laser person" in caplog.text
@@ -315,22 +335,26 @@ def test_glance_declines_while_perception_is_silent_and_with_the_moving_search_o
 
 
 def test_a_hidden_lookout_is_cancelled_the_moment_the_target_is_re_identified(clock, caplog):
-    machine = machine_for(dataclasses.replace(CONFIG, search_max_uncertainty=0.01))   # no look-out: Hidden next
+    # no look-out: Hidden next
+    machine = machine_for(dataclasses.replace(CONFIG, search_max_uncertainty=0.01))
     goal = follow_and_lose(machine, clock)[-1]
     actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick(2.0))
     assert machine.substate == "Hidden" and isinstance(actions[-1], SendGoal)
     with caplog.at_level(logging.INFO, logger=LOGGER):
-        actions = machine.step(Observation(target=(5.0, 3.0), target_valid=True, robot_pose=ROBOT), clock.tick())
+        actions = machine.step(Observation(target=(5.0, 3.0), target_valid=True, robot_pose=ROBOT),
+                               clock.tick())
     assert machine.current == "Follow" and actions[:2] == [CancelGoal(), Stop()]
 
 
 def test_hidden_skips_to_the_sweep_when_nothing_within_reach_is_hidden(clock, caplog):
     machine = machine_for()
-    # the target stands still in corridor A, in view from everywhere there: nothing hidden within its reach
+    # the target stands still in corridor A, in view from everywhere there: nothing hidden
+    # within its reach
     follow_a_standing_target(machine, clock, (2.0, 0.8))
     robot = ROBOT
     with caplog.at_level(logging.INFO, logger=LOGGER):
-        for _ in range(20):                               # the robot is where each goal sends it at the next step
+        # the robot is where each goal sends it at the next step
+        for _ in range(20):
             for action in machine.step(unseen(robot), clock.tick(0.1)):
                 if isinstance(action, SendGoal):
                     robot = (action.x, action.y, action.yaw)
@@ -340,19 +364,25 @@ def test_hidden_skips_to_the_sweep_when_nothing_within_reach_is_hidden(clock, ca
     assert "Search/Hidden -> Sweep on skip: no place within" in caplog.text
 
 
-def test_at_a_hidden_lookout_a_laser_person_the_laser_found_on_the_way_is_glanced_at_before_the_peek(clock, caplog):
-    machine = machine_for(dataclasses.replace(CONFIG, search_max_uncertainty=0.01))   # no look-out: Hidden next
+def test_at_a_hidden_lookout_a_laser_person_found_on_the_way_is_glanced_at_before_the_peek(
+        clock, caplog):
+    # no look-out: Hidden next
+    machine = machine_for(dataclasses.replace(CONFIG, search_max_uncertainty=0.01))
     goal = follow_and_lose(machine, clock)[-1]
-    actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick(2.0))    # nobody near the last sighting
+    # nobody near the last sighting
+    actions = machine.step(unseen((goal.x, goal.y, goal.yaw)), clock.tick(2.0))
     assert machine.substate == "Hidden" and isinstance(actions[-1], SendGoal)
     lookout = actions[-1]
     here = (lookout.x, lookout.y, lookout.yaw)
-    # on the way the laser found someone behind the look-out (out of the camera's view) within the reach
+    # on the way the laser found someone behind the look-out (out of the camera's view)
+    # within the reach
     person = (here[0] - 1.5 * math.cos(here[2]), here[1] - 1.5 * math.sin(here[2]))
     with caplog.at_level(logging.INFO, logger=LOGGER):
         actions = machine.step(unseen(here, candidates=[person]), clock.tick())
-        assert machine.substate == "GlanceHidden" and len(actions) == 1 and isinstance(actions[0], Rotate)
-        assert actions[0].yaw == pytest.approx(math.atan2(person[1] - here[1], person[0] - here[0]), abs=1e-6)
+        assert (machine.substate == "GlanceHidden" and len(actions) == 1
+                and isinstance(actions[0], Rotate))
+        assert actions[0].yaw == pytest.approx(math.atan2(person[1] - here[1], person[0] - here[0]),
+                                               abs=1e-6)
         turned = (here[0], here[1], actions[0].yaw)
         for _ in range(60):
             actions = machine.step(unseen(turned, candidates=[person]), clock.tick(0.2))
