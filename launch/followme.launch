@@ -23,8 +23,11 @@
   <arg name="camera_range" default="" doc="m, the camera identifies people up to this far (the follower, laser
        and status nodes); empty: the nodes' default (followme.core.camera_view.DEFAULT_RANGE)"/>
   <!-- backends and models -->
-  <arg name="segmenter" default="hog_selfie" doc="hog_selfie (CPU) | yolo_onnx (real-time, set segmenter_params) | ground_truth (sim)"/>
-  <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
+  <arg name="segmenter" default="" doc="yolox | hog_selfie (CPU fallback) | yolo_onnx (set segmenter_params)
+       | ground_truth (sim); empty: the node's default (yolox, followme.core.perception.defaults)"/>
+  <arg name="extractor" default="" doc="openvino | mobilenetv2_imagenet | onnx | resnet50_ibn; empty: the
+       node's default (openvino: person-reidentification-retail-0287)"/>
+  <arg name="metric" default="" doc="cosine | paper (the target metric); empty: the node's default (cosine)"/>
   <arg name="profile_path" default="$(env HOME)/.ros/followme/target.npz" doc="target profile (loaded at start, written by calibrate)"/>
   <arg name="gesture_model" default="$(find followme)/data/gestures/gesture_svm.onnx" doc="gesture classifier"/>
   <arg name="perception_config" default="$(find followme)/config/perception.yaml" doc="perception parameters"/>
@@ -51,6 +54,7 @@
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="segmenter" value="$(arg segmenter)"/>
     <arg name="extractor" value="$(arg extractor)"/>
+    <arg name="metric" value="$(arg metric)"/>
     <arg name="profile_path" value="$(arg profile_path)"/>
     <arg name="config" value="$(arg perception_config)"/>
     <arg name="t_exp" value="$(arg t_exp)"/>

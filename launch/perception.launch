@@ -6,8 +6,9 @@
   <arg name="info_topic" default="/camera/color/camera_info" doc="colour camera_info"/>
   <arg name="instance_topic" default="/camera/instance_mask" doc="ground-truth instance ids (simulator only)"/>
   <arg name="map_frame" default="map" doc="fixed frame of target_pose"/>
-  <arg name="segmenter" default="hog_selfie" doc="hog_selfie | yolo_onnx | ground_truth"/>
-  <arg name="extractor" default="mobilenetv2_imagenet" doc="mobilenetv2_imagenet | onnx | resnet50_ibn"/>
+  <arg name="segmenter" default="" doc="yolox | hog_selfie | yolo_onnx | ground_truth; empty: the node's default"/>
+  <arg name="extractor" default="" doc="openvino | mobilenetv2_imagenet | onnx | resnet50_ibn; empty: the node's default"/>
+  <arg name="metric" default="" doc="cosine | paper; empty: the node's default"/>
   <arg name="profile_path" default="$(env HOME)/.ros/followme/target.npz" doc="target profile (loaded at start)"/>
   <arg name="config" default="$(find followme)/config/perception.yaml" doc="parameter file"/>
   <arg name="t_exp" default="" doc="s without re-identification before the target expires; empty: the
@@ -17,8 +18,9 @@
     <node pkg="followme" type="perception_node" name="perception" output="screen" required="false">
       <rosparam command="load" file="$(arg config)"/>
       <param name="map_frame" value="$(arg map_frame)"/>
-      <param name="segmenter" value="$(arg segmenter)"/>
-      <param name="extractor" value="$(arg extractor)"/>
+      <param unless="$(eval arg('segmenter') == '')" name="segmenter" value="$(arg segmenter)"/>
+      <param unless="$(eval arg('extractor') == '')" name="extractor" value="$(arg extractor)"/>
+      <param unless="$(eval arg('metric') == '')" name="metric" value="$(arg metric)"/>
       <param name="profile_path" value="$(arg profile_path)"/>
       <param unless="$(eval arg('t_exp') == '')" name="t_exp" type="double" value="$(arg t_exp)"/>
       <remap from="camera/color/image_raw" to="$(arg color_topic)"/>

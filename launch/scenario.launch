@@ -73,8 +73,12 @@
     <node pkg="followme" type="perception_node" name="perception" output="$(arg output)"
           respawn="true" respawn_delay="1">
       <rosparam command="load" file="$(find followme)/config/perception.yaml"/>
+      <!-- The renders carry none of the detail a person Re-ID network uses (a look-alike sits
+           nearer the calibration than the target: docs/MODELS.md), so the simulator keeps the
+           features and the metric its scenarios were made with. -->
       <param name="segmenter" value="ground_truth"/>
       <param name="extractor" value="mobilenetv2_imagenet"/>
+      <param name="metric" value="paper"/>
       <param name="profile_path" value="$(arg profile_dir)/target.npz"/>
       <param name="calibration_plot" value="$(arg calibration_plot)"/>
       <param unless="$(eval arg('adapt') == '')" name="adapt" value="$(arg adapt)"/>

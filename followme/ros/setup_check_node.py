@@ -46,7 +46,12 @@ PARAMETERS = (
 
 #: what the nodes read from the package at run time (see launch/*.launch and the node defaults)
 PACKAGE_FILES = ("config/perception.yaml", "config/gestures.yaml", "config/follower.yaml",
-                 "data/gestures/gesture_svm.onnx", "launch/followme.launch")
+                 "data/gestures/gesture_svm.onnx", "data/laser/leg_detector.onnx",
+                 "data/models/person-reidentification-retail-0287/FP16/"
+                 "person-reidentification-retail-0287.xml",
+                 "data/models/person-reidentification-retail-0287/FP16/"
+                 "person-reidentification-retail-0287.bin",
+                 "data/models/yolox_nano/yolox_nano.onnx", "launch/followme.launch")
 
 
 def check_generated_modules():

@@ -33,6 +33,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from followme.core.checks import check_number
+from followme.core.perception import defaults
 from followme.tools.cli_args import key_value
 
 log = logging.getLogger(__name__)
@@ -175,7 +176,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--data", required=True, help="a MOTChallenge sequence or a folder of them")
-    parser.add_argument("--backend", default="hog_selfie", help="segmenter name (default hog_selfie)")
+    parser.add_argument("--backend", default=defaults.SEGMENTER,
+                        help=f"segmenter name (default {defaults.SEGMENTER}, perception's)")
     parser.add_argument("--param", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                         help="segmenter parameter, repeatable (e.g. working_width=1920)")
     parser.add_argument("--iou", type=float, default=0.5, help="IoU for a match (default 0.5)")

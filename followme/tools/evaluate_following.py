@@ -35,6 +35,7 @@ from typing import Dict, Iterator, List, Optional, Tuple
 import cv2
 import numpy as np
 
+from followme.core.perception import defaults
 from followme.core.perception.pipeline import FrameResult, PersonObservation
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.reid.base import masked_crop
@@ -384,18 +385,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--rule", choices=("track", "paper", "both"), default="track",
                         help="track-level identity (default), the paper's per-frame rule, or both "
                              "(the paper's numbers under the extra key 'paper')")
-    parser.add_argument("--segmenter", choices=sorted(BACKENDS), default="hog_selfie")
+    parser.add_argument("--segmenter", choices=sorted(BACKENDS), default=defaults.SEGMENTER)
     parser.add_argument("--segmenter-param", type=key_value, action="append", default=[],
                         metavar="KEY=VALUE")
     parser.add_argument("--instances", metavar="DIR",
                         help="instance-id PNGs per frame, for --segmenter "
                              "ground_truth on simulator-made recordings")
-    parser.add_argument("--extractor", choices=sorted(EXTRACTORS), default="mobilenetv2_imagenet")
+    parser.add_argument("--extractor", choices=sorted(EXTRACTORS), default=defaults.EXTRACTOR)
     parser.add_argument("--extractor-param", type=key_value, action="append", default=[],
                         metavar="KEY=VALUE")
     parser.add_argument("--threshold-k", type=float, default=2.0,
                         help="lambda = mu_d + k sigma_d (default 2)")
-    parser.add_argument("--metric", choices=METRICS, default="paper",
+    parser.add_argument("--metric", choices=METRICS, default=defaults.METRIC,
                         help="target metric (perception's ~metric; followme.core.target.metric)")
     parser.add_argument("--metric-param", type=key_value, action="append", default=[],
                         metavar="KEY=VALUE",

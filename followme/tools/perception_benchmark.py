@@ -32,6 +32,7 @@ from typing import Dict, List, Optional, Sequence
 import cv2
 import numpy as np
 
+from followme.core.perception import defaults
 from followme.core.perception.camera import PinholeCamera
 from followme.core.perception.pipeline import STAGES, Frame, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
@@ -340,10 +341,10 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--scenes", type=int, default=4, help="MOT17 frames per count (default 4)")
     parser.add_argument("--repeats", type=int, default=5, help="passes over the frames (default 5)")
     parser.add_argument("--threads", type=int, default=2, help="torch and OpenCV threads (default 2)")
-    parser.add_argument("--segmenter", default="hog_selfie", help="segmentation backend (default %(default)s)",
+    parser.add_argument("--segmenter", default=defaults.SEGMENTER, help="segmentation backend (default %(default)s)",
                         choices=sorted(n for n in SEGMENTERS if n != "ground_truth"))
     parser.add_argument("--segmenter-model", help="model_path for the yolo_onnx segmenter")
-    parser.add_argument("--extractor", default="mobilenetv2_imagenet", choices=sorted(EXTRACTORS),
+    parser.add_argument("--extractor", default=defaults.EXTRACTOR, choices=sorted(EXTRACTORS),
                         help="Re-ID backend (default %(default)s)")
     parser.add_argument("--extractor-weights", help="weights file for the Re-ID backend")
     parser.add_argument("--device", default="cpu", help="Re-ID device: cpu, cuda or auto (default cpu)")

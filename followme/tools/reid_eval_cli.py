@@ -13,6 +13,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
+from followme.core.perception import defaults
 from followme.core.perception.reid import make_extractor
 from followme.core.target.metric import metric_params_checked
 from followme.core.target.model import minimum_samples
@@ -70,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="with --camera-split: N views (the image + N-1 jittered) per calibration image")
     parser.add_argument("--masks", metavar="DIR", help="parallel folder of PNG masks (nonzero = person)")
     parser.add_argument("--min-visibility", type=float, default=0.5, help="MOT visibility cutoff (0.5)")
-    parser.add_argument("--extractor", default="mobilenetv2_imagenet", help="Re-ID backend (mobilenetv2_imagenet)")
+    parser.add_argument("--extractor", default=defaults.EXTRACTOR,
+                        help=f"Re-ID backend ({defaults.EXTRACTOR}, perception's default)")
     parser.add_argument("--param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                         help="extractor constructor argument, repeatable (e.g. weights=model.onnx)")
     parser.add_argument("--batch-size", type=int, default=32)
@@ -78,8 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="calibration images per target (5; the smallest the 2/3 : 1/3 split allows)")
     parser.add_argument("--split", type=float, default=2.0 / 3.0, help="mu/sigma share of calibration (2/3)")
     parser.add_argument("--k", type=float, default=2.0, help="lambda = mu_d + k sigma_d (2)")
-    parser.add_argument("--metric", choices=("paper", "cosine"), default="paper",
-                        help="the scene protocol's target metric (followme.core.target.metric; paper)")
+    parser.add_argument("--metric", choices=("paper", "cosine"), default=defaults.METRIC,
+                        help="the scene protocol's target metric (followme.core.target.metric; "
+                             f"{defaults.METRIC}, perception's default)")
     parser.add_argument("--metric-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                         help="metric parameter, repeatable (cosine: spread=0.7, margin=0.7)")
     parser.add_argument("--distractors", type=int, default=5, metavar="K", help="distractors per scene (5)")

@@ -42,7 +42,10 @@ class FollowmeLaunchTest(unittest.TestCase):
     def test_3_follower_is_steady_and_parameters_are_loaded(self):
         state = rospy.wait_for_message("/followme/state", String, timeout=60)
         self.assertEqual(state.data, "Steady")
-        self.assertEqual(rospy.get_param("/followme/perception/segmenter"), "hog_selfie")
+        # the backends are the node's own defaults (followme.core.perception.defaults): the launch
+        # file sets none unless asked to
+        self.assertFalse(rospy.has_param("/followme/perception/segmenter"))
+        self.assertFalse(rospy.has_param("/followme/perception/extractor"))
         self.assertEqual(rospy.get_param("/followme/follower/move_base_action"), "/move_base")
         # dynamic_reconfigure writes the node's start value (its table default) to the server
         self.assertEqual(rospy.get_param("/followme/gestures/xi"),

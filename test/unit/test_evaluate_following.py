@@ -58,6 +58,7 @@ def test_adapt_runs_perceptions_adaptation_in_both_rules(recording, capsys):
     args = [os.path.join(recording, "frames"), "--labels", os.path.join(recording, "labels.txt"),
             "--calibration-frames", str(int(7 * FPS)), "--fps", str(FPS),
             "--segmenter", "ground_truth", "--instances", os.path.join(recording, "instances"),
+            "--extractor", "mobilenetv2_imagenet", "--metric", "paper",  # the adaptation's (paper)
             "--rule", "both", "--json", "--adapt", "--adapt-param", "damping=0.1"]
     assert ef.main(args) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

@@ -188,7 +188,8 @@ def test_cli_json_png_and_help(tmp_path, monkeypatch, capsys):
     out = tmp_path / "out"
     assert reid_eval_cli.main([str(tmp_path / "data"), "--extractor", "fake", "--distractors", "2",
                                "--scenes", "4", "--camera-split", "cam1:cam2", "--calibration-images", "6",
-                               "--split", "0.5", "--k", "4", "--adapt", "--json", "--output-dir", str(out)]) == 0
+                               "--split", "0.5", "--k", "4", "--adapt", "--metric", "paper", "--json",
+                               "--output-dir", str(out)]) == 0
     result = json.loads(capsys.readouterr().out)
     assert set(result) == {"accuracy", "target", "no_target", "rank1", "mAP", "identities", "adapted", "metric"}
     assert result["accuracy"] == 1.0 and result["identities"] == 4

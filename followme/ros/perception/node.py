@@ -55,6 +55,7 @@ from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from visualization_msgs.msg import MarkerArray
 
 from followme.cfg import PerceptionConfig
+from followme.core.perception import defaults
 from followme.core.perception.debug_view import debug_image
 from followme.core.perception.pipeline import Frame, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
@@ -79,11 +80,13 @@ INFO_TOPIC = "camera/color/camera_info"
 #: Every ~param of perception_node: the single source of its defaults (cfg/Perception.cfg agrees
 #: for the live ones: threshold_k, t_exp, detection_score).
 PARAMETERS = (
-    Param("segmenter", "hog_selfie", str, choices=tuple(sorted(BACKENDS)),
-          doc="person segmentation: hog_selfie (CPU), yolo_onnx (real-time on a robot), ground_truth (simulator)"),
+    Param("segmenter", defaults.SEGMENTER, str, choices=tuple(sorted(BACKENDS)),
+          doc="person segmentation: yolox (YOLOX-nano, shipped), hog_selfie (CPU fallback), "
+              "yolo_onnx (your YOLOv8-seg export), ground_truth (simulator)"),
     Param("segmenter_params", {}, dict, doc="the segmenter's arguments, e.g. {model_path: /path/yolov8n-seg.onnx}"),
-    Param("extractor", "mobilenetv2_imagenet", str, choices=tuple(sorted(EXTRACTORS)),
-          doc="Re-ID feature extractor"),
+    Param("extractor", defaults.EXTRACTOR, str, choices=tuple(sorted(EXTRACTORS)),
+          doc="Re-ID feature extractor: openvino (Open Model Zoo person Re-ID, shipped), "
+              "mobilenetv2_imagenet (ImageNet features), onnx, resnet50_ibn"),
     Param("extractor_params", {}, dict, doc="the extractor's arguments, e.g. {weights: /path/osnet.onnx}"),
     Param("profile_path", "~/.ros/followme/target.npz", str,
           doc="target profile: loaded at start when present, written by calibrate"),
@@ -116,7 +119,7 @@ PARAMETERS = (
     Param("adapt", False, bool, doc="online adaptation of the target model (opt-in)"),
     Param("adapt_params", {}, dict,
           doc="followme.core.target.adaptation.AdaptiveIdentifier arguments, e.g. {damping: 0.05}"),
-    Param("metric", "paper", str, choices=METRICS,
+    Param("metric", defaults.METRIC, str, choices=METRICS,
           doc="target metric: paper (d, mu_d + k sigma_d) or cosine (Re-ID embeddings, e.g. openvino)"),
     Param("metric_params", {}, dict, doc="the metric's arguments (cosine: {spread: 0.7, margin: 0.7})"),
 ) + identity_params.IDENTITY_PARAMETERS

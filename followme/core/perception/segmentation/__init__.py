@@ -3,14 +3,14 @@
 Every backend implements :class:`Segmenter` (``segment(rgb) -> [PersonInstance]``, persons only,
 sorted by descending score) and is built by name with :func:`make_segmenter`:
 
-``hog_selfie`` (default, CPU, offline)
+``hog_selfie`` (CPU, offline; the fallback)
     OpenCV's HOG + linear-SVM people detector (Dalal & Triggs, ``cv2.HOGDescriptor``) finds the
     boxes on an image downscaled to ``working_width`` pixels and padded by ``border`` (so that a
     person whose legs or head are cut by the image edge, as at 1.5 m from a robot's head camera,
     still fits the 64x128 detection window); the raw window hits go through NMS. MediaPipe selfie
     segmentation (legacy ``mediapipe.solutions`` API, model shipped in the mediapipe 0.10.21 wheel)
     then runs inside each padded box and its probability map, thresholded, is the mask.
-``yolox`` (CPU, offline; the model ships in data/models)
+``yolox`` (the default: :mod:`followme.core.perception.defaults`; CPU, offline, shipped)
     YOLOX-nano person boxes (COCO, Apache-2.0, run by onnxruntime; sha256 checked at load) and
     MediaPipe selfie segmentation in each box, as ``hog_selfie`` (shared: ``selfie_masks.py``).
 ``yolo_onnx`` (the real-time backend on a robot, onnxruntime on CUDA when present, else CPU)
