@@ -50,8 +50,9 @@ log = logging.getLogger(__name__)
 
 FORMAT_VERSION = 1
 DEFAULT_EXTRACTOR = "mobilenetv2_imagenet"
-_PROFILE_KEYS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k", "extractor_name",
-                 "dim", "n_calibration", "n_threshold", "created", "sigma_shrinkage", "sigma_floor")
+_PROFILE_KEYS = ("format_version", "mu", "sigma", "threshold", "mu_d", "sigma_d", "k",
+                 "extractor_name", "dim", "n_calibration", "n_threshold", "created",
+                 "sigma_shrinkage", "sigma_floor")
 #: members of profiles with another metric than the paper's (older profiles lack them: paper)
 _METRIC_KEYS = ("metric", "views", "spread", "margin")
 
@@ -61,14 +62,16 @@ class CalibrationError(ValueError):
 
 
 class ProfileError(ValueError):
-    """A saved profile cannot be used: missing, corrupt, truncated, or made for another extractor."""
+    """A saved profile cannot be used: missing, corrupt, truncated,
+    or made for another extractor."""
 
 
 def _check_split(split: float, min_per_part: int) -> None:
     if not 0.0 < float(split) < 1.0:
         raise ValueError(f"split must be in (0, 1), got {split!r}")
     if int(min_per_part) < 2:
-        raise ValueError(f"min_per_part must be >= 2 (a standard deviation needs 2), got {min_per_part!r}")
+        raise ValueError("min_per_part must be >= 2 (a standard deviation needs 2), "
+                         f"got {min_per_part!r}")
 
 
 def split_indices(n: int, split: float = 2.0 / 3.0) -> Tuple[np.ndarray, np.ndarray]:
@@ -77,7 +80,8 @@ def split_indices(n: int, split: float = 2.0 / 3.0) -> Tuple[np.ndarray, np.ndar
     _check_split(split, 2)
     n_calibration = int(math.floor(n * float(split) + 0.5))
     n_threshold = n - n_calibration
-    threshold = np.array([((2 * j + 1) * n) // (2 * n_threshold) for j in range(n_threshold)], dtype=int)
+    threshold = np.array([((2 * j + 1) * n) // (2 * n_threshold) for j in range(n_threshold)],
+                         dtype=int)
     calibration = np.setdiff1d(np.arange(n), threshold)
     return calibration, threshold
 
@@ -104,7 +108,8 @@ def guard_sigma(raw: np.ndarray, shrinkage: float = 0.2, floor: float = 0.05) ->
                                "constant extractor?); cannot estimate sigma")
     shrunk = np.sqrt((1.0 - shrinkage) * raw ** 2 + shrinkage * pooled ** 2)
     sigma = np.maximum(shrunk, floor * pooled)
-    if floor * pooled == 0.0:  # no floor and no shrinkage: a constant dimension still must not divide by 0
+    # no floor and no shrinkage: a constant dimension still must not divide by 0
+    if floor * pooled == 0.0:
         sigma = np.maximum(sigma, np.finfo(np.float32).tiny)
     return sigma
 
@@ -151,18 +156,21 @@ class TargetModel:
     views: Optional[np.ndarray] = None          # cosine: [M, D] unit calibration views
     spread: float = metrics.DEFAULT_SPREAD      # cosine: how far new views of a person reach
     margin: float = metrics.DEFAULT_MARGIN      # cosine: lambda at margin x the nearest negative
-    nearest_negative: float = math.inf          # cosine: d of the nearest person known not the target
+    nearest_negative: float = math.inf          # cosine: d of the nearest known non-target
 
     def __post_init__(self):
         for name in ("mu", "sigma"):
             value = np.array(getattr(self, name), dtype=np.float32)
             if value.ndim != 1 or value.size == 0 or not np.all(np.isfinite(value)):
-                raise ValueError(f"{name} must be a non-empty finite 1-d vector, got shape {value.shape}")
+                raise ValueError(f"{name} must be a non-empty finite 1-d vector, "
+                                 f"got shape {value.shape}")
             value.setflags(write=False)
             object.__setattr__(self, name, value)
         if self.sigma.shape != self.mu.shape or not np.all(self.sigma > 0):
-            raise ValueError(f"sigma must be > 0 with mu's shape {self.mu.shape}, got {self.sigma.shape}")
-        for name in ("threshold", "mu_d", "sigma_d", "k", "created", "sigma_shrinkage", "sigma_floor"):
+            raise ValueError(f"sigma must be > 0 with mu's shape {self.mu.shape}, "
+                             f"got {self.sigma.shape}")
+        for name in ("threshold", "mu_d", "sigma_d", "k", "created", "sigma_shrinkage",
+                     "sigma_floor"):
             value = float(getattr(self, name))
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value!r}")
@@ -172,7 +180,8 @@ class TargetModel:
         for name in ("n_calibration", "n_threshold"):
             object.__setattr__(self, name, int(getattr(self, name)))
         if not isinstance(self.extractor_name, str) or not self.extractor_name:
-            raise ValueError(f"extractor_name must be a non-empty string, got {self.extractor_name!r}")
+            raise ValueError("extractor_name must be a non-empty string, "
+                             f"got {self.extractor_name!r}")
         metrics.check_metric(self.metric)
         if self.metric == "cosine":
             metrics.check_cosine_params(self.spread, self.margin)
@@ -207,9 +216,9 @@ class TargetModel:
         calibration, threshold_set = split_indices(len(features), split)
         if min(len(calibration), len(threshold_set)) < min_per_part:
             raise CalibrationError(
-                f"too few calibration samples: {len(features)} give {len(calibration)} for mu/sigma and "
-                f"{len(threshold_set)} for the threshold; need >= {min_per_part} in each, i.e. >= "
-                f"{minimum_samples(split, min_per_part)} samples of the target alone")
+                f"too few calibration samples: {len(features)} give {len(calibration)} for "
+                f"mu/sigma and {len(threshold_set)} for the threshold; need >= {min_per_part} in "
+                f"each, i.e. >= {minimum_samples(split, min_per_part)} samples of the target alone")
         reference = features[calibration]
         mu = reference.mean(axis=0)
         sigma = guard_sigma(reference.std(axis=0, ddof=1), sigma_shrinkage, sigma_floor)
@@ -226,12 +235,13 @@ class TargetModel:
             threshold = metrics.cosine_threshold(threshold, spread, margin)
         model = cls(mu=mu, sigma=sigma, threshold=threshold, mu_d=mu_d, sigma_d=sigma_d,
                     k=float(k), extractor_name=str(extractor), n_calibration=len(calibration),
-                    n_threshold=len(threshold_set), created=time.time() if created is None else created,
-                    sigma_shrinkage=sigma_shrinkage, sigma_floor=sigma_floor, metric=metric, views=views,
-                    spread=float(spread), margin=float(margin))
-        log.info("calibrated %s target model (%s metric): D=%d, %d + %d samples, mu_d=%.3f sigma_d=%.3f "
-                 "lambda=%.3f", model.extractor_name, metric, model.dim, model.n_calibration,
-                 model.n_threshold, mu_d, sigma_d, model.threshold)
+                    n_threshold=len(threshold_set),
+                    created=time.time() if created is None else created,
+                    sigma_shrinkage=sigma_shrinkage, sigma_floor=sigma_floor, metric=metric,
+                    views=views, spread=float(spread), margin=float(margin))
+        log.info("calibrated %s target model (%s metric): D=%d, %d + %d samples, mu_d=%.3f "
+                 "sigma_d=%.3f lambda=%.3f", model.extractor_name, metric, model.dim,
+                 model.n_calibration, model.n_threshold, mu_d, sigma_d, model.threshold)
         return model
 
     def _threshold(self, k: float, nearest_negative: float) -> float:
@@ -243,7 +253,8 @@ class TargetModel:
     def with_k(self, k: float) -> "TargetModel":
         """A copy with lambda = mu_d + k * sigma_d for another ``k`` (e.g. from dynamic_reconfigure;
         with the cosine metric the lowest lambda may go)."""
-        return dataclasses.replace(self, k=float(k), threshold=self._threshold(k, self.nearest_negative))
+        return dataclasses.replace(self, k=float(k),
+                                   threshold=self._threshold(k, self.nearest_negative))
 
     def with_negatives(self, distances: Sequence[float]) -> "TargetModel":
         """With the cosine metric, a copy that knows people at ``distances`` are not the target
@@ -253,7 +264,8 @@ class TargetModel:
         if self.metric == "paper" or not finite or min(finite) >= self.nearest_negative:
             return self
         nearest = min(finite)
-        return dataclasses.replace(self, nearest_negative=nearest, threshold=self._threshold(self.k, nearest))
+        return dataclasses.replace(self, nearest_negative=nearest,
+                                   threshold=self._threshold(self.k, nearest))
 
     def distance(self, features: np.ndarray) -> np.ndarray:
         """d(x) of every row of ``features`` ([N, D] or one [D] vector) -> float64 [N]."""
@@ -268,13 +280,15 @@ class TargetModel:
         return np.sqrt(np.mean(((x - self.mu) / self.sigma) ** 2, axis=1))
 
     def confidence(self, distance: float) -> float:
-        """P(a target sample is farther than ``distance``) under N(mu_d, sigma_d) (see Identification)."""
+        """P(a target sample is farther than ``distance``) under N(mu_d, sigma_d)
+        (see Identification)."""
         if self.sigma_d == 0.0:
             return 1.0 if distance <= self.mu_d else 0.0
         return 0.5 * math.erfc((distance - self.mu_d) / (self.sigma_d * math.sqrt(2.0)))
 
     def identify(self, features: np.ndarray) -> Identification:
-        """The candidate (row of ``features`` [N, D]) of least distance if it is <= lambda, else None."""
+        """The candidate (row of ``features`` [N, D]) of least distance if it is <= lambda,
+        else None."""
         features = np.asarray(features)
         if features.ndim != 2:
             raise ValueError(f"features must be [N, {self.dim}], got shape {features.shape}")
@@ -289,7 +303,8 @@ class TargetModel:
                               self.confidence(d_best))
 
     def save(self, path: str) -> None:
-        """Write the profile to ``path`` (.npz) atomically: a temp file in the same folder, then rename."""
+        """Write the profile to ``path`` (.npz) atomically: a temp file in the same folder,
+        then rename."""
         path = os.fspath(path)
         arrays = {name: np.asarray(getattr(self, name)) for name in _PROFILE_KEYS
                   if name not in ("format_version", "dim")}
@@ -298,7 +313,8 @@ class TargetModel:
                           spread=np.asarray(self.spread), margin=np.asarray(self.margin))
         arrays.update(format_version=np.asarray(FORMAT_VERSION), dim=np.asarray(self.dim))
         directory = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
+        fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp",
+                                   dir=directory)
         try:
             with os.fdopen(fd, "wb") as stream:
                 np.savez(stream, **arrays)
@@ -314,7 +330,8 @@ class TargetModel:
     @classmethod
     def load(cls, path: str, expected_extractor: Optional[str] = None,
              expected_dim: Optional[int] = None) -> "TargetModel":
-        """Read a profile written by :meth:`save`; any problem is a :class:`ProfileError` naming ``path``.
+        """Read a profile written by :meth:`save`; any problem is a :class:`ProfileError`
+        naming ``path``.
 
         Whatever the file holds -- not a regular file, too large, a single ``.npy`` array, a
         truncated or corrupt zip, pickled objects, members of the wrong dtype or shape, NaN in
@@ -332,7 +349,7 @@ class TargetModel:
             raise ProfileError(f"profile {path!r} {exc}") from exc
         except InvalidField as exc:
             raise ProfileError(f"profile {path!r} holds invalid values: {exc}") from exc
-        except Exception as exc:  # any reader failure on any file (numpy, zipfile, zlib, OS) is a bad profile
+        except Exception as exc:  # any reader failure (numpy, zipfile, zlib, OS): a bad profile
             raise ProfileError(f"profile {path!r} is corrupt or not a followme profile "
                                f"({type(exc).__name__}: {exc})") from exc
         version, dim = values.pop("format_version"), values.pop("dim")
@@ -346,8 +363,9 @@ class TargetModel:
         if model.dim != dim:
             raise ProfileError(f"profile {path!r} says D={dim} but mu has {model.dim} values")
         if expected_extractor is not None and model.extractor_name != expected_extractor:
-            raise ProfileError(f"profile {path!r} was made with extractor {model.extractor_name!r}, "
-                               f"this node uses {expected_extractor!r}: calibrate again")
+            raise ProfileError(f"profile {path!r} was made with extractor "
+                               f"{model.extractor_name!r}, this node uses {expected_extractor!r}: "
+                               "calibrate again")
         if expected_dim is not None and model.dim != int(expected_dim):
             raise ProfileError(f"profile {path!r} has D={model.dim}, the extractor gives "
                                f"D={expected_dim}: calibrate again")
@@ -360,28 +378,31 @@ MAX_CALIBRATION_SAMPLES = 10000
 
 def calibration_request(samples: int, duration: float, default_samples: int,
                         timeout: float) -> Tuple[int, Optional[float]]:
-    """``(frames, seconds)`` a calibrate request asks for: ``samples`` frames, or (``samples`` 0) for
-    ``duration`` seconds (``seconds`` None when counting frames), or (both 0) ``default_samples``
-    frames. ValueError, saying what may be asked, for a duration that is not a finite number >= 0,
-    longer than ``timeout`` (the node's bound on every calibrate call), or more than
-    :data:`MAX_CALIBRATION_SAMPLES` frames: such a request is refused before anything starts.
+    """``(frames, seconds)`` a calibrate request asks for: ``samples`` frames, or (``samples`` 0)
+    for ``duration`` seconds (``seconds`` None when counting frames), or (both 0)
+    ``default_samples`` frames. ValueError, saying what may be asked, for a duration that is not a
+    finite number >= 0, longer than ``timeout`` (the node's bound on every calibrate call), or more
+    than :data:`MAX_CALIBRATION_SAMPLES` frames: such a request is refused before anything starts.
     """
-    if not isinstance(duration, (int, float)) or isinstance(duration, bool) or not math.isfinite(duration) \
-            or duration < 0:
+    if not isinstance(duration, (int, float)) or isinstance(duration, bool) \
+            or not math.isfinite(duration) or duration < 0:
         raise ValueError(f"duration must be a finite number of seconds >= 0, got {duration!r}")
-    if not isinstance(samples, int) or isinstance(samples, bool) or not 0 <= samples <= MAX_CALIBRATION_SAMPLES:
-        raise ValueError(f"samples must be 0 (use the duration) or up to {MAX_CALIBRATION_SAMPLES} frames, "
-                         f"got {samples!r}")
+    if not isinstance(samples, int) or isinstance(samples, bool) \
+            or not 0 <= samples <= MAX_CALIBRATION_SAMPLES:
+        raise ValueError("samples must be 0 (use the duration) or up to "
+                         f"{MAX_CALIBRATION_SAMPLES} frames, got {samples!r}")
     if samples:
         return samples, None
     if duration > timeout:
-        raise ValueError(f"duration {duration:g} s is longer than the calibration timeout ({timeout:g} s, "
-                         "~calibration_timeout): ask for less, or raise the parameter")
+        raise ValueError(f"duration {duration:g} s is longer than the calibration timeout "
+                         f"({timeout:g} s, ~calibration_timeout): "
+                         "ask for less, or raise the parameter")
     return (0, float(duration)) if duration > 0 else (int(default_samples), None)
 
 
 class CalibrationCollector:
-    """Turns per-frame person crops (or features) into calibration samples for :class:`TargetModel`.
+    """Turns per-frame person crops (or features) into calibration samples for
+    :class:`TargetModel`.
 
     Each :meth:`add_frame` gets everything detected in one frame: a frame with exactly one person
     is used (its crop goes through ``extractor``), a frame with none or several is skipped and
@@ -407,8 +428,9 @@ class CalibrationCollector:
         """Count one frame's persons; keep its feature when there is exactly one. True if kept."""
         items = crops_or_features
         if isinstance(items, np.ndarray) and items.ndim != (2 if self.extractor is None else 4):
-            raise ValueError("crops_or_features must be a list of crops (with an extractor) or an "
-                             f"[n, D] feature array (without one), got an array of shape {items.shape}")
+            raise ValueError("crops_or_features must be a list of crops (with an extractor) or "
+                             "an [n, D] feature array (without one), got an array of shape "
+                             f"{items.shape}")
         if len(items) == 0:
             self.skipped_none += 1
             return False
@@ -442,9 +464,11 @@ class CalibrationCollector:
                 f"{self.skipped_many} skipped with several")
 
     def build(self, k: float = 2.0, **calibrate_params) -> TargetModel:
-        """:meth:`TargetModel.calibrate` on the kept features; too few is a :class:`CalibrationError`."""
+        """:meth:`TargetModel.calibrate` on the kept features; too few is a
+        :class:`CalibrationError`."""
         if not self.ready:
-            raise CalibrationError(f"too few calibration frames with the target alone: {self.summary()}; "
-                                   f"need >= {self.min_samples}")
-        return TargetModel.calibrate(self.features, k=k, split=self.split, min_per_part=self.min_per_part,
+            raise CalibrationError("too few calibration frames with the target alone: "
+                                   f"{self.summary()}; need >= {self.min_samples}")
+        return TargetModel.calibrate(self.features, k=k, split=self.split,
+                                     min_per_part=self.min_per_part,
                                      extractor=self.extractor_name, **calibrate_params)
