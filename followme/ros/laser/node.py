@@ -52,9 +52,9 @@ Published:
     /diagnostics (diagnostic_msgs/DiagnosticArray): "followme: laser" with scans processed and
         skipped, tracks, the association, rejected inputs.
 Parameters: :data:`PARAMETERS` below; config/laser.yaml overrides.
-Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, birth_confidence, fusion_gate, ambiguity_radius, max_hold,
-    camera_timeout, view_timeout, camera_weight, camera_fov (0: from camera_info),
-    perception_timeout, applied from the next scan.
+Dynamic reconfigure (cfg/Laser.cfg): leg_threshold, birth_confidence, fusion_gate,
+    ambiguity_radius, max_hold, camera_timeout, view_timeout, camera_weight, camera_fov (0: from
+    camera_info), perception_timeout, applied from the next scan.
 """
 import dataclasses
 import math
@@ -97,44 +97,61 @@ PAIRING = 20            # camera frames kept for pairing target_pose with target
 PARAMETERS = (
     Param("model", "", str, "leg model (ONNX; '' = the package's data/laser/leg_detector.onnx)",
           allow_empty=True),
-    Param("leg_threshold", DetectorParams.leg_threshold, doc="least leg probability of a leg", low=0.0, high=1.0),
-    Param("max_range", DetectorParams.max_range, doc="m, farther points are ignored", positive=True, high=100.0),
-    Param("max_pair_distance", DetectorParams.max_pair_distance, doc="m, farthest two legs of one person",
-          positive=True, high=2.0),
-    Param("track_gate", LaserTrackerParams.gate, doc="m, scan-to-scan association gate", positive=True, high=5.0),
-    Param("min_hits", LaserTrackerParams.min_hits, int, "scans matched before a track is confirmed", low=1, high=100),
-    Param("birth_confidence", LaserTrackerParams.birth_confidence, doc="least mean leg probability of a person "
-          "candidate that starts a track (weaker ones only continue one)", low=0.0, high=1.0),
-    Param("max_age", LaserTrackerParams.max_age, doc="s a track lives unmatched", positive=True, high=30.0),
+    Param("leg_threshold", DetectorParams.leg_threshold, doc="least leg probability of a leg",
+          low=0.0, high=1.0),
+    Param("max_range", DetectorParams.max_range, doc="m, farther points are ignored",
+          positive=True, high=100.0),
+    Param("max_pair_distance", DetectorParams.max_pair_distance,
+          doc="m, farthest two legs of one person", positive=True, high=2.0),
+    Param("track_gate", LaserTrackerParams.gate, doc="m, scan-to-scan association gate",
+          positive=True, high=5.0),
+    Param("min_hits", LaserTrackerParams.min_hits, int, "scans matched before a track is confirmed",
+          low=1, high=100),
+    Param("birth_confidence", LaserTrackerParams.birth_confidence,
+          doc="least mean leg probability of a person candidate that starts a track (weaker ones "
+          "only continue one)", low=0.0, high=1.0),
+    Param("max_age", LaserTrackerParams.max_age, doc="s a track lives unmatched",
+          positive=True, high=30.0),
     Param("fixed_frame", "map", str, "tracking frame (and of target_pose / fused_target_pose)"),
     Param("base_frame", "base_link", str, "robot base (the camera's view for ~view_timeout)"),
-    Param("tf_timeout", 0.1, doc="s past the scan stamp (or now) to wait for its transform", positive=True, high=2.0),
-    Param("scan_max_age", 1.0, doc="s, an older scan is stale and skipped", positive=True, high=30.0),
-    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s a stamp may be ahead of this node's clock",
-          low=0.0, high=10.0),
+    Param("tf_timeout", 0.1, doc="s past the scan stamp (or now) to wait for its transform",
+          positive=True, high=2.0),
+    Param("scan_max_age", 1.0, doc="s, an older scan is stale and skipped",
+          positive=True, high=30.0),
+    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT,
+          doc="s a stamp may be ahead of this node's clock", low=0.0, high=10.0),
     Param("map_topic", "", str, "occupancy grid for the map filter ('' = none)", allow_empty=True),
-    Param("map_clearance", 0.15, doc="m, candidates nearer an occupied cell are dropped", low=0.0, high=2.0),
-    Param("static_time", 5.0, doc="s a track must stand still from its start to be static (not in laser_people)",
+    Param("map_clearance", 0.15, doc="m, candidates nearer an occupied cell are dropped",
+          low=0.0, high=2.0),
+    Param("static_time", 5.0,
+          doc="s a track must stand still from its start to be static (not in laser_people)",
           positive=True, high=600.0),
-    Param("static_distance", 0.3, doc="m, a static track never moved farther from its first position",
+    Param("static_distance", 0.3,
+          doc="m, a static track never moved farther from its first position",
           positive=True, high=5.0),
-    Param("fusion", True, bool, "fuse perception's target with the laser tracks (false: only track)"),
-    Param("fusion_gate", FusionParams.gate, doc="m, camera target to laser track association gate", positive=True,
-          high=5.0),
-    Param("ambiguity_radius", FusionParams.ambiguity_radius, doc="m, another track this near ends a laser-only "
-          "hold", positive=True, high=5.0),
-    Param("max_hold", FusionParams.max_hold, doc="s the laser alone keeps the target without the camera",
-          positive=True, high=600.0),
-    Param("camera_timeout", FusionParams.camera_timeout, doc="s after a confirmation the camera counts as seeing "
-          "the target", positive=True, high=10.0),
-    Param("view_timeout", FusionParams.view_timeout, doc="s a held track may stand in the camera's view "
-          "unconfirmed", positive=True, high=60.0),
-    Param("camera_weight", FusionParams.camera_weight, doc="weight of the camera's position in the fused one "
-          "(0 = the laser's)", low=0.0, high=1.0),
-    Param("perception_timeout", FusionParams.perception_timeout, doc="s without a target_status (perception "
-          "silent) that end the fusion", positive=True, high=10.0),
-    Param("perception_hardware_id", "followme perception", str, "hardware id of perception's /diagnostics: an "
-          "error there ends the fusion ('' = not watched)", allow_empty=True),
+    Param("fusion", True, bool,
+          "fuse perception's target with the laser tracks (false: only track)"),
+    Param("fusion_gate", FusionParams.gate, doc="m, camera target to laser track association gate",
+          positive=True, high=5.0),
+    Param("ambiguity_radius", FusionParams.ambiguity_radius,
+          doc="m, another track this near ends a laser-only hold", positive=True, high=5.0),
+    Param("max_hold", FusionParams.max_hold,
+          doc="s the laser alone keeps the target without the camera", positive=True, high=600.0),
+    Param("camera_timeout", FusionParams.camera_timeout,
+          doc="s after a confirmation the camera counts as seeing the target",
+          positive=True, high=10.0),
+    Param("view_timeout", FusionParams.view_timeout,
+          doc="s a held track may stand in the camera's view unconfirmed",
+          positive=True, high=60.0),
+    Param("camera_weight", FusionParams.camera_weight,
+          doc="weight of the camera's position in the fused one (0 = the laser's)",
+          low=0.0, high=1.0),
+    Param("perception_timeout", FusionParams.perception_timeout,
+          doc="s without a target_status (perception silent) that end the fusion",
+          positive=True, high=10.0),
+    Param("perception_hardware_id", "followme perception", str,
+          "hardware id of perception's /diagnostics: an error there ends the fusion "
+          "('' = not watched)", allow_empty=True),
 ) + CAMERA_PARAMETERS
 
 
@@ -150,8 +167,10 @@ class LaserNode:
         model = p["model"] or share_path("data", "laser", "leg_detector.onnx")
         classifier = configured("model", LegClassifier.load, model)
         self.detector = configured("leg_threshold", LegDetector, classifier, DetectorParams(
-            leg_threshold=p["leg_threshold"], max_range=p["max_range"], max_pair_distance=p["max_pair_distance"]))
-        self.tracker = LaserPeopleTracker(gate=p["track_gate"], min_hits=p["min_hits"], max_age=p["max_age"],
+            leg_threshold=p["leg_threshold"], max_range=p["max_range"],
+            max_pair_distance=p["max_pair_distance"]))
+        self.tracker = LaserPeopleTracker(gate=p["track_gate"], min_hits=p["min_hits"],
+                                          max_age=p["max_age"],
                                           birth_confidence=p["birth_confidence"])
         self.fusion = TargetFusion(gate=p["fusion_gate"], ambiguity_radius=p["ambiguity_radius"],
                                    max_hold=p["max_hold"], camera_timeout=p["camera_timeout"],
@@ -163,14 +182,15 @@ class LaserNode:
         self.lock = threading.Lock()
         self.mask = None
         self.poses = OrderedDict()       # camera stamp -> (x, y, yaw) of target_pose
-        self.seen = OrderedDict()        # camera stamp -> True for frames with the target re-identified
+        self.seen = OrderedDict()        # camera stamp -> True where the target was re-identified
         self.last_yaw = 0.0
         self.last_published = -math.inf
         self.last_source = None
         self.counts = {"scans": 0, "skipped": 0, "fused": 0, "laser": 0, "camera": 0}
         self.tracks, self.target, self.scan_ms = [], None, float("nan")
         self.rejections = InputRejections("laser", WARN_PERIOD)
-        self.scan_stamps = StampGuard(p["stamp_tolerance"], max_age=p["scan_max_age"], what="scan stamp")
+        self.scan_stamps = StampGuard(p["stamp_tolerance"], max_age=p["scan_max_age"],
+                                      what="scan stamp")
         self.clock_catch_up = clock_catch_up(p["stamp_tolerance"])
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
@@ -186,30 +206,37 @@ class LaserNode:
             rospy.Subscriber("target_pose", PoseStamped, self.on_target_pose, queue_size=10)
             rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=10)
             if p["perception_hardware_id"]:
-                rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diagnostics, queue_size=10)
+                rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diagnostics,
+                                 queue_size=10)
         self.good_config = None
         self.reconfigure = ReconfigureServer(LaserConfig, self.on_reconfigure)
         rospy.Subscriber("scan", LaserScan, self.on_scan, queue_size=1, buff_size=2 ** 20)
-        rospy.loginfo("laser: model %s, %s, fusion %s", model, "map filter on " + p["map_topic"] if p["map_topic"]
-                      else "no map filter", "on" if p["fusion"] else "off")
+        rospy.loginfo("laser: model %s, %s, fusion %s", model,
+                      "map filter on " + p["map_topic"] if p["map_topic"] else "no map filter",
+                      "on" if p["fusion"] else "off")
 
     def on_reconfigure(self, config, _level):
-        """dynamic_reconfigure: the leg threshold and the fusion's parameters, from the next scan."""
+        """dynamic_reconfigure: the leg threshold and the fusion's parameters,
+        from the next scan."""
         try:
             detector = dataclasses.replace(self.detector.params, leg_threshold=config.leg_threshold)
-            tracker = dataclasses.replace(self.tracker.params, birth_confidence=config.birth_confidence)
+            tracker = dataclasses.replace(self.tracker.params,
+                                          birth_confidence=config.birth_confidence)
             fusion = dataclasses.replace(
-                self.fusion.params, gate=config.fusion_gate, ambiguity_radius=config.ambiguity_radius,
-                max_hold=config.max_hold, camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
+                self.fusion.params, gate=config.fusion_gate,
+                ambiguity_radius=config.ambiguity_radius, max_hold=config.max_hold,
+                camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
                 camera_weight=config.camera_weight, perception_timeout=config.perception_timeout)
-            self.camera.set_fov(config.camera_fov)         # last: a refused value changes nothing
-        except ValueError as exc:        # a 0 where the value must be > 0: keep the last good values
+            self.camera.set_fov(config.camera_fov)  # last: a refused value changes nothing
+        except ValueError as exc:  # a 0 where the value must be > 0: keep the last good values
             rospy.logwarn("laser: reconfigure refused: %s", exc)
             return self.good_config
         with self.lock:
-            self.detector.params, self.fusion.params, self.tracker.params = detector, fusion, tracker
+            self.detector.params, self.fusion.params, self.tracker.params = (
+                detector, fusion, tracker)
             self.params = dict(self.params, leg_threshold=config.leg_threshold,
-                               birth_confidence=config.birth_confidence, camera_fov=config.camera_fov)
+                               birth_confidence=config.birth_confidence,
+                               camera_fov=config.camera_fov)
         self.good_config = config
         return config
 
@@ -218,13 +245,15 @@ class LaserNode:
         info = msg.info
         try:
             grid = np.asarray(msg.data, dtype=np.int16).reshape(info.height, info.width)
-            mask = MapMask(grid >= 50, (info.origin.position.x, info.origin.position.y), info.resolution)
+            mask = MapMask(grid >= 50, (info.origin.position.x, info.origin.position.y),
+                           info.resolution)
         except ValueError as exc:
             self.rejections.reject(self.params["map_topic"], f"unusable map: {exc}")
             return
         with self.lock:
             self.mask = mask
-        rospy.loginfo("laser: map filter: %d x %d cells of %.3f m", info.width, info.height, info.resolution)
+        rospy.loginfo("laser: map filter: %d x %d cells of %.3f m", info.width, info.height,
+                      info.resolution)
 
     def on_target_pose(self, msg):
         try:
@@ -238,7 +267,8 @@ class LaserNode:
             return
         stamp = _stamp(msg)
         with self.lock:
-            self.poses[stamp] = (msg.pose.position.x, msg.pose.position.y, quaternion_yaw(msg.pose.orientation))
+            self.poses[stamp] = (msg.pose.position.x, msg.pose.position.y,
+                                 quaternion_yaw(msg.pose.orientation))
             self._pair(stamp)
             passthrough = self.fusion.track_id is None and stamp > self.last_published
             if passthrough:
@@ -259,7 +289,8 @@ class LaserNode:
                 self._pair(stamp)
 
     def on_diagnostics(self, msg):
-        """Perception's own statuses: the first in error (or stale) ends the fusion while it lasts."""
+        """Perception's own statuses: the first in error (or stale) ends the fusion
+        while it lasts."""
         mine = [s for s in msg.status if s.hardware_id == self.params["perception_hardware_id"]]
         if not mine:
             return
@@ -267,11 +298,13 @@ class LaserNode:
         reason = f"{bad.name}: {bad.message}" if bad is not None else None
         with self.lock:
             if reason != self.fusion.fault:
-                rospy.loginfo("laser: perception %s", f"in error: {reason}" if reason else "no longer in error")
+                rospy.loginfo("laser: perception %s",
+                              f"in error: {reason}" if reason else "no longer in error")
             self.fusion.perception_error(reason)
 
     def _pair(self, stamp):
-        """A camera confirmation once both target_pose and a seen target_status of ``stamp`` arrived."""
+        """A camera confirmation once both target_pose and a seen target_status
+        of ``stamp`` arrived."""
         if stamp in self.poses and self.seen.pop(stamp, False):
             x, y, yaw = self.poses[stamp]
             self.fusion.confirm((x, y), stamp)
@@ -302,7 +335,8 @@ class LaserNode:
                 robot = self._lookup(self.params["base_frame"], msg.header.stamp)
             except tf2_ros.TransformException as exc:
                 raise ValueError(f"no transform {self.frame} -> {msg.header.frame_id} / "
-                                 f"{self.params['base_frame']} at the scan's stamp: {exc}") from None
+                                 f"{self.params['base_frame']} at the scan's stamp: "
+                                 f"{exc}") from None
         except ValueError as exc:       # StampError included
             self.counts["skipped"] += 1
             self.rejections.reject("scan", f"scan skipped: {exc}")
@@ -321,7 +355,8 @@ class LaserNode:
 
     def process(self, scan, scan_pose, robot, ros_stamp):
         detections = self.detector.detect(scan)
-        candidates = to_frame(np.array([c.position for c in detections.people]).reshape(-1, 2), scan_pose)
+        candidates = to_frame(np.array([c.position for c in detections.people]).reshape(-1, 2),
+                              scan_pose)
         confidences = np.array([c.confidence for c in detections.people])
         p = self.params
         with self.lock:
@@ -347,10 +382,12 @@ class LaserNode:
             track = next(t for t in tracks if t.track_id == target.track_id)
             if math.hypot(*track.velocity) > 0.2:
                 yaw = math.atan2(track.velocity[1], track.velocity[0])
-            self.fused_pub.publish(pose_stamped(target.position[0], target.position[1], yaw, self.frame, ros_stamp))
+            self.fused_pub.publish(pose_stamped(target.position[0], target.position[1], yaw,
+                                                self.frame, ros_stamp))
         self.people_pub.publish(laser_people(tracks, static, self.frame, ros_stamp))
         if self.markers_pub.get_num_connections() > 0:
-            self.markers_pub.publish(laser_markers(candidates, tracks, static, target, self.frame, ros_stamp))
+            self.markers_pub.publish(laser_markers(candidates, tracks, static, target, self.frame,
+                                                   ros_stamp))
         self.updater.update()
 
     def source_change(self, target, stamp):
@@ -360,14 +397,16 @@ class LaserNode:
             return None
         self.last_source = now
         if target is None:
-            return f"t {stamp:.2f}: target not associated ({self.fusion.released or 'no confirmation yet'})"
+            return (f"t {stamp:.2f}: target not associated "
+                    f"({self.fusion.released or 'no confirmation yet'})")
         if target.source == "laser":
             return (f"t {stamp:.2f}: target L{target.track_id} held by the laser alone (camera "
                     f"{target.camera_age:.1f} s ago)")
         return f"t {stamp:.2f}: target L{target.track_id} confirmed by the camera"
 
     def in_view(self, robot):
-        """``in_view(x, y)`` of the fusion: in the camera's fov and range and, with a map, in sight."""
+        """``in_view(x, y)`` of the fusion: in the camera's fov and range
+        and, with a map, in sight."""
         in_fov = in_camera_view(robot, self.camera.view())
         mask = self.mask
         if mask is None:

@@ -16,17 +16,21 @@ Subscribed:
     gesture (std_msgs/String): the last command
     camera/color/camera_info (sensor_msgs/CameraInfo): the field of view
     /diagnostics (diagnostic_msgs/DiagnosticArray): statuses named "<namespace>/..." (its own)
-    /rosout (rosgraph_msgs/Log): perception_node's calibration progress lines (straight from the node)
+    /rosout (rosgraph_msgs/Log): perception_node's calibration progress lines
+        (straight from the node)
 Published (every ~period and on a state change):
     status (std_msgs/String, latched): the text (FSM state, identity, calibration, gesture, missing)
     status_text (visualization_msgs/Marker, ~base_frame): the same text beside the robot (at the
         ~map_frame origin while tf ~map_frame -> ~base_frame fails, so rviz can still show it)
-    footprint (visualization_msgs/Marker, ~base_frame): the robot's outline (~robot_radius) and heading
+    footprint (visualization_msgs/Marker, ~base_frame):
+        the robot's outline (~robot_radius) and heading
     target_track (visualization_msgs/MarkerArray, ~map_frame): ns "history" the target's last
-        ~history_s of positions, ns "prediction" its constant-velocity extrapolation ~prediction_s ahead
-    camera_fov (visualization_msgs/Marker, ~base_frame): the camera's horizontal field of view on the
-        floor as the follower and laser nodes use it (~camera_fov; 0: camera_info's, the lens's less
-        a margin), ~camera_range long, placed by tf base -> camera (followme.ros.camera_view)
+        ~history_s of positions, ns "prediction" its constant-velocity extrapolation
+        ~prediction_s ahead
+    camera_fov (visualization_msgs/Marker, ~base_frame): the camera's horizontal field of view
+        on the floor as the follower and laser nodes use it (~camera_fov; 0: camera_info's, the
+        lens's less a margin), ~camera_range long, placed by tf base -> camera
+        (followme.ros.camera_view)
 Services: none.
 Parameters: :data:`PARAMETERS` below (name, default, type, limits, meaning).
 """
@@ -48,31 +52,44 @@ from followme.ros import conversions
 from followme.ros.camera_view import CAMERA_PARAMETERS, CameraViewSource
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
-from followme.ros.status.text import CalibrationWatch, TrackHistory, compose, fov_on_floor, problems_from_diagnostics
+from followme.ros.status.text import (
+    CalibrationWatch,
+    TrackHistory,
+    compose,
+    fov_on_floor,
+    problems_from_diagnostics,
+)
 
 PARAMETERS = (
     Param("map_frame", "map", str, "fixed frame of target_pose and the target track"),
-    Param("base_frame", "base_link", str, "robot frame: the status text, footprint and field of view"),
+    Param("base_frame", "base_link", str,
+          "robot frame: the status text, footprint and field of view"),
     Param("period", 0.5, positive=True, high=10.0, doc="s between publications (wall time)"),
     Param("input_timeout", 3.0, positive=True, high=60.0,
           doc="wall s without a message before an input is reported missing"),
     Param("robot_radius", 0.3, positive=True, high=5.0, doc="m, the footprint circle"),
-    Param("history_s", 20.0, positive=True, high=600.0, doc="s of target positions drawn as its track"),
-    Param("prediction_s", 2.0, positive=True, high=30.0, doc="s ahead the target's prediction is drawn"),
+    Param("history_s", 20.0, positive=True, high=600.0,
+          doc="s of target positions drawn as its track"),
+    Param("prediction_s", 2.0, positive=True, high=30.0,
+          doc="s ahead the target's prediction is drawn"),
     Param("text_height", 0.16, positive=True, high=2.0, doc="m, status text size in rviz"),
-    Param("text_offset", 1.3, low=-20.0, high=20.0, doc="m to the robot's left (base y) of the status text's centre"),
+    Param("text_offset", 1.3, low=-20.0, high=20.0,
+          doc="m to the robot's left (base y) of the status text's centre"),
 ) + CAMERA_PARAMETERS
 
-FOOTPRINT, CYAN, WHITE = ColorRGBA(0.9, 0.9, 1.0, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0), ColorRGBA(1.0, 1.0, 1.0, 1.0)
+FOOTPRINT, CYAN, WHITE = (ColorRGBA(0.9, 0.9, 1.0, 1.0), ColorRGBA(0.2, 0.8, 1.0, 1.0),
+                          ColorRGBA(1.0, 1.0, 1.0, 1.0))
 
 
 class StatusNode:
-    """Aggregates the followme topics into the status text and the debugging markers (module docstring)."""
+    """Aggregates the followme topics into the status text and the debugging markers
+    (module docstring)."""
 
     def __init__(self):
         self.params = p = read_params(PARAMETERS)
         self.lock = threading.Lock()
-        self.prefix = rospy.get_namespace().strip("/") + "/" if rospy.get_namespace().strip("/") else ""
+        self.prefix = (rospy.get_namespace().strip("/") + "/" if rospy.get_namespace().strip("/")
+                       else "")
         self.state = self.target_status = self.camera_info = self.gesture = None
         self.seen = {}                     # input name -> monotonic time of its last message
         self.diagnostics = {}              # status name -> (level, message)
@@ -91,18 +108,20 @@ class StatusNode:
         self.pub_fov = rospy.Publisher("camera_fov", Marker, queue_size=1, latch=True)
         self.info_topic = rospy.resolve_name("camera/color/camera_info")
         rospy.Subscriber("state", String, self._guard("state", self.on_state), queue_size=5)
-        rospy.Subscriber("target_status", TargetStatus, self._guard("target_status", self.on_target_status),
-                         queue_size=5)
-        rospy.Subscriber("target_pose", PoseStamped, self._guard("target_pose", self.on_target_pose), queue_size=20)
+        rospy.Subscriber("target_status", TargetStatus,
+                         self._guard("target_status", self.on_target_status), queue_size=5)
+        rospy.Subscriber("target_pose", PoseStamped,
+                         self._guard("target_pose", self.on_target_pose), queue_size=20)
         rospy.Subscriber("gesture", String, self._guard("gesture", self.on_gesture), queue_size=5)
-        rospy.Subscriber("camera/color/camera_info", CameraInfo, self._guard("camera_info", self.on_camera_info),
-                         queue_size=1)
-        rospy.Subscriber("/diagnostics", DiagnosticArray, self._guard("diagnostics", self.on_diagnostics),
-                         queue_size=20)
+        rospy.Subscriber("camera/color/camera_info", CameraInfo,
+                         self._guard("camera_info", self.on_camera_info), queue_size=1)
+        rospy.Subscriber("/diagnostics", DiagnosticArray,
+                         self._guard("diagnostics", self.on_diagnostics), queue_size=20)
         # /rosout, not /rosout_agg: the nodes' own lines, with or without a rosout node
         rospy.Subscriber("/rosout", Log, self._guard("rosout", self.on_log), queue_size=50)
         self.pub_footprint.publish(self.footprint_marker())
-        self._timer = threading.Thread(target=self._loop, daemon=True)   # wall time: a held clock is visible
+        # wall time: a held clock is visible
+        self._timer = threading.Thread(target=self._loop, daemon=True)
         self._timer.start()
 
     def _guard(self, name, callback):
@@ -127,7 +146,8 @@ class StatusNode:
 
     def on_target_pose(self, msg):
         if msg.header.frame_id.lstrip("/") != self.params["map_frame"]:
-            raise ValueError(f"target_pose in {msg.header.frame_id!r}, not {self.params['map_frame']!r}")
+            raise ValueError(f"target_pose in {msg.header.frame_id!r}, "
+                             f"not {self.params['map_frame']!r}")
         self.history.add(msg.header.stamp.to_sec(), msg.pose.position.x, msg.pose.position.y)
 
     def on_gesture(self, msg):
@@ -141,8 +161,9 @@ class StatusNode:
 
     def on_diagnostics(self, msg):
         for status in msg.status:
-            self.diagnostics[status.name] = (int(ord(status.level) if isinstance(status.level, bytes)
-                                                 else status.level), status.message)
+            self.diagnostics[status.name] = (
+                int(ord(status.level) if isinstance(status.level, bytes) else status.level),
+                status.message)
 
     def on_log(self, msg):
         if msg.name.rstrip("/").endswith("perception") and self.calibration.on_log(msg.msg):
@@ -165,7 +186,8 @@ class StatusNode:
         if self.state is None:
             out.append("no follower: no state")
         if not self.localised:
-            out.append(f"no tf {self.params['map_frame']} -> {self.params['base_frame']} (no localisation?)")
+            out.append(f"no tf {self.params['map_frame']} -> {self.params['base_frame']} "
+                       "(no localisation?)")
         if self.tf_problem:
             out.append(self.tf_problem)
         if stale("diagnostics"):
@@ -174,8 +196,10 @@ class StatusNode:
         return out
 
     def text(self):
-        gesture = None if self.gesture is None else (self.gesture[0], time.monotonic() - self.gesture[1])
-        return compose(self.state, self.target_status, gesture, self.calibration.text, self.missing())
+        gesture = (None if self.gesture is None
+                   else (self.gesture[0], time.monotonic() - self.gesture[1]))
+        return compose(self.state, self.target_status, gesture, self.calibration.text,
+                       self.missing())
 
     def _marker(self, frame, ns, kind, colour, width=0.04):
         m = Marker(type=kind, action=Marker.ADD, ns=ns, id=0)
@@ -189,14 +213,16 @@ class StatusNode:
     def footprint_marker(self):
         r = self.params["robot_radius"]
         m = self._marker(self.params["base_frame"], "footprint", Marker.LINE_STRIP, FOOTPRINT, 0.03)
-        m.points = [Point(r * math.cos(a), r * math.sin(a), 0.02) for a in (2 * math.pi * k / 36 for k in range(37))]
+        m.points = [Point(r * math.cos(a), r * math.sin(a), 0.02)
+                    for a in (2 * math.pi * k / 36 for k in range(37))]
         m.points += [Point(0.0, 0.0, 0.02), Point(r, 0.0, 0.02)]     # heading
         return m
 
     def _publish_text_locked(self):
         text = self.text()
         self.pub_status.publish(String(data=text))
-        # without tf map -> base rviz cannot place a base-frame marker: the text goes to the map origin
+        # without tf map -> base rviz cannot place a base-frame marker:
+        # the text goes to the map origin
         frame = self.params["base_frame"] if self.localised else self.params["map_frame"]
         m = self._marker(frame, "status", Marker.TEXT_VIEW_FACING, WHITE)
         m.scale.z = self.params["text_height"]
@@ -251,8 +277,10 @@ class StatusNode:
         return m
 
     def publish(self):
-        """One round: text, track, FOV (and the footprint again for late rviz subscribers of no latch)."""
-        localised = self.tf_buffer.can_transform(self.params["map_frame"], self.params["base_frame"], rospy.Time(0))
+        """One round: text, track, FOV (and the footprint again for late rviz subscribers
+        of no latch)."""
+        localised = self.tf_buffer.can_transform(self.params["map_frame"],
+                                                 self.params["base_frame"], rospy.Time(0))
         with self.lock:
             self.localised = localised
             fov = self.fov_marker()
