@@ -13,7 +13,8 @@ from followme.tools import reid_data, reid_eval, reid_eval_cli
 from followme.tools.reid_eval import Scene, SceneCounts
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-PALETTE = [(200, 40, 40), (40, 200, 40), (40, 40, 200), (200, 200, 40), (40, 200, 200), (200, 40, 200)]
+PALETTE = [(200, 40, 40), (40, 200, 40), (40, 40, 200), (200, 200, 40), (40, 200, 200),
+           (200, 40, 200)]
 
 
 def silhouette(colour, seed):
@@ -24,7 +25,8 @@ def silhouette(colour, seed):
     cv2.ellipse(image, (16, 40), (10, 22), 0, 0, 360, colour, -1)
     texture = rng.integers(-20, 21, size=image.shape)
     person = image.any(axis=2, keepdims=True)
-    return np.where(person, np.clip(image.astype(int) + texture, 0, 255), 0).astype(np.uint8)[..., ::-1]
+    return np.where(person, np.clip(image.astype(int) + texture, 0, 255),
+                    0).astype(np.uint8)[..., ::-1]
 
 
 def write_folders(root, identities=4, per_camera=4, cameras=("cam1", "cam2")):
@@ -33,7 +35,8 @@ def write_folders(root, identities=4, per_camera=4, cameras=("cam1", "cam2")):
             for j in range(per_camera):
                 path = os.path.join(root, f"person{i}", camera, "seq", f"{j:03d}.png")
                 os.makedirs(os.path.dirname(path), exist_ok=True)
-                cv2.imwrite(path, silhouette(PALETTE[i], seed=100 * i + j + (50 if camera == "cam2" else 0)))
+                cv2.imwrite(path, silhouette(PALETTE[i],
+                                             seed=100 * i + j + (50 if camera == "cam2" else 0)))
 
 
 class ColourIdentity:
@@ -69,7 +72,8 @@ def test_layouts_masks_and_mot(tmp_path):
         cv2.imwrite(str(market / name), silhouette(PALETTE[0], 1))
     assert reid_data.detect_layout(str(tmp_path / "market")) == "market"
     samples = reid_data.load_dataset(str(tmp_path / "market"))
-    assert sorted((s.identity, s.camera) for s in samples) == [("0001", "c1"), ("0001", "c2"), ("0002", "c1")]
+    assert sorted((s.identity, s.camera) for s in samples) == [("0001", "c1"), ("0001", "c2"),
+                                                               ("0002", "c1")]
     masks = tmp_path / "masks" / "bounding_box_test"
     masks.mkdir(parents=True)
     for s in samples:
@@ -94,10 +98,12 @@ def test_layouts_masks_and_mot(tmp_path):
     (seq / "gt" / "gt.txt").write_text("1,7,11,21,30,60,1,1,1.0\n2,7,13,21,30,60,1,1,0.9\n"
                                        "1,8,50,20,30,60,1,1,0.2\n1,9,90,20,30,60,1,7,1.0\n")
     mot = reid_data.load_mot(str(tmp_path / "mot"))
-    assert [(s.identity, s.key) for s in mot] == [("SEQ-01/0007", "000001"), ("SEQ-01/0007", "000002")]
+    assert [(s.identity, s.key) for s in mot] == [("SEQ-01/0007", "000001"),
+                                                  ("SEQ-01/0007", "000002")]
     assert mot[0].box == (10.0, 20.0, 40.0, 80.0)
     assert next(iter(reid_data.read_crops(mot))).shape == (60, 30, 3)
-    assert [s.key for s in reid_data.load_mot(str(tmp_path / "mot"), min_visibility=0.95)] == ["000001"]
+    assert [s.key for s in reid_data.load_mot(str(tmp_path / "mot"),
+                                              min_visibility=0.95)] == ["000001"]
     with pytest.raises(ValueError, match="min_visibility"):
         reid_data.load_mot(str(tmp_path / "mot"), min_visibility=1.5)
     with pytest.raises(ValueError, match="batch_size"):
@@ -127,30 +133,36 @@ def test_scene_counts_by_hand():
 def test_protocol_structure_is_exact_and_seeded(tmp_path):
     write_folders(str(tmp_path), identities=4, per_camera=4)      # 8 images per identity
     samples = reid_data.load_dataset(str(tmp_path))
-    trials, skipped = reid_eval.build_trials(samples, calibration_images=5, distractors=2, scenes=3, seed=1)
+    trials, skipped = reid_eval.build_trials(samples, calibration_images=5, distractors=2, scenes=3,
+                                             seed=1)
     assert len(trials) == 4 and not skipped
     for trial in trials:
         assert len(trial.calibration) == 5 and len(trial.test) == 3
         assert not set(trial.calibration) & set(trial.test)
         assert {samples[i].identity for i in trial.calibration + trial.test} == {trial.identity}
-        assert len(trial.pool) == 24 and trial.identity not in {samples[i].identity for i in trial.pool}
+        assert (len(trial.pool) == 24
+                and trial.identity not in {samples[i].identity for i in trial.pool})
         targets = [s for s in trial.scenes if s.target is not None]
         assert len(targets) == 3 and len(trial.scenes) == 6
-        assert [s.candidates[s.target] for s in targets] and all(len(s.candidates) == 3 for s in targets)
+        assert ([s.candidates[s.target] for s in targets]
+                and all(len(s.candidates) == 3 for s in targets))
         assert sorted(s.candidates[s.target] for s in targets) == sorted(trial.test)
         for scene in trial.scenes:
             others = [i for k, i in enumerate(scene.candidates) if k != scene.target]
             assert len(others) == 2 and len({samples[i].identity for i in others}) == 2
             assert trial.identity not in {samples[i].identity for i in others}
-    again, _ = reid_eval.build_trials(samples, calibration_images=5, distractors=2, scenes=3, seed=1)
+    again, _ = reid_eval.build_trials(samples, calibration_images=5, distractors=2, scenes=3,
+                                      seed=1)
     assert again == trials
     split, _ = reid_eval.build_trials(samples, 4, 2, 3, seed=1, camera_split=("cam1", "cam2"))
     for trial in split:
         assert {samples[i].camera for i in trial.calibration} == {"cam1"}
-        assert {samples[i].camera for i in trial.test + trial.pool} == {"cam2"} and len(trial.test) == 4
+        assert ({samples[i].camera for i in trial.test + trial.pool} == {"cam2"}
+                and len(trial.test) == 4)
     drift, _ = reid_eval.build_trials(samples, 5, 2, 3, seed=1, drift=True)
     for trial in drift:
-        own = sorted((i for i, s in enumerate(samples) if s.identity == trial.identity), key=lambda i: samples[i].key)
+        own = sorted((i for i, s in enumerate(samples) if s.identity == trial.identity),
+                     key=lambda i: samples[i].key)
         assert list(trial.calibration) == own[:5] and list(trial.test) == own[5:]
         assert [s.target is None for s in trial.scenes] == [False, True] * 3
         assert [s.candidates[s.target] for s in trial.scenes[::2]] == own[5:]
@@ -169,11 +181,13 @@ def test_perfect_feature_gives_accuracy_one_and_adaptation_keeps_it(tmp_path):
         # k = 4: with iid feature noise, lambda = mu_d + 2 sigma_d from 3 threshold samples misses a
         # few percent of the target's own images; this test is about the protocol, not lambda
         trials, _ = reid_eval.build_trials(samples, 9, 3, 10, seed=0, drift=drift)
-        paper = reid_eval.summarise(reid_eval.run_trials(trials, features, reid_eval.paper_identifier(k=4.0)))
+        paper = reid_eval.summarise(reid_eval.run_trials(trials, features,
+                                                         reid_eval.paper_identifier(k=4.0)))
         adapted = reid_eval.summarise(reid_eval.run_trials(trials, features,
                                                            reid_eval.adaptive_identifier(k=4.0)))
         for result in (paper, adapted):
-            assert result["accuracy"] == 1.0 and result["identities"] == 5 and result["false_follows"] == 0
+            assert (result["accuracy"] == 1.0 and result["identities"] == 5
+                    and result["false_follows"] == 0)
             assert result["target"]["f1"] == 1.0 and result["no_target"]["f1"] == 1.0
         assert reid_eval.retrieval_metrics(trials, features) == {"rank1": 1.0, "mAP": 1.0}
     confusing = np.zeros_like(features)              # one feature for everyone: retrieval at chance
@@ -187,24 +201,28 @@ def test_cli_json_png_and_help(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(reid_eval_cli, "make_extractor", lambda name, **params: ColourIdentity())
     out = tmp_path / "out"
     assert reid_eval_cli.main([str(tmp_path / "data"), "--extractor", "fake", "--distractors", "2",
-                               "--scenes", "4", "--camera-split", "cam1:cam2", "--calibration-images", "6",
-                               "--split", "0.5", "--k", "4", "--adapt", "--metric", "paper", "--json",
+                               "--scenes", "4", "--camera-split", "cam1:cam2",
+                               "--calibration-images", "6", "--split", "0.5", "--k", "4",
+                               "--adapt", "--metric", "paper", "--json",
                                "--output-dir", str(out)]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"accuracy", "target", "no_target", "rank1", "mAP", "identities", "adapted", "metric"}
+    assert set(result) == {"accuracy", "target", "no_target", "rank1", "mAP", "identities",
+                           "adapted", "metric"}
     assert result["accuracy"] == 1.0 and result["identities"] == 4
     assert set(result["target"]) == {"precision", "recall", "f1"}
     with open(out / "confusion_paper.png", "rb") as stream:
         assert stream.read(8) == b"\x89PNG\r\n\x1a\n"
     saved = json.loads((out / "results.json").read_text())
-    assert saved["confusion"] == [[16, 0, 0], [0, 0, 16]] and saved["settings"]["camera_split"] == ["cam1", "cam2"]
+    assert (saved["confusion"] == [[16, 0, 0], [0, 0, 16]]
+            and saved["settings"]["camera_split"] == ["cam1", "cam2"])
     with pytest.raises(SystemExit) as exit_info:
         reid_eval_cli.main([str(tmp_path / "data"), "--calibration-images", "3"])
     assert exit_info.value.code == 2
     env = dict(os.environ, PYTHONPATH=REPO)
-    text = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "evaluate_reid"), "--help"],
-                          env=env, capture_output=True, text=True, check=True).stdout
-    assert "folders" in text and "market" in text and "0001_c1s1_000151_01.jpg" in text and "--from-mot" in text
+    text = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "evaluate_reid"),
+                           "--help"], env=env, capture_output=True, text=True, check=True).stdout
+    assert ("folders" in text and "market" in text and "0001_c1s1_000151_01.jpg" in text
+            and "--from-mot" in text)
 
 
 def test_single_shot_layouts_get_jittered_calibration_views(tmp_path, monkeypatch, capsys):
@@ -215,9 +233,11 @@ def test_single_shot_layouts_get_jittered_calibration_views(tmp_path, monkeypatc
             cv2.imwrite(str(viper / f"{i + 1:04d}{camera}.png"), silhouette(PALETTE[i], seed=i))
         for camera in ("cam_a", "cam_b"):
             os.makedirs(prid / camera, exist_ok=True)
-            cv2.imwrite(str(prid / camera / f"person_{i + 1:04d}.png"), silhouette(PALETTE[i], seed=i))
+            cv2.imwrite(str(prid / camera / f"person_{i + 1:04d}.png"),
+                        silhouette(PALETTE[i], seed=i))
     samples = reid_data.load_dataset(str(viper), "viper")
-    assert sorted({(s.identity, s.camera) for s in samples})[:2] == [("0001", "0001"), ("0001", "0002")]
+    assert sorted({(s.identity, s.camera) for s in samples})[:2] == [("0001", "0001"),
+                                                                     ("0001", "0002")]
     prid_samples = reid_data.load_dataset(str(prid), "cameras")
     assert {s.camera for s in prid_samples} == {"cam_a", "cam_b"} and len(prid_samples) == 8
     cv2.imwrite(str(prid / "cam_b" / "person_0201.png"), silhouette(PALETTE[0], seed=9))

@@ -1,12 +1,12 @@
 """follower_node: target pose + gestures + robot pose -> state machine -> move_base goals.
 
 Runs :class:`followme.core.follower.fsm.FollowerStateMachine` once per perception frame (each
-``target_status``, with that frame's target_pose and persons: followme.ros.follower.frames; the timer
-is the watchdog while no frame comes) and carries out its actions with a
-:class:`followme.ros.follower.move_base_client.MoveBaseClient`. The robot never drives on stale data:
-perception_node publishes ``target_pose`` only while its filter is valid (``t_exp`` after the last
-re-identification), stamped with the frame it comes from; a pose older than ``~target_timeout``
-(perception stopped, or lost the target) counts as no target.
+``target_status``, with that frame's target_pose and persons: followme.ros.follower.frames; the
+timer is the watchdog while no frame comes) and carries out its actions with a
+:class:`followme.ros.follower.move_base_client.MoveBaseClient`. The robot never drives on stale
+data: perception_node publishes ``target_pose`` only while its filter is valid (``t_exp`` after the
+last re-identification), stamped with the frame it comes from; a pose older than
+``~target_timeout`` (perception stopped, or lost the target) counts as no target.
 
 No message makes the robot move wrongly (README "What the nodes do with bad input"):
 
@@ -25,15 +25,16 @@ ROS interface
 -------------
 Subscribed:
     target_pose (geometry_msgs/PoseStamped): the filtered target position, stamped with the
-        camera frame it was estimated for; a pose in another frame than ``~map_frame`` is transformed with tf2, or
-        rejected. Rejected (throttled warning, counted on diagnostics): non-finite numbers, a zero,
-        future, stale or out-of-order stamp.
+        camera frame it was estimated for; a pose in another frame than ``~map_frame`` is
+        transformed with tf2, or rejected. Rejected (throttled warning, counted on diagnostics):
+        non-finite numbers, a zero, future, stale or out-of-order stamp.
     gesture (std_msgs/String): "follow" or "wait" (case and surrounding blanks ignored); anything
         else is rejected the same way.
     tf: ``~map_frame`` -> ``~base_frame`` (the robot pose).
-    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map), persons (MarkerArray),
-        ``~laser_people_topic`` (PoseArray) and target_status (followme/TargetStatus): the moving search's map,
-        people, laser people and sightings (a ``seen`` frame's target_pose; followme.ros.follower.search_inputs).
+    ``~map_topic`` (nav_msgs/OccupancyGrid, latched, ``~map_frame``; default /map), persons
+        (MarkerArray), ``~laser_people_topic`` (PoseArray) and target_status
+        (followme/TargetStatus): the moving search's map, people, laser people and sightings (a
+        ``seen`` frame's target_pose; followme.ros.follower.search_inputs).
 Published:
     state (std_msgs/String, latched): Steady, Follow, Search or Wait.
     ``~processed`` (std_msgs/Header): the stamp of each frame once its step's goals are sent (the
@@ -51,11 +52,11 @@ Parameters: :data:`PARAMETERS` below (default, type, range, meaning of each ``~n
     at start, a bad value is fatal. config/follower.yaml holds only deployment overrides. ``~t_exp``
     is perception's target expiration (default :data:`followme.core.target.filter.T_EXP_DEFAULT`):
     launch/followme.launch passes one value to both nodes.
-Search (core.follower.search_states; ~moving_search, default true): with a map, to where the target was
-    last seen (re-identified, not extrapolated), then to a look-out with line of sight to its predicted
-    position, turning to look, then to look-outs over the places it can have walked to unseen; then the
-    sweep (without a map, only the sweep: /diagnostics says so), then Steady; a re-identification
-    cancels it at once.
+Search (core.follower.search_states; ~moving_search, default true): with a map, to where the
+    target was last seen (re-identified, not extrapolated), then to a look-out with line of sight
+    to its predicted position, turning to look, then to look-outs over the places it can have
+    walked to unseen; then the sweep (without a map, only the sweep: /diagnostics says so), then
+    Steady; a re-identification cancels it at once.
 Dynamic reconfigure (cfg/Follower.cfg): v_max, t_exp (d_safe recomputed), follow_distance,
     goal_min_displacement, goal_min_period, applied live.
 """
@@ -75,7 +76,13 @@ from followme.cfg import FollowerConfig as FollowerConfigCfg
 from followme.core.checks import wrap_angle
 from followme.core.follower import fsm, interface, navigation
 from followme.core.target.filter import T_EXP_DEFAULT
-from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, ClockWatch, StampError, StampGuard, check_stamp
+from followme.core.time_sanity import (
+    FUTURE_TOLERANCE_DEFAULT,
+    ClockWatch,
+    StampError,
+    StampGuard,
+    check_stamp,
+)
 from followme.ros.bad_input import InputRejections, StepFaults, quote
 from followme.ros.conversions import finite_pose, quaternion_yaw
 from followme.ros.follower import frames, search_inputs
@@ -89,27 +96,31 @@ from followme.ros.tf_wait import wait_for_transform
 
 WARN_PERIOD = 5.0
 
-#: Every ``~param`` of the node: the single source of defaults (config/follower.yaml only overrides).
-#: The live ones (cfg/Follower.cfg) have the .cfg's limits, so a start value is never clamped silently.
+#: Every ``~param`` of the node: the single source of defaults (config/follower.yaml only
+#: overrides). The live ones (cfg/Follower.cfg) have the .cfg's limits, so a start value is never
+#: clamped silently.
 _CONFIG = interface.FollowerConfig(d_safe=1.0, follow_distance=1.5)   # its defaults: one source
 
 PARAMETERS = (
-    Param("rate", 10.0, doc="Hz, the timer: the control step while no frame comes (watchdog), cmd_vel "
-          "rotation, diagnostics", low=1.0, high=100.0),
+    Param("rate", 10.0, doc="Hz, the timer: the control step while no frame comes (watchdog), "
+          "cmd_vel rotation, diagnostics", low=1.0, high=100.0),
     Param("map_frame", "map", str, "goals, target and safety circle are in this frame"),
     Param("base_frame", "base_link", str, "robot pose = tf map_frame -> base_frame"),
-    Param("tf_timeout", 0.05, doc="s past a stamp (or now) a lookup at it waits", positive=True, high=1.0),
-    Param("t_exp", T_EXP_DEFAULT, doc="s, perception's target expiration (for d_safe); followme.launch "
-          "passes one value to both nodes", low=0.1, high=30.0),
-    Param("target_timeout", 1.0, doc="s, a target_pose older than this counts as no target (then Search)",
+    Param("tf_timeout", 0.05, doc="s past a stamp (or now) a lookup at it waits", positive=True,
+          high=1.0),
+    Param("t_exp", T_EXP_DEFAULT, doc="s, perception's target expiration (for d_safe); "
+          "followme.launch passes one value to both nodes", low=0.1, high=30.0),
+    Param("target_timeout", 1.0,
+          doc="s, a target_pose older than this counts as no target (then Search)",
           positive=True, high=10.0),
-    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT, doc="s, a target_pose stamped further ahead of this "
-          "node's clock is rejected (clock skew between machines)", low=0.0, high=10.0),
+    Param("stamp_tolerance", FUTURE_TOLERANCE_DEFAULT,
+          doc="s, a target_pose stamped further ahead of this node's clock is rejected (clock "
+          "skew between machines)", low=0.0, high=10.0),
     Param("v_max", 0.3, doc="m/s, the base's maximum speed (set move_base's max_vel_x to match)",
           low=0.05, high=2.0),
     Param("safety_factor", navigation.PAPER_SAFETY_FACTOR,
-          doc="d_safe = safety_factor * v_max * t_exp (paper Eq. 2: 1.4 * 0.3 * 3 = 1.26 m)", positive=True,
-          high=5.0),
+          doc="d_safe = safety_factor * v_max * t_exp (paper Eq. 2: 1.4 * 0.3 * 3 = 1.26 m)",
+          positive=True, high=5.0),
     Param("follow_distance", 1.5, doc="m, the goal stands this far before the target (>= d_safe)",
           positive=True, low=0.0, high=10.0),
     Param("goal_min_displacement", _CONFIG.goal_min_displacement,
@@ -123,16 +134,24 @@ PARAMETERS = (
           positive=True, high=2 * math.pi),
     Param("search_step_period", _CONFIG.search_step_period,
           doc="s allowed per search step", positive=True, high=30.0),
-    Param("search_with_cmd_vel", False, bool, "rotate with a Twist on ~cmd_vel_topic instead of move_base"),
-    Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True, high=5.0),
-    Param("stop_with_zero_twist", False, bool, "publish a zero Twist on ~cmd_vel_topic at every stop"),
-    Param("cmd_vel_topic", "cmd_vel", str, "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
+    Param("search_with_cmd_vel", False, bool,
+          "rotate with a Twist on ~cmd_vel_topic instead of move_base"),
+    Param("search_angular_speed", 0.5, doc="rad/s, only with ~search_with_cmd_vel", positive=True,
+          high=5.0),
+    Param("stop_with_zero_twist", False, bool,
+          "publish a zero Twist on ~cmd_vel_topic at every stop"),
+    Param("cmd_vel_topic", "cmd_vel", str,
+          "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
     Param("move_base_action", "move_base", str, "move_base action namespace"),
-    Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then retries)", positive=True, high=60.0),
-    Param("retry_backoff_initial", 0.5, doc="s, first retry after an aborted / rejected goal, doubling...",
+    Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then retries)",
           positive=True, high=60.0),
-    Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)", positive=True, high=600.0),
-    Param("diagnostic_period", 1.0, doc="s, /diagnostics period (read by diagnostic_updater itself)",
+    Param("retry_backoff_initial", 0.5,
+          doc="s, first retry after an aborted / rejected goal, doubling...",
+          positive=True, high=60.0),
+    Param("retry_backoff_max", 8.0, doc="s, ...up to this (>= ~retry_backoff_initial)",
+          positive=True, high=600.0),
+    Param("diagnostic_period", 1.0,
+          doc="s, /diagnostics period (read by diagnostic_updater itself)",
           positive=True, high=60.0),
 ) + search_inputs.PARAMETERS + frames.PARAMETERS
 
@@ -146,7 +165,8 @@ class FollowerNode:
         self.machine = fsm.FollowerStateMachine(self.config)
         self.map_frame = params["map_frame"]
         self._lock = threading.Lock()
-        self._step_lock = threading.Lock()   # one control step at a time (frame callbacks and the timer)
+        # one control step at a time (frame callbacks and the timer)
+        self._step_lock = threading.Lock()
         self._last_now = None        # the last step's time: steps never go back in time
         self._running = False        # frames step once the node is fully up
         self._target = None          # (x, y, stamp seconds) in the map frame
@@ -176,7 +196,8 @@ class FollowerNode:
         self._publish_state()
         self.frames = frames.FrameSync(params, self.map_frame)
         self.search = search_inputs.SearchInputs(params, self.map_frame, self.rejections,
-                                                   on_frame=self.on_frame, on_persons=self.frames.persons)
+                                                   on_frame=self.on_frame,
+                                                   on_persons=self.frames.persons)
         rospy.Subscriber("target_pose", PoseStamped, self.on_target, queue_size=1)
         rospy.Subscriber("gesture", String, self.on_gesture, queue_size=5)
         rospy.loginfo("follower: d_safe %.2f m, follow distance %.2f m, waiting up to %.1f s for "
@@ -199,7 +220,8 @@ class FollowerNode:
                       goal_min_displacement=config.goal_min_displacement,
                       goal_min_period=config.goal_min_period,
                       follow_distance=config.follow_distance)
-        d_safe = navigation.safety_distance(params["v_max"], params["t_exp"], params["safety_factor"])
+        d_safe = navigation.safety_distance(params["v_max"], params["t_exp"],
+                                            params["safety_factor"])
         if params["follow_distance"] < d_safe:
             rospy.logwarn("follower: follow_distance %.2f m < d_safe %.2f m: using d_safe",
                           params["follow_distance"], d_safe)
@@ -208,7 +230,8 @@ class FollowerNode:
             new = machine_config(params)
         except ValueError as exc:
             rospy.logerr("follower: reconfigure rejected: %s", exc)
-            for name in ("v_max", "t_exp", "follow_distance", "goal_min_displacement", "goal_min_period"):
+            for name in ("v_max", "t_exp", "follow_distance", "goal_min_displacement",
+                         "goal_min_period"):
                 setattr(config, name, self.params[name])
             return config
         with self._lock:
@@ -226,11 +249,13 @@ class FollowerNode:
                 raise ValueError("no stamp (0)")
             if msg.header.frame_id != self.map_frame:
                 try:
-                    frame, stamp, timeout = msg.header.frame_id, msg.header.stamp, self.params["tf_timeout"]
+                    frame, stamp, timeout = (msg.header.frame_id, msg.header.stamp,
+                                             self.params["tf_timeout"])
                     wait_for_transform(self.tf_buffer, self.map_frame, frame, stamp, timeout)
                     msg = self.tf_buffer.transform(msg, self.map_frame)
                 except tf2_ros.TransformException as exc:
-                    raise ValueError(f"in '{msg.header.frame_id}', no transform to '{self.map_frame}': {exc}") from None
+                    raise ValueError(f"in '{msg.header.frame_id}', no transform to "
+                                     f"'{self.map_frame}': {exc}") from None
                 finite_pose(msg.pose)
             stamp = msg.header.stamp.to_sec()
             now = self.clock_catch_up.now_for(stamp)   # outside the lock: it may wait for /clock
@@ -253,12 +278,14 @@ class FollowerNode:
             self._gesture = gesture
 
     def lookup_robot_pose(self, stamp=None):
-        """``(x, y, yaw)`` of the base in the map frame from tf (at ``stamp`` when tf has it within
-        ``~tf_timeout`` past it, followme.ros.tf_wait: a frame's own pose; else the latest), or None."""
+        """``(x, y, yaw)`` of the base in the map frame from tf (at ``stamp`` when tf has it
+        within ``~tf_timeout`` past it, followme.ros.tf_wait: a frame's own pose; else the
+        latest), or None."""
         base, timeout = self.params["base_frame"], self.params["tf_timeout"]
         try:
             at = rospy.Time.from_sec(stamp) if stamp is not None else None
-            if at is not None and wait_for_transform(self.tf_buffer, self.map_frame, base, at, timeout):
+            if at is not None and wait_for_transform(self.tf_buffer, self.map_frame, base, at,
+                                                     timeout):
                 t = self.tf_buffer.lookup_transform(self.map_frame, base, at)
             else:
                 self.frames.latest_poses += at is not None
@@ -271,19 +298,22 @@ class FollowerNode:
         return (translation.x, translation.y, quaternion_yaw(t.transform.rotation))
 
     def observe(self, now, people=None):
-        """The :class:`interface.Observation` at ``now`` (takes the pending gesture; ``people`` None: the latest)."""
+        """The :class:`interface.Observation` at ``now`` (takes the pending gesture; ``people``
+        None: the latest)."""
         with self._lock:
             target, gesture, self._gesture = self._target, self._gesture, None
         valid = target is not None and self._fresh(target[2], now)
         sightings, sighting, perceiving = self.search.sighting(now)
-        return interface.Observation(target=None if target is None else target[:2], target_valid=valid,
-                                     robot_pose=self._robot, gesture=gesture, candidates=self.search.people(now, True),
+        return interface.Observation(target=None if target is None else target[:2],
+                                     target_valid=valid, robot_pose=self._robot, gesture=gesture,
+                                     candidates=self.search.people(now, True),
                                      people=self.search.people(now) if people is None else people,
                                      target_stamp=None if target is None else target[2],
                                      sightings=sightings, sighting=sighting, perceiving=perceiving)
 
     def _fresh(self, stamp, now):
-        """Whether a stored target stamp is fresh at ``now`` (time_sanity: not stale, not in the future)."""
+        """Whether a stored target stamp is fresh at ``now`` (time_sanity: not stale, not in the
+        future)."""
         try:
             check_stamp(stamp, now, self.params["stamp_tolerance"], self.params["target_timeout"])
         except StampError:
@@ -291,11 +321,13 @@ class FollowerNode:
         return True
 
     def tick(self, _event=None):
-        """The timer: the control step only after ``~frame_timeout`` without a frame; rotation, diagnostics."""
+        """The timer: the control step only after ``~frame_timeout`` without a frame; rotation,
+        diagnostics."""
         self._control(None, None)
 
     def on_frame(self, msg):
-        """An accepted target_status: the control step of its frame, then the frame's ``~processed``."""
+        """An accepted target_status: the control step of its frame, then the frame's
+        ``~processed``."""
         stamp = msg.header.stamp.to_sec()
         missing = self.frames.wait_for(stamp, bool(msg.tracking), int(msg.persons))
         if not self._running:         # a status during start-up: the simulator re-sends the frame
@@ -304,14 +336,16 @@ class FollowerNode:
         self.frames.stepped(stamp, rospy.get_time(), missing)
 
     def _control(self, ros_now, frame):
-        """One step (``frame``: (stamp, people), None: the timer). It cannot die (see the module docstring)."""
+        """One step (``frame``: (stamp, people), None: the timer). It cannot die (see the module
+        docstring)."""
         with self._step_lock:
-            ros_now = rospy.get_time() if ros_now is None else ros_now   # the timer's: read under the lock
+            # the timer's: read under the lock
+            ros_now = rospy.get_time() if ros_now is None else ros_now
             try:
                 jump = self.clock.update(ros_now)
                 if jump is not None:
-                    rospy.logwarn(f"follower: the ROS clock jumped back by {jump:.3f} s: goal cancelled, target "
-                                  "forgotten, state machine restarted in Steady")
+                    rospy.logwarn(f"follower: the ROS clock jumped back by {jump:.3f} s: goal "
+                                  "cancelled, target forgotten, state machine restarted in Steady")
                     self._restart()
                     self.frames.reset()
                     self.updater.force_update()   # its next-update time is in the future now
@@ -323,7 +357,8 @@ class FollowerNode:
                 if frame is None:
                     self._drive_rotation()
             except Exception as exc:  # noqa: BLE001 -- the control loop must survive any fault
-                self.faults.record(exc, "goal cancelled, base stopped, state machine restarted in Steady")
+                self.faults.record(exc, "goal cancelled, base stopped, state machine restarted "
+                                   "in Steady")
                 self._restart()
             try:
                 self.updater.update()
@@ -346,11 +381,12 @@ class FollowerNode:
         self._publish_circle(observation)
 
     def _restart(self):
-        """Stop the robot and start over: cancel the goal, a zero Twist (when configured), forget the
-        target and any pending gesture, a new state machine in Steady. Never raises."""
+        """Stop the robot and start over: cancel the goal, a zero Twist (when configured), forget
+        the target and any pending gesture, a new state machine in Steady. Never raises."""
         self._last_now = None
         steps = (("cancel the goal", self.client.cancel), ("stop the base", self._stop_base),
-                 ("restart the state machine", self._reset_machine), ("publish the state", self._publish_state))
+                 ("restart the state machine", self._reset_machine),
+                 ("publish the state", self._publish_state))
         for what, step in steps:
             try:
                 step()
