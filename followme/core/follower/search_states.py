@@ -3,18 +3,18 @@
 Sub-states (table in :data:`SEARCH_TRANSITIONS`, documented in :mod:`followme.core.follower.fsm`):
 ``LastSeen`` (a goal at the last seen position), ``Glance`` (turn the camera to a person the laser
 tracks near the last sighting and out of the camera's view, then the next, at most ``GLANCES`` per
-search; again as ``GlanceHidden`` on arriving at each Hidden look-out, before its Peek),
-``Lookout`` (a goal with line of sight to the
-predicted position), ``Look`` (turn to the prediction and watch), ``Hidden`` (the prediction was
-wrong: a goal that sees most of the places within the target's reach hidden from the robot, e.g.
-behind the furniture it went round or back on the robot's side, not looked at yet), ``Peek``
-(turn to those places and watch; then the next ``Hidden``, at most ``HIDDEN_LOOKOUTS``), ``Sweep`` (the in-place turn,
-at most one full turn). The moving sub-steps need a map and ``moving_search``; without either they
-decline at once (:meth:`State.skip`) and the search is today's in-place sweep, on the same step.
-What the camera sees (the Glance's in-view test, the Peek's view spacing, the look-outs' distance
-to what they look at) is ``FollowerConfig.camera``, a :class:`followme.core.camera_view.CameraView`.
-The container itself checks first, on every step, for a ``wait`` gesture and for the target's
-re-identification (alpha): either ends the search at once and cancels any search goal.
+search; again as ``GlanceHidden`` on arriving at each Hidden look-out, before its Peek), ``Lookout``
+(a goal with line of sight to the predicted position), ``Look`` (turn to the prediction and watch),
+``Hidden`` (the prediction was wrong: a goal that sees most of the places within the target's reach
+hidden from the robot, e.g. behind the furniture it went round or back on the robot's side, not
+looked at yet), ``Peek`` (turn to those places and watch; then the next ``Hidden``, at most
+``HIDDEN_LOOKOUTS``), ``Sweep`` (the in-place turn, at most one full turn). The moving sub-steps
+need a map and ``moving_search``; without either they decline at once (:meth:`State.skip`) and the
+search is today's in-place sweep, on the same step. What the camera sees (the Glance's in-view test,
+the Peek's view spacing, the look-outs' distance to what they look at) is ``FollowerConfig.camera``,
+a :class:`followme.core.camera_view.CameraView`. The container itself checks first, on every step,
+for a ``wait`` gesture and for the target's re-identification (alpha): either ends the search at
+once and cancels any search goal.
 """
 import logging
 import math
@@ -23,7 +23,16 @@ from typing import List, Optional, Tuple
 
 from followme.core.checks import wrap_angle
 from followme.core.follower import navigation, search
-from followme.core.follower.interface import WAIT, Action, CancelGoal, Observation, Rotate, SendGoal, Stop, UserData
+from followme.core.follower.interface import (
+    WAIT,
+    Action,
+    CancelGoal,
+    Observation,
+    Rotate,
+    SendGoal,
+    Stop,
+    UserData,
+)
 from followme.core.follower.machine import Container, Outcome, State, StepResult
 from followme.core.follower.prediction import MotionPrediction
 
@@ -32,7 +41,8 @@ ANGLE_TOLERANCE = 0.05     # rad: a look turn smaller than this is not sent
 WALK_SPEED = 1.0           # m/s: the target's reach grows at least this fast (a brisk walk)
 HIDDEN_LOOKOUTS = 3        # look-outs over hidden places per search at most
 GLANCES = 3                # laser people glanced at per search at most
-GLANCE_RADIUS = 0.5        # m: a laser person this near one glanced at is that one; the reach's slack
+# m: a laser person this near one glanced at is that one; the reach's slack
+GLANCE_RADIUS = 0.5
 SILENT = "perception silent (no fresh target_status): no drive on stale data"
 
 
@@ -45,7 +55,8 @@ class SearchContext:
     looked: List[Tuple[float, float]] = field(default_factory=list)   # hidden places looked at
     places: Tuple[Tuple[float, float], ...] = ()    # those the current Hidden look-out is for
     lookouts: int = 0                               # Hidden look-outs so far
-    glanced: List[Tuple[float, float]] = field(default_factory=list)  # laser people glanced at or in view
+    # laser people glanced at or in view
+    glanced: List[Tuple[float, float]] = field(default_factory=list)
     glances: int = 0                                # Glance turns so far
 
 
@@ -60,7 +71,8 @@ def _prediction(userdata: UserData, now: float) -> Optional[MotionPrediction]:
 
 
 def _reach(userdata: UserData, now: float) -> float:
-    """How far (m) the target can have walked since its last sighting: at ``WALK_SPEED`` or its own speed."""
+    """How far (m) the target can have walked since its last sighting:
+    at ``WALK_SPEED`` or its own speed."""
     prediction = _prediction(userdata, now)
     speed = max(WALK_SPEED, prediction.speed if prediction is not None else 0.0)
     return speed * max(0.0, now - userdata.last_seen_time)
@@ -78,11 +90,13 @@ class GoTo(State):
         self.goal: Optional[Tuple[float, float, float]] = None
         self._sent_time = 0.0
 
-    def plan(self, userdata: UserData, observation: Observation, now: float) -> Tuple[Optional[tuple], str]:
+    def plan(self, userdata: UserData, observation: Observation,
+             now: float) -> Tuple[Optional[tuple], str]:
         """``(goal, reason)``: the goal pose, or None and why there is none."""
         raise NotImplementedError
 
-    def _unavailable(self, userdata: UserData, observation: Observation, now: float) -> Optional[str]:
+    def _unavailable(self, userdata: UserData, observation: Observation,
+                     now: float) -> Optional[str]:
         config = userdata.config
         if not config.moving_search:
             return "moving search off"
@@ -106,8 +120,8 @@ class GoTo(State):
 
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         self._sent_time = now
-        LOG.info("Search/%s: goal (%.2f, %.2f, yaw %.0f deg)", type(self).__name__, self.goal[0], self.goal[1],
-                 math.degrees(self.goal[2]))
+        LOG.info("Search/%s: goal (%.2f, %.2f, yaw %.0f deg)", type(self).__name__, self.goal[0],
+                 self.goal[1], math.degrees(self.goal[2]))
         return [SendGoal(*self.goal)]
 
     def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
@@ -115,16 +129,19 @@ class GoTo(State):
         if search.reached(observation.robot_pose, self.goal, config.search_goal_tolerance):
             return Outcome("arrived", f"{self.what} reached"), []
         if now - self._sent_time >= config.search_goal_timeout:
-            return Outcome("skip", f"{self.what} not reached in {config.search_goal_timeout:.1f} s"), [CancelGoal()]
+            return (Outcome("skip",
+                            f"{self.what} not reached in {config.search_goal_timeout:.1f} s"),
+                    [CancelGoal()])
         if now - self.context.start_time >= config.search_max_time:
             return Outcome("skip", "search time used up"), [CancelGoal()]
         if not observation.perceiving:
             return Outcome("skip", SILENT), [CancelGoal()]
         if not search.clear_of_people(self.goal[:2], observation.everyone, config.d_safe):
-            goal, reason = (self.plan(userdata, observation, now) if observation.robot_pose is not None
-                            else (None, "no robot pose"))
+            goal, reason = (self.plan(userdata, observation, now)
+                            if observation.robot_pose is not None else (None, "no robot pose"))
             if goal is None:
-                return Outcome("skip", f"a person within d_safe of the {self.what}, {reason}"), [CancelGoal()]
+                return (Outcome("skip", f"a person within d_safe of the {self.what}, {reason}"),
+                        [CancelGoal()])
             self.goal = goal
             LOG.info("Search/%s: a person came within d_safe of the goal: new goal (%.2f, %.2f)",
                      type(self).__name__, goal[0], goal[1])
@@ -144,10 +161,12 @@ class LastSeen(GoTo):
         if navigation.distance(robot, last) <= userdata.config.search_goal_tolerance:
             return None, "already at the last seen position"
         # face where the target is predicted to be when the robot gets there
-        prediction = _prediction(userdata, now + navigation.distance(robot, last) / userdata.config.search_speed)
-        facing = None if prediction is None or prediction.position == tuple(last) else prediction.position
-        goal = search.last_seen_goal(userdata.grid, last, facing, robot, self.context.start, _limits(userdata),
-                                     observation.everyone)
+        prediction = _prediction(userdata, now + navigation.distance(robot, last)
+                                 / userdata.config.search_speed)
+        facing = (None if prediction is None or prediction.position == tuple(last)
+                  else prediction.position)
+        goal = search.last_seen_goal(userdata.grid, last, facing, robot, self.context.start,
+                                     _limits(userdata), observation.everyone)
         return goal, "no free pose near the last seen position (walls, people or distance)"
 
 
@@ -164,11 +183,12 @@ class Lookout(GoTo):
         # how well the target is known now decides whether a look-out is worth it ...
         if prediction.std > config.search_max_uncertainty:
             return None, f"prediction too uncertain ({prediction.std:.1f} m std)"
-        # ... and the look-out is for when the robot could be there: the distance to the prediction at speed
+        # ... and the look-out is for when the robot could be there: the distance to the
+        # prediction at speed
         eta = navigation.distance(robot, prediction.position) / config.search_speed
         prediction = _prediction(userdata, now + eta) or prediction
-        goal = search.lookout_goal(userdata.grid, prediction, robot, self.context.start, _limits(userdata),
-                                   observation.everyone)
+        goal = search.lookout_goal(userdata.grid, prediction, robot, self.context.start,
+                                   _limits(userdata), observation.everyone)
         return goal, "no look-out pose (the prediction is in view, or none is free and near enough)"
 
 
@@ -186,13 +206,14 @@ class Hidden(GoTo):
             return None, f"{HIDDEN_LOOKOUTS} look-outs over hidden places done"
         limits = _limits(userdata)
         reach = min(_reach(userdata, now), 2 * limits.view_range)
-        found = search.hidden_lookout(userdata.grid, last, reach, observation.robot_pose, self.context.start,
-                                      limits, observation.everyone, self.context.looked)
+        found = search.hidden_lookout(userdata.grid, last, reach, observation.robot_pose,
+                                      self.context.start, limits, observation.everyone,
+                                      self.context.looked)
         if found is not None:
             self.context.places = tuple(map(tuple, found[1]))
             return found[0], ""
-        return None, (f"no place within {reach:.1f} m of the last sighting both hidden from the robot and in view "
-                      "of a free pose")
+        return None, (f"no place within {reach:.1f} m of the last sighting both hidden from the "
+                      "robot and in view of a free pose")
 
 
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
@@ -224,7 +245,8 @@ class Look(State):
             if abs(turn) > ANGLE_TOLERANCE:
                 actions.append(Rotate(turn, wrap_angle(robot[2] + turn)))
         # the turn takes about a step period per step angle
-        self._until = now + config.search_look_time + config.search_step_period * abs(turn) / config.search_step_angle
+        self._until = (now + config.search_look_time
+                       + config.search_step_period * abs(turn) / config.search_step_angle)
         return actions
 
     def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
@@ -239,8 +261,8 @@ class Glance(Look):
     (``config.camera``'s :meth:`~followme.core.camera_view.CameraView.sees` false: outside half
     its field of view or beyond its range; or, with a map, out of line of sight) and that was
     neither glanced at nor in the camera's view during this search, and watches for
-    ``search_look_time``: the camera re-identifies the target there or it was someone
-    else. ``skip`` when there is none (no laser), after ``GLANCES``, or while perception is silent."""
+    ``search_look_time``: the camera re-identifies the target there or it was someone else.
+    ``skip`` when there is none (no laser), after ``GLANCES``, or while perception is silent."""
 
     outcomes = ("done", "skip")
     what = "a laser person"
@@ -250,7 +272,8 @@ class Glance(Look):
         self.context, self.name = context, name
         self._focus: Optional[Tuple[float, float]] = None
 
-    def candidate(self, userdata: UserData, observation: Observation, now: float) -> Optional[Tuple[float, float]]:
+    def candidate(self, userdata: UserData, observation: Observation,
+                  now: float) -> Optional[Tuple[float, float]]:
         """The laser person to turn to now, or None."""
         last, seen_at, robot = userdata.last_target, userdata.last_seen_time, observation.robot_pose
         if last is None or seen_at is None or robot is None or self.context.glances >= GLANCES:
@@ -262,7 +285,8 @@ class Glance(Look):
                     any(math.dist(person, g) <= GLANCE_RADIUS for g in self.context.glanced):
                 continue
             if self._in_view(userdata, robot, person):
-                self.context.glanced.append(tuple(person))     # the camera has it in view: no turn for it
+                # the camera has it in view: no turn for it
+                self.context.glanced.append(tuple(person))
             else:
                 options.append(tuple(person))
         return min(options, key=lambda c: math.dist(c, last)) if options else None
@@ -280,7 +304,8 @@ class Glance(Look):
             return Outcome("skip", SILENT)
         self._focus = self.candidate(userdata, observation, now)
         if self._focus is None:
-            return Outcome("skip", "no laser person near the last sighting out of the camera's view")
+            return Outcome("skip",
+                           "no laser person near the last sighting out of the camera's view")
         return None
 
     def focus(self, userdata: UserData, now: float) -> Optional[Tuple[float, float]]:
@@ -289,8 +314,9 @@ class Glance(Look):
     def enter(self, userdata: UserData, observation: Observation, now: float) -> List[Action]:
         self.context.glanced.append(self._focus)
         self.context.glances += 1
-        LOG.info("Search/%s: turning to a laser person at (%.2f, %.2f), %.1f m from the last sighting",
-                 self.name, self._focus[0], self._focus[1], math.dist(self._focus, userdata.last_target))
+        LOG.info("Search/%s: turning to a laser person at (%.2f, %.2f), %.1f m from the last "
+                 "sighting", self.name, self._focus[0], self._focus[1],
+                 math.dist(self._focus, userdata.last_target))
         return super().enter(userdata, observation, now)
 
 
@@ -315,7 +341,8 @@ class Peek(State):
         self._views = []
         if robot is not None and places:
             bearings = [math.atan2(p[1] - robot[1], p[0] - robot[0]) for p in places]
-            centre = math.atan2(sum(math.sin(b) for b in bearings), sum(math.cos(b) for b in bearings))
+            centre = math.atan2(sum(math.sin(b) for b in bearings),
+                                sum(math.cos(b) for b in bearings))
             offsets = [wrap_angle(b - centre) for b in bearings]
             lo, hi = min(offsets), max(offsets)
             count = max(1, math.ceil((hi - lo) / view))
@@ -323,9 +350,11 @@ class Peek(State):
                 self._views = [centre]
             else:
                 first, last = lo + view / 2, hi - view / 2
-                self._views = [wrap_angle(centre + first + (last - first) * i / (count - 1)) for i in range(count)]
-                if abs(wrap_angle(self._views[-1] - robot[2])) < abs(wrap_angle(self._views[0] - robot[2])):
-                    self._views.reverse()          # start at the edge nearer to where the robot faces
+                self._views = [wrap_angle(centre + first + (last - first) * i / (count - 1))
+                               for i in range(count)]
+                if (abs(wrap_angle(self._views[-1] - robot[2]))
+                        < abs(wrap_angle(self._views[0] - robot[2]))):
+                    self._views.reverse()  # start at the edge nearer to where the robot faces
         return self._next(userdata, robot, now)
 
     def _next(self, userdata: UserData, robot, now: float) -> List[Action]:
@@ -336,7 +365,8 @@ class Peek(State):
             return []
         yaw = self._views.pop(0)
         turn = wrap_angle(yaw - robot[2])
-        self._until = now + config.search_look_time + config.search_step_period * abs(turn) / config.search_step_angle
+        self._until = (now + config.search_look_time
+                       + config.search_step_period * abs(turn) / config.search_step_angle)
         return [Rotate(turn, yaw)] if abs(turn) > ANGLE_TOLERANCE else []
 
     def execute(self, userdata: UserData, observation: Observation, now: float) -> StepResult:
@@ -418,10 +448,12 @@ class Search(Container):
 
     def __init__(self) -> None:
         self.context = SearchContext()
-        super().__init__("Search", {"LastSeen": LastSeen(self.context), "Glance": Glance(self.context),
+        super().__init__("Search", {"LastSeen": LastSeen(self.context),
+                                    "Glance": Glance(self.context),
                                     "Lookout": Lookout(self.context),
                                     "Look": Look(), "Hidden": Hidden(self.context),
-                                    "GlanceHidden": Glance(self.context, "GlanceHidden"), "Peek": Peek(self.context),
+                                    "GlanceHidden": Glance(self.context, "GlanceHidden"),
+                                    "Peek": Peek(self.context),
                                     "Sweep": Sweep()},
                          SEARCH_TRANSITIONS, "LastSeen", ("found", "wait", "give_up"))
 
