@@ -69,7 +69,8 @@ class Scene:
         self.pose_pub = rospy.Publisher("/followme/target_pose", PoseStamped, queue_size=5)
         self.status_pub = rospy.Publisher("/followme/target_status", TargetStatus, queue_size=5)
         rospy.Subscriber("/followme/laser_people", PoseArray, lambda m: self._add(self.people, m))
-        rospy.Subscriber("/followme/fused_target_pose", PoseStamped, lambda m: self._add(self.fused, m))
+        rospy.Subscriber("/followme/fused_target_pose", PoseStamped,
+                         lambda m: self._add(self.fused, m))
         rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: self._add(self.diagnostics, m))
         self.diagnostics_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
         self.timer = rospy.Timer(rospy.Duration(1.0 / 15.0), self.publish_scan)
@@ -86,7 +87,8 @@ class Scene:
             self.last_status = status.header.stamp.to_sec()
 
     def perception_diagnostics(self, level, message):
-        """perception's own diagnostics (its hardware id, laser_node's default ~perception_hardware_id)."""
+        """perception's own diagnostics (its hardware id, laser_node's default
+        ~perception_hardware_id)."""
         array = DiagnosticArray()
         array.header.stamp = rospy.Time.now()
         array.status = [DiagnosticStatus(level=level, name="perception: target", message=message,
@@ -112,9 +114,10 @@ class Scene:
         parts = body(SPEC, PersonState(lx, ly, -ROBOT[2], True, d, None), 1)[0]
         ranges = self.renderer.ranges((0.0, 0.0, 0.0), parts)
         spec = self.renderer.spec
-        msg = LaserScan(angle_min=spec.angle_min, angle_max=spec.angle_min + spec.angle_increment * (len(ranges) - 1),
-                        angle_increment=spec.angle_increment, range_min=spec.min_range, range_max=spec.max_range,
-                        ranges=ranges.tolist())
+        msg = LaserScan(angle_min=spec.angle_min,
+                        angle_max=spec.angle_min + spec.angle_increment * (len(ranges) - 1),
+                        angle_increment=spec.angle_increment, range_min=spec.min_range,
+                        range_max=spec.max_range, ranges=ranges.tolist())
         msg.header.stamp, msg.header.frame_id = stamp, "laser"
         bad, self.bad = self.bad, None
         if bad is not None:
@@ -136,10 +139,12 @@ class Scene:
             self.last_status = stamp.to_sec()
 
     def near(self, msg):
-        """The distance of a pose (PoseStamped) or the nearest of a PoseArray to the person at its stamp."""
+        """The distance of a pose (PoseStamped) or the nearest of a PoseArray to the person
+        at its stamp."""
         (x, y), _ = self.person(msg.header.stamp.to_sec())
         poses = msg.poses if isinstance(msg, PoseArray) else [msg.pose]
-        return min((math.hypot(p.position.x - x, p.position.y - y) for p in poses), default=math.inf)
+        return min((math.hypot(p.position.x - x, p.position.y - y) for p in poses),
+                   default=math.inf)
 
     def wait(self, what, timeout=20.0):
         deadline = rospy.get_time() + timeout
@@ -153,7 +158,8 @@ class Scene:
     def laser_status(self, index=-1):
         """laser_node's diagnostics status, the ``index``-th of those received (None: none yet)."""
         with self.lock:
-            mine = [s for _t, a in self.diagnostics for s in a.status if s.name.endswith("followme: laser")]
+            mine = [s for _t, a in self.diagnostics for s in a.status
+                    if s.name.endswith("followme: laser")]
         return mine[index] if len(mine) >= abs(index) else None
 
     def laser_message(self):
@@ -165,12 +171,13 @@ class Scene:
 
     def laser_statuses(self):
         with self.lock:
-            return [s for _t, a in self.diagnostics for s in a.status if s.name.endswith("followme: laser")]
+            return [s for _t, a in self.diagnostics for s in a.status
+                    if s.name.endswith("followme: laser")]
 
     def laser_holds_nothing(self, released):
-        """None when the node released the target (``released`` in its 'last release') and, over the
-        next five of its diagnostics, published no target ('fused' and 'laser' counts still) while it
-        processed scans; else what went wrong."""
+        """None when the node released the target (``released`` in its 'last release') and, over
+        the next five of its diagnostics, published no target ('fused' and 'laser' counts still)
+        while it processed scans; else what went wrong."""
         def last_release():
             statuses = self.laser_statuses()
             return statuses and released in self.laser_values(statuses[-1]).get("last release", "")
@@ -181,7 +188,8 @@ class Scene:
         if not self.wait(lambda: len(self.laser_statuses()) >= first + 5):
             return "no more diagnostics"
         statuses = self.laser_statuses()
-        before, after = self.laser_values(statuses[first - 1]), self.laser_values(statuses[first + 4])
+        before, after = (self.laser_values(statuses[first - 1]),
+                         self.laser_values(statuses[first + 4]))
         if int(after["scans"]) <= int(before["scans"]):
             return f"no scans processed: {before} -> {after}"
         moved = {k: (before[k], after[k]) for k in ("fused", "laser") if before[k] != after[k]}
@@ -193,13 +201,16 @@ class LaserNodeTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_laser_node")
         cls.tf = tf2_ros.StaticTransformBroadcaster()
-        cls.tf.sendTransform([transform("map", "base_link", *ROBOT), transform("base_link", "laser", 0.0, 0.0, 0.0)])
+        cls.tf.sendTransform([transform("map", "base_link", *ROBOT),
+                              transform("base_link", "laser", 0.0, 0.0, 0.0)])
         cls.scene = Scene()
 
     def test_1_laser_people_near_the_person(self):
         scene = self.scene
-        self.assertTrue(scene.wait(lambda: sum(scene.near(m) < NEAR for _t, m in scene.people[-30:]) >= 10, 40.0),
-                        f"laser_people: {[round(self.scene.near(m), 2) for _t, m in scene.people[-10:]]}")
+        self.assertTrue(
+            scene.wait(lambda: sum(scene.near(m) < NEAR for _t, m in scene.people[-30:]) >= 10,
+                       40.0),
+            f"laser_people: {[round(self.scene.near(m), 2) for _t, m in scene.people[-10:]]}")
 
     def test_2_fused_target_confirmed_then_held_by_the_laser(self):
         scene = self.scene
@@ -231,8 +242,8 @@ class LaserNodeTest(unittest.TestCase):
         def no_ranges(msg):
             msg.ranges = []
 
-        for spoil, words in ((zero_stamp, "not a time"), (no_tf, "nowhere"), (nan_angle, "angle_increment"),
-                             (no_ranges, "ranges")):
+        for spoil, words in ((zero_stamp, "not a time"), (no_tf, "nowhere"),
+                             (nan_angle, "angle_increment"), (no_ranges, "ranges")):
             scene.bad = spoil
             self.assertTrue(scene.wait(lambda words=words: words in scene.laser_message()),
                             f"{spoil.__name__}: diagnostics say {scene.laser_message()!r}")
@@ -240,9 +251,11 @@ class LaserNodeTest(unittest.TestCase):
         pose.header.stamp, pose.header.frame_id = rospy.Time.now(), "map"
         pose.pose.position.x = float("nan")
         scene.pose_pub.publish(pose)
-        self.assertTrue(scene.wait(lambda: "target_pose" in scene.laser_message()), scene.laser_message())
+        self.assertTrue(scene.wait(lambda: "target_pose" in scene.laser_message()),
+                        scene.laser_message())
         since = rospy.get_time()
-        self.assertTrue(scene.wait(lambda: sum(scene.near(m) < NEAR for t, m in scene.people if t > since) >= 5),
+        self.assertTrue(scene.wait(lambda: sum(scene.near(m) < NEAR
+                                               for t, m in scene.people if t > since) >= 5),
                         "no laser_people near the person after the bad input")
 
 
@@ -250,14 +263,15 @@ class LaserNodeTest(unittest.TestCase):
         scene = self.scene
         self._confirm_and_hold()
         with scene.lock:
-            scene.alive = False                  # perception killed / its camera out: no target_status
+            scene.alive = False  # perception killed / its camera out: no target_status
             last = scene.last_status
         problem = scene.laser_holds_nothing("silent")
         self.assertIsNone(problem, problem)
         with scene.lock:
             late = [m.header.stamp.to_sec() - last for _t, m in scene.fused
                     if m.header.stamp.to_sec() > last + PERCEPTION_TIMEOUT + 1e-6]
-        self.assertEqual(late, [], "fused_target_pose stamped this long after perception's last frame")
+        self.assertEqual(late, [],
+                         "fused_target_pose stamped this long after perception's last frame")
 
     def test_5_perception_in_error_ends_the_association(self):
         scene = self.scene
@@ -271,10 +285,11 @@ class LaserNodeTest(unittest.TestCase):
         for _ in range(5):
             scene.confirm()
             rospy.sleep(0.1)
-        self.assertTrue(scene.wait(lambda: any(t > since and scene.near(m) < NEAR for t, m in scene.fused)),
+        self.assertTrue(scene.wait(lambda: any(t > since and scene.near(m) < NEAR
+                                               for t, m in scene.fused)),
                         f"not fused again once perception is well: {scene.laser_message()!r}")
-        self.assertIn(scene.laser_values(scene.laser_status())["last release"], ("none", "tf to map failing"),
-                      "a release after the re-confirmation")
+        self.assertIn(scene.laser_values(scene.laser_status())["last release"],
+                      ("none", "tf to map failing"), "a release after the re-confirmation")
 
     def _confirm(self):
         """Perception alive, and the camera confirms the target for 1 s."""
@@ -289,8 +304,10 @@ class LaserNodeTest(unittest.TestCase):
         scene = self.scene
         self._confirm()
         last_confirmation = rospy.get_time()
-        self.assertTrue(scene.wait(lambda: any(t > last_confirmation + 1.5 and scene.near(m) < NEAR
-                                               for t, m in scene.fused)), f"not held: {scene.laser_message()!r}")
+        self.assertTrue(scene.wait(lambda: any(t > last_confirmation + 1.5
+                                               and scene.near(m) < NEAR
+                                               for t, m in scene.fused)),
+                        f"not held: {scene.laser_message()!r}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""TargetModel: split, hand-computed calibration maths, sigma guard, identification, collector, profiles."""
+"""TargetModel: split, hand-computed calibration maths, sigma guard, identification,
+collector, profiles."""
 import math
 import os
 import zipfile
@@ -20,12 +21,14 @@ from followme.core.target.model import (
 
 S3 = math.sqrt(3.0)
 
-# Six 3-d samples. split_indices(6) puts 0, 2, 3, 5 in the calibration set and 1, 4 in the threshold set.
+# Six 3-d samples. split_indices(6) puts 0, 2, 3, 5 in the calibration set
+# and 1, 4 in the threshold set.
 # Calibration rows: mu = (1, 2, 12); deviations (-1, 1, -1, 1), (-1, -1, 1, 1), (-2, -2, 2, 2)
 # -> sample variances 4/3, 4/3, 16/3 -> sigma = (2/sqrt3, 2/sqrt3, 4/sqrt3).
 # Threshold rows: (1, 2, 12) is mu -> d = 0; (3, 2, 12) -> z = (sqrt3, 0, 0) -> d = sqrt(3/3) = 1.
 # mu_d = 0.5, sigma_d = sqrt((0.25 + 0.25) / 1) = sqrt(0.5), lambda = 0.5 + 2 sqrt(0.5).
-HAND = np.array([[0, 1, 10], [1, 2, 12], [2, 1, 10], [0, 3, 14], [3, 2, 12], [2, 3, 14]], dtype=float)
+HAND = np.array([[0, 1, 10], [1, 2, 12], [2, 1, 10], [0, 3, 14], [3, 2, 12], [2, 3, 14]],
+                dtype=float)
 HAND_LAMBDA = 0.5 + 2.0 * math.sqrt(0.5)
 
 
@@ -77,7 +80,8 @@ def test_calibration_matches_hand_computation():
 
 def test_distance_formula():
     model = hand_model()
-    # z = (sqrt3, 0, 0) -> 1; z = (0, 0, sqrt3) -> 1; z = (sqrt3, sqrt3, sqrt3) -> sqrt3; z = (2 sqrt3, 0, 0) -> 2
+    # z = (sqrt3, 0, 0) -> 1; z = (0, 0, sqrt3) -> 1; z = (sqrt3, sqrt3, sqrt3) -> sqrt3;
+    # z = (2 sqrt3, 0, 0) -> 2
     x = np.array([[3, 2, 12], [1, 2, 16], [3, 4, 16], [5, 2, 12]], dtype=float)
     np.testing.assert_allclose(model.distance(x), [1, 1, S3, 2], rtol=1e-6)
     assert model.distance(np.array([1.0, 2.0, 12.0])).shape == (1,)
@@ -101,11 +105,14 @@ def test_identify_picks_least_distance_under_lambda():
 
 
 def test_guard_sigma_hand_values():
-    raw = np.array([0.0, 1.0, 1.0, math.sqrt(2.0)])  # pooled RMS sigma = sqrt((0 + 1 + 1 + 2) / 4) = 1
+    # pooled RMS sigma = sqrt((0 + 1 + 1 + 2) / 4) = 1
+    raw = np.array([0.0, 1.0, 1.0, math.sqrt(2.0)])
     np.testing.assert_allclose(guard_sigma(raw, shrinkage=0.2, floor=0.0),
                                [math.sqrt(0.2), 1, 1, math.sqrt(1.8)])  # sqrt(0.8 raw^2 + 0.2)
-    np.testing.assert_allclose(guard_sigma(raw, shrinkage=0.0, floor=0.5), [0.5, 1, 1, math.sqrt(2)])
-    np.testing.assert_allclose(guard_sigma(raw, shrinkage=0.2, floor=0.5), [0.5, 1, 1, math.sqrt(1.8)])
+    np.testing.assert_allclose(guard_sigma(raw, shrinkage=0.0, floor=0.5),
+                               [0.5, 1, 1, math.sqrt(2)])
+    np.testing.assert_allclose(guard_sigma(raw, shrinkage=0.2, floor=0.5),
+                               [0.5, 1, 1, math.sqrt(1.8)])
     with pytest.raises(ValueError, match="sigma_shrinkage"):
         guard_sigma(raw, shrinkage=1.5)
     with pytest.raises(CalibrationError, match="do not vary"):
@@ -143,9 +150,9 @@ def test_model_is_immutable():
     with pytest.raises(ValueError):
         model.mu[0] = 7.0
     with pytest.raises(ValueError, match="sigma"):
-        TargetModel(mu=np.zeros(2), sigma=np.array([1.0, 0.0]), threshold=1, mu_d=1, sigma_d=0, k=2,
-                    extractor_name="x", n_calibration=3, n_threshold=2, created=0, sigma_shrinkage=0,
-                    sigma_floor=0)
+        TargetModel(mu=np.zeros(2), sigma=np.array([1.0, 0.0]), threshold=1, mu_d=1, sigma_d=0,
+                    k=2, extractor_name="x", n_calibration=3, n_threshold=2, created=0,
+                    sigma_shrinkage=0, sigma_floor=0)
 
 
 class CountingExtractor:
@@ -165,12 +172,13 @@ class CountingExtractor:
 def test_collector_skips_and_counts_frames():
     rng = np.random.default_rng(2)
     collector = CalibrationCollector(extractor_name="onnx")
-    frames = [np.zeros((0, 4)), rng.normal(size=(1, 4)), rng.normal(size=(3, 4)), rng.normal(size=(1, 4)),
-              np.zeros((0, 4)), rng.normal(size=(2, 4))]
+    frames = [np.zeros((0, 4)), rng.normal(size=(1, 4)), rng.normal(size=(3, 4)),
+              rng.normal(size=(1, 4)), np.zeros((0, 4)), rng.normal(size=(2, 4))]
     assert [collector.add_frame(f) for f in frames] == [False, True, False, True, False, False]
     assert (collector.used, collector.skipped_none, collector.skipped_many) == (2, 2, 2)
     assert not collector.ready
-    with pytest.raises(CalibrationError, match="2 frames used, 2 skipped with no person, 2 skipped with several"):
+    with pytest.raises(CalibrationError,
+                       match="2 frames used, 2 skipped with no person, 2 skipped with several"):
         collector.build()
     for _ in range(3):
         collector.add_frame([rng.normal(size=4)])
@@ -188,7 +196,8 @@ def test_collector_extracts_only_single_person_frames():
     extractor = CountingExtractor()
     collector = CalibrationCollector(extractor)
     crop = np.full((8, 4, 3), 10, np.uint8)
-    assert collector.add_frame([crop]) and not collector.add_frame([crop, crop]) and not collector.add_frame([])
+    assert (collector.add_frame([crop]) and not collector.add_frame([crop, crop])
+            and not collector.add_frame([]))
     assert extractor.calls == 1 and collector.extractor_name == "fake"
     np.testing.assert_allclose(collector.features, [[10, 10, 10]])
 
@@ -198,12 +207,13 @@ def test_profile_round_trip(tmp_path):
     path = tmp_path / "target.npz"
     model.save(str(path))
     loaded = TargetModel.load(str(path), expected_extractor="mobilenetv2_imagenet", expected_dim=16)
-    for field in ("threshold", "mu_d", "sigma_d", "k", "extractor_name", "n_calibration", "n_threshold",
-                  "created", "sigma_shrinkage", "sigma_floor", "dim"):
+    for field in ("threshold", "mu_d", "sigma_d", "k", "extractor_name", "n_calibration",
+                  "n_threshold", "created", "sigma_shrinkage", "sigma_floor", "dim"):
         assert getattr(loaded, field) == getattr(model, field), field
     np.testing.assert_array_equal(loaded.mu, model.mu)
     np.testing.assert_array_equal(loaded.sigma, model.sigma)
-    assert set(np.load(str(path)).files) >= {"format_version", "mu", "sigma", "threshold", "extractor_name", "dim"}
+    assert set(np.load(str(path)).files) >= {"format_version", "mu", "sigma", "threshold",
+                                             "extractor_name", "dim"}
     assert os.listdir(tmp_path) == ["target.npz"]  # no temp file left
 
 
@@ -220,7 +230,8 @@ def test_failed_save_keeps_the_original(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         random_model(seed=1).save(path)
     monkeypatch.undo()
-    monkeypatch.setattr(target_model.os, "replace", lambda *a: (_ for _ in ()).throw(OSError("rename failed")))
+    monkeypatch.setattr(target_model.os, "replace",
+                        lambda *a: (_ for _ in ()).throw(OSError("rename failed")))
     with pytest.raises(OSError, match="rename failed"):
         random_model(seed=2).save(path)
     monkeypatch.undo()
@@ -328,7 +339,8 @@ def test_any_bad_profile_file_is_a_profile_error(tmp_path, damage, message):
         os.remove(path)
         with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
             for key in target_model._PROFILE_KEYS:
-                z.writestr(key + ".npy", b"\0" * (profile_file.MAX_PROFILE_BYTES + 1 if key == "mu" else 10))
+                z.writestr(key + ".npy",
+                           b"\0" * (profile_file.MAX_PROFILE_BYTES + 1 if key == "mu" else 10))
     elif damage == "zip_of_text":
         os.remove(path)
         with zipfile.ZipFile(path, "w") as z:
@@ -359,7 +371,8 @@ def test_a_path_that_is_not_a_path_is_a_profile_error():
 
 
 @pytest.mark.parametrize("samples, duration, expected", [
-    (0, 0.0, (60, None)), (8, 0.0, (8, None)), (8, 5.0, (8, None)), (0, 20.0, (0, 20.0)), (0, 60.0, (0, 60.0))])
+    (0, 0.0, (60, None)), (8, 0.0, (8, None)), (8, 5.0, (8, None)), (0, 20.0, (0, 20.0)),
+    (0, 60.0, (0, 60.0))])
 def test_calibration_requests(samples, duration, expected):
     assert target_model.calibration_request(samples, duration, 60, timeout=60.0) == expected
 
@@ -367,7 +380,8 @@ def test_calibration_requests(samples, duration, expected):
 @pytest.mark.parametrize("samples, duration, message", [
     (0, 1e30, r"duration 1e\+30 s is longer than the calibration timeout \(60 s"),   # issue 18 #7
     (0, 60.5, "longer than the calibration timeout"),
-    (0, math.nan, "duration must be a finite number"), (0, math.inf, "duration must be a finite number"),
+    (0, math.nan, "duration must be a finite number"),
+    (0, math.inf, "duration must be a finite number"),
     (0, -1.0, "duration must be a finite number of seconds >= 0"),
     (4294967295, 0.0, "samples must be 0 .* or up to 10000"), (-1, 0.0, "samples must be"),
 ])
