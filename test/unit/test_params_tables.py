@@ -1,4 +1,4 @@
-"""Every node's PARAMETERS table against what sets its parameters: config/*.yaml, launch files, .cfg.
+"""Every node's PARAMETERS table against what sets them: config/*.yaml, launch files, .cfg.
 
 The table (:class:`followme.ros.params.Param`) is the single source of defaults. These tests keep
 the other places honest: a key in a config YAML or a ``<param>`` in a launch file that the table
@@ -27,16 +27,20 @@ pytestmark = pytest.mark.ros   # imports ROS packages
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 #: the product's nodes: each must declare a table
-PRODUCT_NODES = ("followme.ros.perception.node", "followme.ros.follower.node", "followme.ros.gestures.node",
-                 "followme.ros.gestures.recorder", "followme.ros.setup_check_node",
-                 "followme.ros.status.node", "followme.ros.laser.node")
+PRODUCT_NODES = ("followme.ros.perception.node", "followme.ros.follower.node",
+                 "followme.ros.gestures.node", "followme.ros.gestures.recorder",
+                 "followme.ros.setup_check_node", "followme.ros.status.node",
+                 "followme.ros.laser.node")
 #: the simulator's nodes: checked like the product's once they declare a table (being converted)
-SIM_NODES = ("followme.ros.sim.sim_node", "followme.ros.sim.scenario_director", "followme.ros.sim.scenario_monitor")
+SIM_NODES = ("followme.ros.sim.sim_node", "followme.ros.sim.scenario_director",
+             "followme.ros.sim.scenario_monitor")
 #: config/<file> -> the node module whose private namespace the launch files load it into
-CONFIG_FILES = {"perception.yaml": "followme.ros.perception.node", "follower.yaml": "followme.ros.follower.node",
-                "gestures.yaml": "followme.ros.gestures.node", "sim.yaml": "followme.ros.sim.sim_node",
+CONFIG_FILES = {"perception.yaml": "followme.ros.perception.node",
+                "follower.yaml": "followme.ros.follower.node",
+                "gestures.yaml": "followme.ros.gestures.node",
+                "sim.yaml": "followme.ros.sim.sim_node",
                 "laser.yaml": "followme.ros.laser.node"}
-#: live parameters whose reconfigure server starts from the backend's own value, not the .cfg default
+#: live parameters whose reconfigure server starts from the backend's value, not the .cfg default
 BACKEND_STARTED = {("followme.ros.perception.node", "detection_score")}
 CFG_KINDS = {"double_t": float, "int_t": int, "bool_t": bool, "str_t": str}
 
@@ -49,7 +53,8 @@ def table(module_name):
 def tables():
     """module name -> {name: Param} for every product node and every simulator node."""
     found = {name: table(name) for name in PRODUCT_NODES + SIM_NODES}
-    return {name: {p.name: p for p in params} for name, params in found.items() if params is not None}
+    return {name: {p.name: p for p in params} for name, params in found.items()
+            if params is not None}
 
 
 def declared(module_name):
@@ -64,7 +69,8 @@ def declared(module_name):
 @pytest.mark.parametrize("module_name", PRODUCT_NODES + SIM_NODES)
 def test_every_node_declares_a_table(module_name):
     params = table(module_name)
-    assert isinstance(params, tuple) and params, f"{module_name}.PARAMETERS must be a non-empty tuple of Param"
+    assert isinstance(params, tuple) and params, \
+        f"{module_name}.PARAMETERS must be a non-empty tuple of Param"
     assert all(isinstance(p, Param) for p in params)
     names = [p.name for p in params]
     assert len(names) == len(set(names)), f"{module_name}: a parameter is declared twice"
@@ -127,7 +133,8 @@ def test_every_config_key_is_declared_and_valid(config):
         overrides = yaml.safe_load(f) or {}
     assert isinstance(overrides, dict), f"config/{config} must be a mapping"
     for key, value in overrides.items():
-        assert key in params, f"config/{config}: '{key}' is not a parameter of {CONFIG_FILES[config]}"
+        assert key in params, \
+            f"config/{config}: '{key}' is not a parameter of {CONFIG_FILES[config]}"
         params[key].check(value)
     # perception and follower take ~t_exp from one place: launch/followme.launch's t_exp arg
     assert "t_exp" not in overrides, f"config/{config} sets t_exp: use followme.launch's t_exp arg"
@@ -146,7 +153,8 @@ def script_modules():
     return modules
 
 
-LAUNCH_FILES = sorted(os.path.relpath(p, REPO) for p in glob.glob(os.path.join(REPO, "launch", "*.launch"))
+LAUNCH_FILES = sorted(os.path.relpath(p, REPO)
+                      for p in glob.glob(os.path.join(REPO, "launch", "*.launch"))
                       + glob.glob(os.path.join(REPO, "test", "rostest", "*.test")))
 
 
@@ -159,13 +167,14 @@ def roslaunch_config():
     except rospkg.ResourceNotFound:
         pytest.skip("followme is not on ROS_PACKAGE_PATH (source .ws/devel/setup.bash)")
     # (file, argv): roslaunch's own loader, its args as on the command line (name:=value)
-    return lambda path, args=(): config.load_config_default([(os.path.join(REPO, path), ["roslaunch", *args])],
-                                                             None, verbose=False)
+    return lambda path, args=(): config.load_config_default(
+        [(os.path.join(REPO, path), ["roslaunch", *args])], None, verbose=False)
 
 
 @pytest.mark.parametrize("path", LAUNCH_FILES)
 def test_every_launch_parameter_of_a_node_is_declared(roslaunch_config, path):
-    """Each ~param a launch file gives a followme node (YAML loads, <param>, <rosparam>) is in its table."""
+    """Each ~param a launch file gives a followme node (YAML loads, <param>, <rosparam>) is in
+    its table."""
     config, modules, all_tables = roslaunch_config(path), script_modules(), tables()
     for node in config.nodes:
         module_name = modules.get(node.type) if node.package == "followme" else None
@@ -176,7 +185,8 @@ def test_every_launch_parameter_of_a_node_is_declared(roslaunch_config, path):
             if not full.startswith(prefix):
                 continue
             key = full[len(prefix):].split("/")[0]
-            assert key in all_tables[module_name], f"{path}: ~{key} of {prefix[:-1]} is not declared by {module_name}"
+            assert key in all_tables[module_name], \
+                f"{path}: ~{key} of {prefix[:-1]} is not declared by {module_name}"
             if "/" not in full[len(prefix):]:
                 all_tables[module_name][key].check(param.value)
 
@@ -211,8 +221,10 @@ def run_cfg(path):
     added, generated = [], []
 
     class ParameterGenerator:
-        def add(self, name, paramtype, level, description, default=None, min=None, max=None, edit_method=""):
-            added.append(dict(name=name, kind=CFG_KINDS[paramtype], default=default, min=min, max=max))
+        def add(self, name, paramtype, level, description, default=None, min=None, max=None,
+                edit_method=""):
+            added.append(dict(name=name, kind=CFG_KINDS[paramtype], default=default, min=min,
+                              max=max))
 
         def enum(self, constants, description):
             return constants
@@ -247,31 +259,37 @@ def run_cfg(path):
 
 
 #: the node name a cfg generates for -> the module of that node
-CFG_NODE_MODULES = {"perception_node": "followme.ros.perception.node", "follower_node": "followme.ros.follower.node",
-                    "gesture_node": "followme.ros.gestures.node", "laser_node": "followme.ros.laser.node"}
+CFG_NODE_MODULES = {"perception_node": "followme.ros.perception.node",
+                    "follower_node": "followme.ros.follower.node",
+                    "gesture_node": "followme.ros.gestures.node",
+                    "laser_node": "followme.ros.laser.node"}
 CFG_FILES = sorted(os.path.basename(p) for p in glob.glob(os.path.join(REPO, "cfg", "*.cfg")))
 
 
 @pytest.mark.parametrize("cfg", CFG_FILES)
 def test_cfg_agrees_with_the_table(cfg):
     module_name, live = run_cfg(os.path.join(REPO, "cfg", cfg))
-    assert module_name in PRODUCT_NODES + SIM_NODES, f"cfg/{cfg} generates for an unknown node {module_name}"
+    assert module_name in PRODUCT_NODES + SIM_NODES, \
+        f"cfg/{cfg} generates for an unknown node {module_name}"
     params = declared(module_name)
     assert live, f"cfg/{cfg} declares no parameter"
     for entry in live:
         name, where = entry["name"], f"cfg/{cfg} {entry['name']}"
         assert name in params, f"{where} is not declared by {module_name}.PARAMETERS"
         p = params[name]
-        assert p.kind is entry["kind"], f"{where}: {entry['kind'].__name__} in the cfg, {p.kind.__name__} in the table"
+        assert p.kind is entry["kind"], \
+            f"{where}: {entry['kind'].__name__} in the cfg, {p.kind.__name__} in the table"
         if (module_name, name) in BACKEND_STARTED:
             if p.default is not None:
-                assert entry["min"] <= p.default <= entry["max"], f"{where}: table default outside the cfg's limits"
+                assert entry["min"] <= p.default <= entry["max"], \
+                    f"{where}: table default outside the cfg's limits"
         else:
             assert p.default == entry["default"], \
                 f"{where}: default {entry['default']!r} in the cfg, {p.default!r} in the table"
         if p.kind in (int, float):
-            # the table's range lies within the cfg's, so a start value is rejected rather than clamped
-            assert p.high is not None and p.high == entry["max"], f"{where}: max {entry['max']!r}, table {p.high!r}"
+            # the table's range lies within the cfg's: a start value is rejected, not clamped
+            assert p.high is not None and p.high == entry["max"], \
+                f"{where}: max {entry['max']!r}, table {p.high!r}"
             assert p.low == entry["min"] or p.low is None and p.positive and entry["min"] <= 0, \
                 f"{where}: min {entry['min']!r}, table {p.low!r}"
             assert math.isfinite(entry["min"]) and math.isfinite(entry["max"])

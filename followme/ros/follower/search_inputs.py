@@ -1,10 +1,10 @@
-"""follower_node's moving-search inputs: the map, the people it keeps d_safe from, the sightings; ~params.
+"""follower_node's moving-search inputs (map, people to keep d_safe from, sightings) and ~params.
 
 :class:`SearchInputs` subscribes to ``~map_topic`` (nav_msgs/OccupancyGrid, latched), to
 ``persons`` (perception's visualization_msgs/MarkerArray: one CYLINDER per person seen, in the
-map frame), to ``~laser_people_topic`` (a laser's people, geometry_msgs/PoseArray in the map frame;
-the search's ``Glance``) and to ``target_status`` (followme/TargetStatus, one per processed frame) and hands them
-to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
+map frame), to ``~laser_people_topic`` (a laser's people, geometry_msgs/PoseArray in the map
+frame; the search's ``Glance``) and to ``target_status`` (followme/TargetStatus, one per
+processed frame) and hands them to :class:`followme.core.follower.fsm.FollowerStateMachine` as an
 :class:`~followme.core.follower.occupancy.OccupancyGrid`, a tuple of positions and the latest
 sighting: the ``target_pose`` of a frame whose status says ``seen`` (a pose with no status of its
 own stamp, e.g. laser_node's ``fused_target_pose``: one within 0.1 s of a seen frame;
@@ -45,8 +45,8 @@ _CONFIG = FollowerConfig(d_safe=1.0, follow_distance=1.5)
 #: the moving search's ~params (follower_node appends them to its table)
 PARAMETERS = (
     Param("moving_search", _CONFIG.moving_search, bool,
-          "with a map: search at the last seen spot, a look-out on the prediction "
-          "and look-outs over the places the target can be hidden in, then the sweep (false: the sweep only)"),
+          "with a map: search at the last seen spot, a look-out on the prediction and look-outs "
+          "over the places the target can be hidden in, then the sweep (false: the sweep only)"),
     Param("map_topic", "/map", str, "nav_msgs/OccupancyGrid topic (latched) of the moving search"),
     Param("search_goal_tolerance", _CONFIG.search_goal_tolerance,
           doc="m, a search goal is reached this close", positive=True, high=5.0),
@@ -74,15 +74,17 @@ PARAMETERS = (
     Param("prediction_keep", _CONFIG.prediction_keep,
           doc="s, the prediction is kept this long after the last sighting",
           positive=True, high=600.0),
-    Param("people_timeout", 1.0, doc="s, people markers (and laser people) older than this are forgotten",
+    Param("people_timeout", 1.0,
+          doc="s, people markers (and laser people) older than this are forgotten",
           positive=True, high=10.0),
-    Param("laser_people_topic", "", str, "geometry_msgs/PoseArray of the people a laser tracks (laser_node's "
-          "laser_people): the search turns the camera to those near the last sighting out of its view; "
-          "'' = none (followme.launch sets it with a scan)", allow_empty=True),
+    Param("laser_people_topic", "", str, "geometry_msgs/PoseArray of the people a laser tracks "
+          "(laser_node's laser_people): the search turns the camera to those near the last "
+          "sighting out of its view; '' = none (followme.launch sets it with a scan)",
+          allow_empty=True),
 ) + CAMERA_PARAMETERS
 #: the ~params that are FollowerConfig fields of the same name
-CONFIG_FIELDS = ("moving_search", "search_goal_tolerance", "search_goal_timeout", "search_max_time",
-                 "search_max_distance", "search_clearance", "search_look_time",
+CONFIG_FIELDS = ("moving_search", "search_goal_tolerance", "search_goal_timeout",
+                 "search_max_time", "search_max_distance", "search_clearance", "search_look_time",
                  "search_max_uncertainty", "prediction_horizon", "prediction_keep")
 
 
@@ -94,7 +96,8 @@ def config_fields(params):
 
 
 def grid_from_msg(msg, map_frame):
-    """The OccupancyGrid of a nav_msgs/OccupancyGrid in ``map_frame``; ValueError says what is wrong."""
+    """The OccupancyGrid of a nav_msgs/OccupancyGrid in ``map_frame``; ValueError says
+    what is wrong."""
     frame = msg.header.frame_id.lstrip("/")
     if frame != map_frame:
         raise ValueError(f"in frame '{frame}', not '{map_frame}'")
@@ -116,8 +119,10 @@ class SearchInputs:
 
     def __init__(self, params, map_frame, rejections, on_frame=None, on_persons=None):
         self.map_frame = map_frame
-        self.frame_hook = on_frame   # called with each accepted target_status (follower_node's frame step)
-        self.persons_hook = on_persons  # called with the stamp of each persons array (None: no stamped marker)
+        # called with each accepted target_status (follower_node's frame step)
+        self.frame_hook = on_frame
+        # called with the stamp of each persons array (None: no stamped marker)
+        self.persons_hook = on_persons
         self.rejections = rejections
         self.sightings = SightingMatcher()
         self.clock_catch_up = clock_catch_up(params["stamp_tolerance"])
@@ -135,9 +140,11 @@ class SearchInputs:
         self._people = ((), None)    # (positions, receive time)
         self._candidates = ((), None)   # laser people: (positions, receive time)
         rospy.Subscriber(params["map_topic"], OccupancyGridMsg, self.on_map, queue_size=1)
-        self.laser_topic = params["laser_people_topic"] and rospy.resolve_name(params["laser_people_topic"])
+        self.laser_topic = (params["laser_people_topic"]
+                            and rospy.resolve_name(params["laser_people_topic"]))
         if self.laser_topic:
-            rospy.Subscriber(params["laser_people_topic"], PoseArray, self.on_laser_people, queue_size=1)
+            rospy.Subscriber(params["laser_people_topic"], PoseArray, self.on_laser_people,
+                             queue_size=1)
         rospy.Subscriber("persons", MarkerArray, self.on_persons, queue_size=1)
         rospy.Subscriber("target_status", TargetStatus, self.on_status, queue_size=5)
 
@@ -197,12 +204,15 @@ class SearchInputs:
 
     def sighting(self, now):
         """``(reported, latest, perceiving)`` at ``now``, the Observation's sightings / sighting /
-        perceiving: whether target_status arrives (then only ``latest``, the newest sighting or None,
-        feeds the last seen spot), and whether perception is reporting: its last status no older
-        than ``~target_timeout`` (True before any status: perception without target_status)."""
+        perceiving: whether target_status arrives (then only ``latest``, the newest sighting or
+        None, feeds the last seen spot), and whether perception is reporting: its last status no
+        older than ``~target_timeout`` (True before any status: perception without
+        target_status)."""
         with self._lock:
-            reported, latest, stamp = self.sightings.has_status, self.sightings.latest, self._status_stamp
-        return reported, latest, not reported or (stamp is not None and now - stamp <= self.target_timeout)
+            reported, latest, stamp = (self.sightings.has_status, self.sightings.latest,
+                                       self._status_stamp)
+        return reported, latest, not reported or (stamp is not None
+                                                  and now - stamp <= self.target_timeout)
 
     def with_camera(self, config):
         """``config`` (a FollowerConfig) with the camera's view now (``config`` if unchanged)."""
@@ -220,21 +230,25 @@ class SearchInputs:
             self._status_stamp = None
 
     def people(self, now, laser=False):
-        """The people seen (``laser``: the laser's people) no more than ``~people_timeout`` before ``now``."""
+        """The people seen (``laser``: the laser's people) no more than ``~people_timeout`` before
+        ``now``."""
         with self._lock:
             people, seen = self._candidates if laser else self._people
         return people if seen is not None and now - seen <= self.people_timeout else ()
 
     def report(self, stat, machine):
         """Add the search's lines to a diagnostic status."""
-        stat.add("search map", self._grid_info if self.moving else "moving search off (~moving_search)")
+        stat.add("search map",
+                 self._grid_info if self.moving else "moving search off (~moving_search)")
         stat.add("search step", machine.substate or "-")
         stat.add("camera view", self.camera.describe())
         now = rospy.get_time()
-        stat.add("laser people", f"{len(self.people(now, laser=True))} on {self.laser_topic}" if self.laser_topic
-                 else "none (~laser_people_topic empty)")
+        stat.add("laser people", f"{len(self.people(now, laser=True))} on {self.laser_topic}"
+                 if self.laser_topic else "none (~laser_people_topic empty)")
         reported, latest, perceiving = self.sighting(now)
         stat.add("last sighting", "none" if latest is None else
                  f"({latest[0]:.2f}, {latest[1]:.2f}) {now - latest[2]:.2f} s ago")
-        stat.add("sightings from", "target_status seen" if reported else "target_pose (no target_status yet)")
-        stat.add("perception reporting", "yes" if perceiving else "no: the search turns in place only")
+        stat.add("sightings from",
+                 "target_status seen" if reported else "target_pose (no target_status yet)")
+        stat.add("perception reporting",
+                 "yes" if perceiving else "no: the search turns in place only")
