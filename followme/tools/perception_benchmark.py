@@ -47,12 +47,14 @@ from followme.tools.sim_scenes import crowd_frames
 
 log = logging.getLogger(__name__)
 
-REPO = os.path.dirname(os.path.realpath(share_path("package.xml")))  # the checkout, through a devel space's links
+# the checkout, through a devel space's links
+REPO = os.path.dirname(os.path.realpath(share_path("package.xml")))
 SIM_DATA = "sim"     # --data sim: the simulator's crowds
 DEFAULT_BAGS = os.path.join(REPO, "test", "data", "rgbd")
 SIZE = (640, 480)
 # a RealSense D435 colour camera at 640x480, roughly
-SYNTHETIC_CAMERA = PinholeCamera(fx=615.0, fy=615.0, cx=319.5, cy=239.5, width=SIZE[0], height=SIZE[1])
+SYNTHETIC_CAMERA = PinholeCamera(fx=615.0, fy=615.0, cx=319.5, cy=239.5,
+                                 width=SIZE[0], height=SIZE[1])
 PLANE_DEPTH_M = 3.0
 MIN_VISIBILITY = 0.4     # a pedestrian at least this visible (MOT17 gt) counts as in the frame
 MIN_INSIDE = 0.7         # ... when this fraction of its box is inside the window
@@ -118,7 +120,8 @@ def read_mot_gt(path: str) -> np.ndarray:
 
 
 def _windows(width: int, height: int, step: int = 32) -> np.ndarray:
-    """4:3 windows (x0, y0, x1, y1) over the image, from 480 px tall (never upscaled) to its height."""
+    """4:3 windows (x0, y0, x1, y1) over the image,
+    from 480 px tall (never upscaled) to its height."""
     out = []
     for h in range(SIZE[1], height + 1, 40):
         w = int(round(h * SIZE[0] / SIZE[1]))
@@ -183,30 +186,35 @@ def mot_scenes(data_dir: str, count: int, limit: int) -> List[Scene]:
         x0, y0, x1, y1 = window.astype(int)
         rgb = cv2.resize(image[y0:y1, x0:x1, ::-1], SIZE, interpolation=cv2.INTER_AREA)
         s = SIZE[0] / (x1 - x0)
-        truth = [box_instance(((b[0] - x0) * s, (b[1] - y0) * s, (b[2] - x0) * s, (b[3] - y0) * s), *SIZE)
+        truth = [box_instance(((b[0] - x0) * s, (b[1] - y0) * s, (b[2] - x0) * s, (b[3] - y0) * s),
+                              *SIZE)
                  for b in rows[idx, 2:6]]
         depth = np.full((SIZE[1], SIZE[0]), PLANE_DEPTH_M, np.float32)
         sequence = os.path.basename(os.path.dirname(os.path.dirname(image_path)))
-        name = f"{sequence}/{os.path.basename(image_path)} window {window.astype(int).tolist()} ({cut} cut)"
-        scenes.append(Scene(name, Frame(np.ascontiguousarray(rgb), depth, SYNTHETIC_CAMERA, 0.0), truth))
+        name = (f"{sequence}/{os.path.basename(image_path)} "
+                f"window {window.astype(int).tolist()} ({cut} cut)")
+        scenes.append(Scene(name, Frame(np.ascontiguousarray(rgb), depth, SYNTHETIC_CAMERA, 0.0),
+                            truth))
     return scenes
 
 
 def sim_scenes(_data: str, count: int, limit: int) -> List[Scene]:
-    """``limit`` simulator-rendered scenes of ``count`` people (:mod:`followme.tools.sim_scenes`)."""
+    """``limit`` simulator-rendered scenes of ``count`` people
+    (:mod:`followme.tools.sim_scenes`)."""
     camera = d415(*SIZE)
     scenes = []
     for name, rgb, depth, masks in crowd_frames(count, limit):
         truth = []
         for mask in masks:
             ys, xs = np.nonzero(mask)
-            truth.append(PersonInstance(mask, (float(xs.min()), float(ys.min()), float(xs.max() + 1),
-                                               float(ys.max() + 1)), 0.0))
+            truth.append(PersonInstance(mask, (float(xs.min()), float(ys.min()),
+                                               float(xs.max() + 1), float(ys.max() + 1)), 0.0))
         scenes.append(Scene(name, Frame(rgb, depth, camera, 0.0), truth))
     return scenes
 
 
-def _near_blob(depth: np.ndarray, x0: int = 200, x1: int = 440, near: float = 1.2, far: float = 2.5):
+def _near_blob(depth: np.ndarray, x0: int = 200, x1: int = 440, near: float = 1.2,
+               far: float = 2.5):
     """The largest connected near-depth blob in a central band: the person of the bag frames."""
     band = np.zeros(depth.shape, np.uint8)
     with np.errstate(invalid="ignore"):
@@ -233,7 +241,8 @@ def bag_scenes(frames) -> List[Scene]:
 
 
 def read_bags(bag_reader, folder) -> list:
-    """Every frame of the bags in ``folder``; [] (with a warning) when there are none or they fail."""
+    """Every frame of the bags in ``folder``;
+    [] (with a warning) when there are none or they fail."""
     paths = sorted(glob.glob(os.path.join(folder, "*.bag")))
     if not paths:
         log.warning("no bags in %s: the real bag frames are left out", folder)
@@ -295,7 +304,8 @@ def benchmark(pipeline: PerceptionPipeline, scenes_by_count: Dict[int, List[Scen
                         positions[:] = [p.centroid_camera for p in persons]
                         return state.plan(persons, positions, frame.stamp)
 
-                    result = state.step(pipeline.process(frame, select=select), positions, frame.stamp).result
+                    result = state.step(pipeline.process(frame, select=select), positions,
+                                        frame.stamp).result
                 elapsed = (time.perf_counter() - start) * 1000.0
                 if state is not None and k < warmup:
                     continue
@@ -316,16 +326,19 @@ def benchmark(pipeline: PerceptionPipeline, scenes_by_count: Dict[int, List[Scen
 def format_table(rows: List[dict], header: str) -> str:
     """The human-readable table of :func:`benchmark` rows."""
     lines = [header,
-             "Re-ID and localisation always run on N persons: the segmenter's persons are topped up",
-             "with ground-truth boxes (or cut to its N best); 'detected' = what it found by itself,",
+             "Re-ID and localisation always run on N persons: the segmenter's "
+             "persons are topped up",
+             "with ground-truth boxes (or cut to its N best); "
+             "'detected' = what it found by itself,",
              "'matched' = how many of those hit a ground-truth person (IoU >= 0.5). Medians in ms.",
-             f"{'persons':>7} {'frames':>6} {'detected':>8} {'matched':>7} {'segmentation':>13} {'reid':>7} "
-             f"{'reid calls':>10} {'tracking':>8} {'identification':>14} {'localisation':>12} {'total':>8} {'Hz':>6}"]
+             f"{'persons':>7} {'frames':>6} {'detected':>8} {'matched':>7} "
+             f"{'segmentation':>13} {'reid':>7} {'reid calls':>10} {'tracking':>8} "
+             f"{'identification':>14} {'localisation':>12} {'total':>8} {'Hz':>6}"]
     for r in rows:
         s = r["stages_ms"]
-        lines.append(f"{r['persons']:7d} {r['frames']:6d} {r['detected']:8.1f} {r['matched']:7.1f} "
-                     f"{s['segmentation']:13.1f} {s['reid']:7.1f} {r['reid_calls']:10.2f} {s['tracking']:8.2f} "
-                     f"{s['identification']:14.2f} "
+        lines.append(f"{r['persons']:7d} {r['frames']:6d} {r['detected']:8.1f} "
+                     f"{r['matched']:7.1f} {s['segmentation']:13.1f} {s['reid']:7.1f} "
+                     f"{r['reid_calls']:10.2f} {s['tracking']:8.2f} {s['identification']:14.2f} "
                      f"{s['localisation']:12.2f} {r['total_ms']:8.1f} {r['hz']:6.1f}")
     return "\n".join(lines)
 
@@ -333,31 +346,39 @@ def format_table(rows: List[dict], header: str) -> str:
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="benchmark_perception",
-        description="Median ms per perception stage and end-to-end Hz for frames with 1, 2, 5, 10 people.")
+        description="Median ms per perception stage and end-to-end Hz "
+                    "for frames with 1, 2, 5, 10 people.")
     parser.add_argument("--data", default=None,
-                        help="MOT17-style folder, or 'sim' for the simulator's crowds (default: the "
-                             "mot17-mini set of `make data` where fetched, else sim)")
-    parser.add_argument("--counts", type=int, nargs="+", default=[1, 2, 5, 10], help="people per frame")
+                        help="MOT17-style folder, or 'sim' for the simulator's crowds (default: "
+                             "the mot17-mini set of `make data` where fetched, else sim)")
+    parser.add_argument("--counts", type=int, nargs="+", default=[1, 2, 5, 10],
+                        help="people per frame")
     parser.add_argument("--scenes", type=int, default=4, help="MOT17 frames per count (default 4)")
     parser.add_argument("--repeats", type=int, default=5, help="passes over the frames (default 5)")
-    parser.add_argument("--threads", type=int, default=2, help="torch and OpenCV threads (default 2)")
-    parser.add_argument("--segmenter", default=defaults.SEGMENTER, help="segmentation backend (default %(default)s)",
+    parser.add_argument("--threads", type=int, default=2,
+                        help="torch and OpenCV threads (default 2)")
+    parser.add_argument("--segmenter", default=defaults.SEGMENTER,
+                        help="segmentation backend (default %(default)s)",
                         choices=sorted(n for n in SEGMENTERS if n != "ground_truth"))
     parser.add_argument("--segmenter-model", help="model_path for the yolo_onnx segmenter")
     parser.add_argument("--extractor", default=defaults.EXTRACTOR, choices=sorted(EXTRACTORS),
                         help="Re-ID backend (default %(default)s)")
     parser.add_argument("--extractor-weights", help="weights file for the Re-ID backend")
-    parser.add_argument("--device", default="cpu", help="Re-ID device: cpu, cuda or auto (default cpu)")
+    parser.add_argument("--device", default="cpu",
+                        help="Re-ID device: cpu, cuda or auto (default cpu)")
     parser.add_argument("--bags", default=DEFAULT_BAGS,
                         help="folder of RGB-D bags with one person in view, for the 1-person row "
                              "(default: the real bags in test/data/rgbd)")
     parser.add_argument("--no-bags", action="store_true", help="leave out the real bag frames")
     parser.add_argument("--identity", choices=("paper", "track"), default="track",
-                        help="track: tracker + Re-ID only where the identity asks (steady state of a clip of "
-                             "standing people); paper: every person's feature every frame (default %(default)s)")
+                        help="track: tracker + Re-ID only where the identity asks (steady state "
+                             "of a clip of standing people); paper: every person's feature every "
+                             "frame (default %(default)s)")
     parser.add_argument("--reid-runtime", choices=("auto", "torch", "onnxruntime"), default="auto",
-                        help="runtime of the torch Re-ID backends (auto: onnxruntime on the CPU; default %(default)s)")
-    parser.add_argument("--json", action="store_true", help="print one JSON list instead of the table")
+                        help="runtime of the torch Re-ID backends (auto: onnxruntime on the CPU; "
+                             "default %(default)s)")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON list instead of the table")
     args = parser.parse_args(argv)
     for name in ("scenes", "repeats", "threads"):
         if getattr(args, name) < 1:
@@ -400,7 +421,8 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
         if args.extractor != "openvino":        # the OpenVINO CPU plugin: no device choice here
             params["device"] = args.device
         extractor = make_extractor(args.extractor, num_threads=args.threads, **params)
-    bags = [] if args.no_bags or bag_reader is None else bag_scenes(read_bags(bag_reader, args.bags))
+    bags = ([] if args.no_bags or bag_reader is None
+            else bag_scenes(read_bags(bag_reader, args.bags)))
     scenes_by_count = {}
     for count in args.counts:
         scenes = scenes_of(args.data, count, args.scenes) + (bags if count == 1 else [])
@@ -426,13 +448,15 @@ def main(argv: Optional[Sequence[str]] = None, segmenter: Optional[Segmenter] = 
         rows = benchmark(pipeline, scenes_by_count, args.repeats, state_factory)
     for row in rows:
         row["threads"], row["identity"] = args.threads, args.identity
-        row["data"] = "sim" if args.data == SIM_DATA else os.path.basename(os.path.normpath(args.data))
+        row["data"] = ("sim" if args.data == SIM_DATA
+                       else os.path.basename(os.path.normpath(args.data)))
         row["reid_runtime"] = getattr(extractor, "runtime", args.extractor)
     if args.json:
         print(json.dumps(rows))
     else:
-        print(format_table(rows, f"benchmark_perception: {segmenter.name} + {extractor.name}, {args.threads} "
-                                 f"threads, {args.repeats} repeats, identity {args.identity}, Re-ID runtime "
-                                 f"{getattr(extractor, 'runtime', extractor.name)}, frames {SIZE[0]}x{SIZE[1]}, "
-                                 f"data {args.data}"))
+        print(format_table(rows, f"benchmark_perception: {segmenter.name} + {extractor.name}, "
+                                 f"{args.threads} threads, {args.repeats} repeats, "
+                                 f"identity {args.identity}, Re-ID runtime "
+                                 f"{getattr(extractor, 'runtime', extractor.name)}, "
+                                 f"frames {SIZE[0]}x{SIZE[1]}, data {args.data}"))
     return 0

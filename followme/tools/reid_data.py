@@ -1,4 +1,5 @@
-"""Re-ID evaluation data: labelled person images (folders, Market-1501, MOTChallenge) and their features.
+"""Re-ID evaluation data: labelled person images (folders, Market-1501, MOTChallenge) and
+their features.
 
 Person images labelled by identity (:func:`load_dataset`), in either layout
 
@@ -9,7 +10,8 @@ Person images labelled by identity (:func:`load_dataset`), in either layout
 * ``cameras``: ``ROOT/<camera>/<identity>.{jpg,png}``;
 * ``prid``: PRID 2011 single-shot, ``ROOT/cam_a|cam_b/person_NNNN.png``: persons 1-200 are the same
   people in both cameras, higher numbers are different people in each (``<camera>/NNNN``);
-* ``viper``: VIPeR's ``IIIICCCC.png`` anywhere under ROOT (identity IIII, camera CCCC = 0001 / 0002);
+* ``viper``: VIPeR's ``IIIICCCC.png`` anywhere under ROOT (identity IIII,
+  camera CCCC = 0001 / 0002);
 
 optionally with masks: a parallel folder holding, for each image, a PNG at the same relative path
 with the extension replaced by ``.png``, nonzero = person (pixels outside are set to 0, as the
@@ -45,8 +47,9 @@ JUNK_IDENTITIES = ("-1", "0000")
 @dataclass(frozen=True)
 class Sample:
     """One labelled person image: identity, camera, time-order key, the image file, its mask file
-    (or None), for MOT frames the (x0, y0, x1, y1) box to crop (None: the whole image) and ``view``: 0
-    the image itself, else a jittered copy (:func:`jitter`; single-shot data's calibration views)."""
+    (or None), for MOT frames the (x0, y0, x1, y1) box to crop (None: the whole image) and
+    ``view``: 0 the image itself, else a jittered copy (:func:`jitter`; single-shot data's
+    calibration views)."""
 
     identity: str
     camera: str
@@ -86,8 +89,8 @@ def load_folders(root: str, masks: Optional[str] = None) -> List[Sample]:
         parts = os.path.relpath(path, root).split(os.sep)
         if len(parts) < 2:
             continue  # an image directly in ROOT has no identity
-        samples.append(Sample(parts[0], parts[1] if len(parts) > 2 else "", "/".join(parts[1:]), path,
-                              _mask_for(masks, root, path)))
+        samples.append(Sample(parts[0], parts[1] if len(parts) > 2 else "", "/".join(parts[1:]),
+                              path, _mask_for(masks, root, path)))
     return samples
 
 
@@ -100,7 +103,8 @@ def load_market(root: str, masks: Optional[str] = None) -> List[Sample]:
         match = MARKET_NAME.match(name)
         if match is None or match.group(1) in JUNK_IDENTITIES or int(match.group(1)) < 0:
             continue
-        samples.append(Sample(match.group(1), "c" + match.group(2), name, path, _mask_for(masks, root, path)))
+        samples.append(Sample(match.group(1), "c" + match.group(2), name, path,
+                              _mask_for(masks, root, path)))
     return samples
 
 
@@ -145,11 +149,11 @@ def load_viper(root: str, masks: Optional[str] = None) -> List[Sample]:
 
 
 def with_views(samples: Sequence[Sample], camera: str, views: int) -> List[Sample]:
-    """``samples`` plus ``views - 1`` jittered copies of each image of ``camera`` (calibration views of
-    single-shot data, like a robot's near-duplicate calibration frames)."""
+    """``samples`` plus ``views - 1`` jittered copies of each image of ``camera`` (calibration
+    views of single-shot data, like a robot's near-duplicate calibration frames)."""
     views = check_int("views", views, low=1)
-    extra = [dataclasses.replace(s, key=f"{s.key}#{v}", view=v) for s in samples if s.camera == camera
-             for v in range(1, views)]
+    extra = [dataclasses.replace(s, key=f"{s.key}#{v}", view=v)
+             for s in samples if s.camera == camera for v in range(1, views)]
     return list(samples) + extra
 
 
@@ -179,8 +183,8 @@ def load_dataset(root: str, layout: str = "auto", masks: Optional[str] = None) -
         _check_root(masks, "masks")
     if layout == "auto":
         layout = detect_layout(root)
-    loaders = {"folders": load_folders, "market": load_market, "cameras": load_cameras, "prid": load_prid,
-               "viper": load_viper}
+    loaders = {"folders": load_folders, "market": load_market, "cameras": load_cameras,
+               "prid": load_prid, "viper": load_viper}
     if layout not in loaders:
         raise ValueError(f"layout must be 'auto' or one of {', '.join(loaders)}, got {layout!r}")
     samples = loaders[layout](root, masks)
@@ -212,8 +216,9 @@ def load_mot(root: str, min_visibility: float = 0.5, min_height: float = 0.0) ->
             key = f"{int(frame):06d}"
             path = os.path.join(image_dir, key + seq.get("imExt", ".jpg"))
             if os.path.isfile(path):
+                # MOT is 1-based
                 samples.append(Sample(f"{name}/{int(identity):04d}", name, key, path,
-                                      box=(x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h)))  # MOT is 1-based
+                                      box=(x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h)))
     return sorted(samples, key=lambda s: (s.identity, s.key))
 
 
@@ -225,7 +230,8 @@ def _read_rgb(path: str) -> np.ndarray:
 
 
 def read_crops(samples: Sequence[Sample]) -> Iterable[np.ndarray]:
-    """The RGB uint8 person crop of each sample (masked, cut to its box), one image read at a time."""
+    """The RGB uint8 person crop of each sample (masked, cut to its box),
+    one image read at a time."""
     cached_path, cached = None, None
     for sample in samples:
         if sample.path != cached_path:
@@ -234,20 +240,24 @@ def read_crops(samples: Sequence[Sample]) -> Iterable[np.ndarray]:
         if sample.mask_path is not None:
             mask = cv2.imread(sample.mask_path, cv2.IMREAD_GRAYSCALE)
             if mask is None or mask.shape != image.shape[:2]:
-                raise ValueError(f"mask {sample.mask_path} is unreadable or not the size of {sample.path}")
+                raise ValueError(f"mask {sample.mask_path} is unreadable or not the size of "
+                                 f"{sample.path}")
             image = image.copy()
             image[mask == 0] = 0
         if sample.box is not None:
             height, width = image.shape[:2]
             x0, y0 = max(int(np.floor(sample.box[0])), 0), max(int(np.floor(sample.box[1])), 0)
-            x1, y1 = min(int(np.ceil(sample.box[2])), width), min(int(np.ceil(sample.box[3])), height)
+            x1, y1 = (min(int(np.ceil(sample.box[2])), width),
+                      min(int(np.ceil(sample.box[3])), height))
             if x1 <= x0 or y1 <= y0:
-                raise ValueError(f"box {sample.box} of {sample.identity} lies outside {sample.path}")
+                raise ValueError(f"box {sample.box} of {sample.identity} lies outside "
+                                 f"{sample.path}")
             image = image[y0:y1, x0:x1]
         yield jitter(image, sample.view) if sample.view else np.ascontiguousarray(image)
 
 
-def extract_features(samples: Sequence[Sample], extractor: FeatureExtractor, batch_size: int = 32) -> np.ndarray:
+def extract_features(samples: Sequence[Sample], extractor: FeatureExtractor,
+                     batch_size: int = 32) -> np.ndarray:
     """``extractor``'s features of every sample's crop, [len(samples), D] float32."""
     batch_size = check_int("batch_size", batch_size, low=1)
     chunks, batch = [], []

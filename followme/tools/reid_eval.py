@@ -1,4 +1,4 @@
-"""Re-ID evaluation with the FollowMe paper's scene protocol, retrieval metrics and a drift protocol.
+"""Re-ID evaluation: the FollowMe paper's scene protocol, retrieval metrics and a drift protocol.
 
 Data: :mod:`followme.tools.reid_data` (labelled person images and their features).
 
@@ -75,12 +75,13 @@ def _split_arg(camera_split: Optional[Sequence[str]]) -> Optional[Tuple[str, str
     if camera_split is None:
         return None
     if len(camera_split) != 2 or camera_split[0] == camera_split[1]:
-        raise ValueError(f"camera_split must be two different cameras (calibration, test), got {camera_split!r}")
+        raise ValueError("camera_split must be two different cameras (calibration, test), "
+                         f"got {camera_split!r}")
     return str(camera_split[0]), str(camera_split[1])
 
 
-def _draw_distractors(rng: np.random.Generator, pool_by_id: Dict[str, List[int]], pool_ids: Sequence[str],
-                      count: int) -> List[int]:
+def _draw_distractors(rng: np.random.Generator, pool_by_id: Dict[str, List[int]],
+                      pool_ids: Sequence[str], count: int) -> List[int]:
     """``count`` distinct identities of the pool, one random image (sample index) of each."""
     picked = rng.choice(len(pool_ids), count, replace=False)
     return [int(rng.choice(pool_by_id[pool_ids[p]])) for p in picked]
@@ -116,14 +117,16 @@ def build_trials(samples: Sequence[Sample], calibration_images: int = 5, distrac
             chosen = set(rng.choice(candidates, calibration_images, replace=False).tolist())
             calibration = [i for i in candidates if i in chosen]
         test = [i for i in rest if i not in set(calibration)]
-        pool_by_id = {other: [i for i in by_identity[other] if split is None or samples[i].camera == split[1]]
+        pool_by_id = {other: [i for i in by_identity[other]
+                              if split is None or samples[i].camera == split[1]]
                       for other in identities if other != identity}
         pool_by_id = {k: v for k, v in pool_by_id.items() if v}
         if drift:
             cameras = {samples[i].camera for i in test}
             near = [k for k in pool_by_id if cameras & {samples[i].camera for i in pool_by_id[k]}]
             far = [k for k in pool_by_id if k not in set(near)]
-            order = [near[i] for i in rng.permutation(len(near))] + [far[i] for i in rng.permutation(len(far))]
+            order = ([near[i] for i in rng.permutation(len(near))]
+                     + [far[i] for i in rng.permutation(len(far))])
             pool_by_id = {k: pool_by_id[k] for k in order[:2 * distractors]}
         if not test or len(pool_by_id) < distractors:
             skipped.append(identity)
@@ -135,7 +138,8 @@ def build_trials(samples: Sequence[Sample], calibration_images: int = 5, distrac
             position = int(rng.integers(0, distractors + 1))
             people.insert(position, test[(i * len(test)) // scenes])
             with_target.append(Scene(tuple(people), position))
-            without.append(Scene(tuple(_draw_distractors(rng, pool_by_id, pool_ids, distractors)), None))
+            without.append(Scene(tuple(_draw_distractors(rng, pool_by_id, pool_ids,
+                                                         distractors)), None))
         if drift:
             stream = [s for pair in zip(with_target, without) for s in pair]
         else:
@@ -144,8 +148,9 @@ def build_trials(samples: Sequence[Sample], calibration_images: int = 5, distrac
         pool = tuple(i for k in pool_ids for i in pool_by_id[k])
         trials.append(Trial(identity, tuple(calibration), tuple(test), pool, tuple(stream)))
     if skipped:
-        log.info("%d identities skipped (fewer than %d calibration images, no test image or fewer than "
-                 "%d distractor identities)", len(skipped), calibration_images, distractors)
+        log.info("%d identities skipped (fewer than %d calibration images, no test image or "
+                 "fewer than %d distractor identities)", len(skipped), calibration_images,
+                 distractors)
     return trials, skipped
 
 
@@ -155,12 +160,14 @@ def _ratio(num: float, den: float) -> float:
 
 def _prf(tp: int, fp: int, fn: int) -> Dict[str, float]:
     precision, recall = _ratio(tp, tp + fp), _ratio(tp, tp + fn)
-    return {"precision": precision, "recall": recall, "f1": _ratio(2 * precision * recall, precision + recall)}
+    return {"precision": precision, "recall": recall,
+            "f1": _ratio(2 * precision * recall, precision + recall)}
 
 
 @dataclass
 class SceneCounts:
-    """Target / No-Target TP, FP, FN, correct scenes and the 2x3 confusion matrix of one identity."""
+    """Target / No-Target TP, FP, FN, correct scenes
+    and the 2x3 confusion matrix of one identity."""
 
     target_tp: int = 0
     target_fp: int = 0
@@ -203,13 +210,15 @@ class SceneCounts:
 
 
 def summarise(per_identity: Sequence[SceneCounts]) -> Dict[str, object]:
-    """Metrics averaged over identities, plus the pooled counts, confusion matrix and false follows."""
+    """Metrics averaged over identities,
+    plus the pooled counts, confusion matrix and false follows."""
     metrics = [c.metrics() for c in per_identity]
     if not metrics:
         raise ValueError("per_identity is empty: no identity could be evaluated")
     summary = {"accuracy": float(np.mean([m["accuracy"] for m in metrics]))}
     for part in ("target", "no_target"):
-        summary[part] = {key: float(np.mean([m[part][key] for m in metrics])) for key in ("precision", "recall", "f1")}
+        summary[part] = {key: float(np.mean([m[part][key] for m in metrics]))
+                         for key in ("precision", "recall", "f1")}
     summary["identities"] = len(metrics)
     confusion = sum((c.confusion for c in per_identity), np.zeros((2, 3), dtype=int))
     summary["confusion"] = confusion.tolist()
@@ -221,9 +230,10 @@ def summarise(per_identity: Sequence[SceneCounts]) -> Dict[str, object]:
 def paper_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = "unknown",
                      **metric: object) -> Callable[[np.ndarray], TargetModel]:
     """A factory: calibration features -> the paper's :class:`TargetModel` (or, with ``metric``
-    keyword arguments of :meth:`TargetModel.calibrate`, e.g. ``metric="cosine"``, another metric's)."""
-    return lambda calibration: TargetModel.calibrate(calibration, k=k, split=split, extractor=extractor,
-                                                     **metric)
+    keyword arguments of :meth:`TargetModel.calibrate`, e.g. ``metric="cosine"``, another
+    metric's)."""
+    return lambda calibration: TargetModel.calibrate(calibration, k=k, split=split,
+                                                     extractor=extractor, **metric)
 
 
 def adaptive_identifier(k: float = 2.0, split: float = 2.0 / 3.0, extractor: str = "unknown",
@@ -284,8 +294,8 @@ def save_confusion_png(confusion: Sequence[Sequence[int]], path: str, title: str
     figure, axes = plt.subplots(figsize=(5.5, 3.2))
     axes.imshow(fractions, cmap="Blues", vmin=0.0, vmax=1.0)
     for (row, column), value in np.ndenumerate(matrix):
-        axes.text(column, row, f"{value:.0f}\n{fractions[row, column]:.2f}", ha="center", va="center",
-                  color="white" if fractions[row, column] > 0.5 else "black")
+        axes.text(column, row, f"{value:.0f}\n{fractions[row, column]:.2f}", ha="center",
+                  va="center", color="white" if fractions[row, column] > 0.5 else "black")
     axes.set_xticks(range(3), ["target chosen", "other chosen", "nobody"])
     axes.set_yticks(range(2), ["target present", "target absent"])
     axes.set_xlabel("decision")

@@ -1,4 +1,4 @@
-"""Fuzzing the perception core's input boundaries: colour frames, depth, intrinsics, backend parameters.
+"""Fuzzing the perception core's inputs: colour frames, depth, intrinsics, backend parameters.
 
 Property of every test: the function under test gives a valid result or raises a ValueError-family
 error (for a backend's configuration: ValueError or OSError, what node_start turns into one FATAL
@@ -20,7 +20,10 @@ from followme.core.perception.camera import PinholeCamera, depth_to_metres, mask
 from followme.core.perception.pipeline import Frame, FrameResult, PerceptionPipeline
 from followme.core.perception.reid import EXTRACTORS, make_extractor
 from followme.core.perception.reid.base import masked_crop
-from followme.core.perception.reid.torch_extractors import MobileNetV2ImageNetExtractor, ResNet50IbnExtractor
+from followme.core.perception.reid.torch_extractors import (
+    MobileNetV2ImageNetExtractor,
+    ResNet50IbnExtractor,
+)
 from followme.core.perception.segmentation import BACKENDS, make_segmenter
 from followme.core.perception.segmentation.ground_truth import GroundTruthSegmenter
 from followme.core.perception.segmentation.hog_selfie import HogSelfieSegmenter
@@ -28,7 +31,8 @@ from followme.core.perception.segmentation.yolo_onnx import letterbox
 
 
 def fuzz(examples):
-    """The suite's settings: ``examples`` per test, no deadline (CI machines are slow), repeatable."""
+    """The suite's settings: ``examples`` per test,
+    no deadline (CI machines are slow), repeatable."""
     return settings(max_examples=examples, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
@@ -36,7 +40,8 @@ def fuzz(examples):
 #: the extractors that need torch (marked `torch`: optional on the robot's Python 3.8)
 TORCH_EXTRACTORS = {MobileNetV2ImageNetExtractor.name, ResNet50IbnExtractor.name}
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
-DTYPES = st.sampled_from([np.uint8, np.uint16, np.int16, np.int32, np.float32, np.float64, np.bool_])
+DTYPES = st.sampled_from([np.uint8, np.uint16, np.int16, np.int32, np.float32, np.float64,
+                          np.bool_])
 #: numbers and containers a YAML ``*_params`` dict may hold
 PARAM_VALUES = st.one_of(
     st.none(), st.booleans(), st.integers(-5, 700), ANY_FLOAT, st.text(max_size=4),
@@ -46,12 +51,13 @@ PARAM_VALUES = st.one_of(
 
 def images(max_side=12):
     """Arrays that may or may not be images: any dtype, 0-4 dimensions, sides 0..max_side."""
-    return hnp.arrays(DTYPES, hnp.array_shapes(min_dims=0, max_dims=4, min_side=0, max_side=max_side))
+    return hnp.arrays(DTYPES, hnp.array_shapes(min_dims=0, max_dims=4, min_side=0,
+                                               max_side=max_side))
 
 
 def colour_frames():
-    """HxWx3 uint8 frames of any size up to 320 x 240 (constant grey plus a few drawn pixels), and the odd
-    non-frame."""
+    """HxWx3 uint8 frames of any size up to 320 x 240 (constant grey plus a few drawn pixels),
+    and the odd non-frame."""
     sizes = st.tuples(st.integers(0, 240), st.integers(0, 320), st.sampled_from([3, 3, 3, 1, 4]))
     frames = sizes.map(lambda shape: np.full(shape, 114, np.uint8))
     return st.one_of(frames, images())
@@ -91,9 +97,11 @@ def _hog_with(working_width, border):
 
 
 @fuzz(60)
-@given(width=st.integers(1, 140), height=st.integers(1, 140), border=st.sampled_from([0.0, 0.25, 1.0]),
+@given(width=st.integers(1, 140), height=st.integers(1, 140),
+       border=st.sampled_from([0.0, 0.25, 1.0]),
        working_width=st.sampled_from([64, 96, 320]), stride=st.sampled_from([4, 8]))
-def test_hog_selfie_small_frames_are_refused_before_opencv_sees_them(width, height, border, working_width, stride):
+def test_hog_selfie_small_frames_are_refused_before_opencv_sees_them(width, height, border,
+                                                                     working_width, stride):
     """The size check is exact: every frame it lets through runs in the real HOG (in this process: a
     crash would end the test run), every one it refuses says why."""
     segmenter = _hog_with(working_width, border)
@@ -117,7 +125,8 @@ def test_hog_selfie_sizes_of_issue_18(hog):
 
 
 @fuzz(100)
-@given(rgb=st.tuples(st.integers(1, 3000), st.integers(1, 3000)).map(lambda hw: np.zeros((*hw, 3), np.uint8)),
+@given(rgb=st.tuples(st.integers(1, 3000),
+                     st.integers(1, 3000)).map(lambda hw: np.zeros((*hw, 3), np.uint8)),
        size=st.tuples(st.sampled_from([32, 64, 640]), st.sampled_from([32, 64, 640])))
 def test_letterbox_any_aspect_ratio(rgb, size):
     try:
@@ -140,7 +149,8 @@ def test_ground_truth_takes_any_instance_image(rgb, ids):
 
 
 @fuzz(200)
-@given(raw=images(max_side=12), encoding=st.sampled_from(["16UC1", "mono16", "32FC1", "rgb8", "8UC1", ""]))
+@given(raw=images(max_side=12),
+       encoding=st.sampled_from(["16UC1", "mono16", "32FC1", "rgb8", "8UC1", ""]))
 def test_depth_images(raw, encoding):
     try:
         metres = depth_to_metres(raw, encoding)
@@ -157,7 +167,8 @@ CAMERA = PinholeCamera(100.0, 100.0, 5.0, 5.0, 10, 10)
 @fuzz(200)
 @given(depth=hnp.arrays(st.sampled_from([np.float32, np.float64, np.uint16]),
                         st.tuples(st.integers(0, 12), st.integers(0, 12))),
-       mask=hnp.arrays(st.sampled_from([np.bool_, np.uint8]), hnp.array_shapes(min_dims=1, max_dims=3, max_side=12)),
+       mask=hnp.arrays(st.sampled_from([np.bool_, np.uint8]),
+                       hnp.array_shapes(min_dims=1, max_dims=3, max_side=12)),
        erode=st.integers(-1, 4), method=st.sampled_from(["median", "trimmed_mean", "mean"]))
 def test_masked_centroid(depth, mask, erode, method):
     """Empty depth or mask images reached cv2.resize (cv2.error) before issue 18."""
@@ -169,7 +180,8 @@ def test_masked_centroid(depth, mask, erode, method):
 
 
 @fuzz(300)
-@given(K=st.lists(ANY_FLOAT, max_size=12), width=st.one_of(st.integers(-3, 5000), ANY_FLOAT, st.none()),
+@given(K=st.lists(ANY_FLOAT, max_size=12),
+       width=st.one_of(st.integers(-3, 5000), ANY_FLOAT, st.none()),
        height=st.one_of(st.integers(-3, 5000), ANY_FLOAT))
 def test_intrinsics(K, width, height):
     try:
@@ -203,7 +215,8 @@ def test_the_pipeline_on_generated_frames(extractor, data):
                                  elements=st.floats(-1, 20, width=32) | st.just(np.nan)))
     ids = data.draw(hnp.arrays(np.uint16, st.tuples(st.integers(1, 40), st.integers(1, 40)),
                                elements=st.integers(0, 3)))
-    camera = PinholeCamera(data.draw(st.floats(1, 1e4)), data.draw(st.floats(1, 1e4)), 0.0, 0.0, w, h)
+    camera = PinholeCamera(data.draw(st.floats(1, 1e4)), data.draw(st.floats(1, 1e4)), 0.0, 0.0,
+                           w, h)
     stamp = data.draw(st.one_of(st.floats(0, 2e9), st.just(math.nan)))
     pipeline = PerceptionPipeline(GroundTruthSegmenter(), extractor, None, min_points=1)
     try:
@@ -224,7 +237,8 @@ def _keywords(factory):
 def test_segmenter_parameters(name):
     """Issue 18 #8: unknown keys, wrong types and a missing model_path gave a TypeError (exit 1)."""
     @fuzz(60)
-    @given(params=st.dictionaries(st.sampled_from(_keywords(BACKENDS[name])), PARAM_VALUES, max_size=3))
+    @given(params=st.dictionaries(st.sampled_from(_keywords(BACKENDS[name])), PARAM_VALUES,
+                                  max_size=3))
     def check(params):
         try:
             make_segmenter(name, **params).close()
@@ -233,11 +247,13 @@ def test_segmenter_parameters(name):
     check()
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.torch] if n in TORCH_EXTRACTORS else [])
-                                  for n in sorted(EXTRACTORS)])
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=[pytest.mark.torch] if n in TORCH_EXTRACTORS else [])
+    for n in sorted(EXTRACTORS)])
 def test_extractor_parameters(name):
     @fuzz(25)
-    @given(params=st.dictionaries(st.sampled_from(_keywords(EXTRACTORS[name])), PARAM_VALUES, max_size=2))
+    @given(params=st.dictionaries(st.sampled_from(_keywords(EXTRACTORS[name])), PARAM_VALUES,
+                                  max_size=2))
     def check(params):
         try:
             make_extractor(name, **params)

@@ -42,7 +42,8 @@ GRID = {"layout": ("xy", "xy_rot", "fingers", "xy_rot_fingers"), "families": ("a
 
 
 def holdout_split(data, every=5, keep=4):
-    """Boolean mask of the held-out rows: groups whose index (order of appearance) % every == keep."""
+    """Boolean mask of the held-out rows:
+    groups whose index (order of appearance) % every == keep."""
     _, first = np.unique(data.groups, return_index=True)
     order = {g: i for i, g in enumerate(data.groups[np.sort(first)])}
     return np.array([order[g] % every == keep for g in data.groups])
@@ -61,7 +62,8 @@ def summarise(data, names, confidence, floor=0.0):
         for name in (WAIT, FOLLOW, OTHER):
             row[f"{tag}_{name}_p"] = m["per_class"][name]["precision"]
             row[f"{tag}_{name}_r"] = m["per_class"][name]["recall"]
-        row[f"{tag}_false_follow"] = int(np.sum((predicted[rows] == FOLLOW) & (data.classes[rows] != FOLLOW)))
+        row[f"{tag}_false_follow"] = int(np.sum((predicted[rows] == FOLLOW)
+                                                & (data.classes[rows] != FOLLOW)))
     return row
 
 
@@ -114,7 +116,8 @@ def grouped_cv(dev, folds, weights, options):
     names = np.empty(len(dev), dtype=object)
     confidence = np.zeros(len(dev))
     right = {"roll": 0, "yaw": 0}
-    for train_rows, test_rows in GroupKFold(n_splits=folds).split(dev.hands, dev.classes, dev.groups):
+    for train_rows, test_rows in GroupKFold(n_splits=folds).split(
+            dev.hands, dev.classes, dev.groups):
         model = train(dev.hands[train_rows], dev.classes[train_rows],
                       weights=None if weights is None else weights[train_rows], **options)
         names[test_rows], confidence[test_rows] = model.predict(dev.hands[test_rows])
@@ -122,7 +125,8 @@ def grouped_cv(dev, folds, weights, options):
         for kind in right:
             turned, _ = model.predict(perturb(dev.hands[test_rows], kind, seed=len(test_rows)))
             right[kind] += int(np.sum(turned == dev.classes[test_rows]))
-    return names.astype(str), confidence, {kind: n / float(max(1, photos.sum())) for kind, n in right.items()}
+    return names.astype(str), confidence, {kind: n / float(max(1, photos.sum()))
+                                           for kind, n in right.items()}
 
 
 def cv_table(dev, folds=5, grid=GRID):
@@ -142,12 +146,13 @@ def cv_table(dev, folds=5, grid=GRID):
     return rows
 
 
-COLUMNS = ("ph_acc", "ph_roll_acc", "ph_yaw_acc", "ph_other_r", "ph_wait_p", "ph_wait_r", "ph_false_follow",
-           "kp_acc", "kp_follow_r", "kp_follow_p", "kp_wait_r")
+COLUMNS = ("ph_acc", "ph_roll_acc", "ph_yaw_acc", "ph_other_r", "ph_wait_p", "ph_wait_r",
+           "ph_false_follow", "kp_acc", "kp_follow_r", "kp_follow_p", "kp_wait_r")
 
 
 def format_row(row):
-    head = "{:<15} {:<16} {:>5g} {:>4g}".format(row["layout"], row["families"], row["C"], row["photo_weight"])
+    head = "{:<15} {:<16} {:>5g} {:>4g}".format(row["layout"], row["families"], row["C"],
+                                                row["photo_weight"])
     return head + " " + " ".join(f"{row[c]:>7.3f}" if isinstance(row[c], float) else f"{row[c]:>7}"
                                  for c in COLUMNS) + "  " + row["golden"]
 
@@ -161,12 +166,14 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stage", choices=("cv", "holdout", "operating"), default="cv")
     parser.add_argument("--layout", default="xy_rot_fingers")
-    parser.add_argument("--families", default="all", help="all, none, all-a-b or a+b (synthesis families)")
+    parser.add_argument("--families", default="all",
+                        help="all, none, all-a-b or a+b (synthesis families)")
     parser.add_argument("--C", type=float, default=10.0)
     parser.add_argument("--photo-weight", type=float, default=1.0)
     parser.add_argument("--grid", help="restrict the grid, e.g. 'layout=xy,fingers;C=10'")
-    parser.add_argument("--jitter", metavar="ROOT", help="operating: the photo folder (Sign Language Digits) "
-                        "to jitter the first fold's photos from")
+    parser.add_argument("--jitter", metavar="ROOT",
+                        help="operating: the photo folder (Sign Language Digits) "
+                             "to jitter the first fold's photos from")
     parser.add_argument("--before", default=os.path.join(DATA, "gesture_svm.onnx"),
                         help="holdout: the model to compare with")
     args = parser.parse_args(argv)
@@ -184,7 +191,8 @@ def main(argv=None):
         for spec in grid["families"]:
             unknown = set(parse_families(spec)) - set(FAMILIES)
             if unknown:
-                parser.error(f"--grid families: unknown {sorted(unknown)} (known: {', '.join(FAMILIES)})")
+                parser.error(f"--grid families: unknown {sorted(unknown)} "
+                             f"(known: {', '.join(FAMILIES)})")
         print(header())
         cv_table(dev, grid=grid)
         return 0
@@ -195,8 +203,9 @@ def main(argv=None):
             names, confidence = model.predict(test.hands)
             for floor in (0.0, 0.5, 1.0):
                 row = summarise(test, names, confidence, floor)
-                print(f"{label} floor {floor:.1f}: " + " ".join(f"{k} {v:.3f}" if isinstance(v, float)
-                                                               else f"{k} {v}" for k, v in row.items())
+                print(f"{label} floor {floor:.1f}: "
+                      + " ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+                                 for k, v in row.items())
                       + " golden {}/{}".format(*golden_correct(model, floor)))
         return 0
     operating_point(dev, options, weight, args.jitter)
@@ -204,9 +213,10 @@ def main(argv=None):
 
 
 def keypoint_windows(data, names, confidence, floor, xi, accept=10, held=50):
-    """Debouncer over real consecutive keypoint frames (out-of-fold predictions) of every recording:
-    (accepted fraction of 10-frame windows of a command recording, false-command windows / all
-    50-frame windows of ``other`` recordings (shorter ones whole), windows counted)."""
+    """Debouncer over real consecutive keypoint frames (out-of-fold predictions) of every
+    recording: (accepted fraction of 10-frame windows of a command recording, false-command
+    windows / all 50-frame windows of ``other`` recordings (shorter ones whole), windows
+    counted)."""
     predicted = floor_names(names, confidence, floor)
     accepted, commands, false, others = 0, 0, 0, 0
     for group in np.unique(data.groups[data.sources == "keypoint"]):
@@ -262,23 +272,31 @@ def operating_point(dev, options, weight, jitter_root, folds=5, jitter_count=10)
         print(f"== per-frame curves, {source} rows (out-of-fold)")
         print("floor " + " ".join(f"{k:>16}" for k in curves if k != "floor"))
         for k, floor in enumerate(floors):
-            print(f"{floor:5.2f} " + " ".join(f"{curves[key][k]:16.4f}" for key in curves if key != "floor"))
+            print(f"{floor:5.2f} " + " ".join(f"{curves[key][k]:16.4f}" for key in curves
+                                              if key != "floor"))
     shapes = []
     if jitter_root:
-        # the photos of the first fold's people, jittered, through a model trained on the other folds
-        train_rows, test_rows = next(GroupKFold(n_splits=folds).split(dev.hands, dev.classes, dev.groups))
+        # the photos of the first fold's people, jittered,
+        # through a model trained on the other folds
+        train_rows, test_rows = next(
+            GroupKFold(n_splits=folds).split(dev.hands, dev.classes, dev.groups))
         model = train(dev.hands[train_rows], dev.classes[train_rows],
-                      weights=None if row_weights(dev, weight) is None else row_weights(dev, weight)[train_rows],
+                      weights=(None if row_weights(dev, weight) is None
+                               else row_weights(dev, weight)[train_rows]),
                       **options)
         test_rows = test_rows[dev.sources[test_rows] == "photo"]
-        photos = [(os.path.join(jitter_root, f), c) for f, c in zip(dev.files[test_rows], dev.classes[test_rows])]
+        photos = [(os.path.join(jitter_root, f), c)
+                  for f, c in zip(dev.files[test_rows], dev.classes[test_rows])]
         shapes = jittered_shapes(model, photos, jitter_count)
         found = np.mean([np.isfinite(c).mean() for _, _, c in shapes])
-        print(f"== {len(shapes)} photos x {jitter_count} jittered frames (hand found in {found:.3f} of the frames)")
-    print("floor  xi | keypoint windows: accept 1 s, false 5 s | jittered photos: accept 1 s, false 5 s")
+        print(f"== {len(shapes)} photos x {jitter_count} jittered frames "
+              f"(hand found in {found:.3f} of the frames)")
+    print("floor  xi | keypoint windows: accept 1 s, false 5 s | "
+          "jittered photos: accept 1 s, false 5 s")
     for floor in floors[::2]:
         for xi in range(2, 11):
-            accept, false, n_commands, n_others = keypoint_windows(dev, names, confidence, floor, xi)
+            accept, false, n_commands, n_others = keypoint_windows(
+                dev, names, confidence, floor, xi)
             line = f"{floor:5.2f} {xi:3d} | {accept:.3f} ({n_commands}) {false:.4f} ({n_others})"
             if shapes:
                 photo_accept, photo_false = held_shape_rates(
