@@ -1,4 +1,4 @@
-"""Re-ID extractors: masked crops, preprocessing, strict weight loading, the three backends on CPU."""
+"""Re-ID extractors: masked crops, preprocessing, strict weight loading, three backends on CPU."""
 import logging
 
 import numpy as np
@@ -49,7 +49,8 @@ def test_preprocess_normalises_and_resizes():
     crop[..., 0] = 255
     batch = preprocess([crop, crop], (8, 4), IMAGENET_MEAN, IMAGENET_STD)
     assert batch.shape == (2, 3, 8, 4) and batch.dtype == np.float32
-    np.testing.assert_allclose(batch[0, :, 0, 0], [(1 - 0.485) / 0.229, -0.456 / 0.224, -0.406 / 0.225], rtol=1e-5)
+    np.testing.assert_allclose(batch[0, :, 0, 0],
+                               [(1 - 0.485) / 0.229, -0.456 / 0.224, -0.406 / 0.225], rtol=1e-5)
     bgr = preprocess([crop], (8, 4), (0, 0, 0), (1, 1, 1), bgr=True)
     np.testing.assert_allclose(bgr[0, :, 0, 0], [0, 0, 1])
 
@@ -119,9 +120,11 @@ def test_torch_device_and_threads_are_validated():
 
 def test_mobilenet_batch_shapes(mobilenet):
     rng = np.random.default_rng(0)
-    crops = [rng.integers(0, 256, (300, 120, 3), dtype=np.uint8), rng.integers(0, 256, (50, 90, 3), dtype=np.uint8)]
+    crops = [rng.integers(0, 256, (300, 120, 3), dtype=np.uint8),
+             rng.integers(0, 256, (50, 90, 3), dtype=np.uint8)]
     features = mobilenet.extract(crops)
-    assert features.shape == (2, 1280) and features.dtype == np.float32 and np.isfinite(features).all()
+    assert (features.shape == (2, 1280) and features.dtype == np.float32
+            and np.isfinite(features).all())
     np.testing.assert_allclose(mobilenet.extract(crops[1:]), features[1:], rtol=1e-4, atol=1e-5)
     assert mobilenet.extract([]).shape == (0, 1280)
     with pytest.raises(ValueError, match=r"crops\[0\]"):
@@ -146,7 +149,8 @@ def test_mobilenet_same_person_is_closer_than_background(mobilenet, rgbd_frames)
 
 def test_calibrated_model_ranks_the_held_out_target_first(mobilenet, rgbd_frames):
     targets = mobilenet.extract([_person_crop(f) for f in rgbd_frames])
-    others = mobilenet.extract([_person_crop(rgbd_frames[1], 0, 110), rgbd_frames[1].rgb[60:480, 470:640]])
+    others = mobilenet.extract([_person_crop(rgbd_frames[1], 0, 110),
+                                rgbd_frames[1].rgb[60:480, 470:640]])
     for held in range(len(rgbd_frames)):
         model = target_model.TargetModel.calibrate(np.delete(targets, held, axis=0), split=0.5)
         result = model.identify(np.vstack([others[:1], targets[held:held + 1], others[1:]]))
@@ -155,7 +159,8 @@ def test_calibrated_model_ranks_the_held_out_target_first(mobilenet, rgbd_frames
 
 def _tiny_net():
     torch.manual_seed(0)
-    return torch.nn.Sequential(torch.nn.Conv2d(3, 6, 3, 2, 1), torch.nn.ReLU(), torch.nn.AdaptiveAvgPool2d(2),
+    return torch.nn.Sequential(torch.nn.Conv2d(3, 6, 3, 2, 1), torch.nn.ReLU(),
+                               torch.nn.AdaptiveAvgPool2d(2),
                                torch.nn.Flatten()).eval()  # [N, 6 * 2 * 2] = [N, 24]
 
 
@@ -173,8 +178,10 @@ def test_onnx_extractor_matches_torch(tmp_path, caplog):
     rng = np.random.default_rng(1)
     crops = [rng.integers(0, 256, (40 + 7 * i, 20 + 3 * i, 3), dtype=np.uint8) for i in range(3)]
     with torch.inference_mode():
-        expected = net(torch.from_numpy(preprocess(crops, (32, 16), IMAGENET_MEAN, IMAGENET_STD))).numpy()
-    dynamic = make_extractor("onnx", weights=str(tmp_path / "dyn.onnx"), num_threads=1, device="cpu")
+        expected = net(torch.from_numpy(preprocess(crops, (32, 16), IMAGENET_MEAN,
+                                                   IMAGENET_STD))).numpy()
+    dynamic = make_extractor("onnx", weights=str(tmp_path / "dyn.onnx"), num_threads=1,
+                             device="cpu")
     assert dynamic.dim == 24 and dynamic.input_size == (32, 16) and dynamic.fixed_batch is None
     np.testing.assert_allclose(dynamic.extract(crops), expected, rtol=1e-4, atol=1e-5)
     assert dynamic.extract([]).shape == (0, 24)
@@ -201,15 +208,16 @@ def test_onnx_output_name_selects_an_output(tmp_path):
 
     _export(TwoHeads(), tmp_path / "two.onnx", batch_dynamic=True, outputs=("logits", "embedding"))
     crop = np.full((32, 16, 3), 255, np.uint8)
-    extractor = OnnxExtractor(weights=str(tmp_path / "two.onnx"), output_name="embedding", mean=(0, 0, 0),
-                              std=(1, 1, 1), device="cpu")
+    extractor = OnnxExtractor(weights=str(tmp_path / "two.onnx"), output_name="embedding",
+                              mean=(0, 0, 0), std=(1, 1, 1), device="cpu")
     assert extractor.dim == 2
     np.testing.assert_allclose(extractor.extract([crop]), [[1.0, 1.0]], rtol=1e-6)
 
 
 @pytest.fixture(scope="module")
 def mmt_checkpoint(tmp_path_factory):
-    """A randomly initialised MMT resnet_ibn50a (D=16) saved as MMT does: DataParallel keys + classifier."""
+    """A randomly initialised MMT resnet_ibn50a (D=16) saved as MMT does: DataParallel keys +
+    classifier."""
     torch.manual_seed(0)
     network = ResNet50IbnA(num_features=16).eval()
     with torch.no_grad():
@@ -227,23 +235,26 @@ def test_resnet50_ibn_structure_is_ibn_a():
     for layer, planes in ((4, 64), (5, 128), (6, 256)):  # layers 1-3: IN on half the first norm
         assert state[f"base.{layer}.0.bn1.IN.weight"].shape == (planes // 2,)
         assert state[f"base.{layer}.0.bn1.BN.running_mean"].shape == (planes - planes // 2,)
-    assert "base.7.0.bn1.weight" in state and not any(k.startswith("base.7") and ".IN." in k for k in state)
+    assert "base.7.0.bn1.weight" in state and not any(k.startswith("base.7") and ".IN." in k
+                                                      for k in state)
     assert state["feat.weight"].shape == (256, 2048) and state["feat_bn.weight"].shape == (256,)
     assert ResNet50IbnA(num_features=0).dim == 2048
 
 
 def test_resnet50_ibn_loads_an_mmt_checkpoint(mmt_checkpoint):
     path, network, _ = mmt_checkpoint
-    extractor = ResNet50IbnExtractor(weights=str(path), num_features=16, input_size=(64, 32), num_threads=1,
-                                     device="cpu")
+    extractor = ResNet50IbnExtractor(weights=str(path), num_features=16, input_size=(64, 32),
+                                     num_threads=1, device="cpu")
     assert extractor.name == "resnet50_ibn" and extractor.dim == 16
     rng = np.random.default_rng(2)
     crops = [rng.integers(0, 256, (80, 40, 3), dtype=np.uint8) for _ in range(2)]
     features = extractor.extract(crops)
     with torch.inference_mode():
-        expected = network(torch.from_numpy(preprocess(crops, (64, 32), IMAGENET_MEAN, IMAGENET_STD)))
+        expected = network(torch.from_numpy(preprocess(crops, (64, 32), IMAGENET_MEAN,
+                                                       IMAGENET_STD)))
     np.testing.assert_allclose(features, expected.numpy(), rtol=1e-4, atol=1e-5)
-    np.testing.assert_allclose(np.linalg.norm(features, axis=1), 1.0, rtol=1e-5)  # MMT's test-time L2 norm
+    # MMT's test-time L2 norm
+    np.testing.assert_allclose(np.linalg.norm(features, axis=1), 1.0, rtol=1e-5)
 
 
 def test_resnet50_ibn_is_strict(mmt_checkpoint, tmp_path):
