@@ -67,24 +67,29 @@ def image_predictions(model, root):
             found.append(hand)
     finally:
         landmarker.close()
-    return ([p for p, _, _ in photos], [c for _, c, _ in photos], np.array(names), np.array(confidence),
-            np.array(found, dtype=bool))
+    return ([p for p, _, _ in photos], [c for _, c, _ in photos], np.array(names),
+            np.array(confidence), np.array(found, dtype=bool))
 
 
 def _parser():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("csv", nargs="*", help="labelled keypoint CSV file(s)")
-    parser.add_argument("--photos", action="append", default=[], help="photo landmark CSV; repeatable")
-    parser.add_argument("--images", help="photo folder: wait/ follow/ other/ (or 0/ ... 9/) sub-folders")
+    parser.add_argument("--photos", action="append", default=[],
+                        help="photo landmark CSV; repeatable")
+    parser.add_argument("--images",
+                        help="photo folder: wait/ follow/ other/ (or 0/ ... 9/) sub-folders")
     parser.add_argument("--model", default=os.path.join(DATA, "gesture_svm.onnx"))
     parser.add_argument("--min-confidence", type=float, default=DEFAULT_MIN_CONFIDENCE)
-    parser.add_argument("--output-dir", help="write confusion.png, pr_curves.png, not_found.txt, report.json")
+    parser.add_argument("--output-dir",
+                        help="write confusion.png, pr_curves.png, not_found.txt, report.json")
     parser.add_argument("--confusion", help="also write the confusion matrix PNG here")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
     cv = parser.add_argument_group("cross-validation of the training recipe (--cv)")
-    cv.add_argument("--cv", type=int, default=0, metavar="K", help="K-fold CV grouped by recording / person")
+    cv.add_argument("--cv", type=int, default=0, metavar="K",
+                    help="K-fold CV grouped by recording / person")
     cv.add_argument("--layout", default=DEFAULT_LAYOUT, choices=sorted(LAYOUTS))
-    cv.add_argument("--families", default=",".join(DEFAULT_FAMILIES), help="synthetic families or 'none'")
+    cv.add_argument("--families", default=",".join(DEFAULT_FAMILIES),
+                    help="synthetic families or 'none'")
     cv.add_argument("--per-family", type=int, default=DEFAULT_PER_FAMILY)
     cv.add_argument("--photo-weight", type=float, default=1.0)
     cv.add_argument("--C", type=float, default=DEFAULT_C)
@@ -116,7 +121,8 @@ def main(argv=None):
             parser.error("--false-commands needs keypoint CSV files")
         _, golden, expected = load_golden_csv(args.golden)
         kp = data.subset(data.sources == "keypoint")
-        rows = false_command_study(kp.hands, kp.classes, kp.groups, golden, expected, args.min_confidence)
+        rows = false_command_study(kp.hands, kp.classes, kp.groups, golden, expected,
+                                   args.min_confidence)
         print(format_false_commands(rows, args.min_confidence))
         return 0
 
@@ -124,13 +130,16 @@ def main(argv=None):
     parts = []
     if args.cv:
         names, confidence = cross_validate(
-            data.hands, data.classes, data.groups, args.cv, weights=row_weights(data, args.photo_weight),
+            data.hands, data.classes, data.groups, args.cv,
+            weights=row_weights(data, args.photo_weight),
             families=families, per_family=args.per_family, C=args.C, layout=args.layout)
         title = f"{args.cv}-fold CV grouped by recording / person, layout {args.layout}, " \
-                f"families {','.join(families) or 'none'}, C {args.C:g}, photo weight {args.photo_weight:g}"
+                f"families {','.join(families) or 'none'}, C {args.C:g}, " \
+                f"photo weight {args.photo_weight:g}"
         for source in sorted(set(data.sources)):
             rows = data.sources == source
-            parts.append((source, data.classes[rows], names[rows], confidence[rows], np.ones(rows.sum(), bool)))
+            parts.append((source, data.classes[rows], names[rows], confidence[rows],
+                          np.ones(rows.sum(), bool)))
         missed = []
     else:
         model = GestureClassifier.load(args.model)
@@ -139,7 +148,8 @@ def main(argv=None):
             for source in sorted(set(data.sources)):
                 rows = data.sources == source
                 names, confidence = model.predict(data.hands[rows])
-                parts.append((source, data.classes[rows], names, confidence, np.ones(rows.sum(), bool)))
+                parts.append((source, data.classes[rows], names, confidence,
+                              np.ones(rows.sum(), bool)))
         missed = []
         if args.images:
             paths, true, names, confidence, found = image_predictions(model, args.images)
@@ -152,7 +162,8 @@ def main(argv=None):
     all_found = np.concatenate([p[4] for p in parts])
     for label, true, names, confidence, found in parts + ([("all", all_true, None, None, all_found)]
                                                              if len(parts) > 1 else []):
-        predicted = all_predicted if names is None else floor_names(names, confidence, args.min_confidence)
+        predicted = (all_predicted if names is None
+                     else floor_names(names, confidence, args.min_confidence))
         result = metrics(true, predicted)
         result["hand_detection_rate"] = float(np.mean(found))
         result["confusion"] = confusion_counts(true, predicted)
@@ -171,17 +182,21 @@ def main(argv=None):
         save_confusion_png(all_true, all_predicted, args.confusion, title=title[:60])
     if args.output_dir:
         os.makedirs(args.output_dir, exist_ok=True)
-        save_confusion_png(all_true, all_predicted, os.path.join(args.output_dir, "confusion.png"), title=title[:60])
+        save_confusion_png(all_true, all_predicted, os.path.join(args.output_dir, "confusion.png"),
+                           title=title[:60])
         curves = {label: threshold_curves(true, names, confidence, FLOORS)
                   for label, true, names, confidence, _ in parts}
-        save_curves_png(curves, os.path.join(args.output_dir, "pr_curves.png"), chosen=args.min_confidence)
+        save_curves_png(curves, os.path.join(args.output_dir, "pr_curves.png"),
+                        chosen=args.min_confidence)
         with open(os.path.join(args.output_dir, "not_found.txt"), "w") as handle:
             handle.write("".join(m + "\n" for m in missed))
         with open(os.path.join(args.output_dir, "report.json"), "w") as handle:
             json.dump(report, handle, indent=1, sort_keys=True)
         if not args.json:
-            print(f"wrote confusion.png, pr_curves.png, not_found.txt, report.json to {args.output_dir}")
+            print("wrote confusion.png, pr_curves.png, not_found.txt, report.json to "
+                  f"{args.output_dir}")
     if args.json:
         print(json.dumps({key: report[key] for key in
-                          ("accuracy", "per_class", "hand_detection_rate", "n", "confusion", "not_found")}))
+                          ("accuracy", "per_class", "hand_detection_rate", "n", "confusion",
+                           "not_found")}))
     return 0

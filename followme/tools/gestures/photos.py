@@ -1,4 +1,4 @@
-"""Labelled hand photos -> MediaPipe landmarks: folder layouts, person ids, framing sweep, landmark CSV.
+"""Labelled hand photos -> MediaPipe landmarks: layouts, person ids, framing sweep, landmark CSV.
 
 Folder layouts (:func:`labelled_photos`), under the root given:
 
@@ -39,7 +39,8 @@ def _photos_below(folder):
     found = []
     for base, dirs, files in os.walk(folder):
         dirs.sort()
-        found += [os.path.join(base, f) for f in sorted(files) if f.lower().endswith(IMAGE_EXTENSIONS)]
+        found += [os.path.join(base, f) for f in sorted(files)
+                  if f.lower().endswith(IMAGE_EXTENSIONS)]
     return found
 
 
@@ -61,8 +62,9 @@ def labelled_photos(root):
                 photos += [(p, SIGN_DIGIT_CLASSES[digit], digit)
                            for p in _photos_below(os.path.join(root, str(digit)))]
     if not photos:
-        raise ValueError(f"images: no photos under {root}; expected class folders {'/, '.join(CLASSES)}/ "
-                         "or digit folders 0/ ... 9/ (Sign Language Digits)")
+        raise ValueError(f"images: no photos under {root}; expected class folders "
+                         f"{'/, '.join(CLASSES)}/ or digit folders 0/ ... 9/ "
+                         "(Sign Language Digits)")
     return photos
 
 
@@ -94,13 +96,15 @@ def sign_digit_people(photos):
     for path, _, digit in photos:
         match = re.match(r"IMG_(\d+)\.", os.path.basename(path), re.IGNORECASE)
         if digit is None or match is None:
-            raise ValueError(f"{path}: not a Sign Language Digits photo (digit folder, IMG_<n>.JPG)")
+            raise ValueError(f"{path}: not a Sign Language Digits photo "
+                             "(digit folder, IMG_<n>.JPG)")
         keys.append((int(match.group(1)), digit, _exif_time(path)))
     order = sorted(range(len(photos)), key=lambda i: keys[i][0])
     fragments = []
     for i in order:
         last = fragments[-1][-1] if fragments else None
-        if last is None or keys[i][1] <= keys[last][1] or _seconds(keys[last][2], keys[i][2]) > SESSION_SPLIT_S:
+        if (last is None or keys[i][1] <= keys[last][1]
+                or _seconds(keys[last][2], keys[i][2]) > SESSION_SPLIT_S):
             fragments.append([])
         fragments[-1].append(i)
     people = [fragments[0]]
@@ -150,7 +154,8 @@ def jitter(rgb, rng, max_turn_deg=10.0, max_zoom=0.1, max_shift=0.05, max_gain=0
     import cv2
 
     height, width = rgb.shape[:2]
-    matrix = cv2.getRotationMatrix2D((width / 2.0, height / 2.0), rng.uniform(-max_turn_deg, max_turn_deg),
+    matrix = cv2.getRotationMatrix2D((width / 2.0, height / 2.0),
+                                     rng.uniform(-max_turn_deg, max_turn_deg),
                                      1.0 + rng.uniform(-max_zoom, max_zoom))
     matrix[:, 2] += rng.uniform(-max_shift, max_shift, 2) * [width, height]
     moved = cv2.warpAffine(rgb, matrix, (width, height), borderMode=cv2.BORDER_REPLICATE)
@@ -162,7 +167,8 @@ def detect_all(photos, framings, model_complexity=1):
     """[(hands, framing index or None)] per photo, :meth:`HandLandmarker.detect_photo` each."""
     from followme.core.gestures.landmarks import HandLandmarker
 
-    landmarker = HandLandmarker(max_hands=1, static_image_mode=True, model_complexity=model_complexity)
+    landmarker = HandLandmarker(max_hands=1, static_image_mode=True,
+                                model_complexity=model_complexity)
     results = []
     try:
         for path, _, _ in photos:
@@ -185,8 +191,10 @@ def sweep(photos, framings=SWEEP, model_complexity=1):
     rows = []
     for framing in tuple(framings) + (None,):
         start = time.time()
-        found = detect_all(photos, PHOTO_FRAMINGS if framing is None else (framing,), model_complexity)
-        label = "cascade: " + " -> ".join(map(str, PHOTO_FRAMINGS)) if framing is None else str(framing)
+        found = detect_all(photos, PHOTO_FRAMINGS if framing is None else (framing,),
+                           model_complexity)
+        label = ("cascade: " + " -> ".join(map(str, PHOTO_FRAMINGS)) if framing is None
+                 else str(framing))
         rows.append((label, sum(1 for hands, _ in found if hands), time.time() - start))
         LOG.info("%-60s %4d / %d", label, rows[-1][1], len(photos))
     return rows
@@ -202,7 +210,8 @@ def write_landmark_csv(path, photos, people, results, root, command):
             row = [os.path.relpath(photo, root).replace(os.sep, "/"), name,
                    "" if digit is None else digit, person]
             if hands:
-                row += [framing, f"{hands[0].score:.4f}"] + [f"{v:.3f}" for v in hands[0].landmarks.ravel()]
+                row += ([framing, f"{hands[0].score:.4f}"]
+                        + [f"{v:.3f}" for v in hands[0].landmarks.ravel()])
             else:
                 row += ["", ""] + [""] * 63
             writer.writerow(row)
@@ -219,19 +228,20 @@ def main(argv=None):
     photos = labelled_photos(args.root)
     if args.action == "sweep":
         for label, found, seconds in sweep(photos, model_complexity=args.model_complexity):
-            print(f"{label:<70} {found:5d} / {len(photos)}  {found / len(photos):.3f}  ({seconds:.0f} s)")
+            print(f"{label:<70} {found:5d} / {len(photos)}  {found / len(photos):.3f}  "
+                  f"({seconds:.0f} s)")
         return 0
     if not args.output:
         parser.error("extract needs --output")
     digits = all(digit is not None for _, _, digit in photos)
     people = sign_digit_people(photos) if digits else folder_people(args.root, photos)
     results = detect_all(photos, PHOTO_FRAMINGS, args.model_complexity)
-    command = " ".join(["python -m followme.tools.gestures.photos"] + [shlex.quote(a) for a in
-                                                                        (sys.argv[1:] if argv is None else argv)])
+    command = " ".join(["python -m followme.tools.gestures.photos"]
+                       + [shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)])
     write_landmark_csv(args.output, photos, people, results, args.root, command)
     found = sum(1 for hands, _ in results if hands)
-    LOG.info("%d photos, %d people, hand found in %d (%.3f); wrote %s", len(photos), len(set(people)),
-             found, found / len(photos), args.output)
+    LOG.info("%d photos, %d people, hand found in %d (%.3f); wrote %s", len(photos),
+             len(set(people)), found, found / len(photos), args.output)
     return 0
 
 
