@@ -1,5 +1,7 @@
-"""Person-detection precision / recall of a :class:`~followme.core.perception.segmentation.base.Segmenter`
-against MOTChallenge ground-truth boxes (e.g. ../shared/data/mot17-mini).
+"""Person-detection precision / recall of a segmenter against MOTChallenge ground-truth boxes.
+
+The segmenter is any :class:`~followme.core.perception.segmentation.base.Segmenter`, the data
+e.g. ../shared/data/mot17-mini.
 
 Matching is one-to-one, maximising total IoU (Hungarian, ``scipy.optimize.linear_sum_assignment``)
 among pairs with IoU >= ``iou_threshold`` (0.5). Ground truth in ``gt/gt.txt`` has the columns
@@ -38,7 +40,8 @@ from followme.tools.cli_args import key_value
 
 log = logging.getLogger(__name__)
 
-PERSON_CLASSES = frozenset({1, 2, 7, 8, 12})   # MOT17 pedestrian, on vehicle, static, distractor, reflection
+# MOT17 pedestrian, on vehicle, static, distractor, reflection
+PERSON_CLASSES = frozenset({1, 2, 7, 8, 12})
 PEDESTRIAN = 1
 
 
@@ -47,15 +50,18 @@ def _boxes(boxes, name: str) -> np.ndarray:
     if array.size == 0:
         return np.zeros((0, 4))
     if array.ndim != 2 or array.shape[1] != 4 or not np.isfinite(array).all():
-        raise ValueError(f"{name} must be an Nx4 array of finite (x0, y0, x1, y1) boxes, got shape {array.shape}")
+        raise ValueError(f"{name} must be an Nx4 array of finite (x0, y0, x1, y1) boxes, "
+                         f"got shape {array.shape}")
     return array
 
 
 def box_iou(a, b) -> np.ndarray:
     """IoU matrix (len(a) x len(b)) of (x0, y0, x1, y1) boxes, ends exclusive."""
     a, b = _boxes(a, "a"), _boxes(b, "b")
-    width = np.clip(np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0]), 0, None)
-    height = np.clip(np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1]), 0, None)
+    width = np.clip(np.minimum(a[:, None, 2], b[None, :, 2])
+                    - np.maximum(a[:, None, 0], b[None, :, 0]), 0, None)
+    height = np.clip(np.minimum(a[:, None, 3], b[None, :, 3])
+                     - np.maximum(a[:, None, 1], b[None, :, 1]), 0, None)
     inter = width * height
     area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
     area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
@@ -129,7 +135,8 @@ def load_sequence(seq_dir: str, min_visibility: float = 0.5) -> List[Frame]:
     seq = info["Sequence"]
     rows = np.loadtxt(os.path.join(seq_dir, "gt", "gt.txt"), delimiter=",", ndmin=2)
     frames = []
-    for path in sorted(glob.glob(os.path.join(seq_dir, seq.get("imDir", "img1"), "*" + seq.get("imExt", ".jpg")))):
+    for path in sorted(glob.glob(os.path.join(seq_dir, seq.get("imDir", "img1"),
+                                              "*" + seq.get("imExt", ".jpg")))):
         number = int(os.path.splitext(os.path.basename(path))[0])
         here = rows[rows[:, 0] == number]
         boxes = np.column_stack([here[:, 2] - 1, here[:, 3] - 1,       # MOT boxes are 1-based
@@ -147,7 +154,8 @@ def find_sequences(data_dir: str) -> List[str]:
     """``data_dir`` itself if it is a sequence, else its sub-folders that are."""
     if os.path.isfile(os.path.join(data_dir, "seqinfo.ini")):
         return [data_dir]
-    found = sorted(os.path.dirname(p) for p in glob.glob(os.path.join(data_dir, "*", "seqinfo.ini")))
+    found = sorted(os.path.dirname(p)
+                   for p in glob.glob(os.path.join(data_dir, "*", "seqinfo.ini")))
     if not found:
         raise ValueError(f"data: no MOTChallenge sequence (seqinfo.ini) in {data_dir}")
     return found
@@ -164,7 +172,8 @@ def evaluate_sequence(segmenter, frames: Sequence[Frame], iou_threshold: float =
         start = time.perf_counter()
         persons = segmenter.segment(rgb)
         times.append((time.perf_counter() - start) * 1000.0)
-        total = total + count_frame([p.box for p in persons], frame.gt, frame.ignored, iou_threshold)
+        total = total + count_frame([p.box for p in persons], frame.gt, frame.ignored,
+                                    iou_threshold)
     return dict(asdict(total), frames=len(frames), precision=total.precision, recall=total.recall,
                 f1=total.f1, ms_per_frame=float(np.median(times)) if times else None)
 
@@ -195,13 +204,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     with segmenter:
         for seq_dir in sequences:
             frames = load_sequence(seq_dir, args.min_visibility)
-            results[os.path.basename(seq_dir.rstrip(os.sep))] = evaluate_sequence(segmenter, frames, args.iou)
+            results[os.path.basename(seq_dir.rstrip(os.sep))] = evaluate_sequence(
+                segmenter, frames, args.iou)
     report = dict(backend=args.backend, params=dict(args.param), iou=args.iou,
                   min_visibility=args.min_visibility, sequences=results)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
-        print(f"backend {args.backend} {dict(args.param)}  IoU {args.iou}  min visibility {args.min_visibility}")
+        print(f"backend {args.backend} {dict(args.param)}  IoU {args.iou}  "
+              f"min visibility {args.min_visibility}")
         print(f"{'sequence':<20}{'frames':>7}{'TP':>6}{'FP':>6}{'FN':>6}{'P':>7}{'R':>7}{'F1':>7}{'ms/frame':>10}")
         for name, r in results.items():
             print(f"{name:<20}{r['frames']:>7}{r['tp']:>6}{r['fp']:>6}{r['fn']:>6}{r['precision']:>7.3f}"

@@ -9,11 +9,20 @@ import pytest
 
 from followme.core.gestures import vocabulary
 from followme.core.gestures.dataset import PHOTO_COLUMNS, load_keypoint_csv, load_photo_csv
-from followme.core.gestures.features import LAYOUTS, feature_vector, finger_states, upright_landmarks
+from followme.core.gestures.features import (
+    LAYOUTS,
+    feature_vector,
+    finger_states,
+    upright_landmarks,
+)
 from followme.core.gestures.landmarks import PhotoFraming
 from followme.core.gestures.recognition import GestureClassifier
 from followme.tools.gestures import cli as gesture_cli
-from followme.tools.gestures.operating_point import command_probability, held_shape_rates, threshold_curves
+from followme.tools.gestures.operating_point import (
+    command_probability,
+    held_shape_rates,
+    threshold_curves,
+)
 from followme.tools.gestures.photos import labelled_photos, sign_digit_people
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -45,7 +54,8 @@ def test_vocabulary_is_the_one_source_of_class_names():
 
 def test_rotation_and_finger_features_ignore_tilt_and_size_but_not_shape(keypoints):
     hands, labels = keypoints
-    opened, fist = hands[np.flatnonzero(labels == 0)[10]] * 90, hands[np.flatnonzero(labels == 1)[10]] * 90
+    opened, fist = (hands[np.flatnonzero(labels == 0)[10]] * 90,
+                    hands[np.flatnonzero(labels == 1)[10]] * 90)
     for layout in ("xy_rot", "fingers", "xy_rot_fingers"):
         reference = feature_vector(opened, layout)
         assert reference.shape == (LAYOUTS[layout],)
@@ -55,12 +65,13 @@ def test_rotation_and_finger_features_ignore_tilt_and_size_but_not_shape(keypoin
         np.testing.assert_allclose(feature_vector(mirrored, layout), reference, atol=1e-9)
         assert np.linalg.norm(feature_vector(fist, layout) - reference) > 1.0
     # the plain layout is not rotation invariant
-    assert np.linalg.norm(feature_vector(turn(opened, 40.0), "xy") - feature_vector(opened, "xy")) > 0.5
+    assert np.linalg.norm(feature_vector(turn(opened, 40.0), "xy")
+                          - feature_vector(opened, "xy")) > 0.5
     upright = upright_landmarks(opened)
     axis = upright[[5, 9, 13, 17]].mean(axis=0)
     assert abs(axis[0]) < 1e-9 and axis[1] < 0        # the palm points up the image
     # an extended index finger is straight; a folded one is not
-    straightness = 8 + 6                               # the index finger: after the thumb's 8 values
+    straightness = 8 + 6                               # index finger: after the thumb's 8 values
     assert finger_states(opened)[straightness] > 0.9 > finger_states(fist)[straightness] + 0.3
     with pytest.raises(ValueError, match="layout"):
         feature_vector(opened, "polar")
@@ -91,8 +102,10 @@ def test_sign_digit_people_follow_the_camera_sequence(tmp_path):
         Image.new("RGB", (8, 8)).save(path, exif=exif)
         return path, "other", digit
 
-    # person A: 0..9 with a retake of 3 out of order; person B: 0..4; person C: 5..9 after a long pause
-    shots = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 3), (5, 4), (6, 5), (7, 6), (8, 7), (9, 8), (10, 9)]
+    # person A: 0..9 with a retake of 3 out of order; person B: 0..4;
+    # person C: 5..9 after a long pause
+    shots = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 3), (5, 4), (6, 5), (7, 6), (8, 7), (9, 8),
+             (10, 9)]
     shots += [(11 + d, d) for d in range(5)] + [(30 + d, 5 + d) for d in range(5)]
     photos = [photo(n, d, 4 * n if n < 30 else 600 + 4 * n) for n, d in shots]
     people = sign_digit_people(photos)
@@ -110,7 +123,8 @@ def test_folder_layouts(tmp_path):
     shutil.copy(os.path.join(SAMPLE, "1", "IMG_4937.JPG"), str(tmp_path / "other" / "b.png"))
     (tmp_path / "other" / "notes.txt").write_text("not a photo")
     found = labelled_photos(str(tmp_path))
-    assert [(os.path.basename(p), c) for p, c, _ in found] == [("a.JPG", "wait"), ("b.png", "other")]
+    assert [(os.path.basename(p), c) for p, c, _ in found] == [("a.JPG", "wait"),
+                                                               ("b.png", "other")]
     with pytest.raises(ValueError, match="class folders"):
         labelled_photos(str(tmp_path / "wait" / "bob"))
 
@@ -133,7 +147,8 @@ def test_photo_csv_errors(tmp_path):
     with pytest.raises(ValueError, match="missing columns"):
         load_photo_csv(str(bad))
     wrong = tmp_path / "wrong.csv"
-    wrong.write_text(",".join(PHOTO_COLUMNS) + "\n" + ",".join(["x.jpg", "stop"] + [""] * 67) + "\n")
+    wrong.write_text(",".join(PHOTO_COLUMNS) + "\n"
+                     + ",".join(["x.jpg", "stop"] + [""] * 67) + "\n")
     with pytest.raises(ValueError, match="class"):
         load_photo_csv(str(wrong))
 
@@ -144,7 +159,8 @@ def test_command_probability_is_exact_for_small_cases():
     assert command_probability({"wait": 0.5}, 2, 2) == pytest.approx(0.25)
     # of the 8 sequences over {wait, follow}, only wfw and fwf give no pair
     assert command_probability({"wait": 0.5, "follow": 0.5}, 2, 3) == pytest.approx(0.75)
-    assert command_probability({"wait": 0.5, "follow": 0.5}, 2, 3, command="wait") == pytest.approx(0.375)
+    assert command_probability({"wait": 0.5, "follow": 0.5}, 2, 3,
+                               command="wait") == pytest.approx(0.375)
     rng = np.random.default_rng(0)      # against a simulation of the real Debouncer
     from followme.core.gestures.recognition import Debouncer
     fired = 0
@@ -152,7 +168,8 @@ def test_command_probability_is_exact_for_small_cases():
         debouncer = Debouncer(3)
         frames = rng.choice(["wait", "follow", "other"], size=12, p=[0.5, 0.2, 0.3])
         fired += any(debouncer.update(f) for f in frames)
-    assert fired / 4000 == pytest.approx(command_probability({"wait": 0.5, "follow": 0.2}, 3, 12), abs=0.03)
+    assert fired / 4000 == pytest.approx(command_probability({"wait": 0.5, "follow": 0.2}, 3, 12),
+                                         abs=0.03)
     with pytest.raises(ValueError, match="xi"):
         command_probability({}, 0, 5)
 
@@ -165,7 +182,8 @@ def test_threshold_curves_and_held_shapes():
     assert list(curves["wait_precision"]) == [pytest.approx(2 / 3), 1.0]
     assert list(curves["wait_recall"]) == [1.0, 0.5]
     assert list(curves["false_command"]) == [0.5, 0.0]
-    accept, false = held_shape_rates([("wait", ["wait"] * 10), ("other", ["other"] * 9 + ["wait"])], xi=3)
+    accept, false = held_shape_rates(
+        [("wait", ["wait"] * 10), ("other", ["other"] * 9 + ["wait"])], xi=3)
     assert accept == 1.0 and false == pytest.approx(command_probability({"wait": 0.1}, 3, 50))
 
 
@@ -176,7 +194,8 @@ def test_shipped_model_on_real_photos_and_evaluate_images(tmp_path, capsys):
     root = tmp_path / "photos"
     shutil.copytree(SAMPLE, str(root))
     import cv2
-    cv2.imwrite(str(root / "5" / "blank.png"), np.full((120, 120, 3), 200, np.uint8))   # no hand in it
+    # no hand in it
+    cv2.imwrite(str(root / "5" / "blank.png"), np.full((120, 120, 3), 200, np.uint8))
     assert gesture_cli.main(["--images", str(root), "--output-dir", out, "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["n"] == 11 and report["not_found"] == [os.path.join("5", "blank.png")]

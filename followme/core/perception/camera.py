@@ -40,14 +40,17 @@ class PinholeCamera:
     def __post_init__(self):
         # stored as plain float / int whatever numeric type came in (frozen: set through object)
         for name in ("fx", "fy"):
-            object.__setattr__(self, name, check_positive(f"{name} (focal length, pixels)", getattr(self, name)))
+            object.__setattr__(self, name, check_positive(f"{name} (focal length, pixels)",
+                                                          getattr(self, name)))
         for name in ("cx", "cy"):
-            object.__setattr__(self, name, check_number(f"{name} (principal point, pixels)", getattr(self, name)))
+            object.__setattr__(self, name, check_number(f"{name} (principal point, pixels)",
+                                                        getattr(self, name)))
         for name in ("width", "height"):
             object.__setattr__(self, name, check_int(name, getattr(self, name), low=1))
 
     @classmethod
-    def from_intrinsics(cls, K: Union[np.ndarray, Sequence[float]], width: int, height: int) -> "PinholeCamera":
+    def from_intrinsics(cls, K: Union[np.ndarray, Sequence[float]], width: int,
+                        height: int) -> "PinholeCamera":
         """From a camera matrix K (3x3, or the 9-element row-major list of camera_info.K)."""
         k = np.asarray(K, dtype=np.float64)
         if k.size != 9:
@@ -76,7 +79,8 @@ class PinholeCamera:
                              (self.cy + 0.5) * sy - 0.5, width, height)
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        """Pixel coordinates [N, 2] (u, v) of points [N, 3]; NaN for points not in front (z <= 0)."""
+        """Pixel coordinates [N, 2] (u, v) of points [N, 3];
+        NaN for points not in front (z <= 0)."""
         p = np.asarray(points, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 3:
             raise ValueError(f"points must have shape [N, 3], got {p.shape}")
@@ -85,7 +89,8 @@ class PinholeCamera:
 
     def deproject(self, u: ArrayLike, v: ArrayLike, z: ArrayLike) -> np.ndarray:
         """3D points [..., 3] of pixels (u, v) at depth z (metres); the inputs broadcast."""
-        u, v, z = np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64),
+        u, v, z = np.broadcast_arrays(np.asarray(u, dtype=np.float64),
+                                      np.asarray(v, dtype=np.float64),
                                       np.asarray(z, dtype=np.float64))
         return np.stack([(u - self.cx) * z / self.fx, (v - self.cy) * z / self.fy, z], axis=-1)
 
@@ -116,17 +121,19 @@ def depth_to_metres(depth: np.ndarray, encoding: str) -> np.ndarray:
 def _mask_at(mask: np.ndarray, shape: Tuple[int, int]) -> np.ndarray:
     m = np.asarray(mask)
     if m.ndim != 2 or 0 in m.shape or 0 in shape:
-        raise ValueError(f"mask must be a non-empty 2D image (for a {shape[1]}x{shape[0]} depth image), "
-                         f"got shape {m.shape}")
+        raise ValueError("mask must be a non-empty 2D image "
+                         f"(for a {shape[1]}x{shape[0]} depth image), got shape {m.shape}")
     if m.dtype != bool:
         m = m != 0
     if m.shape != shape:
-        m = cv2.resize(m.view(np.uint8), (shape[1], shape[0]), interpolation=cv2.INTER_NEAREST) != 0
+        m = cv2.resize(m.view(np.uint8), (shape[1], shape[0]),
+                       interpolation=cv2.INTER_NEAREST) != 0
     return m
 
 
 def masked_point_cloud(depth_m: np.ndarray, mask: np.ndarray, camera: PinholeCamera,
-                       min_depth: float = 0.3, max_depth: float = 8.0, erode_px: int = 3) -> np.ndarray:
+                       min_depth: float = 0.3, max_depth: float = 8.0,
+                       erode_px: int = 3) -> np.ndarray:
     """The 3D points [N, 3] (camera optical frame) of the valid depth pixels inside the mask.
 
     ``depth_m`` is metres (see :func:`depth_to_metres`); pixels that are NaN or outside
@@ -138,7 +145,8 @@ def masked_point_cloud(depth_m: np.ndarray, mask: np.ndarray, camera: PinholeCam
     """
     d = np.asarray(depth_m)
     if d.ndim != 2 or d.dtype.kind != "f":
-        raise ValueError(f"depth_m must be a 2D floating-point image in metres, got {d.dtype} {d.shape}")
+        raise ValueError("depth_m must be a 2D floating-point image in metres, "
+                         f"got {d.dtype} {d.shape}")
     min_depth = check_number("min_depth", min_depth, low=0.0)
     if not check_number("max_depth", max_depth) > min_depth:
         raise ValueError(f"max_depth must be > min_depth ({min_depth!r}), got {max_depth!r}")
@@ -154,7 +162,8 @@ def masked_point_cloud(depth_m: np.ndarray, mask: np.ndarray, camera: PinholeCam
     if erode_px > 0:
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * erode_px + 1, 2 * erode_px + 1))
         # outside the box the mask is 0, as the constant border says
-        roi = cv2.erode(roi.view(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0) != 0
+        roi = cv2.erode(roi.view(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT,
+                        borderValue=0) != 0
     z = d[r0:r1, c0:c1]
     with np.errstate(invalid="ignore"):
         keep = roi & (z >= min_depth) & (z <= max_depth)
@@ -192,7 +201,8 @@ def robust_centroid(points: np.ndarray, method: str = "median", trim: float = 0.
 
 def masked_centroid(depth_m: np.ndarray, mask: np.ndarray, camera: PinholeCamera,
                     min_depth: float = 0.3, max_depth: float = 8.0, erode_px: int = 3,
-                    method: str = "median", trim: float = 0.2, min_points: int = 50) -> Optional[np.ndarray]:
+                    method: str = "median", trim: float = 0.2,
+                    min_points: int = 50) -> Optional[np.ndarray]:
     """:func:`robust_centroid` of :func:`masked_point_cloud`: the person's 3D position, or None."""
     points = masked_point_cloud(depth_m, mask, camera, min_depth=min_depth, max_depth=max_depth,
                                 erode_px=erode_px)
