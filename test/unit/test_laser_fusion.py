@@ -1,5 +1,5 @@
-"""followme.core.laser.fusion: the camera's target and the laser tracks, edge by edge; and end to end
-on scans of the simulator's laser (a walker passing the robot, the shipped leg model)."""
+"""followme.core.laser.fusion: the camera's target and the laser tracks, edge by edge; and end to
+end on scans of the simulator's laser (a walker passing the robot, the shipped leg model)."""
 import math
 
 import pytest
@@ -31,7 +31,8 @@ def test_no_camera_confirmation_no_target():
 def test_a_confirmation_takes_the_nearest_confirmed_track_within_the_gate_and_the_laser_position():
     fusion = TargetFusion(gate=0.6)
     fusion.confirm((2.1, 0.1), 1.0)
-    out = fusion.update([track(1, 2.0, 0.0), track(2, 2.3, 0.2, confirmed=False), track(3, 4.0, 0.0)], 1.05)
+    out = fusion.update([track(1, 2.0, 0.0), track(2, 2.3, 0.2, confirmed=False),
+                         track(3, 4.0, 0.0)], 1.05)
     assert out.track_id == 1 and out.source == "fused" and out.position == (2.0, 0.0)
     assert out.stamp == 1.05 and out.camera_age == pytest.approx(0.05)
 
@@ -62,7 +63,8 @@ def test_out_of_view_the_laser_track_keeps_the_target_until_max_hold():
     fusion.update([track(1, 2.0, 0.0)], 1.0)
     alive(fusion, 1.0, 6.2)                         # perception runs on, without the target in view
     out = fusion.update([track(1, 0.0, 2.0)], 3.0)  # walked past, out of the camera's view
-    assert out.source == "laser" and out.position == (0.0, 2.0) and out.camera_age == pytest.approx(2.0)
+    assert (out.source == "laser" and out.position == (0.0, 2.0)
+            and out.camera_age == pytest.approx(2.0))
     assert fusion.update([track(1, -1.0, 2.0)], 5.9).source == "laser"
     assert fusion.update([track(1, -1.0, 2.0)], 6.1) is None and "5 s" in fusion.released
     assert fusion.update([track(1, -1.0, 2.0)], 6.2) is None          # stays released
@@ -73,11 +75,12 @@ def test_another_track_within_the_ambiguity_radius_ends_the_hold():
     fusion.confirm((2.0, 0.0), 1.0)
     fusion.update([track(1, 2.0, 0.0)], 1.0)
     alive(fusion, 1.0, 2.2)
-    assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 2.7), track(3, 0.3, 2.3, confirmed=False)],
-                         2.0).source == "laser"
+    assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 2.7),
+                          track(3, 0.3, 2.3, confirmed=False)], 2.0).source == "laser"
     assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 2.5)], 2.1) is None
     assert "ambiguous" in fusion.released
-    assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 4.0)], 2.2) is None      # until re-confirmed
+    # until re-confirmed
+    assert fusion.update([track(1, 0.0, 2.0), track(2, 0.0, 4.0)], 2.2) is None
 
 
 def test_while_the_camera_sees_it_a_close_track_is_no_ambiguity():
@@ -107,7 +110,8 @@ def test_standing_in_view_without_a_confirmation_ends_the_hold():
 
 
 def test_perception_silent_ends_the_hold_until_the_camera_confirms_again():
-    """perception killed, or its camera out: no target_status; the laser does not hold the target on its own."""
+    """perception killed, or its camera out: no target_status;
+    the laser does not hold the target on its own."""
     fusion = TargetFusion(camera_timeout=0.5, perception_timeout=0.5)
     fusion.confirm((2.0, 0.0), 1.0)
     assert fusion.update([track(1, 2.0, 0.0)], 1.0).source == "fused"
@@ -132,11 +136,13 @@ def test_perception_in_error_ends_the_association_until_it_is_well_and_confirms_
     fusion = TargetFusion()
     fusion.confirm((2.0, 0.0), 1.0)
     fusion.perception_error("perception: target: tf to map failing")
-    assert fusion.update([track(1, 2.0, 0.0)], 1.1) is None and "tf to map failing" in fusion.released
+    assert (fusion.update([track(1, 2.0, 0.0)], 1.1) is None
+            and "tf to map failing" in fusion.released)
     fusion.confirm((2.0, 0.0), 1.2)
     assert fusion.update([track(1, 2.0, 0.0)], 1.2) is None             # still in error
     fusion.perception_error(None)
-    assert fusion.update([track(1, 2.0, 0.0)], 1.3) is None             # released: needs a confirmation
+    # released: needs a confirmation
+    assert fusion.update([track(1, 2.0, 0.0)], 1.3) is None
     fusion.confirm((2.0, 0.0), 1.4)
     assert fusion.update([track(1, 2.0, 0.0)], 1.4).source == "fused"
 
@@ -181,7 +187,8 @@ def test_end_to_end_a_target_walking_past_the_robot_is_kept_by_the_laser():
     spec = PersonSpec("t", True, 1.75, None, 0.0, (), ((0.0, 0.0),), (0.0,),
                       Clothing(Material((200, 30, 30)), Material((30, 30, 120))))
     renderer = LaserRenderer(LaserSpec(x=0.0), [])
-    people = LaserPeople(LegDetector(LegClassifier.load(share_path("data", "laser", "leg_detector.onnx"))))
+    people = LaserPeople(LegDetector(LegClassifier.load(
+        share_path("data", "laser", "leg_detector.onnx"))))
     fusion = TargetFusion()
     view = in_camera_view((0.0, 0.0, 0.0), CameraView(math.radians(60.0), 8.0))
     errors, sources = [], set()
@@ -193,8 +200,10 @@ def test_end_to_end_a_target_walking_past_the_robot_is_kept_by_the_laser():
         parts = body(spec, PersonState(x, y, math.pi, x > -0.5, speed * t, None), 1)[0]
         scan = renderer.ranges((0.0, 0.0, 0.0), parts)
         s = renderer.spec
-        tracks = people.update(Scan(scan, s.angle_min, s.angle_increment, s.min_range, s.max_range, stamp=t))
-        if k % 2 == 0:                               # perception at 7.5 Hz, confirming while it sees the target
+        tracks = people.update(Scan(scan, s.angle_min, s.angle_increment, s.min_range, s.max_range,
+                                    stamp=t))
+        # perception at 7.5 Hz, confirming while it sees the target
+        if k % 2 == 0:
             fusion.perception_alive(t)
             if view(x, y):
                 fusion.confirm((x, y), t)
