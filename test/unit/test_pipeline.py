@@ -1,4 +1,4 @@
-"""followme.core.perception.pipeline (the per-frame stages) and the perception benchmark's plumbing."""
+"""followme.core.perception.pipeline (the per-frame stages), the perception benchmark's plumbing."""
 import json
 import os
 
@@ -40,7 +40,8 @@ class MeanColourExtractor(FeatureExtractor):
 
     def _extract(self, crops):
         self.calls.append(len(crops))
-        return np.stack([c.reshape(-1, 3)[c.reshape(-1, 3).any(axis=1)].mean(axis=0) / 255.0 for c in crops])
+        return np.stack([c.reshape(-1, 3)[c.reshape(-1, 3).any(axis=1)].mean(axis=0) / 255.0
+                         for c in crops])
 
 
 def block(x0, x1, y0=20, y1=100, shape=(120, 160)):
@@ -71,17 +72,20 @@ def test_process_runs_every_stage_and_finds_the_target(scene):
     rgb, depth, persons = scene
     extractor = MeanColourExtractor()
     model = red_target_model()
-    pipeline = PerceptionPipeline(FixedSegmenter(persons), extractor, model, erode_px=1, min_points=10)
+    pipeline = PerceptionPipeline(FixedSegmenter(persons), extractor, model, erode_px=1,
+                                  min_points=10)
     result = pipeline.process(Frame(rgb, depth, CAM, stamp=12.5))
     assert result.stamp == 12.5
     assert extractor.calls == [2]                      # one batched forward per frame
     assert result.target_index == 0 and result.target is result.persons[0]
-    np.testing.assert_allclose(result.persons[0].feature, [200 / 255, 10 / 255, 10 / 255], atol=1e-6)
+    np.testing.assert_allclose(result.persons[0].feature, [200 / 255, 10 / 255, 10 / 255],
+                               atol=1e-6)
     expected = model.distance(np.stack([p.feature for p in result.persons]))
     assert [p.distance for p in result.persons] == pytest.approx(list(expected))
     assert result.identification.distances == pytest.approx(expected)
     # eroded by 1 px: columns 21..48, rows 21..98 -> median pixel (34.5, 59.5) at 2 m
-    np.testing.assert_allclose(result.persons[0].centroid_camera, [(34.5 - 80) * 0.02, (59.5 - 60) * 0.02, 2.0])
+    np.testing.assert_allclose(result.persons[0].centroid_camera,
+                               [(34.5 - 80) * 0.02, (59.5 - 60) * 0.02, 2.0])
     assert result.persons[1].centroid_camera[2] == pytest.approx(4.0)
     assert set(result.stage_ms) == set(STAGES) and all(v >= 0 for v in result.stage_ms.values())
 
@@ -89,19 +93,21 @@ def test_process_runs_every_stage_and_finds_the_target(scene):
 def test_half_resolution_depth_and_target_only_localisation(scene):
     rgb, depth, persons = scene
     half = cv2.resize(depth, (80, 60), interpolation=cv2.INTER_NEAREST)
-    pipeline = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(), red_target_model(),
-                                  localise_all=False, erode_px=0, min_points=10)
+    pipeline = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(),
+                                  red_target_model(), localise_all=False, erode_px=0,
+                                  min_points=10)
     result = pipeline.process(Frame(rgb, half, CAM, stamp=1.0))
     assert result.persons[1].centroid_camera is None
     full = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(), erode_px=0,
                               min_points=10).process(Frame(rgb, depth, CAM, stamp=1.0))
-    np.testing.assert_allclose(result.persons[0].centroid_camera, full.persons[0].centroid_camera, atol=0.02)
+    np.testing.assert_allclose(result.persons[0].centroid_camera, full.persons[0].centroid_camera,
+                               atol=0.02)
 
 
 def test_without_a_model_no_one_is_the_target_but_everyone_is_localised(scene):
     rgb, depth, persons = scene
-    result = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(), min_points=10).process(
-        Frame(rgb, depth, CAM, stamp=0.0))
+    result = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(),
+                                min_points=10).process(Frame(rgb, depth, CAM, stamp=0.0))
     assert result.target_index is None and result.identification is None and result.target is None
     assert all(p.distance is None and p.centroid_camera is not None for p in result.persons)
 
@@ -163,7 +169,8 @@ def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
         "1,1,20,100,80,300,1,1,1.0\n1,2,700,100,80,300,1,1,1.0\n1,3,400,50,30,60,0,7,1.0\n")
     argv = ["--data", str(tmp_path), "--counts", "1", "2", "--repeats", "1", "--scenes", "1",
             "--no-bags", "--json"]
-    assert perception_benchmark.main(argv, segmenter=FixedSegmenter([]), extractor=MeanColourExtractor()) == 0
+    assert perception_benchmark.main(argv, segmenter=FixedSegmenter([]),
+                                     extractor=MeanColourExtractor()) == 0
     rows = json.loads(capsys.readouterr().out)
     assert [r["persons"] for r in rows] == [1, 2]
     for row in rows:
@@ -173,10 +180,12 @@ def test_benchmark_main_prints_one_json_list(tmp_path, capsys):
 
 @pytest.mark.torch
 def test_benchmark_without_any_data_runs_on_the_simulators_crowds(tmp_path, monkeypatch, capsys):
-    """A clone with nothing beside it: no --data and no fetched set -> rendered crowds of N people."""
+    """A clone with nothing beside it: no --data and no fetched set -> rendered
+    crowds of N people."""
     monkeypatch.setenv("FOLLOWME_DATA", str(tmp_path / "no-data-here"))
     argv = ["--counts", "1", "5", "--repeats", "1", "--scenes", "1", "--no-bags", "--json"]
-    assert perception_benchmark.main(argv, segmenter=FixedSegmenter([]), extractor=MeanColourExtractor()) == 0
+    assert perception_benchmark.main(argv, segmenter=FixedSegmenter([]),
+                                     extractor=MeanColourExtractor()) == 0
     rows = json.loads(capsys.readouterr().out)
     assert [(r["persons"], r["frames"], r["data"]) for r in rows] == [(1, 1, "sim"), (5, 1, "sim")]
     assert all(r["reid_calls"] >= 0 for r in rows)
@@ -187,8 +196,8 @@ def test_the_simulators_crowds_show_exactly_n_people():
     for count in (1, 2, 10):
         (name, rgb, depth, masks), = crowd_frames(count, 1)
         assert rgb.shape == (480, 640, 3) and depth.shape == (480, 640) and len(masks) == count
-        assert all(np.nanmin(depth[m]) > 2.0 for m in masks)          # everyone stands >= 2.5 m away
-        assert np.sum(masks, axis=0).max() == 1                         # one person per pixel
+        assert all(np.nanmin(depth[m]) > 2.0 for m in masks)  # everyone stands >= 2.5 m away
+        assert np.sum(masks, axis=0).max() == 1               # one person per pixel
 
 
 def test_ground_truth_instance_ids_reach_the_segmenter(scene):
@@ -209,8 +218,8 @@ def test_ground_truth_instance_ids_reach_the_segmenter(scene):
 
 def test_debug_image_colours_the_target_green_and_the_others_red(scene):
     rgb, depth, persons = scene
-    pipeline = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(), red_target_model(), erode_px=1,
-                                  min_points=10)
+    pipeline = PerceptionPipeline(FixedSegmenter(persons), MeanColourExtractor(),
+                                  red_target_model(), erode_px=1, min_points=10)
     result = pipeline.process(Frame(rgb, depth, CAM, stamp=1.0))
     image = debug_image(rgb, result, threshold=0.5, mask_alpha=1.0)
     assert image.shape == rgb.shape and image.dtype == np.uint8 and image is not rgb

@@ -1,9 +1,10 @@
-"""The per-frame perception pipeline: segment -> localise -> (select) -> crop -> extract -> identify.
+"""Per-frame perception pipeline: segment -> localise -> (select) -> crop -> extract -> identify.
 
 A composition of small stages with injected collaborators (a :class:`Segmenter`, a
 :class:`FeatureExtractor`, optionally a calibrated :class:`TargetModel`), the frame's stamp passed
 along, and each stage timed. It stops at the camera frame: the ROS node transforms the target's
-centroid to the map with tf2 at ``Frame.stamp`` and feeds :class:`followme.core.target.filter.TargetFilter`.
+centroid to the map with tf2 at ``Frame.stamp`` and feeds
+:class:`followme.core.target.filter.TargetFilter`.
 
 Re-ID where it is needed: ``process(frame, select=...)`` calls ``select(persons)`` after
 localisation with the frame's persons (no features yet) and extracts features only for the indices
@@ -86,7 +87,8 @@ class PerceptionPipeline:
                  target_model: Optional[TargetModel] = None, localise_all: bool = True,
                  min_depth: float = 0.3, max_depth: float = 8.0, erode_px: int = 3,
                  centroid_method: str = "median", trim: float = 0.2, min_points: int = 50):
-        for name, value, method in (("segmenter", segmenter, "segment"), ("extractor", extractor, "extract")):
+        for name, value, method in (("segmenter", segmenter, "segment"),
+                                    ("extractor", extractor, "extract")):
             if not callable(getattr(value, method, None)):
                 raise ValueError(f"{name} must have a {method}() method, got {value!r}")
         self.segmenter = segmenter
@@ -100,7 +102,8 @@ class PerceptionPipeline:
                         PinholeCamera(1.0, 1.0, 0.0, 0.0, 1, 1), **self.centroid_params)
 
     def process(self, frame: Frame,
-                select: Optional[Callable[[Sequence[PersonObservation]], Sequence[int]]] = None) -> FrameResult:
+                select: Optional[Callable[[Sequence[PersonObservation]],
+                                          Sequence[int]]] = None) -> FrameResult:
         """Segment, localise, extract (batched; with ``select`` only for the indices it returns),
         identify; times in ``stage_ms``."""
         if not isinstance(frame, Frame):
@@ -117,7 +120,8 @@ class PerceptionPipeline:
 
         localise = self.localise_all or select is not None
         persons = [PersonObservation(instance, None, None,
-                                     masked_centroid(frame.depth_m, instance.mask, frame.camera, **self.centroid_params)
+                                     masked_centroid(frame.depth_m, instance.mask, frame.camera,
+                                                     **self.centroid_params)
                                      if localise else None)
                    for instance in instances]
         t = self._lap(ms, "localisation", t)
@@ -127,10 +131,12 @@ class PerceptionPipeline:
         if select is not None:
             wanted = sorted({int(i) for i in select(persons)})
             if any(not 0 <= i < len(persons) for i in wanted):
-                raise ValueError(f"select returned {wanted}, not indices of the frame's {len(persons)} persons")
+                raise ValueError(f"select returned {wanted}, not indices of the frame's "
+                                 f"{len(persons)} persons")
             t = self._lap(ms, "tracking", t)
         if wanted:
-            features = self.extractor.extract([masked_crop(frame.rgb, persons[i].instance.mask, persons[i].instance.box)
+            features = self.extractor.extract([masked_crop(frame.rgb, persons[i].instance.mask,
+                                                           persons[i].instance.box)
                                                for i in wanted])
             for i, feature in zip(wanted, features):
                 persons[i].feature = feature
@@ -142,14 +148,17 @@ class PerceptionPipeline:
             for person, distance in zip(persons, identification.distances):
                 person.distance = float(distance)
         target_index = None if identification is None else identification.index
-        if target_index is not None and persons[target_index].centroid_camera is None and not localise:
+        if (target_index is not None and persons[target_index].centroid_camera is None
+                and not localise):
             target = persons[target_index]
-            target.centroid_camera = masked_centroid(frame.depth_m, target.instance.mask, frame.camera,
-                                                     **self.centroid_params)
+            target.centroid_camera = masked_centroid(frame.depth_m, target.instance.mask,
+                                                     frame.camera, **self.centroid_params)
         self._lap(ms, "identification", t)
-        log.debug("frame %.3f: %d persons, %d features, target %s, %s", frame.stamp, len(persons), len(wanted),
-                  target_index, ", ".join("{} {:.1f} ms".format(*kv) for kv in ms.items()))
-        return FrameResult(frame.stamp, persons, target_index, identification, ms, reid_calls=len(wanted))
+        log.debug("frame %.3f: %d persons, %d features, target %s, %s", frame.stamp, len(persons),
+                  len(wanted), target_index,
+                  ", ".join("{} {:.1f} ms".format(*kv) for kv in ms.items()))
+        return FrameResult(frame.stamp, persons, target_index, identification, ms,
+                           reid_calls=len(wanted))
 
     @staticmethod
     def _lap(ms: Dict[str, float], stage: str, start: float) -> float:
