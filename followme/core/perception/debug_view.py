@@ -1,4 +1,5 @@
-"""The perception debug image: masks, boxes, track id and Re-ID distance d per person, lambda, the target.
+"""The perception debug image: masks, boxes, track id and Re-ID distance d per person, lambda,
+the target.
 
 Pure OpenCV drawing on a copy of the RGB frame, so the node only converts and publishes it.
 The target is green, rejected people are red, people without a feature this frame yellow; each
@@ -20,8 +21,10 @@ UNKNOWN_RGB = (240, 200, 0)
 
 def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float] = None,
                 calibrating: bool = False, mask_alpha: float = 0.4,
-                track_ids: Optional[Sequence[Optional[int]]] = None, identity: Optional[str] = None) -> np.ndarray:
-    """Draw a :class:`~followme.core.perception.pipeline.FrameResult` on ``rgb``; returns a new HxWx3 uint8.
+                track_ids: Optional[Sequence[Optional[int]]] = None,
+                identity: Optional[str] = None) -> np.ndarray:
+    """Draw a :class:`~followme.core.perception.pipeline.FrameResult` on ``rgb``; returns a new
+    HxWx3 uint8.
 
     ``threshold``: the Re-ID threshold lambda in use (None: not calibrated); ``mask_alpha``: the
     opacity of the mask colours in [0, 1]; ``track_ids``: each person's track id (None: untracked);
@@ -30,7 +33,8 @@ def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float]
     mask_alpha = check_number("mask_alpha", mask_alpha, 0.0, 1.0)
     image = np.ascontiguousarray(rgb, dtype=np.uint8).copy()
     overlay = image.copy()
-    colours = [TARGET_RGB if i == result.target_index else UNKNOWN_RGB if person.distance is None else OTHER_RGB
+    colours = [TARGET_RGB if i == result.target_index
+               else UNKNOWN_RGB if person.distance is None else OTHER_RGB
                for i, person in enumerate(result.persons)]
     for person, colour in zip(result.persons, colours):
         overlay[person.instance.mask] = colour
@@ -46,13 +50,14 @@ def debug_image(rgb: np.ndarray, result: FrameResult, threshold: Optional[float]
             label += " TARGET"
         if person.centroid_camera is not None:
             label += f" {float(np.linalg.norm(person.centroid_camera)):.1f}m"
-        cv2.putText(image, label, (x0 + 2, max(14, y0 + 14)), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1,
-                    cv2.LINE_AA)
+        cv2.putText(image, label, (x0 + 2, max(14, y0 + 14)), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                    colour, 1, cv2.LINE_AA)
     header = ("CALIBRATING" if calibrating else
               f"lambda={threshold:.2f}" if threshold is not None else "not calibrated")
-    header += f"  persons={len(result.persons)}  reid={getattr(result, 'reid_calls', len(result.persons))}"
+    header += (f"  persons={len(result.persons)}  "
+               f"reid={getattr(result, 'reid_calls', len(result.persons))}")
     if identity is not None and not calibrating:
         header += f"  {identity}"
-    cv2.putText(image, header, (6, image.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
-                cv2.LINE_AA)
+    cv2.putText(image, header, (6, image.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
+                (255, 255, 255), 1, cv2.LINE_AA)
     return image

@@ -1,7 +1,8 @@
 """Choosing the confidence floor and the debouncer xi from per-frame precision / recall.
 
 A frame whose SVM confidence is below ``min_confidence`` counts as ``other``; a command is
-emitted after ``xi`` equal consecutive frames (:class:`followme.core.gestures.recognition.Debouncer`).
+emitted after ``xi`` equal consecutive frames
+(:class:`followme.core.gestures.recognition.Debouncer`).
 
 * :func:`threshold_curves`: per-frame precision and recall of each command, ``other`` recall
   and the false-command rate of ``other`` frames, against the floor.
@@ -33,7 +34,8 @@ def threshold_curves(true, names, confidence, floors):
     undefined: no frame of the class, or none predicted as it)."""
     true = np.asarray(true)
     curves = {"floor": np.asarray(floors, dtype=float)}
-    for key in [f"{c}_{m}" for c in COMMANDS for m in ("precision", "recall")] + ["other_recall", "false_command"]:
+    for key in ([f"{c}_{m}" for c in COMMANDS for m in ("precision", "recall")]
+                + ["other_recall", "false_command"]):
         curves[key] = np.zeros(len(floors))
     for k, floor in enumerate(floors):
         predicted = floor_names(names, confidence, floor)
@@ -44,7 +46,8 @@ def threshold_curves(true, names, confidence, floors):
             curves[f"{command}_recall"][k] = hits / np.sum(meant) if meant.any() else np.nan
         others = true == OTHER
         curves["other_recall"][k] = np.mean(predicted[others] == OTHER) if others.any() else np.nan
-        curves["false_command"][k] = np.mean(np.isin(predicted[others], COMMANDS)) if others.any() else np.nan
+        curves["false_command"][k] = (np.mean(np.isin(predicted[others], COMMANDS))
+                                      if others.any() else np.nan)
     return curves
 
 
@@ -98,7 +101,8 @@ def held_shape_rates(shapes, xi, rate_hz=FRAME_RATE_HZ):
             accepted.append(command_probability(distribution, xi, accept, command=true))
         else:
             false.append(command_probability(distribution, xi, held))
-    return (float(np.mean(accepted)) if accepted else np.nan, float(np.mean(false)) if false else np.nan)
+    return (float(np.mean(accepted)) if accepted else np.nan,
+            float(np.mean(false)) if false else np.nan)
 
 
 def save_curves_png(curves, path, chosen=None, title="per-frame precision / recall"):
@@ -110,8 +114,9 @@ def save_curves_png(curves, path, chosen=None, title="per-frame precision / reca
     sets = curves if "floor" not in curves else {"": curves}
     figure, axes = plt.subplots(1, len(sets), figsize=(5.2 * len(sets), 4.0), squeeze=False)
     for ax, (label, curve) in zip(axes[0], sets.items()):
-        for key, style in (("wait_precision", "b-"), ("wait_recall", "b--"), ("follow_precision", "r-"),
-                           ("follow_recall", "r--"), ("other_recall", "g-"), ("false_command", "k:")):
+        for key, style in (("wait_precision", "b-"), ("wait_recall", "b--"),
+                           ("follow_precision", "r-"), ("follow_recall", "r--"),
+                           ("other_recall", "g-"), ("false_command", "k:")):
             if not np.all(np.isnan(curve[key])):
                 ax.plot(curve["floor"], curve[key], style, label=key.replace("_", " "))
         if chosen is not None:

@@ -82,11 +82,13 @@ def load_positive(path: str, topic: str, params: DetectorParams,
         gaps = np.linalg.norm(positions[:, None, :] - means[None, :, :], axis=2)
         chosen = sorted({int(np.argmin(g)) for g in gaps if g.min() <= tolerance})
         matched += len(chosen)
-        if chosen:      # features of every candidate (nearest_cluster looks at the others), rows of the legs
+        # features of every candidate (nearest_cluster looks at the others), rows of the legs
+        if chosen:
             rows.append(scan_features(points, clusters, scan.ranges)[chosen])
             scans.extend([k] * len(chosen))
     features = np.concatenate(rows) if rows else np.zeros((0, len(FEATURE_NAMES)))
-    return ClusterSet(features, np.ones(len(features), bool), np.full(len(features), group_name(path, topic)),
+    return ClusterSet(features, np.ones(len(features), bool),
+                      np.full(len(features), group_name(path, topic)),
                       np.array(scans, dtype=int), labels, matched)
 
 
@@ -100,12 +102,13 @@ def load_negative(path: str, topic: str, params: DetectorParams) -> ClusterSet:
             rows.append(scan_features(points, clusters, scan.ranges))
             scans.extend([k] * len(clusters))
     features = np.concatenate(rows) if rows else np.zeros((0, len(FEATURE_NAMES)))
-    return ClusterSet(features, np.zeros(len(features), bool), np.full(len(features), group_name(path, topic)),
+    return ClusterSet(features, np.zeros(len(features), bool),
+                      np.full(len(features), group_name(path, topic)),
                       np.array(scans, dtype=int))
 
 
-def load_sets(positives: List[Tuple[str, str]], negatives: List[Tuple[str, str]], params: DetectorParams,
-              tolerance: float = DEFAULT_LABEL_TOLERANCE) -> ClusterSet:
+def load_sets(positives: List[Tuple[str, str]], negatives: List[Tuple[str, str]],
+              params: DetectorParams, tolerance: float = DEFAULT_LABEL_TOLERANCE) -> ClusterSet:
     """All positive and negative (bag, topic) sources, in the order given."""
     sets = [load_positive(p, t, params, tolerance) for p, t in positives]
     sets += [load_negative(p, t, params) for p, t in negatives]
