@@ -1,4 +1,5 @@
-"""``hog_selfie``: OpenCV HOG people boxes + MediaPipe selfie segmentation in each box (CPU, offline)."""
+"""``hog_selfie``: OpenCV HOG people boxes + MediaPipe selfie segmentation in each box
+(CPU, offline)."""
 import logging
 import math
 from typing import List, Tuple
@@ -61,8 +62,9 @@ class HogSelfieSegmenter(Segmenter):
 
     def __init__(self, working_width: int = 320, border: float = 0.25, win_stride: int = 8,
                  scale: float = 1.05, score_threshold: float = 0.6, nms_threshold: float = 0.4,
-                 containment_threshold: float = 0.7, box_padding: float = 0.1, mask_threshold: float = 0.5,
-                 min_mask_fraction: float = 0.1, model_selection: int = 0):
+                 containment_threshold: float = 0.7, box_padding: float = 0.1,
+                 mask_threshold: float = 0.5, min_mask_fraction: float = 0.1,
+                 model_selection: int = 0):
         if win_stride not in (1, 2, 4, 8) or isinstance(win_stride, bool):
             raise ValueError(f"win_stride must be 1, 2, 4 or 8, got {win_stride!r}")
         self.working_width = check_int("working_width", working_width, low=64)
@@ -85,10 +87,11 @@ class HogSelfieSegmenter(Segmenter):
         self._masks.close()
 
     def working_size(self, width: int, height: int) -> Tuple[Tuple[int, int], int, int]:
-        """What HOG gets for a ``width`` x ``height`` image: ((w, h) after scaling to ``working_width``,
-        vertical border, horizontal border), in pixels."""
+        """What HOG gets for a ``width`` x ``height`` image: ((w, h) after scaling to
+        ``working_width``, vertical border, horizontal border), in pixels."""
         factor = min(1.0, self.working_width / width)
-        small = (width, height) if factor == 1.0 else (max(1, round(width * factor)), max(1, round(height * factor)))
+        small = ((width, height) if factor == 1.0
+                 else (max(1, round(width * factor)), max(1, round(height * factor))))
         pad_y = int(round(self.border * small[1]))
         return small, pad_y, pad_y // 2
 
@@ -102,12 +105,13 @@ class HogSelfieSegmenter(Segmenter):
         height, width = rgb.shape[:2]
         (small_w, small_h), pad_y, pad_x = self.working_size(width, height)
         seen = (small_w + 2 * pad_x, small_h + 2 * pad_y)
-        need = (self._WINDOW[0] - 2 * self._HOG_PADDING[0], self._WINDOW[1] - 2 * self._HOG_PADDING[1])
+        need = (self._WINDOW[0] - 2 * self._HOG_PADDING[0],
+                self._WINDOW[1] - 2 * self._HOG_PADDING[1])
         if seen[0] < need[0] or seen[1] < need[1]:
-            raise ValueError(f"rgb: a {width}x{height} image is too small for hog_selfie: HOG sees it as "
-                             f"{seen[0]}x{seen[1]} (working_width {self.working_width}, border {self.border:g}) "
-                             f"and needs >= {need[0]}x{need[1]} for one {self._WINDOW[0]}x{self._WINDOW[1]} "
-                             "detection window")
+            raise ValueError(f"rgb: a {width}x{height} image is too small for hog_selfie: HOG sees "
+                             f"it as {seen[0]}x{seen[1]} (working_width {self.working_width}, "
+                             f"border {self.border:g}) and needs >= {need[0]}x{need[1]} for one "
+                             f"{self._WINDOW[0]}x{self._WINDOW[1]} detection window")
 
     def detect(self, rgb: np.ndarray) -> List[Tuple[Tuple[float, float, float, float], float]]:
         """HOG person boxes ``[(box, score)]`` in image pixels after NMS, best first."""
@@ -116,7 +120,8 @@ class HogSelfieSegmenter(Segmenter):
         height, width = rgb.shape[:2]
         factor = min(1.0, self.working_width / width)
         (small_w, small_h), pad_y, pad_x = self.working_size(width, height)
-        small = rgb if factor == 1.0 else cv2.resize(rgb, (small_w, small_h), interpolation=cv2.INTER_AREA)
+        small = (rgb if factor == 1.0
+                 else cv2.resize(rgb, (small_w, small_h), interpolation=cv2.INTER_AREA))
         fx, fy = small.shape[1] / width, small.shape[0] / height
         padded = cv2.copyMakeBorder(np.ascontiguousarray(small[..., ::-1]), pad_y, pad_y, pad_x,
                                     pad_x, cv2.BORDER_CONSTANT, value=(PAD_VALUE,) * 3)
@@ -134,7 +139,8 @@ class HogSelfieSegmenter(Segmenter):
         for i in keep:
             x, y, w, h = rects[i]
             box = ((x + w * self._MARGIN_X - pad_x) / fx, (y + h * self._MARGIN_Y - pad_y) / fy,
-                   (x + w * (1 - self._MARGIN_X) - pad_x) / fx, (y + h * (1 - self._MARGIN_Y) - pad_y) / fy)
+                   (x + w * (1 - self._MARGIN_X) - pad_x) / fx,
+                   (y + h * (1 - self._MARGIN_Y) - pad_y) / fy)
             box = clip_box(box, width, height)
             if box[2] - box[0] >= 1 and box[3] - box[1] >= 1:
                 found.append((box, float(scores[i])))
@@ -147,7 +153,8 @@ class HogSelfieSegmenter(Segmenter):
         kept = []
         for box, score in sorted(found, key=lambda item: -area(item[0])):
             inside = max((max(0.0, min(box[2], k[2]) - max(box[0], k[0]))
-                          * max(0.0, min(box[3], k[3]) - max(box[1], k[1])) for k, _ in kept), default=0.0)
+                          * max(0.0, min(box[3], k[3]) - max(box[1], k[1])) for k, _ in kept),
+                         default=0.0)
             if inside < self.containment_threshold * area(box):
                 kept.append((box, score))
         return sorted(kept, key=lambda item: -item[1])

@@ -32,8 +32,8 @@ def letterbox(rgb: np.ndarray, size: Tuple[int, int]) -> Tuple[np.ndarray, float
     ratio = min(size[0] / height, size[1] / width)
     new_w, new_h = int(round(width * ratio)), int(round(height * ratio))
     if new_w < 1 or new_h < 1:
-        raise ValueError(f"rgb: a {width}x{height} image letterboxed to {size[1]}x{size[0]} is {new_w}x{new_h} "
-                         "pixels: aspect ratio too extreme for the model input")
+        raise ValueError(f"rgb: a {width}x{height} image letterboxed to {size[1]}x{size[0]} is "
+                         f"{new_w}x{new_h} pixels: aspect ratio too extreme for the model input")
     dw, dh = (size[1] - new_w) / 2.0, (size[0] - new_h) / 2.0
     top, bottom = int(round(dh - 0.1)), int(round(dh + 0.1))
     left, right = int(round(dw - 0.1)), int(round(dw + 0.1))
@@ -63,12 +63,13 @@ class YoloOnnxSegmenter(Segmenter):
 
     score_attribute = "conf_threshold"
 
-    def __init__(self, model_path: Optional[str] = None, conf_threshold: float = 0.25, nms_threshold: float = 0.45,
-                 classes: Iterable[int] = (0,), input_size: Union[int, Sequence[int], None] = None,
-                 mask_threshold: float = 0.5,
+    def __init__(self, model_path: Optional[str] = None, conf_threshold: float = 0.25,
+                 nms_threshold: float = 0.45, classes: Iterable[int] = (0,),
+                 input_size: Union[int, Sequence[int], None] = None, mask_threshold: float = 0.5,
                  providers: Optional[Sequence[str]] = None, num_threads: int = 0):
         if not isinstance(model_path, (str, os.PathLike)) or not os.path.isfile(model_path):
-            raise FileNotFoundError(f"model_path: no ONNX model at {model_path!r}; {YOLO_EXPORT_HINT}")
+            raise FileNotFoundError(f"model_path: no ONNX model at {model_path!r}; "
+                                    f"{YOLO_EXPORT_HINT}")
         self.conf_threshold = check_number("conf_threshold", conf_threshold, 0.0, 1.0)
         self.nms_threshold = check_number("nms_threshold", nms_threshold, 0.0, 1.0)
         self.mask_threshold = check_number("mask_threshold", mask_threshold, 0.0, 1.0)
@@ -79,9 +80,11 @@ class YoloOnnxSegmenter(Segmenter):
             raise ValueError(f"classes must be at least one class id, got {classes!r}")
         num_threads = check_int("num_threads", num_threads, low=0)
         import onnxruntime as ort
-        if providers is not None and (isinstance(providers, str) or not isinstance(providers, abc.Iterable)
+        if providers is not None and (isinstance(providers, str)
+                                      or not isinstance(providers, abc.Iterable)
                                       or not all(isinstance(p, str) for p in providers)):
-            raise ValueError(f"providers must be a list of onnxruntime provider names, got {providers!r}")
+            raise ValueError(f"providers must be a list of onnxruntime provider names, "
+                             f"got {providers!r}")
         if providers is None:
             providers = [p for p in ("CUDAExecutionProvider", "CPUExecutionProvider")
                          if p in ort.get_available_providers()]
@@ -104,13 +107,15 @@ class YoloOnnxSegmenter(Segmenter):
         if requested is None:
             return tuple(model_hw) if fixed else (640, 640)
         if not isinstance(requested, (int, abc.Sequence)) or isinstance(requested, str):
-            raise ValueError(f"input_size must be an int or (height, width), multiples of 32, got {requested!r}")
+            raise ValueError(f"input_size must be an int or (height, width), multiples of 32, "
+                             f"got {requested!r}")
         size = (requested, requested) if isinstance(requested, int) else tuple(requested)
         if len(size) != 2 or not all(isinstance(v, int) and v > 0 and v % 32 == 0 for v in size):
             raise ValueError(f"input_size must be an int or (height, width), multiples of 32, "
                              f"got {requested!r}")
         if fixed and size != tuple(model_hw):
-            raise ValueError(f"input_size {size} differs from the model's fixed input {tuple(model_hw)}")
+            raise ValueError(f"input_size {size} differs from the model's fixed input "
+                             f"{tuple(model_hw)}")
         return size
 
     def close(self) -> None:
@@ -131,7 +136,8 @@ class YoloOnnxSegmenter(Segmenter):
                ratio: float, pad: Tuple[int, int]) -> List[PersonInstance]:
         """Turn raw ``output0`` [1, 4+nc+nm, N] and ``output1`` [1, nm, mh, mw] into persons."""
         if preds.ndim != 3 or protos.ndim != 4 or preds.shape[1] <= 4 + protos.shape[1]:
-            raise ValueError(f"preds/protos: not the YOLO-seg layout: {preds.shape}, {protos.shape}")
+            raise ValueError(f"preds/protos: not the YOLO-seg layout: {preds.shape}, "
+                             f"{protos.shape}")
         num_masks, proto_h, proto_w = protos.shape[1:]
         rows = preds[0].T.astype(np.float64)                      # N x (4 + nc + nm)
         class_scores = rows[:, 4:rows.shape[1] - num_masks]
@@ -161,7 +167,8 @@ class YoloOnnxSegmenter(Segmenter):
             box = clip_box(((x - left) / ratio, (y - top) / ratio,
                             (x + w - left) / ratio, (y + h - top) / ratio), width, height)
             full = cv2.resize(prob, (in_w, in_h), interpolation=cv2.INTER_LINEAR)[content]
-            mask = cv2.resize(full, (width, height), interpolation=cv2.INTER_LINEAR) > self.mask_threshold
+            mask = (cv2.resize(full, (width, height), interpolation=cv2.INTER_LINEAR)
+                    > self.mask_threshold)
             inside = np.zeros_like(mask)
             inside[int(math.floor(box[1])):int(math.ceil(box[3])),
                    int(math.floor(box[0])):int(math.ceil(box[2]))] = True
