@@ -50,7 +50,8 @@ def _position(item):
 
 
 def ground_truth_of(msg) -> GroundTruth:
-    """The :class:`GroundTruth` in one message (see the module doc); ValueError when none is found."""
+    """The :class:`GroundTruth` in one message (see the module doc); ValueError when none
+    is found."""
     entries = []
     if hasattr(msg, "pose") and _position(msg) is not None:
         entries.append((msg, getattr(msg, "id", None)))
@@ -61,7 +62,8 @@ def ground_truth_of(msg) -> GroundTruth:
             if value and _position(value[0]) is not None:
                 entries.extend((item, getattr(item, "id", None)) for item in value)
         if not arrays:
-            raise ValueError(f"ground truth message of type {getattr(msg, '_type', type(msg).__name__)} has no "
+            raise ValueError("ground truth message of type "
+                             f"{getattr(msg, '_type', type(msg).__name__)} has no "
                              "pose.position, poses[] or array of items with pose.position")
     positions = np.array([_position(item) for item, _ in entries], dtype=np.float64).reshape(-1, 2)
     ids = tuple(None if i is None else int(i) for _, i in entries)
@@ -93,4 +95,5 @@ def read_scans(path: str, scan_topic: str, gt_topic: Optional[str] = None) -> La
         candidates = [j for j in (k - 1, k) if 0 <= j < len(times)]
         nearest = min(candidates, key=lambda j: abs(times[j] - stamp))
         matched[nearest].append(truth)
-    return LabelledScans(bag=path, topic=scan_topic, scans=scans, bag_times=bag_times, truth=matched)
+    return LabelledScans(bag=path, topic=scan_topic, scans=scans, bag_times=bag_times,
+                         truth=matched)

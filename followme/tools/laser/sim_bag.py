@@ -1,4 +1,4 @@
-"""``scripts/record_laser_sim_bag``: a bag of the simulator's laser with the people's true positions.
+"""``scripts/record_laser_sim_bag``: a simulated laser bag with the people's true positions.
 
 Runs a scenario's world (:class:`followme.sim.world.World`, no ROS graph: the same world, scanner
 and legs that sim_node publishes, :class:`followme.sim.laser.LaserRenderer`) for its duration and
@@ -14,7 +14,8 @@ leaves it where the scenario starts it. Deterministic: the scanner's seed (``--s
 Example::
 
     scripts/record_laser_sim_bag test/scenarios/distractors.yaml /tmp/distractors_laser.bag
-    scripts/evaluate_leg_tracking /tmp/distractors_laser.bag --scan-topic /scan --gt-topic /people_gt --gt-complete
+    scripts/evaluate_leg_tracking /tmp/distractors_laser.bag --scan-topic /scan \\
+        --gt-topic /people_gt --gt-complete
 """
 import argparse
 import dataclasses
@@ -60,7 +61,8 @@ def record(scenario_path, out_path, follow=True, seed=None, min_beams=3, duratio
            gt_range=DetectorParams.max_range) -> dict:
     """Write the bag of the module doc; returns {scans, gt_positions, duration_s}."""
     scenario = load_scenario(scenario_path)
-    spec = scenario.robot.laser if seed is None else dataclasses.replace(scenario.robot.laser, seed=int(seed))
+    spec = (scenario.robot.laser if seed is None
+            else dataclasses.replace(scenario.robot.laser, seed=int(seed)))
     world = World(scenario)
     renderer = LaserRenderer(spec, world.static)
     period, next_t, scans, positions = 1.0 / spec.rate, 0.0, 0, 0
@@ -80,13 +82,16 @@ def record(scenario_path, out_path, follow=True, seed=None, min_beams=3, duratio
             stamp = genpy.Time.from_sec(START + world.t)
             ranges, instance = renderer.cast(world.base.pose, world.primitives(people)[0])
             last = spec.angle_min + spec.angle_increment * (len(ranges) - 1)
-            scan = LaserScan(angle_min=spec.angle_min, angle_max=last, angle_increment=spec.angle_increment,
-                             scan_time=period, range_min=spec.min_range, range_max=spec.max_range,
+            scan = LaserScan(angle_min=spec.angle_min, angle_max=last,
+                             angle_increment=spec.angle_increment, scan_time=period,
+                             range_min=spec.min_range, range_max=spec.max_range,
                              ranges=ranges.tolist())
             scan.header.stamp, scan.header.frame_id = stamp, "laser"
-            hits = np.bincount(np.where(np.isfinite(ranges), instance, 0), minlength=len(people) + 1)
+            hits = np.bincount(np.where(np.isfinite(ranges), instance, 0),
+                               minlength=len(people) + 1)
             local = to_laser_frame([(p.x, p.y) for p in people], renderer.pose(world.base.pose))
-            seen = [k for k in range(len(people)) if hits[k + 1] >= min_beams and np.hypot(*local[k]) <= gt_range]
+            seen = [k for k in range(len(people))
+                    if hits[k + 1] >= min_beams and np.hypot(*local[k]) <= gt_range]
             local = local[seen]
             gt = PoseArray()
             gt.header.stamp, gt.header.frame_id = stamp, "laser"
@@ -102,18 +107,24 @@ def record(scenario_path, out_path, follow=True, seed=None, min_beams=3, duratio
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="record_laser_sim_bag", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="record_laser_sim_bag",
+                                     description=__doc__.split("\n\n")[0])
     parser.add_argument("scenario")
     parser.add_argument("bag")
-    parser.add_argument("--no-follow", dest="follow", action="store_false", help="the robot stays where it starts")
-    parser.add_argument("--seed", type=int, help="the scanner's noise seed (default: the scenario's)")
-    parser.add_argument("--min-beams", type=int, default=3, help="beams on a person's legs to count as seen")
+    parser.add_argument("--no-follow", dest="follow", action="store_false",
+                        help="the robot stays where it starts")
+    parser.add_argument("--seed", type=int,
+                        help="the scanner's noise seed (default: the scenario's)")
+    parser.add_argument("--min-beams", type=int, default=3,
+                        help="beams on a person's legs to count as seen")
     parser.add_argument("--duration", type=float, help="s (default: the scenario's)")
     parser.add_argument("--gt-range", type=float, default=DetectorParams.max_range,
-                        help="m, people farther are left out of the gt (default: the detector's max_range)")
+                        help="m, people farther are left out of the gt (default: the detector's "
+                             "max_range)")
     args = parser.parse_args(argv)
     try:
-        print(record(args.scenario, args.bag, args.follow, args.seed, args.min_beams, args.duration, args.gt_range))
+        print(record(args.scenario, args.bag, args.follow, args.seed, args.min_beams,
+                     args.duration, args.gt_range))
     except (OSError, ValueError) as exc:
         print(f"record_laser_sim_bag: {exc}", file=sys.stderr)
         return 2
