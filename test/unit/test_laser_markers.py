@@ -1,4 +1,4 @@
-"""followme.ros.laser.markers: laser_node's markers and laser_people (message building, no roscore)."""
+"""followme.ros.laser.markers: laser_node's markers and laser_people, built without a roscore."""
 import math
 
 import numpy as np
@@ -20,8 +20,8 @@ def track(track_id, x, y, vx=0.0, confirmed=True):
 def test_markers_of_candidates_tracks_and_the_target():
     tracks = [track(1, 1.0, 0.0, vx=0.5), track(2, 2.0, 1.0), track(3, 0.0, 3.0, confirmed=False)]
     target = FusedTarget((1.0, 0.0), 1.0, "laser", 1, 2.0)
-    msg = laser_markers(np.array([[1.0, 0.0], [5.0, 5.0]]), tracks, {1: False, 2: True}, target, "map",
-                        rospy.Time(1.0))
+    msg = laser_markers(np.array([[1.0, 0.0], [5.0, 5.0]]), tracks, {1: False, 2: True}, target,
+                        "map", rospy.Time(1.0))
     assert msg.markers[0].action == Marker.DELETEALL
     by_ns = {}
     for m in msg.markers[1:]:
@@ -31,7 +31,8 @@ def test_markers_of_candidates_tracks_and_the_target():
     assert sorted(m.id for m in by_ns["laser_tracks"]) == [1, 2, 3]
     assert sorted(m.text for m in by_ns["laser_track_labels"]) == ["L1", "L2 static"]
     assert any(m.text == "TARGET (laser)" for m in by_ns["laser_target"])
-    assert laser_markers(np.zeros((0, 2)), [], {}, None, "map", rospy.Time(1.0)).markers[0].action == Marker.DELETEALL
+    assert laser_markers(np.zeros((0, 2)), [], {}, None, "map",
+                         rospy.Time(1.0)).markers[0].action == Marker.DELETEALL
 
 
 def test_laser_people_are_the_confirmed_moving_or_young_tracks():

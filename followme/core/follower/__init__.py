@@ -1,4 +1,5 @@
-"""Following decisions: the Steady / Follow / Search / Wait state machine, navigation and search geometry.
+"""Following decisions: the Steady / Follow / Search / Wait state machine, navigation and
+search geometry.
 
 machine (SMACH-style states and containers), interface (observation, actions, config), fsm (the
 follower's table-driven machine, pure step(observation, now) -> actions), search_states (Search's

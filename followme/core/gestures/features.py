@@ -109,8 +109,8 @@ def finger_states(points):
         bends, bones = _bends(hand, joints)
         length = float(np.sum(np.linalg.norm(bones, axis=1)))
         reach = float(np.linalg.norm(hand[joints[3]] - hand[joints[0]]))
-        values += list(np.cos(bends)) + list(np.sin(bends)) + [reach / length if length > 1e-9 else 0.0,
-                                 float(np.linalg.norm(hand[joints[3]]))]
+        values += list(np.cos(bends)) + list(np.sin(bends)) + [
+            reach / length if length > 1e-9 else 0.0, float(np.linalg.norm(hand[joints[3]]))]
     thumb_tip = hand[FINGERS["thumb"][3]]
     values += [float(np.linalg.norm(hand[FINGERS[name][3]] - thumb_tip))
                for name in ("index", "middle", "ring", "pinky")]
@@ -165,7 +165,8 @@ def parse_landmarks(values, dims, normalised=False, width=640, height=480):
         shape = tuple(int(d) for d in dims)
         if len(shape) != 3 or shape[1] != N_LANDMARKS or shape[2] not in (2, 3) \
                 or int(np.prod(shape)) != values.size:
-            raise ValueError(f"dims must be [hands, 21, 2 or 3] matching {values.size} values, got {list(shape)}")
+            raise ValueError(f"dims must be [hands, 21, 2 or 3] matching {values.size} values, "
+                             f"got {list(shape)}")
     elif values.size in (2 * N_LANDMARKS, 3 * N_LANDMARKS):
         shape = (1, N_LANDMARKS, values.size // N_LANDMARKS)
     else:

@@ -32,7 +32,8 @@ def _conv_bn(inp: int, out: int, kernel: int, stride: int = 1, groups: int = 1,
 
 
 class InvertedResidual(nn.Module):
-    """MobileNetV2 block: (1x1 expand) -> 3x3 depthwise -> 1x1 linear projection, residual if shapes allow."""
+    """MobileNetV2 block: (1x1 expand) -> 3x3 depthwise -> 1x1 linear projection,
+    residual if shapes allow."""
 
     def __init__(self, inp: int, out: int, stride: int, expand: int):
         super().__init__()
@@ -68,7 +69,8 @@ class MobileNetV2Features(nn.Module):
 
 
 class IBN(nn.Module):
-    """IBN-a normalisation: InstanceNorm on the first half of the channels, BatchNorm on the rest."""
+    """IBN-a normalisation: InstanceNorm on the first half of the channels,
+    BatchNorm on the rest."""
 
     def __init__(self, planes: int):
         super().__init__()
@@ -117,7 +119,8 @@ def _layer(inplanes: int, planes: int, blocks: int, stride: int) -> nn.Sequentia
 
 
 class ResNet50IbnA(nn.Module):
-    """MMT's ``resnet_ibn50a`` in eval mode: backbone -> GAP -> (Linear ``feat``) -> ``feat_bn`` -> L2.
+    """MMT's ``resnet_ibn50a`` in eval mode:
+    backbone -> GAP -> (Linear ``feat``) -> ``feat_bn`` -> L2.
 
     ``num_features`` = 0 keeps the 2048-d pooled feature (MMT's default ``--features 0``);
     > 0 adds the ``feat`` embedding of that size (the FollowMe paper uses 256). ``normalize``
