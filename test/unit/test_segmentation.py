@@ -1,5 +1,6 @@
-"""Tests of followme.core.perception.segmentation: hog_selfie on the real RGB-D frames, yolo_onnx on a tiny
-ONNX model built here with known outputs, ground_truth on id images, and input validation."""
+"""Tests of followme.core.perception.segmentation: hog_selfie on the real RGB-D frames, yolo_onnx
+on a tiny ONNX model built here with known outputs, ground_truth on id images, and input
+validation."""
 import warnings
 
 import numpy as np
@@ -235,14 +236,16 @@ def test_make_segmenter_builds_by_name_and_lists_the_valid_names(yolo_model):
 @pytest.mark.parametrize("params", [dict(working_width=10), dict(score_threshold=1.5),
                                     dict(win_stride=3), dict(model_selection=2),
                                     dict(mask_threshold=-0.1), dict(working_width=320.5),
-                                    dict(border=True), dict(scale=float("nan")), dict(win_stride=True)])
+                                    dict(border=True), dict(scale=float("nan")),
+                                    dict(win_stride=True)])
 def test_hog_selfie_rejects_bad_parameters(params):
     name = next(iter(params))
     with pytest.raises(ValueError, match=name):
         HogSelfieSegmenter(**params)
 
 
-@pytest.mark.parametrize("params, name", [(dict(min_pixels=0), "min_pixels"), (dict(min_pixels=1.5), "min_pixels"),
+@pytest.mark.parametrize("params, name", [(dict(min_pixels=0), "min_pixels"),
+                                          (dict(min_pixels=1.5), "min_pixels"),
                                           (dict(ignore_ids=[1, "two"]), "ignore_ids")])
 def test_ground_truth_rejects_bad_parameters(params, name):
     with pytest.raises(ValueError, match=name):

@@ -24,9 +24,9 @@ Perception must be alive for either: the laser never keeps a target on its own w
 side is silent (perception dead, its camera out) or says it is broken. Every frame perception
 processed (each ``target_status``, target seen or not: :meth:`TargetFusion.perception_alive`,
 and every confirmation) is a heartbeat; a scan more than ``perception_timeout`` s after the last
-heartbeat, or while perception's own diagnostics are in error (:meth:`TargetFusion.perception_error`),
-ends the association: no fused target, the robot stops as it does without a laser, until the camera
-re-confirms the target.
+heartbeat, or while perception's own diagnostics are in error
+(:meth:`TargetFusion.perception_error`), ends the association: no fused target, the robot stops
+as it does without a laser, until the camera re-confirms the target.
 
 Stamps are seconds; the caller feeds camera confirmations and laser updates in their own time
 order (a camera confirmation may be older than the last scan: perception is slower). A jump back
@@ -58,9 +58,11 @@ class FusionParams:
     perception_timeout: float = 0.5
 
     def __post_init__(self):
-        for name in ("gate", "ambiguity_radius", "max_hold", "camera_timeout", "view_timeout", "perception_timeout"):
+        for name in ("gate", "ambiguity_radius", "max_hold", "camera_timeout", "view_timeout",
+                     "perception_timeout"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        object.__setattr__(self, "camera_weight", check_number("camera_weight", self.camera_weight, 0.0, 1.0))
+        object.__setattr__(self, "camera_weight",
+                           check_number("camera_weight", self.camera_weight, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -98,7 +100,8 @@ class TargetFusion:
         self.fault: Optional[str] = None        # perception's own error, while it lasts
 
     def perception_alive(self, stamp: float) -> None:
-        """Perception processed its camera frame of ``stamp`` s (a target_status, target seen or not)."""
+        """Perception processed its camera frame of ``stamp`` s (a target_status, target
+        seen or not)."""
         stamp = check_number("stamp", stamp)
         self.heartbeat = stamp if self.heartbeat is None else max(self.heartbeat, stamp)
 
@@ -127,8 +130,10 @@ class TargetFusion:
         for track in tracks:
             if not track.confirmed:
                 continue
-            back = min(max(stamp - t_camera, 0.0), 1.0)     # the track where it was at the camera's stamp
-            x, y = track.position[0] - track.velocity[0] * back, track.position[1] - track.velocity[1] * back
+            # the track where it was at the camera's stamp
+            back = min(max(stamp - t_camera, 0.0), 1.0)
+            x, y = (track.position[0] - track.velocity[0] * back,
+                    track.position[1] - track.velocity[1] * back)
             gap = math.hypot(x - cx, y - cy)
             if gap < best_gap:
                 best, best_gap = track, gap
@@ -165,18 +170,21 @@ class TargetFusion:
         if age <= p.camera_timeout:
             self.in_view_since = None
             w = p.camera_weight
-            return FusedTarget(((1 - w) * x + w * cx, (1 - w) * y + w * cy), stamp, "fused", track.track_id, age)
+            return FusedTarget(((1 - w) * x + w * cx, (1 - w) * y + w * cy), stamp, "fused",
+                               track.track_id, age)
         if age > p.max_hold:
             self._release(f"the camera has not confirmed the target for {p.max_hold:g} s")
             return None
         if any(t.confirmed and t.track_id != track.track_id
-               and math.hypot(t.position[0] - x, t.position[1] - y) < p.ambiguity_radius for t in tracks):
+               and math.hypot(t.position[0] - x, t.position[1] - y) < p.ambiguity_radius
+               for t in tracks):
             self._release(f"another laser track came within {p.ambiguity_radius:g} m (ambiguous)")
             return None
         if in_view is not None and in_view(x, y):
             self.in_view_since = stamp if self.in_view_since is None else self.in_view_since
             if stamp - self.in_view_since > p.view_timeout:
-                self._release(f"in the camera's view for {p.view_timeout:g} s without a confirmation")
+                self._release(f"in the camera's view for {p.view_timeout:g} s without a "
+                              "confirmation")
                 return None
         else:
             self.in_view_since = None

@@ -38,7 +38,8 @@ def masked_crop(rgb: np.ndarray, mask: np.ndarray, box: Sequence[float],
     x0, y0 = max(math.floor(bx0), 0), max(math.floor(by0), 0)
     x1, y1 = min(math.ceil(bx1), width), min(math.ceil(by1), height)
     if x1 <= x0 or y1 <= y0:
-        raise ValueError(f"box {(bx0, by0, bx1, by1)} has no pixels inside the {width}x{height} image")
+        raise ValueError(f"box {(bx0, by0, bx1, by1)} has no pixels inside the "
+                         f"{width}x{height} image")
     crop = rgb[y0:y1, x0:x1].copy()
     crop[~mask[y0:y1, x0:x1].astype(bool)] = background
     return crop
@@ -48,7 +49,8 @@ def preprocess(crops: Sequence[np.ndarray], input_size: Tuple[int, int],
                mean: Sequence[float], std: Sequence[float], bgr: bool = False) -> np.ndarray:
     """RGB uint8 crops -> float32 NCHW batch: resize to (height, width), /255, (x - mean) / std."""
     height, width = input_size
-    batch = np.stack([cv2.resize(np.ascontiguousarray(c), (width, height), interpolation=cv2.INTER_LINEAR)
+    batch = np.stack([cv2.resize(np.ascontiguousarray(c), (width, height),
+                                 interpolation=cv2.INTER_LINEAR)
                       for c in crops])
     if bgr:
         batch = batch[..., ::-1]
@@ -59,11 +61,13 @@ def preprocess(crops: Sequence[np.ndarray], input_size: Tuple[int, int],
 def check_input_size(input_size: Sequence[int]) -> Tuple[int, int]:
     """A network input size ``(height, width)`` of positive integers, else ValueError."""
     height, width = check_point("input_size (height, width)", input_size, 2)
-    return check_int("input_size height", height, low=1), check_int("input_size width", width, low=1)
+    return (check_int("input_size height", height, low=1),
+            check_int("input_size width", width, low=1))
 
 
 def check_normalisation(name: str, values: Sequence[float]) -> Tuple[float, float, float]:
-    """``mean`` or ``std`` of the input normalisation: one finite number per RGB channel, std > 0."""
+    """``mean`` or ``std`` of the input normalisation: one finite number per RGB channel,
+    std > 0."""
     values = tuple(float(v) for v in check_point(f"{name} (one number per RGB channel)", values, 3))
     if name == "std":
         for channel, value in zip("RGB", values):
@@ -72,7 +76,8 @@ def check_normalisation(name: str, values: Sequence[float]) -> Tuple[float, floa
 
 
 def check_weights_file(path: Optional[str], hint: str) -> str:
-    """``path`` if it is an existing file, else FileNotFoundError followed by ``hint`` (where to get one)."""
+    """``path`` if it is an existing file, else FileNotFoundError followed by ``hint`` (where
+    to get one)."""
     if path is None or not os.path.isfile(str(path)):
         raise FileNotFoundError(f"Re-ID weights file {path!r} does not exist. {hint}")
     return str(path)
@@ -89,18 +94,21 @@ class FeatureExtractor(abc.ABC):
     dim: int = 0
 
     def extract(self, crops: Sequence[np.ndarray]) -> np.ndarray:
-        """Features of ``crops`` as float32 ``[len(crops), dim]``; no crops -> shape ``(0, dim)``."""
+        """Features of ``crops`` as float32 ``[len(crops), dim]``; no crops -> shape
+        ``(0, dim)``."""
         crops = list(crops)
         for i, crop in enumerate(crops):
             if not (isinstance(crop, np.ndarray) and crop.dtype == np.uint8 and crop.ndim == 3
                     and crop.shape[2] == 3 and crop.shape[0] > 0 and crop.shape[1] > 0):
                 raise ValueError(f"crops[{i}] must be a non-empty RGB uint8 HxWx3 array, got "
-                                 f"{getattr(crop, 'dtype', type(crop))} {getattr(crop, 'shape', '')}")
+                                 f"{getattr(crop, 'dtype', type(crop))} "
+                                 f"{getattr(crop, 'shape', '')}")
         if not crops:
             return np.zeros((0, self.dim), dtype=np.float32)
         features = np.asarray(self._extract(crops), dtype=np.float32).reshape(len(crops), -1)
         if features.shape[1] != self.dim:
-            raise RuntimeError(f"{self.name} produced {features.shape[1]}-d features, expected {self.dim}")
+            raise RuntimeError(f"{self.name} produced {features.shape[1]}-d features, "
+                               f"expected {self.dim}")
         return features
 
     @abc.abstractmethod

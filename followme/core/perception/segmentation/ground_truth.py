@@ -5,7 +5,12 @@ from typing import Iterable, List, Optional
 import numpy as np
 
 from followme.core.checks import check_int
-from followme.core.perception.segmentation.base import PersonInstance, Segmenter, check_rgb, mask_box
+from followme.core.perception.segmentation.base import (
+    PersonInstance,
+    Segmenter,
+    check_rgb,
+    mask_box,
+)
 
 
 class GroundTruthSegmenter(Segmenter):
@@ -27,8 +32,8 @@ class GroundTruthSegmenter(Segmenter):
         """One instance per id present in ``instance_ids`` (HxW integer), by ascending id."""
         if not isinstance(instance_ids, np.ndarray) or instance_ids.ndim != 2 \
                 or not np.issubdtype(instance_ids.dtype, np.integer) or instance_ids.size == 0:
-            desc = (f"{instance_ids.dtype} {instance_ids.shape}" if isinstance(instance_ids, np.ndarray)
-                    else type(instance_ids).__name__)
+            desc = (f"{instance_ids.dtype} {instance_ids.shape}"
+                    if isinstance(instance_ids, np.ndarray) else type(instance_ids).__name__)
             raise ValueError(f"instance_ids must be an HxW integer id image, got {desc}")
         persons = []
         for pid in np.unique(instance_ids):
@@ -39,11 +44,14 @@ class GroundTruthSegmenter(Segmenter):
                 persons.append(PersonInstance(mask=mask, box=mask_box(mask), score=1.0))
         return persons
 
-    def segment(self, rgb: np.ndarray, instance_ids: Optional[np.ndarray] = None) -> List[PersonInstance]:
+    def segment(self, rgb: np.ndarray,
+                instance_ids: Optional[np.ndarray] = None) -> List[PersonInstance]:
         """Like :meth:`segment_ids`; ``rgb`` is only checked for its size."""
         check_rgb(rgb)
         if instance_ids is None:
             raise ValueError("instance_ids is required by the ground_truth segmenter")
-        if getattr(instance_ids, "shape", None) is not None and instance_ids.shape[:2] != rgb.shape[:2]:
-            raise ValueError(f"instance_ids shape {instance_ids.shape} does not match rgb {rgb.shape[:2]}")
+        if (getattr(instance_ids, "shape", None) is not None
+                and instance_ids.shape[:2] != rgb.shape[:2]):
+            raise ValueError(f"instance_ids shape {instance_ids.shape} does not match rgb "
+                             f"{rgb.shape[:2]}")
         return self.segment_ids(instance_ids)
