@@ -74,7 +74,8 @@ class Observation:
 
     @property
     def everyone(self) -> Tuple[Tuple[float, float], ...]:
-        """``people`` and the laser's ``candidates``: every person a search goal keeps d_safe from."""
+        """``people`` and the laser's ``candidates``:
+        every person a search goal keeps d_safe from."""
         return tuple(self.people) + tuple(self.candidates)
 
     @property
@@ -113,9 +114,9 @@ class Stop:
 
 Action = Union[SendGoal, CancelGoal, Rotate, Stop]
 
-_POSITIVE = ("d_safe", "follow_distance", "goal_min_displacement", "goal_min_period", "search_step_angle",
-             "search_step_period", "search_speed", "search_goal_tolerance", "search_goal_timeout",
-             "search_max_time", "search_max_distance", "search_clearance",
+_POSITIVE = ("d_safe", "follow_distance", "goal_min_displacement", "goal_min_period",
+             "search_step_angle", "search_step_period", "search_speed", "search_goal_tolerance",
+             "search_goal_timeout", "search_max_time", "search_max_distance", "search_clearance",
              "search_max_uncertainty", "prediction_keep")
 
 
@@ -167,7 +168,8 @@ class FollowerConfig:
         if not isinstance(self.moving_search, bool):
             raise ValueError(f"moving_search must be a bool, got {self.moving_search!r}")
         if self.follow_distance < self.d_safe:
-            raise ValueError(f"follow_distance ({self.follow_distance!r}) must be >= d_safe ({self.d_safe!r})")
+            raise ValueError(f"follow_distance ({self.follow_distance!r}) must be >= d_safe "
+                             f"({self.d_safe!r})")
         if self.search_step_angle > FULL_TURN:
             raise ValueError(f"search_step_angle must be <= 2*pi, got {self.search_step_angle!r}")
         if not isinstance(self.camera, CameraView):

@@ -1,4 +1,4 @@
-"""MediaPipe Hands (legacy ``mediapipe.solutions.hands``; the models ship in the wheel) -> landmarks.
+"""MediaPipe Hands (legacy ``mediapipe.solutions.hands``, models in the wheel) -> landmarks.
 
 :class:`HandLandmarker` turns an RGB uint8 image into :class:`Hand` objects whose 21 x 3
 landmarks are in pixels (x, y; z in the same units as x, relative to the wrist), ready for
@@ -31,14 +31,16 @@ class PhotoFraming:
 
     def __post_init__(self):
         if not 0.0 <= self.pad <= 4.0:
-            raise ValueError(f"pad must be in [0, 4] (a fraction of the image side), got {self.pad}")
+            raise ValueError(f"pad must be in [0, 4] (a fraction of the image side), "
+                             f"got {self.pad}")
         if int(self.min_side) != self.min_side or self.min_side < 0:
             raise ValueError(f"min_side must be an integer >= 0, got {self.min_side!r}")
         if self.border not in BORDERS:
             raise ValueError(f"border must be one of {BORDERS}, got {self.border!r}")
 
     def apply(self, rgb):
-        """(framed image, scale, (x, y) offset): original pixel = (framed pixel - offset) / scale."""
+        """(framed image, scale, (x, y) offset):
+        original pixel = (framed pixel - offset) / scale."""
         import cv2
 
         height, width = rgb.shape[:2]
@@ -80,7 +82,8 @@ class HandLandmarker:
         if int(max_hands) < 1:
             raise ValueError(f"max_hands must be >= 1, got {max_hands!r}")
         if not 0.0 <= min_detection_confidence <= 1.0:
-            raise ValueError(f"min_detection_confidence must be in [0, 1], got {min_detection_confidence}")
+            raise ValueError(f"min_detection_confidence must be in [0, 1], "
+                             f"got {min_detection_confidence}")
         if model_complexity not in (0, 1):
             raise ValueError(f"model_complexity must be 0 or 1, got {model_complexity!r}")
         import mediapipe as mp  # heavy import, only where landmarks are needed
@@ -95,7 +98,8 @@ class HandLandmarker:
         """The hands in an RGB uint8 (H, W, 3) image, most confident first."""
         image = np.asarray(rgb)
         if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3 or 0 in image.shape:
-            raise ValueError(f"rgb must be a non-empty (H, W, 3) uint8 image, got {image.dtype} {image.shape}")
+            raise ValueError(f"rgb must be a non-empty (H, W, 3) uint8 image, "
+                             f"got {image.dtype} {image.shape}")
         height, width = image.shape[:2]
         result = self._hands.process(np.ascontiguousarray(image))
         hands = []

@@ -18,7 +18,7 @@
 
 It may import numpy, scipy, scikit-learn, onnx, norfair (and filterpy) and
 :mod:`followme.core.checks`, :mod:`followme.core.camera_view` (the fusion's in-view test),
-:mod:`followme.core.model_file` and :mod:`followme.core.tracking` (the timed track filter);
-nothing from ROS, :mod:`followme.ros`, :mod:`followme.sim` or :mod:`followme.tools`. A ROS message is read by attribute
-(:meth:`Scan.from_message`), never imported.
+:mod:`followme.core.model_file` and :mod:`followme.core.tracking` (the timed track filter); nothing
+from ROS, :mod:`followme.ros`, :mod:`followme.sim` or :mod:`followme.tools`. A ROS message is read
+by attribute (:meth:`Scan.from_message`), never imported.
 """

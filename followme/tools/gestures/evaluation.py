@@ -37,7 +37,8 @@ def format_table(report):
     """The metrics as a plain-text table like the paper's Table I."""
     lines = ["{:<8} {:>9} {:>7} {:>6}".format("class", "precision", "recall", "F1")]
     for name, row in report["per_class"].items():
-        lines.append("{:<8} {:9.3f} {:7.3f} {:6.3f}".format(name, row["precision"], row["recall"], row["f1"]))
+        lines.append("{:<8} {:9.3f} {:7.3f} {:6.3f}".format(name, row["precision"], row["recall"],
+                                                             row["f1"]))
     lines.append("accuracy {:.3f}  (n = {})".format(report["accuracy"], report["n"]))
     return "\n".join(lines)
 
@@ -96,7 +97,8 @@ def cross_validate(hands, classes, groups, folds=5, weights=None, **train_option
     confidence = np.zeros(len(classes))
     for train_rows, test_rows in GroupKFold(n_splits=folds).split(hands, classes, groups):
         model = train(hands[train_rows], classes[train_rows],
-                      weights=None if weights is None else np.asarray(weights)[train_rows], **train_options)
+                      weights=None if weights is None else np.asarray(weights)[train_rows],
+                      **train_options)
         names[test_rows], confidence[test_rows] = model.predict(hands[test_rows])
     return names.astype(str), confidence
 
@@ -123,8 +125,10 @@ def false_command_study(hands, classes, groups, golden, golden_expected, min_con
     classes = np.asarray(classes)
     train_rows, test_rows = next(GroupKFold(n_splits=2).split(hands, classes, groups))
     fit_hands, fit_classes = hands[train_rows], classes[train_rows]
-    test_open = np.array([normalise_landmarks(h) for h in hands[test_rows][classes[test_rows] == "wait"]])
-    test_fist = np.array([normalise_landmarks(h) for h in hands[test_rows][classes[test_rows] == "follow"]])
+    test_open = np.array([normalise_landmarks(h)
+                          for h in hands[test_rows][classes[test_rows] == "wait"]])
+    test_fist = np.array([normalise_landmarks(h)
+                          for h in hands[test_rows][classes[test_rows] == "follow"]])
     rng = np.random.default_rng(seed + 1)
     real_only = train(fit_hands, fit_classes, families=(), seed=seed)
     rows = []
@@ -133,7 +137,8 @@ def false_command_study(hands, classes, groups, golden, golden_expected, min_con
         widened = train(fit_hands, fit_classes, families=tuple(f for f in FAMILIES if f != family),
                         per_family=per_family, seed=seed)
         rows.append((family, len(shapes)) + tuple(
-            command_rate(m, shapes, c) for m in (real_only, widened) for c in (0.0, min_confidence)))
+            command_rate(m, shapes, c)
+            for m in (real_only, widened) for c in (0.0, min_confidence)))
     expected = np.tile(np.asarray(golden_expected), len(GOLDEN_ASPECTS))
     shapes = golden_hands(golden)[expected == "other"]
     widened = train(fit_hands, fit_classes, per_family=per_family, seed=seed)

@@ -34,7 +34,8 @@ def run(scans, stamps, detector: LegDetector, passes: int) -> dict:
             keep = np.flatnonzero(probability >= detector.params.leg_threshold)
             positions = np.array([points.xy[clusters[k]].mean(axis=0) for k in keep]).reshape(-1, 2)
             candidates = pair_legs(positions, probability[keep], detector.params.max_pair_distance)
-            tracker.update([c.position for c in candidates], stamp, [c.confidence for c in candidates])
+            tracker.update([c.position for c in candidates], stamp,
+                           [c.confidence for c in candidates])
             t3 = time.perf_counter()
             stages["clusters_features_ms"] += t1 - t0
             stages["classify_ms"] += t2 - t1
@@ -50,7 +51,8 @@ def run(scans, stamps, detector: LegDetector, passes: int) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="benchmark_leg_tracking", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="benchmark_leg_tracking",
+                                     description=__doc__.split("\n\n")[0])
     parser.add_argument("bag")
     parser.add_argument("--scan-topic", required=True)
     parser.add_argument("--model", default=DEFAULT_MODEL)
@@ -64,6 +66,7 @@ def main(argv=None) -> int:
         print(f"benchmark_leg_tracking: {exc}", file=sys.stderr)
         return 2
     result = run(data.scans, stamps_of(data.scans, data.bag_times), detector, args.passes)
-    print(json.dumps(result) if args.json else "\n".join(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}"
-                                                         for k, v in result.items()))
+    print(json.dumps(result) if args.json
+          else "\n".join(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}"
+                         for k, v in result.items()))
     return 0

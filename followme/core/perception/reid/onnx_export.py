@@ -26,6 +26,7 @@ def export_onnx(network, input_size: Tuple[int, int]) -> bytes:
         kwargs["dynamo"] = False   # the TorchScript exporter: no onnxscript needed, as on torch 2.4
     buffer = io.BytesIO()
     with torch.no_grad(), warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # the tracer's notes on python-side shape checks, the exporter's deprecation
+        # the tracer's notes on python-side shape checks, the exporter's deprecation
+        warnings.simplefilter("ignore")
         torch.onnx.export(network, sample, buffer, **kwargs)
     return buffer.getvalue()
