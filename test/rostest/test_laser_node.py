@@ -304,8 +304,7 @@ class LaserNodeTest(unittest.TestCase):
         scene = self.scene
         self._confirm()
         last_confirmation = rospy.get_time()
-        self.assertTrue(scene.wait(lambda: any(t > last_confirmation + 1.5
-                                               and scene.near(m) < NEAR
+        self.assertTrue(scene.wait(lambda: any(t > last_confirmation + 1.5 and scene.near(m) < NEAR
                                                for t, m in scene.fused)),
                         f"not held: {scene.laser_message()!r}")
 

@@ -150,8 +150,8 @@ def test_model_is_immutable():
     with pytest.raises(ValueError):
         model.mu[0] = 7.0
     with pytest.raises(ValueError, match="sigma"):
-        TargetModel(mu=np.zeros(2), sigma=np.array([1.0, 0.0]), threshold=1, mu_d=1, sigma_d=0,
-                    k=2, extractor_name="x", n_calibration=3, n_threshold=2, created=0,
+        TargetModel(mu=np.zeros(2), sigma=np.array([1.0, 0.0]), threshold=1, mu_d=1, sigma_d=0, k=2,
+                    extractor_name="x", n_calibration=3, n_threshold=2, created=0,
                     sigma_shrinkage=0, sigma_floor=0)
 
 

@@ -227,7 +227,7 @@ class LaserNode:
                 ambiguity_radius=config.ambiguity_radius, max_hold=config.max_hold,
                 camera_timeout=config.camera_timeout, view_timeout=config.view_timeout,
                 camera_weight=config.camera_weight, perception_timeout=config.perception_timeout)
-            self.camera.set_fov(config.camera_fov)  # last: a refused value changes nothing
+            self.camera.set_fov(config.camera_fov)         # last: a refused value changes nothing
         except ValueError as exc:  # a 0 where the value must be > 0: keep the last good values
             rospy.logwarn("laser: reconfigure refused: %s", exc)
             return self.good_config
