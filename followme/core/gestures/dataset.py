@@ -35,7 +35,8 @@ def load_keypoint_csv(path):
     labels = data[:, 0].astype(int)
     unknown = sorted(set(labels) - set(LABEL_CLASSES))
     if unknown:
-        raise ValueError(f"path {path}: unknown label ids {unknown} (known: {sorted(LABEL_CLASSES)})")
+        raise ValueError(f"path {path}: unknown label ids {unknown} "
+                         f"(known: {sorted(LABEL_CLASSES)})")
     return data[:, 1:].reshape(-1, N_LANDMARKS, 2), labels
 
 

@@ -27,7 +27,10 @@ from followme.core.checks import check_keywords
 from followme.core.perception.reid.base import FeatureExtractor
 from followme.core.perception.reid.onnx_extractor import OnnxExtractor
 from followme.core.perception.reid.openvino_extractor import OpenVinoExtractor
-from followme.core.perception.reid.torch_extractors import MobileNetV2ImageNetExtractor, ResNet50IbnExtractor
+from followme.core.perception.reid.torch_extractors import (
+    MobileNetV2ImageNetExtractor,
+    ResNet50IbnExtractor,
+)
 
 EXTRACTORS: Dict[str, Type[FeatureExtractor]] = {
     cls.name: cls for cls in (MobileNetV2ImageNetExtractor, OnnxExtractor, ResNet50IbnExtractor,
@@ -37,5 +40,6 @@ EXTRACTORS: Dict[str, Type[FeatureExtractor]] = {
 def make_extractor(name: str, **params: Any) -> FeatureExtractor:
     """The backend called ``name`` built with ``params`` (its constructor's keyword arguments)."""
     if name not in EXTRACTORS:
-        raise ValueError(f"unknown Re-ID extractor {name!r}; valid: {', '.join(sorted(EXTRACTORS))}")
+        raise ValueError(f"unknown Re-ID extractor {name!r}; "
+                         f"valid: {', '.join(sorted(EXTRACTORS))}")
     return EXTRACTORS[name](**check_keywords(f"{name}'s parameters", EXTRACTORS[name], params))
