@@ -1,7 +1,7 @@
 """Person-detection precision / recall of a segmenter against MOTChallenge ground-truth boxes.
 
 The segmenter is any :class:`~followme.core.perception.segmentation.base.Segmenter`, the data
-e.g. ../shared/data/mot17-mini.
+e.g. the mot17-mini set of ``make data`` (``$FOLLOWME_DATA/mot17-mini``).
 
 Matching is one-to-one, maximising total IoU (Hungarian, ``scipy.optimize.linear_sum_assignment``)
 among pairs with IoU >= ``iou_threshold`` (0.5). Ground truth in ``gt/gt.txt`` has the columns
@@ -14,11 +14,12 @@ frame, id, x, y, w, h, active, class, visibility:
   them is neither a true nor a false positive, as in the MOTChallenge evaluation;
 * everything else (vehicles, occluders) is not a person: a detection there is a false positive.
 
-MOT15 ground truth (10 columns: frame, id, x, y, w, h, conf, world x, y, z: no class, no visibility;
-e.g. ../shared/data/mot15/data/TUD-Campus) counts every row with conf = 1 as a visible pedestrian.
+MOT15 ground truth (10 columns: frame, id, x, y, w, h, conf, world x, y, z: no class, no
+visibility; e.g. ``$FOLLOWME_DATA/mot15-tud/TUD-Campus``) counts every row with conf = 1 as a
+visible pedestrian.
 
 MOT17 is CC BY-NC-SA 3.0 (non-commercial): it is read from the path given, never copied here.
-Run ``scripts/evaluate_detection --data ../shared/data/mot17-mini --backend hog_selfie``.
+Run ``scripts/evaluate_detection --data $FOLLOWME_DATA/mot17-mini --backend yolox``.
 """
 import argparse
 import configparser

@@ -43,10 +43,10 @@ time order (--drift) = relative path (folders), file name (market), frame (MOT).
 
 examples:
   evaluate_reid DATA --camera-split cam1:cam2 --output-dir out/
-  evaluate_reid --from-mot ../shared/data/mot17-mini --calibration-images 5 --distractors 5 --json
-  evaluate_reid --from-mot ../shared/data/mot17-mini --drift --adapt \\
+  evaluate_reid --from-mot $FOLLOWME_DATA/mot17-mini --calibration-images 5 --distractors 5 --json
+  evaluate_reid --from-mot $FOLLOWME_DATA/mot17-mini --drift --adapt --metric paper \\
       --adapt-param discriminative=False
-  evaluate_reid ../shared/data/reid/viper/VIPeR_m --layout viper --camera-split 0001:0002 \\
+  evaluate_reid $FOLLOWME_DATA/viper/VIPeR_m --layout viper --camera-split 0001:0002 \\
       --views 6 --calibration-images 6 --extractor openvino --metric cosine
 """
 

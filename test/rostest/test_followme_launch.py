@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
 """rostest: `roslaunch followme followme.launch` brings up perception, gestures and follower."""
+import inspect
 import time
 import unittest
 
@@ -10,6 +11,8 @@ from dynamic_reconfigure.client import Client as ReconfigureClient
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from followme.core.perception import defaults
+from followme.core.perception.segmentation import BACKENDS
 from followme.package_data import share_path
 from followme.ros.gestures import node as gesture_node
 from followme.srv import Calibrate, Profile
@@ -66,7 +69,9 @@ class FollowmeLaunchTest(unittest.TestCase):
         self.assertAlmostEqual(applied["t_exp"], 2.5)
         self.assertAlmostEqual(applied["follow_distance"], 1.75, places=3)
         perception = ReconfigureClient("/followme/perception", timeout=60)
-        self.assertAlmostEqual(perception.get_configuration(timeout=30)["detection_score"], 0.6)
+        # the live detection score starts at the default segmenter's own threshold
+        own = inspect.signature(BACKENDS[defaults.SEGMENTER]).parameters["score_threshold"].default
+        self.assertAlmostEqual(perception.get_configuration(timeout=30)["detection_score"], own)
         applied = perception.update_configuration({"threshold_k": 3.0, "detection_score": 0.7})
         self.assertAlmostEqual(applied["threshold_k"], 3.0)
         gestures = ReconfigureClient("/followme/gestures", timeout=60)
