@@ -98,3 +98,25 @@ def check_keywords(name: str, factory: Callable[..., Any],
                              f"{', '.join(accepted)}") from None
         raise ValueError(f"{name}: {exc}") from None
     return dict(params)
+
+
+#: how the messages name a digest (Open Model Zoo's manifests say SHA-384)
+DIGEST_NAMES = {"sha384": "SHA-384"}
+
+
+def check_file_digest(path: str, expected: str, algorithm: str = "sha256",
+                      restore: str = "restore it from the package") -> str:
+    """``path`` when its ``algorithm`` digest (a :mod:`hashlib` name) is ``expected``; else a
+    ValueError naming the file, both digests and what to do (``restore``)."""
+    import hashlib
+
+    digest = hashlib.new(algorithm)
+    with open(path, "rb") as stream:
+        for chunk in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(chunk)
+    actual = digest.hexdigest()
+    if actual != expected:
+        name = DIGEST_NAMES.get(algorithm, algorithm)
+        raise ValueError(f"{path} is corrupt or changed: its {name} {actual[:16]}... differs from "
+                         f"the expected {expected[:16]}...; {restore}")
+    return path

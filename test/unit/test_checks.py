@@ -7,6 +7,7 @@ import pytest
 from followme.core.checks import (
     FULL_TURN,
     angle_difference,
+    check_file_digest,
     check_int,
     check_number,
     check_point,
@@ -102,3 +103,16 @@ def test_check_point_returns_a_flat_float_array():
 def test_check_point_rejects_wrong_sizes_and_non_numbers(point):
     with pytest.raises(ValueError, match=r"^target must be 2 finite numbers, got "):
         check_point("target", point, 2)
+
+
+def test_a_file_digest_is_checked_and_a_mismatch_names_both_digests(tmp_path):
+    import hashlib
+
+    path = tmp_path / "model.bin"
+    path.write_bytes(b"weights")
+    good = hashlib.sha384(b"weights").hexdigest()
+    assert check_file_digest(str(path), good, "sha384") == str(path)
+    path.write_bytes(b"weights, changed")
+    with pytest.raises(ValueError, match=r"model.bin is corrupt or changed: its SHA-384 \w{16}\.\.\. "
+                                         rf"differs from the expected {good[:16]}\.\.\.; restore"):
+        check_file_digest(str(path), good, "sha384")

@@ -12,14 +12,13 @@ file is a ValueError naming it. The IR's fixed batch of 1 is reshaped to a dynam
 frame's crops run in one inference.
 """
 
-import hashlib
 import logging
 import os
 from typing import Dict, Optional
 
 import numpy as np
 
-from followme.core.checks import check_int
+from followme.core.checks import check_file_digest, check_int
 from followme.core.perception.reid.base import FeatureExtractor, check_weights_file, preprocess
 
 log = logging.getLogger(__name__)
@@ -68,13 +67,8 @@ def verify_files(xml_path: str) -> bool:
         expected = checksums.get(path)
         if expected is None:
             raise ValueError(f"{path} is not listed in its model.yml: not an Open Model Zoo file")
-        with open(path, "rb") as stream:
-            actual = hashlib.sha384(stream.read()).hexdigest()
-        if actual != expected:
-            raise ValueError(
-                f"{path} is corrupt or changed: its SHA-384 {actual[:16]}... differs from "
-                f"model.yml's {expected[:16]}...; restore the file from the package"
-            )
+        check_file_digest(path, expected, "sha384", "model.yml says otherwise: restore the file "
+                          "from the package")
     return True
 
 

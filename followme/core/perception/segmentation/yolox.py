@@ -16,7 +16,6 @@ by 1 / r. Masks come from :class:`~followme.core.perception.segmentation.selfie_
 as for ``hog_selfie``.
 """
 
-import hashlib
 import logging
 import os
 from typing import List, Optional, Tuple
@@ -24,7 +23,7 @@ from typing import List, Optional, Tuple
 import cv2
 import numpy as np
 
-from followme.core.checks import check_int, check_number
+from followme.core.checks import check_file_digest, check_int, check_number
 from followme.core.perception.segmentation.base import (
     PAD_VALUE,
     PersonInstance,
@@ -115,13 +114,10 @@ class YoloxSegmenter(Segmenter):
                 "data/models/yolox_nano/yolox_nano.onnx (leave model_path unset)"
             )
         if shipped:
-            with open(path, "rb") as stream:
-                digest = hashlib.sha256(stream.read()).hexdigest()
-            if digest != YOLOX_NANO_SHA256:
-                raise ValueError(
-                    f"model_path: {path} is corrupt or changed (sha256 {digest[:16]}..., "
-                    f"expected {YOLOX_NANO_SHA256[:16]}...); restore it from the package"
-                )
+            try:
+                check_file_digest(path, YOLOX_NANO_SHA256)
+            except ValueError as exc:
+                raise ValueError(f"model_path: {exc}") from None
         import onnxruntime as ort
 
         options = ort.SessionOptions()
