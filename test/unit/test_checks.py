@@ -113,6 +113,7 @@ def test_a_file_digest_is_checked_and_a_mismatch_names_both_digests(tmp_path):
     good = hashlib.sha384(b"weights").hexdigest()
     assert check_file_digest(str(path), good, "sha384") == str(path)
     path.write_bytes(b"weights, changed")
-    with pytest.raises(ValueError, match=r"model.bin is corrupt or changed: its SHA-384 \w{16}\.\.\. "
-                                         rf"differs from the expected {good[:16]}\.\.\.; restore"):
+    said = (r"model.bin is corrupt or changed: its SHA-384 \w{16}\.\.\. "
+            rf"differs from the expected {good[:16]}\.\.\.; restore")
+    with pytest.raises(ValueError, match=said):
         check_file_digest(str(path), good, "sha384")
