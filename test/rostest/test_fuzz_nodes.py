@@ -37,6 +37,7 @@ from std_srvs.srv import Trigger
 
 from followme.core.gestures.dataset import classes_of, load_keypoint_csv
 from followme.core.gestures.recognition import GestureClassifier
+from followme.core.perception import defaults
 from followme.package_data import share_path
 from followme.srv import Calibrate, Profile
 
@@ -54,7 +55,7 @@ BAD_STARTS = [
     ("perception_node", ["_segmenter:=yolo_onnx"],
      "~segmenter_params: model_path: no ONNX model at None"),
     ("perception_node", ["_segmenter_params:={working_widht: 320}"],
-     "~segmenter_params: hog_selfie's parameters: unknown parameter 'working_widht'"),
+     f"~segmenter_params: {defaults.SEGMENTER}'s parameters: unknown parameter 'working_widht'"),
 ]
 
 
