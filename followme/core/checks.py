@@ -3,6 +3,7 @@
 Every core module validates its arguments with these, so the messages read the same everywhere
 (``"<name> must be ..., got <value>"``, ValueError naming the argument). Pure Python + numpy.
 """
+import hashlib
 import inspect
 import math
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence, TypeVar, Union
@@ -108,8 +109,6 @@ def check_file_digest(path: str, expected: str, algorithm: str = "sha256",
                       restore: str = "restore it from the package") -> str:
     """``path`` when its ``algorithm`` digest (a :mod:`hashlib` name) is ``expected``; else a
     ValueError naming the file, both digests and what to do (``restore``)."""
-    import hashlib
-
     digest = hashlib.new(algorithm)
     with open(path, "rb") as stream:
         for chunk in iter(lambda: stream.read(1 << 20), b""):

@@ -35,6 +35,7 @@ CONFIGURATION_ERRORS = (ValueError, FileNotFoundError, OSError)
 #: s, the longest ``rospy.init_node`` may take once the master answered (it registers there)
 INIT_TIMEOUT = 30.0
 
+
 def start_node(name, factory, *args, **kwargs):
     """Check the master, ``rospy.init_node(name)``, route core logging to rosout, then
     ``factory(*args, **kwargs)``; a start-up failure that is the environment's fault exits 2 with

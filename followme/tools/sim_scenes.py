@@ -21,7 +21,9 @@ SKIN = ([224, 172, 135], [198, 134, 66], [141, 85, 36], [255, 219, 172], [120, 8
 HAIR = ([45, 30, 20], [15, 10, 5], [160, 120, 60], [90, 60, 40], [200, 200, 200])
 ROWS_M = (3.0, 5.0)          # distances of the two rows from the camera
 MAX_PER_ROW = 6
-MIN_PIXELS = 600             # a person this visible counts as in the frame
+# a person this visible counts as in the frame
+MIN_PIXELS = 600
+SIZE = (640, 480)            # the frames, as a RealSense colour stream
 
 
 def _colour(rng: random.Random) -> List[int]:
@@ -42,9 +44,10 @@ def crowd_spec(count: int, seed: int = 0) -> dict:
     if count < 1 or count > MAX_PER_ROW * len(ROWS_M):
         raise ValueError(f"count must be 1..{MAX_PER_ROW * len(ROWS_M)}, got {count!r}")
     rng = random.Random(seed)
-    half_fov = math.atan2(320.0, 615.0) * 0.8       # keep clear of the image edge
+    camera = d415(*SIZE)
+    half_fov = math.atan2(camera.width / 2.0, camera.fx) * 0.8  # keep clear of the image edge
     people = []
-    near = min(count, (count + 1) // 2) if count > 3 else count
+    near = (count + 1) // 2 if count > 3 else count   # two rows from four people on
     for row, in_row in enumerate((near, count - near)):
         distance = ROWS_M[row] + rng.uniform(-0.3, 0.3)
         for k in range(in_row):
@@ -61,7 +64,7 @@ def crowd_frames(count: int,
                  scenes: int) -> List[Tuple[str, np.ndarray, np.ndarray, List[np.ndarray]]]:
     """``scenes`` renders in which exactly ``count`` people are visible: (name, rgb, depth in m,
     [mask per person]); layouts where someone is hidden behind another are passed over."""
-    renderer = Renderer(d415(640, 480))
+    renderer = Renderer(d415(*SIZE))
     out = []
     for seed in range(20 * scenes):
         if len(out) == scenes:

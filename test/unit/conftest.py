@@ -109,3 +109,21 @@ def rgbd_frames():
     import rgbd_bags  # test/rgbd_bags.py
 
     return rgbd_bags.load_frames()
+
+
+@pytest.fixture(scope="session")
+def person_crop():
+    """``person_crop(frame, x0=200, x1=470)``: the masked crop of the person standing in a real
+    frame: depth 1.3-2.3 m inside columns x0..x1, masked like the paper."""
+    import numpy as np
+
+    from followme.core.perception.reid.base import masked_crop
+
+    def crop(frame, x0=200, x1=470):
+        mask = (frame.depth > 1.3) & (frame.depth < 2.3)
+        mask[:, :x0] = False
+        mask[:, x1:] = False
+        ys, xs = np.nonzero(mask)
+        return masked_crop(frame.rgb, mask, (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1))
+
+    return crop

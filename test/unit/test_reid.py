@@ -84,11 +84,12 @@ def test_mobilenet_loads_the_shipped_weights_strictly(mobilenet, tmp_path):
         MobileNetV2ImageNetExtractor(weights=str(broken), num_threads=1, device="cpu")
 
 
-def test_mobilenet_runs_in_onnxruntime_on_the_cpu_with_torch_s_features(mobilenet, rgbd_frames):
+def test_mobilenet_runs_in_onnxruntime_on_the_cpu_with_torch_s_features(mobilenet, rgbd_frames,
+                                                                        person_crop):
     assert mobilenet.runtime == "onnxruntime"          # 'auto' on the CPU: the exported network
     eager = MobileNetV2ImageNetExtractor(num_threads=1, device="cpu", runtime="torch")
     assert eager.runtime == "torch"
-    crops = [_person_crop(rgbd_frames[0]), _person_crop(rgbd_frames[3])]
+    crops = [person_crop(rgbd_frames[0]), person_crop(rgbd_frames[3])]
     np.testing.assert_allclose(mobilenet.extract(crops), eager.extract(crops), rtol=1e-4, atol=1e-4)
     with pytest.raises(ValueError, match="runtime must be one of"):
         MobileNetV2ImageNetExtractor(num_threads=1, device="cpu", runtime="tensorrt")
@@ -131,25 +132,16 @@ def test_mobilenet_batch_shapes(mobilenet):
         mobilenet.extract([np.zeros((10, 10), np.uint8)])
 
 
-def _person_crop(frame, x0=200, x1=470):
-    """The standing person: depth 1.3-2.3 m inside columns x0..x1, masked like the paper."""
-    mask = (frame.depth > 1.3) & (frame.depth < 2.3)
-    mask[:, :x0] = False
-    mask[:, x1:] = False
-    ys, xs = np.nonzero(mask)
-    return masked_crop(frame.rgb, mask, (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1))
-
-
-def test_mobilenet_same_person_is_closer_than_background(mobilenet, rgbd_frames):
-    people = mobilenet.extract([_person_crop(rgbd_frames[0]), _person_crop(rgbd_frames[3])])
+def test_mobilenet_same_person_is_closer_than_background(mobilenet, rgbd_frames, person_crop):
+    people = mobilenet.extract([person_crop(rgbd_frames[0]), person_crop(rgbd_frames[3])])
     assert people.shape == (2, 1280) and np.isfinite(people).all()
     background = mobilenet.extract([rgbd_frames[0].rgb[60:480, 470:640]])[0]
     assert np.linalg.norm(people[0] - people[1]) < np.linalg.norm(people[0] - background)
 
 
-def test_calibrated_model_ranks_the_held_out_target_first(mobilenet, rgbd_frames):
-    targets = mobilenet.extract([_person_crop(f) for f in rgbd_frames])
-    others = mobilenet.extract([_person_crop(rgbd_frames[1], 0, 110),
+def test_calibrated_model_ranks_the_held_out_target_first(mobilenet, rgbd_frames, person_crop):
+    targets = mobilenet.extract([person_crop(f) for f in rgbd_frames])
+    others = mobilenet.extract([person_crop(rgbd_frames[1], 0, 110),
                                 rgbd_frames[1].rgb[60:480, 470:640]])
     for held in range(len(rgbd_frames)):
         model = target_model.TargetModel.calibrate(np.delete(targets, held, axis=0), split=0.5)

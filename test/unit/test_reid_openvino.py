@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from followme.core.perception.reid import EXTRACTORS, make_extractor
-from followme.core.perception.reid.base import masked_crop
 from followme.core.perception.reid.openvino_extractor import (
     SHIPPED_MODELS,
     OpenVinoExtractor,
@@ -24,15 +23,6 @@ def extractor(request):
     return OpenVinoExtractor(model=request.param, num_threads=1)
 
 
-def _person_crop(frame, x0=200, x1=470):
-    """The standing person: depth 1.3-2.3 m inside columns x0..x1, masked like the paper."""
-    mask = (frame.depth > 1.3) & (frame.depth < 2.3)
-    mask[:, :x0] = False
-    mask[:, x1:] = False
-    ys, xs = np.nonzero(mask)
-    return masked_crop(frame.rgb, mask, (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1))
-
-
 def test_registered_and_shipped_files_pass_their_checksums():
     assert EXTRACTORS["openvino"] is OpenVinoExtractor
     for model in SHIPPED_MODELS:
@@ -41,11 +31,12 @@ def test_registered_and_shipped_files_pass_their_checksums():
         make_extractor("openvino", model="person-reidentification-retail-9999")
 
 
-def test_embeddings_are_unit_256_d_and_batching_changes_nothing(extractor, rgbd_frames):
+def test_embeddings_are_unit_256_d_and_batching_changes_nothing(extractor, rgbd_frames,
+                                                               person_crop):
     assert extractor.dim == 256 and extractor.name.startswith(
         "openvino:person-reidentification-retail-"
     )
-    crops = [_person_crop(f) for f in rgbd_frames[:3]] + [rgbd_frames[0].rgb[60:480, 470:640]]
+    crops = [person_crop(f) for f in rgbd_frames[:3]] + [rgbd_frames[0].rgb[60:480, 470:640]]
     batch = extractor.extract(crops)
     assert batch.shape == (4, 256) and batch.dtype == np.float32
     np.testing.assert_allclose(np.linalg.norm(batch, axis=1), 1.0, atol=1e-5)
@@ -54,10 +45,10 @@ def test_embeddings_are_unit_256_d_and_batching_changes_nothing(extractor, rgbd_
     assert extractor.extract([]).shape == (0, 256)
 
 
-def test_the_network_gets_bgr_0_255_from_rgb_crops(extractor, rgbd_frames):
+def test_the_network_gets_bgr_0_255_from_rgb_crops(extractor, rgbd_frames, person_crop):
     import cv2
 
-    crop = _person_crop(rgbd_frames[0])
+    crop = person_crop(rgbd_frames[0])
     bgr = cv2.resize(crop, (128, 256), interpolation=cv2.INTER_LINEAR)[..., ::-1]
     raw = extractor.compiled(np.ascontiguousarray(bgr.transpose(2, 0, 1)[None], np.float32))
     raw = np.asarray(raw[extractor.compiled.output(0)]).ravel()
@@ -66,11 +57,11 @@ def test_the_network_gets_bgr_0_255_from_rgb_crops(extractor, rgbd_frames):
     assert float(swapped @ extractor.extract([crop])[0]) < 0.999  # the channel order matters
 
 
-def test_same_person_is_nearer_by_cosine_than_the_background(extractor, rgbd_frames):
-    people = extractor.extract([_person_crop(f) for f in rgbd_frames])
+def test_same_person_is_nearer_by_cosine_than_the_background(extractor, rgbd_frames, person_crop):
+    people = extractor.extract([person_crop(f) for f in rgbd_frames])
     others = extractor.extract(
         [
-            _person_crop(rgbd_frames[1], 0, 110),
+            person_crop(rgbd_frames[1], 0, 110),
             rgbd_frames[0].rgb[60:480, 470:640],
             rgbd_frames[3].rgb[0:200, 0:640],
         ]

@@ -29,6 +29,8 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
+from followme.core.checks import check_number
+
 METRICS = ("paper", "cosine")
 #: cosine: how far new views of a person reach (the d a target seen anew may have); docs/MODELS.md
 DEFAULT_SPREAD = 0.70
@@ -66,10 +68,8 @@ def cosine_threshold(
 
 def check_cosine_params(spread: float, margin: float) -> None:
     """ValueError unless 0 < spread <= 2 (cosine distances lie in [0, 2]) and 0 < margin <= 1."""
-    if not (isinstance(spread, (int, float)) and 0.0 < float(spread) <= 2.0):
-        raise ValueError(f"spread must be in (0, 2], got {spread!r}")
-    if not (isinstance(margin, (int, float)) and 0.0 < float(margin) <= 1.0):
-        raise ValueError(f"margin must be in (0, 1], got {margin!r}")
+    check_number("spread", spread, high=2.0, positive=True)
+    check_number("margin", margin, high=1.0, positive=True)
 
 
 def metric_params_checked(metric: str, params: Optional[Dict[str, Any]] = None) -> Dict[str, Any]:
