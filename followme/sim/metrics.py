@@ -2,7 +2,8 @@
 
 A :class:`ScenarioRecord` collects, in simulated seconds: the simulator's ground truth (robot and
 people), the perception estimate (``target_pose``, ``target_status``), the follower's state and
-the move_base goals and results. :meth:`ScenarioRecord.metrics` turns them into numbers:
+the move_base goals, results and recoveries, and the robot's estimated position (localisation).
+:meth:`ScenarioRecord.metrics` turns them into numbers:
 
 ``final_distance_m``    robot to true target at the last ground-truth sample.
 ``min_distance_m``      smallest robot-to-target distance over the scenario.
@@ -18,6 +19,23 @@ the move_base goals and results. :meth:`ScenarioRecord.metrics` turns them into 
 ``time_in_state_s``     follower state -> seconds (the first state holds from the first sample).
 ``perception_hz``       target_status messages per simulated second (one per processed frame).
 ``goals``, ``aborted_goals``: counts.
+``recoveries``          move_base recovery behaviours started (its ``recovery_status`` messages;
+                        the stand-in has none: 0).
+``stopped_while_target_moves`` the share of the time the robot stood still while it had a reason
+                        to move. Each ground-truth sample after the first stands for the interval
+                        from the previous one; the interval *has a reason to move* when the true
+                        target walked faster than ``target_walking`` m/s over it (its displacement
+                        between the two samples / their time step), the follower state at the
+                        sample is Follow and the true robot-target distance at the sample is
+                        > ``follow_distance`` (m); it is *stopped* when, in addition, the sample's
+                        robot |v| < ``still_v`` m/s and |w| < ``still_w`` rad/s. Stopped time /
+                        reason-to-move time; None when there is no reason-to-move time.
+``target_walking_follow_s`` that denominator: the reason-to-move time, s.
+``localisation_error_mean_m``, ``localisation_error_max_m`` the robot's estimated position (tf
+                        map -> base_link, recorded by the monitor at the ground-truth samples'
+                        times) against the true one (the ground-truth sample nearest in time):
+                        mean and largest distance in x, y; None when no estimate was recorded.
+``localisation_lookups_failed`` ground-truth samples whose estimate could not be looked up.
 ``loss_to_reconfirm_s`` per Search episode, in order: seconds from the loss (the last
                         ``target_status`` with ``seen`` before the episode began) to the
                         re-confirmation (the follower back in Follow); None when the episode ended
@@ -35,6 +53,9 @@ import math
 from followme.core.checks import wrap_angle
 
 ABORTED = 4          # actionlib_msgs/GoalStatus.ABORTED
+TARGET_WALKING = 0.2  # m/s: the target walks (stopped_while_target_moves)
+STILL_V = 0.02        # m/s and...
+STILL_W = 0.05        # ...rad/s: the robot stands still
 
 
 class ScenarioRecord:
@@ -50,6 +71,9 @@ class ScenarioRecord:
         self.goals = []       # (t, x, y)
         self.results = []     # (t, status, text)
         self.events = []      # (t, description): director actions, calibration
+        self.recoveries = []  # (t, name): move_base recovery behaviours
+        self.estimates = []   # (t, x, y): the robot's estimated position (tf map -> base_link)
+        self.estimate_failures = []   # t of the ground-truth samples without an estimate
 
     # -- recording ---------------------------------------------------------------------------------
     def add_truth(self, sample):
@@ -84,6 +108,15 @@ class ScenarioRecord:
 
     def add_event(self, t, description):
         self.events.append((float(t), str(description)))
+
+    def add_recovery(self, t, name=""):
+        self.recoveries.append((float(t), str(name)))
+
+    def add_estimate(self, t, x, y):
+        self.estimates.append((float(t), float(x), float(y)))
+
+    def add_estimate_failure(self, t):
+        self.estimate_failures.append(float(t))
 
     # -- queries -----------------------------------------------------------------------------------
     def truth_at(self, t):
@@ -224,9 +257,36 @@ class ScenarioRecord:
             out.append(round(end - seen[i], 3) if reconfirmed and i >= 0 else None)
         return out
 
+    def stopped_while_target_moves(self, follow_distance, target_walking=TARGET_WALKING,
+                                   still_v=STILL_V, still_w=STILL_W):
+        """(stopped share or None, reason-to-move seconds): see the module docstring."""
+        reason = stopped = 0.0
+        for a, b in zip(self.truth, self.truth[1:]):
+            dt = b["t"] - a["t"]
+            if not dt > 0:
+                continue
+            ta, tb = self.target_of(a), self.target_of(b)
+            walking = math.hypot(tb["x"] - ta["x"], tb["y"] - ta["y"]) / dt > target_walking
+            if (walking and self.state_at(b["t"]) == "Follow"
+                    and self.robot_target_distance(b) > follow_distance):
+                reason += dt
+                robot = b["robot"]
+                if abs(robot["v"]) < still_v and abs(robot["w"]) < still_w:
+                    stopped += dt
+        return (round(stopped / reason, 3) if reason > 0 else None), round(reason, 3)
+
+    def localisation_errors(self):
+        """Distances (m) of each recorded estimate from the true robot position at the
+        ground-truth sample nearest in time."""
+        out = []
+        for t, x, y in self.estimates:
+            robot = self.truth_at(t)["robot"]
+            out.append(math.hypot(x - robot["x"], y - robot["y"]))
+        return out
+
     # -- results -----------------------------------------------------------------------------------
-    def metrics(self, d_safe, tolerance=0.75, max_gap=0.5, after=None):
-        """The metrics dict of the module docstring."""
+    def metrics(self, d_safe, tolerance=0.75, max_gap=0.5, after=None, follow_distance=1.5):
+        """The metrics dict of the module docstring (``follow_distance``: the follower's, m)."""
         if not self.truth:
             raise ValueError("no ground truth recorded: the scenario did not run")
         last = self.truth[-1]
@@ -251,6 +311,8 @@ class ScenarioRecord:
             extra = {"after_s": float(after), "seen_fraction_after": self.seen_fraction(after),
                      "time_in_state_after_s": {k: round(v, 2) for k, v in
                                                self.time_in_state(last["t"], after).items()}}
+        stopped, reason = self.stopped_while_target_moves(follow_distance)
+        errors = self.localisation_errors()
         return dict(extra, **{
             "duration_s": round(span, 3),
             "final_distance_m": round(distances[-1], 3),
@@ -261,6 +323,12 @@ class ScenarioRecord:
             "collisions": last["collisions"],
             "goals": len(self.goals),
             "aborted_goals": sum(1 for r in self.results if r[1] == ABORTED),
+            "recoveries": len(self.recoveries),
+            "stopped_while_target_moves": stopped,
+            "target_walking_follow_s": reason,
+            "localisation_error_mean_m": round(sum(errors) / len(errors), 3) if errors else None,
+            "localisation_error_max_m": round(max(errors), 3) if errors else None,
+            "localisation_lookups_failed": len(self.estimate_failures),
             "goals_inside_safety": inside,
             "loss_to_reconfirm_s": self.loss_to_reconfirm(),
             "time_in_state_s": {k: round(v, 2) for k, v in self.time_in_state(last["t"]).items()},
@@ -273,7 +341,8 @@ class ScenarioRecord:
         """Every track as JSON-ready lists (for plots and the scenario tests)."""
         return {"truth": self.truth, "poses": self.poses, "status": self.status,
                 "states": self.states, "goals": self.goals, "results": self.results,
-                "events": self.events}
+                "events": self.events, "recoveries": self.recoveries,
+                "estimates": self.estimates, "estimate_failures": self.estimate_failures}
 
     @classmethod
     def from_timeline(cls, data):
@@ -286,4 +355,8 @@ class ScenarioRecord:
         record.goals = [tuple(g) for g in data["goals"]]
         record.results = [tuple(r) for r in data["results"]]
         record.events = [tuple(e) for e in data["events"]]
+        # absent from the timelines written before issue 25
+        record.recoveries = [tuple(r) for r in data.get("recoveries", [])]
+        record.estimates = [tuple(e) for e in data.get("estimates", [])]
+        record.estimate_failures = [float(t) for t in data.get("estimate_failures", [])]
         return record

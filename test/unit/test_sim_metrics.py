@@ -1,4 +1,5 @@
-"""followme.sim.metrics on hand-made tracks: distance, false follow, goals, states, search turns."""
+"""followme.sim.metrics on hand-made tracks: distance, false follow, goals, states, search turns,
+recoveries, stopping while the target walks, localisation error."""
 import math
 
 import pytest
@@ -6,8 +7,8 @@ import pytest
 from followme.sim.metrics import ABORTED, ScenarioRecord
 
 
-def truth(t, robot, target, other, collisions=0, yaw=0.0, v=0.0):
-    return {"t": t, "robot": {"x": robot[0], "y": robot[1], "yaw": yaw, "v": v, "w": 0.0},
+def truth(t, robot, target, other, collisions=0, yaw=0.0, v=0.0, w=0.0):
+    return {"t": t, "robot": {"x": robot[0], "y": robot[1], "yaw": yaw, "v": v, "w": w},
             "target_id": 1, "people": [{"id": 1, "x": target[0], "y": target[1]},
                                        {"id": 2, "x": other[0], "y": other[1]}],
             "collisions": collisions}
@@ -127,3 +128,102 @@ def test_gesture_intervals_come_from_the_ground_truth():
         r.add_truth(sample)
     assert r.gesture_intervals() == [(pytest.approx(0.3), pytest.approx(0.7), "follow", 1),
                                      (pytest.approx(0.8), pytest.approx(0.9), "wait", 2)]
+
+
+def walking_target():
+    """t = 0..10 s at 10 Hz; the target walks along x at 0.5 m/s from 3 m. The robot stands at the
+    origin until 2 s, turns in place (w = 0.3) until 4 s, drives at 0.5 m/s 5 m behind the target
+    until 8 s, then stands 1.0 m behind it (within follow_distance 1.5)."""
+    r = ScenarioRecord()
+    for i in range(101):
+        t = i / 10
+        target = (3.0 + 0.5 * t, 0.0)
+        if t <= 2.0:
+            robot, v, w = (0.0, 0.0), 0.0, 0.0
+        elif t <= 4.0:
+            robot, v, w = (0.0, 0.0), 0.0, 0.3
+        elif t <= 8.0:
+            robot, v, w = (0.5 * (t - 4.0), 0.0), 0.5, 0.0
+        else:
+            robot, v, w = (target[0] - 1.0, 0.0), 0.0, 0.0
+        r.add_truth(truth(t, robot, target, (9.0, 9.0), v=v, w=w))
+    return r
+
+
+def test_stopped_while_target_moves_counts_standing_with_a_reason_to_move():
+    r = walking_target()
+    r.add_state(0.0, "Follow")
+    m = r.metrics(d_safe=1.26, follow_distance=1.5)
+    # reason to move over (0, 8] s (beyond 8 s the robot is within follow_distance); standing
+    # over (0, 2]; turning in place is moving
+    assert m["target_walking_follow_s"] == pytest.approx(8.0)
+    assert m["stopped_while_target_moves"] == pytest.approx(0.25)
+    # a follow_distance beyond the 1.0 m of the last 2 s: those count as a reason to move too
+    assert r.metrics(d_safe=1.26, follow_distance=0.9)["stopped_while_target_moves"] == (
+        pytest.approx(4.0 / 10.0))
+
+
+def test_stopped_while_target_moves_only_in_follow():
+    r = walking_target()
+    r.add_state(0.0, "Follow")
+    r.add_state(1.0, "Search")                            # Follow for the intervals ending < 1 s
+    m = r.metrics(d_safe=1.26)
+    assert m["target_walking_follow_s"] == pytest.approx(0.9)
+    assert m["stopped_while_target_moves"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("states", [[], [(0.0, "Wait")], [(0.0, "Steady"), (5.0, "Search")]])
+def test_stopped_while_target_moves_is_none_without_follow_time(states):
+    r = walking_target()
+    for t, state in states:
+        r.add_state(t, state)
+    m = r.metrics(d_safe=1.26)
+    assert m["stopped_while_target_moves"] is None and m["target_walking_follow_s"] == 0.0
+
+
+def test_a_target_slower_than_walking_gives_no_reason_to_move():
+    r = ScenarioRecord()
+    for i in range(51):                                   # 0.15 m/s: below 0.2 m/s
+        r.add_truth(truth(i / 10, (0.0, 0.0), (3.0 + 0.15 * i / 10, 0.0), (9.0, 9.0)))
+    r.add_state(0.0, "Follow")
+    assert r.metrics(d_safe=1.26)["stopped_while_target_moves"] is None
+    assert r.stopped_while_target_moves(1.5, target_walking=0.1) == (pytest.approx(1.0),
+                                                                      pytest.approx(5.0))
+
+
+def test_localisation_error_against_the_nearest_truth_sample(record):
+    # truth robot at (1 + 0.2 t, 0) for t = 0..10 s
+    record.add_estimate(1.0, 1.2 + 0.3, 0.4)              # 0.5 m off
+    record.add_estimate(2.04, 1.4, 0.0)                   # nearest sample t = 2: exact
+    record.add_estimate(3.0, 1.6, -0.1)                   # 0.1 m off
+    record.add_estimate_failure(4.0)
+    record.add_estimate_failure(4.1)
+    m = record.metrics(d_safe=1.26)
+    assert m["localisation_error_mean_m"] == pytest.approx(0.2)
+    assert m["localisation_error_max_m"] == pytest.approx(0.5)
+    assert m["localisation_lookups_failed"] == 2
+
+
+def test_no_estimate_no_localisation_error_and_recoveries_counted(record):
+    record.add_estimate_failure(0.0)
+    record.add_recovery(3.0, "conservative_reset")
+    record.add_recovery(3.5, "rotate_recovery")
+    m = record.metrics(d_safe=1.26)
+    assert m["localisation_error_mean_m"] is None and m["localisation_error_max_m"] is None
+    assert m["localisation_lookups_failed"] == 1 and m["recoveries"] == 2
+    fresh = ScenarioRecord()
+    fresh.add_truth(record.truth[0])
+    assert fresh.metrics(d_safe=1.26)["recoveries"] == 0
+
+
+def test_timeline_keeps_recoveries_and_estimates_and_reads_older_timelines(record):
+    record.add_recovery(3.0, "rotate_recovery")
+    record.add_estimate(1.0, 1.5, 0.4)
+    record.add_estimate_failure(2.0)
+    again = ScenarioRecord.from_timeline(record.timeline())
+    assert again.metrics(1.26) == record.metrics(1.26)
+    assert again.metrics(1.26)["localisation_error_max_m"] == pytest.approx(0.5)
+    old = {k: v for k, v in record.timeline().items()
+           if k not in ("recoveries", "estimates", "estimate_failures")}
+    m = ScenarioRecord.from_timeline(old).metrics(1.26)
+    assert m["recoveries"] == 0 and m["localisation_error_mean_m"] is None

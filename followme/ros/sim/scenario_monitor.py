@@ -13,14 +13,21 @@ Subscribed:
     sim/ground_truth (std_msgs/String JSON), target_pose (geometry_msgs/PoseStamped),
     target_status (followme/TargetStatus), state (std_msgs/String),
     move_base/goal (move_base_msgs/MoveBaseActionGoal), move_base/result (MoveBaseActionResult),
-    sim/events (std_msgs/String): what the director did (calibration, faults).
+    move_base/recovery_status (move_base_msgs/RecoveryStatus: real move_base only),
+    sim/events (std_msgs/String): what the director did (calibration, faults),
+    tf: map -> base_link at each ground-truth sample's time (the robot's estimated position: perfect
+    with the stand-in, AMCL's with move_base). A sample whose transform is not in the buffer
+    within ``~localisation_wait`` s of simulated time (judged by the later ground-truth samples; at
+    the end, a bounded wait) counts in ``localisation_lookups_failed``.
 Published:
     sim/metrics (std_msgs/String JSON, latched): {"metrics": {...}, "output_dir": ...} at the end.
-Parameters: :data:`PARAMETERS` below; ``~follower/v_max``, ``~follower/t_exp`` and
-    ``~follower/safety_factor`` are read with the follower's own table
-    (:data:`followme.ros.follower.node.PARAMETERS`), so d_safe is the follower's.
+Parameters: :data:`PARAMETERS` below; ``~follower/v_max``, ``~follower/t_exp``,
+    ``~follower/safety_factor`` and ``~follower/follow_distance`` are read with the follower's own
+    table (:data:`followme.ros.follower.node.PARAMETERS`), so d_safe and follow_distance (raised
+    to d_safe as the follower does) are the follower's.
 
-The metrics also get, from the last ground-truth sample, ``lockstep`` (the simulator's handshake
+The metrics also get ``navigation`` (``~navigation``: the stack that drove the robot) and, from
+the last ground-truth sample, ``lockstep`` (the simulator's handshake
 counts: a consumer's ``timeouts`` or ``lost`` > 0 means the run was not fully in lock-step) and
 ``gestures_waiting`` (scripted gestures whose condition never happened).
 """
@@ -29,8 +36,9 @@ import json
 import os
 
 import rospy
+import tf2_ros
 from geometry_msgs.msg import PoseStamped
-from move_base_msgs.msg import MoveBaseActionGoal, MoveBaseActionResult
+from move_base_msgs.msg import MoveBaseActionGoal, MoveBaseActionResult, RecoveryStatus
 from std_msgs.msg import String
 
 from followme.core.follower import navigation
@@ -38,12 +46,15 @@ from followme.msg import TargetStatus
 from followme.ros.follower import node as follower_node
 from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
+from followme.ros.tf_wait import wait_for_transform
 from followme.sim.appearance import first_change
 from followme.sim.metrics import ScenarioRecord
 from followme.sim.scenario import load_scenario
 
 PROGRESS_PERIOD = 5.0
-FOLLOWER_KEYS = ("v_max", "t_exp", "safety_factor")
+FOLLOWER_KEYS = ("v_max", "t_exp", "safety_factor")     # d_safe's, in safety_distance's order
+MAP_FRAME, BASE_FRAME = "map", "base_link"              # the simulator's frames
+NAVIGATION = ("standin", "move_base")
 
 #: Every ``~param`` of the node: the single source of defaults.
 PARAMETERS = (
@@ -54,8 +65,12 @@ PARAMETERS = (
     Param("exit_when_done", False, bool,
           "shut down when the scenario ends (a required node ends the launch)"),
     Param("false_follow_tolerance", 0.75, doc="m, see followme.sim.metrics", positive=True),
+    Param("navigation", "standin", str, "the stack that drives the robot (metrics.json navigation)",
+          choices=NAVIGATION),
+    Param("localisation_wait", 0.5, doc="s of simulated time a ground-truth sample waits for its "
+          "tf map -> base_link (then the lookup counts as failed)", positive=True, high=5.0),
 ) + tuple(dataclasses.replace(p, name="follower/" + p.name)
-          for p in follower_node.PARAMETERS if p.name in FOLLOWER_KEYS)
+          for p in follower_node.PARAMETERS if p.name in FOLLOWER_KEYS + ("follow_distance",))
 
 
 class ScenarioMonitor:
@@ -69,6 +84,12 @@ class ScenarioMonitor:
         self.exit_when_done = params["exit_when_done"]
         self.tolerance = params["false_follow_tolerance"]
         self.d_safe = navigation.safety_distance(*(params["follower/" + k] for k in FOLLOWER_KEYS))
+        self.follow_distance = max(params["follower/follow_distance"], self.d_safe)
+        self.navigation = params["navigation"]
+        self.localisation_wait = params["localisation_wait"]
+        self.pending = []     # ground-truth times whose map -> base_link is not looked up yet
+        self.tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.record = ScenarioRecord()
         self.lockstep, self.gestures_waiting = None, []
         self.done = False
@@ -80,6 +101,8 @@ class ScenarioMonitor:
         rospy.Subscriber("state", String, self.on_state, queue_size=10)
         rospy.Subscriber("move_base/goal", MoveBaseActionGoal, self.on_goal, queue_size=50)
         rospy.Subscriber("move_base/result", MoveBaseActionResult, self.on_result, queue_size=50)
+        rospy.Subscriber("move_base/recovery_status", RecoveryStatus, self.on_recovery,
+                         queue_size=10)
         rospy.Subscriber("sim/events", String, self.on_event, queue_size=10)
 
     def on_pose(self, msg):
@@ -99,14 +122,42 @@ class ScenarioMonitor:
     def on_result(self, msg):
         self.record.add_result(msg.header.stamp.to_sec(), msg.status.status, msg.status.text)
 
+    def on_recovery(self, msg):
+        stamp = msg.pose_stamped.header.stamp.to_sec()
+        self.record.add_recovery(stamp or rospy.get_time(), msg.recovery_behavior_name)
+        rospy.loginfo("scenario_monitor: [%s] move_base recovery %d/%d: %s", self.scenario.name,
+                      msg.current_recovery_number + 1, msg.total_number_of_recoveries,
+                      msg.recovery_behavior_name)
+
     def on_event(self, msg):
         self.record.add_event(rospy.get_time(), msg.data)
+
+    def look_up_estimates(self, now, final=False):
+        """Record map -> base_link at each pending ground-truth time that the buffer can give;
+        count as failed those older than ``~localisation_wait`` at ``now`` (all, when ``final``)."""
+        waiting = []
+        for t in self.pending:
+            stamp = rospy.Time.from_sec(t)
+            try:
+                if self.tf_buffer.can_transform(MAP_FRAME, BASE_FRAME, stamp):
+                    p = self.tf_buffer.lookup_transform(MAP_FRAME, BASE_FRAME, stamp).transform
+                    self.record.add_estimate(t, p.translation.x, p.translation.y)
+                    continue
+            except tf2_ros.TransformException as exc:
+                rospy.logdebug("scenario_monitor: map -> base_link at %.2f: %s", t, exc)
+            if final or now - t > self.localisation_wait:
+                self.record.add_estimate_failure(t)
+            else:
+                waiting.append(t)
+        self.pending = waiting
 
     def on_truth(self, msg):
         if self.done:
             return
         sample = json.loads(msg.data)
         self.record.add_truth(sample)
+        self.pending.append(self.record.truth[-1]["t"])
+        self.look_up_estimates(self.record.truth[-1]["t"])
         self.lockstep = sample.get("lockstep")
         self.gestures_waiting = sample.get("gestures_waiting", [])
         t = sample["t"]
@@ -123,8 +174,14 @@ class ScenarioMonitor:
 
     def finish(self):
         self.done = True
+        if self.pending:      # the last samples' transforms: one bounded wait for the newest
+            wait_for_transform(self.tf_buffer, MAP_FRAME, BASE_FRAME,
+                               rospy.Time.from_sec(self.pending[-1]), self.localisation_wait)
+            self.look_up_estimates(self.pending[-1], final=True)
         metrics = self.record.metrics(self.d_safe, self.tolerance,
-                                      after=first_change(self.scenario))
+                                      after=first_change(self.scenario),
+                                      follow_distance=self.follow_distance)
+        metrics["navigation"] = self.navigation
         metrics["lockstep"] = self.lockstep
         metrics["gestures_waiting"] = self.gestures_waiting
         os.makedirs(self.output_dir, exist_ok=True)
