@@ -9,6 +9,12 @@ identity line; the move_base goal and plan; the camera's field of view; ...). A 
 class or topic has no check here fails the test, so a config that shows nothing -- or shows a
 topic nobody publishes -- fails. ``~timeout`` (wall s): how long to wait for all of them (lock-step:
 a loaded machine is slower, never different).
+
+The real navigation stack's displays (both costmaps, AMCL's particle cloud, DWA's plans:
+:data:`REAL_STACK_ONLY`) have no publisher with the move_base stand-in: they are waited for only
+when the scenario runs the real stack (the monitor's ``~navigation`` is ``move_base``, the value
+metrics.json reports). With the stand-in their topics must still resolve, through the rviz node's
+remaps, to the scenario's names (so the move_base demo shows them).
 """
 import os
 import re
@@ -19,7 +25,7 @@ import unittest
 import rospy
 import rostest
 import yaml
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseArray, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from roslaunch import config as launch_config
 from sensor_msgs.msg import Image
@@ -30,13 +36,22 @@ from followme.package_data import package_root
 
 REPO = package_root()
 TYPES = {"rviz/Map": OccupancyGrid, "rviz/Marker": Marker, "rviz/MarkerArray": MarkerArray,
-         "rviz/Pose": PoseStamped, "rviz/Path": Path, "rviz/Image": Image}
+         "rviz/Pose": PoseStamped, "rviz/Path": Path, "rviz/Image": Image,
+         "rviz/PoseArray": PoseArray}
 NO_TOPIC = {"rviz/Grid", "rviz/TF", "rviz/RobotModel"}   # tf / parameters, not a topic of ours
 
 
 def added(msg, ns=None, kind=None):
     return [m for m in msg.markers if m.action == Marker.ADD and (ns is None or m.ns == ns)
             and (kind is None or m.type == kind)]
+
+
+def grid_ok(msg):
+    return msg.info.width > 0 and len(msg.data) == msg.info.width * msg.info.height
+
+
+def in_map(msg):
+    return msg.header.frame_id.lstrip("/") == "map"
 
 
 def persons_ok(msg):
@@ -51,7 +66,7 @@ def persons_ok(msg):
 
 #: the displays' topics (after rviz's remaps) -> what a message must carry
 CHECKS = {
-    "/followme/map": lambda m: m.info.width > 0 and len(m.data) == m.info.width * m.info.height,
+    "/followme/map": grid_ok,
     "/followme/footprint": lambda m: m.type == Marker.LINE_STRIP and len(m.points) > 10,
     "/followme/sim/markers": lambda m: bool(added(m, "sim_robot")),
     "/followme/persons": persons_ok,
@@ -65,7 +80,20 @@ CHECKS = {
     "/followme/status_text": lambda m: m.type == Marker.TEXT_VIEW_FACING and "FSM: Follow" in m.text
     and "identity: SEEN" in m.text,
     "/followme/perception/debug_image": lambda m: m.width >= 320 and m.height >= 240,
+    # the real navigation stack's (REAL_STACK_ONLY)
+    "/followme/move_base/global_costmap/costmap": lambda m: grid_ok(m) and in_map(m),
+    "/followme/move_base/local_costmap/costmap": grid_ok,
+    "/followme/particlecloud": lambda m: len(m.poses) > 0 and in_map(m),
+    "/followme/move_base/DWAPlannerROS/global_plan": lambda m: len(m.poses) >= 2,
+    "/followme/move_base/DWAPlannerROS/local_plan": lambda m: len(m.poses) >= 2,
 }
+#: the displays' topics (after the remaps) that only the real move_base and AMCL publish
+REAL_STACK_ONLY = {"/followme/move_base/global_costmap/costmap",
+                   "/followme/move_base/local_costmap/costmap", "/followme/particlecloud",
+                   "/followme/move_base/DWAPlannerROS/global_plan",
+                   "/followme/move_base/DWAPlannerROS/local_plan"}
+#: the monitor's ~navigation: the stack the scenario runs
+NAVIGATION_PARAM = "/followme/monitor/navigation"
 
 
 def rviz_remaps():
@@ -93,6 +121,8 @@ class RvizTopicsTest(unittest.TestCase):
         rospy.init_node("test_rviz_topics")
         remaps = rviz_remaps()
         displays = enabled_displays()
+        real_stack = rospy.get_param(NAVIGATION_PARAM, "standin") == "move_base"
+        rospy.loginfo("test_rviz_topics: navigation %s", "move_base" if real_stack else "standin")
         wanted, lock, got = {}, threading.Lock(), {}
         for name, kind, topic in displays:
             if kind in NO_TOPIC:
@@ -101,7 +131,11 @@ class RvizTopicsTest(unittest.TestCase):
             self.assertTrue(topic, f"display {name!r} has no topic")
             resolved = remaps.get(topic, topic)
             self.assertIn(resolved, CHECKS,
-                          f"display {name!r}: topic {resolved} has no check in this test")
+                          f"display {name!r}: topic {resolved} has no check in this test (a "
+                          "topic of the scenario's navigation stack: a remap missing from "
+                          "scenario.launch's rviz node?)")
+            if resolved in REAL_STACK_ONLY and not real_stack:
+                continue
             wanted[resolved] = name
 
             def on_message(msg, topic=resolved):
