@@ -31,17 +31,38 @@ DEBIAN_ROS_PACKAGES := \
   python3-venv python3-dev g++ cmake make \
   rviz xvfb
 
-# Sources every recipe line that needs ROS + the venv + the workspace.
+# The navigation stack's build dependencies (Debian 12 has no move_base / amcl package: make setup
+# builds them from source in the underlay $(NAV_WS); ../shared/vendor/README.md lists them).
+DEBIAN_NAV_PACKAGES := \
+  pluginlib-dev libclass-loader-dev liblaser-geometry-dev libtf2-sensor-msgs-dev \
+  libtf2-geometry-msgs-dev libangles-dev libmove-base-msgs-dev libmap-msgs-dev libnav-msgs-dev \
+  libvisualization-msgs-dev libstd-srvs-dev libdiagnostic-updater-dev librosbag-dev \
+  ros-cmake-modules libbullet-dev libsdl1.2-dev libsdl-image1.2-dev libyaml-cpp-dev \
+  libeigen3-dev libboost-thread-dev libboost-system-dev libboost-filesystem-dev libroscpp-dev \
+  libtf2-ros-dev libactionlib-dev libmessage-filters-dev libdynamic-reconfigure-config-init-mutex-dev
+
+# The navigation underlay (move_base, amcl and their plugins) where ROS Noetic's apt packages are
+# absent: the source is the data set ros-navigation of data/external_data.json (ros-planning/
+# navigation noetic-devel at a pinned commit, checked by content checksum; from $$FOLLOWME_MIRROR,
+# or GitHub's archive of the commit), or NAV_SRC=DIR (a checkout of your own).
+NAV_WS       := $(REPO)/.nav_ws
+NAV_SRC      ?=
+NAV_PACKAGES := voxel_grid;costmap_2d;nav_core;navfn;base_local_planner;dwa_local_planner
+NAV_PACKAGES := $(NAV_PACKAGES);clear_costmap_recovery;rotate_recovery;move_base;amcl;map_server
+
+# Sources every recipe line that needs ROS + the venv + the workspace (which chains the underlay).
 ROS_ENV = { [ -f $(ROS_DISTRO_SETUP) ] && source $(ROS_DISTRO_SETUP) || true; }
+NAV_ENV = $(ROS_ENV) && { [ ! -f $(NAV_WS)/devel/setup.bash ] || source $(NAV_WS)/devel/setup.bash; }
 WS_ENV  = $(ROS_ENV) && source $(WS)/devel/setup.bash && source $(VENV)/bin/activate
 
 STAMP_ROS   := $(WS)/.ros-ok
 STAMP_VENV  := $(VENV)/.installed
 STAMP_WS    := $(WS)/.built
+STAMP_NAV   := $(NAV_WS)/.built
 WS_INPUTS   := CMakeLists.txt package.xml setup.py $(wildcard srv/*.srv msg/*.msg cfg/*.cfg scripts/*) \
                $(wildcard test/rostest/*.test) scripts test/rostest $(REPO)
 
-.PHONY: help setup ros venv workspace lint test unit-test test-py38 rostest install-check demo repeatability data clean
+.PHONY: help setup ros venv navigation workspace lint test unit-test test-py38 rostest install-check demo repeatability data clean
 
 help:
 	@echo "make demo   run the main job (sets everything up first)"
@@ -53,17 +74,22 @@ help:
 	@echo "make setup  install ROS (Debian 12) / use /opt/ros/noetic, the venv and the catkin workspace"
 	@echo "make data   fetch the external data sets of the offline tools (FOLLOWME_MIRROR=DIR: from a local"
 	@echo "            mirror; FOLLOWME_DATA=DIR: where they go, default ~/.cache/followme/data)"
-	@echo "make clean  remove .venv and .ws"
+	@echo "make clean  remove .venv, .ws and .nav_ws"
 
-setup: ros venv workspace
+setup: ros venv navigation workspace
 
 # 1. ROS -----------------------------------------------------------------------------------------
 ros: $(STAMP_ROS)
 $(STAMP_ROS): Makefile
 	@if [ -f $(ROS_DISTRO_SETUP) ]; then \
 	  echo "[setup] ROS: using $(ROS_DISTRO_SETUP)"; \
+	  if [ ! -d /opt/ros/noetic/share/move_base ] || [ ! -d /opt/ros/noetic/share/amcl ]; then \
+	    echo "[setup] ROS: installing ros-noetic-navigation (move_base, amcl)"; \
+	    SUDO=$$([ "$$(id -u)" = 0 ] || echo sudo); \
+	    DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq ros-noetic-navigation; \
+	  fi; \
 	elif grep -qs '^ID=debian' /etc/os-release && grep -qs '^VERSION_ID="12"' /etc/os-release; then \
-	  missing=""; for p in $(DEBIAN_ROS_PACKAGES); do \
+	  missing=""; for p in $(DEBIAN_ROS_PACKAGES) $(DEBIAN_NAV_PACKAGES); do \
 	    dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' || missing="$$missing $$p"; \
 	  done; \
 	  if [ -n "$$missing" ]; then \
@@ -91,9 +117,33 @@ $(STAMP_VENV): requirements.txt requirements-nodeps.txt | $(STAMP_ROS)
 	@cd $(REPO) && $(VENV)/bin/python -m followme.tools.dependencies
 	@touch $@
 
-# 3. catkin workspace ----------------------------------------------------------------------------
+# 3. the navigation underlay ---------------------------------------------------------------------
+# With /opt/ros/noetic: its ros-noetic-navigation (step 1), nothing to build. Otherwise one build
+# (about 4 min on 2 cores) of the pinned source; again only when the source or this file changes.
+navigation: $(STAMP_NAV)
+$(STAMP_NAV): Makefile | $(STAMP_VENV)
+	@if [ -f $(ROS_DISTRO_SETUP) ]; then mkdir -p $(NAV_WS) && touch $@; exit 0; fi; \
+	src="$(NAV_SRC)"; \
+	if [ -z "$$src" ]; then \
+	  cd $(REPO) && $(VENV)/bin/python -m followme.tools.fetch_data ros-navigation \
+	    --dest $(NAV_WS)/source; \
+	  src=$(NAV_WS)/source/ros-navigation; \
+	fi; \
+	[ -d "$$src/move_base" ] || { echo "[setup] NAV_SRC=$$src has no move_base/" >&2; exit 1; }; \
+	mkdir -p $(NAV_WS)/src && ln -sfn "$$(cd "$$src" && pwd)" $(NAV_WS)/src/navigation; \
+	echo "[setup] navigation underlay: $(NAV_WS) from $$src (log: $(NAV_WS)/catkin_make.log)"; \
+	start=$$(date +%s); \
+	$(ROS_ENV) && cd $(NAV_WS) && PATH=/usr/bin:$$PATH catkin_make -DPYTHON_EXECUTABLE=$(SYS_PYTHON) \
+	    -DCATKIN_ENABLE_TESTING=OFF -DCMAKE_BUILD_TYPE=Release \
+	    -DCATKIN_WHITELIST_PACKAGES="$(NAV_PACKAGES)" -j2 > $(NAV_WS)/catkin_make.log 2>&1 \
+	  || { tail -40 $(NAV_WS)/catkin_make.log; \
+	       echo "[setup] navigation build failed, full log: $(NAV_WS)/catkin_make.log" >&2; exit 1; }; \
+	echo "[setup] navigation underlay built in $$(( $$(date +%s) - start )) s"
+	@touch $@
+
+# 4. catkin workspace ----------------------------------------------------------------------------
 workspace: $(STAMP_WS)
-$(STAMP_WS): $(WS_INPUTS) | $(STAMP_VENV)
+$(STAMP_WS): $(WS_INPUTS) $(STAMP_NAV) | $(STAMP_VENV)
 	@# .ws/src/followme is a folder of links to the repository's top-level entries, not one link to
 	@# the repository: a link to it would put .ws inside the package, and rosrun's search would
 	@# find each executable twice more through it.
@@ -102,7 +152,7 @@ $(STAMP_WS): $(WS_INPUTS) | $(STAMP_VENV)
 	@for entry in $(REPO)/*; do ln -sfn "$$entry" $(WS)/src/followme/; done
 	@find $(WS)/src/followme -maxdepth 1 -xtype l -delete
 	@echo "[setup] catkin workspace: $(WS) (catkin_make, python $(VENV)/bin/python)"
-	@$(ROS_ENV) && cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(VENV)/bin/python \
+	@$(NAV_ENV) && cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(VENV)/bin/python \
 	    -DCATKIN_ENABLE_TESTING=ON -DCMAKE_BUILD_TYPE=Release > $(WS)/catkin_make.log 2>&1 \
 	  || { tail -40 $(WS)/catkin_make.log; echo "[setup] catkin_make failed, full log: $(WS)/catkin_make.log" >&2; exit 1; }
 	@touch $@
@@ -167,4 +217,4 @@ data: venv
 	@cd $(REPO) && $(VENV)/bin/python -m followme.tools.fetch_data $(DATA_SETS)
 
 clean:
-	rm -rf $(VENV) $(WS) $(REPO)/.venv38
+	rm -rf $(VENV) $(WS) $(NAV_WS) $(REPO)/.venv38

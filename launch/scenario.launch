@@ -44,6 +44,11 @@
   <arg name="laser" default="false" doc="run laser_node on the simulator's scan and give the follower its
        fused_target_pose and laser_people (issue 14; the search's Glance). Off by default (the scenario tests
        are the camera-only system); with it every search scenario passes (README known limits)"/>
+  <arg name="navigation" default="move_base" doc="move_base: the real move_base and AMCL
+       (launch/navigation.launch, built by make setup) drive the simulated base through cmd_vel and
+       AMCL localises it; standin: the simulator's move_base stand-in (perfect localisation, a grid
+       planner, pure pursuit: the fast tests)"/>
+  <arg name="nav_output" default="log" doc="move_base / amcl output: screen or log"/>
   <arg name="sim_launch_prefix" default="" doc="sim_node's launch-prefix (profiling: python3 -m cProfile -o FILE)"/>
 
   <include file="$(find followme)/launch/sim.launch">
@@ -57,6 +62,7 @@
   </include>
   <!-- sim_node: start the world once perception serves calibrate (scenario t = 0: pipeline up) -->
   <rosparam param="/followme/sim/wait_for_services">[/followme/calibrate]</rosparam>
+  <param name="/followme/sim/navigation" value="$(eval 'external' if arg('navigation') == 'move_base' else 'standin')"/>
   <rosparam param="/followme/sim/camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
   <rosparam param="/followme/sim/abort_goals_at" subst_value="true">$(arg abort_goals_at)</rosparam>
   <param name="/followme/sim/hold_until" value="calibrating"/>
@@ -64,7 +70,8 @@
   <param name="/followme/sim/hold_at" value="$(eval max(0.0, arg('calibrate_at') - 0.04))"/>
   <!-- and again after the calibration's frames until the
        director announces the result: what is scripted after "calibrated" starts at the same time every run -->
-  <!-- the follower's answer to a frame counts once the goals of its step reached the move_base stand-in -->
+  <!-- the follower's answer to a frame counts once the goals of its step reached the move_base stand-in
+       (or, with move_base, the action's goal topic) -->
   <rosparam param="/followme/sim/lockstep_goal_senders">[follower/processed]</rosparam>
   <rosparam param="/followme/sim/hold_again_until">[calibrated, calibration_failed]</rosparam>
   <param name="/followme/sim/hold_again_frames" value="$(arg calibration_samples)"/>
@@ -122,9 +129,14 @@
       <rosparam param="events" subst_value="true">$(arg events)</rosparam>
     </node>
 
+    <include if="$(eval arg('navigation') == 'move_base')" file="$(find followme)/launch/navigation.launch">
+      <arg name="output" value="$(arg nav_output)"/>
+    </include>
+
     <node pkg="followme" type="scenario_monitor" name="monitor" output="screen"
           required="$(arg exit_when_done)">
       <param name="scenario" value="$(arg scenario)"/>
+      <param name="navigation" value="$(arg navigation)"/>
       <param name="output_dir" value="$(arg output_dir)"/>
       <param name="exit_when_done" value="$(arg exit_when_done)"/>
       <param name="false_follow_tolerance" value="$(arg false_follow_tolerance)"/>
@@ -147,5 +159,15 @@
     <remap from="/move_base/current_goal" to="/followme/move_base/current_goal"/>
     <remap from="/move_base/NavfnROS/plan" to="/followme/move_base/NavfnROS/plan"/>
     <remap from="/scan" to="/followme/scan"/>
+    <!-- move_base and AMCL (navigation:=move_base); a Map display also reads <topic>_updates -->
+    <remap from="/move_base/global_costmap/costmap" to="/followme/move_base/global_costmap/costmap"/>
+    <remap from="/move_base/global_costmap/costmap_updates"
+           to="/followme/move_base/global_costmap/costmap_updates"/>
+    <remap from="/move_base/local_costmap/costmap" to="/followme/move_base/local_costmap/costmap"/>
+    <remap from="/move_base/local_costmap/costmap_updates"
+           to="/followme/move_base/local_costmap/costmap_updates"/>
+    <remap from="/move_base/DWAPlannerROS/global_plan" to="/followme/move_base/DWAPlannerROS/global_plan"/>
+    <remap from="/move_base/DWAPlannerROS/local_plan" to="/followme/move_base/DWAPlannerROS/local_plan"/>
+    <remap from="/particlecloud" to="/followme/particlecloud"/>
   </node>
 </launch>

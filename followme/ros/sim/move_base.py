@@ -19,8 +19,8 @@ pursuit.
 * Fault injection (scenario tests): for each time of ``abort_at``, the first goal active at or
   after it is ABORTED ("injected fault").
 * :meth:`received`: how many goal and cancel messages each node sent have been taken in (the
-  lock-step waits for the follower's, followme.ros.sim.lockstep): a second subscriber on the
-  server's topics, called after the server's own in rospy's receive thread.
+  lock-step waits for the follower's, followme.ros.sim.lockstep;
+  followme.ros.sim.goal_counter).
 
 There is no execute thread: :meth:`step` is called by the simulator once per world step, so
 goal handling is deterministic in simulated time. In lock-step the step right after a camera
@@ -29,16 +29,14 @@ a fast consumer's goals for that frame would otherwise act one step earlier than
 and a loaded machine would run the scenario differently.
 """
 
-import threading
-
 import actionlib
 import rospy
-from actionlib_msgs.msg import GoalID
 from geometry_msgs.msg import PoseStamped
-from move_base_msgs.msg import MoveBaseAction, MoveBaseActionGoal, MoveBaseFeedback, MoveBaseResult
+from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
 from nav_msgs.msg import Path
 
 from followme.ros.conversions import quaternion_yaw, yaw_quaternion
+from followme.ros.sim.goal_counter import GoalMessageCounter
 from followme.sim.navigator import ABORTED, SUCCEEDED
 
 
@@ -60,20 +58,11 @@ class MoveBaseStandIn:
         self.plan_pub = rospy.Publisher(name + "/NavfnROS/plan", Path, queue_size=1, latch=True)
         self._plan = None                 # the navigator's path last published
         self.server.start()
-        self._received = {}               # caller id -> goal and cancel messages taken in
-        self._count_lock = threading.Lock()
-        rospy.Subscriber(name + "/goal", MoveBaseActionGoal, self._count)
-        rospy.Subscriber(name + "/cancel", GoalID, self._count)
-
-    def _count(self, msg):
-        caller = getattr(msg, "_connection_header", {}).get("callerid", "")
-        with self._count_lock:
-            self._received[caller] = self._received.get(caller, 0) + 1
+        self._counter = GoalMessageCounter(name)
 
     def received(self, caller):
         """Goal and cancel messages from node ``caller`` the server has taken in."""
-        with self._count_lock:
-            return self._received.get(caller, 0)
+        return self._counter.received(caller)
 
     def step(self, t, pose, people, stamp, intake=True):
         """One world step: take new goals / cancels (with ``intake``), drive; returns (v, w), or

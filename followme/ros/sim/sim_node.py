@@ -89,10 +89,12 @@ from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 from followme.ros.sim import messages as msgs
 from followme.ros.sim.camera import SimCamera
+from followme.ros.sim.external_navigation import ExternalNavigation
 from followme.ros.sim.gates import ClockGates
 from followme.ros.sim.laser import SimLaser
 from followme.ros.sim.lockstep import LockStepHandshake
 from followme.ros.sim.move_base import MoveBaseStandIn
+from followme.sim.cmd_vel_gate import SHORT, CmdVelGate
 from followme.sim.conditions import DIRECTOR_EVENTS, event_condition, state_condition
 from followme.sim.gestures import KeypointBank
 from followme.sim.navigator import Navigator
@@ -139,7 +141,18 @@ PARAMETERS = (
     Param("lookahead", 0.4, doc="m, pure pursuit", positive=True),
     Param("replan_period", 0.5, doc="s", positive=True),
     Param("blocked_timeout", 2.0, doc="s without a path before a goal aborts", positive=True),
-    Param("cmd_vel_timeout", 0.5, doc="s a cmd_vel lasts (used only while no goal is active)",
+    Param("cmd_vel_timeout", 0.5, doc="s a cmd_vel lasts (with the stand-in: used only while no "
+          "goal is active)", positive=True),
+    Param("navigation", "standin", str, "standin: the simulator serves move_base with perfect "
+          "localisation (followme.ros.sim.move_base); external: a real move_base and AMCL "
+          "(launch/navigation.launch) drive the base through cmd_vel, AMCL publishes map -> odom "
+          "and starts from the scenario's pose (followme.ros.sim.external_navigation)",
+          choices=("standin", "external")),
+    Param("initial_pose_topic", "initialpose", str, "external navigation: AMCL's start pose"),
+    Param("cmd_vel_period", 0.1, doc="s, external navigation in lock-step: move_base's control "
+          "period (1 / controller_frequency), a multiple of ~dt", positive=True),
+    Param("cmd_vel_wait", 0.3, doc="wall s the lock-step waits for a due cmd_vel of move_base "
+          "(followme.sim.cmd_vel_gate; a tenth of it in the cycle that takes a new goal)",
           positive=True),
     Param("keypoints", "", str, "keypoint CSV of the scripted gestures' landmark rows ('': the "
           "package's data/gestures/keypoint.csv)", allow_empty=True),
@@ -265,6 +278,10 @@ class SimNode:
         self.frames = {name: p[name] for name in
                        ("map_frame", "odom_frame", "base_frame", "camera_frame", "optical_frame")}
         self.lock = threading.Lock()
+        self.twist_arrived = threading.Condition(self.lock)
+        self.external = p["navigation"] == "external"
+        self.gate = (CmdVelGate(p["cmd_vel_period"], self.dt)
+                     if self.external and p["lockstep"] else None)
         self.twist, self.twist_time = (0.0, 0.0), -math.inf
         self.last_visible = set()
         self.last_state = None
@@ -318,12 +335,47 @@ class SimNode:
             self.laser.mount(stamp)])
         self.map_pub.publish(msgs.occupancy_grid(self.world.occupied, self.world.origin,
                                                  self.world.resolution, stamp, f["map_frame"]))
-        self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"],
-                                         abort_at=p["abort_goals_at"])
+        if self.external:
+            self.move_base = ExternalNavigation(f["map_frame"], lambda: self.world.t,
+                                                initial_pose_topic=p["initial_pose_topic"],
+                                                on_goal=self.on_goal, on_idle=self.on_idle)
+        else:
+            self.move_base = MoveBaseStandIn(self.navigator, f["map_frame"],
+                                             abort_at=p["abort_goals_at"])
 
     def on_twist(self, msg):
         with self.lock:
             self.twist, self.twist_time = (msg.linear.x, msg.angular.z), self.world.t
+            if self.gate is not None:
+                self.gate.command(self.world.t)
+                self.twist_arrived.notify_all()
+
+    def on_goal(self):
+        if self.gate is not None:
+            with self.lock:
+                self.gate.goal(self.world.t)
+
+    def on_idle(self):
+        if self.gate is not None:
+            with self.lock:
+                self.gate.idle()
+
+    def wait_for_command(self):
+        """External navigation in lock-step: hold the clock until move_base's due cmd_vel came
+        (followme.sim.cmd_vel_gate), at most ``~cmd_vel_wait`` wall s."""
+        with self.lock:
+            t = self.world.t
+            kind = self.gate.wait_at(t) if self.move_base.goal is not None else None
+            if kind is None:
+                return
+            timeout = self.params["cmd_vel_wait"] * (0.1 if kind == SHORT else 1.0)
+            deadline = time.monotonic() + timeout
+            while not self.gate.answered(t) and not rospy.is_shutdown():
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                self.twist_arrived.wait(left)
+            self.gate.done(t)
 
     def notify(self, condition):
         self.gates.notify(condition)
@@ -353,7 +405,7 @@ class SimNode:
         stamp = self.stamp()
         with self.lock:
             command = self.move_base.step(world.t, world.base.pose, obstacles, stamp, intake)
-            if command is None:
+            if command is None:         # no stand-in goal, or external navigation: cmd_vel
                 fresh = world.t - self.twist_time <= self.params["cmd_vel_timeout"]
                 command = self.twist if fresh else (0.0, 0.0)
             people = world.step(self.dt, *command)
@@ -371,18 +423,21 @@ class SimNode:
             self.frame_tf, frame = self.last_tf, stamp
         if index % self.truth_every == 0:
             self.publish_truth(people, self.last_visible, stamp)
+        if self.gate is not None:
+            self.wait_for_command()
         return frame
 
     def publish_tf(self, stamp):
-        """map -> odom -> base_link and odom at ``stamp``; returns the transforms sent."""
+        """map -> odom (the stand-in's perfect localisation; AMCL's with external navigation)
+        -> base_link and odom at ``stamp``; returns the transforms sent."""
         f = self.frames
-        mx, my, myaw = self.world.map_to_odom()
         ox, oy, oyaw = self.world.odometry.pose
-        transforms = [
-            msgs.transform(f["map_frame"], f["odom_frame"], stamp, mx, my, 0.0,
-                           msgs.yaw_quaternion(myaw)),
-            msgs.transform(f["odom_frame"], f["base_frame"], stamp, ox, oy, 0.0,
-                           msgs.yaw_quaternion(oyaw))]
+        transforms = [msgs.transform(f["odom_frame"], f["base_frame"], stamp, ox, oy, 0.0,
+                                     msgs.yaw_quaternion(oyaw))]
+        if not self.external:
+            mx, my, myaw = self.world.map_to_odom()
+            transforms.insert(0, msgs.transform(f["map_frame"], f["odom_frame"], stamp, mx, my,
+                                                0.0, msgs.yaw_quaternion(myaw)))
         self.tf.sendTransform(transforms)
         odom = Odometry()
         odom.header.stamp, odom.header.frame_id, odom.child_frame_id = (
@@ -413,6 +468,8 @@ class SimNode:
     def lockstep_summary(self):
         """The ground truth's ``lockstep``: the handshake's counts, wall time and achieved speed."""
         out = self.handshake.summary() if self.handshake is not None else {"mode": "free-run"}
+        if self.gate is not None:
+            out["cmd_vel"] = dict(self.gate.counts)
         wall = time.monotonic() - self.spin_start if self.spin_start is not None else 0.0
         out.update(wall_s=round(wall, 2),
                    real_time_factor=round(self.world.t / wall, 3) if wall > 0 else None)
@@ -486,6 +543,8 @@ class SimNode:
 def main():
     node = start_node("sim", lambda: SimNode(read_params(PARAMETERS)))
     node.advertise()
+    if node.external:
+        node.move_base.publish_initial_pose(node.world.base.pose, node.stamp())
     for name in node.params["wait_for_services"]:
         rospy.loginfo("sim_node: waiting for service %s before starting the world", name)
         rospy.wait_for_service(name)
