@@ -9,10 +9,14 @@ Wraps ``actionlib.SimpleActionClient(ns, move_base_msgs/MoveBaseAction)``:
   ``backoff_initial`` up to ``backoff_max``; goals asked for during a back-off wait for it, and
   the newest is the one retried; a SUCCEEDED goal or a cancel resets the back-off;
 - feedback (move_base's ``base_position``) and results are kept for diagnostics;
-- a goal with a non-finite number is refused with a ValueError before anything is sent.
+- a goal with a non-finite number is refused with a ValueError before anything is sent;
+- the connection checks never wait on the ROS clock: actionlib's ``wait_for_server`` times out
+  in ROS time, which stands still while a simulator holds its clock (or Gazebo is paused), so a
+  check is one pass of its test (a timeout already past) and the start-up wait is in wall time.
 """
 import math
 import threading
+import time
 
 import actionlib
 import rospy
@@ -23,7 +27,7 @@ from followme.ros.conversions import yaw_quaternion
 
 _STATE_NAMES = {value: name for name, value in vars(GoalStatus).items()
                 if name.isupper() and isinstance(value, int)}
-_CONNECTION_CHECK = rospy.Duration(0.001)
+_WAIT_STEP_S = 0.05
 
 
 def make_goal(x, y, yaw, frame_id, stamp):
@@ -62,9 +66,23 @@ class MoveBaseClient:
         self._sent_id = 0            # numbers the sent goals; callbacks of older ones are ignored
 
     def wait_for_server(self, timeout):
-        """Block at most ``timeout`` seconds for the server; returns whether it is connected."""
-        self.connected = self._client.wait_for_server(rospy.Duration(timeout))
-        return self.connected
+        """Block at most ``timeout`` wall seconds for the server; returns whether it is
+        connected."""
+        deadline = time.monotonic() + timeout
+        while True:
+            self.connected = self._server_ready()
+            if self.connected or time.monotonic() >= deadline or rospy.is_shutdown():
+                return self.connected
+            time.sleep(_WAIT_STEP_S)
+
+    def _server_ready(self):
+        """One pass of actionlib's connection test: ``wait_for_server`` with a timeout that is
+        already past (it tests, then sees the time is up). False before a simulated clock's
+        first tick (no time to be past yet)."""
+        now = rospy.get_rostime()
+        if now.is_zero():
+            return False
+        return self._client.wait_for_server(-rospy.Duration(min(1.0, now.to_sec())))
 
     def send(self, x, y, yaw, now):
         """Ask for a goal (preempting the current one); sent now unless absent or backing off.
@@ -99,7 +117,7 @@ class MoveBaseClient:
     def poll(self, now):
         """Check the connection and send the wanted goal when it is due."""
         was_connected = self.connected
-        self.connected = self._client.wait_for_server(_CONNECTION_CHECK)
+        self.connected = self._server_ready()
         if self.connected != was_connected:
             (rospy.loginfo if self.connected else rospy.logwarn)(
                 "move_base action server '%s' %s", rospy.resolve_name(self.action_ns),

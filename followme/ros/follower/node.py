@@ -143,7 +143,7 @@ PARAMETERS = (
     Param("cmd_vel_topic", "cmd_vel", str,
           "Twist topic of ~search_with_cmd_vel / ~stop_with_zero_twist"),
     Param("move_base_action", "move_base", str, "move_base action namespace"),
-    Param("server_wait", 5.0, doc="s, bounded wait for move_base at start (then retries)",
+    Param("server_wait", 5.0, doc="wall s, bounded wait for move_base at start (then retries)",
           positive=True, high=60.0),
     Param("retry_backoff_initial", 0.5,
           doc="s, first retry after an aborted / rejected goal, doubling...",
