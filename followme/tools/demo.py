@@ -49,6 +49,10 @@ SLOWEST_FACTOR = 0.2     # a run gets duration / this + START_S of wall time bef
 START_S = 120.0
 
 
+STOPPED_SHARE_MAX = 0.10     # stopped_while_target_moves with the real move_base
+AMCL_ERROR_MAX_M = 0.15
+
+
 def criteria(metrics):
     """The pass criteria of scenarios 1 and 2 (issue 7) -> list of failed ones (empty: pass)."""
     failed = []
@@ -62,6 +66,16 @@ def criteria(metrics):
     if metrics["false_follow_s"] > FALSE_FOLLOW_BUDGET_S or metrics["false_goals"]:
         failed.append(f"false follow {metrics['false_follow_s']:.1f} s, "
                       f"{metrics['false_goals']} goals on a distractor")
+    if metrics.get("navigation") == "move_base":      # issue 25: the real stack's targets
+        if metrics.get("aborted_goals"):
+            failed.append(f"{metrics['aborted_goals']} aborted goals")
+        stopped = metrics.get("stopped_while_target_moves")
+        if stopped is not None and stopped > STOPPED_SHARE_MAX:
+            failed.append(f"stopped while the target walks {stopped:.2f} of the time "
+                          f"> {STOPPED_SHARE_MAX}")
+        error = metrics.get("localisation_error_mean_m")
+        if error is None or error > AMCL_ERROR_MAX_M:
+            failed.append(f"AMCL mean error {error} m > {AMCL_ERROR_MAX_M} m")
     lockstep = metrics.get("lockstep") or {}
     troubled = [k for k, c in lockstep.get("consumers", {}).items() if c["timeouts"] or c["lost"]]
     if troubled:
@@ -110,9 +124,9 @@ def run_scenario(name, folder, args, display=None):
         "followme", "scenario.launch", "name:=" + name, "exit_when_done:=true",
         f"real_time_factor:={args.real_time_factor:g}", "output_dir:=" + folder,
         "profile_dir:=" + os.path.join(folder, "profile"), "calibration_plot:=true",
-        "lockstep:=" + ("false" if args.free_run else "true"),
+        "lockstep:=" + ("false" if args.free_run else "true"), "navigation:=" + args.navigation,
         "rviz:=" + ("true" if args.rviz or display is not None else "false")]
-    mode = "free-running" if args.free_run else "lock-step"
+    mode = ("free-running" if args.free_run else "lock-step") + f", {args.navigation}"
     print(f"== {name}: {scenario.duration:.0f} s of simulated time, {mode}, "
           f"at most {args.real_time_factor:g}x real time (log: {folder}/roslaunch.log)",
           flush=True)
@@ -225,6 +239,8 @@ def main(argv=None):
                         help="output folder")
     parser.add_argument("--real-time-factor", type=float, default=2.0,
                         help="the most simulated s per wall s")
+    parser.add_argument("--navigation", choices=("move_base", "standin"), default="move_base",
+                        help="the real move_base + AMCL (default) or the simulator's stand-in")
     parser.add_argument("--free-run", action="store_true",
                         help="no lock-step: the clock does not wait for the pipeline")
     parser.add_argument("--rviz", action="store_true",
