@@ -1,8 +1,10 @@
 """gesture_node: hand-gesture commands of the target person -> ``gesture`` ("follow" / "wait").
 
-MediaPipe Hands on the colour image; only hands whose wrist lies inside the target's box
-(``target_roi``, grown by ``~margin``) are classified by the SVM; a command is published once
-after ``~xi`` equal consecutive frames (see :mod:`followme.core.gestures.recognition`).
+MediaPipe Hands on a crop of the full-resolution colour image: the target's box (``target_roi``,
+grown by ``~margin``), upscaled, or the hand found there in the last frame
+(:class:`followme.core.gestures.hand_finder.HandFinder`; no box, no search); only hands whose
+wrist lies inside the grown box are classified by the SVM; a command is published once after
+``~xi`` equal consecutive frames (see :mod:`followme.core.gestures.recognition`).
 
 ROS interface
 -------------
@@ -21,7 +23,8 @@ Bad input (an image of another encoding, empty or stamped more than ~stamp_toler
     time_sanity), as tf2 clears its buffer.
 Published:
     gesture (std_msgs/String): "follow" or "wait", once per recognised command.
-    ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, class and confidence; only
+    ~debug_image (sensor_msgs/Image, bgr8): landmarks, target box, the crop searched (green:
+        the tracked hand's, yellow: the person's), class and confidence; only
         drawn while someone subscribes (fed hand_landmarks rows, e.g. by the simulator: on a grey
         canvas of the landmarks' image size).
     /diagnostics: "gestures": WARN while inputs are being rejected (counts, last reason).
@@ -114,6 +117,7 @@ class GestureNode:
         self.detection = params["min_detection_confidence"]
         self.complexity = params["model_complexity"]
         self.landmarker = None   # MediaPipe starts with the first image (the sim needs none)
+        self.finder = None       # HandFinder over it
         self.lock = threading.Lock()
         self.roi, self.roi_stamp = None, rospy.Time(0)
         self.last_image = rospy.Time(0)
@@ -145,6 +149,8 @@ class GestureNode:
                 self.recognizer.debouncer = Debouncer(config.xi)
             self.recognizer.min_confidence = float(config.min_confidence)
             self.recognizer.margin = self.margin = float(config.margin)
+            if self.finder is not None:
+                self.finder.margin = self.margin
         return config
 
     def diagnose(self, stat):
@@ -166,6 +172,8 @@ class GestureNode:
                           "target box and count forgotten")
             self.roi, self.roi_stamp, self.last_image = None, rospy.Time(0), rospy.Time(0)
             self.recognizer.debouncer.reset()
+            if self.finder is not None:
+                self.finder.reset()
             self.updater.force_update()
         return now
 
@@ -245,15 +253,21 @@ class GestureNode:
 
     def _landmarks_of(self, msg, rgb):
         if self.landmarker is None:
+            from followme.core.gestures.hand_finder import HandFinder
             from followme.core.gestures.landmarks import HandLandmarker
+            # static image mode: the crops move, MediaPipe's own tracking assumes one frame
             self.landmarker = HandLandmarker(self.max_hands, self.detection,
+                                             static_image_mode=True,
                                              model_complexity=self.complexity)
-        hands = [hand.landmarks for hand in self.landmarker.detect(rgb)]
+            self.finder = HandFinder(self.landmarker, margin=self.margin)
+        with self.lock:
+            box = self.target_box()
+        hands = [hand.landmarks for hand in self.finder.find(rgb, box)]
         box, name, confidence = self.process(hands)
         if self.debug_pub.get_num_connections() > 0:
-            self.publish_debug(msg.header, rgb, hands, box, name, confidence)
+            self.publish_debug(msg.header, rgb, hands, box, name, confidence, self.finder.search)
 
-    def publish_debug(self, header, rgb, hands, box, name, confidence):
+    def publish_debug(self, header, rgb, hands, box, name, confidence, search=None):
         import cv2
         from cv_bridge import CvBridge
 
@@ -261,6 +275,9 @@ class GestureNode:
         if box is not None:
             x0, y0, x1, y1 = (int(round(v)) for v in expand_box(box, self.margin))
             cv2.rectangle(image, (x0, y0), (x1, y1), (255, 160, 0), 2)
+        if search is not None and search.crop is not None:
+            colour = (0, 255, 0) if search.region == "hand" else (0, 255, 255)
+            cv2.rectangle(image, search.crop[:2], search.crop[2:], colour, 1)
         for hand in hands:
             for x, y in hand[:, :2].astype(int):
                 cv2.circle(image, (int(x), int(y)), 3, (0, 255, 0), -1)

@@ -7,7 +7,10 @@ Inputs, any mix:
 * ``--images DIR``: photos run through MediaPipe here (:func:`followme.tools.gestures.photos.
   labelled_photos`: one folder per class, ``DIR/wait/``, ``DIR/follow/``, ``DIR/other/``, photos
   anywhere below them; or the Sign Language Digits' ``DIR/0/`` ... ``DIR/9/``). A photo whose hand
-  is not found counts as predicted ``other`` and is listed.
+  is not found counts as predicted ``other`` and is listed. The photos go through gesture_node's
+  path (:mod:`followme.tools.gestures.scenes`: the person detector's box, the hand found in the
+  person crop; a photo with no person is searched whole); ``--whole-photo``: MediaPipe on the
+  whole photo only, as before 2026-12-22.
 
 Prints per-class precision / recall / F1, accuracy, the confusion counts and the hand-detection
 rate; ``--output-dir`` also writes confusion.png, pr_curves.png (per-frame precision / recall
@@ -51,24 +54,50 @@ DEFAULT_MIN_CONFIDENCE = 0.5    # gesture_node's ~min_confidence default
 FLOORS = np.round(np.arange(-1.0, 3.01, 0.05), 2)
 
 
-def image_predictions(model, root):
-    """(paths, true classes, predicted names, confidences, found) for the photos under ``root``."""
+def image_predictions(model, root, whole_photo=False):
+    """(paths, true classes, predicted names, confidences, hand found, person found, photos
+    whose hand only the whole-photo fallback found) for the
+    photos under ``root``: through the node's path (:class:`followme.tools.gestures.scenes.
+    SceneJudge`: person box, person crop), or with ``whole_photo`` MediaPipe on the whole
+    photo (framed) as before."""
     from followme.core.gestures.landmarks import HandLandmarker
     from followme.tools.gestures.photos import classify_photo, labelled_photos, read_rgb
+    from followme.tools.gestures.scenes import SceneJudge
 
     photos = labelled_photos(root)
     landmarker = HandLandmarker(max_hands=1, static_image_mode=True, model_complexity=1)
-    names, confidence, found = [], [], []
+    judge = None if whole_photo else SceneJudge(landmarker, model)
+    names, confidence, found, people = [], [], [], []
     try:
         for path, _, _ in photos:
-            name, conf, hand = classify_photo(landmarker, model, read_rgb(path))
-            names.append(name)
-            confidence.append(conf)
-            found.append(hand)
+            rgb = read_rgb(path)
+            if judge is None:
+                result = classify_photo(landmarker, model, rgb) + (False,)
+            else:
+                result = judge.judge(rgb)
+            for values, value in zip((names, confidence, found, people), result):
+                values.append(value)
     finally:
         landmarker.close()
+        if judge is not None:
+            judge.close()
     return ([p for p, _, _ in photos], [c for _, c, _ in photos], np.array(names),
-            np.array(confidence), np.array(found, dtype=bool))
+            np.array(confidence), np.array(found, dtype=bool), np.array(people, dtype=bool),
+            0 if judge is None else judge.fallbacks)
+
+
+def source_rows(data, photo_csvs):
+    """[(label, row mask)]: "keypoint", then "photo", or "photo:<file name>" per photo CSV when
+    there are several (:func:`load_hands` prefixes photo groups with "p<k>:")."""
+    parts = []
+    if np.any(data.sources == "keypoint"):
+        parts.append(("keypoint", data.sources == "keypoint"))
+    if len(photo_csvs) == 1:
+        parts.append(("photo", data.sources == "photo"))
+    for k, path in enumerate(photo_csvs if len(photo_csvs) > 1 else ()):
+        rows = (data.sources == "photo") & np.char.startswith(data.groups.astype(str), f"p{k}:")
+        parts.append((f"photo:{os.path.basename(path)}", rows))
+    return parts
 
 
 def _parser():
@@ -78,6 +107,8 @@ def _parser():
                         help="photo landmark CSV; repeatable")
     parser.add_argument("--images",
                         help="photo folder: wait/ follow/ other/ (or 0/ ... 9/) sub-folders")
+    parser.add_argument("--whole-photo", action="store_true",
+                        help="--images: MediaPipe on the whole photo, no person box / crop")
     parser.add_argument("--model", default=os.path.join(DATA, "gesture_svm.onnx"))
     parser.add_argument("--min-confidence", type=float, default=DEFAULT_MIN_CONFIDENCE)
     parser.add_argument("--output-dir",
@@ -136,8 +167,7 @@ def main(argv=None):
         title = f"{args.cv}-fold CV grouped by recording / person, layout {args.layout}, " \
                 f"families {','.join(families) or 'none'}, C {args.C:g}, " \
                 f"photo weight {args.photo_weight:g}"
-        for source in sorted(set(data.sources)):
-            rows = data.sources == source
+        for source, rows in source_rows(data, args.photos):
             parts.append((source, data.classes[rows], names[rows], confidence[rows],
                           np.ones(rows.sum(), bool)))
         missed = []
@@ -145,18 +175,22 @@ def main(argv=None):
         model = GestureClassifier.load(args.model)
         title = os.path.basename(args.model)
         if data is not None:
-            for source in sorted(set(data.sources)):
-                rows = data.sources == source
+            for source, rows in source_rows(data, args.photos):
                 names, confidence = model.predict(data.hands[rows])
                 parts.append((source, data.classes[rows], names, confidence,
                               np.ones(rows.sum(), bool)))
         missed = []
         if args.images:
-            paths, true, names, confidence, found = image_predictions(model, args.images)
+            paths, true, names, confidence, found, people, fallbacks = image_predictions(
+                model, args.images, args.whole_photo)
             parts.append(("images", np.array(true), names, confidence, found))
+            person_rate = float(np.mean(people))
             missed = [os.path.relpath(p, args.images) for p, f in zip(paths, found) if not f]
 
     report = {"title": title, "min_confidence": args.min_confidence, "sets": {}}
+    if args.images:
+        report["person_detection_rate"] = None if args.whole_photo else person_rate
+        report["found_by_whole_photo_fallback"] = None if args.whole_photo else fallbacks
     all_true = np.concatenate([p[1] for p in parts])
     all_predicted = np.concatenate([floor_names(p[2], p[3], args.min_confidence) for p in parts])
     all_found = np.concatenate([p[4] for p in parts])
@@ -198,5 +232,6 @@ def main(argv=None):
     if args.json:
         print(json.dumps({key: report[key] for key in
                           ("accuracy", "per_class", "hand_detection_rate", "n", "confusion",
-                           "not_found")}))
+                           "not_found", "person_detection_rate", "found_by_whole_photo_fallback")
+                          if key in report}))
     return 0

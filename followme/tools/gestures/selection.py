@@ -14,7 +14,11 @@ data (data/gestures/keypoint.csv + sign_digits_landmarks.csv):
 * ``holdout``: the chosen recipe trained on the rest, and the model shipped before, on the
   held-out people (before / after);
 * ``operating``: per-frame precision / recall against min_confidence (out-of-fold) and the
-  debouncer requirements (:mod:`followme.tools.gestures.operating_point`) for xi = 1..12.
+  debouncer requirements (:mod:`followme.tools.gestures.operating_point`) for xi = 1..12;
+* ``photos``: the real webcam photos (data/gestures/subhih_landmarks.csv, grouped by capture
+  session) added: per recipe of :data:`PHOTO_RECIPES`, out-of-fold metrics of every real set
+  (the same folds for every recipe; a recipe without the webcam photos is still tested on them)
+  at min_confidence 0.5 and at the lowest floor with no false follow on any photo set.
 """
 import argparse
 import itertools
@@ -37,6 +41,17 @@ DATA = share_path("data", "gestures")
 KEYPOINTS = os.path.join(DATA, "keypoint.csv")
 PHOTOS = os.path.join(DATA, "sign_digits_landmarks.csv")
 GOLDEN = os.path.join(DATA, "mediapipe_golden_landmarks.csv")
+WEBCAM = os.path.join(DATA, "subhih_landmarks.csv")
+#: name -> (train on the webcam photos, synthetic families, webcam photo weight)
+PHOTO_RECIPES = {
+    "shipped recipe, no webcam photos": (False, "thumbs_up+call+rock+half_closed", 1.0),
+    "+ webcam photos": (True, "thumbs_up+call+rock+half_closed", 1.0),
+    "+ webcam photos, no synthetic": (True, "none", 1.0),
+    "+ webcam photos, thumbs_up only": (True, "thumbs_up", 1.0),
+    "+ webcam photos x3": (True, "thumbs_up+call+rock+half_closed", 3.0),
+}
+#: the real sets by group prefix (load_hands: k<i>: keypoint CSV i, p<i>: photo CSV i)
+REAL_SETS = (("keypoint", "k0:"), ("digits", "p0:"), ("webcam", "p1:"))
 GRID = {"layout": ("xy", "xy_rot", "fingers", "xy_rot_fingers"), "families": ("all", "none"),
         "C": (3.0, 10.0, 30.0), "photo_weight": (1.0, 3.0)}
 
@@ -164,7 +179,8 @@ def header():
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--stage", choices=("cv", "holdout", "operating"), default="cv")
+    parser.add_argument("--stage", choices=("cv", "holdout", "operating", "photos"),
+                        default="cv")
     parser.add_argument("--layout", default="xy_rot_fingers")
     parser.add_argument("--families", default="all",
                         help="all, none, all-a-b or a+b (synthesis families)")
@@ -177,7 +193,7 @@ def main(argv=None):
     parser.add_argument("--before", default=os.path.join(DATA, "gesture_svm.onnx"),
                         help="holdout: the model to compare with")
     args = parser.parse_args(argv)
-    data = load_hands([KEYPOINTS], [PHOTOS])
+    data = load_hands([KEYPOINTS], [PHOTOS, WEBCAM] if args.stage == "photos" else [PHOTOS])
     held = holdout_split(data)
     dev, test = data.subset(~held), data.subset(held)
     print(f"dev: {len(dev)} rows ({len(set(dev.groups))} groups); held out: {len(test)} rows "
@@ -196,6 +212,9 @@ def main(argv=None):
         print(header())
         cv_table(dev, grid=grid)
         return 0
+    if args.stage == "photos":
+        photo_study(dev, test, args.C)
+        return 0
     options, weight = _options(args.layout, args.families, args.C, args.photo_weight)
     if args.stage == "holdout":
         after = train(dev.hands, dev.classes, weights=row_weights(dev, weight), **options)
@@ -210,6 +229,78 @@ def main(argv=None):
         return 0
     operating_point(dev, options, weight, args.jitter)
     return 0
+
+
+def set_rows(data):
+    """{set name: row mask} of :data:`REAL_SETS` present in ``data``."""
+    groups = data.groups.astype(str)
+    found = {name: np.char.startswith(groups, prefix) for name, prefix in REAL_SETS}
+    return {name: rows for name, rows in found.items() if rows.any()}
+
+
+def set_summary(data, names, confidence, floor):
+    """{set: (accuracy, follow P, follow R, wait P, wait R, false follows)} at ``floor``."""
+    predicted = floor_names(names, confidence, floor)
+    out = {}
+    for name, rows in set_rows(data).items():
+        m = metrics(data.classes[rows], predicted[rows])["per_class"]
+        out[name] = (float(np.mean(data.classes[rows] == predicted[rows])),
+                     m[FOLLOW]["precision"], m[FOLLOW]["recall"],
+                     m[WAIT]["precision"], m[WAIT]["recall"],
+                     int(np.sum((predicted[rows] == FOLLOW) & (data.classes[rows] != FOLLOW))))
+    return out
+
+
+SAFE_FLOORS = np.round(np.arange(0.0, 3.01, 0.05), 2)
+
+
+def safe_floor(data, names, confidence, floors=SAFE_FLOORS):
+    """The lowest floor with no false follow on any photo set (None: none of ``floors``)."""
+    photo = data.sources == "photo"
+    for floor in floors:
+        predicted = floor_names(names[photo], confidence[photo], floor)
+        if not np.any((predicted == FOLLOW) & (data.classes[photo] != FOLLOW)):
+            return float(floor)
+    return None
+
+
+def recipe_predictions(data, recipe, C, folds=5):
+    """Out-of-fold (names, confidences) of every row for a :data:`PHOTO_RECIPES` value."""
+    webcam_too, families, weight = recipe
+    webcam = set_rows(data).get("webcam", np.zeros(len(data), bool))
+    weights = np.where(webcam, weight, 1.0)
+    names = np.empty(len(data), dtype=object)
+    confidence = np.zeros(len(data))
+    for train_rows, test_rows in GroupKFold(n_splits=folds).split(
+            data.hands, data.classes, data.groups):
+        if not webcam_too:
+            train_rows = train_rows[~webcam[train_rows]]
+        model = train(data.hands[train_rows], data.classes[train_rows],
+                      families=parse_families(families), C=C, layout="fingers",
+                      weights=None if weight == 1.0 else weights[train_rows])
+        names[test_rows], confidence[test_rows] = model.predict(data.hands[test_rows])
+    return names.astype(str), confidence
+
+
+def format_summary(summary):
+    return "  ".join(f"{name}: acc {a:.3f} fP {fp:.3f} fR {fr:.3f} wP {wp:.3f} wR {wr:.3f} "
+                     f"ff {ff}" for name, (a, fp, fr, wp, wr, ff) in summary.items())
+
+
+def photo_study(dev, test, C):
+    """The ``photos`` stage: every recipe's out-of-fold sets at 0.5 and at its safe floor, then
+    the recipes trained on dev and judged on the held-out rows at the dev safe floor."""
+    print(f"webcam photos: dev {int(set_rows(dev)['webcam'].sum())} rows, held out "
+          f"{int(set_rows(test)['webcam'].sum())} rows "
+          f"(sessions {sorted(set(test.groups[set_rows(test)['webcam']]))})")
+    for label, recipe in PHOTO_RECIPES.items():
+        names, confidence = recipe_predictions(dev, recipe, C)
+        floor = safe_floor(dev, names, confidence)
+        print(f"== {label} (C {C:g}) 5-fold grouped CV on dev")
+        print("   floor 0.50: " + format_summary(set_summary(dev, names, confidence, 0.5)))
+        if floor is not None:
+            print(f"   floor {floor:.2f}: "
+                  + format_summary(set_summary(dev, names, confidence, floor)), flush=True)
 
 
 def keypoint_windows(data, names, confidence, floor, xi, accept=10, held=50):
