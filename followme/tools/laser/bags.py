@@ -3,8 +3,13 @@
 Messages are deserialised by rosbag itself from the definitions stored in the bag, so any message
 type reads (custom ones need no package). Ground truth: a message with ``pose.position`` (and
 optionally an integer ``id``), a ``poses`` array (geometry_msgs/PoseArray: one position each), or
-any array field whose items have ``pose.position`` (a custom person array). Each ground-truth
-message is matched to the scan nearest to it in bag time.
+any array field whose items have ``pose.position`` (a custom person array), in the frame of its
+``header`` (none: the scan's). Each ground-truth message is matched to the scan nearest to it in
+bag time.
+
+Transforms: :func:`read_transforms` fills a tf2 buffer with a bag's ``/tf`` and ``/tf_static``
+(a moving robot's odometry), and :func:`pose_2d` looks a frame up in another at a stamp as
+(x, y, yaw), the 2-d transform :mod:`followme.core.laser.tracker` takes.
 """
 import bisect
 from dataclasses import dataclass
@@ -12,16 +17,23 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 import rosbag
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Quaternion, TransformStamped, Vector3
 
 from followme.core.laser.scan import Scan
+from followme.ros.conversions import quaternion_yaw
 
 
 @dataclass(frozen=True)
 class GroundTruth:
-    """The positions (n, 2) of one ground-truth message (scan frame) and their ids (None: no id)."""
+    """The positions (n, 2) of one ground-truth message and their ids (None: no id), in ``frame``
+    at ``stamp`` s (its header's; "" / 0.0: none, i.e. the scan's frame and stamp)."""
 
     positions: np.ndarray
     ids: Tuple[Optional[int], ...]
+    frame: str = ""
+    stamp: float = 0.0
 
 
 @dataclass
@@ -67,7 +79,10 @@ def ground_truth_of(msg) -> GroundTruth:
                              "pose.position, poses[] or array of items with pose.position")
     positions = np.array([_position(item) for item, _ in entries], dtype=np.float64).reshape(-1, 2)
     ids = tuple(None if i is None else int(i) for _, i in entries)
-    return GroundTruth(positions, ids)
+    header = getattr(msg, "header", None)
+    frame = str(getattr(header, "frame_id", "") or "").lstrip("/")
+    stamp = header.stamp.to_sec() if hasattr(header, "stamp") else 0.0
+    return GroundTruth(positions, ids, frame, stamp)
 
 
 def read_scans(path: str, scan_topic: str, gt_topic: Optional[str] = None) -> LabelledScans:
@@ -97,3 +112,46 @@ def read_scans(path: str, scan_topic: str, gt_topic: Optional[str] = None) -> La
         matched[nearest].append(truth)
     return LabelledScans(bag=path, topic=scan_topic, scans=scans, bag_times=bag_times,
                          truth=matched)
+
+
+TF_TOPICS = ("/tf", "/tf_static")
+
+
+def read_transforms(path: str) -> Optional[tf2_ros.Buffer]:
+    """A tf2 buffer holding every transform of the bag's /tf and /tf_static (None: the bag has
+    neither)."""
+    with rosbag.Bag(path) as bag:
+        found = bag.get_type_and_topic_info().topics
+        topics = [t for t in TF_TOPICS if t in found]
+        if not topics:
+            return None
+        start, end = bag.get_start_time(), bag.get_end_time()
+        buffer = tf2_ros.Buffer(cache_time=rospy.Duration(end - start + 60.0), debug=False)
+        for topic, msg, _ in bag.read_messages(topics=topics):
+            for transform in msg.transforms:
+                transform = _transform(transform)
+                if topic == "/tf_static":
+                    buffer.set_transform_static(transform, "bag")
+                else:
+                    buffer.set_transform(transform, "bag")
+    return buffer
+
+
+def _transform(stored) -> TransformStamped:
+    """A bag's TransformStamped (of the bag's own message class) as geometry_msgs' (what tf2
+    takes)."""
+    t, r = stored.transform.translation, stored.transform.rotation
+    out = TransformStamped(header=stored.header, child_frame_id=stored.child_frame_id)
+    out.transform.translation = Vector3(t.x, t.y, t.z)
+    out.transform.rotation = Quaternion(r.x, r.y, r.z, r.w)
+    return out
+
+
+def pose_2d(buffer: tf2_ros.Buffer, frame: str, child: str, stamp: float):
+    """(x, y, yaw) of ``child`` in ``frame`` at ``stamp`` s (0: the latest); None when the buffer
+    cannot say (no path, out of the recorded time)."""
+    try:
+        t = buffer.lookup_transform(frame, child, rospy.Time.from_sec(stamp)).transform
+    except tf2_ros.TransformException:
+        return None
+    return float(t.translation.x), float(t.translation.y), quaternion_yaw(t.rotation)

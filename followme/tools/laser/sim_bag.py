@@ -6,7 +6,10 @@ writes, at the scanner's rate, ``/scan`` (sensor_msgs/LaserScan, frame ``laser``
 ``/people_gt`` (geometry_msgs/PoseArray, the same stamp and frame: the floor position of every
 person whose legs at least ``min_beams`` beams hit within ``gt_range`` m (default: the leg
 detector's ``max_range``), i.e. everyone the tracker can see; hidden, far and out-of-view people
-are left out, so ``evaluate_leg_tracking --gt-complete`` counts false tracks).
+are left out, so ``evaluate_leg_tracking --gt-complete`` counts false tracks), and the robot's
+motion as a real robot's bag has it: ``/tf`` odom -> base_link (the base's true pose, the world's
+origin as odom) at each scan's stamp and ``/tf_static`` base_link -> laser (the scanner's mount),
+so evaluate_leg_tracking tracks in odom while the gt stays in the moving scan frame.
 
 The robot: with ``--follow`` (default) a simple controller drives it after the target (turn toward
 it, keep ``FOLLOW_DISTANCE`` m) so the scans are those of a following robot; ``--no-follow``
@@ -25,8 +28,9 @@ import sys
 import genpy
 import numpy as np
 import rosbag
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import Pose, PoseArray, TransformStamped
 from sensor_msgs.msg import LaserScan
+from tf2_msgs.msg import TFMessage
 
 from followme.core.laser.detector import DetectorParams
 from followme.sim.laser import LaserRenderer
@@ -57,6 +61,15 @@ def to_laser_frame(points, laser_pose):
     return np.stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]], axis=1)
 
 
+def transform(parent, child, pose, stamp) -> TransformStamped:
+    """geometry_msgs/TransformStamped of ``child`` at ``pose`` (x, y, yaw) in ``parent``."""
+    t = TransformStamped()
+    t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, parent, child
+    t.transform.translation.x, t.transform.translation.y = float(pose[0]), float(pose[1])
+    t.transform.rotation.z, t.transform.rotation.w = math.sin(pose[2] / 2), math.cos(pose[2] / 2)
+    return t
+
+
 def record(scenario_path, out_path, follow=True, seed=None, min_beams=3, duration=None,
            gt_range=DetectorParams.max_range) -> dict:
     """Write the bag of the module doc; returns {scans, gt_positions, duration_s}."""
@@ -70,6 +83,9 @@ def record(scenario_path, out_path, follow=True, seed=None, min_beams=3, duratio
     target = scenario.target_index
     with rosbag.Bag(out_path, "w") as bag:
         people = world.people()
+        mount = TFMessage([transform("base_link", "laser", renderer.pose((0.0, 0.0, 0.0)),
+                                     genpy.Time.from_sec(START))])
+        bag.write("/tf_static", mount, genpy.Time.from_sec(START))
         while world.t < end:
             command = (0.0, 0.0)
             if follow:
@@ -99,6 +115,8 @@ def record(scenario_path, out_path, follow=True, seed=None, min_beams=3, duratio
                 pose = Pose()
                 pose.position.x, pose.position.y, pose.orientation.w = float(x), float(y), 1.0
                 gt.poses.append(pose)
+            bag.write("/tf", TFMessage([transform("odom", "base_link", world.base.pose, stamp)]),
+                      stamp)
             bag.write("/scan", scan, stamp)
             bag.write("/people_gt", gt, stamp)
             scans += 1
