@@ -377,6 +377,27 @@ def test_a_weak_candidate_continues_a_track_but_never_starts_one():
         tracker.update([[1.0, 0.0]], stamp=1.3, confidences=[0.5, 0.5])
 
 
+def test_weak_births_start_tentative_tracks_that_a_strong_match_confirms():
+    tracker = LaserPeopleTracker(min_hits=2, birth_confidence=0.6, weak_births=True)
+    for k in range(5):  # clutter that scores low: a tentative track, never confirmed
+        (clutter,) = tracker.update([[3.0, 1.0]], stamp=0.1 * k, confidences=[0.4])
+        assert not clutter.confirmed
+    for k in range(5, 8):  # a person first seen with one weak leg: tentative
+        tracks = tracker.update([[1.0 + 0.05 * k, 0.0], [3.0, 1.0]], stamp=0.1 * k,
+                                confidences=[0.45, 0.4])
+        assert not any(t.confirmed for t in tracks)
+    tracks = tracker.update([[1.4, 0.0], [3.0, 1.0]], stamp=0.8, confidences=[0.9, 0.4])
+    person_track = next(t for t in tracks if t.position[0] < 2.0)
+    assert person_track.confirmed and person_track.hits == 4      # its weak history kept
+    assert person_track.velocity[0] == pytest.approx(0.5, abs=0.2)
+    assert not next(t for t in tracks if t.position[0] > 2.0).confirmed
+    (track,) = [t for t in tracker.update([[1.45, 0.0]], stamp=0.9, confidences=[0.45])
+                if t.confirmed]
+    assert track.track_id == person_track.track_id                 # stays confirmed
+    with pytest.raises(ValueError, match="weak_births"):
+        LaserPeopleTracker(weak_births=1)
+
+
 def test_to_frame_applies_the_callers_transform():
     np.testing.assert_allclose(
         to_frame([[1.0, 0.0]], (1.0, 2.0, math.pi / 2)), [[1.0, 3.0]], atol=1e-12

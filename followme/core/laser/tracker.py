@@ -9,11 +9,16 @@ process noise ``process_noise`` m^2/s^3), so a dropped scan or a 7.5 / 15 / 40 H
 retuning. norfair's association is greedy nearest-first on the metric distance to the predicted
 position, gated at ``gate`` m.
 
-Births: only a candidate of at least ``birth_confidence`` (its mean leg probability) starts a
-track; weaker candidates (down to the detector's ``leg_threshold``) only continue tracks, so a
-person whose legs score lower for a few scans (far, one leg hidden) stays tracked while clutter
-that scores low is never born. A track is *confirmed* after ``min_hits`` matched scans (norfair's
-initialization_delay); deaths: a track not matched for more than ``max_age`` s is removed. (The
+Births: with ``weak_births`` off, only a candidate of at least ``birth_confidence`` (its mean leg
+probability) starts a track; weaker candidates (down to the detector's ``leg_threshold``) only
+continue tracks, so a person whose legs score lower for a few scans (far, one leg hidden) stays
+tracked while clutter that scores low is never born. A track is *confirmed* after ``min_hits``
+matched scans (norfair's initialization_delay). With ``weak_births`` on, every candidate starts a
+tentative track, which is confirmed once it has ``min_hits`` matches and at least one of them of
+``birth_confidence`` or more: a person first seen with weak legs (one leg hidden) is confirmed by
+the first strong scan instead of having to be born by one, with the history (velocity) of the
+weak scans; clutter that never scores ``birth_confidence`` is still never confirmed.
+Deaths: a track not matched for more than ``max_age`` s is removed. (The
 camera tracker of :mod:`followme.core.tracking` tracks boxes and positions together; a laser
 track has only a position: the same norfair wrapper,
 :class:`~followme.core.tracking.norfair_tracker.NorfairTracker`, and the same timed filter,
@@ -56,7 +61,8 @@ class LaserTrackerParams:
     """LaserPeopleTracker parameters (see the module doc): gate m, min_hits scans, max_age s,
     position_noise m (measurement std), process_noise m^2/s^3, initial_velocity_std m/s,
     birth_confidence (least candidate confidence that starts a track; weaker ones only
-    continue one).
+    continue one), weak_births (every candidate starts a tentative track, confirmed by one match
+    of birth_confidence or more).
 
     min_hits 2 and birth_confidence 0.7 with the detector's leg_threshold 0.5: on leg_tracker's
     held-out bags 0.915 of the labelled people matched against 0.848 with min_hits 3 and every
@@ -69,6 +75,7 @@ class LaserTrackerParams:
     process_noise: float = 2.0
     initial_velocity_std: float = 1.0
     birth_confidence: float = 0.7
+    weak_births: bool = False
 
     def __post_init__(self):
         for name in ("gate", "max_age", "position_noise", "initial_velocity_std"):
@@ -78,6 +85,15 @@ class LaserTrackerParams:
         object.__setattr__(self, "min_hits", check_int("min_hits", self.min_hits, low=1, high=100))
         object.__setattr__(self, "birth_confidence",
                            check_number("birth_confidence", self.birth_confidence, 0.0, 1.0))
+        if not isinstance(self.weak_births, bool):
+            raise ValueError(f"weak_births must be a bool, got {self.weak_births!r}")
+
+
+@dataclass
+class LaserTrackMeta(TrackMeta):
+    """TrackMeta and whether a matched candidate reached ``birth_confidence`` (``strong``)."""
+
+    strong: bool = False
 
 
 def to_frame(positions: np.ndarray, transform: Optional[Transform2D]) -> np.ndarray:
@@ -124,13 +140,21 @@ class LaserPeopleTracker(NorfairTracker):
         if confidences.size != len(positions):
             raise ValueError(f"{confidences.size} confidences for {len(positions)} positions")
         weak = confidences < self.params.birth_confidence
+        self._weak = weak
+        born = None if self.params.weak_births or not weak.any() else (lambda i: not weak[i])
         return self._track_frame([Detection(p.reshape(1, 2)) for p in positions], stamp,
-                                 born=(lambda i: not weak[i]) if weak.any() else None)
+                                 born=born)
 
-    def _make_track(self, obj, index: Optional[int], meta: TrackMeta) -> LaserTrack:
+    def _new_meta(self, stamp: float) -> LaserTrackMeta:
+        return LaserTrackMeta(first_seen=stamp, last_seen=stamp)
+
+    def _make_track(self, obj, index: Optional[int], meta: LaserTrackMeta) -> LaserTrack:
+        if index is not None and not self._weak[index]:
+            meta.strong = True
         estimate, velocity = obj.estimate[0], obj.estimate_velocity[0]
         return LaserTrack(int(obj.initializing_id), (float(estimate[0]), float(estimate[1])),
-                          (float(velocity[0]), float(velocity[1])), index, not obj.is_initializing,
+                          (float(velocity[0]), float(velocity[1])), index,
+                          not obj.is_initializing and meta.strong,
                           meta.hits, meta.first_seen, meta.last_seen)
 
 
