@@ -14,10 +14,12 @@ from test_laser import ROOM, cast, person
 
 from followme.core.laser.classifier import PROBABILITY_TOLERANCE, LegClassifier
 from followme.core.laser.detector import DetectorParams
+from followme.core.laser.tracker import to_frame
 from followme.core.model_file import agreement, metadata_path
 from followme.tools.laser import evaluation, training
 from followme.tools.laser.bags import ground_truth_of, read_scans
 from followme.tools.laser.dataset import load_negative, load_positive, load_sets
+from followme.tools.laser.scan_odometry import compose, relative, scan_poses
 
 pytestmark = pytest.mark.ros  # imports ROS packages
 
@@ -230,3 +232,22 @@ def test_gt_merge_turns_leg_labels_into_people():
     merged = evaluation.merge_close(np.array([[1.0, 0.0], [1.0, 0.2], [3.0, 0.0]]), 0.5)
     np.testing.assert_allclose(merged, [[1.0, 0.1], [3.0, 0.0]])
     assert math.isclose(evaluation.merge_close(np.array([[1.0, 0.0]]), 0.5)[0, 1], 0.0)
+
+
+def test_scan_odometry_recovers_a_scanner_driving_through_a_room():
+    """Scans of ROOM from a scanner driving 1 m and turning 0.3 rad: the poses scan matching
+    finds are the true ones within 3 cm / 0.01 rad."""
+    truth = [(0.04 * k, 0.01 * k, 0.012 * k) for k in range(26)]
+    scans = []
+    for k, pose in enumerate(truth):
+        segments = [tuple(to_frame([[x0, y0], [x1, y1]], relative(pose, (0.0, 0.0, 0.0))).ravel())
+                    for x0, y0, x1, y1 in ROOM + [(-1.0, -4.0, -1.0, 4.0)]]
+        scans.append(cast([], segments, seed=k, stamp=k / 15.0))
+    poses = scan_poses(scans)
+    assert poses[0] == (0.0, 0.0, 0.0)
+    for found, true in zip(poses, truth):
+        assert found[:2] == pytest.approx(true[:2], abs=0.03)
+        assert found[2] == pytest.approx(true[2], abs=0.01)
+    step = compose((1.0, 2.0, math.pi / 2), (1.0, 0.0, 0.1))
+    assert step == pytest.approx((1.0, 3.0, math.pi / 2 + 0.1))
+    assert relative((1.0, 2.0, math.pi / 2), step) == pytest.approx((1.0, 0.0, 0.1))

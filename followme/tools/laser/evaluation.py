@@ -4,7 +4,9 @@ Every scan of ``--scan-topic`` goes through :class:`~followme.core.laser.tracker
 (stamps from the scans' headers, or bag time where headers are not increasing) in a fixed frame
 when the bag has one (``--fixed-frame``, default auto: odom, map or world from the bag's /tf and
 /tf_static, looked up at each scan's stamp, as laser_node does with tf2; a scan whose transform is
-missing is skipped and counted in ``tf_skipped_scans``), else in the scan's frame. Ground truth
+missing is skipped and counted in ``tf_skipped_scans``), else, with ``--scan-odometry``, in the
+first scan's frame with poses estimated by scan matching (``frame`` "scan_odometry",
+:mod:`followme.tools.laser.scan_odometry`), else in the scan's frame. Ground truth
 (``--gt-topic``, any message type, see :mod:`followme.tools.laser.bags`) in the scan's frame (or
 no header frame) is moved with the scan, in another frame through the bag's tf; each message is
 matched to the scan nearest in bag time; per scan, gt positions and confirmed tracks are paired
@@ -54,12 +56,14 @@ from followme.core.laser.tracker import (
 )
 from followme.package_data import share_path
 from followme.tools.laser.bags import GroundTruth, pose_2d, read_scans, read_transforms
+from followme.tools.laser.scan_odometry import scan_poses
 
 DEFAULT_MODEL = share_path("data", "laser", "leg_detector.onnx")
 MATCH_DISTANCE = 0.3
 FALSE_DISTANCE = 1.0
 RANGE_BANDS = ((0.0, 3.0), (3.0, 5.0), (5.0, 8.0))    # m from the scanner
 AUTO_FRAMES = ("odom", "map", "world")
+SCAN_ODOMETRY = "scan_odometry"    # the frame of the first scan, poses by scan matching
 
 
 def merge_close(positions: np.ndarray, distance: float) -> np.ndarray:
@@ -138,7 +142,8 @@ def band_of(distances: np.ndarray) -> np.ndarray:
 def evaluate(path: str, scan_topic: str, gt_topic: str = None, model: str = DEFAULT_MODEL,
              gt_merge: float = 0.0, gt_complete: bool = False,
              detector_params: DetectorParams = None, tracker: LaserPeopleTracker = None,
-             static_time: float = 0.0, fixed_frame: str = "auto") -> dict:
+             static_time: float = 0.0, fixed_frame: str = "auto",
+             scan_odometry: bool = False) -> dict:
     """The scores of the module doc for one bag."""
     data = read_scans(path, scan_topic, gt_topic)
     people = LaserPeople(LegDetector(LegClassifier.load(model), detector_params), tracker)
@@ -147,11 +152,15 @@ def evaluate(path: str, scan_topic: str, gt_topic: str = None, model: str = DEFA
     header = [s.stamp if s.stamp > 0.0 else t for s, t in zip(data.scans, data.bag_times)]
     scan_frame = data.scans[0].frame_id.lstrip("/") if data.scans else ""
     frame = tracking_frame(buffer, fixed_frame, scan_frame, header) if data.scans else None
+    estimated = None
+    if scan_odometry and frame is None and data.scans:
+        estimated, frame = scan_poses(data.scans), SCAN_ODOMETRY
     static = StaticTracks(static_time) if static_time > 0 else None
     frames, elapsed, confirmed_ids = [], 0.0, set()
-    for scan, stamp, tf_stamp, truth in zip(data.scans, stamps, header, data.truth):
-        pose = (0.0, 0.0, 0.0)
-        if frame is not None:
+    for k, (scan, stamp, tf_stamp, truth) in enumerate(zip(data.scans, stamps, header,
+                                                             data.truth)):
+        pose = (0.0, 0.0, 0.0) if estimated is None else estimated[k]
+        if frame is not None and estimated is None:
             pose = pose_2d(buffer, frame, scan.frame_id.lstrip("/"), tf_stamp)
             if pose is None:
                 frames.append(None)
@@ -264,6 +273,10 @@ def main(argv=None) -> int:
                         help="track in FRAME, the scans moved there with the bag's /tf at their "
                              "stamps (auto: odom, map or world when the bag's tf has one; none: "
                              "the scan's frame)")
+    parser.add_argument("--scan-odometry", action="store_true",
+                        help="a bag without tf: track in the first scan's frame, the scanner's "
+                             "motion estimated by scan matching (followme.tools.laser."
+                             "scan_odometry)")
     parser.add_argument("--static-time", type=float, default=0.0, metavar="S",
                         help="leave out tracks standing still from their start for S s "
                              "(0: keep all)")
@@ -276,7 +289,8 @@ def main(argv=None) -> int:
                                              weak_births=(LaserTrackerParams().weak_births
                                                           if args.weak_births is None
                                                           else args.weak_births)),
-                          static_time=args.static_time, fixed_frame=args.fixed_frame)
+                          static_time=args.static_time, fixed_frame=args.fixed_frame,
+                          scan_odometry=args.scan_odometry)
     except (OSError, ValueError) as exc:
         print(f"evaluate_leg_tracking: {exc}", file=sys.stderr)
         return 2
