@@ -24,9 +24,11 @@ from followme.core.laser.features import (
     cluster_features,
     scan_features,
 )
+from followme.core.laser.local_map import LocalMap, LocalMapParams
 from followme.core.laser.scan import Scan, cluster_points
 from followme.core.laser.tracker import LaserPeople, LaserPeopleTracker, to_frame
 from followme.core.model_file import agreement, metadata_path
+from followme.tools.laser.scan_odometry import relative
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SHIPPED = os.path.join(REPO, "data", "laser", "leg_detector.onnx")
@@ -396,6 +398,45 @@ def test_weak_births_start_tentative_tracks_that_a_strong_match_confirms():
     assert track.track_id == person_track.track_id                 # stays confirmed
     with pytest.raises(ValueError, match="weak_births"):
         LaserPeopleTracker(weak_births=1)
+
+
+def test_local_map_marks_what_stays_and_not_who_walks_through():
+    """A chair leg seen from a driving scanner becomes static in the fixed frame after a few
+    scans; cells a walker left are crossed by beams again; a tracked walker adds nothing."""
+    local = LocalMap(size=10.0)
+    chair = (3.0, 1.0)
+    for k in range(12):
+        pose = (0.05 * k, 0.0, 0.02 * k)                    # the scanner in the fixed frame
+        walker = (2.0, -1.5 + 0.4 * max(k - 3, 0))          # stands 4 scans, then walks off
+        inverse = relative(pose, (0.0, 0.0, 0.0))
+        circles = [(*to_frame([chair], inverse)[0], 0.03),
+                   *person(*to_frame([walker], inverse)[0], 0.6 * k)]
+        walls = [tuple(to_frame([[x0, y0], [x1, y1]], inverse).ravel())
+                 for x0, y0, x1, y1 in ROOM]
+        local.update(cast(circles, walls, seed=k), pose)
+        if k == 3:
+            assert local.static([(2.0, -1.5)]).tolist() == [True]     # like a chair, for now
+    assert local.static([chair]).tolist() == [True]
+    assert local.static([(2.0, -1.5), (2.0, 0.5), (1.0, 3.0)]).tolist() == [False] * 3
+    tracked = LocalMap(size=10.0)
+    for k in range(8):
+        tracked.update(cast(person(2.0, 0.0), seed=k), None, people=[(2.0, 0.0)])
+    assert not tracked.static([(2.0, 0.0)]).any()
+    origin = local.origin.copy()
+    local.update(cast([(3.0 - 4.0, 1.0, 0.03)], seed=9), (4.0, 0.0, 0.0))   # moved: recentred
+    assert local.origin[0] > origin[0] and local.static([chair]).tolist() == [True]
+    with pytest.raises(ValueError, match="occupied"):
+        LocalMapParams(occupied=5.0)
+
+
+def test_a_static_candidate_only_continues_a_track():
+    tracker = LaserPeopleTracker(min_hits=1)
+    assert tracker.update([[1.0, 0.0]], stamp=0.0, startable=[False]) == []
+    (track,) = tracker.update([[1.0, 0.0]], stamp=0.1)
+    (same,) = tracker.update([[1.02, 0.0]], stamp=0.2, startable=[False])
+    assert same.track_id == track.track_id and same.candidate == 0
+    with pytest.raises(ValueError, match="startable"):
+        tracker.update([[1.0, 0.0]], stamp=0.3, startable=[True, False])
 
 
 def test_to_frame_applies_the_callers_transform():

@@ -126,10 +126,13 @@ class LaserPeopleTracker(NorfairTracker):
                                   v_std=[p.initial_velocity_std] * 2)
 
     def update(self, positions: Sequence[Sequence[float]], stamp: float,
-               confidences: Optional[Sequence[float]] = None) -> List[LaserTrack]:
+               confidences: Optional[Sequence[float]] = None,
+               startable: Optional[Sequence[bool]] = None) -> List[LaserTrack]:
         """Associate this scan's candidate ``positions`` (n, 2, tracking frame) at ``stamp`` s;
         ``confidences`` (n,): a candidate below ``birth_confidence`` continues a track, never
-        starts one."""
+        starts one (nor confirms a tentative one); ``startable`` (n,): False for a candidate that
+        may only continue a track (e.g. on a static thing: :mod:`~followme.core.laser.local_map`),
+        whatever its confidence."""
         stamp = self._check_stamp(stamp)
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         if not np.all(np.isfinite(positions)):
@@ -140,6 +143,12 @@ class LaserPeopleTracker(NorfairTracker):
         if confidences.size != len(positions):
             raise ValueError(f"{confidences.size} confidences for {len(positions)} positions")
         weak = confidences < self.params.birth_confidence
+        if startable is not None:
+            startable = np.asarray(startable, dtype=bool).reshape(-1)
+            if startable.size != len(positions):
+                raise ValueError(f"{startable.size} startable flags for {len(positions)} "
+                                 "positions")
+            weak = weak | ~startable
         self._weak = weak
         born = None if self.params.weak_births or not weak.any() else (lambda i: not weak[i])
         return self._track_frame([Detection(p.reshape(1, 2)) for p in positions], stamp,
@@ -159,13 +168,19 @@ class LaserPeopleTracker(NorfairTracker):
 
 
 class LaserPeople:
-    """A :class:`LegDetector` and a :class:`LaserPeopleTracker` composed: one call per scan."""
+    """A :class:`LegDetector` and a :class:`LaserPeopleTracker` composed: one call per scan. With
+    a ``local_map`` (:class:`~followme.core.laser.local_map.LocalMap`), candidates on its static
+    cells only continue tracks, and each scan then goes into the map, the points of confirmed
+    tracks faster than ``MOVING_SPEED`` m/s (walking people) left out."""
+
+    MOVING_SPEED = 0.2
 
     def __init__(self, detector: LegDetector, tracker: Optional[LaserPeopleTracker] = None,
-                 min_confidence: float = 0.0):
+                 min_confidence: float = 0.0, local_map=None):
         self.detector = detector
         self.tracker = tracker or LaserPeopleTracker()
         self.min_confidence = check_number("min_confidence", min_confidence, 0.0, 1.0)
+        self.local_map = local_map
         self.detections: Optional[ScanDetections] = None
 
     def update(self, scan: Scan, transform: Optional[Transform2D] = None) -> List[LaserTrack]:
@@ -175,4 +190,11 @@ class LaserPeople:
         people: List[PersonCandidate] = [p for p in self.detections.people
                                          if p.confidence >= self.min_confidence]
         positions = to_frame(np.array([p.position for p in people]).reshape(-1, 2), transform)
-        return self.tracker.update(positions, scan.stamp, [p.confidence for p in people])
+        startable = None if self.local_map is None else ~self.local_map.static(positions)
+        tracks = self.tracker.update(positions, scan.stamp, [p.confidence for p in people],
+                                     startable)
+        if self.local_map is not None:
+            moving = [t.position for t in tracks
+                      if t.confirmed and math.hypot(*t.velocity) > self.MOVING_SPEED]
+            self.local_map.update(scan, transform, moving)
+        return tracks

@@ -46,6 +46,7 @@ from scipy.sparse.csgraph import connected_components
 
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.detector import DetectorParams, LegDetector
+from followme.core.laser.local_map import LocalMap
 from followme.core.laser.static_filter import StaticTracks
 from followme.core.laser.tracker import (
     LaserPeople,
@@ -143,10 +144,11 @@ def evaluate(path: str, scan_topic: str, gt_topic: str = None, model: str = DEFA
              gt_merge: float = 0.0, gt_complete: bool = False,
              detector_params: DetectorParams = None, tracker: LaserPeopleTracker = None,
              static_time: float = 0.0, fixed_frame: str = "auto",
-             scan_odometry: bool = False) -> dict:
+             scan_odometry: bool = False, local_map: bool = False) -> dict:
     """The scores of the module doc for one bag."""
     data = read_scans(path, scan_topic, gt_topic)
-    people = LaserPeople(LegDetector(LegClassifier.load(model), detector_params), tracker)
+    people = LaserPeople(LegDetector(LegClassifier.load(model), detector_params), tracker,
+                         local_map=LocalMap() if local_map else None)
     stamps = stamps_of(data.scans, data.bag_times)
     buffer = read_transforms(path) if fixed_frame not in ("", "none") else None
     header = [s.stamp if s.stamp > 0.0 else t for s, t in zip(data.scans, data.bag_times)]
@@ -277,6 +279,9 @@ def main(argv=None) -> int:
                         help="a bag without tf: track in the first scan's frame, the scanner's "
                              "motion estimated by scan matching (followme.tools.laser."
                              "scan_odometry)")
+    parser.add_argument("--local-map", action="store_true",
+                        help="candidates on static cells of a local occupancy grid only continue "
+                             "tracks (followme.core.laser.local_map)")
     parser.add_argument("--static-time", type=float, default=0.0, metavar="S",
                         help="leave out tracks standing still from their start for S s "
                              "(0: keep all)")
@@ -290,7 +295,7 @@ def main(argv=None) -> int:
                                                           if args.weak_births is None
                                                           else args.weak_births)),
                           static_time=args.static_time, fixed_frame=args.fixed_frame,
-                          scan_odometry=args.scan_odometry)
+                          scan_odometry=args.scan_odometry, local_map=args.local_map)
     except (OSError, ValueError) as exc:
         print(f"evaluate_leg_tracking: {exc}", file=sys.stderr)
         return 2
