@@ -48,6 +48,8 @@
        (launch/navigation.launch, built by make setup) drive the simulated base through cmd_vel and
        AMCL localises it; standin: the simulator's move_base stand-in (perfect localisation, a grid
        planner, pure pursuit: the fast tests)"/>
+  <arg name="odom_noise" default="" doc="relative std of the executed v and w in the simulated wheel
+       odometry (odom -> base_link drifts; AMCL corrects it); empty = config/sim.yaml's (0)"/>
   <arg name="nav_output" default="log" doc="move_base / amcl output: screen or log"/>
   <arg name="sim_launch_prefix" default="" doc="sim_node's launch-prefix (profiling: python3 -m cProfile -o FILE)"/>
 
@@ -62,6 +64,8 @@
   </include>
   <!-- sim_node: start the world once perception serves calibrate (scenario t = 0: pipeline up) -->
   <rosparam param="/followme/sim/wait_for_services">[/followme/calibrate]</rosparam>
+  <param unless="$(eval arg('odom_noise') == '')" name="/followme/sim/odom_noise_v" type="double" value="$(arg odom_noise)"/>
+  <param unless="$(eval arg('odom_noise') == '')" name="/followme/sim/odom_noise_w" type="double" value="$(arg odom_noise)"/>
   <param name="/followme/sim/navigation" value="$(eval 'external' if arg('navigation') == 'move_base' else 'standin')"/>
   <rosparam param="/followme/sim/camera_outages" subst_value="true">$(arg camera_outages)</rosparam>
   <rosparam param="/followme/sim/abort_goals_at" subst_value="true">$(arg abort_goals_at)</rosparam>

@@ -8,10 +8,10 @@ base_frame_id: base_link
 tf_broadcast: true
 transform_tolerance: 0.2      # s; map -> odom is post-dated by this (lookups at image stamps)
 odom_model_type: diff-corrected
-odom_alpha1: 0.1
-odom_alpha2: 0.1
-odom_alpha3: 0.1
-odom_alpha4: 0.1
+odom_alpha1: 0.03
+odom_alpha2: 0.03
+odom_alpha3: 0.03
+odom_alpha4: 0.03
 min_particles: 300
 max_particles: 2000
 kld_err: 0.05
@@ -21,7 +21,7 @@ resample_interval: 1
 recovery_alpha_slow: 0.0
 recovery_alpha_fast: 0.0
 laser_model_type: likelihood_field
-laser_max_beams: 60
+laser_max_beams: 180
 laser_max_range: 10.0
 laser_z_hit: 0.9              # people are not in the map: z_rand takes their returns
 laser_z_rand: 0.1

@@ -48,12 +48,12 @@ DWAPlannerROS:
   yaw_goal_tolerance: 0.3
   latch_xy_goal_tolerance: true
   sim_time: 1.5
-  vx_samples: 8
+  vx_samples: 10
   vy_samples: 1
-  vth_samples: 16
+  vth_samples: 20
   controller_frequency: 10.0
-  path_distance_bias: 32.0
-  goal_distance_bias: 24.0
+  path_distance_bias: 24.0
+  goal_distance_bias: 32.0
   occdist_scale: 0.02
   forward_point_distance: 0.325
   stop_time_buffer: 0.2
