@@ -12,7 +12,9 @@
     <rosparam command="load" file="$(arg config)/amcl.yaml"/>
   </node>
 
-  <node pkg="move_base" type="move_base" name="move_base" output="$(arg output)">
+  <!-- respawned when it dies (the faults scenario kills it: the follower must reconnect) -->
+  <node pkg="move_base" type="move_base" name="move_base" output="$(arg output)"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(arg config)/move_base.yaml"/>
     <rosparam command="load" file="$(arg config)/costmap_common.yaml" ns="global_costmap"/>
     <rosparam command="load" file="$(arg config)/global_costmap.yaml" ns="global_costmap"/>

@@ -14,6 +14,9 @@ empty dict never reaches the parameter server: give a check at least one key):
     resume {t, within}: Follow and moving within ``within`` s after t,
     outage {start, end, stop_within, recover_within}: stopped, only in-place goals, then Follow,
     abort {after, retry_within}: a goal aborted after ``after`` and a goal sent within retry_within,
+    navigation_restart {after, within}: after the director's kill_move_base (after ``after``) the
+        robot stands still (from the last cmd_vel's timeout on) until the follower's next goal,
+        which comes within ``within`` s of the kill and gets a result (the respawned move_base),
     restart {after, within}: perception back (calibrated, target_pose) within ``within`` s of the
         kill after ``after``, and only the director's first calibration,
     lockstep {restarts: n}: the run was in lock-step throughout (the simulator's counts in
@@ -34,6 +37,7 @@ from std_msgs.msg import String
 from followme.sim.metrics import ScenarioRecord
 
 STOPPED = 0.05        # m/s
+STALE_CMD_VEL_S = 0.7  # s: the simulator's cmd_vel_timeout (0.5) and a margin
 MOVING = 0.1          # m/s
 IN_PLACE = 0.3        # m: a goal this close to the robot is a rotation, not a drive
 
@@ -178,6 +182,21 @@ class ScenarioTest(unittest.TestCase):
         retries = [g for g in self.record.goals if t < g[0] <= t + c["retry_within"]]
         self.assertTrue(retries, "no goal within {:.1f} s of the abort at {:.1f} s".format(
             c["retry_within"], t))
+
+    def test_navigation_restart(self):
+        c = self.check("navigation_restart")
+        kills = [t for t, e in self.record.events if e == "kill_move_base" and t >= c["after"]]
+        self.assertTrue(kills, f"move_base was not killed: {self.record.events}")
+        kill = kills[0]
+        goals = [g[0] for g in self.record.goals if g[0] > kill + STALE_CMD_VEL_S]
+        self.assertTrue(goals and goals[0] <= kill + c["within"],
+                        f"no goal within {c['within']:.1f} s of the kill at {kill:.1f} s: "
+                        f"{self.record.goals}")
+        back = goals[0]
+        self.assertLess(self.record.speed_max(kill + STALE_CMD_VEL_S, back), STOPPED,
+                        f"the robot moved while move_base was down ({kill:.1f}-{back:.1f} s)")
+        self.assertTrue([r for r in self.record.results if r[0] > back],
+                        f"no result after the goal at {back:.1f} s: {self.record.results}")
 
     def test_restart(self):
         c = self.check("restart")

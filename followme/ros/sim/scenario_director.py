@@ -20,6 +20,10 @@ Events (``~events``, a list of dicts, times in simulated seconds):
         respawns it (respawn="true") and the new process loads ``~profile_path`` from disk. Once
         the old process has gone and the new one published its first ``target_status``, the
         director announces ``perception_restarted``.
+    {t: 55.0, action: kill_move_base}: ``rosnode kill`` of ``~move_base_node`` (the real one of
+        scenario.launch navigation:=move_base; launch/navigation.launch respawns it): the base
+        stops once its last cmd_vel is stale, and the follower holds its goals until the new
+        server is up.
 
 ROS interface
 -------------
@@ -28,7 +32,8 @@ Subscribed:
     /rosout (rosgraph_msgs/Log): only for perception's "calibrating" line.
 Published:
     sim/events (std_msgs/String): "calibrating", "calibrated lambda=... samples=... skipped=...",
-        "calibration_failed: ...", "kill_perception", "profile_missing: ..." (before a kill),
+        "calibration_failed: ...", "kill_perception", "kill_move_base",
+        "profile_missing: ..." (before a kill),
         "perception_restarted calibrated=true|false"; no latched history (the monitor records).
 Services called:
     calibrate (followme/Calibrate).
@@ -48,7 +53,7 @@ from followme.ros.node_start import start_node
 from followme.ros.params import Param, read_params
 from followme.srv import Calibrate
 
-ACTIONS = ("kill_perception",)
+ACTIONS = ("kill_perception", "kill_move_base")
 GONE_TIMEOUT_S = 30.0       # wall s for a killed perception's connection to close
 # perception_node logs it once collecting started
 CALIBRATING_LINE = "perception_node: calibrating ("
@@ -63,6 +68,7 @@ PARAMETERS = (
           "after the calibrate call before announcing calibrating anyway", positive=True,
           high=600.0),
     Param("perception_node", "/followme/perception", str, "the node kill_perception kills"),
+    Param("move_base_node", "/followme/move_base", str, "the node kill_move_base kills"),
     Param("profile_path", "", str, "perception's profile; checked to exist before a kill",
           allow_empty=True),
     Param("events", [], list,
@@ -96,6 +102,7 @@ class ScenarioDirector:
         self.calibrating_timeout = params["calibrating_timeout"]
         self.collecting = threading.Event()
         self.perception = params["perception_node"]
+        self.move_base = params["move_base_node"]
         self.profile_path = params["profile_path"]
         self.events = parse_events(params["events"])
         self.pub = rospy.Publisher("sim/events", String, queue_size=10)
@@ -156,6 +163,10 @@ class ScenarioDirector:
         rosnode.kill_nodes([self.perception])
         threading.Thread(target=self._watch_restart, daemon=True).start()
 
+    def kill_move_base(self):
+        self.announce("kill_move_base")
+        rosnode.kill_nodes([self.move_base])
+
     def _watch_restart(self):
         """Once the killed process's connection has closed, the next status is the new process's."""
         deadline = time.monotonic() + GONE_TIMEOUT_S
@@ -172,6 +183,8 @@ class ScenarioDirector:
                 return
             if action == "kill_perception":
                 self.kill_perception()
+            elif action == "kill_move_base":
+                self.kill_move_base()
 
 
 def main():
