@@ -5,10 +5,12 @@ import os
 import numpy as np
 import pytest
 
+from followme.core.gestures.dataset import load_photo_csv
 from followme.core.gestures.hand_finder import HandFinder, grow_box, hand_box, person_crops
 from followme.core.gestures.landmarks import Hand, HandLandmarker
 from followme.core.gestures.recognition import GestureClassifier
-from followme.tools.gestures.distance import hand_boxes, person_box, place
+from followme.tools.gestures.distance import hand_boxes, person_box, place, write_found
+from followme.tools.gestures.photos import labelled_photos
 from followme.tools.gestures.scenes import best_person
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -123,3 +125,14 @@ def test_real_hands_3_m_away_are_found_in_the_person_crop_not_in_the_whole_frame
             assert model.classify(hands[0].landmarks, 0.5)[0] == true, name
     finally:
         landmarker.close()
+
+
+def test_the_crop_paths_hands_are_written_as_a_photo_landmark_csv(tmp_path):
+    photos = labelled_photos(SAMPLE)
+    hand = np.arange(63, dtype=float).reshape(21, 3)
+    path = str(tmp_path / "far.csv")
+    write_found(path, SAMPLE, photos, [(photos[0][0], 3.0, hand)])
+    rows = load_photo_csv(path)
+    assert list(rows.files) == [os.path.relpath(photos[0][0], SAMPLE) + "@3m"]
+    assert list(rows.classes) == [photos[0][1]] and rows.found.all()
+    assert np.allclose(rows.hands[0], hand)

@@ -14,7 +14,9 @@ prints the hand-found rate and the class metrics of:
   side). The pasted close photo shows only a face, a shoulder and the hand, so the person
   detector is not asked for this box (it finds no person in such a patch far away).
 
-Synthetic: say so wherever the numbers go.
+Synthetic: say so wherever the numbers go. ``--output CSV`` also writes the landmarks the crop
+path found as a photo landmark CSV (file ``<photo>@<d>m``, person = the session folder), e.g. to
+train on shrunk hands.
 """
 import argparse
 import csv
@@ -79,8 +81,9 @@ def _label(model, hands):
     return str(names[0]) if confidence[0] >= MIN_CONFIDENCE else "other"
 
 
-def sweep(photos, boxes, distances, model, every=1, fy=FY, finder_options=None):
-    """{distance: {mode: {"found", "n", "true", "predicted"}}} over every ``every``-th photo."""
+def sweep(photos, boxes, distances, model, every=1, fy=FY, finder_options=None, found=None):
+    """{distance: {mode: {"found", "n", "true", "predicted"}}} over every ``every``-th photo;
+    ``found``: a list that gets (photo, distance, hand landmarks) of each hand the crop found."""
     from followme.core.gestures.hand_finder import HandFinder
     from followme.core.gestures.landmarks import HandLandmarker
     from followme.core.gestures.recognition import hands_in_box
@@ -99,6 +102,8 @@ def sweep(photos, boxes, distances, model, every=1, fy=FY, finder_options=None):
                 whole = [hand.landmarks for hand in landmarker.detect(frame)]
                 crop = hands_in_box([hand.landmarks for hand in finder.find(frame, box)], box,
                                     finder.margin)
+                if crop and found is not None:
+                    found.append((path, distance, crop[0]))
                 for mode, hands in (("whole", whole), ("crop", crop)):
                     rows[mode][0].append(bool(hands))
                     rows[mode][1].append(_label(model, hands))
@@ -136,6 +141,24 @@ HEADER = ("| distance | person box px (1.7 m) | whole: hand found | whole: follo
           "P / R | n |")
 
 
+def write_found(path, root, photos, found):
+    """The crop path's hands as a photo landmark CSV (followme.core.gestures.dataset)."""
+    from followme.core.gestures.dataset import PHOTO_COLUMNS
+    from followme.tools.gestures.photos import folder_people
+
+    classes = {p: c for p, c, _ in photos}
+    people = dict(zip([p for p, _, _ in photos], folder_people(root, photos)))
+    with open(path, "w", newline="") as handle:
+        handle.write("# made by: python -m followme.tools.gestures.distance " +
+                     " ".join(sys.argv[1:]) + "\n")
+        writer = csv.writer(handle)
+        writer.writerow(PHOTO_COLUMNS)
+        for photo, distance, hand in found:
+            name = os.path.relpath(photo, root).replace(os.sep, "/") + f"@{distance:g}m"
+            writer.writerow([name, classes[photo], "", people[photo], "", ""]
+                            + [f"{v:.3f}" for v in np.asarray(hand).ravel()])
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("root", help="class folders wait/ follow/ other/ of close photos")
@@ -145,6 +168,7 @@ def main(argv=None):
     parser.add_argument("--model", default=None, help="gesture model (default: the shipped one)")
     parser.add_argument("--fy", type=float, default=FY)
     parser.add_argument("--json", help="also write the numbers here")
+    parser.add_argument("--output", help="write the crop path's landmarks to this photo CSV")
     parser.add_argument("--upper", type=float, default=None,
                         help="HandFinder's upper part of a tall person box (default: its own)")
     args = parser.parse_args(argv)
@@ -156,8 +180,11 @@ def main(argv=None):
     distances = [float(d) for d in args.distances.split(",")]
     print(HEADER)
     options = {} if args.upper is None else {"upper": args.upper}
-    results = sweep(labelled_photos(args.root), hand_boxes(args.labels), distances, model,
-                    args.every, args.fy, options)
+    photos, found = labelled_photos(args.root), []
+    results = sweep(photos, hand_boxes(args.labels), distances, model, args.every, args.fy,
+                    options, found)
+    if args.output:
+        write_found(args.output, args.root, photos, found)
     print(HEADER)
     for distance, row in results.items():
         print(f"| {distance:.1f} m | " + format_row(distance, row, args.fy) + " |")
