@@ -1,5 +1,6 @@
 """The hand at distance: HandFinder's crops and tracking, the scene judge's person box, the
 synthetic-distance frames, and a real small hand found in its person crop."""
+import json
 import os
 
 import numpy as np
@@ -9,6 +10,7 @@ from followme.core.gestures.dataset import load_photo_csv
 from followme.core.gestures.hand_finder import HandFinder, grow_box, hand_box, person_crops
 from followme.core.gestures.landmarks import Hand, HandLandmarker
 from followme.core.gestures.recognition import GestureClassifier
+from followme.tools.gestures import cli as gesture_cli
 from followme.tools.gestures.distance import hand_boxes, person_box, place, write_found
 from followme.tools.gestures.photos import labelled_photos
 from followme.tools.gestures.scenes import best_person
@@ -136,3 +138,13 @@ def test_the_crop_paths_hands_are_written_as_a_photo_landmark_csv(tmp_path):
     assert list(rows.files) == [os.path.relpath(photos[0][0], SAMPLE) + "@3m"]
     assert list(rows.classes) == [photos[0][1]] and rows.found.all()
     assert np.allclose(rows.hands[0], hand)
+
+
+def test_evaluate_images_judges_webcam_photos_through_the_person_box(capsys):
+    assert gesture_cli.main(["--images", SAMPLE, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["n"] == 6 and report["person_detection_rate"] == 1.0   # YOLOX found each one
+    assert report["found_by_whole_photo_fallback"] == 0 and report["not_found"] == []
+    assert all(report["confusion"][c][c] == 2 for c in ("wait", "follow", "other"))
+    assert gesture_cli.main(["--images", SAMPLE, "--json", "--whole-photo"]) == 0
+    assert json.loads(capsys.readouterr().out)["person_detection_rate"] is None
