@@ -346,6 +346,18 @@ def test_detector_finds_the_person_in_front_of_walls(classifier):
         DetectorParams(leg_threshold=1.5)
 
 
+
+def test_clusters_nearer_than_min_range_are_never_legs(classifier):
+    """The robot's own parts seen by its scanner: a person at 2.5 m stays, one at 0.3 m goes."""
+    scan = cast(person(2.5, 1.0, 0.5) + person(0.3, -0.05, 0.0, gap=0.16), ROOM, seed=7)
+    near = LegDetector(classifier, DetectorParams(min_range=0.35)).detect(scan)
+    assert len(near.people) == 1 and near.people[0].position == pytest.approx((2.5, 1.0), abs=0.08)
+    everything = LegDetector(classifier, DetectorParams()).candidates(scan)[1]
+    assert len(everything) > len(LegDetector(classifier, min_range=0.35).candidates(scan)[1])
+    with pytest.raises(ValueError, match="min_range"):
+        DetectorParams(min_range=-0.1)
+
+
 # --- tracking -----------------------------------------------------------------------------------
 
 

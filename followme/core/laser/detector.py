@@ -63,7 +63,10 @@ class DetectorParams:
     """LegDetector parameters (see the module doc). Distances in metres.
 
     cluster_distance / min_points: the clustering (the model's training values by default).
-    max_range: points beyond are ignored. max_leg_width: wider clusters are never legs.
+    max_range: points beyond are ignored. min_range: clusters whose mean is nearer are never legs
+        (0: none; parts of the robot itself that the scanner sees: leg_tracker's rear scanner
+        sees its wheelchair at 0.26 m, a third of its false tracks in an empty room).
+    max_leg_width: wider clusters are never legs.
     leg_threshold: least leg probability of a leg (0.5: below the tracker's ``birth_confidence``,
         0.7, that a candidate needs to start a track; weaker legs only keep a person tracked,
         data/laser/README.md).
@@ -73,6 +76,7 @@ class DetectorParams:
     cluster_distance: float = DEFAULT_CLUSTER_DISTANCE
     min_points: int = DEFAULT_MIN_POINTS
     max_range: float = 8.0
+    min_range: float = 0.0
     max_leg_width: float = 0.5
     leg_threshold: float = 0.5
     max_pair_distance: float = 0.7
@@ -80,6 +84,8 @@ class DetectorParams:
     def __post_init__(self):
         for name in ("cluster_distance", "max_range", "max_leg_width", "max_pair_distance"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        object.__setattr__(self, "min_range",
+                           check_number("min_range", self.min_range, 0.0, self.max_range))
         object.__setattr__(self, "min_points",
                            check_int("min_points", self.min_points, low=3, high=1000))
         object.__setattr__(self, "leg_threshold",
@@ -133,6 +139,9 @@ class LegDetector:
         clusters = cluster_points(points, self.params.cluster_distance, self.params.min_points)
         width = self.params.max_leg_width
         narrow = [c for c in clusters if np.ptp(points.xy[c], axis=0).max() <= width]
+        if self.params.min_range > 0.0:
+            narrow = [c for c in narrow
+                      if np.hypot(*points.xy[c].mean(axis=0)) >= self.params.min_range]
         return points, narrow, scan_features(points, narrow, scan.ranges), len(clusters)
 
     def detect(self, scan: Scan) -> ScanDetections:

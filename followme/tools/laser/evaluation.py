@@ -260,6 +260,8 @@ def main(argv=None) -> int:
     parser.add_argument("--gt-complete", action="store_true",
                         help="the gt covers everyone: count false tracks")
     parser.add_argument("--leg-threshold", type=float, default=DetectorParams().leg_threshold)
+    parser.add_argument("--min-range", type=float, default=DetectorParams().min_range,
+                        help="m, clusters nearer the scanner are never legs (the robot itself)")
     parser.add_argument("--birth-confidence", type=float,
                         default=LaserTrackerParams().birth_confidence,
                         help="least candidate confidence that starts a track")
@@ -288,7 +290,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         result = evaluate(args.bag, args.scan_topic, args.gt_topic, args.model, args.gt_merge,
-                          args.gt_complete, DetectorParams(leg_threshold=args.leg_threshold),
+                          args.gt_complete, DetectorParams(leg_threshold=args.leg_threshold,
+                                                         min_range=args.min_range),
                           LaserPeopleTracker(birth_confidence=args.birth_confidence,
                                              min_hits=args.min_hits,
                                              weak_births=(LaserTrackerParams().weak_births
