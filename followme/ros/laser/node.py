@@ -4,7 +4,9 @@ Each ``scan`` goes through the leg detector (:class:`followme.core.laser.detecto
 the shipped model by default); its person candidates are moved into ``~fixed_frame`` with tf2 at
 the scan's stamp (a failed lookup skips the scan and says so), candidates on the map's
 obstacles are dropped (with ``~map_topic``: :class:`followme.core.laser.static_filter.MapMask`),
-and the rest are tracked (:class:`followme.core.laser.tracker.LaserPeopleTracker`). The camera's
+and the rest are tracked (:class:`followme.core.laser.tracker.LaserPeopleTracker`; with
+``~local_map``, candidates on static cells of a local occupancy grid in ``~fixed_frame``,
+:class:`followme.core.laser.local_map.LocalMap`, only continue tracks). The camera's
 target (perception's ``target_pose`` in a frame whose ``target_status`` says ``seen``) is
 associated to a laser track and fused (:class:`followme.core.laser.fusion.TargetFusion`):
 ``fused_target_pose`` is
@@ -77,9 +79,15 @@ from followme.cfg import LaserConfig
 from followme.core.laser.classifier import LegClassifier
 from followme.core.laser.detector import DetectorParams, LegDetector
 from followme.core.laser.fusion import FusionParams, TargetFusion, in_camera_view
+from followme.core.laser.local_map import LocalMap
 from followme.core.laser.scan import Scan
 from followme.core.laser.static_filter import MapMask, StaticTracks
-from followme.core.laser.tracker import LaserPeopleTracker, LaserTrackerParams, to_frame
+from followme.core.laser.tracker import (
+    LaserPeople,
+    LaserPeopleTracker,
+    LaserTrackerParams,
+    to_frame,
+)
 from followme.core.time_sanity import FUTURE_TOLERANCE_DEFAULT, StampGuard
 from followme.msg import TargetStatus
 from followme.package_data import share_path
@@ -103,6 +111,9 @@ PARAMETERS = (
           positive=True, high=100.0),
     Param("max_pair_distance", DetectorParams.max_pair_distance,
           doc="m, farthest two legs of one person", positive=True, high=2.0),
+    Param("min_range", DetectorParams.min_range,
+          doc="m, clusters nearer the scanner are never legs (the robot's own parts; 0 = none)",
+          low=0.0, high=5.0),
     Param("track_gate", LaserTrackerParams.gate, doc="m, scan-to-scan association gate",
           positive=True, high=5.0),
     Param("min_hits", LaserTrackerParams.min_hits, int, "scans matched before a track is confirmed",
@@ -123,6 +134,10 @@ PARAMETERS = (
     Param("map_topic", "", str, "occupancy grid for the map filter ('' = none)", allow_empty=True),
     Param("map_clearance", 0.15, doc="m, candidates nearer an occupied cell are dropped",
           low=0.0, high=2.0),
+    Param("local_map", False, bool,
+          "candidates on static cells of a local occupancy grid (followme.core.laser.local_map) "
+          "only continue tracks, never start one (also people who stood still before their "
+          "track began)"),
     Param("static_time", 5.0,
           doc="s a track must stand still from its start to be static (not in laser_people)",
           positive=True, high=600.0),
@@ -168,7 +183,8 @@ class LaserNode:
         classifier = configured("model", LegClassifier.load, model)
         self.detector = configured("leg_threshold", LegDetector, classifier, DetectorParams(
             leg_threshold=p["leg_threshold"], max_range=p["max_range"],
-            max_pair_distance=p["max_pair_distance"]))
+            max_pair_distance=p["max_pair_distance"], min_range=p["min_range"]))
+        self.local_map = LocalMap(max_range=p["max_range"]) if p["local_map"] else None
         self.tracker = LaserPeopleTracker(gate=p["track_gate"], min_hits=p["min_hits"],
                                           max_age=p["max_age"],
                                           birth_confidence=p["birth_confidence"])
@@ -347,6 +363,8 @@ class LaserNode:
     # -- one scan --------------------------------------------------------------------------------
     def reset(self):
         self.tracker.reset()
+        if self.local_map is not None:
+            self.local_map = LocalMap(self.local_map.params)
         self.fusion.reset()
         self.static.reset()
         self.poses.clear()
@@ -363,7 +381,13 @@ class LaserNode:
             if self.mask is not None and len(candidates):
                 free = ~self.mask.near_obstacle(candidates, p["map_clearance"])
                 candidates, confidences = candidates[free], confidences[free]
-            tracks = self.tracker.update(candidates, scan.stamp, confidences)
+            startable = (None if self.local_map is None
+                         else ~self.local_map.static(candidates))
+            tracks = self.tracker.update(candidates, scan.stamp, confidences, startable)
+            if self.local_map is not None:
+                self.local_map.update(scan, scan_pose, [
+                    t.position for t in tracks
+                    if t.confirmed and math.hypot(*t.velocity) > LaserPeople.MOVING_SPEED])
             static = self.static.update(tracks, scan.stamp)
             target = None
             if p["fusion"]:
