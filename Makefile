@@ -32,7 +32,7 @@ DEBIAN_ROS_PACKAGES := \
   rviz xvfb
 
 # The navigation stack's build dependencies (Debian 12 has no move_base / amcl package: make setup
-# builds them from source in the underlay $(NAV_WS); ../shared/vendor/README.md lists them).
+# builds them from source in the underlay $(NAV_WS); docs/INSTALL.md says where the source comes from).
 DEBIAN_NAV_PACKAGES := \
   pluginlib-dev libclass-loader-dev liblaser-geometry-dev libtf2-sensor-msgs-dev \
   libtf2-geometry-msgs-dev libangles-dev libmove-base-msgs-dev libmap-msgs-dev libnav-msgs-dev \

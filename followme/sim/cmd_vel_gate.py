@@ -44,8 +44,8 @@ class CmdVelGate:
         """A command arrived while the world was at ``t``."""
         self.last, self.due, self.misses, self.new_goal = t, t + self.period, 0, False
 
-    def goal(self, t: float) -> None:
-        """A new goal arrived at ``t``: the next due cycle takes it (and may send nothing)."""
+    def goal(self) -> None:
+        """A new goal arrived: the next due cycle takes it (and may send nothing)."""
         if self.due is not None:
             self.new_goal = True
 

@@ -49,7 +49,7 @@ def test_a_missed_cycle_moves_the_due_time_and_gives_up_after_max_misses():
 def test_a_new_goal_gives_its_cycle_a_short_wait():
     gate = CmdVelGate(PERIOD, DT)
     gate.command(1.0)
-    gate.goal(1.04)
+    gate.goal()
     assert gate.wait_at(1.1) == SHORT
     gate.done(1.1)                  # planning: no command in that cycle
     assert gate.wait_at(1.2) == FULL
@@ -57,7 +57,7 @@ def test_a_new_goal_gives_its_cycle_a_short_wait():
 
 def test_a_goal_from_idle_waits_for_moves_base_start_command():
     gate = CmdVelGate(PERIOD, DT)
-    gate.goal(2.0)                  # nothing was due: move_base's first zero twist sets the phase
+    gate.goal()                     # nothing was due: move_base's first zero twist sets the phase
     assert gate.wait_at(2.1) is None
     gate.command(2.0)
     assert gate.wait_at(2.1) == FULL

@@ -353,7 +353,7 @@ class SimNode:
     def on_goal(self):
         if self.gate is not None:
             with self.lock:
-                self.gate.goal(self.world.t)
+                self.gate.goal()
 
     def on_idle(self):
         if self.gate is not None:
